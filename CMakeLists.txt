@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.22)
+project(binpick VERSION 0.1.0 DESCRIPTION "Iterative visual recognition for learning-based randomized bin-picking" LANGUAGES CXX)
+
+option(BINPICK_WITH_SIM "Build binpick::sim (MuJoCo bin cell) and the simulate command" ON)
+option(BINPICK_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(BINPICK_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+find_program(BINPICK_CCACHE ccache)
+if(BINPICK_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${BINPICK_CCACHE})
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(BinpickWarnings)
+include(BinpickDependencies)
+include(GNUInstallDirs)
+
+add_subdirectory(src)
+add_subdirectory(tools)
+
+if(BINPICK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# --- install and package export ------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/binpick DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT binpickTargets NAMESPACE binpick:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+configure_package_config_file(cmake/binpickConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/binpickConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/binpickConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/binpickConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/binpickConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/binpick)

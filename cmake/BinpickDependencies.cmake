@@ -1,0 +1,12 @@
+# Every dependency comes from a Debian 12 package (scripts/debian-packages.txt).
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io)
+find_package(assimp 5 REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+if(BINPICK_WITH_SIM)
+  find_package(mujoco 2.2 REQUIRED)
+endif()

@@ -1,0 +1,37 @@
+#pragma once
+/// @file
+/// Exceptions thrown by binpick. Library functions throw these for bad input; "nothing
+/// found" is not an error and is reported by an empty Result instead.
+
+#include <stdexcept>
+#include <string>
+
+namespace binpick {
+
+/// Base of every exception binpick throws.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Bad input: a missing, unreadable or malformed file, or an invalid value.
+/// The message reads `source: field: problem`, naming the file (or "parameter") and the field.
+class InputError : public Error {
+ public:
+  InputError(std::string source, std::string field, const std::string& problem)
+      : Error(compose(source, field, problem)), source_(std::move(source)), field_(std::move(field)) {}
+
+  const std::string& source() const noexcept { return source_; }  ///< file path or "parameter"
+  const std::string& field() const noexcept { return field_; }    ///< field name, may be empty
+
+ private:
+  static std::string compose(const std::string& source, const std::string& field, const std::string& problem) {
+    std::string message = source;
+    if (!field.empty()) message += ": " + field;
+    return message + ": " + problem;
+  }
+  std::string source_;
+  std::string field_;
+};
+
+}  // namespace binpick

@@ -1,0 +1,24 @@
+#pragma once
+/// @file
+/// The object to pick: its surface, its physics decomposition and its symmetry.
+
+#include <string>
+#include <vector>
+
+#include "binpick/geometry/primitive.hpp"
+#include "binpick/geometry/triangle_mesh.hpp"
+
+namespace binpick::geometry {
+
+/// Everything binpick knows about the object type in the bin, in the object frame, metres.
+struct ObjectModel {
+  std::string name;
+  TriangleMesh mesh;                ///< visual surface (rendering, views, pose metrics)
+  std::vector<Primitive> collision; ///< convex decomposition used by the physics
+  bool symmetric = false;           ///< pose error by ADD-S instead of ADD (DESIGN.md Sec. 6)
+  double density = 1200.0;          ///< [kg/m^3] for the physics
+
+  double diameter() const { return mesh.diameter(); }
+};
+
+}  // namespace binpick::geometry

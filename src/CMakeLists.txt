@@ -1,0 +1,25 @@
+# binpick::binpick — the core library: geometry, io, render.
+add_library(binpick
+  geometry/cell_geometry.cpp
+  geometry/industrial_parts.cpp
+  geometry/polyhedron.cpp
+  geometry/primitive.cpp
+  geometry/triangle_mesh.cpp
+  io/atomic_file.cpp
+  io/mesh_io.cpp
+)
+add_library(binpick::binpick ALIAS binpick)
+set_target_properties(binpick PROPERTIES EXPORT_NAME binpick)
+target_include_directories(binpick PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(binpick PUBLIC cxx_std_17)
+target_link_libraries(binpick
+  PUBLIC Eigen3::Eigen
+  PRIVATE assimp::assimp Threads::Threads)
+binpick_set_warnings(binpick)
+
+install(TARGETS binpick EXPORT binpickTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
