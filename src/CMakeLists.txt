@@ -7,6 +7,8 @@ add_library(binpick
   geometry/triangle_mesh.cpp
   io/atomic_file.cpp
   io/mesh_io.cpp
+  render/depth_camera.cpp
+  render/ray_caster.cpp
 )
 add_library(binpick::binpick ALIAS binpick)
 set_target_properties(binpick PROPERTIES EXPORT_NAME binpick)
@@ -16,7 +18,7 @@ target_include_directories(binpick PUBLIC
 target_compile_features(binpick PUBLIC cxx_std_17)
 target_link_libraries(binpick
   PUBLIC Eigen3::Eigen
-  PRIVATE assimp::assimp Threads::Threads)
+  PRIVATE assimp::assimp embree Threads::Threads)
 binpick_set_warnings(binpick)
 
 install(TARGETS binpick EXPORT binpickTargets

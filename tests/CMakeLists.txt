@@ -14,3 +14,4 @@ function(binpick_add_test name)
 endfunction()
 
 binpick_add_test(test_geometry assimp::assimp)
+binpick_add_test(test_render)

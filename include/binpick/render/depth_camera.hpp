@@ -1,0 +1,90 @@
+#pragma once
+/// @file
+/// A structured-light depth sensor simulated by ray casting (DESIGN.md Sec. 5).
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "binpick/render/ray_caster.hpp"
+
+namespace binpick::render {
+
+/// Pinhole intrinsics, camera optical frame: x right, y down, z forward.
+struct Intrinsics {
+  int width = 640;   ///< [px]
+  int height = 480;  ///< [px]
+  double fx = 525.0; ///< [px]
+  double fy = 525.0; ///< [px]
+  double cx = 319.5; ///< [px]
+  double cy = 239.5; ///< [px]
+
+  /// Direction through pixel (u, v), with z = 1 (not normalized).
+  Vec3 ray(double u, double v) const { return {(u - cx) / fx, (v - cy) / fy, 1.0}; }
+  /// Pixel of a camera-frame point (z > 0).
+  Eigen::Vector2d project(const Vec3& p_camera) const {
+    return {fx * p_camera.x() / p_camera.z() + cx, fy * p_camera.y() / p_camera.z() + cy};
+  }
+};
+
+/// Noise of a Kinect/Xtion-like sensor (Nguyen, Izadi, Lovell 2012).
+struct NoiseParams {
+  bool enabled = true;             ///< false: an ideal sensor (exact depth, no shadows)
+  double axial_a = 0.0012;         ///< [m]     sigma_z(z) = a + b (z - z0)^2
+  double axial_b = 0.0019;         ///< [1/m]
+  double axial_z0 = 0.4;           ///< [m]
+  double lateral_px = 0.5;         ///< [px] std. dev. of where on the surface a pixel samples
+  double disparity_step_px = 0.125;///< [px] disparity quantization step; 0 disables
+  double baseline = 0.075;         ///< [m] projector offset along camera +x
+  bool projector_shadow = true;    ///< no return where the projector cannot see the surface
+};
+
+struct DepthCameraParams {
+  Intrinsics intrinsics;
+  double min_range = 0.3;  ///< [m] nearest valid depth (z)
+  double max_range = 3.0;  ///< [m] farthest valid depth (z)
+  NoiseParams noise;
+  int num_threads = 2;     ///< 0: all hardware threads; output does not depend on it
+};
+
+/// An organized capture: row-major, width * height pixels.
+struct DepthFrame {
+  int width = 0;
+  int height = 0;
+  std::vector<Eigen::Vector3f> points;  ///< camera frame [m]; NaN where there is no return
+  std::vector<int> ids;                 ///< id of the mesh each pixel saw; kNoReturn where none
+
+  std::size_t valid_count() const;
+};
+
+/// A rectangle of pixels [u0, u1) x [v0, v1).
+struct PixelWindow {
+  int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+  int area() const { return std::max(0, u1 - u0) * std::max(0, v1 - v0); }
+};
+
+/// Renders depth frames of a RayCaster scene. Thread-safe; stateless between calls.
+class DepthCamera {
+ public:
+  /// @throws InputError for non-positive sizes, focal lengths or ranges
+  explicit DepthCamera(const DepthCameraParams& params);
+
+  const DepthCameraParams& params() const { return params_; }
+
+  /// One capture from T_world_camera; the noise is drawn from `seed` (same seed, same frame,
+  /// for any num_threads).
+  DepthFrame render(const RayCaster& scene, const Pose& T_world_camera, std::uint64_t seed) const;
+
+  /// Noise-free ids over a window (no noise, no shadow, range still applies): the geometric
+  /// visibility used for ground truth. Row-major over the window.
+  std::vector<int> render_ids(const RayCaster& scene, const Pose& T_world_camera, const PixelWindow& window) const;
+
+  /// Axial noise standard deviation [m] at depth z [m].
+  double axial_sigma(double z) const;
+
+ private:
+  DepthCameraParams params_;
+};
+
+}  // namespace binpick::render
