@@ -25,3 +25,17 @@ install(TARGETS binpick EXPORT binpickTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# binpick::sim — the simulated bin cell (MuJoCo): piles, picks, recorded sequences.
+if(BINPICK_WITH_SIM)
+  add_library(binpick_sim
+    sim/bin_physics.cpp
+  )
+  add_library(binpick::sim ALIAS binpick_sim)
+  set_target_properties(binpick_sim PROPERTIES EXPORT_NAME sim)
+  target_link_libraries(binpick_sim PUBLIC binpick PRIVATE mujoco::mujoco)
+  binpick_set_warnings(binpick_sim)
+  install(TARGETS binpick_sim EXPORT binpickTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()

@@ -15,3 +15,6 @@ endfunction()
 
 binpick_add_test(test_geometry assimp::assimp)
 binpick_add_test(test_render)
+if(BINPICK_WITH_SIM)
+  binpick_add_test(test_sim binpick::sim)
+endif()

@@ -6,33 +6,10 @@
 
 #include "binpick/error.hpp"
 #include "../parallel.hpp"
+#include "../random.hpp"
 
 namespace binpick::render {
 namespace {
-
-// Counter-based random numbers: one independent stream per pixel, so the noise of a pixel
-// depends only on (seed, pixel) and never on the thread that renders it.
-class PixelRng {
- public:
-  PixelRng(std::uint64_t seed, std::uint64_t pixel) : state_(seed ^ (pixel * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull)) {
-    next();
-  }
-  std::uint64_t next() {  // splitmix64
-    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double gaussian() {  // Box-Muller
-    const double u1 = 1.0 - uniform();
-    const double u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
-  }
-
- private:
-  std::uint64_t state_;
-};
 
 void require(bool ok, const char* field, const std::string& what) {
   if (!ok) throw InputError("parameter", field, what);
@@ -83,7 +60,7 @@ DepthFrame DepthCamera::render(const RayCaster& scene, const Pose& T_world_camer
   detail::parallel_for(k.height, params_.num_threads, [&](int v) {
     for (int u = 0; u < k.width; ++u) {
       const std::size_t index = static_cast<std::size_t>(v) * k.width + u;
-      PixelRng rng(seed, index);
+      detail::Rng rng(seed, index);  // one stream per pixel: independent of the thread count
       // Lateral noise: the pixel samples the surface a little off its nominal ray.
       double su = u, sv = v;
       if (noisy && noise.lateral_px > 0) {

@@ -1,0 +1,33 @@
+# The default binpick cell: a 40 x 30 x 15 cm bin on a table, a Kinect-like sensor 0.85 m
+# above the bin bottom looking straight down, L-brackets in the bin.
+# Lengths in metres, angles in degrees. Every field is described in README.md.
+format_version: 1
+
+table:
+  size: [1.2, 0.8, 0.05]                          # length, width, thickness
+  pose: {xyz: [0, 0, 0], rpy_deg: [0, 0, 0]}      # centre of the top surface
+
+bin:
+  inner_size: [0.40, 0.30, 0.15]                  # inner length, width, wall height
+  wall_thickness: 0.01
+  pose: {xyz: [0, 0, 0.01], rpy_deg: [0, 0, 0]}   # centre of the inner bottom surface
+
+sensor:
+  intrinsics: {width: 640, height: 480, fx: 525.0, fy: 525.0, cx: 319.5, cy: 239.5}
+  min_range: 0.3
+  max_range: 2.0
+  pose: {xyz: [0, 0, 0.86], rpy_deg: [180, 0, 0]}  # T_world_camera: optical z down into the bin
+  noise:
+    enabled: true
+    axial_a: 0.0012          # sigma_z(z) = axial_a + axial_b (z - axial_z0)^2
+    axial_b: 0.0019
+    axial_z0: 0.4
+    lateral_px: 0.5
+    disparity_step_px: 0.125
+    baseline: 0.075
+    projector_shadow: true
+
+object:
+  part: l_bracket
+  symmetric: false
+  density: 2700              # aluminium

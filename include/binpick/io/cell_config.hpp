@@ -1,0 +1,54 @@
+#pragma once
+/// @file
+/// The cell configuration (YAML): bin, table, sensor and object. Documented field by field
+/// in README.md ("Cell configuration").
+
+#include <filesystem>
+#include <string>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/object_model.hpp"
+#include "binpick/render/depth_camera.hpp"
+
+namespace binpick::io {
+
+/// The depth sensor: its model and where it is.
+struct SensorConfig {
+  render::DepthCameraParams camera;
+  Pose T_world_camera = Pose::Identity();  ///< default capture pose (optical frame)
+};
+
+/// Which object the bin holds: a procedural part by name, or a mesh file.
+struct ObjectConfig {
+  std::string part;                       ///< geometry::part_names(); empty when `mesh` is set
+  std::filesystem::path mesh;             ///< visual mesh file (absolute once loaded)
+  std::filesystem::path collision_mesh;   ///< optional; several meshes in it = convex parts
+  double scale = 1.0;                     ///< file units to metres (0.001 for millimetres)
+  bool symmetric = false;                 ///< pose error by ADD-S
+  double density = 1200.0;                ///< [kg/m^3]
+};
+
+struct CellConfig {
+  std::filesystem::path source;  ///< the file it was read from (for messages)
+  geometry::Table table;
+  geometry::Bin bin;
+  SensorConfig sensor;
+  ObjectConfig object;
+};
+
+/// Current format_version of cell files.
+constexpr int kCellFormatVersion = 1;
+
+/// Reads and validates a cell file. Relative mesh paths are resolved against its folder.
+/// @throws InputError naming the file and the field for a missing file, malformed YAML,
+///         an unknown or missing field, a non-finite or out-of-range value
+CellConfig load_cell_config(const std::filesystem::path& path);
+
+/// Writes a cell file that load_cell_config() reads back to the same values (atomically).
+void save_cell_config(const CellConfig& cell, const std::filesystem::path& path);
+
+/// Builds the object model the cell names: the part, or the mesh (and its convex parts).
+/// @throws InputError for an unreadable or empty mesh
+geometry::ObjectModel load_object_model(const ObjectConfig& object);
+
+}  // namespace binpick::io

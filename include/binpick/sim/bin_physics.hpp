@@ -1,0 +1,96 @@
+#pragma once
+/// @file
+/// MuJoCo physics of the bin cell: dropping a pile, and picks by a two-finger gripper that
+/// disturb the neighbours they touch (DESIGN.md Sec. 5). MuJoCo types stay in src/.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/object_model.hpp"
+
+namespace binpick::sim {
+
+/// One object instance in the cell. Ids are stable: a removed object's id is never reused.
+struct ObjectState {
+  int id = 0;
+  Pose T_world_object = Pose::Identity();
+};
+
+/// The simulated parallel gripper. Its frame (the tool centre point) sits between the
+/// fingertips; z is the approach direction, x the closing direction.
+struct GripperParams {
+  double max_opening = 0.10;      ///< [m] finger gap when fully open
+  double finger_length = 0.07;    ///< [m]
+  double finger_width = 0.02;     ///< [m] across the closing direction
+  double finger_thickness = 0.008;///< [m] along the closing direction
+  double grip_force = 25.0;       ///< [N] force limit of each finger
+  double speed = 0.15;            ///< [m/s] approach and lift
+  double lift_height = 0.10;      ///< [m] lifted above the grasp
+};
+
+struct PhysicsParams {
+  double timestep = 0.002;            ///< [s]
+  double friction = 0.7;              ///< sliding friction coefficient
+  double rolling_friction = 0.001;    ///< [m] rolling resistance (torque / normal force)
+  double rest_linear_speed = 0.002;   ///< [m/s] at rest: mean speed over a window below this ...
+  double rest_angular_speed = 0.02;   ///< [rad/s] ... and mean rotation rate below this
+  double rest_hold_time = 0.2;        ///< [s] the window; every object at rest over it = settled
+  double max_settle_time = 6.0;       ///< [s] simulated time limit of one settling
+  GripperParams gripper;
+};
+
+struct SettleResult {
+  double sim_time = 0.0;  ///< [s] simulated
+  bool at_rest = false;   ///< false: max_settle_time ran out first
+};
+
+struct DropResult {
+  SettleResult settle;
+  std::vector<int> escaped;  ///< ids that came to rest outside the bin and were removed
+};
+
+struct PickResult {
+  int target_id = -1;
+  bool held = false;              ///< the target was lifted between the fingers
+  std::vector<int> touched;       ///< other objects the fingers touched
+  Pose T_world_tool = Pose::Identity();  ///< the grasp: tool frame at the closing pose
+  double opening = 0.0;           ///< [m] finger gap on approach
+  SettleResult settle;            ///< the rest of the pile settling after the pick
+};
+
+/// Simulated cell. Not thread-safe; one instance per thread.
+class BinPhysics {
+ public:
+  /// @throws InputError when the object has no collision geometry
+  BinPhysics(geometry::Bin bin, geometry::Table table, geometry::ObjectModel object, PhysicsParams params = {});
+  ~BinPhysics();
+  BinPhysics(const BinPhysics&) = delete;
+  BinPhysics& operator=(const BinPhysics&) = delete;
+
+  /// Loose capacity of the bin for this object (35 % of the bin volume by bounding boxes).
+  int capacity() const;
+
+  /// Replaces the contents by `count` objects (ids 0..count-1) released from seeded random
+  /// poses above the bin, then steps until at rest. Same seed, same poses.
+  /// @throws InputError when count is not in [1, capacity()]
+  DropResult drop(int count, std::uint64_t seed);
+
+  /// Picks object `id` top-down: the gripper descends around its footprint (closing across
+  /// its narrowest horizontal extent), closes with a force limit, lifts, and the object is
+  /// taken out of the cell (also when it slipped: `held` tells). The rest then settles.
+  /// @throws InputError for an id that is not in the cell
+  PickResult pick(int id);
+
+  /// The objects now in the cell, in id order.
+  std::vector<ObjectState> objects() const;
+
+  const geometry::ObjectModel& object_model() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace binpick::sim

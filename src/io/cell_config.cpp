@@ -1,0 +1,207 @@
+#include "binpick/io/cell_config.hpp"
+
+#include <fstream>
+
+#include "binpick/error.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/io/atomic_file.hpp"
+#include "binpick/io/mesh_io.hpp"
+#include "yaml_reader.hpp"
+
+namespace binpick::io {
+namespace {
+
+using detail::YamlMap;
+
+render::Intrinsics read_intrinsics(const YamlMap& m) {
+  render::Intrinsics k;
+  k.width = m.integer("width");
+  k.height = m.integer("height");
+  if (k.width <= 0 || k.width > 8192) m.fail("width", "must be in [1, 8192]");
+  if (k.height <= 0 || k.height > 8192) m.fail("height", "must be in [1, 8192]");
+  k.fx = m.positive("fx");
+  k.fy = m.positive("fy");
+  k.cx = m.number("cx");
+  k.cy = m.number("cy");
+  m.reject_unknown();
+  return k;
+}
+
+render::NoiseParams read_noise(const YamlMap& m) {
+  render::NoiseParams n;
+  n.enabled = m.boolean("enabled", n.enabled);
+  n.axial_a = m.non_negative("axial_a", n.axial_a);
+  n.axial_b = m.non_negative("axial_b", n.axial_b);
+  n.axial_z0 = m.number("axial_z0", n.axial_z0);
+  n.lateral_px = m.non_negative("lateral_px", n.lateral_px);
+  n.disparity_step_px = m.non_negative("disparity_step_px", n.disparity_step_px);
+  n.baseline = m.non_negative("baseline", n.baseline);
+  n.projector_shadow = m.boolean("projector_shadow", n.projector_shadow);
+  m.reject_unknown();
+  return n;
+}
+
+SensorConfig read_sensor(const YamlMap& m) {
+  SensorConfig s;
+  s.camera.intrinsics = read_intrinsics(m.map("intrinsics"));
+  s.camera.min_range = m.positive("min_range");
+  s.camera.max_range = m.positive("max_range");
+  if (s.camera.max_range <= s.camera.min_range) m.fail("max_range", "must exceed min_range");
+  s.T_world_camera = m.pose("pose");
+  if (m.has("noise")) s.camera.noise = read_noise(m.map("noise"));
+  m.reject_unknown();
+  return s;
+}
+
+ObjectConfig read_object(const YamlMap& m, const std::filesystem::path& folder) {
+  ObjectConfig o;
+  const bool has_part = m.has("part"), has_mesh = m.has("mesh");
+  if (has_part == has_mesh) m.fail("", "needs exactly one of 'part' (a generated part) or 'mesh' (a file)");
+  if (has_part) {
+    o.part = m.string("part");
+    const auto& names = geometry::part_names();
+    if (std::find(names.begin(), names.end(), o.part) == names.end()) {
+      std::string known;
+      for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+      m.fail("part", "unknown part '" + o.part + "' (known: " + known + ")");
+    }
+  } else {
+    o.mesh = folder / m.string("mesh");
+    if (!std::filesystem::is_regular_file(o.mesh)) m.fail("mesh", "file not found: " + o.mesh.string());
+  }
+  if (m.has("collision_mesh")) {
+    o.collision_mesh = folder / m.string("collision_mesh");
+    if (!std::filesystem::is_regular_file(o.collision_mesh))
+      m.fail("collision_mesh", "file not found: " + o.collision_mesh.string());
+  }
+  o.scale = m.positive("scale", o.scale);
+  o.symmetric = m.boolean("symmetric", o.symmetric);
+  o.density = m.positive("density", o.density);
+  m.reject_unknown();
+  return o;
+}
+
+void emit_vec3(YAML::Emitter& out, const char* key, const Vec3& v) {
+  out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << v.x() << v.y() << v.z() << YAML::EndSeq;
+}
+
+void emit_pose(YAML::Emitter& out, const char* key, const Pose& T) {
+  const Vec3 ypr = T.linear().eulerAngles(2, 1, 0) * (180.0 / M_PI);
+  out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
+  emit_vec3(out, "xyz", T.translation());
+  emit_vec3(out, "rpy_deg", Vec3(ypr.z(), ypr.y(), ypr.x()));
+  out << YAML::EndMap;
+}
+
+}  // namespace
+
+CellConfig load_cell_config(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
+  const YamlMap root = detail::load_yaml_file(source);
+  const int version = root.integer("format_version");
+  if (version != kCellFormatVersion)
+    root.fail("format_version", "is " + std::to_string(version) + ", this binpick reads " +
+                                    std::to_string(kCellFormatVersion));
+  CellConfig cell;
+  cell.source = path;
+
+  const YamlMap table = root.map("table");
+  cell.table.size = table.positive_vec3("size");
+  cell.table.T_world_table = table.pose("pose");
+  table.reject_unknown();
+
+  const YamlMap bin = root.map("bin");
+  cell.bin.inner_size = bin.positive_vec3("inner_size");
+  cell.bin.wall_thickness = bin.positive("wall_thickness");
+  cell.bin.T_world_bin = bin.pose("pose");
+  bin.reject_unknown();
+
+  cell.sensor = read_sensor(root.map("sensor"));
+  cell.object = read_object(root.map("object"), std::filesystem::absolute(path).parent_path());
+  root.reject_unknown();
+  return cell;
+}
+
+void save_cell_config(const CellConfig& cell, const std::filesystem::path& path) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::Comment("binpick cell; lengths in metres, angles in degrees (see README)");
+  out << YAML::BeginMap << YAML::Key << "format_version" << YAML::Value << kCellFormatVersion;
+  out << YAML::Key << "table" << YAML::Value << YAML::BeginMap;
+  emit_vec3(out, "size", cell.table.size);
+  emit_pose(out, "pose", cell.table.T_world_table);
+  out << YAML::EndMap << YAML::Key << "bin" << YAML::Value << YAML::BeginMap;
+  emit_vec3(out, "inner_size", cell.bin.inner_size);
+  out << YAML::Key << "wall_thickness" << YAML::Value << cell.bin.wall_thickness;
+  emit_pose(out, "pose", cell.bin.T_world_bin);
+  out << YAML::EndMap;
+
+  const auto& cam = cell.sensor.camera;
+  out << YAML::Key << "sensor" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap << YAML::Key << "width" << YAML::Value
+      << cam.intrinsics.width << YAML::Key << "height" << YAML::Value << cam.intrinsics.height << YAML::Key << "fx"
+      << YAML::Value << cam.intrinsics.fx << YAML::Key << "fy" << YAML::Value << cam.intrinsics.fy << YAML::Key
+      << "cx" << YAML::Value << cam.intrinsics.cx << YAML::Key << "cy" << YAML::Value << cam.intrinsics.cy
+      << YAML::EndMap;
+  out << YAML::Key << "min_range" << YAML::Value << cam.min_range << YAML::Key << "max_range" << YAML::Value
+      << cam.max_range;
+  emit_pose(out, "pose", cell.sensor.T_world_camera);
+  const auto& n = cam.noise;
+  out << YAML::Key << "noise" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value << n.enabled
+      << YAML::Key << "axial_a" << YAML::Value << n.axial_a << YAML::Key << "axial_b" << YAML::Value << n.axial_b
+      << YAML::Key << "axial_z0" << YAML::Value << n.axial_z0 << YAML::Key << "lateral_px" << YAML::Value
+      << n.lateral_px << YAML::Key << "disparity_step_px" << YAML::Value << n.disparity_step_px << YAML::Key
+      << "baseline" << YAML::Value << n.baseline << YAML::Key << "projector_shadow" << YAML::Value
+      << n.projector_shadow << YAML::EndMap;
+  out << YAML::EndMap;
+
+  const auto& o = cell.object;
+  out << YAML::Key << "object" << YAML::Value << YAML::BeginMap;
+  if (!o.part.empty()) out << YAML::Key << "part" << YAML::Value << o.part;
+  if (!o.mesh.empty()) out << YAML::Key << "mesh" << YAML::Value << o.mesh.string();
+  if (!o.collision_mesh.empty()) out << YAML::Key << "collision_mesh" << YAML::Value << o.collision_mesh.string();
+  out << YAML::Key << "scale" << YAML::Value << o.scale << YAML::Key << "symmetric" << YAML::Value << o.symmetric
+      << YAML::Key << "density" << YAML::Value << o.density << YAML::EndMap;
+  out << YAML::EndMap;
+
+  write_atomically(path, [&](const std::filesystem::path& tmp) {
+    std::ofstream file(tmp);
+    file << out.c_str() << "\n";
+    file.close();
+    if (!file) throw InputError(path.string(), "", "write failed");
+  });
+}
+
+geometry::ObjectModel load_object_model(const ObjectConfig& object) {
+  geometry::ObjectModel model;
+  model.symmetric = object.symmetric;
+  model.density = object.density;
+  if (!object.part.empty()) {
+    auto part = geometry::make_part(object.part);
+    model.name = part.name;
+    model.mesh = std::move(part.mesh);
+    for (auto& v : model.mesh.vertices) v *= object.scale;
+    for (auto p : part.primitives) {
+      p.T_parent_primitive.translation() *= object.scale;
+      p.size *= object.scale;
+      for (auto& v : p.hull_vertices) v *= object.scale;
+      model.collision.push_back(std::move(p));
+    }
+    return model;
+  }
+  model.name = object.mesh.stem().string();
+  const auto visual_parts = load_mesh_parts(object.mesh, object.scale);
+  for (const auto& p : visual_parts) model.mesh.append(p);
+  // Physics: one convex geom per part when the collision file holds several meshes (a convex
+  // decomposition such as V-HACD's), otherwise the convex hull of the whole mesh.
+  const bool separate = !object.collision_mesh.empty();
+  const auto parts = separate ? load_mesh_parts(object.collision_mesh, object.scale) : visual_parts;
+  if (parts.size() > 1 || separate)
+    for (const auto& p : parts) model.collision.push_back(geometry::Primitive::convex_hull(p.vertices));
+  else
+    model.collision = {geometry::Primitive::convex_hull(model.mesh.vertices)};
+  return model;
+}
+
+}  // namespace binpick::io

@@ -1,0 +1,157 @@
+#pragma once
+// Internal: strict YAML reading. Every value is checked for presence, type, finiteness and
+// range, and every map for unknown keys; errors name the file and the dotted field path.
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "binpick/error.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::io::detail {
+
+class YamlMap {
+ public:
+  YamlMap(YAML::Node node, std::string source, std::string path)
+      : node_(std::move(node)), source_(std::move(source)), path_(std::move(path)) {
+    if (!node_.IsMap()) fail("", "must be a map of fields");
+  }
+
+  bool has(const std::string& key) const {
+    seen_.insert(key);
+    return static_cast<bool>(node_[key]);
+  }
+
+  YamlMap map(const std::string& key) const { return {get(key), source_, field(key)}; }
+
+  double number(const std::string& key) const { return to_number(get(key), key); }
+  double number(const std::string& key, double fallback) const { return has(key) ? number(key) : fallback; }
+  double positive(const std::string& key) const { return check_positive(number(key), key); }
+  double positive(const std::string& key, double fallback) const {
+    return has(key) ? positive(key) : fallback;
+  }
+  double non_negative(const std::string& key, double fallback) const {
+    const double v = number(key, fallback);
+    if (v < 0) fail(key, "must be >= 0, got " + std::to_string(v));
+    return v;
+  }
+
+  int integer(const std::string& key) const {
+    const YAML::Node n = get(key);
+    try {
+      return n.as<int>();
+    } catch (const YAML::Exception&) {
+      fail(key, "expected an integer, got '" + scalar(n) + "'");
+    }
+  }
+
+  bool boolean(const std::string& key, bool fallback) const {
+    if (!has(key)) return fallback;
+    try {
+      return get(key).as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(key, "expected true or false, got '" + scalar(get(key)) + "'");
+    }
+  }
+
+  std::string string(const std::string& key) const {
+    const YAML::Node n = get(key);
+    if (!n.IsScalar()) fail(key, "expected a string");
+    return n.as<std::string>();
+  }
+  std::string string(const std::string& key, const std::string& fallback) const {
+    return has(key) ? string(key) : fallback;
+  }
+
+  Vec3 vec3(const std::string& key) const {
+    const YAML::Node n = get(key);
+    if (!n.IsSequence() || n.size() != 3) fail(key, "expected a list of 3 numbers");
+    return {to_number(n[0], key + "[0]"), to_number(n[1], key + "[1]"), to_number(n[2], key + "[2]")};
+  }
+  Vec3 positive_vec3(const std::string& key) const {
+    const Vec3 v = vec3(key);
+    for (int i = 0; i < 3; ++i) check_positive(v[i], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  /// A pose as {xyz: [m], rpy_deg: [roll, pitch, yaw]}, R = Rz(yaw) Ry(pitch) Rx(roll).
+  Pose pose(const std::string& key) const {
+    const YamlMap m = map(key);
+    const Vec3 xyz = m.vec3("xyz");
+    const Vec3 rpy = m.vec3("rpy_deg") * (M_PI / 180.0);
+    m.reject_unknown();
+    Pose T = Pose::Identity();
+    T.translation() = xyz;
+    T.linear() = (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
+                  Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
+                     .toRotationMatrix();
+    return T;
+  }
+
+  /// Throws for any key that no accessor asked about.
+  void reject_unknown() const {
+    for (const auto& kv : node_) {
+      const auto key = kv.first.as<std::string>();
+      if (!seen_.count(key)) fail(key, "unknown field");
+    }
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
+    throw InputError(source_, field(key), problem);
+  }
+
+  std::string field(const std::string& key) const {
+    if (key.empty()) return path_;
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+ private:
+  YAML::Node get(const std::string& key) const {
+    seen_.insert(key);
+    const YAML::Node n = node_[key];
+    if (!n) fail(key, "missing field");
+    return n;
+  }
+
+  static std::string scalar(const YAML::Node& n) { return n.IsScalar() ? n.Scalar() : std::string("(not a scalar)"); }
+
+  double to_number(const YAML::Node& n, const std::string& key) const {
+    double v = 0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(key, "expected a number, got '" + scalar(n) + "'");
+    }
+    if (!std::isfinite(v)) fail(key, "must be a finite number, got '" + scalar(n) + "'");
+    return v;
+  }
+
+  double check_positive(double v, const std::string& key) const {
+    if (!(v > 0)) fail(key, "must be > 0, got " + std::to_string(v));
+    return v;
+  }
+
+  YAML::Node node_;
+  std::string source_;
+  std::string path_;
+  mutable std::set<std::string> seen_;
+};
+
+/// Parses a whole YAML file into its top-level map.
+inline YamlMap load_yaml_file(const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(source);
+  } catch (const YAML::BadFile&) {
+    throw InputError(source, "", "cannot open file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(source, "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  if (!root || root.IsNull()) throw InputError(source, "", "empty file");
+  return {root, source, ""};
+}
+
+}  // namespace binpick::io::detail

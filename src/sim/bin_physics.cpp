@@ -1,0 +1,406 @@
+#include "binpick/sim/bin_physics.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+#include <sstream>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+#include <mujoco/mujoco.h>
+
+#include "binpick/error.hpp"
+#include "../random.hpp"
+
+namespace binpick::sim {
+namespace {
+
+constexpr char kModelFile[] = "bincell.xml";
+const Vec3 kParking(0.0, 0.0, 5.0);  // where the gripper waits, far above the cell
+
+std::string vec(const Vec3& v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v.x() << ' ' << v.y() << ' ' << v.z();
+  return s.str();
+}
+
+std::string quat(const Mat3& R) {
+  const Eigen::Quaterniond q(R);
+  std::ostringstream s;
+  s.precision(17);
+  s << q.w() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z();
+  return s.str();
+}
+
+std::string pose_attributes(const Pose& T) {
+  return "pos=\"" + vec(T.translation()) + "\" quat=\"" + quat(T.linear()) + "\"";
+}
+
+// A <geom> for a primitive; hull primitives refer to the mesh asset `mesh_name`.
+std::string geom_xml(const geometry::Primitive& p, const std::string& mesh_name, const std::string& extra) {
+  using Shape = geometry::Primitive::Shape;
+  std::ostringstream g;
+  g.precision(17);
+  g << "<geom " << pose_attributes(p.T_parent_primitive) << ' ' << extra << ' ';
+  switch (p.shape) {
+    case Shape::Box: g << "type=\"box\" size=\"" << vec(p.size) << '"'; break;
+    case Shape::Cylinder: g << "type=\"cylinder\" size=\"" << p.size.x() << ' ' << p.size.y() << '"'; break;
+    case Shape::Capsule: g << "type=\"capsule\" size=\"" << p.size.x() << ' ' << p.size.y() << '"'; break;
+    case Shape::Sphere: g << "type=\"sphere\" size=\"" << p.size.x() << '"'; break;
+    case Shape::ConvexHull: g << "type=\"mesh\" mesh=\"" << mesh_name << '"'; break;
+  }
+  g << "/>\n";
+  return g.str();
+}
+
+Pose free_joint_pose(const mjtNum* qpos) {
+  Pose T = Pose::Identity();
+  T.translation() = Vec3(qpos[0], qpos[1], qpos[2]);
+  T.linear() = Eigen::Quaterniond(qpos[3], qpos[4], qpos[5], qpos[6]).normalized().toRotationMatrix();
+  return T;
+}
+
+}  // namespace
+
+struct BinPhysics::Impl {
+  geometry::Bin bin;
+  geometry::Table table;
+  geometry::ObjectModel object;
+  PhysicsParams params;
+
+  std::vector<ObjectState> states;  // objects in the cell, in id order; body k+1 = states[k]
+  mjModel* model = nullptr;
+  mjData* data = nullptr;
+
+  ~Impl() { release(); }
+
+  void release() {
+    if (data) mj_deleteData(data);
+    if (model) mj_deleteModel(model);
+    data = nullptr;
+    model = nullptr;
+  }
+
+  std::string mjcf() const {
+    const auto& gp = params.gripper;
+    std::ostringstream x;
+    x.precision(17);
+    const int n = static_cast<int>(states.size());
+    x << "<mujoco model=\"binpick_cell\">\n<compiler angle=\"radian\" autolimits=\"true\"/>\n"
+      << "<option timestep=\"" << params.timestep << "\" cone=\"elliptic\" jacobian=\"sparse\" noslip_iterations=\"3\"/>\n"
+      << "<size nconmax=\"" << 100 + 30 * n << "\" njmax=\"" << 400 + 120 * n << "\"/>\n"
+      << "<default><geom condim=\"6\" friction=\"" << params.friction << " 0.005 " << params.rolling_friction << "\" solref=\"0.004 1\"/></default>\n<asset>\n";
+    for (std::size_t p = 0; p < object.collision.size(); ++p) {
+      if (object.collision[p].shape != geometry::Primitive::Shape::ConvexHull) continue;
+      x << "<mesh name=\"part" << p << "\" vertex=\"";
+      for (const auto& v : object.collision[p].hull_vertices) x << vec(v) << ' ';
+      x << "\"/>\n";
+    }
+    x << "</asset>\n<worldbody>\n";
+    x << geom_xml(table.box(), "", "name=\"table\"");
+    // The bin bottom is a plane: MuJoCo gives plane contacts several points (boxes and meshes
+    // against boxes get one in 2.2), so objects lying on the bottom rest instead of rocking.
+    const auto boxes = bin.boxes();
+    x << "<geom type=\"plane\" size=\"" << vec(Vec3(bin.inner_size.x() / 2, bin.inner_size.y() / 2, 0.01)) << "\" "
+      << pose_attributes(bin.T_world_bin) << "/>\n";
+    for (std::size_t b = 1; b < boxes.size(); ++b) x << geom_xml(boxes[b], "", "");  // the walls
+    for (const auto& s : states) {
+      x << "<body name=\"object" << s.id << "\" " << pose_attributes(s.T_world_object) << ">\n<freejoint/>\n";
+      for (std::size_t p = 0; p < object.collision.size(); ++p)
+        x << geom_xml(object.collision[p], "part" + std::to_string(p), "density=\"" + std::to_string(object.density) + "\"");
+      x << "</body>\n";
+    }
+    // The gripper: a kinematic (mocap) palm with two sliding, force-limited fingers.
+    const double half_gap = gp.max_opening / 2, t = gp.finger_thickness;
+    const Vec3 finger_half(t / 2, gp.finger_width / 2, gp.finger_length / 2);
+    x << "<body name=\"gripper\" mocap=\"true\" pos=\"" << vec(kParking) << "\">\n"
+      << "<geom type=\"box\" size=\"" << vec(Vec3(half_gap + t, gp.finger_width / 2, 0.01)) << "\" pos=\"0 0 "
+      << -gp.finger_length - 0.01 << "\" contype=\"2\" conaffinity=\"2\"/>\n";
+    for (int side : {-1, 1}) {
+      const char* name = side < 0 ? "finger_l" : "finger_r";
+      x << "<body name=\"" << name << "\" pos=\"" << side * (half_gap + t / 2) << " 0 " << -gp.finger_length / 2
+        << "\">\n<joint name=\"" << name << "\" type=\"slide\" axis=\"" << -side << " 0 0\" range=\"0 " << half_gap
+        << "\" damping=\"20\"/>\n<geom name=\"" << name << "\" type=\"box\" size=\"" << vec(finger_half)
+        << "\" density=\"2000\"/>\n</body>\n";
+    }
+    x << "</body>\n</worldbody>\n<actuator>\n";
+    for (const char* name : {"finger_l", "finger_r"})
+      x << "<position joint=\"" << name << "\" kp=\"3000\" ctrllimited=\"true\" ctrlrange=\"0 " << half_gap
+        << "\" forcelimited=\"true\" forcerange=\"" << -gp.grip_force << ' ' << gp.grip_force << "\"/>\n";
+    x << "</actuator>\n</mujoco>\n";
+    return x.str();
+  }
+
+  void build() {
+    release();
+    const std::string xml = mjcf();
+    auto vfs = std::make_unique<mjVFS>();
+    mj_defaultVFS(vfs.get());
+    if (mj_makeEmptyFileVFS(vfs.get(), kModelFile, static_cast<int>(xml.size())) != 0)
+      throw Error("MuJoCo: cannot create the in-memory model file");
+    std::memcpy(vfs->filedata[vfs->nfile - 1], xml.data(), xml.size());
+    char error[1000] = "";
+    model = mj_loadXML(kModelFile, vfs.get(), error, sizeof(error));
+    mj_deleteVFS(vfs.get());
+    if (model == nullptr) throw Error(std::string("MuJoCo: cannot compile the cell model: ") + error);
+    data = mj_makeData(model);
+    mj_forward(model, data);
+  }
+
+  int body_of(int id) const {
+    for (std::size_t k = 0; k < states.size(); ++k)
+      if (states[k].id == id) return static_cast<int>(k) + 1;  // body 0 is the world
+    throw InputError("parameter", "id", "object " + std::to_string(id) + " is not in the cell");
+  }
+
+  void read_states() {
+    for (std::size_t k = 0; k < states.size(); ++k)
+      states[k].T_world_object = free_joint_pose(data->qpos + model->jnt_qposadr[model->body_jntadr[k + 1]]);
+  }
+
+  // Rest is judged by displacement over windows of rest_hold_time, not by instantaneous
+  // velocities: contact chatter makes single-step velocities spike while nothing moves.
+  std::vector<Pose> current_poses() const {
+    std::vector<Pose> poses;
+    for (std::size_t k = 0; k < states.size(); ++k)
+      poses.push_back(free_joint_pose(data->qpos + model->jnt_qposadr[model->body_jntadr[k + 1]]));
+    return poses;
+  }
+
+  bool moved_less_than(const std::vector<Pose>& a, const std::vector<Pose>& b, double seconds) const {
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      const double d = (a[k].translation() - b[k].translation()).norm();
+      const double angle = Eigen::AngleAxisd(a[k].linear().transpose() * b[k].linear()).angle();
+      if (d > params.rest_linear_speed * seconds || angle > params.rest_angular_speed * seconds) return false;
+    }
+    return true;
+  }
+
+  SettleResult settle() {
+    SettleResult r;
+    const int window = std::max(1, static_cast<int>(std::lround(params.rest_hold_time / params.timestep)));
+    auto start = current_poses();
+    for (int step = 1; r.sim_time < params.max_settle_time; ++step) {
+      mj_step(model, data);
+      r.sim_time += params.timestep;
+      if (step % window != 0) continue;
+      auto now = current_poses();
+      if (moved_less_than(start, now, params.rest_hold_time)) {
+        r.at_rest = true;
+        break;
+      }
+      start = std::move(now);
+    }
+    read_states();
+    return r;
+  }
+
+  void set_gripper(const Pose& T_world_tool) {
+    for (int k = 0; k < 3; ++k) data->mocap_pos[k] = T_world_tool.translation()[k];
+    const Eigen::Quaterniond q(T_world_tool.linear());
+    data->mocap_quat[0] = q.w();
+    data->mocap_quat[1] = q.x();
+    data->mocap_quat[2] = q.y();
+    data->mocap_quat[3] = q.z();
+  }
+
+  // Moves the gripper in a straight line at the gripper speed, stepping the physics, and
+  // records the objects its fingers touch. Returns false when a finger is blocked.
+  bool move_gripper(const Pose& from, const Pose& to, std::vector<int>& touched, double block_force) {
+    const double length = (to.translation() - from.translation()).norm();
+    const int steps = std::max(1, static_cast<int>(length / (params.gripper.speed * params.timestep)));
+    for (int s = 1; s <= steps; ++s) {
+      Pose T = to;
+      T.translation() = from.translation() + (to.translation() - from.translation()) * (double(s) / steps);
+      set_gripper(T);
+      mj_step(model, data);
+      if (finger_contacts(touched) > block_force) return false;
+    }
+    return true;
+  }
+
+  // Records touched object ids; returns the largest normal force on a finger [N].
+  double finger_contacts(std::vector<int>& touched) const {
+    const int finger_l = mj_name2id(model, mjOBJ_BODY, "finger_l"), finger_r = mj_name2id(model, mjOBJ_BODY, "finger_r");
+    double max_force = 0.0;
+    for (int c = 0; c < data->ncon; ++c) {
+      const mjContact& con = data->contact[c];
+      const int b1 = model->geom_bodyid[con.geom1], b2 = model->geom_bodyid[con.geom2];
+      const bool f1 = b1 == finger_l || b1 == finger_r, f2 = b2 == finger_l || b2 == finger_r;
+      if (f1 == f2) continue;
+      const int other = f1 ? b2 : b1;
+      mjtNum force[6];
+      mj_contactForce(model, data, c, force);
+      max_force = std::max(max_force, std::abs(force[0]));
+      if (other >= 1 && other <= static_cast<int>(states.size())) {
+        const int id = states[other - 1].id;
+        if (std::find(touched.begin(), touched.end(), id) == touched.end()) touched.push_back(id);
+      }
+    }
+    return max_force;
+  }
+
+  void set_fingers(double gap) {
+    const double q = std::clamp((params.gripper.max_opening - gap) / 2, 0.0, params.gripper.max_opening / 2);
+    data->ctrl[0] = data->ctrl[1] = q;
+  }
+
+  void run(double seconds) {
+    for (double t = 0; t < seconds; t += params.timestep) mj_step(model, data);
+  }
+};
+
+BinPhysics::BinPhysics(geometry::Bin bin, geometry::Table table, geometry::ObjectModel object, PhysicsParams params)
+    : impl_(std::make_unique<Impl>()) {
+  if (object.collision.empty()) throw InputError("parameter", "object.collision", "the object has no collision geometry");
+  if (object.mesh.empty()) throw InputError("parameter", "object.mesh", "the object mesh is empty");
+  impl_->bin = std::move(bin);
+  impl_->table = std::move(table);
+  impl_->object = std::move(object);
+  impl_->params = params;
+}
+
+BinPhysics::~BinPhysics() = default;
+
+const geometry::ObjectModel& BinPhysics::object_model() const { return impl_->object; }
+
+int BinPhysics::capacity() const {
+  const double object_volume = impl_->object.mesh.bounds().volume();
+  const double bin_volume = impl_->bin.inner_size.prod();
+  return std::max(0, static_cast<int>(0.35 * bin_volume / object_volume));
+}
+
+DropResult BinPhysics::drop(int count, std::uint64_t seed) {
+  if (count < 1 || count > capacity())
+    throw InputError("parameter", "count",
+                     std::to_string(count) + " objects do not fit the bin (capacity " + std::to_string(capacity()) + ")");
+  auto& im = *impl_;
+  // Release poses: a grid of non-overlapping bounding spheres above the rim, layer by layer,
+  // in a seeded order with seeded jitter and uniformly random orientations.
+  double radius = 0.0;
+  for (const auto& v : im.object.mesh.vertices) radius = std::max(radius, v.norm());
+  const double spacing = 2.0 * radius + 0.004;
+  const Vec3 inner = im.bin.inner_size;
+  const int nx = std::max(1, static_cast<int>(inner.x() / spacing)), ny = std::max(1, static_cast<int>(inner.y() / spacing));
+  const int layers = (count + nx * ny - 1) / (nx * ny);
+  std::vector<int> slots(static_cast<std::size_t>(nx * ny * layers));
+  std::iota(slots.begin(), slots.end(), 0);
+  detail::Rng rng(seed);
+  for (std::size_t i = slots.size(); i > 1; --i) std::swap(slots[i - 1], slots[rng.next() % i]);
+  const double slack_x = std::max(0.0, inner.x() / nx - spacing) / 2, slack_y = std::max(0.0, inner.y() / ny - spacing) / 2;
+  im.states.clear();
+  for (int id = 0; id < count; ++id) {
+    const int slot = slots[static_cast<std::size_t>(id)];
+    const int layer = slot / (nx * ny), ix = slot % nx, iy = (slot / nx) % ny;
+    const Vec3 p_bin((ix + 0.5) * inner.x() / nx - inner.x() / 2 + rng.uniform(-slack_x, slack_x),
+                     (iy + 0.5) * inner.y() / ny - inner.y() / 2 + rng.uniform(-slack_y, slack_y),
+                     inner.z() + radius + 0.01 + layer * spacing);
+    Eigen::Quaterniond q(rng.gaussian(), rng.gaussian(), rng.gaussian(), rng.gaussian());
+    q.normalize();
+    Pose T = im.bin.T_world_bin * Pose(Eigen::Translation3d(p_bin));
+    T.rotate(q);
+    im.states.push_back({id, T});
+  }
+  im.build();
+  DropResult result;
+  result.settle = im.settle();
+  // Objects that bounced out of the bin are taken away, like a robot cell operator would.
+  std::vector<ObjectState> inside;
+  for (const auto& s : im.states) {
+    if (im.bin.contains(s.T_world_object.translation(), 0.0))
+      inside.push_back(s);
+    else
+      result.escaped.push_back(s.id);
+  }
+  if (!result.escaped.empty()) {
+    im.states = inside;
+    im.build();
+    const SettleResult again = im.settle();
+    result.settle.sim_time += again.sim_time;
+    result.settle.at_rest = again.at_rest;
+  }
+  return result;
+}
+
+PickResult BinPhysics::pick(int id) {
+  auto& im = *impl_;
+  const auto& gp = im.params.gripper;
+  const int body = im.body_of(id);
+  const Pose T_world_object = im.states[static_cast<std::size_t>(body - 1)].T_world_object;
+
+  // The grasp: approach straight down over the footprint centre, close across the footprint's
+  // narrowest principal axis, fingertips at mid-height of the object.
+  Eigen::AlignedBox3d box;
+  std::vector<Eigen::Vector2d> footprint;
+  for (const auto& v : im.object.mesh.vertices) {
+    const Vec3 w = T_world_object * v;
+    box.extend(w);
+    footprint.emplace_back(w.x(), w.y());
+  }
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : footprint) mean += p;
+  mean /= static_cast<double>(footprint.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : footprint) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Vector2d closing = eig.eigenvectors().col(0);  // smallest eigenvalue first
+  double lo = 1e9, hi = -1e9;
+  for (const auto& p : footprint) {
+    lo = std::min(lo, (p - mean).dot(closing));
+    hi = std::max(hi, (p - mean).dot(closing));
+  }
+  const Eigen::Vector2d centre = mean + closing * (lo + hi) / 2;
+  const double bottom = (im.bin.T_world_bin * Vec3::Zero()).z();
+  const double tip_z = std::max(box.center().z(), bottom + gp.finger_thickness);
+
+  PickResult result;
+  result.target_id = id;
+  result.opening = std::min(gp.max_opening, hi - lo + 0.02);
+  Pose T_world_tool = Pose::Identity();
+  const Vec3 x(closing.x(), closing.y(), 0.0), z(0, 0, -1);
+  T_world_tool.linear().col(0) = x;
+  T_world_tool.linear().col(1) = z.cross(x);
+  T_world_tool.linear().col(2) = z;
+  T_world_tool.translation() = Vec3(centre.x(), centre.y(), tip_z);
+  Pose above = T_world_tool;
+  above.translation().z() = std::max(box.max().z(), bottom + im.bin.inner_size.z()) + 0.03;
+
+  im.set_fingers(result.opening);
+  im.set_gripper(above);
+  im.run(0.1);  // fingers open before the approach
+  im.move_gripper(above, T_world_tool, result.touched, 200.0);
+  result.T_world_tool = T_world_tool;
+  result.T_world_tool.translation() = Vec3(im.data->mocap_pos[0], im.data->mocap_pos[1], im.data->mocap_pos[2]);
+  im.set_fingers(0.0);
+  im.run(0.4);
+  const double z_before = im.data->xpos[3 * body + 2];
+  Pose lifted = result.T_world_tool;
+  lifted.translation().z() += gp.lift_height;
+  im.move_gripper(result.T_world_tool, lifted, result.touched, 1e9);
+  im.run(0.3);  // hold
+  result.held = im.data->xpos[3 * body + 2] - z_before > 0.5 * gp.lift_height;
+  result.touched.erase(std::remove(result.touched.begin(), result.touched.end(), id), result.touched.end());
+  std::sort(result.touched.begin(), result.touched.end());
+
+  // Take the target out, keep everything else where the pick left it, and let it settle.
+  im.read_states();
+  std::vector<ObjectState> rest;
+  std::vector<mjtNum> velocities;
+  for (std::size_t k = 0; k < im.states.size(); ++k) {
+    if (im.states[k].id == id) continue;
+    rest.push_back(im.states[k]);
+    const mjtNum* v = im.data->qvel + im.model->jnt_dofadr[im.model->body_jntadr[k + 1]];
+    velocities.insert(velocities.end(), v, v + 6);
+  }
+  im.states = rest;
+  im.build();
+  for (std::size_t k = 0; k < im.states.size(); ++k)
+    std::copy_n(velocities.begin() + static_cast<long>(6 * k), 6, im.data->qvel + im.model->jnt_dofadr[im.model->body_jntadr[k + 1]]);
+  result.settle = im.settle();
+  return result;
+}
+
+std::vector<ObjectState> BinPhysics::objects() const { return impl_->states; }
+
+}  // namespace binpick::sim
