@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(binpick VERSION 0.1.0 DESCRIPTION "Iterative visual recognition for learning-based randomized bin-picking" LANGUAGES CXX)
+project(binpick VERSION 0.1.0 DESCRIPTION "Iterative visual recognition for learning-based randomized bin-picking" LANGUAGES C CXX)  # C: for FindMPI, see cmake/BinpickDependencies.cmake
 
 option(BINPICK_WITH_SIM "Build binpick::sim (MuJoCo bin cell) and the simulate command" ON)
 option(BINPICK_BUILD_TESTS "Build the GoogleTest suites" ON)

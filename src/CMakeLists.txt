@@ -6,7 +6,10 @@ add_library(binpick
   geometry/primitive.cpp
   geometry/triangle_mesh.cpp
   io/atomic_file.cpp
+  io/cell_config.cpp
   io/mesh_io.cpp
+  io/pcd_io.cpp
+  io/sequence_io.cpp
   render/depth_camera.cpp
   render/ray_caster.cpp
 )
@@ -17,8 +20,11 @@ target_include_directories(binpick PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(binpick PUBLIC cxx_std_17)
 target_link_libraries(binpick
-  PUBLIC Eigen3::Eigen
-  PRIVATE assimp::assimp embree Threads::Threads)
+  PUBLIC Eigen3::Eigen pcl_common pcl_io
+  PRIVATE assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
+target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
+install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)
 binpick_set_warnings(binpick)
 
 install(TARGETS binpick EXPORT binpickTargets
@@ -30,6 +36,7 @@ install(TARGETS binpick EXPORT binpickTargets
 if(BINPICK_WITH_SIM)
   add_library(binpick_sim
     sim/bin_physics.cpp
+    sim/sequence.cpp
   )
   add_library(binpick::sim ALIAS binpick_sim)
   set_target_properties(binpick_sim PROPERTIES EXPORT_NAME sim)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -61,6 +62,128 @@ Pose free_joint_pose(const mjtNum* qpos) {
   return T;
 }
 
+// Points on a primitive's surface (in its parent frame), enough for its extents.
+std::vector<Vec3> primitive_points(const geometry::Primitive& p) {
+  using Shape = geometry::Primitive::Shape;
+  std::vector<Vec3> local;
+  switch (p.shape) {
+    case Shape::Box:
+      for (int i = 0; i < 8; ++i)
+        local.emplace_back((i & 1 ? 1 : -1) * p.size.x(), (i & 2 ? 1 : -1) * p.size.y(), (i & 4 ? 1 : -1) * p.size.z());
+      break;
+    case Shape::Cylinder:
+    case Shape::Capsule: {
+      const double half = p.size.y() + (p.shape == Shape::Capsule ? p.size.x() : 0.0);
+      for (int k = 0; k < 16; ++k)
+        for (double z : {-half, half})
+          local.emplace_back(p.size.x() * std::cos(k * M_PI / 8), p.size.x() * std::sin(k * M_PI / 8), z);
+      break;
+    }
+    case Shape::Sphere:
+      for (int k = 0; k < 3; ++k)
+        for (double s : {-1.0, 1.0}) local.push_back(s * p.size.x() * Vec3::Unit(k));
+      break;
+    case Shape::ConvexHull: local = p.hull_vertices; break;
+  }
+  for (auto& v : local) v = p.T_parent_primitive * v;
+  return local;
+}
+
+// A top-down grasp of one convex part: centre of its footprint's principal rectangle,
+// closing across the rectangle's narrow side.
+struct TopGrasp {
+  Vec3 centre;                // footprint centre, at the fingertip height
+  Eigen::Vector2d closing;    // horizontal unit closing direction
+  double width = 0.0;         // [m] extent along `closing`
+  double top = 0.0;           // [m] highest point of the part
+};
+
+TopGrasp footprint_grasp(const std::vector<Vec3>& points) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += p.head<2>();
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : points) cov += (p.head<2>() - mean) * (p.head<2>() - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Matrix2d axes = eig.eigenvectors();  // column 0: narrowest direction
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e18), hi = -lo;
+  double zlo = 1e18, zhi = -1e18;
+  for (const auto& p : points) {
+    const Eigen::Vector2d q = axes.transpose() * (p.head<2>() - mean);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+    zlo = std::min(zlo, p.z());
+    zhi = std::max(zhi, p.z());
+  }
+  TopGrasp g;
+  const Eigen::Vector2d c = mean + axes * ((lo + hi) / 2);
+  // Fingertips a quarter of the way up the part: below the equator of a lying cylinder.
+  g.centre = Vec3(c.x(), c.y(), zlo + 0.25 * (zhi - zlo));
+  g.closing = axes.col(0);
+  g.width = hi.x() - lo.x();
+  g.top = zhi;
+  return g;
+}
+
+// Tool frame of a top-down grasp: z down, x the closing direction.
+Pose top_down_tool(const TopGrasp& g) {
+  Pose T = Pose::Identity();
+  const Vec3 x(g.closing.x(), g.closing.y(), 0.0), z(0, 0, -1);
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = g.centre;
+  return T;
+}
+
+// Surface samples of a mesh: vertices, edge midpoints and triangle centroids.
+std::vector<Vec3> surface_samples(const geometry::TriangleMesh& mesh) {
+  std::vector<Vec3> points = mesh.vertices;
+  for (const auto& t : mesh.triangles) {
+    const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+    points.push_back((a + b + c) / 3);
+    points.push_back((a + b) / 2);
+    points.push_back((b + c) / 2);
+    points.push_back((c + a) / 2);
+  }
+  return points;
+}
+
+// True when an open finger of the grasp would come down on the object itself.
+bool fingers_hit_object(const TopGrasp& g, double opening, const GripperParams& gp,
+                        const std::vector<Vec3>& samples_world) {
+  const Pose T_tool_world = top_down_tool(g).inverse();
+  const double margin = 0.001;
+  for (const auto& p_world : samples_world) {
+    const Vec3 p = T_tool_world * p_world;
+    const bool across = std::abs(p.x()) > opening / 2 - margin && std::abs(p.x()) < opening / 2 + gp.finger_thickness + margin;
+    if (across && std::abs(p.y()) < gp.finger_width / 2 + margin && p.z() < margin) return true;
+  }
+  return false;
+}
+
+// The grasp the simulated robot uses: over the highest convex part whose width fits the
+// gripper and where the open fingers come down clear of the object itself; over the whole
+// object when no part qualifies.
+TopGrasp plan_top_grasp(const geometry::ObjectModel& object, const Pose& T_world_object, const GripperParams& gp,
+                        double margin) {
+  std::vector<Vec3> samples = surface_samples(object.mesh);
+  for (auto& p : samples) p = T_world_object * p;
+  std::optional<TopGrasp> best;
+  for (const auto& part : object.collision) {
+    auto points = primitive_points(part);
+    for (auto& p : points) p = T_world_object * p;
+    const TopGrasp g = footprint_grasp(points);
+    const double opening = std::min(gp.max_opening, g.width + margin);
+    if (g.width + margin > gp.max_opening || fingers_hit_object(g, opening, gp, samples)) continue;
+    if (!best || g.top > best->top) best = g;
+  }
+  if (best) return *best;
+  std::vector<Vec3> points;
+  for (const auto& v : object.mesh.vertices) points.push_back(T_world_object * v);
+  return footprint_grasp(points);
+}
+
 }  // namespace
 
 struct BinPhysics::Impl {
@@ -111,12 +234,15 @@ struct BinPhysics::Impl {
         x << geom_xml(object.collision[p], "part" + std::to_string(p), "density=\"" + std::to_string(object.density) + "\"");
       x << "</body>\n";
     }
-    // The gripper: a kinematic (mocap) palm with two sliding, force-limited fingers.
+    // The gripper: a free body welded to a kinematic (mocap) target, so that it moves with
+    // real velocities (friction can carry a grasped object), with two sliding,
+    // force-limited fingers. Its frame is the tool centre point between the fingertips.
     const double half_gap = gp.max_opening / 2, t = gp.finger_thickness;
     const Vec3 finger_half(t / 2, gp.finger_width / 2, gp.finger_length / 2);
-    x << "<body name=\"gripper\" mocap=\"true\" pos=\"" << vec(kParking) << "\">\n"
+    x << "<body name=\"gripper_target\" mocap=\"true\" pos=\"" << vec(kParking) << "\"/>\n"
+      << "<body name=\"gripper\" pos=\"" << vec(kParking) << "\">\n<freejoint name=\"gripper\"/>\n"
       << "<geom type=\"box\" size=\"" << vec(Vec3(half_gap + t, gp.finger_width / 2, 0.01)) << "\" pos=\"0 0 "
-      << -gp.finger_length - 0.01 << "\" contype=\"2\" conaffinity=\"2\"/>\n";
+      << -gp.finger_length - 0.01 << "\" contype=\"2\" conaffinity=\"2\" density=\"2000\"/>\n";
     for (int side : {-1, 1}) {
       const char* name = side < 0 ? "finger_l" : "finger_r";
       x << "<body name=\"" << name << "\" pos=\"" << side * (half_gap + t / 2) << " 0 " << -gp.finger_length / 2
@@ -124,7 +250,8 @@ struct BinPhysics::Impl {
         << "\" damping=\"20\"/>\n<geom name=\"" << name << "\" type=\"box\" size=\"" << vec(finger_half)
         << "\" density=\"2000\"/>\n</body>\n";
     }
-    x << "</body>\n</worldbody>\n<actuator>\n";
+    x << "</body>\n</worldbody>\n"
+      << "<equality><weld body1=\"gripper_target\" body2=\"gripper\" solref=\"0.01 1\"/></equality>\n<actuator>\n";
     for (const char* name : {"finger_l", "finger_r"})
       x << "<position joint=\"" << name << "\" kp=\"3000\" ctrllimited=\"true\" ctrlrange=\"0 " << half_gap
         << "\" forcelimited=\"true\" forcerange=\"" << -gp.grip_force << ' ' << gp.grip_force << "\"/>\n";
@@ -196,13 +323,23 @@ struct BinPhysics::Impl {
     return r;
   }
 
+  // Where the gripper should be: the weld pulls it there.
   void set_gripper(const Pose& T_world_tool) {
-    for (int k = 0; k < 3; ++k) data->mocap_pos[k] = T_world_tool.translation()[k];
     const Eigen::Quaterniond q(T_world_tool.linear());
-    data->mocap_quat[0] = q.w();
-    data->mocap_quat[1] = q.x();
-    data->mocap_quat[2] = q.y();
-    data->mocap_quat[3] = q.z();
+    const mjtNum pose[7] = {T_world_tool.translation().x(), T_world_tool.translation().y(),
+                            T_world_tool.translation().z(), q.w(), q.x(), q.y(), q.z()};
+    std::copy_n(pose, 3, data->mocap_pos);
+    std::copy_n(pose + 3, 4, data->mocap_quat);
+  }
+
+  // Puts the gripper there at once, at rest (for moves through free space).
+  void teleport_gripper(const Pose& T_world_tool) {
+    set_gripper(T_world_tool);
+    const int joint = mj_name2id(model, mjOBJ_JOINT, "gripper");
+    std::copy_n(data->mocap_pos, 3, data->qpos + model->jnt_qposadr[joint]);
+    std::copy_n(data->mocap_quat, 4, data->qpos + model->jnt_qposadr[joint] + 3);
+    std::fill_n(data->qvel + model->jnt_dofadr[joint], 6, 0.0);
+    mj_forward(model, data);
   }
 
   // Moves the gripper in a straight line at the gripper speed, stepping the physics, and
@@ -246,8 +383,11 @@ struct BinPhysics::Impl {
     data->ctrl[0] = data->ctrl[1] = q;
   }
 
-  void run(double seconds) {
-    for (double t = 0; t < seconds; t += params.timestep) mj_step(model, data);
+  void run(double seconds, std::vector<int>* touched = nullptr) {
+    for (double t = 0; t < seconds; t += params.timestep) {
+      mj_step(model, data);
+      if (touched) finger_contacts(*touched);
+    }
   }
 };
 
@@ -329,56 +469,32 @@ PickResult BinPhysics::pick(int id) {
   const int body = im.body_of(id);
   const Pose T_world_object = im.states[static_cast<std::size_t>(body - 1)].T_world_object;
 
-  // The grasp: approach straight down over the footprint centre, close across the footprint's
-  // narrowest principal axis, fingertips at mid-height of the object.
-  Eigen::AlignedBox3d box;
-  std::vector<Eigen::Vector2d> footprint;
-  for (const auto& v : im.object.mesh.vertices) {
-    const Vec3 w = T_world_object * v;
-    box.extend(w);
-    footprint.emplace_back(w.x(), w.y());
-  }
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const auto& p : footprint) mean += p;
-  mean /= static_cast<double>(footprint.size());
-  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (const auto& p : footprint) cov += (p - mean) * (p - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
-  const Eigen::Vector2d closing = eig.eigenvectors().col(0);  // smallest eigenvalue first
-  double lo = 1e9, hi = -1e9;
-  for (const auto& p : footprint) {
-    lo = std::min(lo, (p - mean).dot(closing));
-    hi = std::max(hi, (p - mean).dot(closing));
-  }
-  const Eigen::Vector2d centre = mean + closing * (lo + hi) / 2;
+  constexpr double kOpeningMargin = 0.02;  // [m] finger clearance around the part on approach
+  const TopGrasp grasp = plan_top_grasp(im.object, T_world_object, gp, kOpeningMargin);
   const double bottom = (im.bin.T_world_bin * Vec3::Zero()).z();
-  const double tip_z = std::max(box.center().z(), bottom + gp.finger_thickness);
+  const double tip_z = std::max(grasp.centre.z(), bottom + gp.finger_thickness);
 
   PickResult result;
   result.target_id = id;
-  result.opening = std::min(gp.max_opening, hi - lo + 0.02);
-  Pose T_world_tool = Pose::Identity();
-  const Vec3 x(closing.x(), closing.y(), 0.0), z(0, 0, -1);
-  T_world_tool.linear().col(0) = x;
-  T_world_tool.linear().col(1) = z.cross(x);
-  T_world_tool.linear().col(2) = z;
-  T_world_tool.translation() = Vec3(centre.x(), centre.y(), tip_z);
+  result.opening = std::min(gp.max_opening, grasp.width + kOpeningMargin);
+  Pose T_world_tool = top_down_tool(grasp);
+  T_world_tool.translation().z() = tip_z;
   Pose above = T_world_tool;
-  above.translation().z() = std::max(box.max().z(), bottom + im.bin.inner_size.z()) + 0.03;
+  above.translation().z() = std::max(grasp.top, bottom + im.bin.inner_size.z()) + 0.03;
 
   im.set_fingers(result.opening);
-  im.set_gripper(above);
+  im.teleport_gripper(above);
   im.run(0.1);  // fingers open before the approach
   im.move_gripper(above, T_world_tool, result.touched, 200.0);
   result.T_world_tool = T_world_tool;
   result.T_world_tool.translation() = Vec3(im.data->mocap_pos[0], im.data->mocap_pos[1], im.data->mocap_pos[2]);
   im.set_fingers(0.0);
-  im.run(0.4);
+  im.run(0.4, &result.touched);
   const double z_before = im.data->xpos[3 * body + 2];
   Pose lifted = result.T_world_tool;
   lifted.translation().z() += gp.lift_height;
   im.move_gripper(result.T_world_tool, lifted, result.touched, 1e9);
-  im.run(0.3);  // hold
+  im.run(0.3, &result.touched);  // hold
   result.held = im.data->xpos[3 * body + 2] - z_before > 0.5 * gp.lift_height;
   result.touched.erase(std::remove(result.touched.begin(), result.touched.end(), id), result.touched.end());
   std::sort(result.touched.begin(), result.touched.end());

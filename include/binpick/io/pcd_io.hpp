@@ -1,0 +1,35 @@
+#pragma once
+/// @file
+/// Organized point clouds in PCD files. The VIEWPOINT field holds T_world_camera for a cloud
+/// stored in the camera frame, as recorded sequences do.
+
+#include <filesystem>
+#include <vector>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "binpick/types.hpp"
+
+namespace binpick::io {
+
+/// A cloud as captured: camera frame, organized when width * height = size, NaN for no return.
+struct CapturedCloud {
+  Cloud cloud;
+  Pose T_world_camera = Pose::Identity();  ///< from the file's VIEWPOINT
+};
+
+/// Writes a cloud (binary_compressed) with T_world_camera as its VIEWPOINT, atomically.
+void save_capture(const CapturedCloud& capture, const std::filesystem::path& path);
+
+/// Reads a PCD with x, y, z fields (other fields are ignored).
+/// @throws InputError for a missing or malformed file, missing x/y/z fields, an empty cloud,
+///         an infinite coordinate, or a VIEWPOINT that is not a rigid transform
+CapturedCloud load_capture(const std::filesystem::path& path);
+
+/// Per-pixel ground-truth ids (object id, kNoReturn or kBackground) as an organized PCD of
+/// `label` (uint32, the id's two's complement), binary_compressed, written atomically.
+void save_labels(const std::vector<int>& ids, int width, int height, const std::filesystem::path& path);
+std::vector<int> load_labels(const std::filesystem::path& path, int* width = nullptr, int* height = nullptr);
+
+}  // namespace binpick::io

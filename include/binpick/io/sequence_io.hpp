@@ -1,0 +1,62 @@
+#pragma once
+/// @file
+/// Recorded sequences: `DIR/sequence.json`, and per frame `frame_NNN.pcd` (the capture),
+/// `frame_NNN.json` (ground truth) and `frame_NNN_gt.pcd` (per-pixel ids). Poses are 4x4
+/// row-major nested arrays. Frame k is captured after k picks.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "binpick/render/depth_camera.hpp"
+
+namespace binpick::io {
+
+/// Current format_version of sequence.json and frame_NNN.json.
+constexpr int kSequenceFormatVersion = 1;
+
+struct ObjectTruth {
+  int id = 0;
+  Pose T_world_object = Pose::Identity();
+  double visible_fraction = 0.0;  ///< pixels seen in the scene / pixels seen alone (DESIGN.md Sec. 6)
+  int visible_pixels = 0;         ///< pixels seen in the scene (noise-free)
+};
+
+struct FrameTruth {
+  int frame = 0;
+  std::string cloud;   ///< capture file name, relative to the sequence folder
+  std::string labels;  ///< per-pixel id file name
+  Pose T_world_camera = Pose::Identity();
+  render::Intrinsics intrinsics;
+  std::optional<int> picked_before;  ///< id removed just before this frame
+  std::optional<bool> pick_held;     ///< whether the gripper held it (simulation)
+  std::vector<int> pick_touched;     ///< neighbours the fingers touched in that pick
+  std::vector<ObjectTruth> objects;
+};
+
+struct SequenceInfo {
+  std::string cell = "cell.yaml";      ///< the cell, for recognition (object mesh -> object.stl)
+  std::string object_mesh = "object.stl";
+  std::string object_name;
+  bool symmetric = false;
+  double object_diameter = 0.0;        ///< [m]
+  std::uint64_t seed = 0;
+  int count = 0;                       ///< objects dropped
+  int picks = 0;
+  bool noise = true;
+  std::vector<std::string> frames;     ///< frame_NNN.json names, in order
+  std::string created_by;
+};
+
+std::string frame_stem(int frame);  ///< "frame_007"
+
+void save_frame_truth(const FrameTruth& truth, const std::filesystem::path& path);
+/// @throws InputError naming the file and field for a missing, malformed or foreign file
+FrameTruth load_frame_truth(const std::filesystem::path& path);
+
+void save_sequence_info(const SequenceInfo& info, const std::filesystem::path& path);
+SequenceInfo load_sequence_info(const std::filesystem::path& path);
+
+}  // namespace binpick::io

@@ -1,0 +1,41 @@
+#pragma once
+/// @file
+/// Recording simulated picking sequences in the format a user records from a real sensor
+/// (see io/sequence_io.hpp): drop a pile, then capture, pick, capture, ...
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "binpick/io/cell_config.hpp"
+#include "binpick/sim/bin_physics.hpp"
+
+namespace binpick::sim {
+
+struct SequenceParams {
+  int count = 9;            ///< objects dropped into the bin
+  int picks = 2;            ///< picks; the sequence has picks + 1 frames
+  std::uint64_t seed = 1;   ///< drop poses, sensor noise
+  bool noise = true;        ///< false: an ideal sensor, whatever the cell says
+  bool overwrite = false;   ///< replace an existing output folder
+  int num_threads = 2;      ///< rendering threads; the output does not depend on it
+  PhysicsParams physics;
+  /// Called with one line of progress per stage (for stderr); may be empty.
+  std::function<void(const std::string&)> progress;
+};
+
+struct SequenceResult {
+  int frames = 0;
+  int picks_held = 0;  ///< picks in which the gripper really held the target
+  std::filesystem::path folder;
+};
+
+/// Simulates and writes a sequence to `out_dir`. Everything is written into a temporary
+/// sibling folder that is renamed at the end, so a failure leaves no partial output.
+/// @throws InputError when out_dir exists (and !overwrite), for a count that does not fit the
+///         bin, or picks outside [0, count]
+SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParams& params,
+                                 const std::filesystem::path& out_dir);
+
+}  // namespace binpick::sim

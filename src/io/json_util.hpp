@@ -1,0 +1,88 @@
+#pragma once
+// Internal: JSON reading with errors that name the file and the field, and atomic writing.
+#include <cmath>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "binpick/error.hpp"
+#include "binpick/io/atomic_file.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::io::detail {
+
+using Json = nlohmann::json;
+
+inline Json read_json_file(const std::filesystem::path& path) {
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path.string(), "", "file not found");
+  std::ifstream in(path);
+  try {
+    return Json::parse(in);
+  } catch (const Json::parse_error& e) {
+    throw InputError(path.string(), "", std::string("malformed JSON: ") + e.what());
+  }
+}
+
+inline void write_json_file(const Json& j, const std::filesystem::path& path) {
+  write_atomically(path, [&](const std::filesystem::path& tmp) {
+    std::ofstream out(tmp);
+    out << j.dump(2) << "\n";
+    out.close();
+    if (!out) throw InputError(path.string(), "", "write failed");
+  });
+}
+
+/// A field of an object, required, of the type T.
+template <typename T>
+T field(const Json& j, const std::string& key, const std::string& source, const std::string& path = "") {
+  const std::string name = path.empty() ? key : path + "." + key;
+  if (!j.is_object() || !j.contains(key)) throw InputError(source, name, "missing field");
+  try {
+    T value = j.at(key).get<T>();
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value)) throw InputError(source, name, "must be a finite number");
+    }
+    return value;
+  } catch (const Json::exception&) {
+    throw InputError(source, name, "has the wrong type: " + j.at(key).dump());
+  }
+}
+
+inline Json pose_to_json(const Pose& T) {
+  Json rows = Json::array();
+  const Mat4 m = T.matrix();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+/// A rigid transform from 4x4 row-major nested arrays; checks shape, finiteness, rotation.
+inline Pose pose_from_json(const Json& j, const std::string& source, const std::string& name) {
+  if (!j.is_array() || j.size() != 4) throw InputError(source, name, "expected 4 rows of 4 numbers");
+  Mat4 m;
+  for (int r = 0; r < 4; ++r) {
+    if (!j[r].is_array() || j[r].size() != 4) throw InputError(source, name, "expected 4 rows of 4 numbers");
+    for (int c = 0; c < 4; ++c) {
+      if (!j[r][c].is_number()) throw InputError(source, name, "expected numbers");
+      m(r, c) = j[r][c].get<double>();
+    }
+  }
+  if (!m.allFinite()) throw InputError(source, name, "holds a non-finite number");
+  const Mat3 R = m.topLeftCorner<3, 3>();
+  if ((R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0 ||
+      (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
+    throw InputError(source, name, "is not a rigid transform");
+  Pose T = Pose::Identity();
+  T.linear() = R;
+  T.translation() = m.topRightCorner<3, 1>();
+  return T;
+}
+
+inline void check_version(const Json& j, int expected, const std::string& source) {
+  const int version = field<int>(j, "format_version", source);
+  if (version != expected)
+    throw InputError(source, "format_version",
+                     "is " + std::to_string(version) + ", this binpick reads " + std::to_string(expected));
+}
+
+}  // namespace binpick::io::detail

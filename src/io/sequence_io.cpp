@@ -1,0 +1,112 @@
+#include "binpick/io/sequence_io.hpp"
+
+#include <cstdio>
+
+#include "json_util.hpp"
+
+namespace binpick::io {
+
+using detail::field;
+using detail::Json;
+
+std::string frame_stem(int frame) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "frame_%03d", frame);
+  return name;
+}
+
+void save_frame_truth(const FrameTruth& t, const std::filesystem::path& path) {
+  Json j;
+  j["format_version"] = kSequenceFormatVersion;
+  j["frame"] = t.frame;
+  j["cloud"] = t.cloud;
+  j["labels"] = t.labels;
+  j["T_world_camera"] = detail::pose_to_json(t.T_world_camera);
+  const auto& k = t.intrinsics;
+  j["intrinsics"] = {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}};
+  j["picked_before"] = t.picked_before ? Json(*t.picked_before) : Json(nullptr);
+  if (t.pick_held) j["pick"] = {{"held", *t.pick_held}, {"touched", t.pick_touched}};
+  j["objects"] = Json::array();
+  for (const auto& o : t.objects)
+    j["objects"].push_back({{"id", o.id},
+                            {"T_world_object", detail::pose_to_json(o.T_world_object)},
+                            {"visible_fraction", o.visible_fraction},
+                            {"visible_pixels", o.visible_pixels}});
+  detail::write_json_file(j, path);
+}
+
+FrameTruth load_frame_truth(const std::filesystem::path& path) {
+  const std::string s = path.string();
+  const Json j = detail::read_json_file(path);
+  detail::check_version(j, kSequenceFormatVersion, s);
+  FrameTruth t;
+  t.frame = field<int>(j, "frame", s);
+  t.cloud = field<std::string>(j, "cloud", s);
+  t.labels = field<std::string>(j, "labels", s);
+  t.T_world_camera = detail::pose_from_json(j.at("T_world_camera"), s, "T_world_camera");
+  const Json& k = j.contains("intrinsics") ? j["intrinsics"] : Json();
+  t.intrinsics.width = field<int>(k, "width", s, "intrinsics");
+  t.intrinsics.height = field<int>(k, "height", s, "intrinsics");
+  t.intrinsics.fx = field<double>(k, "fx", s, "intrinsics");
+  t.intrinsics.fy = field<double>(k, "fy", s, "intrinsics");
+  t.intrinsics.cx = field<double>(k, "cx", s, "intrinsics");
+  t.intrinsics.cy = field<double>(k, "cy", s, "intrinsics");
+  if (!j.contains("picked_before")) throw InputError(s, "picked_before", "missing field");
+  if (!j["picked_before"].is_null()) t.picked_before = field<int>(j, "picked_before", s);
+  if (j.contains("pick")) {
+    t.pick_held = field<bool>(j["pick"], "held", s, "pick");
+    t.pick_touched = field<std::vector<int>>(j["pick"], "touched", s, "pick");
+  }
+  if (!j.contains("objects") || !j["objects"].is_array()) throw InputError(s, "objects", "expected a list");
+  for (std::size_t i = 0; i < j["objects"].size(); ++i) {
+    const Json& o = j["objects"][i];
+    const std::string name = "objects[" + std::to_string(i) + "]";
+    ObjectTruth truth;
+    truth.id = field<int>(o, "id", s, name);
+    if (!o.contains("T_world_object")) throw InputError(s, name + ".T_world_object", "missing field");
+    truth.T_world_object = detail::pose_from_json(o["T_world_object"], s, name + ".T_world_object");
+    truth.visible_fraction = field<double>(o, "visible_fraction", s, name);
+    truth.visible_pixels = field<int>(o, "visible_pixels", s, name);
+    t.objects.push_back(truth);
+  }
+  return t;
+}
+
+void save_sequence_info(const SequenceInfo& info, const std::filesystem::path& path) {
+  Json j;
+  j["format_version"] = kSequenceFormatVersion;
+  j["cell"] = info.cell;
+  j["object"] = {{"name", info.object_name},
+                 {"mesh", info.object_mesh},
+                 {"symmetric", info.symmetric},
+                 {"diameter", info.object_diameter}};
+  j["seed"] = info.seed;
+  j["count"] = info.count;
+  j["picks"] = info.picks;
+  j["noise"] = info.noise;
+  j["frames"] = info.frames;
+  j["created_by"] = info.created_by;
+  detail::write_json_file(j, path);
+}
+
+SequenceInfo load_sequence_info(const std::filesystem::path& path) {
+  const std::string s = path.string();
+  const Json j = detail::read_json_file(path);
+  detail::check_version(j, kSequenceFormatVersion, s);
+  SequenceInfo info;
+  info.cell = field<std::string>(j, "cell", s);
+  const Json& o = j.contains("object") ? j["object"] : Json();
+  info.object_name = field<std::string>(o, "name", s, "object");
+  info.object_mesh = field<std::string>(o, "mesh", s, "object");
+  info.symmetric = field<bool>(o, "symmetric", s, "object");
+  info.object_diameter = field<double>(o, "diameter", s, "object");
+  info.seed = field<std::uint64_t>(j, "seed", s);
+  info.count = field<int>(j, "count", s);
+  info.picks = field<int>(j, "picks", s);
+  info.noise = field<bool>(j, "noise", s);
+  info.frames = field<std::vector<std::string>>(j, "frames", s);
+  info.created_by = j.value("created_by", "");
+  return info;
+}
+
+}  // namespace binpick::io

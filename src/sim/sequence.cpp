@@ -1,0 +1,208 @@
+#include "binpick/sim/sequence.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <system_error>
+
+#include "binpick/error.hpp"
+#include "binpick/io/atomic_file.hpp"
+#include "binpick/io/mesh_io.hpp"
+#include "binpick/io/pcd_io.hpp"
+#include "binpick/io/sequence_io.hpp"
+#include "binpick/version.hpp"
+#include "../random.hpp"
+
+namespace binpick::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Pixel window holding the projection of every vertex (all in front of the camera).
+render::PixelWindow projected_window(const geometry::TriangleMesh& mesh, const Pose& T_camera_object,
+                                     const render::Intrinsics& k) {
+  double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
+  for (const auto& v : mesh.vertices) {
+    const Vec3 p = T_camera_object * v;
+    if (p.z() <= 1e-6) return {0, 0, k.width, k.height};
+    const Eigen::Vector2d uv = k.project(p);
+    u0 = std::min(u0, uv.x());
+    v0 = std::min(v0, uv.y());
+    u1 = std::max(u1, uv.x());
+    v1 = std::max(v1, uv.y());
+  }
+  auto clamp = [](double x, int hi) { return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(hi))); };
+  return {clamp(std::floor(u0), k.width), clamp(std::floor(v0), k.height), clamp(std::ceil(u1) + 1, k.width),
+          clamp(std::ceil(v1) + 1, k.height)};
+}
+
+render::RayCaster cell_scene(const io::CellConfig& cell, const geometry::TriangleMesh& mesh,
+                             const std::vector<ObjectState>& objects) {
+  render::RayCaster scene;
+  scene.add(cell.bin.mesh(), Pose::Identity(), kBackground);
+  scene.add(cell.table.mesh(), Pose::Identity(), kBackground);
+  for (const auto& o : objects) scene.add(mesh, o.T_world_object, o.id);
+  scene.commit();
+  return scene;
+}
+
+// Ground truth of one frame: poses and visible fractions (noise-free pixels in the scene /
+// noise-free pixels of the object rendered alone from the same camera).
+std::vector<io::ObjectTruth> object_truths(const render::DepthCamera& ideal, const render::RayCaster& scene,
+                                           const geometry::TriangleMesh& mesh, const std::vector<ObjectState>& objects,
+                                           const Pose& T_world_camera) {
+  const auto& k = ideal.params().intrinsics;
+  const auto ids = ideal.render_ids(scene, T_world_camera, {0, 0, k.width, k.height});
+  std::vector<io::ObjectTruth> truths;
+  for (const auto& o : objects) {
+    io::ObjectTruth t;
+    t.id = o.id;
+    t.T_world_object = o.T_world_object;
+    t.visible_pixels = static_cast<int>(std::count(ids.begin(), ids.end(), o.id));
+    render::RayCaster alone;
+    alone.add(mesh, o.T_world_object, o.id);
+    alone.commit();
+    const auto window = projected_window(mesh, T_world_camera.inverse() * o.T_world_object, k);
+    const auto alone_ids = ideal.render_ids(alone, T_world_camera, window);
+    const auto alone_pixels = std::count(alone_ids.begin(), alone_ids.end(), o.id);
+    t.visible_fraction = alone_pixels > 0 ? static_cast<double>(t.visible_pixels) / static_cast<double>(alone_pixels) : 0.0;
+    truths.push_back(t);
+  }
+  return truths;
+}
+
+// The object whose highest point is highest: what a picking robot takes first.
+int highest_object(const std::vector<ObjectState>& objects, const geometry::TriangleMesh& mesh) {
+  int best = -1;
+  double best_z = -1e18;
+  for (const auto& o : objects) {
+    double top = -1e18;
+    for (const auto& v : mesh.vertices) top = std::max(top, (o.T_world_object * v).z());
+    if (top > best_z) {
+      best_z = top;
+      best = o.id;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParams& params, const fs::path& out_dir) {
+  if (params.count < 1) throw InputError("parameter", "count", "must be >= 1");
+  if (params.picks < 0 || params.picks > params.count)
+    throw InputError("parameter", "picks", "must be in [0, count]");
+  if (fs::exists(out_dir) && !params.overwrite)
+    throw InputError(out_dir.string(), "", "output folder exists (use --force to replace it)");
+  const fs::path parent = out_dir.parent_path().empty() ? fs::path(".") : out_dir.parent_path();
+  if (!fs::is_directory(parent)) throw InputError(out_dir.string(), "", "parent folder does not exist");
+  auto say = [&](const std::string& line) {
+    if (params.progress) params.progress(line);
+  };
+
+  const geometry::ObjectModel object = io::load_object_model(cell.object);
+  BinPhysics physics(cell.bin, cell.table, object, params.physics);
+  if (params.count > physics.capacity())
+    throw InputError(cell.source.string(), "bin.inner_size",
+                     std::to_string(params.count) + " objects do not fit the bin (capacity " +
+                         std::to_string(physics.capacity()) + ")");
+  render::DepthCameraParams camera_params = cell.sensor.camera;
+  camera_params.num_threads = params.num_threads;
+  if (!params.noise) camera_params.noise.enabled = false;
+  const render::DepthCamera camera(camera_params);
+  render::DepthCameraParams ideal_params = camera_params;
+  ideal_params.noise.enabled = false;
+  const render::DepthCamera ideal(ideal_params);
+
+  const fs::path tmp = io::temporary_sibling(out_dir);
+  fs::create_directories(tmp);
+  SequenceResult result;
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto drop = physics.drop(params.count, params.seed);
+    char line[200];
+    std::snprintf(line, sizeof(line), "dropped %d objects: %s after %.1f s simulated (%.1f s), %zu bounced out",
+                  params.count, drop.settle.at_rest ? "at rest" : "NOT at rest", drop.settle.sim_time,
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), drop.escaped.size());
+    say(line);
+
+    io::SequenceInfo info;
+    info.object_name = object.name;
+    info.symmetric = object.symmetric;
+    info.object_diameter = object.diameter();
+    info.seed = params.seed;
+    info.count = params.count;
+    info.picks = params.picks;
+    info.noise = camera_params.noise.enabled;
+    info.created_by = std::string("binpick ") + kVersion;
+
+    io::FrameTruth truth;
+    const Pose T_world_camera = cell.sensor.T_world_camera;
+    for (int frame = 0; frame <= params.picks; ++frame) {
+      const auto objects = physics.objects();
+      const auto scene = cell_scene(cell, object.mesh, objects);
+      const std::uint64_t noise_seed = detail::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
+      const auto depth = camera.render(scene, T_world_camera, noise_seed);
+
+      io::CapturedCloud capture;
+      capture.cloud = Cloud(static_cast<std::uint32_t>(depth.width), static_cast<std::uint32_t>(depth.height));
+      capture.cloud.is_dense = false;
+      for (std::size_t i = 0; i < depth.points.size(); ++i) capture.cloud[i].getVector3fMap() = depth.points[i];
+      capture.T_world_camera = T_world_camera;
+      const std::string stem = io::frame_stem(frame);
+      io::save_capture(capture, tmp / (stem + ".pcd"));
+      io::save_labels(depth.ids, depth.width, depth.height, tmp / (stem + "_gt.pcd"));
+
+      truth.frame = frame;
+      truth.cloud = stem + ".pcd";
+      truth.labels = stem + "_gt.pcd";
+      truth.T_world_camera = T_world_camera;
+      truth.intrinsics = camera_params.intrinsics;
+      truth.objects = object_truths(ideal, scene, object.mesh, objects, T_world_camera);
+      io::save_frame_truth(truth, tmp / (stem + ".json"));
+      info.frames.push_back(stem + ".json");
+      std::snprintf(line, sizeof(line), "frame %d/%d: %zu objects, %zu points", frame, params.picks, objects.size(),
+                    depth.valid_count());
+      say(line);
+
+      if (frame == params.picks) break;
+      const int target = highest_object(objects, object.mesh);
+      const auto pick = physics.pick(target);
+      result.picks_held += pick.held;
+      truth.picked_before = target;
+      truth.pick_held = pick.held;
+      truth.pick_touched = pick.touched;
+      std::snprintf(line, sizeof(line), "pick %d: object %d %s, touched %zu neighbours", frame + 1, target,
+                    pick.held ? "held" : "slipped (removed anyway)", pick.touched.size());
+      say(line);
+    }
+
+    // What recognition needs besides the frames: the cell and the object mesh, in metres.
+    io::CellConfig copy = cell;
+    copy.object = io::ObjectConfig{};
+    copy.object.mesh = info.object_mesh;
+    copy.object.symmetric = object.symmetric;
+    copy.object.density = object.density;
+    copy.sensor.camera.noise = camera_params.noise;
+    io::save_stl(object.mesh, tmp / info.object_mesh);
+    io::save_cell_config(copy, tmp / info.cell);
+    io::save_sequence_info(info, tmp / "sequence.json");
+
+    if (fs::exists(out_dir)) {  // --force: swap the old folder out only now
+      const fs::path old = io::temporary_sibling(out_dir);
+      fs::rename(out_dir, old);
+      fs::rename(tmp, out_dir);
+      fs::remove_all(old);
+    } else {
+      fs::rename(tmp, out_dir);
+    }
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    throw;
+  }
+  result.frames = params.picks + 1;
+  result.folder = out_dir;
+  return result;
+}
+
+}  // namespace binpick::sim

@@ -1,0 +1,102 @@
+// binpick command line: parses arguments, builds Params, calls the library, prints results.
+// Exit codes: 0 success, 2 bad input (message names the file and field), 1 any other failure.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+
+#include <CLI/CLI.hpp>
+
+#include "binpick/error.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/version.hpp"
+#ifdef BINPICK_WITH_SIM
+#include "binpick/sim/sequence.hpp"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+
+void progress(const std::string& line) { std::cerr << "binpick: " << line << std::endl; }
+
+#ifdef BINPICK_WITH_SIM
+struct SimulateOptions {
+  fs::path cell;
+  std::optional<fs::path> object;
+  double object_scale = 1.0;
+  int count = 9;
+  int picks = 2;
+  std::uint64_t seed = 1;
+  fs::path out;
+  bool no_noise = false;
+  bool force = false;
+  int threads = 2;
+};
+
+void add_simulate(CLI::App& app, SimulateOptions& o) {
+  CLI::App* cmd = app.add_subcommand("simulate", "Drop a pile in the simulated cell, then capture and pick, recording a sequence");
+  cmd->add_option("--cell", o.cell, "cell configuration (YAML)")->required();
+  cmd->add_option("--object", o.object, "object mesh file (STL, OBJ, PLY, DAE); replaces the cell's object");
+  cmd->add_option("--object-scale", o.object_scale, "unit scale of --object (0.001 for millimetres)")->check(CLI::PositiveNumber);
+  cmd->add_option("--count", o.count, "objects to drop")->check(CLI::Range(1, 1000));
+  cmd->add_option("--picks", o.picks, "picks; the sequence has picks + 1 frames")->check(CLI::Range(0, 1000));
+  cmd->add_option("--seed", o.seed, "seed of the drop and the sensor noise");
+  cmd->add_option("--out", o.out, "output folder (must not exist unless --force)")->required();
+  cmd->add_flag("--no-noise", o.no_noise, "ideal sensor: exact depths, no shadows");
+  cmd->add_flag("--force", o.force, "replace an existing output folder");
+  cmd->add_option("--threads", o.threads, "rendering threads (0: all cores)")->check(CLI::Range(0, 256));
+}
+
+int run_simulate(const SimulateOptions& o) {
+  binpick::io::CellConfig cell = binpick::io::load_cell_config(o.cell);
+  if (o.object) {
+    if (!fs::is_regular_file(*o.object)) throw binpick::InputError(o.object->string(), "--object", "mesh file not found");
+    cell.object = binpick::io::ObjectConfig{};
+    cell.object.mesh = fs::absolute(*o.object);
+    cell.object.scale = o.object_scale;
+  }
+  binpick::sim::SequenceParams params;
+  params.count = o.count;
+  params.picks = o.picks;
+  params.seed = o.seed;
+  params.noise = !o.no_noise;
+  params.overwrite = o.force;
+  params.num_threads = o.threads;
+  params.progress = progress;
+  const auto result = binpick::sim::simulate_sequence(cell, params, o.out);
+  std::cout << "wrote " << result.frames << " frames to " << result.folder.string() << " (" << result.picks_held << "/"
+            << o.picks << " picks held)\n";
+  return 0;
+}
+#endif
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"binpick: iterative visual recognition for learning-based randomized bin-picking"};
+  app.set_version_flag("--version", std::string("binpick ") + binpick::kVersion);
+  app.require_subcommand(1);
+#ifdef BINPICK_WITH_SIM
+  SimulateOptions simulate;
+  add_simulate(app, simulate);
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+#ifdef BINPICK_WITH_SIM
+    if (app.got_subcommand("simulate")) return run_simulate(simulate);
+#endif
+  } catch (const binpick::InputError& e) {
+    std::cerr << "binpick: error: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "binpick: error: " << e.what() << std::endl;
+    return 1;
+  }
+  return 1;
+}
