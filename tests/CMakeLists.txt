@@ -15,6 +15,8 @@ endfunction()
 
 binpick_add_test(test_geometry assimp::assimp)
 binpick_add_test(test_render)
+binpick_add_test(test_io)
 if(BINPICK_WITH_SIM)
   binpick_add_test(test_sim binpick::sim)
+  binpick_add_test(test_sequence binpick::sim)
 endif()

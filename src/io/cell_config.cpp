@@ -23,7 +23,6 @@ render::Intrinsics read_intrinsics(const YamlMap& m) {
   k.fy = m.positive("fy");
   k.cx = m.number("cx");
   k.cy = m.number("cy");
-  m.reject_unknown();
   return k;
 }
 
@@ -37,19 +36,19 @@ render::NoiseParams read_noise(const YamlMap& m) {
   n.disparity_step_px = m.non_negative("disparity_step_px", n.disparity_step_px);
   n.baseline = m.non_negative("baseline", n.baseline);
   n.projector_shadow = m.boolean("projector_shadow", n.projector_shadow);
-  m.reject_unknown();
   return n;
 }
 
 SensorConfig read_sensor(const YamlMap& m) {
   SensorConfig s;
-  s.camera.intrinsics = read_intrinsics(m.map("intrinsics"));
+  s.camera.intrinsics = read_intrinsics(m.map("intrinsics", {"width", "height", "fx", "fy", "cx", "cy"}));
   s.camera.min_range = m.positive("min_range");
   s.camera.max_range = m.positive("max_range");
   if (s.camera.max_range <= s.camera.min_range) m.fail("max_range", "must exceed min_range");
   s.T_world_camera = m.pose("pose");
-  if (m.has("noise")) s.camera.noise = read_noise(m.map("noise"));
-  m.reject_unknown();
+  if (m.has("noise"))
+    s.camera.noise = read_noise(m.map("noise", {"enabled", "axial_a", "axial_b", "axial_z0", "lateral_px",
+                                                "disparity_step_px", "baseline", "projector_shadow"}));
   return s;
 }
 
@@ -77,7 +76,6 @@ ObjectConfig read_object(const YamlMap& m, const std::filesystem::path& folder) 
   o.scale = m.positive("scale", o.scale);
   o.symmetric = m.boolean("symmetric", o.symmetric);
   o.density = m.positive("density", o.density);
-  m.reject_unknown();
   return o;
 }
 
@@ -98,7 +96,7 @@ void emit_pose(YAML::Emitter& out, const char* key, const Pose& T) {
 CellConfig load_cell_config(const std::filesystem::path& path) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
-  const YamlMap root = detail::load_yaml_file(source);
+  const YamlMap root = detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object"});
   const int version = root.integer("format_version");
   if (version != kCellFormatVersion)
     root.fail("format_version", "is " + std::to_string(version) + ", this binpick reads " +
@@ -106,20 +104,18 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
   CellConfig cell;
   cell.source = path;
 
-  const YamlMap table = root.map("table");
+  const YamlMap table = root.map("table", {"size", "pose"});
   cell.table.size = table.positive_vec3("size");
   cell.table.T_world_table = table.pose("pose");
-  table.reject_unknown();
 
-  const YamlMap bin = root.map("bin");
+  const YamlMap bin = root.map("bin", {"inner_size", "wall_thickness", "pose"});
   cell.bin.inner_size = bin.positive_vec3("inner_size");
   cell.bin.wall_thickness = bin.positive("wall_thickness");
   cell.bin.T_world_bin = bin.pose("pose");
-  bin.reject_unknown();
 
-  cell.sensor = read_sensor(root.map("sensor"));
-  cell.object = read_object(root.map("object"), std::filesystem::absolute(path).parent_path());
-  root.reject_unknown();
+  cell.sensor = read_sensor(root.map("sensor", {"intrinsics", "min_range", "max_range", "pose", "noise"}));
+  cell.object = read_object(root.map("object", {"part", "mesh", "collision_mesh", "scale", "symmetric", "density"}),
+                            std::filesystem::absolute(path).parent_path());
   return cell;
 }
 

@@ -27,6 +27,7 @@ pcl::PCLPointCloud2 read_header(const std::filesystem::path& path, const std::ve
   unsigned data_index = 0;
   if (reader.readHeader(source, header, origin, orientation, version, type, data_index) != 0)
     throw InputError(source, "", "malformed PCD header");
+  if (header.fields.empty()) throw InputError(source, "", "not a PCD file (no FIELDS in its header)");
   for (const auto& f : fields)
     if (!has_field(header, f)) throw InputError(source, f, "field missing from the PCD");
   if (header.width * header.height == 0) throw InputError(source, "POINTS", "the cloud is empty");

@@ -15,17 +15,25 @@ namespace binpick::io::detail {
 
 class YamlMap {
  public:
-  YamlMap(YAML::Node node, std::string source, std::string path)
+  /// A map whose keys must all be in `keys` (its schema); an unknown key is an error.
+  YamlMap(YAML::Node node, std::string source, std::string path, const std::set<std::string>& keys)
       : node_(std::move(node)), source_(std::move(source)), path_(std::move(path)) {
     if (!node_.IsMap()) fail("", "must be a map of fields");
+    for (const auto& kv : node_) {
+      const auto key = kv.first.as<std::string>();
+      if (!keys.count(key)) {
+        std::string known;
+        for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k;
+        fail(key, "unknown field (known here: " + known + ")");
+      }
+    }
   }
 
-  bool has(const std::string& key) const {
-    seen_.insert(key);
-    return static_cast<bool>(node_[key]);
-  }
+  bool has(const std::string& key) const { return static_cast<bool>(node_[key]); }
 
-  YamlMap map(const std::string& key) const { return {get(key), source_, field(key)}; }
+  YamlMap map(const std::string& key, const std::set<std::string>& keys) const {
+    return {get(key), source_, field(key), keys};
+  }
 
   double number(const std::string& key) const { return to_number(get(key), key); }
   double number(const std::string& key, double fallback) const { return has(key) ? number(key) : fallback; }
@@ -79,24 +87,15 @@ class YamlMap {
 
   /// A pose as {xyz: [m], rpy_deg: [roll, pitch, yaw]}, R = Rz(yaw) Ry(pitch) Rx(roll).
   Pose pose(const std::string& key) const {
-    const YamlMap m = map(key);
+    const YamlMap m = map(key, {"xyz", "rpy_deg"});
     const Vec3 xyz = m.vec3("xyz");
     const Vec3 rpy = m.vec3("rpy_deg") * (M_PI / 180.0);
-    m.reject_unknown();
     Pose T = Pose::Identity();
     T.translation() = xyz;
     T.linear() = (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
                   Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
                      .toRotationMatrix();
     return T;
-  }
-
-  /// Throws for any key that no accessor asked about.
-  void reject_unknown() const {
-    for (const auto& kv : node_) {
-      const auto key = kv.first.as<std::string>();
-      if (!seen_.count(key)) fail(key, "unknown field");
-    }
   }
 
   [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
@@ -110,7 +109,6 @@ class YamlMap {
 
  private:
   YAML::Node get(const std::string& key) const {
-    seen_.insert(key);
     const YAML::Node n = node_[key];
     if (!n) fail(key, "missing field");
     return n;
@@ -137,11 +135,10 @@ class YamlMap {
   YAML::Node node_;
   std::string source_;
   std::string path_;
-  mutable std::set<std::string> seen_;
 };
 
-/// Parses a whole YAML file into its top-level map.
-inline YamlMap load_yaml_file(const std::string& source) {
+/// Parses a whole YAML file into its top-level map with the given schema.
+inline YamlMap load_yaml_file(const std::string& source, const std::set<std::string>& keys) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(source);
@@ -151,7 +148,7 @@ inline YamlMap load_yaml_file(const std::string& source) {
     throw InputError(source, "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   if (!root || root.IsNull()) throw InputError(source, "", "empty file");
-  return {root, source, ""};
+  return {root, source, "", keys};
 }
 
 }  // namespace binpick::io::detail

@@ -1,0 +1,238 @@
+// io: cell YAML, PCD captures and labels, sequence JSON — round trips and every bad input.
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/io/pcd_io.hpp"
+#include "binpick/io/sequence_io.hpp"
+#include "test_paths.hpp"
+#include "test_util.hpp"
+
+namespace bio = binpick::io;
+using binpick::Pose;
+using binpick::Vec3;
+
+namespace {
+
+const std::filesystem::path kDefaultCell = binpick::test::kDataDir / "cells" / "default.yaml";
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_text(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+// Replaces the first occurrence of `from` in the default cell and writes it to `dir/cell.yaml`.
+std::filesystem::path edited_cell(const binpick::test::TempDir& dir, const std::string& from, const std::string& to) {
+  std::string text = read_text(kDefaultCell);
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  const auto path = dir.path() / "cell.yaml";
+  write_text(path, text);
+  return path;
+}
+
+// Expects load_cell_config to throw an InputError naming the file and `field`.
+void expect_cell_error(const std::filesystem::path& path, const std::string& field) {
+  try {
+    bio::load_cell_config(path);
+    ADD_FAILURE() << "no error for field " << field;
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(e.field(), field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+}
+
+Pose some_pose() {
+  Pose T = Pose::Identity();
+  T.rotate(Eigen::AngleAxisd(2.5, Vec3(0.3, -1, 0.2).normalized()));
+  T.pretranslate(Vec3(0.1, -0.2, 0.9));
+  return T;
+}
+
+}  // namespace
+
+TEST(CellConfig, DefaultCellLoadsWithItsValues) {
+  const auto cell = bio::load_cell_config(kDefaultCell);
+  EXPECT_TRUE(cell.bin.inner_size.isApprox(Vec3(0.40, 0.30, 0.15)));
+  EXPECT_DOUBLE_EQ(cell.bin.wall_thickness, 0.01);
+  EXPECT_EQ(cell.sensor.camera.intrinsics.width, 640);
+  EXPECT_DOUBLE_EQ(cell.sensor.camera.noise.axial_b, 0.0019);
+  // rpy_deg [180, 0, 0]: the optical axis looks straight down.
+  EXPECT_TRUE((cell.sensor.T_world_camera.linear() * Vec3::UnitZ()).isApprox(-Vec3::UnitZ(), 1e-12));
+  EXPECT_NEAR(cell.sensor.T_world_camera.translation().z(), 0.86, 1e-12);
+  EXPECT_EQ(cell.object.part, "l_bracket");
+  const auto model = bio::load_object_model(cell.object);
+  EXPECT_TRUE(model.mesh.is_watertight());
+  EXPECT_EQ(model.collision.size(), 2u);
+}
+
+TEST(CellConfig, SaveLoadRoundTrip) {
+  const binpick::test::TempDir dir;
+  auto cell = bio::load_cell_config(kDefaultCell);
+  cell.sensor.T_world_camera = some_pose();
+  cell.bin.T_world_bin = some_pose();
+  cell.object.scale = 0.5;
+  bio::save_cell_config(cell, dir.path() / "copy.yaml");
+  const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
+  EXPECT_TRUE(back.sensor.T_world_camera.isApprox(cell.sensor.T_world_camera, 1e-12));
+  EXPECT_TRUE(back.bin.T_world_bin.isApprox(cell.bin.T_world_bin, 1e-12));
+  EXPECT_TRUE(back.table.size.isApprox(cell.table.size));
+  EXPECT_EQ(back.sensor.camera.intrinsics.height, cell.sensor.camera.intrinsics.height);
+  EXPECT_DOUBLE_EQ(back.sensor.camera.noise.baseline, cell.sensor.camera.noise.baseline);
+  EXPECT_EQ(back.object.part, "l_bracket");
+  EXPECT_DOUBLE_EQ(back.object.scale, 0.5);
+}
+
+TEST(CellConfig, ScaledPartScalesMeshAndPrimitives) {
+  auto cell = bio::load_cell_config(kDefaultCell);
+  const auto unit = bio::load_object_model(cell.object);
+  cell.object.scale = 2.0;
+  const auto big = bio::load_object_model(cell.object);
+  EXPECT_NEAR(big.mesh.volume(), 8 * unit.mesh.volume(), 1e-12);
+  EXPECT_TRUE(big.collision[0].size.isApprox(2 * unit.collision[0].size));
+}
+
+TEST(CellConfig, MeshObjectWithConvexDecomposition) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("objects/ycb/YcbPowerDrill/collision_vhacd.obj");
+  const binpick::test::TempDir dir;
+  const auto path = edited_cell(dir, "part: l_bracket",
+                                "mesh: " + (external_path.parent_path() / "textured_simple_reoriented.obj").string() +
+                                    "\n  collision_mesh: " + external_path.string());
+  const auto model = bio::load_object_model(bio::load_cell_config(path).object);
+  EXPECT_GT(model.collision.size(), 3u);
+  for (const auto& p : model.collision) EXPECT_EQ(p.shape, binpick::geometry::Primitive::Shape::ConvexHull);
+}
+
+TEST(CellConfig, BadInputsNameFileAndField) {
+  const binpick::test::TempDir dir;
+  expect_cell_error(dir.path() / "missing.yaml", "");
+  write_text(dir.path() / "cell.yaml", "bin: [unclosed\n");
+  expect_cell_error(dir.path() / "cell.yaml", "");
+  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 7"), "format_version");
+  expect_cell_error(edited_cell(dir, "  wall_thickness: 0.01", "  wall_thikness: 0.01"), "bin.wall_thikness");
+  expect_cell_error(edited_cell(dir, "  wall_thickness: 0.01\n", ""), "bin.wall_thickness");
+  expect_cell_error(edited_cell(dir, "  wall_thickness: 0.01", "  wall_thickness: -0.01"), "bin.wall_thickness");
+  expect_cell_error(edited_cell(dir, "[0.40, 0.30, 0.15]", "[0.40, .nan, 0.15]"), "bin.inner_size[1]");
+  expect_cell_error(edited_cell(dir, "[0.40, 0.30, 0.15]", "[0.40, 0.30]"), "bin.inner_size");
+  expect_cell_error(edited_cell(dir, "fx: 525.0", "fx: abc"), "sensor.intrinsics.fx");
+  expect_cell_error(edited_cell(dir, "width: 640", "width: 0"), "sensor.intrinsics.width");
+  expect_cell_error(edited_cell(dir, "max_range: 2.0", "max_range: 0.2"), "sensor.max_range");
+  expect_cell_error(edited_cell(dir, "rpy_deg: [180, 0, 0]", "rpy_deg: [180, 0]"), "sensor.pose.rpy_deg");
+  expect_cell_error(edited_cell(dir, "baseline: 0.075", "baseline: -1"), "sensor.noise.baseline");
+  expect_cell_error(edited_cell(dir, "part: l_bracket", "part: teapot"), "object.part");
+  expect_cell_error(edited_cell(dir, "part: l_bracket", "mesh: nowhere.stl"), "object.mesh");
+  expect_cell_error(edited_cell(dir, "part: l_bracket", "part: l_bracket\n  mesh: x.stl"), "object");
+  expect_cell_error(edited_cell(dir, "  symmetric: false", "  symmetric: maybe"), "object.symmetric");
+}
+
+TEST(PcdIo, CaptureRoundTripKeepsOrganizationNaNAndViewpoint) {
+  const binpick::test::TempDir dir;
+  bio::CapturedCloud capture;
+  capture.cloud = binpick::Cloud(4, 3);
+  for (std::size_t i = 0; i < capture.cloud.size(); ++i)
+    capture.cloud[i] = pcl::PointXYZ(0.01f * static_cast<float>(i), -0.02f * static_cast<float>(i), 0.5f + 0.1f * static_cast<float>(i));
+  capture.cloud[5].x = capture.cloud[5].y = capture.cloud[5].z = std::numeric_limits<float>::quiet_NaN();
+  capture.T_world_camera = some_pose();
+  bio::save_capture(capture, dir.path() / "c.pcd");
+  const auto back = bio::load_capture(dir.path() / "c.pcd");
+  EXPECT_EQ(back.cloud.width, 4u);
+  EXPECT_EQ(back.cloud.height, 3u);
+  EXPECT_TRUE(std::isnan(back.cloud[5].z));
+  EXPECT_FLOAT_EQ(back.cloud[7].z, capture.cloud[7].z);
+  EXPECT_TRUE(back.T_world_camera.isApprox(capture.T_world_camera, 1e-6));
+}
+
+TEST(PcdIo, LabelsRoundTrip) {
+  const binpick::test::TempDir dir;
+  const std::vector<int> ids{0, 1, binpick::kNoReturn, binpick::kBackground, 17, 3};
+  bio::save_labels(ids, 3, 2, dir.path() / "l.pcd");
+  int w = 0, h = 0;
+  EXPECT_EQ(bio::load_labels(dir.path() / "l.pcd", &w, &h), ids);
+  EXPECT_EQ(w, 3);
+  EXPECT_EQ(h, 2);
+  EXPECT_THROW(bio::save_labels(ids, 4, 2, dir.path() / "bad.pcd"), binpick::InputError);
+}
+
+TEST(PcdIo, RealKinectSceneLoads) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/milk_cartoon_all_small_clorox.pcd");
+  const auto capture = bio::load_capture(external_path);
+  EXPECT_EQ(capture.cloud.width, 640u);
+  EXPECT_EQ(capture.cloud.height, 480u);
+  std::size_t finite = 0;
+  for (const auto& p : capture.cloud) finite += std::isfinite(p.z);
+  EXPECT_EQ(finite, 241407u);  // the count data/README.md gives
+}
+
+TEST(PcdIo, BadFilesNameFileAndField) {
+  const binpick::test::TempDir dir;
+  auto expect_error = [&](const std::string& name, const std::string& text, const std::string& field) {
+    const auto path = dir.path() / name;
+    if (!text.empty()) write_text(path, text);
+    try {
+      bio::load_capture(path);
+      ADD_FAILURE() << name;
+    } catch (const binpick::InputError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    }
+  };
+  const std::string header = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n";
+  expect_error("missing.pcd", "", "");
+  expect_error("garbage.pcd", "this is not a point cloud\n", "");
+  expect_error("noz.pcd", "VERSION .7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2\n", "z");
+  expect_error("empty.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA ascii\n", "POINTS");
+  expect_error("nan.pcd", header + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\nnan nan nan\nnan nan nan\n", "x/y/z");
+  expect_error("inf.pcd", header + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 inf\n1 2 3\n", "x/y/z");
+  expect_error("viewpoint.pcd", header + "VIEWPOINT 0 0 0 2 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n1 2 3\n", "VIEWPOINT");
+}
+
+TEST(SequenceIo, FrameTruthRoundTripAndErrors) {
+  const binpick::test::TempDir dir;
+  bio::FrameTruth t;
+  t.frame = 3;
+  t.cloud = "frame_003.pcd";
+  t.labels = "frame_003_gt.pcd";
+  t.T_world_camera = some_pose();
+  t.picked_before = 5;
+  t.pick_held = true;
+  t.pick_touched = {1, 2};
+  t.objects.push_back({7, some_pose().inverse(), 0.75, 1234});
+  bio::save_frame_truth(t, dir.path() / "f.json");
+  const auto back = bio::load_frame_truth(dir.path() / "f.json");
+  EXPECT_EQ(back.frame, 3);
+  EXPECT_EQ(back.picked_before, 5);
+  EXPECT_EQ(back.pick_touched, t.pick_touched);
+  ASSERT_EQ(back.objects.size(), 1u);
+  EXPECT_TRUE(back.objects[0].T_world_object.isApprox(t.objects[0].T_world_object, 1e-12));
+  EXPECT_DOUBLE_EQ(back.objects[0].visible_fraction, 0.75);
+
+  std::string text = read_text(dir.path() / "f.json");
+  auto expect_error = [&](const std::string& from, const std::string& to, const std::string& field) {
+    std::string edited = text;
+    const auto at = edited.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    edited.replace(at, from.size(), to);
+    write_text(dir.path() / "bad.json", edited);
+    try {
+      bio::load_frame_truth(dir.path() / "bad.json");
+      ADD_FAILURE() << field;
+    } catch (const binpick::InputError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+    }
+  };
+  expect_error("\"format_version\": 1", "\"format_version\": 2", "format_version");
+  expect_error("\"frame\": 3,", "", "frame");
+  expect_error("\"frame\": 3", "\"frame\": \"three\"", "frame");
+  expect_error("\"visible_fraction\": 0.75", "\"visible_fraction\": \"x\"", "objects[0].visible_fraction");
+  expect_error("\"T_world_camera\": [", "\"T_world_camera\": [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], \"x\": [",
+               "T_world_camera");
+  write_text(dir.path() / "bad.json", "{ not json");
+  EXPECT_THROW(bio::load_frame_truth(dir.path() / "bad.json"), binpick::InputError);
+}

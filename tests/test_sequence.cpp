@@ -1,0 +1,149 @@
+// Recorded sequences from the simulated cell: files, ground truth consistent with the clouds,
+// reproducibility, and outputs that are never left half-written.
+#include <cmath>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/io/pcd_io.hpp"
+#include "binpick/io/sequence_io.hpp"
+#include "binpick/sim/sequence.hpp"
+#include "test_paths.hpp"
+#include "test_util.hpp"
+
+namespace bio = binpick::io;
+namespace bs = binpick::sim;
+using binpick::Vec3;
+
+namespace {
+
+// Distance from p to triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
+double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  const double denom = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
+}
+
+double mesh_distance(const binpick::geometry::TriangleMesh& mesh, const Vec3& p) {
+  double best = 1e9;
+  for (const auto& t : mesh.triangles)
+    best = std::min(best, point_triangle_distance(p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]));
+  return best;
+}
+
+bs::SequenceParams small_params(bool noise) {
+  bs::SequenceParams p;
+  p.count = 6;
+  p.picks = 2;
+  p.seed = 7;
+  p.noise = noise;
+  return p;
+}
+
+const std::filesystem::path kDefaultCell = binpick::test::kDataDir / "cells" / "default.yaml";
+
+}  // namespace
+
+TEST(Sequence, GroundTruthIsConsistentWithTheClouds) {
+  const binpick::test::TempDir dir;
+  const auto cell = bio::load_cell_config(kDefaultCell);
+  const auto out = dir.path() / "seq";
+  const auto result = bs::simulate_sequence(cell, small_params(false), out);
+  EXPECT_EQ(result.frames, 3);
+  const auto info = bio::load_sequence_info(out / "sequence.json");
+  ASSERT_EQ(info.frames.size(), 3u);
+  EXPECT_EQ(info.count, 6);
+  EXPECT_FALSE(info.noise);
+  const auto model = bio::load_object_model(cell.object);
+  EXPECT_NEAR(info.object_diameter, model.diameter(), 1e-9);
+  // The sequence's own cell and mesh describe the same object.
+  const auto copy = bio::load_cell_config(out / info.cell);
+  EXPECT_NEAR(bio::load_object_model(copy.object).mesh.volume(), model.mesh.volume(), 1e-9);
+
+  for (int k = 0; k < 3; ++k) {
+    const auto truth = bio::load_frame_truth(out / info.frames[static_cast<std::size_t>(k)]);
+    EXPECT_EQ(truth.frame, k);
+    ASSERT_EQ(truth.objects.size(), static_cast<std::size_t>(6 - k)) << "frame k is captured after k picks";
+    EXPECT_EQ(truth.picked_before.has_value(), k > 0);
+    for (const auto& o : truth.objects) {
+      if (truth.picked_before) {
+        EXPECT_NE(o.id, *truth.picked_before);
+      }
+      EXPECT_GE(o.visible_fraction, 0.0);
+      EXPECT_LE(o.visible_fraction, 1.0);
+    }
+    const auto capture = bio::load_capture(out / truth.cloud);
+    EXPECT_TRUE(capture.T_world_camera.isApprox(truth.T_world_camera, 1e-6));
+    int w = 0, h = 0;
+    const auto labels = bio::load_labels(out / truth.labels, &w, &h);
+    ASSERT_EQ(labels.size(), capture.cloud.size());
+    for (const auto& o : truth.objects) {
+      const binpick::Pose T_object_camera = o.T_world_object.inverse() * truth.T_world_camera;
+      int count = 0;
+      double worst = 0.0;
+      for (std::size_t i = 0; i < labels.size(); ++i) {
+        if (labels[i] != o.id) continue;
+        ++count;
+        worst = std::max(worst, mesh_distance(model.mesh, T_object_camera * capture.cloud[i].getVector3fMap().cast<double>()));
+      }
+      EXPECT_EQ(count, o.visible_pixels) << "object " << o.id;
+      EXPECT_LT(worst, 0.001) << "object " << o.id << " in frame " << k;
+    }
+  }
+}
+
+TEST(Sequence, SameSeedSameFramesForAnyThreadCount) {
+  const binpick::test::TempDir dir;
+  const auto cell = bio::load_cell_config(kDefaultCell);
+  auto p = small_params(true);
+  p.picks = 1;
+  p.num_threads = 1;
+  bs::simulate_sequence(cell, p, dir.path() / "a");
+  p.num_threads = 2;
+  bs::simulate_sequence(cell, p, dir.path() / "b");
+  for (const char* frame : {"frame_000.pcd", "frame_001.pcd"}) {
+    const auto a = bio::load_capture(dir.path() / "a" / frame), b = bio::load_capture(dir.path() / "b" / frame);
+    ASSERT_EQ(a.cloud.size(), b.cloud.size());
+    for (std::size_t i = 0; i < a.cloud.size(); ++i) {
+      if (std::isnan(a.cloud[i].z)) {
+        ASSERT_TRUE(std::isnan(b.cloud[i].z));
+      } else {
+        ASSERT_EQ(a.cloud[i].getVector3fMap(), b.cloud[i].getVector3fMap());
+      }
+    }
+  }
+}
+
+TEST(Sequence, BadRequestsLeaveNothingBehind) {
+  const binpick::test::TempDir dir;
+  const auto cell = bio::load_cell_config(kDefaultCell);
+  auto p = small_params(false);
+  p.count = 500;
+  EXPECT_THROW(bs::simulate_sequence(cell, p, dir.path() / "seq"), binpick::InputError);
+  p = small_params(false);
+  p.picks = 7;
+  EXPECT_THROW(bs::simulate_sequence(cell, p, dir.path() / "seq"), binpick::InputError);
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path())) << "no partial output";
+  // An existing folder is kept unless overwrite is asked for.
+  std::filesystem::create_directory(dir.path() / "seq");
+  std::ofstream(dir.path() / "seq" / "keep.txt") << "old";
+  EXPECT_THROW(bs::simulate_sequence(cell, small_params(false), dir.path() / "seq"), binpick::InputError);
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "seq" / "keep.txt"));
+}
