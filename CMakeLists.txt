@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(binpick VERSION 0.1.0 DESCRIPTION "Iterative visual recognition for learning-based randomized bin-picking" LANGUAGES C CXX)  # C: for FindMPI, see cmake/BinpickDependencies.cmake
+project(binpick VERSION 0.1.0 DESCRIPTION "Iterative visual recognition for learning-based randomized bin-picking" LANGUAGES CXX)
 
 option(BINPICK_WITH_SIM "Build binpick::sim (MuJoCo bin cell) and the simulate command" ON)
 option(BINPICK_BUILD_TESTS "Build the GoogleTest suites" ON)
@@ -42,5 +42,6 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/binpickConfigVersio
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/binpickConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/binpickConfigVersion.cmake
+  cmake/binpick-mpi-workaround.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/binpick)

@@ -1,8 +1,10 @@
 # Every dependency comes from a Debian 12 package (scripts/debian-packages.txt).
-# PCL: Debian 12's PCL config finds VTK, whose VTK::mpi target links MPI::MPI_C without
-# finding MPI itself; find MPI first so that target exists. Link PCL's component targets
-# (pcl_common, pcl_io), not ${PCL_LIBRARIES}, which would drag all of VTK into every link.
-find_package(MPI QUIET COMPONENTS C)
+# PCL: Debian 12's PCL config loads VTK, whose VTK::mpi target names MPI::MPI_C in its link
+# interface without finding MPI; CMake then refuses to generate. binpick uses no MPI, so an
+# empty stand-in target (defined in binpick-mpi-workaround.cmake, also installed for
+# consumers) satisfies it. Link PCL's component targets (pcl_common, pcl_io), not
+# ${PCL_LIBRARIES}, which would drag all of VTK into every link.
+include(${CMAKE_CURRENT_LIST_DIR}/binpick-mpi-workaround.cmake)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PCL 1.12 REQUIRED COMPONENTS common io)

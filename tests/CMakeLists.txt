@@ -19,4 +19,13 @@ binpick_add_test(test_io)
 if(BINPICK_WITH_SIM)
   binpick_add_test(test_sim binpick::sim)
   binpick_add_test(test_sequence binpick::sim)
+  binpick_add_test(test_cli)
+  target_compile_definitions(test_cli PRIVATE BINPICK_CLI="$<TARGET_FILE:binpick_cli>")
+  add_dependencies(test_cli binpick_cli)
 endif()
+
+# The installed package works for a downstream project (find_package(binpick)).
+add_test(NAME consumer_project_builds_against_install
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(consumer_project_builds_against_install PROPERTIES TIMEOUT 600)

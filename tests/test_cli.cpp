@@ -1,0 +1,96 @@
+// The binpick executable: exit codes and messages for good and bad input.
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <sys/wait.h>
+
+#include <gtest/gtest.h>
+
+#include "test_paths.hpp"
+#include "test_util.hpp"
+
+namespace {
+
+struct CliRun {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+CliRun run(const std::string& args) {
+  const std::string command = std::string(BINPICK_CLI) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string output;
+  std::array<char, 4096> buffer{};
+  while (pipe && fgets(buffer.data(), buffer.size(), pipe)) output += buffer.data();
+  const int status = pipe ? pclose(pipe) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+const std::string kCell = (binpick::test::kDataDir / "cells" / "default.yaml").string();
+
+std::string cell_with(const binpick::test::TempDir& dir, const std::string& from, const std::string& to) {
+  std::ifstream in(kCell);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.replace(text.find(from), from.size(), to);
+  const auto path = dir.path() / "cell.yaml";
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+// Bad input: exit code 2, a message naming `what`, and no output folder.
+void expect_bad_input(const binpick::test::TempDir& dir, const std::string& args, const std::string& what) {
+  const auto out = dir.path() / "out";
+  const CliRun r = run("simulate " + args + " --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find(what), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path()))
+    EXPECT_EQ(entry.path().filename().string().find(".out.tmp"), std::string::npos) << "left " << entry.path();
+}
+
+}  // namespace
+
+TEST(Cli, VersionAndHelp) {
+  const CliRun version = run("--version");
+  EXPECT_EQ(version.code, 0);
+  EXPECT_NE(version.output.find("binpick 0."), std::string::npos) << version.output;
+  const CliRun help = run("simulate --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.output.find("--count"), std::string::npos);
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+}
+
+TEST(Cli, SimulateWritesASequence) {
+  const binpick::test::TempDir dir;
+  const auto out = dir.path() / "seq";
+  const CliRun r = run("simulate --cell " + kCell + " --count 3 --picks 1 --seed 4 --no-noise --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("wrote 2 frames"), std::string::npos) << r.output;
+  for (const char* f : {"sequence.json", "cell.yaml", "object.stl", "frame_000.pcd", "frame_000.json",
+                        "frame_000_gt.pcd", "frame_001.pcd", "frame_001.json", "frame_001_gt.pcd"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  // Rerunning into the same folder needs --force.
+  EXPECT_EQ(run("simulate --cell " + kCell + " --count 3 --picks 1 --out " + out.string()).code, 2);
+  EXPECT_EQ(run("simulate --cell " + kCell + " --count 3 --picks 0 --force --out " + out.string()).code, 0);
+  EXPECT_FALSE(std::filesystem::exists(out / "frame_001.pcd"));
+}
+
+TEST(Cli, BadInputGivesAClearMessageAndNoOutput) {
+  const binpick::test::TempDir dir;
+  expect_bad_input(dir, "--cell " + (dir.path() / "nope.yaml").string(), "nope.yaml");
+  expect_bad_input(dir, "--cell " + cell_with(dir, "bin:", "bin: [oops"), "malformed YAML");
+  expect_bad_input(dir, "--cell " + cell_with(dir, "  wall_thickness: 0.01", "  colour: red"), "bin.colour: unknown field");
+  expect_bad_input(dir, "--cell " + cell_with(dir, "  wall_thickness: 0.01\n", ""), "bin.wall_thickness: missing field");
+  expect_bad_input(dir, "--cell " + cell_with(dir, "fy: 525.0", "fy: .nan"), "sensor.intrinsics.fy");
+  expect_bad_input(dir, "--cell " + cell_with(dir, "[0.40, 0.30, 0.15]", "[0.40, -0.30, 0.15]"), "bin.inner_size[1]");
+  expect_bad_input(dir, "--cell " + kCell + " --count 400", "do not fit the bin");
+  expect_bad_input(dir, "--cell " + kCell + " --count 0", "--count");
+  expect_bad_input(dir, "--cell " + kCell + " --count 3 --picks 4", "picks");
+  expect_bad_input(dir, "--cell " + kCell + " --object " + (dir.path() / "none.stl").string(), "none.stl");
+  std::ofstream(dir.path() / "empty.obj") << "# vertices, no faces\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  expect_bad_input(dir, "--cell " + kCell + " --object " + (dir.path() / "empty.obj").string(), "no triangles");
+  expect_bad_input(dir, "--cell " + kCell + " --object-scale -1", "--object-scale");
+}
