@@ -57,30 +57,48 @@ DepthFrame DepthCamera::render(const RayCaster& scene, const Pose& T_world_camer
   const Vec3 projector = T_world_camera * Vec3(noise.baseline, 0, 0);
   const double max_distance = params_.max_range * 4.0;  // z <= max_range is checked per pixel
 
+  // One row per task, traced in packets: primary rays, then the projector's shadow rays.
   detail::parallel_for(k.height, params_.num_threads, [&](int v) {
+    std::vector<detail::Rng> rngs;
+    std::vector<RayCaster::Ray> rays;
+    std::vector<Vec3> rays_camera;
+    rngs.reserve(k.width);
     for (int u = 0; u < k.width; ++u) {
-      const std::size_t index = static_cast<std::size_t>(v) * k.width + u;
-      detail::Rng rng(seed, index);  // one stream per pixel: independent of the thread count
+      detail::Rng rng(seed, static_cast<std::size_t>(v) * k.width + u);  // one stream per pixel
       // Lateral noise: the pixel samples the surface a little off its nominal ray.
       double su = u, sv = v;
       if (noisy && noise.lateral_px > 0) {
         su += noise.lateral_px * rng.gaussian();
         sv += noise.lateral_px * rng.gaussian();
       }
-      const Vec3 ray_camera = k.ray(su, sv);
-      const Vec3 direction = (R * ray_camera).normalized();
-      const auto hit = scene.intersect(origin, direction, max_distance);
-      if (!hit) continue;
-      double z = hit->distance / ray_camera.norm();  // depth along the optical axis
+      rays_camera.push_back(k.ray(su, sv));
+      rays.push_back({origin, (R * rays_camera.back()).normalized(), max_distance});
+      rngs.push_back(rng);
+    }
+    const auto hits = scene.intersect(rays);
+    std::vector<double> depth(k.width, -1.0);
+    std::vector<RayCaster::Ray> shadow_rays;
+    std::vector<int> shadow_pixels;
+    for (int u = 0; u < k.width; ++u) {
+      if (!hits[u]) continue;
+      const double z = hits[u]->distance / rays_camera[u].norm();  // depth along the optical axis
       if (z < params_.min_range || z > params_.max_range) continue;
+      depth[u] = z;
       if (noisy && noise.projector_shadow && noise.baseline > 0) {
-        const Vec3 p = origin + hit->distance * direction;
-        const Vec3 to_point = p - projector;
+        const Vec3 to_point = origin + hits[u]->distance * rays[u].direction - projector;
         const double d = to_point.norm();
-        if (scene.occluded(projector, to_point / d, d - 1e-4 - 1e-4 * d)) continue;
+        shadow_rays.push_back({projector, to_point / d, d - 1e-4 - 1e-4 * d});
+        shadow_pixels.push_back(u);
       }
+    }
+    const auto shadowed = scene.occluded(shadow_rays);
+    for (std::size_t s = 0; s < shadowed.size(); ++s)
+      if (shadowed[s]) depth[shadow_pixels[s]] = -1.0;
+    for (int u = 0; u < k.width; ++u) {
+      double z = depth[u];
+      if (z < 0) continue;
       if (noisy) {
-        z += axial_sigma(z) * rng.gaussian();
+        z += axial_sigma(z) * rngs[u].gaussian();
         if (noise.disparity_step_px > 0 && noise.baseline > 0) {
           const double fb = k.fx * noise.baseline;
           const double disparity = std::round(fb / z / noise.disparity_step_px) * noise.disparity_step_px;
@@ -89,8 +107,9 @@ DepthFrame DepthCamera::render(const RayCaster& scene, const Pose& T_world_camer
         }
         if (z < params_.min_range || z > params_.max_range) continue;
       }
+      const std::size_t index = static_cast<std::size_t>(v) * k.width + u;
       frame.points[index] = (z * k.ray(u, v)).cast<float>();
-      frame.ids[index] = hit->id;
+      frame.ids[index] = hits[u]->id;
     }
   });
   return frame;
@@ -104,12 +123,18 @@ std::vector<int> DepthCamera::render_ids(const RayCaster& scene, const Pose& T_w
   const Mat3 R = T_world_camera.linear();
   const Vec3 origin = T_world_camera.translation();
   detail::parallel_for(h, params_.num_threads, [&](int row) {
+    std::vector<RayCaster::Ray> rays;
+    std::vector<double> ray_norms;
     for (int col = 0; col < w; ++col) {
       const Vec3 ray_camera = k.ray(window.u0 + col, window.v0 + row);
-      const auto hit = scene.intersect(origin, (R * ray_camera).normalized(), params_.max_range * 4.0);
-      if (!hit) continue;
-      const double z = hit->distance / ray_camera.norm();
-      if (z >= params_.min_range && z <= params_.max_range) ids[static_cast<std::size_t>(row) * w + col] = hit->id;
+      rays.push_back({origin, (R * ray_camera).normalized(), params_.max_range * 4.0});
+      ray_norms.push_back(ray_camera.norm());
+    }
+    const auto hits = scene.intersect(rays);
+    for (int col = 0; col < w; ++col) {
+      if (!hits[col]) continue;
+      const double z = hits[col]->distance / ray_norms[col];
+      if (z >= params_.min_range && z <= params_.max_range) ids[static_cast<std::size_t>(row) * w + col] = hits[col]->id;
     }
   });
   return ids;

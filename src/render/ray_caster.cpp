@@ -100,4 +100,68 @@ bool RayCaster::occluded(const Vec3& origin, const Vec3& direction, double max_d
   return ray.tfar < 0.0f;  // Embree sets tfar = -inf when occluded
 }
 
+namespace {
+constexpr int kPacket = 16;
+
+template <typename Packet>
+void load_packet(Packet& packet, const std::vector<RayCaster::Ray>& rays, std::size_t first, int* valid) {
+  for (int k = 0; k < kPacket; ++k) {
+    const std::size_t i = first + static_cast<std::size_t>(k);
+    valid[k] = i < rays.size() ? -1 : 0;
+    const RayCaster::Ray& r = rays[std::min(i, rays.size() - 1)];
+    packet.org_x[k] = static_cast<float>(r.origin.x());
+    packet.org_y[k] = static_cast<float>(r.origin.y());
+    packet.org_z[k] = static_cast<float>(r.origin.z());
+    packet.dir_x[k] = static_cast<float>(r.direction.x());
+    packet.dir_y[k] = static_cast<float>(r.direction.y());
+    packet.dir_z[k] = static_cast<float>(r.direction.z());
+    packet.tnear[k] = 0.0f;
+    packet.tfar[k] = static_cast<float>(r.max_distance);
+    packet.mask[k] = std::numeric_limits<unsigned>::max();
+    packet.time[k] = 0.0f;
+    packet.flags[k] = 0;
+  }
+}
+}  // namespace
+
+std::vector<std::optional<RayCaster::Hit>> RayCaster::intersect(const std::vector<Ray>& rays) const {
+  if (!impl_->committed) throw Error("RayCaster: commit() before intersect()");
+  std::vector<std::optional<Hit>> hits(rays.size());
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (std::size_t first = 0; first < rays.size(); first += kPacket) {
+    alignas(64) RTCRayHit16 packet;
+    alignas(64) int valid[kPacket];
+    load_packet(packet.ray, rays, first, valid);
+    for (int k = 0; k < kPacket; ++k) {
+      packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect16(valid, impl_->scene, &context, &packet);
+    for (int k = 0; k < kPacket && first + k < rays.size(); ++k) {
+      if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+      const Vec3 normal = Vec3(packet.hit.Ng_x[k], packet.hit.Ng_y[k], packet.hit.Ng_z[k]).normalized();
+      hits[first + k] = Hit{packet.ray.tfar[k], impl_->ids[packet.hit.geomID[k]], normal};
+    }
+  }
+  return hits;
+}
+
+std::vector<bool> RayCaster::occluded(const std::vector<Ray>& rays) const {
+  if (!impl_->committed) throw Error("RayCaster: commit() before occluded()");
+  std::vector<bool> result(rays.size(), false);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (std::size_t first = 0; first < rays.size(); first += kPacket) {
+    alignas(64) RTCRay16 packet;
+    alignas(64) int valid[kPacket];
+    load_packet(packet, rays, first, valid);
+    rtcOccluded16(valid, impl_->scene, &context, &packet);
+    for (int k = 0; k < kPacket && first + k < rays.size(); ++k) result[first + k] = packet.tfar[k] < 0.0f;
+  }
+  return result;
+}
+
 }  // namespace binpick::render

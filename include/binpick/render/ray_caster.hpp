@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "binpick/geometry/triangle_mesh.hpp"
 
@@ -20,6 +21,12 @@ class RayCaster {
     Vec3 normal;      ///< unit geometric normal of the hit triangle, world frame
   };
 
+  struct Ray {
+    Vec3 origin;
+    Vec3 direction;       ///< unit
+    double max_distance;  ///< [m]
+  };
+
   RayCaster();
   ~RayCaster();
   RayCaster(RayCaster&&) noexcept;
@@ -34,6 +41,11 @@ class RayCaster {
   std::optional<Hit> intersect(const Vec3& origin, const Vec3& direction, double max_distance) const;
   /// True when anything lies on the ray within (0, max_distance).
   bool occluded(const Vec3& origin, const Vec3& direction, double max_distance) const;
+
+  /// Many rays at once, traced in packets of 16 (several times faster for coherent rays,
+  /// e.g. neighbouring pixels). Same results as the single-ray calls.
+  std::vector<std::optional<Hit>> intersect(const std::vector<Ray>& rays) const;
+  std::vector<bool> occluded(const std::vector<Ray>& rays) const;
 
  private:
   struct Impl;

@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+add_executable(bench_cell bench_cell.cpp)
+target_include_directories(bench_cell PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
+target_link_libraries(bench_cell PRIVATE binpick::binpick binpick::sim benchmark::benchmark)
+binpick_set_warnings(bench_cell)
