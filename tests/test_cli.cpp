@@ -94,3 +94,13 @@ TEST(Cli, BadInputGivesAClearMessageAndNoOutput) {
   expect_bad_input(dir, "--cell " + kCell + " --object " + (dir.path() / "empty.obj").string(), "no triangles");
   expect_bad_input(dir, "--cell " + kCell + " --object-scale -1", "--object-scale");
 }
+
+TEST(Cli, PartsWritesStlFiles) {
+  const binpick::test::TempDir dir;
+  const CliRun r = run("parts --out " + (dir.path() / "parts").string() + " --name hex_bolt --name l_bracket");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "parts" / "hex_bolt.stl"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "parts" / "l_bracket.stl"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "parts" / "pipe_elbow.stl"));
+  EXPECT_EQ(run("parts --out " + (dir.path() / "parts").string() + " --name teapot").code, 2);
+}

@@ -215,3 +215,16 @@ TEST(MeshIo, BadFilesGiveInputErrors) {
   EXPECT_THROW(binpick::io::load_mesh(dir.path() / "empty.obj"), binpick::InputError);
   EXPECT_THROW(binpick::io::load_mesh(dir.path() / "missing.stl", -1.0), binpick::InputError);
 }
+
+TEST(MeshIo, BundledPartFilesMatchTheGenerator) {
+  // data/objects/*.stl are written by `binpick parts --out data/objects`.
+  for (const auto& name : bg::part_names()) {
+    const auto file = binpick::test::kDataDir / "objects" / (name + ".stl");
+    ASSERT_TRUE(std::filesystem::exists(file)) << file;
+    const auto loaded = binpick::io::load_mesh(file);
+    const auto generated = bg::make_part(name).mesh;
+    EXPECT_TRUE(loaded.is_watertight()) << name;
+    EXPECT_NEAR(loaded.volume(), generated.volume(), 1e-5 * generated.volume()) << name;
+    EXPECT_NEAR(loaded.diameter(), generated.diameter(), 1e-6) << name;
+  }
+}

@@ -66,7 +66,7 @@ TEST(CellConfig, DefaultCellLoadsWithItsValues) {
   EXPECT_DOUBLE_EQ(cell.sensor.camera.noise.axial_b, 0.0019);
   // rpy_deg [180, 0, 0]: the optical axis looks straight down.
   EXPECT_TRUE((cell.sensor.T_world_camera.linear() * Vec3::UnitZ()).isApprox(-Vec3::UnitZ(), 1e-12));
-  EXPECT_NEAR(cell.sensor.T_world_camera.translation().z(), 0.86, 1e-12);
+  EXPECT_NEAR(cell.sensor.T_world_camera.translation().z(), 0.70, 1e-12);
   EXPECT_EQ(cell.object.part, "l_bracket");
   const auto model = bio::load_object_model(cell.object);
   EXPECT_TRUE(model.mesh.is_watertight());

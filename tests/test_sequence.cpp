@@ -147,3 +147,20 @@ TEST(Sequence, BadRequestsLeaveNothingBehind) {
   EXPECT_THROW(bs::simulate_sequence(cell, small_params(false), dir.path() / "seq"), binpick::InputError);
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "seq" / "keep.txt"));
 }
+
+TEST(Sequence, BundledDemoSequenceIsComplete) {
+  const auto dir = binpick::test::kDataDir / "sequences" / "demo";
+  const auto info = bio::load_sequence_info(dir / "sequence.json");
+  ASSERT_EQ(info.frames.size(), static_cast<std::size_t>(info.picks + 1));
+  EXPECT_TRUE(info.noise);
+  const auto cell = bio::load_cell_config(dir / info.cell);
+  EXPECT_NEAR(bio::load_object_model(cell.object).diameter(), info.object_diameter, 1e-6);
+  for (std::size_t k = 0; k < info.frames.size(); ++k) {
+    const auto truth = bio::load_frame_truth(dir / info.frames[k]);
+    EXPECT_EQ(truth.objects.size(), static_cast<std::size_t>(info.count) - k);
+    const auto capture = bio::load_capture(dir / truth.cloud);
+    EXPECT_EQ(capture.cloud.width, static_cast<std::uint32_t>(truth.intrinsics.width));
+    EXPECT_TRUE(capture.T_world_camera.isApprox(truth.T_world_camera, 1e-6));
+    EXPECT_EQ(bio::load_labels(dir / truth.labels).size(), capture.cloud.size());
+  }
+}

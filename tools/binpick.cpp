@@ -8,7 +8,9 @@
 #include <CLI/CLI.hpp>
 
 #include "binpick/error.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/io/mesh_io.hpp"
 #include "binpick/version.hpp"
 #ifdef BINPICK_WITH_SIM
 #include "binpick/sim/sequence.hpp"
@@ -19,6 +21,30 @@ namespace {
 namespace fs = std::filesystem;
 
 void progress(const std::string& line) { std::cerr << "binpick: " << line << std::endl; }
+
+struct PartsOptions {
+  fs::path out;
+  std::vector<std::string> names;
+};
+
+void add_parts(CLI::App& app, PartsOptions& o) {
+  CLI::App* cmd = app.add_subcommand("parts", "Write the procedural industrial parts as binary STL files (metres)");
+  cmd->add_option("--out", o.out, "output folder (created if missing)")->required();
+  cmd->add_option("--name", o.names, "parts to write (default: all)")->check(CLI::IsMember(binpick::geometry::part_names()));
+}
+
+int run_parts(const PartsOptions& o) {
+  fs::create_directories(o.out);
+  const auto names = o.names.empty() ? binpick::geometry::part_names() : o.names;
+  for (const auto& name : names) {
+    const auto part = binpick::geometry::make_part(name);
+    const fs::path path = o.out / (name + ".stl");
+    binpick::io::save_stl(part.mesh, path);
+    std::cout << "wrote " << path.string() << ": " << part.mesh.triangles.size() << " triangles, diameter "
+              << part.mesh.diameter() << " m, " << part.primitives.size() << " collision primitives\n";
+  }
+  return 0;
+}
 
 #ifdef BINPICK_WITH_SIM
 struct SimulateOptions {
@@ -77,6 +103,8 @@ int main(int argc, char** argv) {
   CLI::App app{"binpick: iterative visual recognition for learning-based randomized bin-picking"};
   app.set_version_flag("--version", std::string("binpick ") + binpick::kVersion);
   app.require_subcommand(1);
+  PartsOptions parts;
+  add_parts(app, parts);
 #ifdef BINPICK_WITH_SIM
   SimulateOptions simulate;
   add_simulate(app, simulate);
@@ -88,6 +116,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   try {
+    if (app.got_subcommand("parts")) return run_parts(parts);
 #ifdef BINPICK_WITH_SIM
     if (app.got_subcommand("simulate")) return run_simulate(simulate);
 #endif

@@ -1,4 +1,4 @@
-# The default binpick cell: a 40 x 30 x 15 cm bin on a table, a Kinect-like sensor 0.85 m
+# The default binpick cell: a 40 x 30 x 15 cm bin on a table, a Kinect-like sensor 0.69 m
 # above the bin bottom looking straight down, L-brackets in the bin.
 # Lengths in metres, angles in degrees. Every field is described in README.md.
 format_version: 1
@@ -16,7 +16,7 @@ sensor:
   intrinsics: {width: 640, height: 480, fx: 525.0, fy: 525.0, cx: 319.5, cy: 239.5}
   min_range: 0.3
   max_range: 2.0
-  pose: {xyz: [0, 0, 0.86], rpy_deg: [180, 0, 0]}  # T_world_camera: optical z down into the bin
+  pose: {xyz: [0, 0, 0.70], rpy_deg: [180, 0, 0]}  # T_world_camera: optical z down into the bin
   noise:
     enabled: true
     axial_a: 0.0012          # sigma_z(z) = axial_a + axial_b (z - axial_z0)^2

@@ -121,7 +121,7 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
 
 void save_cell_config(const CellConfig& cell, const std::filesystem::path& path) {
   YAML::Emitter out;
-  out.SetDoublePrecision(17);
+  out.SetDoublePrecision(15);
   out << YAML::Comment("binpick cell; lengths in metres, angles in degrees (see README)");
   out << YAML::BeginMap << YAML::Key << "format_version" << YAML::Value << kCellFormatVersion;
   out << YAML::Key << "table" << YAML::Value << YAML::BeginMap;
