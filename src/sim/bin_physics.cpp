@@ -1,6 +1,7 @@
 #include "binpick/sim/bin_physics.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <optional>
@@ -17,6 +18,16 @@ namespace binpick::sim {
 namespace {
 
 constexpr char kModelFile[] = "bincell.xml";
+
+// MuJoCo's default warning handler appends to MUJOCO_LOG.TXT in the working directory;
+// binpick reports on stderr instead, and checks mjData's warning counters itself.
+void install_mujoco_warning_handler() {
+  static const bool installed = [] {
+    mju_user_warning = [](const char* message) { std::fprintf(stderr, "binpick: MuJoCo warning: %s\n", message); };
+    return true;
+  }();
+  (void)installed;
+}
 const Vec3 kParking(0.0, 0.0, 5.0);  // where the gripper waits, far above the cell
 
 std::string vec(const Vec3& v) {
@@ -275,6 +286,13 @@ struct BinPhysics::Impl {
     mj_forward(model, data);
   }
 
+  // MuJoCo resets the state when the accelerations blow up; never let that pass silently.
+  void check_stable() const {
+    if (data->warning[mjWARN_BADQACC].number > 0)
+      throw Error("MuJoCo: the simulation became unstable (bad accelerations) at t = " + std::to_string(data->time) +
+                  " s; try a smaller physics timestep");
+  }
+
   int body_of(int id) const {
     for (std::size_t k = 0; k < states.size(); ++k)
       if (states[k].id == id) return static_cast<int>(k) + 1;  // body 0 is the world
@@ -319,6 +337,7 @@ struct BinPhysics::Impl {
       }
       start = std::move(now);
     }
+    check_stable();
     read_states();
     return r;
   }
@@ -393,6 +412,7 @@ struct BinPhysics::Impl {
 
 BinPhysics::BinPhysics(geometry::Bin bin, geometry::Table table, geometry::ObjectModel object, PhysicsParams params)
     : impl_(std::make_unique<Impl>()) {
+  install_mujoco_warning_handler();
   if (object.collision.empty()) throw InputError("parameter", "object.collision", "the object has no collision geometry");
   if (object.mesh.empty()) throw InputError("parameter", "object.mesh", "the object mesh is empty");
   impl_->bin = std::move(bin);
@@ -495,6 +515,7 @@ PickResult BinPhysics::pick(int id) {
   lifted.translation().z() += gp.lift_height;
   im.move_gripper(result.T_world_tool, lifted, result.touched, 1e9);
   im.run(0.3, &result.touched);  // hold
+  im.check_stable();
   result.held = im.data->xpos[3 * body + 2] - z_before > 0.5 * gp.lift_height;
   result.touched.erase(std::remove(result.touched.begin(), result.touched.end(), id), result.touched.end());
   std::sort(result.touched.begin(), result.touched.end());
