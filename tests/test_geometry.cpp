@@ -228,3 +228,12 @@ TEST(MeshIo, BundledPartFilesMatchTheGenerator) {
     EXPECT_NEAR(loaded.diameter(), generated.diameter(), 1e-6) << name;
   }
 }
+
+TEST(MeshIo, RealColladaRobotMeshLoadsInMetres) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("robots/nextage_description/urdf/meshes/LARM_JOINT1_Link_mesh.dae");
+  const auto mesh = binpick::io::load_mesh(external_path);
+  EXPECT_GT(mesh.triangles.size(), 100u);
+  // A Nextage upper-arm link is centimetres to decimetres long, whatever the DAE's unit tag.
+  EXPECT_GT(mesh.bounds().sizes().maxCoeff(), 0.02);
+  EXPECT_LT(mesh.bounds().sizes().maxCoeff(), 0.5);
+}

@@ -4,7 +4,9 @@
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/io/cell_config.hpp"
 #include "binpick/sim/bin_physics.hpp"
+#include "test_paths.hpp"
 
 namespace bg = binpick::geometry;
 namespace bs = binpick::sim;
@@ -101,4 +103,18 @@ TEST(BinPhysics, RejectsCountsThatDoNotFit) {
   bs::BinPhysics sim(default_bin(), bg::Table{}, part_model("hex_bolt"));
   EXPECT_THROW(sim.drop(0, 1), binpick::InputError);
   EXPECT_THROW(sim.drop(sim.capacity() + 1, 1), binpick::InputError);
+}
+
+TEST(BinPhysics, YcbMeshWithConvexDecompositionSettlesInTheBin) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("objects/ycb/YcbTomatoSoupCan/collision_vhacd.obj");
+  binpick::io::ObjectConfig config;
+  config.mesh = external_path.parent_path() / "textured_simple_reoriented.obj";
+  config.collision_mesh = external_path;
+  const auto model = binpick::io::load_object_model(config);
+  bs::BinPhysics sim(default_bin(), bg::Table{}, model);
+  const auto drop = sim.drop(8, 2);
+  EXPECT_TRUE(drop.settle.at_rest);
+  EXPECT_TRUE(drop.escaped.empty());
+  for (const auto& o : sim.objects())
+    for (const auto& v : model.mesh.vertices) ASSERT_TRUE(default_bin().contains(o.T_world_object * v, 0.004));
 }

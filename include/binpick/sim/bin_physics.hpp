@@ -35,7 +35,7 @@ struct PhysicsParams {
   double friction = 0.7;              ///< sliding friction coefficient
   double rolling_friction = 0.001;    ///< [m] rolling resistance (torque / normal force)
   double rest_linear_speed = 0.002;   ///< [m/s] at rest: mean speed over a window below this ...
-  double rest_angular_speed = 0.02;   ///< [rad/s] ... and mean rotation rate below this
+  double rest_angular_speed = 0.05;   ///< [rad/s] ... and mean rotation rate below this
   double rest_hold_time = 0.2;        ///< [s] the window; every object at rest over it = settled
   double max_settle_time = 6.0;       ///< [s] simulated time limit of one settling
   GripperParams gripper;
