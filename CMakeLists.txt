@@ -33,7 +33,7 @@ endif()
 
 # --- install and package export ------------------------------------------------------
 include(CMakePackageConfigHelpers)
-install(DIRECTORY include/binpick DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/binpick DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
 install(EXPORT binpickTargets NAMESPACE binpick:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
 configure_package_config_file(cmake/binpickConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/binpickConfig.cmake

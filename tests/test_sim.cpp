@@ -1,5 +1,7 @@
 // The simulated cell: piles at rest inside the bin, reproducible, and picks that only disturb
 // the neighbourhood of the target.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "binpick/error.hpp"
@@ -97,6 +99,18 @@ TEST(BinPhysics, PickRemovesTargetAndLeavesFarObjectsInPlace) {
   }
   EXPECT_GT(far, 0);
   EXPECT_THROW(sim.pick(target.id), binpick::InputError);
+}
+
+TEST(BinPhysics, RejectsBadParameters) {
+  bs::PhysicsParams params;
+  params.timestep = 0.0;
+  EXPECT_THROW(bs::BinPhysics(default_bin(), bg::Table{}, part_model("hex_bolt"), params), binpick::InputError);
+  params = {};
+  params.gripper.max_opening = std::nan("");
+  EXPECT_THROW(bs::BinPhysics(default_bin(), bg::Table{}, part_model("hex_bolt"), params), binpick::InputError);
+  auto empty = part_model("hex_bolt");
+  empty.collision.clear();
+  EXPECT_THROW(bs::BinPhysics(default_bin(), bg::Table{}, empty), binpick::InputError);
 }
 
 TEST(BinPhysics, RejectsCountsThatDoNotFit) {

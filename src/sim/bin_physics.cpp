@@ -1,6 +1,7 @@
 #include "binpick/sim/bin_physics.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
@@ -28,6 +29,7 @@ void install_mujoco_warning_handler() {
   }();
   (void)installed;
 }
+
 const Vec3 kParking(0.0, 0.0, 5.0);  // where the gripper waits, far above the cell
 
 std::string vec(const Vec3& v) {
@@ -238,7 +240,7 @@ struct BinPhysics::Impl {
     const auto boxes = bin.boxes();
     x << "<geom type=\"plane\" size=\"" << vec(Vec3(bin.inner_size.x() / 2, bin.inner_size.y() / 2, 0.01)) << "\" "
       << pose_attributes(bin.T_world_bin) << "/>\n";
-    for (std::size_t b = 1; b < boxes.size(); ++b) x << geom_xml(boxes[b], "", "");  // the walls
+    for (std::size_t b = 1; b < boxes.size(); ++b) x << geom_xml(boxes[b], "", "");  // boxes[0]: the bottom
     for (const auto& s : states) {
       x << "<body name=\"object" << s.id << "\" " << pose_attributes(s.T_world_object) << ">\n<freejoint/>\n";
       for (std::size_t p = 0; p < object.collision.size(); ++p)
@@ -299,13 +301,6 @@ struct BinPhysics::Impl {
     throw InputError("parameter", "id", "object " + std::to_string(id) + " is not in the cell");
   }
 
-  void read_states() {
-    for (std::size_t k = 0; k < states.size(); ++k)
-      states[k].T_world_object = free_joint_pose(data->qpos + model->jnt_qposadr[model->body_jntadr[k + 1]]);
-  }
-
-  // Rest is judged by displacement over windows of rest_hold_time, not by instantaneous
-  // velocities: contact chatter makes single-step velocities spike while nothing moves.
   std::vector<Pose> current_poses() const {
     std::vector<Pose> poses;
     for (std::size_t k = 0; k < states.size(); ++k)
@@ -313,6 +308,13 @@ struct BinPhysics::Impl {
     return poses;
   }
 
+  void read_states() {
+    const auto poses = current_poses();
+    for (std::size_t k = 0; k < states.size(); ++k) states[k].T_world_object = poses[k];
+  }
+
+  // Rest is judged by displacement over windows of rest_hold_time, not by instantaneous
+  // velocities: contact chatter makes single-step velocities spike while nothing moves.
   bool moved_less_than(const std::vector<Pose>& a, const std::vector<Pose>& b, double seconds) const {
     for (std::size_t k = 0; k < a.size(); ++k) {
       const double d = (a[k].translation() - b[k].translation()).norm();
@@ -413,6 +415,21 @@ struct BinPhysics::Impl {
 BinPhysics::BinPhysics(geometry::Bin bin, geometry::Table table, geometry::ObjectModel object, PhysicsParams params)
     : impl_(std::make_unique<Impl>()) {
   install_mujoco_warning_handler();
+  auto require_positive = [](double value, const char* field) {
+    if (!(value > 0.0) || !std::isfinite(value))
+      throw InputError("parameter", field, "must be a positive finite number, got " + std::to_string(value));
+  };
+  require_positive(params.timestep, "physics.timestep");
+  require_positive(params.max_settle_time, "physics.max_settle_time");
+  require_positive(params.rest_hold_time, "physics.rest_hold_time");
+  require_positive(params.gripper.max_opening, "gripper.max_opening");
+  require_positive(params.gripper.finger_length, "gripper.finger_length");
+  require_positive(params.gripper.finger_width, "gripper.finger_width");
+  require_positive(params.gripper.finger_thickness, "gripper.finger_thickness");
+  require_positive(params.gripper.grip_force, "gripper.grip_force");
+  require_positive(params.gripper.speed, "gripper.speed");
+  if (!(params.friction >= 0.0) || !(params.rolling_friction >= 0.0))
+    throw InputError("parameter", "physics.friction", "friction coefficients must be >= 0");
   if (object.collision.empty()) throw InputError("parameter", "object.collision", "the object has no collision geometry");
   if (object.mesh.empty()) throw InputError("parameter", "object.mesh", "the object mesh is empty");
   impl_->bin = std::move(bin);

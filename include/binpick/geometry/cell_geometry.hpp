@@ -16,7 +16,7 @@ struct Bin {
   double wall_thickness = 0.01;       ///< [m] walls and bottom
   Pose T_world_bin = Pose::Identity();
 
-  /// The five boxes (bottom and four walls) in the world frame.
+  /// The five boxes in the world frame: the bottom first, then the four walls.
   std::vector<Primitive> boxes() const;
   /// The closed surfaces of those boxes, in the world frame.
   TriangleMesh mesh() const;
