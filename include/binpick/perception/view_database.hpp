@@ -1,0 +1,86 @@
+#pragma once
+/// @file
+/// The ViewDatabase: partial views of the object with their global descriptors, against
+/// which segments are matched (paper Sec. 4.1: 42 views from the vertices of a level-1
+/// icosphere). Built by rendering a mesh or from recorded scans; saved to one versioned file.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "binpick/geometry/triangle_mesh.hpp"
+#include "binpick/perception/global_descriptors.hpp"
+#include "binpick/render/depth_camera.hpp"
+
+namespace binpick::perception {
+
+/// One partial view of the object.
+struct ModelView {
+  Pose T_camera_object = Pose::Identity();  ///< the object in the view's camera frame
+  std::vector<Eigen::Vector3f> points;      ///< the view, camera frame, downsampled [m]
+  GlobalDescriptors descriptors;            ///< camera frame
+};
+
+/// A recorded partial view: a scan of the object alone and where the object was in it.
+struct RecordedView {
+  std::vector<Eigen::Vector3f> points;  ///< camera frame [m]
+  Pose T_camera_object = Pose::Identity();
+};
+
+struct ViewDatabaseParams {
+  int icosphere_level = 1;                 ///< level 1: 42 view directions
+  double distance = 0.6;                   ///< [m] camera to object centre
+  render::Intrinsics intrinsics;           ///< of the rendering camera (use the cell's)
+  bool noise = false;                      ///< render views with the cell's sensor noise
+  render::NoiseParams noise_model;         ///< used when `noise`
+  std::uint64_t seed = 1;                  ///< noise seed
+  double voxel_size = 0.003;               ///< [m] downsampling of views and model points
+  DescriptorParams descriptors;
+  int num_threads = 2;                     ///< 0: all cores; the database does not depend on it
+};
+
+/// Current version of the .views file format.
+constexpr std::uint32_t kViewDatabaseVersion = 1;
+
+class ViewDatabase {
+ public:
+  ViewDatabase() = default;
+
+  /// Renders the mesh (object frame = mesh frame, centred on its bounding box) from every
+  /// icosphere vertex and computes each view's descriptors.
+  /// @throws InputError for an empty mesh or bad parameters
+  static ViewDatabase from_mesh(const geometry::TriangleMesh& mesh, const ViewDatabaseParams& params);
+
+  /// From scans of the object alone with known poses (objects that come as scans, not CAD).
+  /// @throws InputError when no view has enough points
+  static ViewDatabase from_recorded(const std::vector<RecordedView>& views, const ViewDatabaseParams& params);
+
+  /// Writes the database atomically (temporary file, then rename).
+  void save(const std::filesystem::path& path) const;
+  /// @throws InputError for a missing file, another format version, or a corrupt file
+  static ViewDatabase load(const std::filesystem::path& path);
+
+  const std::vector<ModelView>& views() const { return views_; }
+  /// The object's surface as the views saw it, object frame, voxel-downsampled (ICP target).
+  const std::vector<Eigen::Vector3f>& model_points() const { return model_points_; }
+  double object_diameter() const { return object_diameter_; }  ///< [m]
+  const ViewDatabaseParams& params() const { return params_; }
+
+ private:
+  void finish();  // model points and diameter from the views
+
+  ViewDatabaseParams params_;
+  std::vector<ModelView> views_;
+  std::vector<Eigen::Vector3f> model_points_;
+  double object_diameter_ = 0.0;
+};
+
+/// Pose of a camera at `position` looking at `target` (optical z towards it); the camera's
+/// x axis is horizontal when possible (the roll is arbitrary: CRH recovers it).
+Pose look_at(const Vec3& position, const Vec3& target);
+
+/// Voxel-grid downsampling (PCL VoxelGrid): one centroid per occupied voxel, NaN dropped.
+std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>& points, double voxel_size);
+
+}  // namespace binpick::perception

@@ -1,0 +1,203 @@
+#include "binpick/perception/view_database.hpp"
+
+#include <cmath>
+
+#include <pcl/filters/voxel_grid.h>
+
+#include "binpick/error.hpp"
+#include "binpick/geometry/polyhedron.hpp"
+#include "../io/binary_io.hpp"
+#include "../parallel.hpp"
+#include "../random.hpp"
+
+namespace binpick::perception {
+namespace {
+
+constexpr char kMagic[9] = "BPVIEWS\n";
+constexpr std::uint64_t kMaxCount = 50'000'000;  // bounds every array read from a file
+
+void require(bool ok, const char* field, const std::string& problem) {
+  if (!ok) throw InputError("parameter", field, problem);
+}
+
+void check_params(const ViewDatabaseParams& p) {
+  require(p.icosphere_level >= 0 && p.icosphere_level <= 3, "icosphere_level", "must be in [0, 3]");
+  require(p.distance > 0 && std::isfinite(p.distance), "distance", "must be > 0");
+  require(p.voxel_size > 0 && std::isfinite(p.voxel_size), "voxel_size", "must be > 0");
+  require(p.descriptors.normal_radius > 0, "descriptors.normal_radius", "must be > 0");
+}
+
+double diameter_of(const std::vector<Eigen::Vector3f>& points) {
+  float best = 0.0f;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    for (std::size_t j = i + 1; j < points.size(); ++j) best = std::max(best, (points[i] - points[j]).squaredNorm());
+  return std::sqrt(static_cast<double>(best));
+}
+
+}  // namespace
+
+Pose look_at(const Vec3& position, const Vec3& target) {
+  const Vec3 z = (target - position).normalized();
+  Vec3 up = Vec3::UnitZ();
+  if (std::abs(z.dot(up)) > 0.99) up = Vec3::UnitY();
+  const Vec3 y = -(up - up.dot(z) * z).normalized();  // image down = world down
+  Pose T = Pose::Identity();
+  T.linear().col(0) = y.cross(z);
+  T.linear().col(1) = y;
+  T.linear().col(2) = z;
+  T.translation() = position;
+  return T;
+}
+
+std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>& points, double voxel_size) {
+  auto cloud = std::make_shared<Cloud>();
+  for (const auto& p : points)
+    if (p.allFinite()) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  if (cloud->empty()) return {};
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setInputCloud(cloud);
+  const auto leaf = static_cast<float>(voxel_size);
+  grid.setLeafSize(leaf, leaf, leaf);
+  Cloud out;
+  grid.filter(out);
+  std::vector<Eigen::Vector3f> result;
+  result.reserve(out.size());
+  for (const auto& p : out) result.push_back(p.getVector3fMap());
+  return result;
+}
+
+ViewDatabase ViewDatabase::from_mesh(const geometry::TriangleMesh& mesh, const ViewDatabaseParams& params) {
+  check_params(params);
+  if (mesh.empty()) throw InputError("parameter", "mesh", "the object mesh is empty");
+  const Vec3 centre = mesh.bounds().center();
+  require(params.distance > 0.6 * mesh.diameter(), "distance", "the camera would be inside the object");
+  render::RayCaster scene;
+  scene.add(mesh, Pose::Identity(), 0);
+  scene.commit();
+  render::DepthCameraParams camera_params;
+  camera_params.intrinsics = params.intrinsics;
+  camera_params.min_range = 0.01;
+  camera_params.max_range = params.distance + mesh.diameter();
+  camera_params.noise = params.noise_model;
+  camera_params.noise.enabled = params.noise;
+  camera_params.num_threads = 1;  // the views run in parallel instead
+  const render::DepthCamera camera(camera_params);
+
+  const auto directions = geometry::icosphere(params.icosphere_level).vertices;
+  ViewDatabase db;
+  db.params_ = params;
+  db.views_.resize(directions.size());
+  detail::parallel_for(static_cast<int>(directions.size()), params.num_threads, [&](int i) {
+    const Pose T_object_camera = look_at(centre + params.distance * directions[static_cast<std::size_t>(i)], centre);
+    const std::uint64_t seed = detail::Rng(params.seed, static_cast<std::uint64_t>(i)).next();
+    const auto frame = camera.render(scene, T_object_camera, seed);
+    std::vector<Eigen::Vector3f> points;
+    for (std::size_t p = 0; p < frame.points.size(); ++p)
+      if (frame.ids[p] == 0) points.push_back(frame.points[p]);
+    ModelView& view = db.views_[static_cast<std::size_t>(i)];
+    view.T_camera_object = T_object_camera.inverse();
+    view.points = voxel_downsample(points, params.voxel_size);
+    view.descriptors = compute_global_descriptors(view.points, params.descriptors);
+  });
+  db.finish();
+  db.object_diameter_ = mesh.diameter();
+  return db;
+}
+
+ViewDatabase ViewDatabase::from_recorded(const std::vector<RecordedView>& views, const ViewDatabaseParams& params) {
+  check_params(params);
+  ViewDatabase db;
+  db.params_ = params;
+  db.views_.resize(views.size());
+  detail::parallel_for(static_cast<int>(views.size()), params.num_threads, [&](int i) {
+    ModelView& view = db.views_[static_cast<std::size_t>(i)];
+    view.T_camera_object = views[static_cast<std::size_t>(i)].T_camera_object;
+    view.points = voxel_downsample(views[static_cast<std::size_t>(i)].points, params.voxel_size);
+    view.descriptors = compute_global_descriptors(view.points, params.descriptors);
+  });
+  std::size_t described = 0;
+  for (const auto& v : db.views_) described += v.descriptors.size() > 0;
+  if (described == 0) throw InputError("parameter", "views", "no recorded view has enough points for a descriptor");
+  db.finish();
+  db.object_diameter_ = diameter_of(db.model_points_);
+  return db;
+}
+
+void ViewDatabase::finish() {
+  std::vector<Eigen::Vector3f> all;
+  for (const auto& v : views_) {
+    const Eigen::Isometry3f T_object_camera = v.T_camera_object.inverse().cast<float>();
+    for (const auto& p : v.points) all.push_back(T_object_camera * p);
+  }
+  model_points_ = voxel_downsample(all, params_.voxel_size);
+}
+
+void ViewDatabase::save(const std::filesystem::path& path) const {
+  io::detail::BinaryWriter w;
+  const auto& p = params_;
+  w.put<std::int32_t>(p.icosphere_level);
+  w.put(p.distance);
+  const double intrinsics[6] = {double(p.intrinsics.width), double(p.intrinsics.height), p.intrinsics.fx,
+                                p.intrinsics.fy, p.intrinsics.cx, p.intrinsics.cy};
+  w.put_array(intrinsics, 6);
+  w.put<std::uint8_t>(p.noise);
+  w.put(p.seed);
+  w.put(p.voxel_size);
+  const auto& d = p.descriptors;
+  const double descriptor_params[5] = {d.normal_radius, d.cluster_tolerance, d.eps_angle_deg, d.curvature_threshold,
+                                       double(d.min_region_points)};
+  w.put_array(descriptor_params, 5);
+  w.put<std::uint8_t>(d.our_cvfh);
+  w.put(object_diameter_);
+  w.put_array(model_points_.data(), model_points_.size());
+  w.put<std::uint64_t>(views_.size());
+  for (const auto& v : views_) {
+    const Mat4 T = v.T_camera_object.matrix();
+    w.put_array(T.data(), 16);
+    w.put_array(v.points.data(), v.points.size());
+    w.put_array(v.descriptors.signatures.data(), v.descriptors.signatures.size());
+    w.put_array(v.descriptors.centroids.data(), v.descriptors.centroids.size());
+    w.put_array(v.descriptors.roll_histograms.data(), v.descriptors.roll_histograms.size());
+  }
+  w.save(path, kMagic, kViewDatabaseVersion);
+}
+
+ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
+  io::detail::BinaryReader r(path, kMagic, kViewDatabaseVersion, "binpick view database");
+  ViewDatabase db;
+  auto& p = db.params_;
+  p.icosphere_level = r.get<std::int32_t>("icosphere_level");
+  p.distance = r.get<double>("distance");
+  const auto intrinsics = r.get_array<double>("intrinsics", 6);
+  if (intrinsics.size() != 6) throw InputError(r.source(), "intrinsics", "expected 6 values");
+  p.intrinsics = {int(intrinsics[0]), int(intrinsics[1]), intrinsics[2], intrinsics[3], intrinsics[4], intrinsics[5]};
+  p.noise = r.get<std::uint8_t>("noise") != 0;
+  p.seed = r.get<std::uint64_t>("seed");
+  p.voxel_size = r.get<double>("voxel_size");
+  const auto d = r.get_array<double>("descriptor_params", 5);
+  if (d.size() != 5) throw InputError(r.source(), "descriptor_params", "expected 5 values");
+  p.descriptors = {d[0], false, d[1], d[2], d[3], int(d[4])};
+  p.descriptors.our_cvfh = r.get<std::uint8_t>("our_cvfh") != 0;
+  db.object_diameter_ = r.get<double>("object_diameter");
+  db.model_points_ = r.get_array<Eigen::Vector3f>("model_points", kMaxCount);
+  const auto count = r.get<std::uint64_t>("views");
+  if (count > 10'000) throw InputError(r.source(), "views", "count " + std::to_string(count) + " is out of range");
+  for (std::uint64_t i = 0; i < count; ++i) {
+    ModelView v;
+    const auto T = r.get_array<double>("T_camera_object", 16);
+    if (T.size() != 16) throw InputError(r.source(), "T_camera_object", "expected 16 values");
+    v.T_camera_object.matrix() = Eigen::Map<const Mat4>(T.data());
+    v.points = r.get_array<Eigen::Vector3f>("points", kMaxCount);
+    v.descriptors.signatures = r.get_array<CvfhSignature>("cvfh", kMaxCount);
+    v.descriptors.centroids = r.get_array<Eigen::Vector3f>("centroids", kMaxCount);
+    v.descriptors.roll_histograms = r.get_array<CrhHistogram>("crh", kMaxCount);
+    if (v.descriptors.centroids.size() != v.descriptors.signatures.size() ||
+        v.descriptors.roll_histograms.size() != v.descriptors.signatures.size())
+      throw InputError(r.source(), "views", "descriptor counts disagree");
+    db.views_.push_back(std::move(v));
+  }
+  if (!r.done()) throw InputError(r.source(), "", "corrupt binpick view database (trailing bytes)");
+  return db;
+}
+
+}  // namespace binpick::perception
