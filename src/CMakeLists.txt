@@ -9,6 +9,7 @@ add_library(binpick
   io/cell_config.cpp
   io/mesh_io.cpp
   io/pcd_io.cpp
+  io/scan_list.cpp
   io/sequence_io.cpp
   perception/global_descriptors.cpp
   perception/view_database.cpp

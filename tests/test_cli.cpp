@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <sys/wait.h>
 
@@ -103,4 +105,43 @@ TEST(Cli, PartsWritesStlFiles) {
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "parts" / "l_bracket.stl"));
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "parts" / "pipe_elbow.stl"));
   EXPECT_EQ(run("parts --out " + (dir.path() / "parts").string() + " --name teapot").code, 2);
+}
+
+TEST(Cli, ViewsBuildsADatabaseFromTheCellObject) {
+  const binpick::test::TempDir dir;
+  const auto out = dir.path() / "bracket.views";
+  const CliRun r = run("views --cell " + kCell + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("42 views"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(out));
+  // Bad input: exit 2, the file named, nothing written.
+  const auto bad_out = dir.path() / "bad.views";
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"--cell " + (dir.path() / "none.yaml").string(), "none.yaml"},
+      {"--cell " + kCell + " --object " + (dir.path() / "none.stl").string(), "none.stl"},
+      {"--cell " + kCell + " --scans " + (dir.path() / "none.json").string(), "none.json"},
+      {"--cell " + kCell + " --distance -1", "--distance"}};
+  for (const auto& [args, what] : cases) {
+    const CliRun bad = run("views " + args + " --out " + bad_out.string());
+    EXPECT_EQ(bad.code, 2) << args << ": " << bad.output;
+    EXPECT_NE(bad.output.find(what), std::string::npos) << bad.output;
+    EXPECT_FALSE(std::filesystem::exists(bad_out));
+  }
+}
+
+TEST(Cli, ViewsFromRecordedScans) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/milk.pcd");
+  const binpick::test::TempDir dir;
+  std::ofstream(dir.path() / "scans.json")
+      << R"({"format_version": 1, "views": [{"cloud": ")" << external_path.string()
+      << R"(", "T_camera_object": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]})";
+  const CliRun r = run("views --cell " + kCell + " --scans " + (dir.path() / "scans.json").string() + " --out " +
+                       (dir.path() / "milk.views").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 views"), std::string::npos) << r.output;
+  std::ofstream(dir.path() / "bad.json") << R"({"format_version": 1, "views": [{"cloud": "x.pcd"}]})";  // no pose
+  const CliRun bad = run("views --cell " + kCell + " --scans " + (dir.path() / "bad.json").string() + " --out " +
+                         (dir.path() / "bad.views").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("views[0].T_camera_object: missing field"), std::string::npos) << bad.output;
 }

@@ -1,0 +1,27 @@
+#include "binpick/io/scan_list.hpp"
+
+#include "json_util.hpp"
+
+namespace binpick::io {
+
+std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path) {
+  const std::string s = path.string();
+  const detail::Json j = detail::read_json_file(path);
+  detail::check_version(j, kScanListFormatVersion, s);
+  if (!j.contains("views") || !j["views"].is_array() || j["views"].empty())
+    throw InputError(s, "views", "expected a non-empty list");
+  std::vector<RecordedScan> scans;
+  for (std::size_t i = 0; i < j["views"].size(); ++i) {
+    const auto& v = j["views"][i];
+    const std::string name = "views[" + std::to_string(i) + "]";
+    RecordedScan scan;
+    scan.cloud_path = path.parent_path() / detail::field<std::string>(v, "cloud", s, name);
+    if (!v.contains("T_camera_object")) throw InputError(s, name + ".T_camera_object", "missing field");
+    scan.T_camera_object = detail::pose_from_json(v["T_camera_object"], s, name + ".T_camera_object");
+    scan.capture = load_capture(scan.cloud_path);
+    scans.push_back(std::move(scan));
+  }
+  return scans;
+}
+
+}  // namespace binpick::io
