@@ -7,7 +7,7 @@
 include(${CMAKE_CURRENT_LIST_DIR}/binpick-mpi-workaround.cmake)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(PCL 1.12 REQUIRED COMPONENTS common io features filters search kdtree)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io features filters search kdtree segmentation sample_consensus)
 find_package(assimp 5 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)

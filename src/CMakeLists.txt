@@ -12,6 +12,7 @@ add_library(binpick
   io/scan_list.cpp
   io/sequence_io.cpp
   perception/global_descriptors.cpp
+  perception/segmentation.cpp
   perception/view_database.cpp
   render/depth_camera.cpp
   render/ray_caster.cpp
@@ -24,7 +25,7 @@ target_include_directories(binpick PUBLIC
 target_compile_features(binpick PUBLIC cxx_std_17)
 target_link_libraries(binpick
   PUBLIC Eigen3::Eigen pcl_common pcl_io
-  PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree
+  PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus
           assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
 target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)

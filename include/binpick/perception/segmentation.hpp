@@ -1,0 +1,82 @@
+#pragma once
+/// @file
+/// Segmentation of one captured cloud in the world frame (paper Sec. 4.1): crop to the bin's
+/// inner volume, voxel downsampling, removal of the bin bottom (RANSAC plane) and walls,
+/// Euclidean clustering (PCL, as in the paper), optionally region growing on normals (PCL)
+/// inside clusters too large for one object (touching objects), merging of fragments of one
+/// object, and a size filter against the object.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "binpick/geometry/cell_geometry.hpp"
+
+namespace binpick::perception {
+
+/// Euclidean: the paper's clustering. RegionGrowing: the same, then every cluster that does
+/// not fit one object is split by PCL region growing on normals (touching objects meet at a
+/// crease).
+enum class SegmenterType { Euclidean, RegionGrowing };
+
+/// "euclidean" or "region_growing".
+SegmenterType segmenter_from_string(const std::string& name);
+std::string to_string(SegmenterType type);
+
+struct SegmentationParams {
+  SegmenterType type = SegmenterType::Euclidean;
+  double voxel_size = 0.003;            ///< [m] downsampling before clustering
+  double wall_margin = 0.006;           ///< [m] points closer than this to an inner wall are wall points
+  double above_rim = 0.05;              ///< [m] points up to this far above the rim still count
+  double plane_distance = 0.004;        ///< [m] RANSAC inlier distance of the bin bottom plane
+  double plane_max_tilt_deg = 10.0;     ///< [deg] the bottom plane's largest tilt from the bin's z
+  int plane_iterations = 200;
+  double cluster_tolerance = 0.006;     ///< [m] Euclidean clustering distance
+  int min_points = 40;                  ///< smallest segment (after downsampling)
+  int max_points = 200000;
+  double normal_radius = 0.01;          ///< [m] region growing: normal estimation radius
+  int neighbours = 20;                  ///< region growing: k nearest neighbours
+  double smoothness_deg = 6.0;          ///< [deg] region growing: normal angle between neighbours
+  double curvature_threshold = 0.05;    ///< region growing: seeds below this curvature
+  /// The object's diameter [m]; zero disables the size logic. A segment *fits* the object
+  /// when its diameter (largest distance between two of its points, rotation invariant, never
+  /// larger for a partial view than for the whole object) is at most max_size_ratio times the
+  /// object's plus two voxels (noise); it is kept when it fits and its diameter is at least
+  /// min_size_ratio times the object's.
+  double object_diameter = 0.0;
+  double min_size_ratio = 0.3;
+  double max_size_ratio = 1.1;
+  /// Fragments of one object (an upright part seen as two rings): two segments closer than
+  /// merge_distance whose union still fits the object are merged.
+  bool merge_fragments = true;
+  double merge_distance = 0.02;         ///< [m]
+};
+
+struct Segment {
+  int id = 0;
+  std::vector<Eigen::Vector3f> points;  ///< world frame, downsampled
+  Eigen::Vector3d extents = Eigen::Vector3d::Zero();  ///< oriented bounding box, largest first [m]
+  double diameter = 0.0;                              ///< [m]
+};
+
+struct SegmentationResult {
+  std::vector<Segment> segments;  ///< kept segments, ids 0..n-1
+  std::vector<int> labels;        ///< per input point: segment id, or -1
+  int points_in_bin = 0;          ///< input points inside the bin volume
+  int bottom_points = 0;          ///< of those, removed as the bin bottom
+  int rejected_by_size = 0;       ///< clusters the size filter dropped
+};
+
+/// Segments a world-frame cloud (NaN allowed) of the bin. An empty cloud, or one with nothing
+/// in the bin, gives an empty result.
+SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                                 const SegmentationParams& params);
+
+/// Extents of the oriented (PCA) bounding box of a point set, largest first.
+Eigen::Vector3d oriented_extents(const std::vector<Eigen::Vector3f>& points);
+
+/// Largest distance between two points (exact up to 2000 points, over an even subsample above).
+double point_set_diameter(const std::vector<Eigen::Vector3f>& points);
+
+}  // namespace binpick::perception

@@ -1,0 +1,266 @@
+#include "binpick/perception/segmentation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+#include <pcl/features/normal_3d.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/region_growing.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include "binpick/error.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::perception {
+namespace {
+
+using CloudPtr = std::shared_ptr<Cloud>;
+
+// The bin bottom: a RANSAC plane nearly perpendicular to the bin's z (bin frame), accepted
+// when it lies near the known bottom; otherwise the known bottom itself. Returns the signed
+// distance function of the accepted plane.
+std::function<double(const Eigen::Vector3f&)> fit_bottom(const CloudPtr& cloud, const SegmentationParams& p) {
+  const auto known = [](const Eigen::Vector3f& q) { return static_cast<double>(q.z()); };
+  if (cloud->size() < 10) return known;
+  pcl::SACSegmentation<pcl::PointXYZ> sac;
+  sac.setOptimizeCoefficients(true);
+  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setAxis(Eigen::Vector3f::UnitZ());
+  sac.setEpsAngle(p.plane_max_tilt_deg * M_PI / 180.0);
+  sac.setDistanceThreshold(p.plane_distance);
+  sac.setMaxIterations(p.plane_iterations);
+  sac.setInputCloud(cloud);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients coefficients;
+  sac.segment(inliers, coefficients);
+  if (inliers.indices.empty() || coefficients.values.size() != 4) return known;
+  Eigen::Vector4d plane(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
+  plane /= plane.head<3>().norm();
+  if (plane.z() < 0) plane = -plane;
+  if (std::abs(plane.w()) > 0.015) return known;  // not the bottom (e.g. the top of a flat part)
+  return [plane](const Eigen::Vector3f& q) { return plane.head<3>().dot(q.cast<double>()) + plane.w(); };
+}
+
+std::vector<pcl::PointIndices> euclidean_clusters(const CloudPtr& cloud, const SegmentationParams& p) {
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(cloud);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(p.cluster_tolerance);
+  ec.setMinClusterSize(p.min_points);
+  ec.setMaxClusterSize(p.max_points);
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(cloud);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);
+  return clusters;
+}
+
+// Region growing on one cluster's points (indices into `all`); fragments as indices into `all`.
+std::vector<std::vector<int>> region_growing_split(const Cloud& all, const std::vector<int>& cluster,
+                                                   const SegmentationParams& p) {
+  auto cloud = std::make_shared<Cloud>();
+  for (int i : cluster) cloud->push_back(all[static_cast<std::size_t>(i)]);
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  auto normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setInputCloud(cloud);
+  ne.setSearchMethod(tree);
+  ne.setRadiusSearch(p.normal_radius);
+  ne.compute(*normals);
+  pcl::RegionGrowing<pcl::PointXYZ, pcl::Normal> rg;
+  rg.setMinClusterSize(p.min_points);
+  rg.setMaxClusterSize(p.max_points);
+  rg.setSearchMethod(tree);
+  rg.setNumberOfNeighbours(p.neighbours);
+  rg.setInputCloud(cloud);
+  rg.setInputNormals(normals);
+  rg.setSmoothnessThreshold(static_cast<float>(p.smoothness_deg * M_PI / 180.0));
+  rg.setCurvatureThreshold(static_cast<float>(p.curvature_threshold));
+  std::vector<pcl::PointIndices> regions;
+  rg.extract(regions);
+  std::vector<std::vector<int>> fragments;
+  for (const auto& r : regions) {
+    fragments.emplace_back();
+    for (int i : r.indices) fragments.back().push_back(cluster[static_cast<std::size_t>(i)]);
+  }
+  return fragments;
+}
+
+double gap_between(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b) {
+  float best = std::numeric_limits<float>::max();
+  for (const auto& p : a)
+    for (const auto& q : b) best = std::min(best, (p - q).squaredNorm());
+  return std::sqrt(static_cast<double>(best));
+}
+
+bool fits_object(const std::vector<Eigen::Vector3f>& points, const SegmentationParams& p) {
+  return point_set_diameter(points) <= p.max_size_ratio * p.object_diameter + 2 * p.voxel_size;
+}
+
+// Greedy merging of the closest pairs of fragments whose union still fits one object.
+void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, const SegmentationParams& p) {
+  for (bool merged = true; merged;) {
+    merged = false;
+    double best_gap = p.merge_distance;
+    std::size_t bi = 0, bj = 0;
+    for (std::size_t i = 0; i < segments.size(); ++i)
+      for (std::size_t j = i + 1; j < segments.size(); ++j) {
+        const double gap = gap_between(segments[i], segments[j]);
+        if (gap >= best_gap) continue;
+        std::vector<Eigen::Vector3f> both = segments[i];
+        both.insert(both.end(), segments[j].begin(), segments[j].end());
+        if (!fits_object(both, p)) continue;
+        best_gap = gap;
+        bi = i;
+        bj = j;
+        merged = true;
+      }
+    if (!merged) break;
+    segments[bi].insert(segments[bi].end(), segments[bj].begin(), segments[bj].end());
+    segments.erase(segments.begin() + static_cast<long>(bj));
+  }
+}
+
+}  // namespace
+
+SegmenterType segmenter_from_string(const std::string& name) {
+  if (name == "euclidean") return SegmenterType::Euclidean;
+  if (name == "region_growing") return SegmenterType::RegionGrowing;
+  throw InputError("parameter", "segmenter", "unknown segmenter '" + name + "' (known: euclidean, region_growing)");
+}
+
+std::string to_string(SegmenterType type) {
+  return type == SegmenterType::Euclidean ? "euclidean" : "region_growing";
+}
+
+Eigen::Vector3d oriented_extents(const std::vector<Eigen::Vector3f>& points) {
+  if (points.size() < 2) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p.cast<double>();
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p.cast<double>() - mean) * (p.cast<double>() - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e18), hi = -lo;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = eig.eigenvectors().transpose() * (p.cast<double>() - mean);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  Eigen::Vector3d extents = hi - lo;
+  std::sort(extents.data(), extents.data() + 3, std::greater<>());
+  return extents;
+}
+
+double point_set_diameter(const std::vector<Eigen::Vector3f>& points) {
+  const std::size_t step = std::max<std::size_t>(1, points.size() / 2000);
+  float best = 0.0f;
+  for (std::size_t i = 0; i < points.size(); i += step)
+    for (std::size_t j = i + step; j < points.size(); j += step) best = std::max(best, (points[i] - points[j]).squaredNorm());
+  return std::sqrt(static_cast<double>(best));
+}
+
+SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                                 const SegmentationParams& p) {
+  if (!(p.voxel_size > 0) || !(p.cluster_tolerance > 0) || p.min_points < 1)
+    throw InputError("parameter", "segmentation", "voxel_size, cluster_tolerance and min_points must be > 0");
+  SegmentationResult result;
+  result.labels.assign(points_world.size(), -1);
+  const Eigen::Isometry3f T_bin_world = bin.T_world_bin.inverse().cast<float>();
+  const float hx = static_cast<float>(bin.inner_size.x() / 2 - p.wall_margin);
+  const float hy = static_cast<float>(bin.inner_size.y() / 2 - p.wall_margin);
+  const float top = static_cast<float>(bin.inner_size.z() + p.above_rim);
+
+  // 1. Crop to the inner volume, away from the walls (bin frame from here on).
+  std::vector<Eigen::Vector3f> in_bin(points_world.size(), Eigen::Vector3f::Constant(NAN));
+  auto cropped = std::make_shared<Cloud>();
+  for (std::size_t i = 0; i < points_world.size(); ++i) {
+    if (!points_world[i].allFinite()) continue;
+    const Eigen::Vector3f q = T_bin_world * points_world[i];
+    if (std::abs(q.x()) > hx || std::abs(q.y()) > hy || q.z() < -0.01f || q.z() > top) continue;
+    in_bin[i] = q;
+    cropped->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+  }
+  result.points_in_bin = static_cast<int>(cropped->size());
+  if (cropped->empty()) return result;
+
+  // 2. Voxel downsampling.
+  auto down = std::make_shared<Cloud>();
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setInputCloud(cropped);
+  const auto leaf = static_cast<float>(p.voxel_size);
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.filter(*down);
+
+  // 3. The bin bottom.
+  const auto bottom_distance = fit_bottom(down, p);
+  auto objects = std::make_shared<Cloud>();
+  for (const auto& q : *down)
+    if (bottom_distance(q.getVector3fMap()) > p.plane_distance) objects->push_back(q);
+  for (const auto& q : in_bin)
+    if (q.allFinite() && bottom_distance(q) <= p.plane_distance) ++result.bottom_points;
+  if (objects->size() < static_cast<std::size_t>(p.min_points)) return result;
+
+  // 4. Clusters; with region growing, clusters that do not fit one object are split.
+  const bool size_known = p.object_diameter > 0;
+  std::vector<std::vector<Eigen::Vector3f>> pieces;
+  for (const auto& cluster : euclidean_clusters(objects, p)) {
+    std::vector<std::vector<int>> parts{cluster.indices};
+    if (p.type == SegmenterType::RegionGrowing && size_known) {
+      std::vector<Eigen::Vector3f> points;
+      for (int i : cluster.indices) points.push_back((*objects)[static_cast<std::size_t>(i)].getVector3fMap());
+      if (!fits_object(points, p)) parts = region_growing_split(*objects, cluster.indices, p);
+    }
+    for (const auto& part : parts) {
+      pieces.emplace_back();
+      for (int i : part) pieces.back().push_back((*objects)[static_cast<std::size_t>(i)].getVector3fMap());
+    }
+  }
+  // 5. Fragments of one object merged, 6. the size filter.
+  if (p.merge_fragments && size_known) merge_fragments(pieces, p);
+  const Eigen::Isometry3f T_world_bin = bin.T_world_bin.cast<float>();
+  auto kept_points = std::make_shared<Cloud>();
+  std::vector<int> kept_ids;
+  for (auto& piece : pieces) {
+    Segment s;
+    s.points = std::move(piece);
+    s.extents = oriented_extents(s.points);
+    s.diameter = point_set_diameter(s.points);
+    if (size_known && (s.diameter < p.min_size_ratio * p.object_diameter ||
+                       s.diameter > p.max_size_ratio * p.object_diameter + 2 * p.voxel_size)) {
+      ++result.rejected_by_size;
+      continue;
+    }
+    s.id = static_cast<int>(result.segments.size());
+    for (auto& q : s.points) {
+      kept_points->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+      kept_ids.push_back(s.id);
+      q = T_world_bin * q;
+    }
+    result.segments.push_back(std::move(s));
+  }
+
+  // Labels of the input points: the segment of the nearest kept point within a voxel.
+  if (!kept_points->empty()) {
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(kept_points);
+    std::vector<int> index(1);
+    std::vector<float> distance2(1);
+    const float radius2 = static_cast<float>(std::pow(1.5 * p.voxel_size, 2));
+    for (std::size_t i = 0; i < in_bin.size(); ++i) {
+      if (!in_bin[i].allFinite() || bottom_distance(in_bin[i]) <= p.plane_distance) continue;
+      const pcl::PointXYZ q(in_bin[i].x(), in_bin[i].y(), in_bin[i].z());
+      if (tree.nearestKSearch(q, 1, index, distance2) == 1 && distance2[0] <= radius2)
+        result.labels[i] = kept_ids[static_cast<std::size_t>(index[0])];
+    }
+  }
+  return result;
+}
+
+}  // namespace binpick::perception

@@ -1,0 +1,139 @@
+// Segmentation against the renderer's ground-truth instance ids.
+#include <cmath>
+#include <map>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/perception/segmentation.hpp"
+#include "binpick/render/depth_camera.hpp"
+#include "test_paths.hpp"
+
+namespace bp = binpick::perception;
+namespace bg = binpick::geometry;
+using binpick::Pose;
+using binpick::Vec3;
+
+namespace {
+
+struct Scene {
+  std::vector<Eigen::Vector3f> points_world;
+  std::vector<int> ids;
+  int objects = 0;
+};
+
+// `n` parts on a grid over the bin floor, separated by at least 2 cm, randomly turned,
+// rendered by the cell's sensor.
+Scene separated_scene(const std::string& part, int n, bool noise, unsigned seed) {
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto mesh = bg::make_part(part).mesh;
+  binpick::render::RayCaster scene;
+  scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
+  scene.add(cell.table.mesh(), Pose::Identity(), binpick::kBackground);
+  const double spacing = mesh.diameter() + 0.02;
+  const int columns = static_cast<int>(cell.bin.inner_size.x() / spacing);
+  std::srand(seed);
+  for (int i = 0; i < n; ++i) {
+    Pose T = Pose::Identity();
+    T.rotate(Eigen::AngleAxisd(6.28 * std::rand() / RAND_MAX, Vec3::Random().normalized()));
+    const auto placed = mesh.transformed(T);
+    const double lift = -placed.bounds().min().z() + 0.002;
+    T.pretranslate(Vec3((i % columns + 0.5) * spacing - cell.bin.inner_size.x() / 2 + 0.01,
+                        (i / columns + 0.5) * spacing - cell.bin.inner_size.y() / 2 + 0.01, lift));
+    scene.add(mesh, cell.bin.T_world_bin * T, i);
+  }
+  scene.commit();
+  auto params = cell.sensor.camera;
+  params.noise.enabled = noise;
+  const auto frame = binpick::render::DepthCamera(params).render(scene, cell.sensor.T_world_camera, seed);
+  Scene s;
+  s.objects = n;
+  s.ids = frame.ids;
+  for (const auto& p : frame.points) s.points_world.push_back(cell.sensor.T_world_camera.cast<float>() * p);
+  return s;
+}
+
+bg::Bin default_bin() { return binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml").bin; }
+
+struct Case {
+  std::string part;
+  bp::SegmenterType type;
+  bool noise;
+};
+
+}  // namespace
+
+class SeparatedObjectsTest : public ::testing::TestWithParam<Case> {};
+
+TEST_P(SeparatedObjectsTest, OneSegmentPerObject) {
+  const auto& c = GetParam();
+  const Scene scene = separated_scene(c.part, 6, c.noise, 3);
+  bp::SegmentationParams params;
+  params.type = c.type;
+  params.object_diameter = bg::make_part(c.part).mesh.diameter();
+  const auto result = bp::segment_cloud(scene.points_world, default_bin(), params);
+  ASSERT_EQ(result.segments.size(), static_cast<std::size_t>(scene.objects));
+  // Every segment is one object, and every object is one segment.
+  std::map<int, std::map<int, int>> votes;  // segment -> gt id -> pixels
+  for (std::size_t i = 0; i < result.labels.size(); ++i)
+    if (result.labels[i] >= 0) ++votes[result.labels[i]][scene.ids[i]];
+  std::map<int, int> object_of_segment;
+  for (const auto& [segment, ids] : votes) {
+    int total = 0, best = 0, best_id = -100;
+    for (const auto& [id, count] : ids) {
+      total += count;
+      if (count > best) best = count, best_id = id;
+    }
+    EXPECT_GE(best_id, 0) << "segment " << segment << " is mostly background";
+    EXPECT_GT(best, 0.95 * total) << "segment " << segment << " mixes objects";
+    object_of_segment[segment] = best_id;
+  }
+  std::set<int> objects;
+  for (const auto& [segment, id] : object_of_segment) objects.insert(id);
+  EXPECT_EQ(objects.size(), static_cast<std::size_t>(scene.objects));
+  EXPECT_GT(result.bottom_points, 10000);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    PartsAndSegmenters, SeparatedObjectsTest,
+    ::testing::Values(Case{"l_bracket", bp::SegmenterType::Euclidean, false}, Case{"l_bracket", bp::SegmenterType::Euclidean, true},
+                      Case{"hex_bolt", bp::SegmenterType::Euclidean, true}, Case{"pipe_elbow", bp::SegmenterType::Euclidean, true},
+                      Case{"flanged_cylinder", bp::SegmenterType::Euclidean, true},
+                      Case{"l_bracket", bp::SegmenterType::RegionGrowing, true},
+                      Case{"hex_bolt", bp::SegmenterType::RegionGrowing, true}));
+
+TEST(Segmentation, SizeFilterDropsSegmentsUnlikeTheObject) {
+  const Scene scene = separated_scene("l_bracket", 4, false, 5);
+  bp::SegmentationParams params;
+  params.object_diameter = 0.5;  // an object far larger than the brackets
+  const auto result = bp::segment_cloud(scene.points_world, default_bin(), params);
+  EXPECT_TRUE(result.segments.empty());
+  EXPECT_EQ(result.rejected_by_size, 4);
+}
+
+TEST(Segmentation, EmptyNaNAndOutsideCloudsGiveNoSegment) {
+  const auto bin = default_bin();
+  EXPECT_TRUE(bp::segment_cloud({}, bin, {}).segments.empty());
+  const std::vector<Eigen::Vector3f> nan(100, Eigen::Vector3f::Constant(NAN));
+  const auto r = bp::segment_cloud(nan, bin, {});
+  EXPECT_TRUE(r.segments.empty());
+  EXPECT_EQ(r.labels.size(), 100u);
+  std::vector<Eigen::Vector3f> far;
+  for (int i = 0; i < 1000; ++i) far.emplace_back(5.0f + 0.001f * static_cast<float>(i), 5.0f, 1.0f);
+  EXPECT_EQ(bp::segment_cloud(far, bin, {}).points_in_bin, 0);
+  bp::SegmentationParams bad;
+  bad.voxel_size = 0;
+  EXPECT_THROW(bp::segment_cloud(far, bin, bad), binpick::InputError);
+  EXPECT_THROW(bp::segmenter_from_string("watershed"), binpick::InputError);
+}
+
+TEST(Segmentation, OrientedExtentsOfABox) {
+  std::vector<Eigen::Vector3f> corners;
+  Eigen::Matrix3f R = Eigen::AngleAxisf(0.6f, Eigen::Vector3f(1, 2, 3).normalized()).toRotationMatrix();
+  for (int i = 0; i < 8; ++i)
+    corners.push_back(R * Eigen::Vector3f(i & 1 ? 0.05f : -0.05f, i & 2 ? 0.02f : -0.02f, i & 4 ? 0.01f : -0.01f));
+  EXPECT_TRUE(bp::oriented_extents(corners).isApprox(Eigen::Vector3d(0.1, 0.04, 0.02), 1e-5));
+}
