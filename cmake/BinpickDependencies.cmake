@@ -7,7 +7,11 @@
 include(${CMAKE_CURRENT_LIST_DIR}/binpick-mpi-workaround.cmake)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(PCL 1.12 REQUIRED COMPONENTS common io features filters search kdtree segmentation sample_consensus)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io features filters search kdtree segmentation sample_consensus registration recognition)
+# FLANN (descriptor matching) is used through its headers, which call LZ4 directly.
+find_package(flann 1.9 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_package(assimp 5 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)

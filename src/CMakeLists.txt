@@ -11,7 +11,9 @@ add_library(binpick
   io/pcd_io.cpp
   io/scan_list.cpp
   io/sequence_io.cpp
+  perception/cvfh_crh_icp_estimator.cpp
   perception/global_descriptors.cpp
+  perception/roll_alignment.cpp
   perception/segmentation.cpp
   perception/view_database.cpp
   render/depth_camera.cpp
@@ -25,8 +27,8 @@ target_include_directories(binpick PUBLIC
 target_compile_features(binpick PUBLIC cxx_std_17)
 target_link_libraries(binpick
   PUBLIC Eigen3::Eigen pcl_common pcl_io
-  PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus
-          assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition
+          flann::flann_cpp PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
 target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)
@@ -51,3 +53,7 @@ if(BINPICK_WITH_SIM)
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
+
+# GCC 12 reports a false -Warray-bounds inside PCL's SVD registration header (Eigen SSE loads).
+set_source_files_properties(perception/cvfh_crh_icp_estimator.cpp PROPERTIES COMPILE_OPTIONS
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)

@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// First-trial pose estimation (paper Sec. 4.1): per segment, CVFH descriptors matched to the
+/// ViewDatabase's views by FLANN, the camera roll from CRH alignment (PCL CRHAlignment),
+/// then ICP (PCL) of each hypothesis against the model; the hypothesis with the most
+/// inliers wins. Hypotheses run in parallel; the result does not depend on the thread count.
+
+#include <vector>
+
+#include "binpick/perception/segmentation.hpp"
+#include "binpick/perception/view_database.hpp"
+
+namespace binpick::perception {
+
+/// One recognized object.
+struct Detection {
+  int segment_id = -1;
+  Pose T_world_object = Pose::Identity();
+  double score = 0.0;         ///< inlier ratio of the winning hypothesis (what is thresholded)
+  double inlier_ratio = 0.0;  ///< segment points within inlier_distance of the posed model
+  double rmse = 0.0;          ///< [m] of those inliers
+  int view = -1;              ///< database view the winning hypothesis came from
+};
+
+struct EstimatorParams {
+  int nearest_views = 5;               ///< database descriptors matched per segment descriptor
+  int icp_iterations = 40;
+  double icp_max_distance = 0.015;     ///< [m] ICP correspondence distance
+  double inlier_distance = 0.004;      ///< [m] a segment point within this of the model is an inlier
+  double min_inlier_ratio = 0.7;       ///< acceptance threshold on the score
+  int num_threads = 2;                 ///< 0: all cores
+};
+
+struct EstimationResult {
+  std::vector<Detection> detections;  ///< accepted, in segment order
+  int hypotheses = 0;                 ///< ICP runs
+  double descriptor_seconds = 0.0;    ///< wall time of descriptors + matching + CRH
+  double icp_seconds = 0.0;           ///< wall time of ICP and scoring
+};
+
+/// Thread-safe after construction (estimate() is const).
+class CvfhCrhIcpEstimator {
+ public:
+  /// Builds the FLANN index over the database's signatures and the model's kd-tree, once.
+  /// @throws InputError for a database without descriptors or bad parameters
+  CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params = {});
+  ~CvfhCrhIcpEstimator();
+  CvfhCrhIcpEstimator(CvfhCrhIcpEstimator&&) noexcept;
+  CvfhCrhIcpEstimator& operator=(CvfhCrhIcpEstimator&&) noexcept;
+
+  /// Estimates the pose of the object in every segment (world frame) of a capture taken
+  /// from T_world_camera. Segments without an acceptable hypothesis give no detection.
+  EstimationResult estimate(const std::vector<Segment>& segments, const Pose& T_world_camera) const;
+
+  const ViewDatabase& database() const;
+  const EstimatorParams& params() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace binpick::perception

@@ -1,0 +1,202 @@
+#include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+
+#include <chrono>
+
+#include <flann/flann.hpp>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/registration/icp.h>
+#include <pcl/search/kdtree.h>
+
+#include "binpick/error.hpp"
+#include "binpick/perception/roll_alignment.hpp"
+#include "../parallel.hpp"
+
+namespace binpick::perception {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// A pose hypothesis for one segment: T_camera_object from a view match and a CRH roll.
+struct Hypothesis {
+  int segment = 0;
+  int view = 0;
+  Eigen::Matrix4f T_camera_object;
+};
+
+struct Scored {
+  Eigen::Matrix4f T_camera_object = Eigen::Matrix4f::Identity();
+  double inlier_ratio = 0.0;
+  double rmse = 0.0;
+};
+
+}  // namespace
+
+struct CvfhCrhIcpEstimator::Impl {
+  ViewDatabase db;
+  EstimatorParams params;
+  std::vector<std::pair<int, int>> entries;  // FLANN row -> (view, descriptor)
+  std::vector<float> signatures;             // row-major, 308 per row
+  std::unique_ptr<flann::Index<flann::L1<float>>> index;
+  std::shared_ptr<Cloud> model;
+  std::shared_ptr<pcl::search::KdTree<pcl::PointXYZ>> model_tree;  // ICP target search, built once
+
+  std::vector<Hypothesis> hypotheses_for(int segment, const std::vector<Eigen::Vector3f>& points_camera) const {
+    std::vector<Hypothesis> out;
+    const auto d = compute_global_descriptors(points_camera, db.params().descriptors);
+    const int k = std::min<int>(params.nearest_views, static_cast<int>(entries.size()));
+    for (std::size_t s = 0; s < d.size(); ++s) {
+      std::vector<float> query(d.signatures[s].begin(), d.signatures[s].end());
+      flann::Matrix<float> q(query.data(), 1, 308);
+      std::vector<std::vector<std::size_t>> nearest;
+      std::vector<std::vector<float>> distances;
+      index->knnSearch(q, nearest, distances, k, flann::SearchParams(-1));
+      for (std::size_t m = 0; m < nearest[0].size(); ++m) {
+        const auto [v, dv] = entries[nearest[0][m]];
+        const ModelView& view = db.views()[static_cast<std::size_t>(v)];
+        // CRH alignment (Aldoma et al. 2011): rolls about the view axis that align the
+        // view's descriptor centroid and roll histogram with the segment's.
+        const auto& vd = view.descriptors;
+        const std::size_t kv = static_cast<std::size_t>(dv);
+        const Eigen::Vector3d c_segment = d.centroids[s].cast<double>(), c_view = vd.centroids[kv].cast<double>();
+        for (double roll : crh_roll_peaks(d.roll_histograms[s], vd.roll_histograms[kv])) {
+          const Eigen::Matrix4d T_segment_view = roll_transform(c_segment, c_view, roll);
+          out.push_back({segment, v, (T_segment_view * view.T_camera_object.matrix()).cast<float>()});
+        }
+      }
+    }
+    return out;
+  }
+
+  Scored refine(const Hypothesis& h, const std::shared_ptr<Cloud>& segment_camera) const {
+    // ICP of the segment onto the model: the model (target) kd-tree is reused, not rebuilt.
+    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+    icp.setInputTarget(model);
+    icp.setSearchMethodTarget(model_tree, true);
+    icp.setInputSource(segment_camera);
+    icp.setMaximumIterations(params.icp_iterations);
+    icp.setMaxCorrespondenceDistance(params.icp_max_distance);
+    icp.setTransformationEpsilon(1e-9);
+    icp.setEuclideanFitnessEpsilon(1e-10);
+    Cloud aligned;
+    icp.align(aligned, h.T_camera_object.inverse());
+    Scored s;
+    const Eigen::Matrix4f T_object_camera = icp.getFinalTransformation();
+    s.T_camera_object = T_object_camera.inverse();
+    // Score: the fraction of segment points the posed model explains.
+    std::vector<int> nearest(1);
+    std::vector<float> d2(1);
+    int inliers = 0;
+    double sum2 = 0;
+    const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
+    for (const auto& p : aligned) {
+      if (model_tree->nearestKSearch(p, 1, nearest, d2) == 1 && d2[0] <= limit2) {
+        ++inliers;
+        sum2 += d2[0];
+      }
+    }
+    s.inlier_ratio = aligned.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(aligned.size());
+    s.rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
+    return s;
+  }
+};
+
+CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
+    : impl_(std::make_unique<Impl>()) {
+  if (params.nearest_views < 1 || params.icp_iterations < 1 || !(params.icp_max_distance > 0) ||
+      !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1)
+    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, distances must be > 0, "
+                                               "min_inlier_ratio in [0, 1]");
+  impl_->db = std::move(database);
+  impl_->params = params;
+  for (std::size_t v = 0; v < impl_->db.views().size(); ++v) {
+    const auto& d = impl_->db.views()[v].descriptors;
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      impl_->entries.emplace_back(static_cast<int>(v), static_cast<int>(k));
+      impl_->signatures.insert(impl_->signatures.end(), d.signatures[k].begin(), d.signatures[k].end());
+    }
+  }
+  if (impl_->entries.empty()) throw InputError("parameter", "views", "the view database holds no descriptor");
+  if (impl_->db.model_points().empty()) throw InputError("parameter", "views", "the view database has no model points");
+  // Exact (linear) FLANN search: a few hundred signatures, and deterministic.
+  flann::Matrix<float> data(impl_->signatures.data(), impl_->entries.size(), 308);
+  impl_->index = std::make_unique<flann::Index<flann::L1<float>>>(data, flann::LinearIndexParams());
+  impl_->index->buildIndex();
+  impl_->model = std::make_shared<Cloud>();
+  for (const auto& p : impl_->db.model_points()) impl_->model->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  impl_->model_tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  impl_->model_tree->setInputCloud(impl_->model);
+}
+
+CvfhCrhIcpEstimator::~CvfhCrhIcpEstimator() = default;
+CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(CvfhCrhIcpEstimator&&) noexcept = default;
+CvfhCrhIcpEstimator& CvfhCrhIcpEstimator::operator=(CvfhCrhIcpEstimator&&) noexcept = default;
+
+const ViewDatabase& CvfhCrhIcpEstimator::database() const { return impl_->db; }
+const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->params; }
+
+EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera) const {
+  EstimationResult result;
+  const auto& im = *impl_;
+  const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
+  const int n = static_cast<int>(segments.size());
+
+  // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
+  auto t0 = Clock::now();
+  std::vector<std::shared_ptr<Cloud>> clouds(segments.size());
+  std::vector<std::vector<Hypothesis>> per_segment(segments.size());
+  detail::parallel_for(n, im.params.num_threads, [&](int s) {
+    std::vector<Eigen::Vector3f> points;
+    auto cloud = std::make_shared<Cloud>();
+    for (const auto& p : segments[static_cast<std::size_t>(s)].points) {
+      points.push_back(T_camera_world * p);
+      cloud->push_back(pcl::PointXYZ(points.back().x(), points.back().y(), points.back().z()));
+    }
+    clouds[static_cast<std::size_t>(s)] = cloud;
+    per_segment[static_cast<std::size_t>(s)] = im.hypotheses_for(s, points);
+  });
+  std::vector<Hypothesis> hypotheses;
+  for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
+  result.descriptor_seconds = seconds_since(t0);
+
+  // Stage 2, per hypothesis in parallel: ICP and scoring; results stored by index.
+  t0 = Clock::now();
+  std::vector<Scored> scored(hypotheses.size());
+  detail::parallel_for(static_cast<int>(hypotheses.size()), im.params.num_threads, [&](int i) {
+    const auto& h = hypotheses[static_cast<std::size_t>(i)];
+    scored[static_cast<std::size_t>(i)] = im.refine(h, clouds[static_cast<std::size_t>(h.segment)]);
+  });
+  result.icp_seconds = seconds_since(t0);
+  result.hypotheses = static_cast<int>(hypotheses.size());
+
+  // The winner per segment: most inliers, then lowest RMSE, then the first (deterministic).
+  std::vector<int> best(segments.size(), -1);
+  for (std::size_t i = 0; i < hypotheses.size(); ++i) {
+    int& b = best[static_cast<std::size_t>(hypotheses[i].segment)];
+    if (b < 0 || scored[i].inlier_ratio > scored[static_cast<std::size_t>(b)].inlier_ratio ||
+        (scored[i].inlier_ratio == scored[static_cast<std::size_t>(b)].inlier_ratio &&
+         scored[i].rmse < scored[static_cast<std::size_t>(b)].rmse))
+      b = static_cast<int>(i);
+  }
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    if (best[s] < 0) continue;
+    const Scored& w = scored[static_cast<std::size_t>(best[s])];
+    if (w.inlier_ratio < im.params.min_inlier_ratio) continue;
+    Detection d;
+    d.segment_id = segments[s].id;
+    Pose T_camera_object = Pose::Identity();
+    T_camera_object.matrix() = w.T_camera_object.cast<double>();
+    // Re-orthonormalize the float rotation.
+    T_camera_object.linear() = Eigen::Quaterniond(T_camera_object.linear()).normalized().toRotationMatrix();
+    d.T_world_object = T_world_camera * T_camera_object;
+    d.score = w.inlier_ratio;
+    d.inlier_ratio = w.inlier_ratio;
+    d.rmse = w.rmse;
+    d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
+    result.detections.push_back(d);
+  }
+  return result;
+}
+
+}  // namespace binpick::perception

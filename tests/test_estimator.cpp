@@ -1,0 +1,165 @@
+// CvfhCrhIcpEstimator: known poses of rendered objects recovered, thread-count independence.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/roll_alignment.hpp"
+
+#include <pcl/recognition/crh_alignment.h>
+#include "test_paths.hpp"
+
+namespace bp = binpick::perception;
+namespace bg = binpick::geometry;
+using binpick::Pose;
+using binpick::Vec3;
+
+namespace {
+
+const binpick::io::CellConfig& cell() {
+  static const auto c = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  return c;
+}
+
+bp::ViewDatabase database(const std::string& part) {
+  bp::ViewDatabaseParams params;
+  params.intrinsics = cell().sensor.camera.intrinsics;
+  return bp::ViewDatabase::from_mesh(bg::make_part(part).mesh, params);
+}
+
+// One object at T_bin_object (lifted clear of the floor), rendered by the cell's sensor,
+// segmented; returns the segments.
+std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, const Pose& T_world_object, bool noise) {
+  binpick::render::RayCaster scene;
+  scene.add(cell().bin.mesh(), Pose::Identity(), binpick::kBackground);
+  scene.add(mesh, T_world_object, 0);
+  scene.commit();
+  auto params = cell().sensor.camera;
+  params.noise.enabled = noise;
+  const auto frame = binpick::render::DepthCamera(params).render(scene, cell().sensor.T_world_camera, 11);
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : frame.points) points.push_back(cell().sensor.T_world_camera.cast<float>() * p);
+  bp::SegmentationParams sp;
+  sp.object_diameter = mesh.diameter();
+  return bp::segment_cloud(points, cell().bin, sp).segments;
+}
+
+Pose resting_pose(const bg::TriangleMesh& mesh, const Eigen::AngleAxisd& rotation, const Vec3& xy) {
+  Pose T = Pose::Identity();
+  T.rotate(rotation);
+  const double lift = -mesh.transformed(T).bounds().min().z() + 0.003;
+  T.pretranslate(Vec3(xy.x(), xy.y(), lift));
+  return cell().bin.T_world_bin * T;
+}
+
+double rotation_error_deg(const Pose& a, const Pose& b) {
+  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / M_PI;
+}
+
+}  // namespace
+
+class KnownPoseTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(KnownPoseTest, LBracketPoseRecoveredWithin2mmAnd2Degrees) {
+  static const bp::CvfhCrhIcpEstimator estimator(database("l_bracket"));
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  // Several orientations, so that different database views match.
+  const std::vector<Eigen::AngleAxisd> rotations{
+      Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()),
+      Eigen::AngleAxisd(1.0, Vec3(1, 1, 0).normalized()), Eigen::AngleAxisd(2.5, Vec3(0.2, -1, 0.4).normalized()),
+      Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitY())};
+  const auto rotation = rotations[static_cast<std::size_t>(GetParam())];
+  const Pose truth = resting_pose(mesh, rotation, Vec3(0.03, -0.02, 0));
+  const auto segments = single_object_segments(mesh, truth, false);
+  ASSERT_EQ(segments.size(), 1u);
+  const auto result = estimator.estimate(segments, cell().sensor.T_world_camera);
+  ASSERT_EQ(result.detections.size(), 1u);
+  const auto& d = result.detections[0];
+  EXPECT_LT((d.T_world_object.translation() - truth.translation()).norm(), 0.002);
+  EXPECT_LT(rotation_error_deg(d.T_world_object, truth), 2.0);
+  EXPECT_GT(d.inlier_ratio, 0.9);
+}
+
+INSTANTIATE_TEST_SUITE_P(FiveOrientations, KnownPoseTest, ::testing::Range(0, 5));
+
+TEST(Estimator, SameResultForOneAndTwoThreads) {
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  auto segments = single_object_segments(mesh, resting_pose(mesh, Eigen::AngleAxisd(0.7, Vec3::UnitX()), Vec3(0, 0, 0)), true);
+  const auto more = single_object_segments(mesh, resting_pose(mesh, Eigen::AngleAxisd(2.0, Vec3::UnitY()), Vec3(-0.1, 0.05, 0)), true);
+  segments.insert(segments.end(), more.begin(), more.end());
+  segments.back().id = 1;
+  bp::EstimatorParams p;
+  p.num_threads = 1;
+  const auto one = bp::CvfhCrhIcpEstimator(database("l_bracket"), p).estimate(segments, cell().sensor.T_world_camera);
+  p.num_threads = 2;
+  const auto two = bp::CvfhCrhIcpEstimator(database("l_bracket"), p).estimate(segments, cell().sensor.T_world_camera);
+  ASSERT_EQ(one.detections.size(), two.detections.size());
+  EXPECT_EQ(one.hypotheses, two.hypotheses);
+  for (std::size_t i = 0; i < one.detections.size(); ++i) {
+    EXPECT_EQ(one.detections[i].segment_id, two.detections[i].segment_id);
+    EXPECT_TRUE(one.detections[i].T_world_object.isApprox(two.detections[i].T_world_object, 1e-12));
+    EXPECT_EQ(one.detections[i].score, two.detections[i].score);
+  }
+}
+
+TEST(Estimator, NoSegmentsNoDetections) {
+  const bp::CvfhCrhIcpEstimator estimator(database("hex_bolt"));
+  EXPECT_TRUE(estimator.estimate({}, cell().sensor.T_world_camera).detections.empty());
+  EXPECT_THROW(bp::CvfhCrhIcpEstimator(bp::ViewDatabase{}), binpick::InputError);
+}
+TEST(RollAlignment, RecoversAKnownCameraRoll) {
+  // A database view rolled about the optical axis: the roll is among the peaks, within a bin.
+  const auto db = database("l_bracket");
+  for (int v : {0, 5, 13, 20, 33}) {
+    const auto& view = db.views()[static_cast<std::size_t>(v)];
+    for (double deg : {0.0, 40.0, 130.0, 250.0}) {
+      const Eigen::Matrix3f R = Eigen::AngleAxisf(static_cast<float>(deg * M_PI / 180), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+      std::vector<Eigen::Vector3f> points;
+      for (const auto& p : view.points) points.push_back(R * p);
+      const auto d = bp::compute_global_descriptors(points, db.params().descriptors);
+      ASSERT_GE(d.size(), 1u);
+      const auto peaks = bp::crh_roll_peaks(d.roll_histograms[0], view.descriptors.roll_histograms[0]);
+      ASSERT_FALSE(peaks.empty());
+      const double error = std::remainder(peaks[0] * 180 / M_PI - deg, 360.0);
+      EXPECT_LT(std::abs(error), 3.0) << "view " << v << " roll " << deg;
+    }
+  }
+}
+
+TEST(RollAlignment, MatchesPclOnCleanInputs) {
+  // PCL's CRHAlignment as the reference, on inputs where it reads no uninitialised memory.
+  bp::CrhHistogram a{}, b{};
+  for (int i = 0; i < 90; ++i) {
+    a[static_cast<std::size_t>(i)] = std::sin(0.3f * static_cast<float>(i)) * (i ? 0.5f : 1.f);
+    b[static_cast<std::size_t>(i)] = std::cos(0.2f * static_cast<float>(i)) * (i ? 0.4f : 1.f);
+  }
+  pcl::PointCloud<pcl::Histogram<90>> pa, pb;
+  pa.resize(1);
+  pb.resize(1);
+  std::copy(a.begin(), a.end(), pa[0].histogram);
+  std::copy(b.begin(), b.end(), pb[0].histogram);
+  pcl::CRHAlignment<pcl::PointXYZ, 90> crh;
+  std::vector<float> pcl_peaks;
+  crh.computeRollAngle(pa, pb, pcl_peaks);
+  const auto ours = bp::crh_roll_peaks(a, b);
+  ASSERT_FALSE(pcl_peaks.empty());
+  ASSERT_FALSE(ours.empty());
+  // PCL rolls by -angle in its transform, binpick by +angle: the angles are opposite. They
+  // agree within one 4-degree histogram bin (PCL weighs the DC and Nyquist terms differently
+  // and puts the Nyquist term at frequency 89 of its padded spectrum).
+  const double sum = std::remainder(ours[0] * 180 / M_PI + pcl_peaks[0], 360.0);
+  EXPECT_NEAR(sum, 0.0, 4.01);
+}
+
+TEST(RollAlignment, RollTransformMapsCentroidsAndRolls) {
+  const Eigen::Vector3d cs(0.05, -0.02, 0.6), cv(0.0, 0.01, 0.55);
+  const Eigen::Matrix4d T = bp::roll_transform(cs, cv, 0.7);
+  const Eigen::Matrix3d R = T.block<3, 3>(0, 0);
+  EXPECT_TRUE((R * cv + T.block<3, 1>(0, 3)).isApprox(cs, 1e-12));
+  EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+  // Rolling by 2 pi is no roll.
+  EXPECT_TRUE(bp::roll_transform(cs, cv, 2 * M_PI).isApprox(bp::roll_transform(cs, cv, 0.0), 1e-12));
+}
