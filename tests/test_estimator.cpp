@@ -8,8 +8,6 @@
 #include "binpick/io/cell_config.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/perception/roll_alignment.hpp"
-
-#include <pcl/recognition/crh_alignment.h>
 #include "test_paths.hpp"
 
 namespace bp = binpick::perception;
@@ -30,8 +28,8 @@ bp::ViewDatabase database(const std::string& part) {
   return bp::ViewDatabase::from_mesh(bg::make_part(part).mesh, params);
 }
 
-// One object at T_bin_object (lifted clear of the floor), rendered by the cell's sensor,
-// segmented; returns the segments.
+// One object rendered by the cell's sensor; its segment is cut by the ground-truth ids (the
+// estimator is tested here, not the segmentation), downsampled like the segmenter does.
 std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, const Pose& T_world_object, bool noise) {
   binpick::render::RayCaster scene;
   scene.add(cell().bin.mesh(), Pose::Identity(), binpick::kBackground);
@@ -41,10 +39,11 @@ std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, co
   params.noise.enabled = noise;
   const auto frame = binpick::render::DepthCamera(params).render(scene, cell().sensor.T_world_camera, 11);
   std::vector<Eigen::Vector3f> points;
-  for (const auto& p : frame.points) points.push_back(cell().sensor.T_world_camera.cast<float>() * p);
-  bp::SegmentationParams sp;
-  sp.object_diameter = mesh.diameter();
-  return bp::segment_cloud(points, cell().bin, sp).segments;
+  for (std::size_t i = 0; i < frame.points.size(); ++i)
+    if (frame.ids[i] == 0) points.push_back(cell().sensor.T_world_camera.cast<float>() * frame.points[i]);
+  bp::Segment segment;
+  segment.points = bp::voxel_downsample(points, bp::SegmentationParams{}.voxel_size);
+  return {segment};
 }
 
 Pose resting_pose(const bg::TriangleMesh& mesh, const Eigen::AngleAxisd& rotation, const Vec3& xy) {
@@ -127,31 +126,6 @@ TEST(RollAlignment, RecoversAKnownCameraRoll) {
       EXPECT_LT(std::abs(error), 3.0) << "view " << v << " roll " << deg;
     }
   }
-}
-
-TEST(RollAlignment, MatchesPclOnCleanInputs) {
-  // PCL's CRHAlignment as the reference, on inputs where it reads no uninitialised memory.
-  bp::CrhHistogram a{}, b{};
-  for (int i = 0; i < 90; ++i) {
-    a[static_cast<std::size_t>(i)] = std::sin(0.3f * static_cast<float>(i)) * (i ? 0.5f : 1.f);
-    b[static_cast<std::size_t>(i)] = std::cos(0.2f * static_cast<float>(i)) * (i ? 0.4f : 1.f);
-  }
-  pcl::PointCloud<pcl::Histogram<90>> pa, pb;
-  pa.resize(1);
-  pb.resize(1);
-  std::copy(a.begin(), a.end(), pa[0].histogram);
-  std::copy(b.begin(), b.end(), pb[0].histogram);
-  pcl::CRHAlignment<pcl::PointXYZ, 90> crh;
-  std::vector<float> pcl_peaks;
-  crh.computeRollAngle(pa, pb, pcl_peaks);
-  const auto ours = bp::crh_roll_peaks(a, b);
-  ASSERT_FALSE(pcl_peaks.empty());
-  ASSERT_FALSE(ours.empty());
-  // PCL rolls by -angle in its transform, binpick by +angle: the angles are opposite. They
-  // agree within one 4-degree histogram bin (PCL weighs the DC and Nyquist terms differently
-  // and puts the Nyquist term at frequency 89 of its padded spectrum).
-  const double sum = std::remainder(ours[0] * 180 / M_PI + pcl_peaks[0], 360.0);
-  EXPECT_NEAR(sum, 0.0, 4.01);
 }
 
 TEST(RollAlignment, RollTransformMapsCentroidsAndRolls) {

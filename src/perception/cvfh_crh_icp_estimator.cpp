@@ -60,7 +60,10 @@ struct CvfhCrhIcpEstimator::Impl {
         const auto& vd = view.descriptors;
         const std::size_t kv = static_cast<std::size_t>(dv);
         const Eigen::Vector3d c_segment = d.centroids[s].cast<double>(), c_view = vd.centroids[kv].cast<double>();
-        for (double roll : crh_roll_peaks(d.roll_histograms[s], vd.roll_histograms[kv])) {
+        std::vector<double> rolls = crh_roll_peaks(d.roll_histograms[s], vd.roll_histograms[kv]);
+        if (static_cast<int>(m) < params.extra_roll_views && !rolls.empty())
+          for (int e = 1; e <= params.extra_rolls; ++e) rolls.push_back(rolls[0] + 2 * M_PI * e / (params.extra_rolls + 1));
+        for (double roll : rolls) {
           const Eigen::Matrix4d T_segment_view = roll_transform(c_segment, c_view, roll);
           out.push_back({segment, v, (T_segment_view * view.T_camera_object.matrix()).cast<float>()});
         }
@@ -69,18 +72,19 @@ struct CvfhCrhIcpEstimator::Impl {
     return out;
   }
 
-  Scored refine(const Hypothesis& h, const std::shared_ptr<Cloud>& segment_camera) const {
+  Scored refine(const Eigen::Matrix4f& T_camera_object, const std::shared_ptr<Cloud>& segment_camera, int iterations,
+               double max_distance) const {
     // ICP of the segment onto the model: the model (target) kd-tree is reused, not rebuilt.
     pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
     icp.setInputTarget(model);
     icp.setSearchMethodTarget(model_tree, true);
     icp.setInputSource(segment_camera);
-    icp.setMaximumIterations(params.icp_iterations);
-    icp.setMaxCorrespondenceDistance(params.icp_max_distance);
+    icp.setMaximumIterations(iterations);
+    icp.setMaxCorrespondenceDistance(max_distance);
     icp.setTransformationEpsilon(1e-9);
     icp.setEuclideanFitnessEpsilon(1e-10);
     Cloud aligned;
-    icp.align(aligned, h.T_camera_object.inverse());
+    icp.align(aligned, T_camera_object.inverse());
     Scored s;
     const Eigen::Matrix4f T_object_camera = icp.getFinalTransformation();
     s.T_camera_object = T_object_camera.inverse();
@@ -104,7 +108,7 @@ struct CvfhCrhIcpEstimator::Impl {
 
 CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
     : impl_(std::make_unique<Impl>()) {
-  if (params.nearest_views < 1 || params.icp_iterations < 1 || !(params.icp_max_distance > 0) ||
+  if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.extra_rolls < 0 || !(params.icp_max_distance > 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1)
     throw InputError("parameter", "estimator", "nearest_views, icp_iterations, distances must be > 0, "
                                                "min_inlier_ratio in [0, 1]");
@@ -144,7 +148,7 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
 
   // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
   auto t0 = Clock::now();
-  std::vector<std::shared_ptr<Cloud>> clouds(segments.size());
+  std::vector<std::shared_ptr<Cloud>> clouds(segments.size()), coarse(segments.size());
   std::vector<std::vector<Hypothesis>> per_segment(segments.size());
   detail::parallel_for(n, im.params.num_threads, [&](int s) {
     std::vector<Eigen::Vector3f> points;
@@ -154,6 +158,10 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
       cloud->push_back(pcl::PointXYZ(points.back().x(), points.back().y(), points.back().z()));
     }
     clouds[static_cast<std::size_t>(s)] = cloud;
+    auto few = std::make_shared<Cloud>();
+    const std::size_t step = std::max<std::size_t>(1, cloud->size() / static_cast<std::size_t>(im.params.icp_points));
+    for (std::size_t i = 0; i < cloud->size(); i += step) few->push_back((*cloud)[i]);
+    coarse[static_cast<std::size_t>(s)] = few;
     per_segment[static_cast<std::size_t>(s)] = im.hypotheses_for(s, points);
   });
   std::vector<Hypothesis> hypotheses;
@@ -165,9 +173,9 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
   std::vector<Scored> scored(hypotheses.size());
   detail::parallel_for(static_cast<int>(hypotheses.size()), im.params.num_threads, [&](int i) {
     const auto& h = hypotheses[static_cast<std::size_t>(i)];
-    scored[static_cast<std::size_t>(i)] = im.refine(h, clouds[static_cast<std::size_t>(h.segment)]);
+    scored[static_cast<std::size_t>(i)] = im.refine(h.T_camera_object, coarse[static_cast<std::size_t>(h.segment)],
+                                                     im.params.icp_iterations, im.params.icp_max_distance);
   });
-  result.icp_seconds = seconds_since(t0);
   result.hypotheses = static_cast<int>(hypotheses.size());
 
   // The winner per segment: most inliers, then lowest RMSE, then the first (deterministic).
@@ -179,9 +187,19 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
          scored[i].rmse < scored[static_cast<std::size_t>(b)].rmse))
       b = static_cast<int>(i);
   }
+  // Stage 3, per segment in parallel: a finer ICP of the winner.
+  std::vector<Scored> final(segments.size());
+  detail::parallel_for(n, im.params.num_threads, [&](int s) {
+    const int b = best[static_cast<std::size_t>(s)];
+    if (b < 0) return;
+    final[static_cast<std::size_t>(s)] = im.refine(scored[static_cast<std::size_t>(b)].T_camera_object,
+                                                   clouds[static_cast<std::size_t>(s)], im.params.refine_iterations,
+                                                   im.params.refine_max_distance);
+  });
+  result.icp_seconds = seconds_since(t0);
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (best[s] < 0) continue;
-    const Scored& w = scored[static_cast<std::size_t>(best[s])];
+    const Scored& w = final[s];
     if (w.inlier_ratio < im.params.min_inlier_ratio) continue;
     Detection d;
     d.segment_id = segments[s].id;

@@ -24,6 +24,7 @@ void check_params(const ViewDatabaseParams& p) {
   require(p.icosphere_level >= 0 && p.icosphere_level <= 3, "icosphere_level", "must be in [0, 3]");
   require(p.distance > 0 && std::isfinite(p.distance), "distance", "must be > 0");
   require(p.voxel_size > 0 && std::isfinite(p.voxel_size), "voxel_size", "must be > 0");
+  require(p.model_voxel_size > 0 && std::isfinite(p.model_voxel_size), "model_voxel_size", "must be > 0");
   require(p.descriptors.normal_radius > 0, "descriptors.normal_radius", "must be > 0");
 }
 
@@ -129,7 +130,7 @@ void ViewDatabase::finish() {
     const Eigen::Isometry3f T_object_camera = v.T_camera_object.inverse().cast<float>();
     for (const auto& p : v.points) all.push_back(T_object_camera * p);
   }
-  model_points_ = voxel_downsample(all, params_.voxel_size);
+  model_points_ = voxel_downsample(all, params_.model_voxel_size);
 }
 
 void ViewDatabase::save(const std::filesystem::path& path) const {
@@ -143,6 +144,7 @@ void ViewDatabase::save(const std::filesystem::path& path) const {
   w.put<std::uint8_t>(p.noise);
   w.put(p.seed);
   w.put(p.voxel_size);
+  w.put(p.model_voxel_size);
   const auto& d = p.descriptors;
   const double descriptor_params[5] = {d.normal_radius, d.cluster_tolerance, d.eps_angle_deg, d.curvature_threshold,
                                        double(d.min_region_points)};
@@ -174,6 +176,7 @@ ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
   p.noise = r.get<std::uint8_t>("noise") != 0;
   p.seed = r.get<std::uint64_t>("seed");
   p.voxel_size = r.get<double>("voxel_size");
+  p.model_voxel_size = r.get<double>("model_voxel_size");
   const auto d = r.get_array<double>("descriptor_params", 5);
   if (d.size() != 5) throw InputError(r.source(), "descriptor_params", "expected 5 values");
   p.descriptors = {d[0], false, d[1], d[2], d[3], int(d[4])};

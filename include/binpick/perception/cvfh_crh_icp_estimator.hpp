@@ -24,8 +24,15 @@ struct Detection {
 
 struct EstimatorParams {
   int nearest_views = 5;               ///< database descriptors matched per segment descriptor
-  int icp_iterations = 40;
+  /// Extra rolls tried for the `extra_roll_views` best-matching views, evenly spaced from
+  /// their best CRH roll: a flat face seen head-on has no roll information in its normals.
+  int extra_rolls = 11;
+  int extra_roll_views = 2;
+  int icp_iterations = 25;             ///< ICP of every hypothesis, on at most ...
+  int icp_points = 150;                ///< ... this many segment points (an even subsample)
   double icp_max_distance = 0.015;     ///< [m] ICP correspondence distance
+  int refine_iterations = 60;          ///< final ICP of each segment's winner, all points, ...
+  double refine_max_distance = 0.006;  ///< [m] ... with this correspondence distance
   double inlier_distance = 0.004;      ///< [m] a segment point within this of the model is an inlier
   double min_inlier_ratio = 0.7;       ///< acceptance threshold on the score
   int num_threads = 2;                 ///< 0: all cores

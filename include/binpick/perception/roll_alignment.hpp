@@ -1,10 +1,11 @@
 #pragma once
 /// @file
 /// Camera-roll alignment of two Camera Roll Histograms (Aldoma et al., ICCV 2011 3dRR
-/// workshop), as PCL's CRHAlignment computes it. binpick has its own because PCL 1.13's
-/// CRHAlignment::computeRollAngle reads uninitialised memory (valgrind: its FFT buffers),
-/// which makes its peaks differ from run to run, and leaks its buffers on every call;
-/// tests/test_estimator.cpp checks this version against PCL's on inputs where PCL's is clean.
+/// workshop), the phase correlation PCL's CRHAlignment computes. binpick has its own because
+/// PCL 1.13's CRHAlignment::computeRollAngle reads uninitialised memory (valgrind reports it
+/// in its FFT buffers): the same histograms give different peaks from call to call, which
+/// breaks reproducibility; it also leaks its buffers on every call. tests/test_estimator.cpp
+/// checks this version against known camera rolls.
 
 #include <vector>
 

@@ -26,7 +26,7 @@ std::string to_string(SegmenterType type);
 
 struct SegmentationParams {
   SegmenterType type = SegmenterType::Euclidean;
-  double voxel_size = 0.003;            ///< [m] downsampling before clustering
+  double voxel_size = 0.002;            ///< [m] downsampling before clustering
   double wall_margin = 0.006;           ///< [m] points closer than this to an inner wall are wall points
   double above_rim = 0.05;              ///< [m] points up to this far above the rim still count
   double plane_distance = 0.004;        ///< [m] RANSAC inlier distance of the bin bottom plane

@@ -35,7 +35,8 @@ struct ViewDatabaseParams {
   bool noise = false;                      ///< render views with the cell's sensor noise
   render::NoiseParams noise_model;         ///< used when `noise`
   std::uint64_t seed = 1;                  ///< noise seed
-  double voxel_size = 0.003;               ///< [m] downsampling of views and model points
+  double voxel_size = 0.003;               ///< [m] downsampling of the views (descriptors)
+  double model_voxel_size = 0.0015;        ///< [m] downsampling of the model points (ICP target)
   DescriptorParams descriptors;
   int num_threads = 2;                     ///< 0: all cores; the database does not depend on it
 };
