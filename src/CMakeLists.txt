@@ -7,6 +7,7 @@ add_library(binpick
   geometry/triangle_mesh.cpp
   io/atomic_file.cpp
   io/cell_config.cpp
+  io/detections_io.cpp
   io/mesh_io.cpp
   io/pcd_io.cpp
   io/scan_list.cpp

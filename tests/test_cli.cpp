@@ -2,6 +2,7 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -10,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "binpick/io/detections_io.hpp"
+#include "binpick/io/pcd_io.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -144,4 +147,44 @@ TEST(Cli, ViewsFromRecordedScans) {
                          (dir.path() / "bad.views").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.output.find("views[0].T_camera_object: missing field"), std::string::npos) << bad.output;
+}
+
+TEST(Cli, RecognizeTheDemoFrameAndHandleBadInput) {
+  const binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const std::string cell = (demo / "cell.yaml").string(), views = (dir.path() / "demo.views").string();
+  ASSERT_EQ(run("views --cell " + cell + " --out " + views).code, 0);
+  const auto out = dir.path() / "det.json";
+  const CliRun r = run("recognize --cell " + cell + " --views " + views + " --cloud " + (demo / "frame_000.pcd").string() +
+                       " --out " + out.string() + " --labels " + (dir.path() / "seg.pcd").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto detections = binpick::io::load_detections(out);
+  EXPECT_GE(detections.detections.size(), 4u);
+  EXPECT_EQ(binpick::io::load_labels(dir.path() / "seg.pcd").size(), 640u * 480u);
+
+  // A cloud of NaN only: no detection, exit 0.
+  binpick::io::CapturedCloud nan;
+  nan.cloud = binpick::Cloud(4, 1);
+  for (auto& p : nan.cloud) p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+  nan.cloud[0] = pcl::PointXYZ(5.f, 5.f, 5.f);  // one finite point, far outside the bin
+  binpick::io::save_capture(nan, dir.path() / "empty.pcd");
+  const CliRun empty = run("recognize --cell " + cell + " --views " + views + " --cloud " + (dir.path() / "empty.pcd").string());
+  EXPECT_EQ(empty.code, 0) << empty.output;
+  EXPECT_NE(empty.output.find("0 detections"), std::string::npos) << empty.output;
+  EXPECT_NE(empty.output.find("no point of the cloud lies inside the bin"), std::string::npos) << empty.output;
+  // Millimetres instead of metres.
+  binpick::io::CapturedCloud mm;
+  mm.cloud = binpick::Cloud(2, 1);
+  mm.cloud[0] = pcl::PointXYZ(10.f, 20.f, 700.f);
+  mm.cloud[1] = pcl::PointXYZ(11.f, 21.f, 690.f);
+  binpick::io::save_capture(mm, dir.path() / "mm.pcd");
+  const CliRun millimetres = run("recognize --cell " + cell + " --views " + views + " --cloud " + (dir.path() / "mm.pcd").string());
+  EXPECT_EQ(millimetres.code, 2);
+  EXPECT_NE(millimetres.output.find("millimetres"), std::string::npos) << millimetres.output;
+  // Missing or foreign views file.
+  EXPECT_EQ(run("recognize --cell " + cell + " --views " + (dir.path() / "none.views").string() + " --cloud " +
+                (demo / "frame_000.pcd").string()).code, 2);
+  const CliRun foreign = run("recognize --cell " + cell + " --views " + cell + " --cloud " + (demo / "frame_000.pcd").string());
+  EXPECT_EQ(foreign.code, 2);
+  EXPECT_NE(foreign.output.find("not a binpick view database"), std::string::npos) << foreign.output;
 }

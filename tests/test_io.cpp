@@ -7,6 +7,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/io/detections_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "test_paths.hpp"
@@ -235,4 +236,24 @@ TEST(SequenceIo, FrameTruthRoundTripAndErrors) {
                "T_world_camera");
   write_text(dir.path() / "bad.json", "{ not json");
   EXPECT_THROW(bio::load_frame_truth(dir.path() / "bad.json"), binpick::InputError);
+}
+
+TEST(DetectionsIo, RoundTrip) {
+  const binpick::test::TempDir dir;
+  bio::DetectionsFile f;
+  f.cloud = "frame_000.pcd";
+  f.T_world_camera = some_pose();
+  f.segments = 3;
+  f.detections.push_back({2, some_pose().inverse(), 0.9, 0.9, 0.0012, 17});
+  f.warnings.push_back("something odd");
+  bio::save_detections(f, dir.path() / "d.json");
+  const auto back = bio::load_detections(dir.path() / "d.json");
+  EXPECT_EQ(back.segments, 3);
+  ASSERT_EQ(back.detections.size(), 1u);
+  EXPECT_EQ(back.detections[0].segment, 2);
+  EXPECT_EQ(back.detections[0].view, 17);
+  EXPECT_TRUE(back.detections[0].T_world_object.isApprox(f.detections[0].T_world_object, 1e-12));
+  EXPECT_EQ(back.warnings, f.warnings);
+  write_text(dir.path() / "bad.json", R"({"format_version": 1, "cloud": "x", "segments": 1, "detections": []})");
+  EXPECT_THROW(bio::load_detections(dir.path() / "bad.json"), binpick::InputError);  // no T_world_camera
 }

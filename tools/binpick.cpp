@@ -1,5 +1,7 @@
 // binpick command line: parses arguments, builds Params, calls the library, prints results.
 // Exit codes: 0 success, 2 bad input (message names the file and field), 1 any other failure.
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -10,7 +12,11 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/io/detections_io.hpp"
 #include "binpick/io/mesh_io.hpp"
+#include "binpick/io/pcd_io.hpp"
+#include "binpick/io/sequence_io.hpp"
+#include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/io/scan_list.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "binpick/version.hpp"
@@ -111,6 +117,80 @@ int run_views(const ViewsOptions& o) {
   return 0;
 }
 
+struct RecognizeOptions {
+  fs::path cell;
+  fs::path views;
+  fs::path cloud;
+  std::optional<fs::path> out;
+  std::optional<fs::path> labels;
+  std::optional<fs::path> camera_pose;
+  std::string segmenter = "euclidean";
+  int threads = 2;
+};
+
+void add_recognize(CLI::App& app, RecognizeOptions& o) {
+  CLI::App* cmd = app.add_subcommand("recognize", "First-trial recognition of one capture: segmentation, CVFH + CRH, ICP");
+  cmd->add_option("--cell", o.cell, "cell configuration (YAML): the bin")->required();
+  cmd->add_option("--views", o.views, "view database (from binpick views)")->required();
+  cmd->add_option("--cloud", o.cloud, "capture (PCD, camera frame, T_world_camera in VIEWPOINT)")->required();
+  cmd->add_option("--out", o.out, "detections (JSON); printed to stdout without it");
+  cmd->add_option("--labels", o.labels, "segment id per point (organized PCD of uint32 label, 2^32-1: none)");
+  cmd->add_option("--camera-pose", o.camera_pose, "JSON file with T_world_camera (e.g. frame_NNN.json), instead of VIEWPOINT");
+  cmd->add_option("--segmenter", o.segmenter, "euclidean (the paper's) or region_growing")
+      ->check(CLI::IsMember({"euclidean", "region_growing"}));
+  cmd->add_option("--threads", o.threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+}
+
+int run_recognize(const RecognizeOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  const auto cell = binpick::io::load_cell_config(o.cell);
+  auto capture = binpick::io::load_capture(o.cloud);
+  if (o.camera_pose) capture.T_world_camera = binpick::io::load_camera_pose(*o.camera_pose);
+  binpick::io::DetectionsFile result;
+  result.cloud = o.cloud.string();
+  result.T_world_camera = capture.T_world_camera;
+  // Units: a depth sensor sees at most a few metres; larger coordinates mean millimetres.
+  float extent = 0.0f;
+  std::vector<Eigen::Vector3f> points_world;
+  for (const auto& p : capture.cloud) {
+    if (std::isfinite(p.z)) extent = std::max(extent, p.getVector3fMap().cwiseAbs().maxCoeff());
+    points_world.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
+  }
+  if (extent > 20.0f)
+    throw binpick::InputError(o.cloud.string(), "x/y/z", "coordinates reach " + std::to_string(extent) +
+                                                            ": the cloud looks like millimetres, binpick expects metres");
+  binpick::perception::EstimatorParams estimator_params;
+  estimator_params.num_threads = o.threads;
+  const binpick::perception::CvfhCrhIcpEstimator estimator(binpick::perception::ViewDatabase::load(o.views),
+                                                           estimator_params);
+  binpick::perception::SegmentationParams segmentation;
+  segmentation.type = binpick::perception::segmenter_from_string(o.segmenter);
+  segmentation.object_diameter = estimator.database().object_diameter();
+  const auto t0 = Clock::now();
+  const auto segments = binpick::perception::segment_cloud(points_world, cell.bin, segmentation);
+  result.segmentation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (segments.points_in_bin == 0)
+    result.warnings.push_back("no point of the cloud lies inside the bin: check T_world_camera and the cell");
+  const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera);
+  result.segments = static_cast<int>(segments.segments.size());
+  result.descriptor_seconds = estimation.descriptor_seconds;
+  result.icp_seconds = estimation.icp_seconds;
+  for (const auto& d : estimation.detections)
+    result.detections.push_back({d.segment_id, d.T_world_object, d.score, d.inlier_ratio, d.rmse, d.view});
+  for (const auto& w : result.warnings) std::cerr << "binpick: warning: " << w << "\n";
+  if (o.labels)
+    binpick::io::save_labels(segments.labels, static_cast<int>(capture.cloud.width), static_cast<int>(capture.cloud.height),
+                             *o.labels);
+  if (o.out) {
+    binpick::io::save_detections(result, *o.out);
+    std::cout << "wrote " << o.out->string() << ": ";
+  }
+  std::cout << result.detections.size() << " detections in " << result.segments << " segments (segmentation "
+            << result.segmentation_seconds << " s, descriptors " << result.descriptor_seconds << " s, ICP "
+            << result.icp_seconds << " s)\n";
+  return 0;
+}
+
 #ifdef BINPICK_WITH_SIM
 struct SimulateOptions {
   fs::path cell;
@@ -172,6 +252,8 @@ int main(int argc, char** argv) {
   add_parts(app, parts);
   ViewsOptions views;
   add_views(app, views);
+  RecognizeOptions recognize;
+  add_recognize(app, recognize);
 #ifdef BINPICK_WITH_SIM
   SimulateOptions simulate;
   add_simulate(app, simulate);
@@ -185,6 +267,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("parts")) return run_parts(parts);
     if (app.got_subcommand("views")) return run_views(views);
+    if (app.got_subcommand("recognize")) return run_recognize(recognize);
 #ifdef BINPICK_WITH_SIM
     if (app.got_subcommand("simulate")) return run_simulate(simulate);
 #endif

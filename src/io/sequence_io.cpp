@@ -72,6 +72,12 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
   return t;
 }
 
+Pose load_camera_pose(const std::filesystem::path& path) {
+  const Json j = detail::read_json_file(path);
+  if (!j.is_object() || !j.contains("T_world_camera")) throw InputError(path.string(), "T_world_camera", "missing field");
+  return detail::pose_from_json(j["T_world_camera"], path.string(), "T_world_camera");
+}
+
 void save_sequence_info(const SequenceInfo& info, const std::filesystem::path& path) {
   Json j;
   j["format_version"] = kSequenceFormatVersion;

@@ -56,6 +56,9 @@ void save_frame_truth(const FrameTruth& truth, const std::filesystem::path& path
 /// @throws InputError naming the file and field for a missing, malformed or foreign file
 FrameTruth load_frame_truth(const std::filesystem::path& path);
 
+/// T_world_camera from any JSON file that has that field (a frame_NNN.json, for one).
+Pose load_camera_pose(const std::filesystem::path& path);
+
 void save_sequence_info(const SequenceInfo& info, const std::filesystem::path& path);
 SequenceInfo load_sequence_info(const std::filesystem::path& path);
 

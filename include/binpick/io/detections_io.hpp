@@ -1,0 +1,41 @@
+#pragma once
+/// @file
+/// Recognition results as JSON: per detected object T_world_object (4x4 row-major nested
+/// arrays), score, inlier ratio, segment id; plus the capture pose and per-stage timings.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "binpick/types.hpp"
+
+namespace binpick::io {
+
+constexpr int kDetectionsFormatVersion = 1;
+
+struct DetectionRecord {
+  int segment = -1;
+  Pose T_world_object = Pose::Identity();
+  double score = 0.0;
+  double inlier_ratio = 0.0;
+  double rmse = 0.0;  ///< [m]
+  int view = -1;      ///< database view of the winning hypothesis
+};
+
+struct DetectionsFile {
+  std::string cloud;                        ///< the capture recognized
+  Pose T_world_camera = Pose::Identity();
+  int segments = 0;                         ///< segments found
+  std::vector<DetectionRecord> detections;
+  double segmentation_seconds = 0.0;
+  double descriptor_seconds = 0.0;
+  double icp_seconds = 0.0;
+  std::vector<std::string> warnings;
+};
+
+/// Writes atomically (temporary file, then rename).
+void save_detections(const DetectionsFile& file, const std::filesystem::path& path);
+/// @throws InputError naming the file and field
+DetectionsFile load_detections(const std::filesystem::path& path);
+
+}  // namespace binpick::io

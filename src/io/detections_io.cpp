@@ -1,0 +1,61 @@
+#include "binpick/io/detections_io.hpp"
+
+#include "json_util.hpp"
+
+namespace binpick::io {
+
+using detail::field;
+using detail::Json;
+
+void save_detections(const DetectionsFile& f, const std::filesystem::path& path) {
+  Json j;
+  j["format_version"] = kDetectionsFormatVersion;
+  j["cloud"] = f.cloud;
+  j["T_world_camera"] = detail::pose_to_json(f.T_world_camera);
+  j["segments"] = f.segments;
+  j["detections"] = Json::array();
+  for (const auto& d : f.detections)
+    j["detections"].push_back({{"segment", d.segment},
+                               {"T_world_object", detail::pose_to_json(d.T_world_object)},
+                               {"score", d.score},
+                               {"inlier_ratio", d.inlier_ratio},
+                               {"rmse", d.rmse},
+                               {"view", d.view}});
+  j["timings_s"] = {{"segmentation", f.segmentation_seconds}, {"descriptors", f.descriptor_seconds}, {"icp", f.icp_seconds}};
+  j["warnings"] = f.warnings;
+  detail::write_json_file(j, path);
+}
+
+DetectionsFile load_detections(const std::filesystem::path& path) {
+  const std::string s = path.string();
+  const Json j = detail::read_json_file(path);
+  detail::check_version(j, kDetectionsFormatVersion, s);
+  DetectionsFile f;
+  f.cloud = field<std::string>(j, "cloud", s);
+  if (!j.contains("T_world_camera")) throw InputError(s, "T_world_camera", "missing field");
+  f.T_world_camera = detail::pose_from_json(j["T_world_camera"], s, "T_world_camera");
+  f.segments = field<int>(j, "segments", s);
+  if (!j.contains("detections") || !j["detections"].is_array()) throw InputError(s, "detections", "expected a list");
+  for (std::size_t i = 0; i < j["detections"].size(); ++i) {
+    const Json& d = j["detections"][i];
+    const std::string name = "detections[" + std::to_string(i) + "]";
+    DetectionRecord r;
+    r.segment = field<int>(d, "segment", s, name);
+    if (!d.contains("T_world_object")) throw InputError(s, name + ".T_world_object", "missing field");
+    r.T_world_object = detail::pose_from_json(d["T_world_object"], s, name + ".T_world_object");
+    r.score = field<double>(d, "score", s, name);
+    r.inlier_ratio = field<double>(d, "inlier_ratio", s, name);
+    r.rmse = field<double>(d, "rmse", s, name);
+    r.view = field<int>(d, "view", s, name);
+    f.detections.push_back(r);
+  }
+  if (j.contains("timings_s")) {
+    f.segmentation_seconds = j["timings_s"].value("segmentation", 0.0);
+    f.descriptor_seconds = j["timings_s"].value("descriptors", 0.0);
+    f.icp_seconds = j["timings_s"].value("icp", 0.0);
+  }
+  f.warnings = j.value("warnings", std::vector<std::string>{});
+  return f;
+}
+
+}  // namespace binpick::io
