@@ -14,9 +14,11 @@ add_library(binpick
   io/sequence_io.cpp
   perception/cvfh_crh_icp_estimator.cpp
   perception/global_descriptors.cpp
+  perception/pose_metrics.cpp
   perception/roll_alignment.cpp
   perception/segmentation.cpp
   perception/view_database.cpp
+  pipeline/sequence_evaluation.cpp
   render/depth_camera.cpp
   render/ray_caster.cpp
 )

@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "binpick/io/detections_io.hpp"
 #include "binpick/io/pcd_io.hpp"
@@ -187,4 +188,32 @@ TEST(Cli, RecognizeTheDemoFrameAndHandleBadInput) {
   const CliRun foreign = run("recognize --cell " + cell + " --views " + cell + " --cloud " + (demo / "frame_000.pcd").string());
   EXPECT_EQ(foreign.code, 2);
   EXPECT_NE(foreign.output.find("not a binpick view database"), std::string::npos) << foreign.output;
+}
+
+TEST(Cli, EvalReportsConsistentTotals) {
+  const binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const auto out = dir.path() / "eval.json";
+  const CliRun r = run("eval --sequence " + demo.string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("recall"), std::string::npos);
+  std::ifstream in(out);
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["frames"].size(), 4u);
+  int objects = 0, found = 0, detections = 0, correct = 0;
+  for (const auto& f : j["frames"]) {
+    EXPECT_LE(f["found"].get<int>(), f["objects"].get<int>());
+    EXPECT_LE(f["correct"].get<int>(), f["detections"].get<int>());
+    EXPECT_LE(f["detections"].get<int>(), f["segments"].get<int>());
+    objects += f["objects"].get<int>();
+    found += f["found"].get<int>();
+    detections += f["detections"].get<int>();
+    correct += f["correct"].get<int>();
+  }
+  EXPECT_EQ(objects, 9 + 8 + 7 + 6);  // frame k after k picks
+  EXPECT_EQ(j["total"]["found"].get<int>(), found);
+  EXPECT_EQ(j["total"]["correct"].get<int>(), correct);
+  EXPECT_EQ(j["total"]["detections"].get<int>(), detections);
+  EXPECT_GT(correct, 0);
+  EXPECT_EQ(run("eval --sequence " + (dir.path() / "none").string()).code, 2);
 }

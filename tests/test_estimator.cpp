@@ -7,7 +7,9 @@
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/pose_metrics.hpp"
 #include "binpick/perception/roll_alignment.hpp"
+#include "binpick/geometry/polyhedron.hpp"
 #include "test_paths.hpp"
 
 namespace bp = binpick::perception;
@@ -136,4 +138,20 @@ TEST(RollAlignment, RollTransformMapsCentroidsAndRolls) {
   EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
   // Rolling by 2 pi is no roll.
   EXPECT_TRUE(bp::roll_transform(cs, cv, 2 * M_PI).isApprox(bp::roll_transform(cs, cv, 0.0), 1e-12));
+}
+
+TEST(PoseMetrics, AgainstAnalyticValues) {
+  std::vector<Eigen::Vector3f> model;
+  for (const auto& v : bg::icosphere(4).vertices) model.push_back((0.05 * v).cast<float>());  // a sphere, r = 5 cm
+  Pose a = Pose::Identity(), b = Pose::Identity();
+  b.translation() = Vec3(0.003, -0.004, 0.0);
+  EXPECT_NEAR(bp::add_error(model, a, b), 0.005, 1e-7);  // a pure translation moves every point by it
+  // A rotation about the centre: ADD grows with the angle, ADD-S of the sphere stays ~0.
+  Pose c = Pose::Identity();
+  c.rotate(Eigen::AngleAxisd(0.5, Vec3(1, 2, 0).normalized()));
+  EXPECT_GT(bp::add_error(model, a, c), 0.015);
+  EXPECT_LT(bp::adds_error(model, a, c), 0.003);  // closest-point on a discrete sphere
+  EXPECT_LE(bp::adds_error(model, a, b), bp::add_error(model, a, b) + 1e-9);
+  EXPECT_NEAR(bp::rotation_error(a, c), 0.5, 1e-12);
+  EXPECT_DOUBLE_EQ(bp::pose_error(model, a, c, false), bp::add_error(model, a, c));
 }

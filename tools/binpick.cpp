@@ -17,6 +17,7 @@
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/pipeline/sequence_evaluation.hpp"
 #include "binpick/io/scan_list.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "binpick/version.hpp"
@@ -191,6 +192,57 @@ int run_recognize(const RecognizeOptions& o) {
   return 0;
 }
 
+struct EvalOptions {
+  fs::path sequence;
+  std::optional<fs::path> views;
+  std::optional<fs::path> out;
+  std::string segmenter = "euclidean";
+  int threads = 2;
+};
+
+void add_eval(CLI::App& app, EvalOptions& o) {
+  CLI::App* cmd = app.add_subcommand("eval", "Recognize every frame of a recorded sequence and compare with its ground truth");
+  cmd->add_option("--sequence", o.sequence, "sequence folder (from binpick simulate)")->required();
+  cmd->add_option("--views", o.views, "view database; default: built from the sequence's object.stl");
+  cmd->add_option("--out", o.out, "evaluation (JSON)");
+  cmd->add_option("--segmenter", o.segmenter, "euclidean (the paper's) or region_growing")
+      ->check(CLI::IsMember({"euclidean", "region_growing"}));
+  cmd->add_option("--threads", o.threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+}
+
+int run_eval(const EvalOptions& o) {
+  const auto info = binpick::io::load_sequence_info(o.sequence / "sequence.json");
+  binpick::perception::ViewDatabase db;
+  if (o.views) {
+    db = binpick::perception::ViewDatabase::load(*o.views);
+  } else {
+    const auto cell = binpick::io::load_cell_config(o.sequence / info.cell);
+    binpick::perception::ViewDatabaseParams params;
+    params.intrinsics = cell.sensor.camera.intrinsics;
+    params.num_threads = o.threads;
+    db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, params);
+  }
+  binpick::perception::EstimatorParams estimator_params;
+  estimator_params.num_threads = o.threads;
+  const binpick::perception::CvfhCrhIcpEstimator estimator(std::move(db), estimator_params);
+  binpick::pipeline::EvaluationParams params;
+  params.segmentation.type = binpick::perception::segmenter_from_string(o.segmenter);
+  const auto e = binpick::pipeline::evaluate_sequence(o.sequence, estimator, params);
+  for (const auto& f : e.frames)
+    std::cerr << "binpick: frame " << f.frame << ": " << f.found_visible << "/" << f.visible_objects
+              << " visible objects found, " << f.correct << "/" << f.detections << " detections correct, "
+              << f.segments << " segments\n";
+  if (o.out) binpick::pipeline::save_evaluation(e, *o.out);
+  const auto& t = e.total;
+  const double frames = static_cast<double>(std::max<std::size_t>(1, e.frames.size()));
+  std::printf("%s: %zu frames, recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, error %.1f mm %.2f deg; "
+              "per frame: segmentation %.3f s, descriptors %.3f s, ICP %.3f s\n",
+              o.sequence.string().c_str(), e.frames.size(), e.recall_visible(), e.recall_all(), e.precision(),
+              1000 * e.mean_translation_error(), e.mean_rotation_error() * 180 / M_PI,
+              t.segmentation_seconds / frames, t.descriptor_seconds / frames, t.icp_seconds / frames);
+  return 0;
+}
+
 #ifdef BINPICK_WITH_SIM
 struct SimulateOptions {
   fs::path cell;
@@ -254,6 +306,8 @@ int main(int argc, char** argv) {
   add_views(app, views);
   RecognizeOptions recognize;
   add_recognize(app, recognize);
+  EvalOptions eval;
+  add_eval(app, eval);
 #ifdef BINPICK_WITH_SIM
   SimulateOptions simulate;
   add_simulate(app, simulate);
@@ -268,6 +322,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("parts")) return run_parts(parts);
     if (app.got_subcommand("views")) return run_views(views);
     if (app.got_subcommand("recognize")) return run_recognize(recognize);
+    if (app.got_subcommand("eval")) return run_eval(eval);
 #ifdef BINPICK_WITH_SIM
     if (app.got_subcommand("simulate")) return run_simulate(simulate);
 #endif

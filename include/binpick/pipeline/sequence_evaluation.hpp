@@ -1,0 +1,55 @@
+#pragma once
+/// @file
+/// Evaluation of first-trial recognition on a recorded sequence against its ground truth
+/// (DESIGN.md Sec. 6): recall over objects with visible_fraction >= 0.5 and over all,
+/// precision, pose errors and time per stage, per frame and in total.
+
+#include <filesystem>
+#include <vector>
+
+#include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+
+namespace binpick::pipeline {
+
+struct EvaluationParams {
+  perception::SegmentationParams segmentation;  ///< object_diameter is taken from the views
+  double correct_fraction = 0.1;   ///< a detection is correct when its pose error < this x diameter
+  double visible_threshold = 0.5;  ///< recall is also reported over objects at least this visible
+};
+
+struct FrameEvaluation {
+  int frame = 0;
+  int objects = 0;          ///< ground-truth objects in the bin
+  int visible_objects = 0;  ///< of those, with visible_fraction >= visible_threshold
+  int segments = 0;
+  int detections = 0;
+  int correct = 0;          ///< detections matched one-to-one to an object within the error bound
+  int found = 0;            ///< objects matched
+  int found_visible = 0;    ///< visible objects matched
+  double translation_error_sum = 0.0;  ///< [m] over correct detections
+  double rotation_error_sum = 0.0;     ///< [rad] over correct detections
+  double segmentation_seconds = 0.0;
+  double descriptor_seconds = 0.0;
+  double icp_seconds = 0.0;
+};
+
+struct SequenceEvaluation {
+  std::vector<FrameEvaluation> frames;
+  FrameEvaluation total;  ///< sums over the frames (frame = -1)
+
+  double recall_visible() const;  ///< found_visible / visible_objects
+  double recall_all() const;      ///< found / objects
+  double precision() const;       ///< correct / detections (1 when nothing was detected)
+  double mean_translation_error() const;  ///< [m]
+  double mean_rotation_error() const;     ///< [rad]
+};
+
+/// Recognizes every frame of the sequence in `dir` and compares with its ground truth.
+/// @throws InputError for a missing or malformed sequence
+SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const perception::CvfhCrhIcpEstimator& estimator,
+                                     const EvaluationParams& params);
+
+/// Writes the evaluation as JSON (atomically).
+void save_evaluation(const SequenceEvaluation& evaluation, const std::filesystem::path& path);
+
+}  // namespace binpick::pipeline
