@@ -3,3 +3,8 @@ add_executable(bench_cell bench_cell.cpp)
 target_include_directories(bench_cell PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
 target_link_libraries(bench_cell PRIVATE binpick::binpick binpick::sim benchmark::benchmark)
 binpick_set_warnings(bench_cell)
+
+add_executable(bench_recognition bench_recognition.cpp)
+target_include_directories(bench_recognition PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
+target_link_libraries(bench_recognition PRIVATE binpick::binpick benchmark::benchmark)
+binpick_set_warnings(bench_recognition)
