@@ -80,6 +80,8 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   cell.sensor.T_world_camera = some_pose();
   cell.bin.T_world_bin = some_pose();
   cell.object.scale = 0.5;
+  cell.recognition.segmenter = "region_growing";
+  cell.recognition.cluster_tolerance = 0.008;
   bio::save_cell_config(cell, dir.path() / "copy.yaml");
   const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
   EXPECT_TRUE(back.sensor.T_world_camera.isApprox(cell.sensor.T_world_camera, 1e-12));
@@ -89,6 +91,8 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_DOUBLE_EQ(back.sensor.camera.noise.baseline, cell.sensor.camera.noise.baseline);
   EXPECT_EQ(back.object.part, "l_bracket");
   EXPECT_DOUBLE_EQ(back.object.scale, 0.5);
+  EXPECT_EQ(back.recognition.segmenter, "region_growing");
+  EXPECT_DOUBLE_EQ(back.recognition.cluster_tolerance, 0.008);
 }
 
 TEST(CellConfig, ScaledPartScalesMeshAndPrimitives) {
@@ -131,6 +135,10 @@ TEST(CellConfig, BadInputsNameFileAndField) {
   expect_cell_error(edited_cell(dir, "part: l_bracket", "mesh: nowhere.stl"), "object.mesh");
   expect_cell_error(edited_cell(dir, "part: l_bracket", "part: l_bracket\n  mesh: x.stl"), "object");
   expect_cell_error(edited_cell(dir, "  symmetric: false", "  symmetric: maybe"), "object.symmetric");
+  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {segmenter: watershed}"),
+                    "recognition.segmenter");
+  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {min_inlier_ratio: 2}"),
+                    "recognition.min_inlier_ratio");
 }
 
 TEST(PcdIo, CaptureRoundTripKeepsOrganizationNaNAndViewpoint) {

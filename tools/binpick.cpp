@@ -125,7 +125,7 @@ struct RecognizeOptions {
   std::optional<fs::path> out;
   std::optional<fs::path> labels;
   std::optional<fs::path> camera_pose;
-  std::string segmenter = "euclidean";
+  std::optional<std::string> segmenter;
   int threads = 2;
 };
 
@@ -137,9 +137,19 @@ void add_recognize(CLI::App& app, RecognizeOptions& o) {
   cmd->add_option("--out", o.out, "detections (JSON); printed to stdout without it");
   cmd->add_option("--labels", o.labels, "segment id per point (organized PCD of uint32 label, 2^32-1: none)");
   cmd->add_option("--camera-pose", o.camera_pose, "JSON file with T_world_camera (e.g. frame_NNN.json), instead of VIEWPOINT");
-  cmd->add_option("--segmenter", o.segmenter, "euclidean (the paper's) or region_growing")
+  cmd->add_option("--segmenter", o.segmenter, "euclidean (the paper's) or region_growing; default: the cell's")
       ->check(CLI::IsMember({"euclidean", "region_growing"}));
   cmd->add_option("--threads", o.threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+}
+
+// Segmentation and estimator settings from the cell's recognition block (and --segmenter).
+binpick::perception::SegmentationParams segmentation_params(const binpick::io::RecognitionConfig& r,
+                                                            const std::optional<std::string>& segmenter) {
+  binpick::perception::SegmentationParams p;
+  p.type = binpick::perception::segmenter_from_string(segmenter.value_or(r.segmenter));
+  p.voxel_size = r.voxel_size;
+  p.cluster_tolerance = r.cluster_tolerance;
+  return p;
 }
 
 int run_recognize(const RecognizeOptions& o) {
@@ -162,10 +172,10 @@ int run_recognize(const RecognizeOptions& o) {
                                                             ": the cloud looks like millimetres, binpick expects metres");
   binpick::perception::EstimatorParams estimator_params;
   estimator_params.num_threads = o.threads;
+  estimator_params.min_inlier_ratio = cell.recognition.min_inlier_ratio;
   const binpick::perception::CvfhCrhIcpEstimator estimator(binpick::perception::ViewDatabase::load(o.views),
                                                            estimator_params);
-  binpick::perception::SegmentationParams segmentation;
-  segmentation.type = binpick::perception::segmenter_from_string(o.segmenter);
+  auto segmentation = segmentation_params(cell.recognition, o.segmenter);
   segmentation.object_diameter = estimator.database().object_diameter();
   const auto t0 = Clock::now();
   const auto segments = binpick::perception::segment_cloud(points_world, cell.bin, segmentation);
@@ -196,7 +206,7 @@ struct EvalOptions {
   fs::path sequence;
   std::optional<fs::path> views;
   std::optional<fs::path> out;
-  std::string segmenter = "euclidean";
+  std::optional<std::string> segmenter;
   int threads = 2;
 };
 
@@ -205,18 +215,18 @@ void add_eval(CLI::App& app, EvalOptions& o) {
   cmd->add_option("--sequence", o.sequence, "sequence folder (from binpick simulate)")->required();
   cmd->add_option("--views", o.views, "view database; default: built from the sequence's object.stl");
   cmd->add_option("--out", o.out, "evaluation (JSON)");
-  cmd->add_option("--segmenter", o.segmenter, "euclidean (the paper's) or region_growing")
+  cmd->add_option("--segmenter", o.segmenter, "euclidean (the paper's) or region_growing; default: the cell's")
       ->check(CLI::IsMember({"euclidean", "region_growing"}));
   cmd->add_option("--threads", o.threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
 }
 
 int run_eval(const EvalOptions& o) {
   const auto info = binpick::io::load_sequence_info(o.sequence / "sequence.json");
+  const auto cell = binpick::io::load_cell_config(o.sequence / info.cell);
   binpick::perception::ViewDatabase db;
   if (o.views) {
     db = binpick::perception::ViewDatabase::load(*o.views);
   } else {
-    const auto cell = binpick::io::load_cell_config(o.sequence / info.cell);
     binpick::perception::ViewDatabaseParams params;
     params.intrinsics = cell.sensor.camera.intrinsics;
     params.num_threads = o.threads;
@@ -224,9 +234,10 @@ int run_eval(const EvalOptions& o) {
   }
   binpick::perception::EstimatorParams estimator_params;
   estimator_params.num_threads = o.threads;
+  estimator_params.min_inlier_ratio = cell.recognition.min_inlier_ratio;
   const binpick::perception::CvfhCrhIcpEstimator estimator(std::move(db), estimator_params);
   binpick::pipeline::EvaluationParams params;
-  params.segmentation.type = binpick::perception::segmenter_from_string(o.segmenter);
+  params.segmentation = segmentation_params(cell.recognition, o.segmenter);
   const auto e = binpick::pipeline::evaluate_sequence(o.sequence, estimator, params);
   for (const auto& f : e.frames)
     std::cerr << "binpick: frame " << f.frame << ": " << f.found_visible << "/" << f.visible_objects

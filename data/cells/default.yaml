@@ -31,3 +31,9 @@ object:
   part: l_bracket
   symmetric: false
   density: 2700              # aluminium
+
+recognition:                 # optional block; the values shown are the defaults
+  segmenter: euclidean       # the paper's Euclidean clustering, or region_growing
+  voxel_size: 0.002          # segmentation downsampling
+  cluster_tolerance: 0.006   # Euclidean clustering distance
+  min_inlier_ratio: 0.7      # a detection needs this fraction of its segment explained

@@ -96,7 +96,8 @@ void emit_pose(YAML::Emitter& out, const char* key, const Pose& T) {
 CellConfig load_cell_config(const std::filesystem::path& path) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
-  const YamlMap root = detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object"});
+  const YamlMap root =
+      detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object", "recognition"});
   const int version = root.integer("format_version");
   if (version != kCellFormatVersion)
     root.fail("format_version", "is " + std::to_string(version) + ", this binpick reads " +
@@ -116,6 +117,17 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
   cell.sensor = read_sensor(root.map("sensor", {"intrinsics", "min_range", "max_range", "pose", "noise"}));
   cell.object = read_object(root.map("object", {"part", "mesh", "collision_mesh", "scale", "symmetric", "density"}),
                             std::filesystem::absolute(path).parent_path());
+  if (root.has("recognition")) {
+    const YamlMap r = root.map("recognition", {"segmenter", "voxel_size", "cluster_tolerance", "min_inlier_ratio"});
+    auto& rc = cell.recognition;
+    rc.segmenter = r.string("segmenter", rc.segmenter);
+    if (rc.segmenter != "euclidean" && rc.segmenter != "region_growing")
+      r.fail("segmenter", "unknown segmenter '" + rc.segmenter + "' (known: euclidean, region_growing)");
+    rc.voxel_size = r.positive("voxel_size", rc.voxel_size);
+    rc.cluster_tolerance = r.positive("cluster_tolerance", rc.cluster_tolerance);
+    rc.min_inlier_ratio = r.number("min_inlier_ratio", rc.min_inlier_ratio);
+    if (rc.min_inlier_ratio < 0 || rc.min_inlier_ratio > 1) r.fail("min_inlier_ratio", "must be in [0, 1]");
+  }
   return cell;
 }
 
@@ -159,6 +171,11 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   if (!o.collision_mesh.empty()) out << YAML::Key << "collision_mesh" << YAML::Value << o.collision_mesh.string();
   out << YAML::Key << "scale" << YAML::Value << o.scale << YAML::Key << "symmetric" << YAML::Value << o.symmetric
       << YAML::Key << "density" << YAML::Value << o.density << YAML::EndMap;
+  const auto& rc = cell.recognition;
+  out << YAML::Key << "recognition" << YAML::Value << YAML::BeginMap << YAML::Key << "segmenter" << YAML::Value
+      << rc.segmenter << YAML::Key << "voxel_size" << YAML::Value << rc.voxel_size << YAML::Key << "cluster_tolerance"
+      << YAML::Value << rc.cluster_tolerance << YAML::Key << "min_inlier_ratio" << YAML::Value << rc.min_inlier_ratio
+      << YAML::EndMap;
   out << YAML::EndMap;
 
   write_atomically(path, [&](const std::filesystem::path& tmp) {

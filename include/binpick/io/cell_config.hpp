@@ -28,12 +28,21 @@ struct ObjectConfig {
   double density = 1200.0;                ///< [kg/m^3]
 };
 
+/// Recognition settings a cell may override (all optional in the file).
+struct RecognitionConfig {
+  std::string segmenter = "euclidean";  ///< "euclidean" (the paper's) or "region_growing"
+  double voxel_size = 0.002;            ///< [m] segmentation downsampling
+  double cluster_tolerance = 0.006;     ///< [m] Euclidean clustering distance
+  double min_inlier_ratio = 0.7;        ///< detection acceptance threshold
+};
+
 struct CellConfig {
   std::filesystem::path source;  ///< the file it was read from (for messages)
   geometry::Table table;
   geometry::Bin bin;
   SensorConfig sensor;
   ObjectConfig object;
+  RecognitionConfig recognition;
 };
 
 /// Current format_version of cell files.
