@@ -10,7 +10,12 @@
 #include "binpick/perception/pose_metrics.hpp"
 #include "binpick/perception/roll_alignment.hpp"
 #include "binpick/geometry/polyhedron.hpp"
+#include "binpick/io/pcd_io.hpp"
 #include "test_paths.hpp"
+
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
 
 namespace bp = binpick::perception;
 namespace bg = binpick::geometry;
@@ -154,4 +159,54 @@ TEST(PoseMetrics, AgainstAnalyticValues) {
   EXPECT_LE(bp::adds_error(model, a, b), bp::add_error(model, a, b) + 1e-9);
   EXPECT_NEAR(bp::rotation_error(a, c), 0.5, 1e-12);
   EXPECT_DOUBLE_EQ(bp::pose_error(model, a, c, false), bp::add_error(model, a, c));
+}
+
+TEST(RealScan, MilkCartonFoundAndNothingElse) {
+  // The real Kinect scene with a view database from milk.pcd, cropped exactly out of it: the
+  // carton's true pose in the scene is the identity (camera frame = world frame here).
+  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/milk_cartoon_all_small_clorox.pcd");
+  const auto scene = binpick::io::load_capture(external_path);
+  const auto milk = binpick::io::load_capture(external_path.parent_path() / "milk.pcd");
+  bp::RecordedView view;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : milk.cloud)
+    if (std::isfinite(p.z)) {
+      view.points.push_back(p.getVector3fMap());
+      centroid += p.getVector3fMap().cast<double>();
+    }
+  centroid /= static_cast<double>(view.points.size());
+  // The table as the "bin bottom": its plane by RANSAC (PCL), the bin frame's z its normal.
+  auto cloud = std::make_shared<binpick::Cloud>();
+  for (const auto& p : scene.cloud)
+    if (std::isfinite(p.z)) cloud->push_back(p);
+  pcl::SACSegmentation<pcl::PointXYZ> sac;
+  sac.setModelType(pcl::SACMODEL_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setDistanceThreshold(0.01);
+  sac.setInputCloud(cloud);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients plane;
+  sac.segment(inliers, plane);
+  ASSERT_EQ(plane.values.size(), 4u);
+  Vec3 normal(plane.values[0], plane.values[1], plane.values[2]);
+  double offset = plane.values[3];
+  if (normal.z() > 0) normal = -normal, offset = -offset;  // towards the camera
+  bg::Bin table_region;
+  table_region.inner_size = Vec3(1.2, 1.2, 0.4);
+  table_region.T_world_bin.linear() = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), normal).toRotationMatrix();
+  table_region.T_world_bin.translation() = centroid - (normal.dot(centroid) + offset) * normal;
+
+  const bp::CvfhCrhIcpEstimator estimator(bp::ViewDatabase::from_recorded({view}, {}));
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : scene.cloud) points.push_back(p.getVector3fMap());
+  bp::SegmentationParams sp;
+  sp.object_diameter = estimator.database().object_diameter();
+  sp.plane_distance = 0.01;  // real sensor noise on the table
+  sp.wall_margin = 0.0;
+  const auto segments = bp::segment_cloud(points, table_region, sp);
+  ASSERT_GE(segments.segments.size(), 2u);  // the carton and its neighbours
+  const auto result = estimator.estimate(segments.segments, Pose::Identity());
+  ASSERT_EQ(result.detections.size(), 1u) << "only the milk carton is reported as milk";
+  EXPECT_LT(result.detections[0].T_world_object.translation().norm(), 0.01);
+  EXPECT_LT(rotation_error_deg(result.detections[0].T_world_object, Pose::Identity()), 5.0);
 }

@@ -72,6 +72,25 @@ struct CvfhCrhIcpEstimator::Impl {
     return out;
   }
 
+  // The fraction of the matched view's points that, under the hypothesis, have a segment
+  // point within inlier_distance: does the segment show the surface the model should show?
+  double coverage(const Eigen::Matrix4f& T_camera_object, int view_index, const std::shared_ptr<Cloud>& segment) const {
+    const ModelView& view = db.views()[static_cast<std::size_t>(view_index)];
+    if (view.points.empty() || segment->empty()) return 0.0;
+    const Eigen::Matrix4f T_camera_view = T_camera_object * view.T_camera_object.inverse().matrix().cast<float>();
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(segment);
+    std::vector<int> nearest(1);
+    std::vector<float> d2(1);
+    const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
+    int covered = 0;
+    for (const auto& p : view.points) {
+      const Eigen::Vector3f q = (T_camera_view * p.homogeneous()).head<3>();
+      covered += tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, nearest, d2) == 1 && d2[0] <= limit2;
+    }
+    return static_cast<double>(covered) / static_cast<double>(view.points.size());
+  }
+
   Scored refine(const Eigen::Matrix4f& T_camera_object, const std::shared_ptr<Cloud>& segment_camera, int iterations,
                double max_distance) const {
     // ICP of the segment onto the model: the model (target) kd-tree is reused, not rebuilt.
@@ -109,9 +128,10 @@ struct CvfhCrhIcpEstimator::Impl {
 CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
     : impl_(std::make_unique<Impl>()) {
   if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.extra_rolls < 0 || !(params.icp_max_distance > 0) ||
-      !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1)
+      !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
+      params.min_coverage < 0 || params.min_coverage > 1)
     throw InputError("parameter", "estimator", "nearest_views, icp_iterations, distances must be > 0, "
-                                               "min_inlier_ratio in [0, 1]");
+                                               "min_inlier_ratio and min_coverage in [0, 1]");
   impl_->db = std::move(database);
   impl_->params = params;
   for (std::size_t v = 0; v < impl_->db.views().size(); ++v) {
@@ -201,6 +221,9 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     if (best[s] < 0) continue;
     const Scored& w = final[s];
     if (w.inlier_ratio < im.params.min_inlier_ratio) continue;
+    const int view = hypotheses[static_cast<std::size_t>(best[s])].view;
+    const double coverage = im.coverage(w.T_camera_object, view, clouds[s]);
+    if (coverage < im.params.min_coverage) continue;
     Detection d;
     d.segment_id = segments[s].id;
     Pose T_camera_object = Pose::Identity();
@@ -208,10 +231,11 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     // Re-orthonormalize the float rotation.
     T_camera_object.linear() = Eigen::Quaterniond(T_camera_object.linear()).normalized().toRotationMatrix();
     d.T_world_object = T_world_camera * T_camera_object;
-    d.score = w.inlier_ratio;
+    d.score = w.inlier_ratio * coverage;
     d.inlier_ratio = w.inlier_ratio;
+    d.coverage = coverage;
     d.rmse = w.rmse;
-    d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
+    d.view = view;
     result.detections.push_back(d);
   }
   return result;

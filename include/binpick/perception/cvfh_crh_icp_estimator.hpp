@@ -16,8 +16,9 @@ namespace binpick::perception {
 struct Detection {
   int segment_id = -1;
   Pose T_world_object = Pose::Identity();
-  double score = 0.0;         ///< inlier ratio of the winning hypothesis (what is thresholded)
+  double score = 0.0;         ///< inlier_ratio x coverage
   double inlier_ratio = 0.0;  ///< segment points within inlier_distance of the posed model
+  double coverage = 0.0;      ///< points of the matched view, posed, within inlier_distance of the segment
   double rmse = 0.0;          ///< [m] of those inliers
   int view = -1;              ///< database view the winning hypothesis came from
 };
@@ -34,7 +35,10 @@ struct EstimatorParams {
   int refine_iterations = 60;          ///< final ICP of each segment's winner, all points, ...
   double refine_max_distance = 0.006;  ///< [m] ... with this correspondence distance
   double inlier_distance = 0.004;      ///< [m] a segment point within this of the model is an inlier
-  double min_inlier_ratio = 0.7;       ///< acceptance threshold on the score
+  double min_inlier_ratio = 0.7;       ///< acceptance: the segment is explained by the model ...
+  /// ... and the model's surface that the matched view shows is seen in the segment (a
+  /// smaller object that fits inside the model is not the model). Occlusion lowers it.
+  double min_coverage = 0.4;
   int num_threads = 2;                 ///< 0: all cores
 };
 
