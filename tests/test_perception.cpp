@@ -173,3 +173,14 @@ TEST(ViewDatabase, FromARecordedRealScan) {
   EXPECT_GT(db.object_diameter(), 0.1);  // a milk carton is about 0.2 m tall
   EXPECT_LT(db.object_diameter(), 0.4);
 }
+
+TEST(ViewDatabase, OurCvfhOptionGivesDescriptorsToo) {
+  bp::ViewDatabaseParams params;
+  params.descriptors.our_cvfh = true;
+  const auto db = bp::ViewDatabase::from_mesh(bg::make_part("hex_bolt").mesh, params);
+  int described = 0;
+  for (const auto& v : db.views()) described += v.descriptors.size() > 0;
+  EXPECT_GE(described, 38);
+  // OUR-CVFH signatures differ from CVFH ones for the same view.
+  EXPECT_NE(db.views()[0].descriptors.signatures, bolt_database().views()[0].descriptors.signatures);
+}

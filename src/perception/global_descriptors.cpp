@@ -13,13 +13,22 @@ using Normals = pcl::PointCloud<pcl::Normal>;
 using Signatures = pcl::PointCloud<pcl::VFHSignature308>;
 using Centroids = std::vector<Eigen::Vector3f, Eigen::aligned_allocator<Eigen::Vector3f>>;
 
+// CVFH and OUR-CVFH share their interface: run either one.
 template <typename Estimator>
-void configure_cvfh(Estimator& e, const DescriptorParams& p) {
+void run_cvfh(const std::shared_ptr<Cloud>& cloud, const std::shared_ptr<Normals>& normals,
+              const std::shared_ptr<pcl::search::KdTree<pcl::PointXYZ>>& tree, const DescriptorParams& p,
+              Signatures& signatures, Centroids& centroids) {
+  Estimator e;
+  e.setInputCloud(cloud);
+  e.setInputNormals(normals);
+  e.setSearchMethod(tree);
   e.setClusterTolerance(static_cast<float>(p.cluster_tolerance));
   e.setEPSAngleThreshold(static_cast<float>(p.eps_angle_deg * M_PI / 180.0));
   e.setCurvatureThreshold(static_cast<float>(p.curvature_threshold));
   e.setMinPoints(static_cast<std::size_t>(p.min_region_points));
   e.setNormalizeBins(false);
+  e.compute(signatures);
+  e.getCentroidClusters(centroids);
 }
 
 }  // namespace
@@ -53,23 +62,12 @@ GlobalDescriptors compute_global_descriptors(const std::vector<Eigen::Vector3f>&
 
   Signatures signatures;
   Centroids centroids;
-  if (params.our_cvfh) {
-    pcl::OURCVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> e;
-    e.setInputCloud(clean_cloud);
-    e.setInputNormals(clean_normals);
-    e.setSearchMethod(tree);
-    configure_cvfh(e, params);
-    e.compute(signatures);
-    e.getCentroidClusters(centroids);
-  } else {
-    pcl::CVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> e;
-    e.setInputCloud(clean_cloud);
-    e.setInputNormals(clean_normals);
-    e.setSearchMethod(tree);
-    configure_cvfh(e, params);
-    e.compute(signatures);
-    e.getCentroidClusters(centroids);
-  }
+  if (params.our_cvfh)
+    run_cvfh<pcl::OURCVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308>>(clean_cloud, clean_normals, tree,
+                                                                                        params, signatures, centroids);
+  else
+    run_cvfh<pcl::CVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308>>(clean_cloud, clean_normals, tree,
+                                                                                     params, signatures, centroids);
   if (signatures.size() != centroids.size()) return out;  // PCL found no smooth region
 
   for (std::size_t i = 0; i < signatures.size(); ++i) {

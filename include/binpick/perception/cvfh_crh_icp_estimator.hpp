@@ -5,6 +5,7 @@
 /// then ICP (PCL) of each hypothesis against the model; the hypothesis with the most
 /// inliers wins. Hypotheses run in parallel; the result does not depend on the thread count.
 
+#include <memory>
 #include <vector>
 
 #include "binpick/perception/segmentation.hpp"
