@@ -14,6 +14,7 @@ add_library(binpick
   io/sequence_io.cpp
   perception/cvfh_crh_icp_estimator.cpp
   perception/global_descriptors.cpp
+  perception/point_to_point_icp.cpp
   perception/pose_metrics.cpp
   perception/roll_alignment.cpp
   perception/segmentation.cpp
@@ -56,7 +57,3 @@ if(BINPICK_WITH_SIM)
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
-
-# GCC 12 reports a false -Warray-bounds inside PCL's SVD registration header (Eigen SSE loads).
-set_source_files_properties(perception/cvfh_crh_icp_estimator.cpp PROPERTIES COMPILE_OPTIONS
-  $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)

@@ -7,6 +7,7 @@
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/perception/pose_metrics.hpp"
 #include "binpick/perception/roll_alignment.hpp"
 #include "binpick/geometry/polyhedron.hpp"
@@ -15,6 +16,7 @@
 
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
+#include <pcl/registration/icp.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 namespace bp = binpick::perception;
@@ -209,4 +211,40 @@ TEST(RealScan, MilkCartonFoundAndNothingElse) {
   ASSERT_EQ(result.detections.size(), 1u) << "only the milk carton is reported as milk";
   EXPECT_LT(result.detections[0].T_world_object.translation().norm(), 0.01);
   EXPECT_LT(rotation_error_deg(result.detections[0].T_world_object, Pose::Identity()), 5.0);
+}
+
+TEST(PointToPointIcp, RecoversAKnownMotionAndAgreesWithPcl) {
+  // The L-bracket's views as the target, a subset moved by a known small motion as the source.
+  const auto db = database("l_bracket");
+  const auto& target = db.model_points();
+  Eigen::Matrix4f motion = Eigen::Matrix4f::Identity();
+  motion.topLeftCorner<3, 3>() = Eigen::AngleAxisf(0.05f, Eigen::Vector3f(0.3f, 1.f, 0.2f).normalized()).toRotationMatrix();
+  motion.topRightCorner<3, 1>() = Eigen::Vector3f(0.003f, -0.002f, 0.001f);
+  std::vector<Eigen::Vector3f> source;
+  auto source_cloud = std::make_shared<binpick::Cloud>();
+  auto target_cloud = std::make_shared<binpick::Cloud>();
+  for (std::size_t i = 0; i < target.size(); i += 7) {
+    source.push_back((motion * target[i].homogeneous()).head<3>());
+    source_cloud->push_back(pcl::PointXYZ(source.back().x(), source.back().y(), source.back().z()));
+  }
+  for (const auto& p : target) target_cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  bp::IcpParams params;
+  params.max_iterations = 60;
+  const auto ours = bp::PointToPointIcp(target).align(source, Eigen::Matrix4f::Identity(), params);
+  // The exact answer: the inverse of the motion.
+  const Eigen::Matrix4f expected = motion.inverse();
+  EXPECT_LT((ours.T_target_source.topRightCorner<3, 1>() - expected.topRightCorner<3, 1>()).norm(), 2e-4);
+  EXPECT_LT(Eigen::AngleAxisf(Eigen::Matrix3f(ours.T_target_source.topLeftCorner<3, 3>() *
+                                              expected.topLeftCorner<3, 3>().transpose())).angle(), 2e-3);
+  // PCL's ICP with the same settings lands on the same transform.
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setInputSource(source_cloud);
+  icp.setInputTarget(target_cloud);
+  icp.setMaximumIterations(params.max_iterations);
+  icp.setMaxCorrespondenceDistance(params.max_distance);
+  icp.setTransformationEpsilon(1e-12);
+  icp.setEuclideanFitnessEpsilon(1e-12);
+  binpick::Cloud aligned;
+  icp.align(aligned);
+  EXPECT_LT((icp.getFinalTransformation() - ours.T_target_source).cwiseAbs().maxCoeff(), 5e-4);
 }

@@ -3,11 +3,9 @@
 #include <chrono>
 
 #include <flann/flann.hpp>
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/registration/icp.h>
-#include <pcl/search/kdtree.h>
 
 #include "binpick/error.hpp"
+#include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/perception/roll_alignment.hpp"
 #include "../parallel.hpp"
 
@@ -39,8 +37,7 @@ struct CvfhCrhIcpEstimator::Impl {
   std::vector<std::pair<int, int>> entries;  // FLANN row -> (view, descriptor)
   std::vector<float> signatures;             // row-major, 308 per row
   std::unique_ptr<flann::Index<flann::L1<float>>> index;
-  std::shared_ptr<Cloud> model;
-  std::shared_ptr<pcl::search::KdTree<pcl::PointXYZ>> model_tree;  // ICP target search, built once
+  std::unique_ptr<PointToPointIcp> model_icp;  // ICP onto the model points, kd-tree built once
 
   std::vector<Hypothesis> hypotheses_for(int segment, const std::vector<Eigen::Vector3f>& points_camera) const {
     std::vector<Hypothesis> out;
@@ -74,52 +71,40 @@ struct CvfhCrhIcpEstimator::Impl {
 
   // The fraction of the matched view's points that, under the hypothesis, have a segment
   // point within inlier_distance: does the segment show the surface the model should show?
-  double coverage(const Eigen::Matrix4f& T_camera_object, int view_index, const std::shared_ptr<Cloud>& segment) const {
+  double coverage(const Eigen::Matrix4f& T_camera_object, int view_index,
+                  const std::vector<Eigen::Vector3f>& segment) const {
     const ModelView& view = db.views()[static_cast<std::size_t>(view_index)];
-    if (view.points.empty() || segment->empty()) return 0.0;
+    if (view.points.empty() || segment.empty()) return 0.0;
     const Eigen::Matrix4f T_camera_view = T_camera_object * view.T_camera_object.inverse().matrix().cast<float>();
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(segment);
-    std::vector<int> nearest(1);
-    std::vector<float> d2(1);
+    const PointToPointIcp segment_index(segment);
     const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
     int covered = 0;
-    for (const auto& p : view.points) {
-      const Eigen::Vector3f q = (T_camera_view * p.homogeneous()).head<3>();
-      covered += tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, nearest, d2) == 1 && d2[0] <= limit2;
-    }
+    for (const auto& p : view.points)
+      covered += segment_index.nearest_squared_distance((T_camera_view * p.homogeneous()).head<3>()) <= limit2;
     return static_cast<double>(covered) / static_cast<double>(view.points.size());
   }
 
-  Scored refine(const Eigen::Matrix4f& T_camera_object, const std::shared_ptr<Cloud>& segment_camera, int iterations,
-               double max_distance) const {
-    // ICP of the segment onto the model: the model (target) kd-tree is reused, not rebuilt.
-    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-    icp.setInputTarget(model);
-    icp.setSearchMethodTarget(model_tree, true);
-    icp.setInputSource(segment_camera);
-    icp.setMaximumIterations(iterations);
-    icp.setMaxCorrespondenceDistance(max_distance);
-    icp.setTransformationEpsilon(1e-9);
-    icp.setEuclideanFitnessEpsilon(1e-10);
-    Cloud aligned;
-    icp.align(aligned, T_camera_object.inverse());
+  Scored refine(const Eigen::Matrix4f& T_camera_object, const std::vector<Eigen::Vector3f>& segment_camera,
+               int iterations, double max_distance) const {
+    // ICP of the segment onto the model (the model's kd-tree was built once).
+    IcpParams icp_params;
+    icp_params.max_iterations = iterations;
+    icp_params.max_distance = max_distance;
+    const IcpResult icp = model_icp->align(segment_camera, T_camera_object.inverse(), icp_params);
     Scored s;
-    const Eigen::Matrix4f T_object_camera = icp.getFinalTransformation();
-    s.T_camera_object = T_object_camera.inverse();
+    s.T_camera_object = icp.T_target_source.inverse();
     // Score: the fraction of segment points the posed model explains.
-    std::vector<int> nearest(1);
-    std::vector<float> d2(1);
     int inliers = 0;
     double sum2 = 0;
     const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
-    for (const auto& p : aligned) {
-      if (model_tree->nearestKSearch(p, 1, nearest, d2) == 1 && d2[0] <= limit2) {
+    for (const auto& p : segment_camera) {
+      const float d2 = model_icp->nearest_squared_distance((icp.T_target_source * p.homogeneous()).head<3>());
+      if (d2 <= limit2) {
         ++inliers;
-        sum2 += d2[0];
+        sum2 += d2;
       }
     }
-    s.inlier_ratio = aligned.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(aligned.size());
+    s.inlier_ratio = segment_camera.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(segment_camera.size());
     s.rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
     return s;
   }
@@ -147,10 +132,7 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
   flann::Matrix<float> data(impl_->signatures.data(), impl_->entries.size(), 308);
   impl_->index = std::make_unique<flann::Index<flann::L1<float>>>(data, flann::LinearIndexParams());
   impl_->index->buildIndex();
-  impl_->model = std::make_shared<Cloud>();
-  for (const auto& p : impl_->db.model_points()) impl_->model->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  impl_->model_tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  impl_->model_tree->setInputCloud(impl_->model);
+  impl_->model_icp = std::make_unique<PointToPointIcp>(impl_->db.model_points());
 }
 
 CvfhCrhIcpEstimator::~CvfhCrhIcpEstimator() = default;
@@ -168,20 +150,14 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
 
   // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
   auto t0 = Clock::now();
-  std::vector<std::shared_ptr<Cloud>> clouds(segments.size()), coarse(segments.size());
+  std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size());
   std::vector<std::vector<Hypothesis>> per_segment(segments.size());
   detail::parallel_for(n, im.params.num_threads, [&](int s) {
     std::vector<Eigen::Vector3f> points;
-    auto cloud = std::make_shared<Cloud>();
-    for (const auto& p : segments[static_cast<std::size_t>(s)].points) {
-      points.push_back(T_camera_world * p);
-      cloud->push_back(pcl::PointXYZ(points.back().x(), points.back().y(), points.back().z()));
-    }
-    clouds[static_cast<std::size_t>(s)] = cloud;
-    auto few = std::make_shared<Cloud>();
-    const std::size_t step = std::max<std::size_t>(1, cloud->size() / static_cast<std::size_t>(im.params.icp_points));
-    for (std::size_t i = 0; i < cloud->size(); i += step) few->push_back((*cloud)[i]);
-    coarse[static_cast<std::size_t>(s)] = few;
+    for (const auto& p : segments[static_cast<std::size_t>(s)].points) points.push_back(T_camera_world * p);
+    const std::size_t step = std::max<std::size_t>(1, points.size() / static_cast<std::size_t>(im.params.icp_points));
+    for (std::size_t i = 0; i < points.size(); i += step) coarse[static_cast<std::size_t>(s)].push_back(points[i]);
+    clouds[static_cast<std::size_t>(s)] = points;
     per_segment[static_cast<std::size_t>(s)] = im.hypotheses_for(s, points);
   });
   std::vector<Hypothesis> hypotheses;
