@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// First-trial pose estimation (paper Sec. 4.1): per segment, CVFH descriptors matched to the
-/// ViewDatabase's views by FLANN, the camera roll from CRH alignment (PCL CRHAlignment),
-/// then ICP (PCL) of each hypothesis against the model; the hypothesis with the most
+/// ViewDatabase's views by FLANN, the camera roll from CRH alignment (roll_alignment.hpp),
+/// then ICP (point_to_point_icp.hpp) of each hypothesis onto the model; the hypothesis with the most
 /// inliers wins. Hypotheses run in parallel; the result does not depend on the thread count.
 
 #include <memory>
