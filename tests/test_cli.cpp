@@ -205,6 +205,22 @@ TEST(Cli, EvalReportsConsistentTotals) {
     EXPECT_LE(f["found"].get<int>(), f["objects"].get<int>());
     EXPECT_LE(f["correct"].get<int>(), f["detections"].get<int>());
     EXPECT_LE(f["detections"].get<int>(), f["segments"].get<int>());
+    // Per-object and per-detection records agree with the counts.
+    ASSERT_EQ(f["per_object"].size(), f["objects"].get<std::size_t>());
+    ASSERT_EQ(f["per_detection"].size(), f["detections"].get<std::size_t>());
+    int matched = 0, well_segmented = 0;
+    for (const auto& o : f["per_object"]) {
+      const int d = o["detection"].get<int>();
+      if (d >= 0) {
+        ++matched;
+        EXPECT_EQ(f["per_detection"][static_cast<std::size_t>(d)]["object"], o["id"]);
+        EXPECT_LT(o["error_m"].get<double>(), 0.1 * j["diameter_m"].get<double>());
+      }
+      well_segmented += o["visible_fraction"].get<double>() >= 0.5 && o["segment_share"].get<double>() >= 0.5 &&
+                        o["segment_purity"].get<double>() >= 0.8;
+    }
+    EXPECT_EQ(matched, f["found"].get<int>());
+    EXPECT_EQ(well_segmented, f["well_segmented_visible"].get<int>());
     objects += f["objects"].get<int>();
     found += f["found"].get<int>();
     detections += f["detections"].get<int>();

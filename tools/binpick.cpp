@@ -242,14 +242,18 @@ int run_eval(const EvalOptions& o) {
   for (const auto& f : e.frames)
     std::cerr << "binpick: frame " << f.frame << ": " << f.found_visible << "/" << f.visible_objects
               << " visible objects found, " << f.correct << "/" << f.detections << " detections correct, "
-              << f.segments << " segments\n";
+              << f.segments << " segments (" << f.well_segmented_visible << " visible objects well segmented, "
+              << f.impure_segments << " impure)\n";
   if (o.out) binpick::pipeline::save_evaluation(e, *o.out);
   const auto& t = e.total;
   const double frames = static_cast<double>(std::max<std::size_t>(1, e.frames.size()));
-  std::printf("%s: %zu frames, recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, error %.1f mm %.2f deg; "
-              "per frame: segmentation %.3f s, descriptors %.3f s, ICP %.3f s\n",
+  char rotation[32] = "n/a (symmetric)";
+  if (!e.symmetric) std::snprintf(rotation, sizeof rotation, "%.2f deg", e.mean_rotation_error() * 180 / M_PI);
+  std::printf("%s: %zu frames, recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, error %.1f mm %s; "
+              "well segmented %.3f; per frame: segmentation %.3f s, descriptors %.3f s, ICP %.3f s\n",
               o.sequence.string().c_str(), e.frames.size(), e.recall_visible(), e.recall_all(), e.precision(),
-              1000 * e.mean_translation_error(), e.mean_rotation_error() * 180 / M_PI,
+              1000 * e.mean_translation_error(), rotation,
+              t.visible_objects ? static_cast<double>(t.well_segmented_visible) / t.visible_objects : 1.0,
               t.segmentation_seconds / frames, t.descriptor_seconds / frames, t.icp_seconds / frames);
   return 0;
 }
@@ -264,6 +268,7 @@ struct SimulateOptions {
   std::uint64_t seed = 1;
   fs::path out;
   bool no_noise = false;
+  bool symmetric = false;
   bool force = false;
   int threads = 2;
 };
@@ -278,6 +283,7 @@ void add_simulate(CLI::App& app, SimulateOptions& o) {
   cmd->add_option("--seed", o.seed, "seed of the drop and the sensor noise");
   cmd->add_option("--out", o.out, "output folder (must not exist unless --force)")->required();
   cmd->add_flag("--no-noise", o.no_noise, "ideal sensor: exact depths, no shadows");
+  cmd->add_flag("--symmetric", o.symmetric, "the object is rotationally symmetric: evaluate poses by ADD-S");
   cmd->add_flag("--force", o.force, "replace an existing output folder");
   cmd->add_option("--threads", o.threads, "rendering threads (0: all cores)")->check(CLI::Range(0, 256));
 }
@@ -290,6 +296,7 @@ int run_simulate(const SimulateOptions& o) {
     cell.object.mesh = fs::absolute(*o.object);
     cell.object.scale = o.object_scale;
   }
+  if (o.symmetric) cell.object.symmetric = true;
   binpick::sim::SequenceParams params;
   params.count = o.count;
   params.picks = o.picks;

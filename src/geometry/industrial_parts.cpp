@@ -188,7 +188,7 @@ Part make_pipe_elbow(const PipeElbowParams& p) {
   end.c += p.straight_length * end.t;
   path.push_back(end);
 
-  Part part{"pipe_elbow", sweep_tube(path, p.outer_radius, p.outer_radius - p.wall_thickness, p.segments), {}};
+  Part part{"pipe_elbow", sweep_tube(path, p.outer_radius, p.outer_radius - p.wall_thickness, p.segments), {}, true};
   // Physics: a chain of solid cylinders along the centre line (the bore is not modelled).
   const int chain = std::max(3, arc_steps / 3);
   std::vector<Vec3> joints{start.c};
@@ -228,7 +228,7 @@ Part make_hex_bolt(const HexBoltParams& p) {
   const double L = p.shank_length, H = p.head_height;
   const std::vector<ProfilePoint> profile{{0, 0}, {p.shank_radius, 0}, {p.shank_radius, L},
                                           {circumradius, L, true}, {circumradius, L + H, true}, {0, L + H}};
-  Part part{"hex_bolt", revolve(profile, p.segments, false), {}};
+  Part part{"hex_bolt", revolve(profile, p.segments, false), {}, true};
   part.primitives.push_back(Primitive::cylinder(p.shank_radius, L / 2, Pose(Eigen::Translation3d(0, 0, L / 2))));
   std::vector<Vec3> hex;
   for (double z : {-H / 2, H / 2})
@@ -250,7 +250,7 @@ Part make_flanged_cylinder(const FlangedCylinderParams& p) {
   const double r0 = p.bore_radius, L = p.body_length, T = p.flange_thickness;
   const std::vector<ProfilePoint> profile{{r0, 0}, {p.flange_radius, 0}, {p.flange_radius, T},
                                           {p.body_radius, T}, {p.body_radius, L}, {r0, L}};
-  Part part{"flanged_cylinder", revolve(profile, p.segments, r0 > 0.0), {}};
+  Part part{"flanged_cylinder", revolve(profile, p.segments, r0 > 0.0), {}, true};
   part.primitives.push_back(Primitive::cylinder(p.flange_radius, T / 2, Pose(Eigen::Translation3d(0, 0, T / 2))));
   part.primitives.push_back(
       Primitive::cylinder(p.body_radius, (L - T) / 2, Pose(Eigen::Translation3d(0, 0, T + (L - T) / 2))));

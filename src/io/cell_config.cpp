@@ -64,6 +64,7 @@ ObjectConfig read_object(const YamlMap& m, const std::filesystem::path& folder) 
       for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
       m.fail("part", "unknown part '" + o.part + "' (known: " + known + ")");
     }
+    o.symmetric = geometry::make_part(o.part).symmetric;
   } else {
     o.mesh = folder / m.string("mesh");
     if (!std::filesystem::is_regular_file(o.mesh)) m.fail("mesh", "file not found: " + o.mesh.string());

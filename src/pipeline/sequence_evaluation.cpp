@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <tuple>
 
+#include "binpick/error.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
@@ -23,11 +25,50 @@ void add(FrameEvaluation& total, const FrameEvaluation& f) {
   total.correct += f.correct;
   total.found += f.found;
   total.found_visible += f.found_visible;
+  total.well_segmented_visible += f.well_segmented_visible;
+  total.impure_segments += f.impure_segments;
   total.translation_error_sum += f.translation_error_sum;
   total.rotation_error_sum += f.rotation_error_sum;
   total.segmentation_seconds += f.segmentation_seconds;
   total.descriptor_seconds += f.descriptor_seconds;
   total.icp_seconds += f.icp_seconds;
+}
+
+// Segmentation against the ground-truth pixel ids: fills the segment fields of `objects` and
+// the segmentation counts of `f`.
+void evaluate_segmentation(const std::vector<int>& segment_of_pixel, const std::vector<int>& object_of_pixel,
+                           int segments, double visible_threshold, std::vector<ObjectEvaluation>& objects,
+                           FrameEvaluation& f) {
+  std::map<int, std::size_t> index_of_id;
+  for (std::size_t o = 0; o < objects.size(); ++o) index_of_id[objects[o].id] = o;
+  // overlap[s][o]: pixels of object o in segment s; the last column counts other pixels.
+  std::vector<std::vector<int>> overlap(static_cast<std::size_t>(segments), std::vector<int>(objects.size() + 1));
+  std::vector<int> object_pixels(objects.size()), segment_pixels(static_cast<std::size_t>(segments));
+  for (std::size_t i = 0; i < segment_of_pixel.size(); ++i) {
+    const auto it = index_of_id.find(object_of_pixel[i]);
+    const std::size_t o = it == index_of_id.end() ? objects.size() : it->second;
+    if (o < objects.size()) ++object_pixels[o];
+    const int s = segment_of_pixel[i];
+    if (s < 0 || s >= segments) continue;
+    ++overlap[static_cast<std::size_t>(s)][o];
+    ++segment_pixels[static_cast<std::size_t>(s)];
+  }
+  for (std::size_t s = 0; s < overlap.size(); ++s) {
+    const int most = *std::max_element(overlap[s].begin(), overlap[s].end() - 1);
+    f.impure_segments += most < 0.8 * segment_pixels[s];
+  }
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    auto& r = objects[o];
+    for (std::size_t s = 0; s < overlap.size(); ++s)
+      if (overlap[s][o] > 0 && (r.segment < 0 || overlap[s][o] > overlap[static_cast<std::size_t>(r.segment)][o]))
+        r.segment = static_cast<int>(s);
+    if (r.segment < 0) continue;
+    const int shared = overlap[static_cast<std::size_t>(r.segment)][o];
+    r.segment_share = ratio(shared, object_pixels[o], 0.0);
+    r.segment_purity = ratio(shared, segment_pixels[static_cast<std::size_t>(r.segment)], 0.0);
+    f.well_segmented_visible +=
+        r.visible_fraction >= visible_threshold && r.segment_share >= 0.5 && r.segment_purity >= 0.8;
+  }
 }
 
 }  // namespace
@@ -53,6 +94,8 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
   segmentation.object_diameter = diameter;
 
   SequenceEvaluation evaluation;
+  evaluation.symmetric = info.symmetric;
+  evaluation.diameter = diameter;
   evaluation.total.frame = -1;
   for (const auto& name : info.frames) {
     const auto truth = io::load_frame_truth(dir / name);
@@ -71,7 +114,17 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
     f.segments = static_cast<int>(segments.segments.size());
     f.detections = static_cast<int>(estimation.detections.size());
     f.objects = static_cast<int>(truth.objects.size());
-    for (const auto& o : truth.objects) f.visible_objects += o.visible_fraction >= params.visible_threshold;
+    for (const auto& o : truth.objects) {
+      f.visible_objects += o.visible_fraction >= params.visible_threshold;
+      f.object_results.push_back({o.id, o.visible_fraction});
+    }
+    const auto object_of_pixel = io::load_labels(dir / truth.labels);
+    if (object_of_pixel.size() != segments.labels.size())
+      throw InputError((dir / truth.labels).string(), "POINTS",
+                       "has " + std::to_string(object_of_pixel.size()) + " labels for a cloud of " +
+                           std::to_string(segments.labels.size()) + " points");
+    evaluate_segmentation(segments.labels, object_of_pixel, f.segments, params.visible_threshold, f.object_results, f);
+    for (const auto& d : estimation.detections) f.detection_results.push_back({d.segment_id, d.score});
 
     // One-to-one matching, smallest pose error first, within the error bound.
     std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
@@ -79,6 +132,11 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
       for (std::size_t o = 0; o < truth.objects.size(); ++o) {
         const double e = perception::pose_error(model, estimation.detections[d].T_world_object,
                                                 truth.objects[o].T_world_object, info.symmetric);
+        auto& r = f.detection_results[d];
+        if (r.nearest_object < 0 || e < r.nearest_error) {
+          r.nearest_object = truth.objects[o].id;
+          r.nearest_error = e;
+        }
         if (e < params.correct_fraction * diameter) pairs.emplace_back(e, d, o);
       }
     std::sort(pairs.begin(), pairs.end());
@@ -86,6 +144,9 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
     for (const auto& [e, d, o] : pairs) {
       if (used_detection[d] || used_object[o]) continue;
       used_detection[d] = used_object[o] = true;
+      f.detection_results[d].object = truth.objects[o].id;
+      f.object_results[o].detection = static_cast<int>(d);
+      f.object_results[o].error = e;
       ++f.correct;
       ++f.found;
       f.found_visible += truth.objects[o].visible_fraction >= params.visible_threshold;
@@ -102,25 +163,48 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
 
 void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& path) {
   using io::detail::Json;
-  auto frame_json = [](const FrameEvaluation& f) {
-    return Json{{"frame", f.frame},
-                {"objects", f.objects},
-                {"visible_objects", f.visible_objects},
-                {"segments", f.segments},
-                {"detections", f.detections},
-                {"correct", f.correct},
-                {"found", f.found},
-                {"found_visible", f.found_visible},
-                {"recall_visible", ratio(f.found_visible, f.visible_objects, 1.0)},
-                {"recall_all", ratio(f.found, f.objects, 1.0)},
-                {"precision", ratio(f.correct, f.detections, 1.0)},
-                {"mean_translation_error_m", f.correct ? f.translation_error_sum / f.correct : 0.0},
-                {"mean_rotation_error_deg", f.correct ? f.rotation_error_sum / f.correct * 180.0 / M_PI : 0.0},
-                {"timings_s",
-                 {{"segmentation", f.segmentation_seconds}, {"descriptors", f.descriptor_seconds}, {"icp", f.icp_seconds}}}};
+  auto frame_json = [&e](const FrameEvaluation& f) {
+    Json j{{"frame", f.frame},
+           {"objects", f.objects},
+           {"visible_objects", f.visible_objects},
+           {"segments", f.segments},
+           {"well_segmented_visible", f.well_segmented_visible},
+           {"impure_segments", f.impure_segments},
+           {"detections", f.detections},
+           {"correct", f.correct},
+           {"found", f.found},
+           {"found_visible", f.found_visible},
+           {"recall_visible", ratio(f.found_visible, f.visible_objects, 1.0)},
+           {"recall_all", ratio(f.found, f.objects, 1.0)},
+           {"precision", ratio(f.correct, f.detections, 1.0)},
+           {"mean_translation_error_m", f.correct ? f.translation_error_sum / f.correct : 0.0},
+           {"mean_rotation_error_deg", nullptr},
+           {"timings_s",
+            {{"segmentation", f.segmentation_seconds}, {"descriptors", f.descriptor_seconds}, {"icp", f.icp_seconds}}}};
+    if (!e.symmetric) j["mean_rotation_error_deg"] = f.correct ? f.rotation_error_sum / f.correct * 180.0 / M_PI : 0.0;
+    if (f.frame < 0) return j;
+    j["per_object"] = Json::array();
+    for (const auto& o : f.object_results)
+      j["per_object"].push_back({{"id", o.id},
+                                 {"visible_fraction", o.visible_fraction},
+                                 {"segment", o.segment},
+                                 {"segment_share", o.segment_share},
+                                 {"segment_purity", o.segment_purity},
+                                 {"detection", o.detection},
+                                 {"error_m", o.error}});
+    j["per_detection"] = Json::array();
+    for (const auto& d : f.detection_results)
+      j["per_detection"].push_back({{"segment", d.segment},
+                                    {"score", d.score},
+                                    {"object", d.object},
+                                    {"nearest_object", d.nearest_object},
+                                    {"nearest_error_m", d.nearest_error}});
+    return j;
   };
   Json j;
   j["format_version"] = 1;
+  j["symmetric"] = e.symmetric;
+  j["diameter_m"] = e.diameter;
   j["total"] = frame_json(e.total);
   j["frames"] = Json::array();
   for (const auto& f : e.frames) j["frames"].push_back(frame_json(f));

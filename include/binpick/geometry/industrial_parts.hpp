@@ -17,6 +17,9 @@ struct Part {
   std::string name;
   TriangleMesh mesh;
   std::vector<Primitive> primitives;
+  /// A proper rotation maps the part onto itself (the elbow's ends swap, the bolt and the
+  /// cylinder turn about their axis): poses are then compared by ADD-S (DESIGN.md Sec. 6).
+  bool symmetric = false;
 };
 
 /// A 90-degree-style pipe elbow: a hollow tube swept along an arc, with straight ends.

@@ -17,6 +17,26 @@ struct EvaluationParams {
   double visible_threshold = 0.5;  ///< recall is also reported over objects at least this visible
 };
 
+/// One ground-truth object of a frame.
+struct ObjectEvaluation {
+  int id = 0;
+  double visible_fraction = 0.0;
+  int segment = -1;            ///< the segment holding most of its pixels, or -1
+  double segment_share = 0.0;  ///< fraction of its pixels in that segment
+  double segment_purity = 0.0; ///< fraction of that segment's pixels that are this object's
+  int detection = -1;          ///< the detection matched to it, or -1
+  double error = 0.0;          ///< [m] pose error of that detection (ADD or ADD-S)
+};
+
+/// One detection of a frame.
+struct DetectionEvaluation {
+  int segment = -1;
+  double score = 0.0;
+  int object = -1;            ///< the object it was matched to, or -1 (a false positive)
+  int nearest_object = -1;    ///< the object of smallest pose error (also when unmatched)
+  double nearest_error = 0.0; ///< [m] that error
+};
+
 struct FrameEvaluation {
   int frame = 0;
   int objects = 0;          ///< ground-truth objects in the bin
@@ -26,14 +46,22 @@ struct FrameEvaluation {
   int correct = 0;          ///< detections matched one-to-one to an object within the error bound
   int found = 0;            ///< objects matched
   int found_visible = 0;    ///< visible objects matched
+  /// Segmentation quality against the per-pixel ground truth: visible objects with a
+  /// segment that holds >= 50 % of their pixels and is >= 80 % theirs; segments < 80 % one object's.
+  int well_segmented_visible = 0;
+  int impure_segments = 0;
   double translation_error_sum = 0.0;  ///< [m] over correct detections
   double rotation_error_sum = 0.0;     ///< [rad] over correct detections
   double segmentation_seconds = 0.0;
   double descriptor_seconds = 0.0;
   double icp_seconds = 0.0;
+  std::vector<ObjectEvaluation> object_results;        ///< per frame only
+  std::vector<DetectionEvaluation> detection_results;  ///< per frame only
 };
 
 struct SequenceEvaluation {
+  bool symmetric = false;  ///< errors by ADD-S; rotation errors are then not meaningful
+  double diameter = 0.0;   ///< [m] the object's; detections within correct_fraction x this are correct
   std::vector<FrameEvaluation> frames;
   FrameEvaluation total;  ///< sums over the frames (frame = -1)
 
