@@ -93,6 +93,28 @@ TEST_P(KnownPoseTest, LBracketPoseRecoveredWithin2mmAnd2Degrees) {
 
 INSTANTIATE_TEST_SUITE_P(FiveOrientations, KnownPoseTest, ::testing::Range(0, 5));
 
+// With the true floor the pose is found; with a floor 1 cm higher, the true pose reaches
+// through it, and whatever is reported does not.
+TEST(Estimator, PosesThroughTheFloorAreRejected) {
+  static const bp::CvfhCrhIcpEstimator estimator(database("l_bracket"));
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  const Pose truth = resting_pose(mesh, Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Vec3(0.03, -0.02, 0));
+  const auto segments = single_object_segments(mesh, truth, false);
+  const double bottom = cell().bin.T_world_bin.translation().z();
+  const auto on_floor = estimator.estimate(segments, cell().sensor.T_world_camera, Eigen::Vector4d(0, 0, 1, -bottom));
+  ASSERT_EQ(on_floor.detections.size(), 1u);
+  EXPECT_LT((on_floor.detections[0].T_world_object.translation() - truth.translation()).norm(), 0.002);
+  const double raised = mesh.transformed(truth).bounds().min().z() + 0.01;
+  const auto& params = estimator.params();
+  for (const auto& d : estimator.estimate(segments, cell().sensor.T_world_camera, Eigen::Vector4d(0, 0, 1, -raised)).detections) {
+    EXPECT_GT((d.T_world_object.translation() - truth.translation()).norm(), 0.01);
+    int below = 0;
+    const auto& model = estimator.database().model_points();
+    for (const auto& p : model) below += (d.T_world_object * p.cast<double>()).z() < raised - params.floor_tolerance;
+    EXPECT_LE(below, params.max_below_floor * static_cast<double>(model.size()) + 0.01 * static_cast<double>(model.size()));
+  }
+}
+
 TEST(Estimator, SameResultForOneAndTwoThreads) {
   const auto mesh = bg::make_part("l_bracket").mesh;
   auto segments = single_object_segments(mesh, resting_pose(mesh, Eigen::AngleAxisd(0.7, Vec3::UnitX()), Vec3(0, 0, 0)), true);

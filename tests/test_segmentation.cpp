@@ -95,6 +95,10 @@ TEST_P(SeparatedObjectsTest, OneSegmentPerObject) {
   for (const auto& [segment, id] : object_of_segment) objects.insert(id);
   EXPECT_EQ(objects.size(), static_cast<std::size_t>(scene.objects));
   EXPECT_GT(result.bottom_points, 10000);
+  // The fitted bottom is the bin's inner bottom (world z = 0.01, normal up).
+  const Eigen::Vector3d bottom_centre = default_bin().T_world_bin.translation();
+  EXPECT_GT(result.floor_world.z(), std::cos(1.0 * M_PI / 180.0));
+  EXPECT_NEAR(result.floor_world.head<3>().dot(bottom_centre) + result.floor_world.w(), 0.0, 0.0015);
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -1,6 +1,8 @@
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <limits>
 
 #include <flann/flann.hpp>
 
@@ -26,7 +28,9 @@ struct Hypothesis {
 struct Scored {
   Eigen::Matrix4f T_camera_object = Eigen::Matrix4f::Identity();
   double inlier_ratio = 0.0;
+  double coverage = 0.0;
   double rmse = 0.0;
+  double score() const { return inlier_ratio * coverage; }
 };
 
 }  // namespace
@@ -69,23 +73,59 @@ struct CvfhCrhIcpEstimator::Impl {
     return out;
   }
 
-  // The fraction of the matched view's points that, under the hypothesis, have a segment
-  // point within inlier_distance: does the segment show the surface the model should show?
-  double coverage(const Eigen::Matrix4f& T_camera_object, int view_index,
-                  const std::vector<Eigen::Vector3f>& segment) const {
-    const ModelView& view = db.views()[static_cast<std::size_t>(view_index)];
-    if (view.points.empty() || segment.empty()) return 0.0;
-    const Eigen::Matrix4f T_camera_view = T_camera_object * view.T_camera_object.inverse().matrix().cast<float>();
-    const PointToPointIcp segment_index(segment);
+  // Coverage: the fraction of the model surface that the camera would see under the
+  // hypothesis (a z-buffer of the model points) with a segment point within inlier_distance.
+  // A pose that explains the segment but shows surface the sensor did not see scores low.
+  double coverage(const Eigen::Matrix4f& T_camera_object, const PointToPointIcp& segment_index) const {
+    const auto& model = db.model_points();
+    const Eigen::Vector3f centre = T_camera_object.block<3, 1>(0, 3);
+    if (!(centre.z() > 0)) return 0.0;
+    // Cells of one model voxel x 1.5 at the object's depth, over the object's angular extent.
+    const float cell = static_cast<float>(1.5 * db.params().model_voxel_size) / centre.z();
+    const float half_extent = static_cast<float>(db.object_diameter()) / centre.z();
+    const int side = 2 * static_cast<int>(std::ceil(half_extent / cell)) + 3;
+    std::vector<float> depth(static_cast<std::size_t>(side * side), std::numeric_limits<float>::max());
+    std::vector<Eigen::Vector3f> posed(model.size());
+    std::vector<int> cell_of(model.size(), -1);
+    const float u0 = centre.x() / centre.z(), v0 = centre.y() / centre.z();
+    for (std::size_t i = 0; i < model.size(); ++i) {
+      posed[i] = (T_camera_object * model[i].homogeneous()).head<3>();
+      if (!(posed[i].z() > 0)) continue;
+      const int u = static_cast<int>(std::floor((posed[i].x() / posed[i].z() - u0) / cell)) + side / 2;
+      const int v = static_cast<int>(std::floor((posed[i].y() / posed[i].z() - v0) / cell)) + side / 2;
+      if (u < 0 || v < 0 || u >= side || v >= side) continue;
+      cell_of[i] = v * side + u;
+      float& d = depth[static_cast<std::size_t>(cell_of[i])];
+      d = std::min(d, posed[i].z());
+    }
     const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
-    int covered = 0;
-    for (const auto& p : view.points)
-      covered += segment_index.nearest_squared_distance((T_camera_view * p.homogeneous()).head<3>()) <= limit2;
-    return static_cast<double>(covered) / static_cast<double>(view.points.size());
+    const float front = static_cast<float>(params.inlier_distance);
+    int visible = 0, covered = 0;
+    for (std::size_t i = 0; i < model.size(); ++i) {
+      if (cell_of[i] < 0 || posed[i].z() > depth[static_cast<std::size_t>(cell_of[i])] + front) continue;
+      ++visible;
+      covered += segment_index.nearest_squared_distance(posed[i]) <= limit2;
+    }
+    return visible > 0 ? static_cast<double>(covered) / visible : 0.0;
+  }
+
+  // ICP of a hypothesis, then its inlier ratio (segment explained by the model) and coverage
+  // (the view's surface seen in the segment, `segment_index` over the segment's points).
+  // The fraction of (every 4th of) the model points more than floor_tolerance below the floor
+  // (camera frame plane).
+  double below_floor(const Eigen::Matrix4f& T_camera_object, const Eigen::Vector4f& floor_camera) const {
+    const auto& model = db.model_points();
+    int below = 0, checked = 0;
+    for (std::size_t i = 0; i < model.size(); i += 4, ++checked) {
+      const Eigen::Vector3f p = (T_camera_object * model[i].homogeneous()).head<3>();
+      below += floor_camera.head<3>().dot(p) + floor_camera.w() < -static_cast<float>(params.floor_tolerance);
+    }
+    return checked > 0 ? static_cast<double>(below) / checked : 0.0;
   }
 
   Scored refine(const Eigen::Matrix4f& T_camera_object, const std::vector<Eigen::Vector3f>& segment_camera,
-               int iterations, double max_distance) const {
+                const PointToPointIcp& segment_index, const std::optional<Eigen::Vector4f>& floor_camera,
+                int iterations, double max_distance) const {
     // ICP of the segment onto the model (the model's kd-tree was built once).
     IcpParams icp_params;
     icp_params.max_iterations = iterations;
@@ -106,16 +146,19 @@ struct CvfhCrhIcpEstimator::Impl {
     }
     s.inlier_ratio = segment_camera.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(segment_camera.size());
     s.rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
+    s.coverage = coverage(s.T_camera_object, segment_index);
+    if (floor_camera && below_floor(s.T_camera_object, *floor_camera) > params.max_below_floor) s.inlier_ratio = s.coverage = 0.0;
     return s;
   }
 };
 
 CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
     : impl_(std::make_unique<Impl>()) {
-  if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.extra_rolls < 0 || !(params.icp_max_distance > 0) ||
+  if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.extra_rolls < 0 ||
+      params.refine_candidates < 1 || !(params.icp_max_distance > 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
       params.min_coverage < 0 || params.min_coverage > 1)
-    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, distances must be > 0, "
+    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, distances must be > 0, "
                                                "min_inlier_ratio and min_coverage in [0, 1]");
   impl_->db = std::move(database);
   impl_->params = params;
@@ -142,64 +185,83 @@ CvfhCrhIcpEstimator& CvfhCrhIcpEstimator::operator=(CvfhCrhIcpEstimator&&) noexc
 const ViewDatabase& CvfhCrhIcpEstimator::database() const { return impl_->db; }
 const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->params; }
 
-EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera) const {
+EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
+                                               const std::optional<Eigen::Vector4d>& floor_world) const {
   EstimationResult result;
   const auto& im = *impl_;
   const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
+  std::optional<Eigen::Vector4f> floor_camera;  // n_c = R^T n_w, d_c = n_w . t + d_w
+  if (floor_world) {
+    const Eigen::Vector3d n = floor_world->head<3>();
+    const Eigen::Vector3d n_camera = T_world_camera.linear().transpose() * n;
+    floor_camera = Eigen::Vector4d(n_camera.x(), n_camera.y(), n_camera.z(), n.dot(T_world_camera.translation()) + floor_world->w()).cast<float>();
+  }
   const int n = static_cast<int>(segments.size());
 
   // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
   auto t0 = Clock::now();
   std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size());
+  std::vector<std::unique_ptr<PointToPointIcp>> segment_index(segments.size());
   std::vector<std::vector<Hypothesis>> per_segment(segments.size());
   detail::parallel_for(n, im.params.num_threads, [&](int s) {
-    std::vector<Eigen::Vector3f> points;
-    for (const auto& p : segments[static_cast<std::size_t>(s)].points) points.push_back(T_camera_world * p);
-    const std::size_t step = std::max<std::size_t>(1, points.size() / static_cast<std::size_t>(im.params.icp_points));
-    for (std::size_t i = 0; i < points.size(); i += step) coarse[static_cast<std::size_t>(s)].push_back(points[i]);
-    clouds[static_cast<std::size_t>(s)] = points;
-    per_segment[static_cast<std::size_t>(s)] = im.hypotheses_for(s, points);
+    const auto k = static_cast<std::size_t>(s);
+    for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
+    const std::size_t step = std::max<std::size_t>(1, clouds[k].size() / static_cast<std::size_t>(im.params.icp_points));
+    for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
+    segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
+    per_segment[k] = im.hypotheses_for(s, clouds[k]);
   });
   std::vector<Hypothesis> hypotheses;
   for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
   result.descriptor_seconds = seconds_since(t0);
 
-  // Stage 2, per hypothesis in parallel: ICP and scoring; results stored by index.
+  // Stage 2, per hypothesis in parallel: coarse ICP and scoring; results stored by index.
   t0 = Clock::now();
   std::vector<Scored> scored(hypotheses.size());
   detail::parallel_for(static_cast<int>(hypotheses.size()), im.params.num_threads, [&](int i) {
     const auto& h = hypotheses[static_cast<std::size_t>(i)];
-    scored[static_cast<std::size_t>(i)] = im.refine(h.T_camera_object, coarse[static_cast<std::size_t>(h.segment)],
+    const auto k = static_cast<std::size_t>(h.segment);
+    scored[static_cast<std::size_t>(i)] = im.refine(h.T_camera_object, coarse[k], *segment_index[k], floor_camera,
                                                      im.params.icp_iterations, im.params.icp_max_distance);
   });
   result.hypotheses = static_cast<int>(hypotheses.size());
 
-  // The winner per segment: most inliers, then lowest RMSE, then the first (deterministic).
-  std::vector<int> best(segments.size(), -1);
-  for (std::size_t i = 0; i < hypotheses.size(); ++i) {
-    int& b = best[static_cast<std::size_t>(hypotheses[i].segment)];
-    if (b < 0 || scored[i].inlier_ratio > scored[static_cast<std::size_t>(b)].inlier_ratio ||
-        (scored[i].inlier_ratio == scored[static_cast<std::size_t>(b)].inlier_ratio &&
-         scored[i].rmse < scored[static_cast<std::size_t>(b)].rmse))
-      b = static_cast<int>(i);
+  // The candidates per segment: highest score (most of the segment explained, most of the
+  // surface the model should show seen: most inliers, fewest outliers), ties by index.
+  std::vector<std::vector<int>> candidates(segments.size());
+  for (std::size_t i = 0; i < hypotheses.size(); ++i) candidates[static_cast<std::size_t>(hypotheses[i].segment)].push_back(static_cast<int>(i));
+  for (auto& c : candidates) {
+    std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
+      return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
+    });
+    if (c.size() > static_cast<std::size_t>(im.params.refine_candidates)) c.resize(static_cast<std::size_t>(im.params.refine_candidates));
   }
-  // Stage 3, per segment in parallel: a finer ICP of the winner.
+  // Stage 3, per segment in parallel: a finer ICP of the best candidates on all points; the
+  // best score wins, and candidates within score_tie of it are ties, broken by the lower RMSE
+  // (usually the same pose basin: the more exact fit).
   std::vector<Scored> final(segments.size());
+  std::vector<int> best(segments.size(), -1);
   detail::parallel_for(n, im.params.num_threads, [&](int s) {
-    const int b = best[static_cast<std::size_t>(s)];
-    if (b < 0) return;
-    final[static_cast<std::size_t>(s)] = im.refine(scored[static_cast<std::size_t>(b)].T_camera_object,
-                                                   clouds[static_cast<std::size_t>(s)], im.params.refine_iterations,
-                                                   im.params.refine_max_distance);
+    const auto k = static_cast<std::size_t>(s);
+    std::vector<Scored> refined;
+    for (int c : candidates[k])
+      refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, clouds[k], *segment_index[k],
+                                  floor_camera, im.params.refine_iterations, im.params.refine_max_distance));
+    double top = 0.0;
+    for (const auto& r : refined) top = std::max(top, r.score());
+    for (std::size_t c = 0; c < refined.size(); ++c) {
+      if (refined[c].score() < top - im.params.score_tie) continue;
+      if (best[k] < 0 || refined[c].rmse < final[k].rmse) {
+        final[k] = refined[c];
+        best[k] = candidates[k][c];
+      }
+    }
   });
   result.icp_seconds = seconds_since(t0);
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (best[s] < 0) continue;
     const Scored& w = final[s];
-    if (w.inlier_ratio < im.params.min_inlier_ratio) continue;
-    const int view = hypotheses[static_cast<std::size_t>(best[s])].view;
-    const double coverage = im.coverage(w.T_camera_object, view, clouds[s]);
-    if (coverage < im.params.min_coverage) continue;
+    if (w.inlier_ratio < im.params.min_inlier_ratio || w.coverage < im.params.min_coverage) continue;
     Detection d;
     d.segment_id = segments[s].id;
     Pose T_camera_object = Pose::Identity();
@@ -207,11 +269,11 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     // Re-orthonormalize the float rotation.
     T_camera_object.linear() = Eigen::Quaterniond(T_camera_object.linear()).normalized().toRotationMatrix();
     d.T_world_object = T_world_camera * T_camera_object;
-    d.score = w.inlier_ratio * coverage;
+    d.score = w.score();
     d.inlier_ratio = w.inlier_ratio;
-    d.coverage = coverage;
+    d.coverage = w.coverage;
     d.rmse = w.rmse;
-    d.view = view;
+    d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
     result.detections.push_back(d);
   }
   return result;

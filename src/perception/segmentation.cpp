@@ -22,10 +22,10 @@ namespace {
 using CloudPtr = std::shared_ptr<Cloud>;
 
 // The bin bottom: a RANSAC plane nearly perpendicular to the bin's z (bin frame), accepted
-// when it lies near the known bottom; otherwise the known bottom itself. Returns the signed
-// distance function of the accepted plane.
-std::function<double(const Eigen::Vector3f&)> fit_bottom(const CloudPtr& cloud, const SegmentationParams& p) {
-  const auto known = [](const Eigen::Vector3f& q) { return static_cast<double>(q.z()); };
+// when it lies near the known bottom; otherwise the known bottom itself. Returns the plane
+// (unit normal up into the bin, offset): signed distance n.q + d.
+Eigen::Vector4d fit_bottom(const CloudPtr& cloud, const SegmentationParams& p) {
+  const Eigen::Vector4d known(0, 0, 1, 0);
   if (cloud->size() < 10) return known;
   pcl::SACSegmentation<pcl::PointXYZ> sac;
   sac.setOptimizeCoefficients(true);
@@ -44,7 +44,7 @@ std::function<double(const Eigen::Vector3f&)> fit_bottom(const CloudPtr& cloud, 
   plane /= plane.head<3>().norm();
   if (plane.z() < 0) plane = -plane;
   if (std::abs(plane.w()) > 0.015) return known;  // not the bottom (e.g. the top of a flat part)
-  return [plane](const Eigen::Vector3f& q) { return plane.head<3>().dot(q.cast<double>()) + plane.w(); };
+  return plane;
 }
 
 std::vector<pcl::PointIndices> euclidean_clusters(const CloudPtr& cloud, const SegmentationParams& p) {
@@ -172,6 +172,11 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
     throw InputError("parameter", "segmentation", "voxel_size, cluster_tolerance and min_points must be > 0");
   SegmentationResult result;
   result.labels.assign(points_world.size(), -1);
+  const auto plane_in_world = [&bin](const Eigen::Vector4d& plane_bin) {
+    const Eigen::Vector3d n = bin.T_world_bin.linear() * plane_bin.head<3>();
+    return Eigen::Vector4d(n.x(), n.y(), n.z(), plane_bin.w() - n.dot(bin.T_world_bin.translation()));
+  };
+  result.floor_world = plane_in_world(Eigen::Vector4d(0, 0, 1, 0));
   const Eigen::Isometry3f T_bin_world = bin.T_world_bin.inverse().cast<float>();
   const float hx = static_cast<float>(bin.inner_size.x() / 2 - p.wall_margin);
   const float hy = static_cast<float>(bin.inner_size.y() / 2 - p.wall_margin);
@@ -199,7 +204,9 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
   grid.filter(*down);
 
   // 3. The bin bottom.
-  const auto bottom_distance = fit_bottom(down, p);
+  const Eigen::Vector4d bottom = fit_bottom(down, p);
+  const auto bottom_distance = [&bottom](const Eigen::Vector3f& q) { return bottom.head<3>().dot(q.cast<double>()) + bottom.w(); };
+  result.floor_world = plane_in_world(bottom);
   auto objects = std::make_shared<Cloud>();
   for (const auto& q : *down)
     if (bottom_distance(q.getVector3fMap()) > p.plane_distance) objects->push_back(q);

@@ -108,7 +108,7 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
     const auto t0 = Clock::now();
     const auto segments = perception::segment_cloud(points, cell.bin, segmentation);
     f.segmentation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera);
+    const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera, segments.floor_world);
     f.descriptor_seconds = estimation.descriptor_seconds;
     f.icp_seconds = estimation.icp_seconds;
     f.segments = static_cast<int>(segments.segments.size());

@@ -6,6 +6,7 @@
 /// inliers wins. Hypotheses run in parallel; the result does not depend on the thread count.
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "binpick/perception/segmentation.hpp"
@@ -33,13 +34,19 @@ struct EstimatorParams {
   int icp_iterations = 25;             ///< ICP of every hypothesis, on at most ...
   int icp_points = 150;                ///< ... this many segment points (an even subsample)
   double icp_max_distance = 0.015;     ///< [m] ICP correspondence distance
-  int refine_iterations = 60;          ///< final ICP of each segment's winner, all points, ...
+  double score_tie = 0.03;             ///< refined candidates this close to the best score: lowest RMSE wins
+  int refine_candidates = 3;           ///< best-scoring hypotheses per segment refined by a ...
+  int refine_iterations = 60;          ///< final ICP on all points, ...
   double refine_max_distance = 0.006;  ///< [m] ... with this correspondence distance
   double inlier_distance = 0.004;      ///< [m] a segment point within this of the model is an inlier
   double min_inlier_ratio = 0.7;       ///< acceptance: the segment is explained by the model ...
   /// ... and the model's surface that the matched view shows is seen in the segment (a
   /// smaller object that fits inside the model is not the model). Occlusion lowers it.
   double min_coverage = 0.4;
+  /// With a floor (estimate()), a hypothesis that puts more than max_below_floor of the model
+  /// more than floor_tolerance below it is physically impossible and rejected.
+  double floor_tolerance = 0.004;      ///< [m]
+  double max_below_floor = 0.02;
   int num_threads = 2;                 ///< 0: all cores
 };
 
@@ -62,7 +69,10 @@ class CvfhCrhIcpEstimator {
 
   /// Estimates the pose of the object in every segment (world frame) of a capture taken
   /// from T_world_camera. Segments without an acceptable hypothesis give no detection.
-  EstimationResult estimate(const std::vector<Segment>& segments, const Pose& T_world_camera) const;
+  /// `floor_world` (n, d), n.p + d = 0 with n up (SegmentationResult::floor_world): objects
+  /// cannot reach through it.
+  EstimationResult estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
+                            const std::optional<Eigen::Vector4d>& floor_world = std::nullopt) const;
 
   const ViewDatabase& database() const;
   const EstimatorParams& params() const;

@@ -38,7 +38,7 @@ struct SegmentationParams {
   double normal_radius = 0.01;          ///< [m] region growing: normal estimation radius
   int neighbours = 20;                  ///< region growing: k nearest neighbours
   double smoothness_deg = 6.0;          ///< [deg] region growing: normal angle between neighbours
-  double curvature_threshold = 0.05;    ///< region growing: seeds below this curvature
+  double curvature_threshold = 0.1;     ///< region growing: seeds below this curvature
   /// The object's diameter [m]; zero disables the size logic. A segment *fits* the object
   /// when its diameter (largest distance between two of its points, rotation invariant, never
   /// larger for a partial view than for the whole object) is at most max_size_ratio times the
@@ -66,6 +66,9 @@ struct SegmentationResult {
   int points_in_bin = 0;          ///< input points inside the bin volume
   int bottom_points = 0;          ///< of those, removed as the bin bottom
   int rejected_by_size = 0;       ///< clusters the size filter dropped
+  /// The bin bottom in the world frame, (n, d) with n.p + d = 0 and n pointing into the bin
+  /// (the RANSAC plane, or the known bottom when none was found).
+  Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);
 };
 
 /// Segments a world-frame cloud (NaN allowed) of the bin. An empty cloud, or one with nothing
