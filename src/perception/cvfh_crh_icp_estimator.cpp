@@ -109,8 +109,6 @@ struct CvfhCrhIcpEstimator::Impl {
     return visible > 0 ? static_cast<double>(covered) / visible : 0.0;
   }
 
-  // ICP of a hypothesis, then its inlier ratio (segment explained by the model) and coverage
-  // (the view's surface seen in the segment, `segment_index` over the segment's points).
   // The fraction of (every 4th of) the model points more than floor_tolerance below the floor
   // (camera frame plane).
   double below_floor(const Eigen::Matrix4f& T_camera_object, const Eigen::Vector4f& floor_camera) const {
@@ -123,6 +121,8 @@ struct CvfhCrhIcpEstimator::Impl {
     return checked > 0 ? static_cast<double>(below) / checked : 0.0;
   }
 
+  // ICP of a hypothesis, then its inlier ratio (segment explained by the model), coverage
+  // (`segment_index` over the segment's points) and the floor check.
   Scored refine(const Eigen::Matrix4f& T_camera_object, const std::vector<Eigen::Vector3f>& segment_camera,
                 const PointToPointIcp& segment_index, const std::optional<Eigen::Vector4f>& floor_camera,
                 int iterations, double max_distance) const {

@@ -20,7 +20,7 @@ struct Detection {
   Pose T_world_object = Pose::Identity();
   double score = 0.0;         ///< inlier_ratio x coverage
   double inlier_ratio = 0.0;  ///< segment points within inlier_distance of the posed model
-  double coverage = 0.0;      ///< points of the matched view, posed, within inlier_distance of the segment
+  double coverage = 0.0;      ///< model surface visible under the pose (z-buffer) within inlier_distance of the segment
   double rmse = 0.0;          ///< [m] of those inliers
   int view = -1;              ///< database view the winning hypothesis came from
 };
@@ -40,8 +40,8 @@ struct EstimatorParams {
   double refine_max_distance = 0.006;  ///< [m] ... with this correspondence distance
   double inlier_distance = 0.004;      ///< [m] a segment point within this of the model is an inlier
   double min_inlier_ratio = 0.7;       ///< acceptance: the segment is explained by the model ...
-  /// ... and the model's surface that the matched view shows is seen in the segment (a
-  /// smaller object that fits inside the model is not the model). Occlusion lowers it.
+  /// ... and the model's surface the camera would see under the pose is seen in the segment
+  /// (a smaller object that fits inside the model is not the model). Occlusion lowers it.
   double min_coverage = 0.4;
   /// With a floor (estimate()), a hypothesis that puts more than max_below_floor of the model
   /// more than floor_tolerance below it is physically impossible and rejected.
