@@ -39,7 +39,9 @@ bp::ViewDatabase database(const std::string& part) {
 
 // One object rendered by the cell's sensor; its segment is cut by the ground-truth ids (the
 // estimator is tested here, not the segmentation), downsampled like the segmenter does.
-std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, const Pose& T_world_object, bool noise) {
+// `capture_camera`, when given, receives the whole capture in the camera frame.
+std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, const Pose& T_world_object, bool noise,
+                                                std::vector<Eigen::Vector3f>* capture_camera = nullptr) {
   binpick::render::RayCaster scene;
   scene.add(cell().bin.mesh(), Pose::Identity(), binpick::kBackground);
   scene.add(mesh, T_world_object, 0);
@@ -50,6 +52,7 @@ std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, co
   std::vector<Eigen::Vector3f> points;
   for (std::size_t i = 0; i < frame.points.size(); ++i)
     if (frame.ids[i] == 0) points.push_back(cell().sensor.T_world_camera.cast<float>() * frame.points[i]);
+  if (capture_camera) *capture_camera = frame.points;
   bp::Segment segment;
   segment.points = bp::voxel_downsample(points, bp::SegmentationParams{}.voxel_size);
   return {segment};
@@ -101,18 +104,41 @@ TEST(Estimator, PosesThroughTheFloorAreRejected) {
   const Pose truth = resting_pose(mesh, Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Vec3(0.03, -0.02, 0));
   const auto segments = single_object_segments(mesh, truth, false);
   const double bottom = cell().bin.T_world_bin.translation().z();
-  const auto on_floor = estimator.estimate(segments, cell().sensor.T_world_camera, Eigen::Vector4d(0, 0, 1, -bottom));
+  const auto on_floor = estimator.estimate(segments, cell().sensor.T_world_camera, bp::Scene{Eigen::Vector4d(0, 0, 1, -bottom), {}});
   ASSERT_EQ(on_floor.detections.size(), 1u);
   EXPECT_LT((on_floor.detections[0].T_world_object.translation() - truth.translation()).norm(), 0.002);
   const double raised = mesh.transformed(truth).bounds().min().z() + 0.01;
   const auto& params = estimator.params();
-  for (const auto& d : estimator.estimate(segments, cell().sensor.T_world_camera, Eigen::Vector4d(0, 0, 1, -raised)).detections) {
+  for (const auto& d : estimator.estimate(segments, cell().sensor.T_world_camera, bp::Scene{Eigen::Vector4d(0, 0, 1, -raised), {}}).detections) {
     EXPECT_GT((d.T_world_object.translation() - truth.translation()).norm(), 0.01);
     int below = 0;
     const auto& model = estimator.database().model_points();
     for (const auto& p : model) below += (d.T_world_object * p.cast<double>()).z() < raised - params.floor_tolerance;
     EXPECT_LE(below, params.max_below_floor * static_cast<double>(model.size()) + 0.01 * static_cast<double>(model.size()));
   }
+}
+
+// With the true capture the pose is found and violates no free space; with a capture that saw
+// 5 cm farther through the object's pixels, every pose explaining the segment would stand
+// where the camera saw through, and nothing is reported.
+TEST(Estimator, PosesInObservedFreeSpaceAreRejected) {
+  static const bp::CvfhCrhIcpEstimator estimator(database("l_bracket"));
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  const Pose truth = resting_pose(mesh, Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Vec3(0.03, -0.02, 0));
+  bp::Scene scene;
+  const auto segments = single_object_segments(mesh, truth, false, &scene.points_camera);
+  const auto seen = estimator.estimate(segments, cell().sensor.T_world_camera, scene);
+  ASSERT_EQ(seen.detections.size(), 1u);
+  EXPECT_LT((seen.detections[0].T_world_object.translation() - truth.translation()).norm(), 0.002);
+  EXPECT_LT(seen.detections[0].free_space_violation, 0.05);
+
+  const Eigen::Isometry3f T_camera_world = cell().sensor.T_world_camera.inverse().cast<float>();
+  bp::Scene through;
+  for (const auto& p : segments[0].points) {
+    const Eigen::Vector3f c = T_camera_world * p;
+    through.points_camera.push_back(c * (c.norm() + 0.05f) / c.norm());
+  }
+  EXPECT_TRUE(estimator.estimate(segments, cell().sensor.T_world_camera, through).detections.empty());
 }
 
 TEST(Estimator, SameResultForOneAndTwoThreads) {

@@ -182,7 +182,9 @@ int run_recognize(const RecognizeOptions& o) {
   result.segmentation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   if (segments.points_in_bin == 0)
     result.warnings.push_back("no point of the cloud lies inside the bin: check T_world_camera and the cell");
-  const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera, segments.floor_world);
+  binpick::perception::Scene scene{segments.floor_world, {}};
+  for (const auto& p : capture.cloud) scene.points_camera.push_back(p.getVector3fMap());
+  const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera, scene);
   result.segments = static_cast<int>(segments.segments.size());
   result.descriptor_seconds = estimation.descriptor_seconds;
   result.icp_seconds = estimation.icp_seconds;

@@ -29,8 +29,69 @@ struct Scored {
   Eigen::Matrix4f T_camera_object = Eigen::Matrix4f::Identity();
   double inlier_ratio = 0.0;
   double coverage = 0.0;
+  double free_space_violation = 0.0;
   double rmse = 0.0;
-  double score() const { return inlier_ratio * coverage; }
+  double score() const { return inlier_ratio * coverage * (1.0 - free_space_violation); }
+};
+
+// The capture as a depth grid over angular cells (x/z, y/z): the nearest depth within
+// `margin` cells, so that silhouettes blurred by noise and pose error do not count as free space.
+class DepthGrid {
+ public:
+  DepthGrid(const std::vector<Eigen::Vector3f>& points_camera, double cell, int margin) : cell_(static_cast<float>(cell)) {
+    Eigen::Array2f lo = Eigen::Array2f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+    for (const auto& p : points_camera) {
+      if (!(p.z() > 0) || !p.allFinite()) continue;
+      const Eigen::Array2f uv(p.x() / p.z(), p.y() / p.z());
+      lo = lo.min(uv);
+      hi = hi.max(uv);
+    }
+    if ((hi < lo).any()) return;
+    origin_ = lo;
+    width_ = static_cast<int>((hi.x() - lo.x()) / cell_) + 1;
+    height_ = static_cast<int>((hi.y() - lo.y()) / cell_) + 1;
+    depth_.assign(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_), std::numeric_limits<float>::quiet_NaN());
+    for (const auto& p : points_camera) {
+      if (!(p.z() > 0) || !p.allFinite()) continue;
+      float& d = depth_[static_cast<std::size_t>(index(p))];
+      if (!(d <= p.z())) d = p.z();
+    }
+    min_filter(margin, true);
+    min_filter(margin, false);
+  }
+  // Nearest measured depth in the cell of p, NaN when nothing was measured there.
+  float depth_at(const Eigen::Vector3f& p) const {
+    const int i = p.z() > 0 ? index(p) : -1;
+    return i >= 0 ? depth_[static_cast<std::size_t>(i)] : std::numeric_limits<float>::quiet_NaN();
+  }
+
+ private:
+  int index(const Eigen::Vector3f& p) const {
+    const int u = static_cast<int>(std::floor((p.x() / p.z() - origin_.x()) / cell_));
+    const int v = static_cast<int>(std::floor((p.y() / p.z() - origin_.y()) / cell_));
+    return u < 0 || v < 0 || u >= width_ || v >= height_ ? -1 : v * width_ + u;
+  }
+  // One pass of a separable min filter (NaN: nothing measured), along rows or columns.
+  void min_filter(int radius, bool along_rows) {
+    const int lines = along_rows ? height_ : width_, length = along_rows ? width_ : height_;
+    std::vector<float> line(static_cast<std::size_t>(length));
+    for (int l = 0; l < lines; ++l) {
+      const auto at = [&](int i) -> float& {
+        return depth_[static_cast<std::size_t>(along_rows ? l * width_ + i : i * width_ + l)];
+      };
+      for (int i = 0; i < length; ++i) line[static_cast<std::size_t>(i)] = at(i);
+      for (int i = 0; i < length; ++i) {
+        float m = std::numeric_limits<float>::quiet_NaN();
+        for (int j = std::max(0, i - radius); j <= std::min(length - 1, i + radius); ++j)
+          if (!(m <= line[static_cast<std::size_t>(j)])) m = std::isnan(line[static_cast<std::size_t>(j)]) ? m : line[static_cast<std::size_t>(j)];
+        at(i) = m;
+      }
+    }
+  }
+  float cell_;
+  Eigen::Array2f origin_ = Eigen::Array2f::Zero();
+  int width_ = 0, height_ = 0;
+  std::vector<float> depth_;
 };
 
 }  // namespace
@@ -73,13 +134,16 @@ struct CvfhCrhIcpEstimator::Impl {
     return out;
   }
 
-  // Coverage: the fraction of the model surface that the camera would see under the
-  // hypothesis (a z-buffer of the model points) with a segment point within inlier_distance.
-  // A pose that explains the segment but shows surface the sensor did not see scores low.
-  double coverage(const Eigen::Matrix4f& T_camera_object, const PointToPointIcp& segment_index) const {
+  // Of the model surface that the camera would see under the hypothesis (a z-buffer of the
+  // model points): the fraction with a segment point within inlier_distance (coverage; a pose
+  // that explains the segment but shows surface the sensor did not see scores low), and the
+  // fraction where the capture measured something farther behind (free-space violation).
+  void score_visible_surface(const Eigen::Matrix4f& T_camera_object, const PointToPointIcp& segment_index,
+                             const DepthGrid* capture, Scored& s) const {
+    s.coverage = s.free_space_violation = 0.0;
     const auto& model = db.model_points();
     const Eigen::Vector3f centre = T_camera_object.block<3, 1>(0, 3);
-    if (!(centre.z() > 0)) return 0.0;
+    if (!(centre.z() > 0)) return;
     // Cells of one model voxel x 1.5 at the object's depth, over the object's angular extent.
     const float cell = static_cast<float>(1.5 * db.params().model_voxel_size) / centre.z();
     const float half_extent = static_cast<float>(db.object_diameter()) / centre.z();
@@ -100,13 +164,17 @@ struct CvfhCrhIcpEstimator::Impl {
     }
     const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
     const float front = static_cast<float>(params.inlier_distance);
-    int visible = 0, covered = 0;
+    const float behind = static_cast<float>(params.free_space_tolerance);
+    int visible = 0, covered = 0, violated = 0;
     for (std::size_t i = 0; i < model.size(); ++i) {
       if (cell_of[i] < 0 || posed[i].z() > depth[static_cast<std::size_t>(cell_of[i])] + front) continue;
       ++visible;
       covered += segment_index.nearest_squared_distance(posed[i]) <= limit2;
+      if (capture) violated += capture->depth_at(posed[i]) > posed[i].z() + behind;  // false for NaN
     }
-    return visible > 0 ? static_cast<double>(covered) / visible : 0.0;
+    if (visible == 0) return;
+    s.coverage = static_cast<double>(covered) / visible;
+    s.free_space_violation = static_cast<double>(violated) / visible;
   }
 
   // The fraction of (every 4th of) the model points more than floor_tolerance below the floor
@@ -122,10 +190,10 @@ struct CvfhCrhIcpEstimator::Impl {
   }
 
   // ICP of a hypothesis, then its inlier ratio (segment explained by the model), coverage
-  // (`segment_index` over the segment's points) and the floor check.
+  // (`segment_index` over the segment's points), free space and the floor check.
   Scored refine(const Eigen::Matrix4f& T_camera_object, const std::vector<Eigen::Vector3f>& segment_camera,
                 const PointToPointIcp& segment_index, const std::optional<Eigen::Vector4f>& floor_camera,
-                int iterations, double max_distance) const {
+                const DepthGrid* capture, int iterations, double max_distance) const {
     // ICP of the segment onto the model (the model's kd-tree was built once).
     IcpParams icp_params;
     icp_params.max_iterations = iterations;
@@ -146,8 +214,10 @@ struct CvfhCrhIcpEstimator::Impl {
     }
     s.inlier_ratio = segment_camera.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(segment_camera.size());
     s.rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
-    s.coverage = coverage(s.T_camera_object, segment_index);
-    if (floor_camera && below_floor(s.T_camera_object, *floor_camera) > params.max_below_floor) s.inlier_ratio = s.coverage = 0.0;
+    score_visible_surface(s.T_camera_object, segment_index, capture, s);
+    if ((floor_camera && below_floor(s.T_camera_object, *floor_camera) > params.max_below_floor) ||
+        s.free_space_violation > params.max_free_space_violation)
+      s.inlier_ratio = s.coverage = 0.0;
     return s;
   }
 };
@@ -155,7 +225,8 @@ struct CvfhCrhIcpEstimator::Impl {
 CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
     : impl_(std::make_unique<Impl>()) {
   if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.extra_rolls < 0 ||
-      params.refine_candidates < 1 || !(params.icp_max_distance > 0) ||
+      params.refine_candidates < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
+      !(params.free_space_cell > 0) || params.free_space_margin < 0 || !(params.max_free_space_violation >= 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
       params.min_coverage < 0 || params.min_coverage > 1)
     throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, distances must be > 0, "
@@ -186,16 +257,19 @@ const ViewDatabase& CvfhCrhIcpEstimator::database() const { return impl_->db; }
 const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->params; }
 
 EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
-                                               const std::optional<Eigen::Vector4d>& floor_world) const {
+                                               const Scene& scene) const {
   EstimationResult result;
   const auto& im = *impl_;
   const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
   std::optional<Eigen::Vector4f> floor_camera;  // n_c = R^T n_w, d_c = n_w . t + d_w
-  if (floor_world) {
-    const Eigen::Vector3d n = floor_world->head<3>();
+  if (scene.floor_world) {
+    const Eigen::Vector3d n = scene.floor_world->head<3>();
     const Eigen::Vector3d n_camera = T_world_camera.linear().transpose() * n;
-    floor_camera = Eigen::Vector4d(n_camera.x(), n_camera.y(), n_camera.z(), n.dot(T_world_camera.translation()) + floor_world->w()).cast<float>();
+    floor_camera = Eigen::Vector4d(n_camera.x(), n_camera.y(), n_camera.z(), n.dot(T_world_camera.translation()) + scene.floor_world->w()).cast<float>();
   }
+  std::optional<DepthGrid> capture;
+  if (!scene.points_camera.empty()) capture.emplace(scene.points_camera, im.params.free_space_cell, im.params.free_space_margin);
+  const DepthGrid* capture_grid = capture ? &*capture : nullptr;
   const int n = static_cast<int>(segments.size());
 
   // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
@@ -222,7 +296,7 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     const auto& h = hypotheses[static_cast<std::size_t>(i)];
     const auto k = static_cast<std::size_t>(h.segment);
     scored[static_cast<std::size_t>(i)] = im.refine(h.T_camera_object, coarse[k], *segment_index[k], floor_camera,
-                                                     im.params.icp_iterations, im.params.icp_max_distance);
+                                                     capture_grid, im.params.icp_iterations, im.params.icp_max_distance);
   });
   result.hypotheses = static_cast<int>(hypotheses.size());
 
@@ -246,7 +320,7 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     std::vector<Scored> refined;
     for (int c : candidates[k])
       refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, clouds[k], *segment_index[k],
-                                  floor_camera, im.params.refine_iterations, im.params.refine_max_distance));
+                                  floor_camera, capture_grid, im.params.refine_iterations, im.params.refine_max_distance));
     double top = 0.0;
     for (const auto& r : refined) top = std::max(top, r.score());
     for (std::size_t c = 0; c < refined.size(); ++c) {
@@ -272,6 +346,7 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     d.score = w.score();
     d.inlier_ratio = w.inlier_ratio;
     d.coverage = w.coverage;
+    d.free_space_violation = w.free_space_violation;
     d.rmse = w.rmse;
     d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
     result.detections.push_back(d);

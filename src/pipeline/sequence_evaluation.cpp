@@ -108,7 +108,9 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
     const auto t0 = Clock::now();
     const auto segments = perception::segment_cloud(points, cell.bin, segmentation);
     f.segmentation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera, segments.floor_world);
+    perception::Scene scene{segments.floor_world, {}};
+    for (const auto& p : capture.cloud) scene.points_camera.push_back(p.getVector3fMap());
+    const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera, scene);
     f.descriptor_seconds = estimation.descriptor_seconds;
     f.icp_seconds = estimation.icp_seconds;
     f.segments = static_cast<int>(segments.segments.size());

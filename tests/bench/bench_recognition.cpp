@@ -43,16 +43,20 @@ void BM_Segmentation(benchmark::State& state) {
 }
 BENCHMARK(BM_Segmentation)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Segmentation + descriptors + matching + ICP of the whole frame; arg: threads.
+// Segmentation + descriptors + matching + ICP of the whole frame, with the floor and free-space
+// checks of `binpick recognize`; arg: threads.
 void BM_RecognizeFrame(benchmark::State& state) {
   perception::EstimatorParams params;
   params.num_threads = static_cast<int>(state.range(0));
   const perception::CvfhCrhIcpEstimator estimator(demo().views, params);
   double hypotheses = 0;
+  perception::Scene scene;
+  for (const auto& p : demo().capture.cloud) scene.points_camera.push_back(p.getVector3fMap());
   for (auto _ : state) {
     const auto segments = perception::segment_cloud(demo().points_world, demo().cell.bin,
                                                     segmentation(perception::SegmenterType::Euclidean));
-    const auto result = estimator.estimate(segments.segments, demo().capture.T_world_camera);
+    scene.floor_world = segments.floor_world;
+    const auto result = estimator.estimate(segments.segments, demo().capture.T_world_camera, scene);
     hypotheses = result.hypotheses;
     benchmark::DoNotOptimize(result);
   }

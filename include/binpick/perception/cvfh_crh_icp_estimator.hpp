@@ -21,6 +21,7 @@ struct Detection {
   double score = 0.0;         ///< inlier_ratio x coverage
   double inlier_ratio = 0.0;  ///< segment points within inlier_distance of the posed model
   double coverage = 0.0;      ///< model surface visible under the pose (z-buffer) within inlier_distance of the segment
+  double free_space_violation = 0.0;  ///< of that visible surface, where the camera saw through it (Scene)
   double rmse = 0.0;          ///< [m] of those inliers
   int view = -1;              ///< database view the winning hypothesis came from
 };
@@ -47,7 +48,25 @@ struct EstimatorParams {
   /// more than floor_tolerance below it is physically impossible and rejected.
   double floor_tolerance = 0.004;      ///< [m]
   double max_below_floor = 0.02;
+  /// With the whole capture (Scene::points_camera), model surface that the camera would see
+  /// under the pose but where it measured something more than free_space_tolerance farther
+  /// away is a free-space violation; a hypothesis violating more than max_free_space_violation
+  /// of its visible surface is rejected, and the score is weighted by (1 - violation).
+  double free_space_tolerance = 0.01;  ///< [m]
+  double max_free_space_violation = 0.15;
+  double free_space_cell = 0.002;      ///< angular cell (tangent) of the capture's depth grid
+  int free_space_margin = 2;           ///< [cells] silhouette margin: the nearest depth this close counts
   int num_threads = 2;                 ///< 0: all cores
+};
+
+/// What the estimator may use beyond the segments; both are optional.
+struct Scene {
+  /// The bin bottom (n, d), n.p + d = 0 with n up (SegmentationResult::floor_world): objects
+  /// cannot reach through it.
+  std::optional<Eigen::Vector4d> floor_world;
+  /// The whole capture in the camera frame (NaN allowed): objects cannot be where the camera
+  /// saw through.
+  std::vector<Eigen::Vector3f> points_camera;
 };
 
 struct EstimationResult {
@@ -69,10 +88,8 @@ class CvfhCrhIcpEstimator {
 
   /// Estimates the pose of the object in every segment (world frame) of a capture taken
   /// from T_world_camera. Segments without an acceptable hypothesis give no detection.
-  /// `floor_world` (n, d), n.p + d = 0 with n up (SegmentationResult::floor_world): objects
-  /// cannot reach through it.
   EstimationResult estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
-                            const std::optional<Eigen::Vector4d>& floor_world = std::nullopt) const;
+                            const Scene& scene = {}) const;
 
   const ViewDatabase& database() const;
   const EstimatorParams& params() const;
