@@ -166,24 +166,32 @@ double point_set_diameter(const std::vector<Eigen::Vector3f>& points) {
   return std::sqrt(static_cast<double>(best));
 }
 
-SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
-                                 const SegmentationParams& p) {
+namespace {
+
+void check(const SegmentationParams& p) {
   if (!(p.voxel_size > 0) || !(p.cluster_tolerance > 0) || p.min_points < 1)
     throw InputError("parameter", "segmentation", "voxel_size, cluster_tolerance and min_points must be > 0");
-  SegmentationResult result;
-  result.labels.assign(points_world.size(), -1);
-  const auto plane_in_world = [&bin](const Eigen::Vector4d& plane_bin) {
-    const Eigen::Vector3d n = bin.T_world_bin.linear() * plane_bin.head<3>();
-    return Eigen::Vector4d(n.x(), n.y(), n.z(), plane_bin.w() - n.dot(bin.T_world_bin.translation()));
-  };
-  result.floor_world = plane_in_world(Eigen::Vector4d(0, 0, 1, 0));
+}
+
+Eigen::Vector4d plane_in_world(const geometry::Bin& bin, const Eigen::Vector4d& plane_bin) {
+  const Eigen::Vector3d n = bin.T_world_bin.linear() * plane_bin.head<3>();
+  return Eigen::Vector4d(n.x(), n.y(), n.z(), plane_bin.w() - n.dot(bin.T_world_bin.translation()));
+}
+
+// Stages 1-3 in the bin frame; `in_bin` receives the cropped input (NaN outside).
+ObjectPoints extract(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                     const SegmentationParams& p, std::vector<Eigen::Vector3f>& in_bin, Eigen::Vector4d& bottom) {
+  check(p);
+  ObjectPoints result;
+  bottom = Eigen::Vector4d(0, 0, 1, 0);
+  result.floor_world = plane_in_world(bin, bottom);
   const Eigen::Isometry3f T_bin_world = bin.T_world_bin.inverse().cast<float>();
   const float hx = static_cast<float>(bin.inner_size.x() / 2 - p.wall_margin);
   const float hy = static_cast<float>(bin.inner_size.y() / 2 - p.wall_margin);
   const float top = static_cast<float>(bin.inner_size.z() + p.above_rim);
 
-  // 1. Crop to the inner volume, away from the walls (bin frame from here on).
-  std::vector<Eigen::Vector3f> in_bin(points_world.size(), Eigen::Vector3f::Constant(NAN));
+  // 1. Crop to the inner volume, away from the walls.
+  in_bin.assign(points_world.size(), Eigen::Vector3f::Constant(NAN));
   auto cropped = std::make_shared<Cloud>();
   for (std::size_t i = 0; i < points_world.size(); ++i) {
     if (!points_world[i].allFinite()) continue;
@@ -204,15 +212,34 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
   grid.filter(*down);
 
   // 3. The bin bottom.
-  const Eigen::Vector4d bottom = fit_bottom(down, p);
-  const auto bottom_distance = [&bottom](const Eigen::Vector3f& q) { return bottom.head<3>().dot(q.cast<double>()) + bottom.w(); };
-  result.floor_world = plane_in_world(bottom);
-  auto objects = std::make_shared<Cloud>();
+  bottom = fit_bottom(down, p);
+  result.floor_world = plane_in_world(bin, bottom);
+  const Eigen::Isometry3f T_world_bin = bin.T_world_bin.cast<float>();
   for (const auto& q : *down)
-    if (bottom_distance(q.getVector3fMap()) > p.plane_distance) objects->push_back(q);
+    if (bottom.head<3>().dot(q.getVector3fMap().cast<double>()) + bottom.w() > p.plane_distance)
+      result.points.push_back(T_world_bin * q.getVector3fMap());
   for (const auto& q : in_bin)
-    if (q.allFinite() && bottom_distance(q) <= p.plane_distance) ++result.bottom_points;
-  if (objects->size() < static_cast<std::size_t>(p.min_points)) return result;
+    if (q.allFinite() && bottom.head<3>().dot(q.cast<double>()) + bottom.w() <= p.plane_distance) ++result.bottom_points;
+  return result;
+}
+
+}  // namespace
+
+ObjectPoints extract_object_points(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                                   const SegmentationParams& params) {
+  std::vector<Eigen::Vector3f> in_bin;
+  Eigen::Vector4d bottom;
+  return extract(points_world, bin, params, in_bin, bottom);
+}
+
+std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& points_world, const SegmentationParams& p,
+                                           int* rejected_by_size) {
+  check(p);
+  std::vector<Segment> segments;
+  if (rejected_by_size) *rejected_by_size = 0;
+  if (points_world.size() < static_cast<std::size_t>(p.min_points)) return segments;
+  auto objects = std::make_shared<Cloud>();
+  for (const auto& q : points_world) objects->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
 
   // 4. Clusters; with region growing, clusters that do not fit one object are split.
   const bool size_known = p.object_diameter > 0;
@@ -221,19 +248,16 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
     std::vector<std::vector<int>> parts{cluster.indices};
     if (p.type == SegmenterType::RegionGrowing && size_known) {
       std::vector<Eigen::Vector3f> points;
-      for (int i : cluster.indices) points.push_back((*objects)[static_cast<std::size_t>(i)].getVector3fMap());
+      for (int i : cluster.indices) points.push_back(points_world[static_cast<std::size_t>(i)]);
       if (!fits_object(points, p)) parts = region_growing_split(*objects, cluster.indices, p);
     }
     for (const auto& part : parts) {
       pieces.emplace_back();
-      for (int i : part) pieces.back().push_back((*objects)[static_cast<std::size_t>(i)].getVector3fMap());
+      for (int i : part) pieces.back().push_back(points_world[static_cast<std::size_t>(i)]);
     }
   }
   // 5. Fragments of one object merged, 6. the size filter.
   if (p.merge_fragments && size_known) merge_fragments(pieces, p);
-  const Eigen::Isometry3f T_world_bin = bin.T_world_bin.cast<float>();
-  auto kept_points = std::make_shared<Cloud>();
-  std::vector<int> kept_ids;
   for (auto& piece : pieces) {
     Segment s;
     s.points = std::move(piece);
@@ -241,19 +265,37 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
     s.diameter = point_set_diameter(s.points);
     if (size_known && (s.diameter < p.min_size_ratio * p.object_diameter ||
                        s.diameter > p.max_size_ratio * p.object_diameter + 2 * p.voxel_size)) {
-      ++result.rejected_by_size;
+      if (rejected_by_size) ++*rejected_by_size;
       continue;
     }
-    s.id = static_cast<int>(result.segments.size());
-    for (auto& q : s.points) {
-      kept_points->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
-      kept_ids.push_back(s.id);
-      q = T_world_bin * q;
-    }
-    result.segments.push_back(std::move(s));
+    s.id = static_cast<int>(segments.size());
+    segments.push_back(std::move(s));
   }
+  return segments;
+}
+
+SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                                 const SegmentationParams& p) {
+  std::vector<Eigen::Vector3f> in_bin;
+  Eigen::Vector4d bottom;
+  const ObjectPoints objects = extract(points_world, bin, p, in_bin, bottom);
+  SegmentationResult result;
+  result.labels.assign(points_world.size(), -1);
+  result.points_in_bin = objects.points_in_bin;
+  result.bottom_points = objects.bottom_points;
+  result.floor_world = objects.floor_world;
+  result.segments = cluster_object_points(objects.points, p, &result.rejected_by_size);
 
   // Labels of the input points: the segment of the nearest kept point within a voxel.
+  auto kept_points = std::make_shared<Cloud>();
+  std::vector<int> kept_ids;
+  const Eigen::Isometry3f T_bin_world = bin.T_world_bin.inverse().cast<float>();
+  for (const auto& s : result.segments)
+    for (const auto& q : s.points) {
+      const Eigen::Vector3f b = T_bin_world * q;
+      kept_points->push_back(pcl::PointXYZ(b.x(), b.y(), b.z()));
+      kept_ids.push_back(s.id);
+    }
   if (!kept_points->empty()) {
     pcl::KdTreeFLANN<pcl::PointXYZ> tree;
     tree.setInputCloud(kept_points);
@@ -261,7 +303,7 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
     std::vector<float> distance2(1);
     const float radius2 = static_cast<float>(std::pow(1.5 * p.voxel_size, 2));
     for (std::size_t i = 0; i < in_bin.size(); ++i) {
-      if (!in_bin[i].allFinite() || bottom_distance(in_bin[i]) <= p.plane_distance) continue;
+      if (!in_bin[i].allFinite() || bottom.head<3>().dot(in_bin[i].cast<double>()) + bottom.w() <= p.plane_distance) continue;
       const pcl::PointXYZ q(in_bin[i].x(), in_bin[i].y(), in_bin[i].z());
       if (tree.nearestKSearch(q, 1, index, distance2) == 1 && distance2[0] <= radius2)
         result.labels[i] = kept_ids[static_cast<std::size_t>(index[0])];

@@ -71,7 +71,26 @@ struct SegmentationResult {
   Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);
 };
 
-/// Segments a world-frame cloud (NaN allowed) of the bin. An empty cloud, or one with nothing
+/// The points that may belong to objects: stages 1-3 of segment_cloud().
+struct ObjectPoints {
+  std::vector<Eigen::Vector3f> points;  ///< world frame, in the bin, downsampled, above the bottom
+  int points_in_bin = 0;
+  int bottom_points = 0;
+  Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);  ///< as SegmentationResult::floor_world
+};
+
+/// Crop to the bin, voxel downsampling, bin bottom removal.
+ObjectPoints extract_object_points(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                                   const SegmentationParams& params);
+
+/// Clustering, region growing, fragment merging and the size filter (stages 4-6) of points
+/// that extract_object_points() kept (or a merged cloud of such points). Segment ids 0..n-1.
+/// @param rejected_by_size optional: receives the number of clusters the size filter dropped
+std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& points_world,
+                                           const SegmentationParams& params, int* rejected_by_size = nullptr);
+
+/// Segments a world-frame cloud (NaN allowed) of the bin: extract_object_points(), then
+/// cluster_object_points(), then a label per input point. An empty cloud, or one with nothing
 /// in the bin, gives an empty result.
 SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
                                  const SegmentationParams& params);
