@@ -16,6 +16,8 @@ find_package(assimp 5 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# OpenCV: PNG pictures (imgcodecs, imgproc); the discriminator's ml module comes later.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(CLI11 2 REQUIRED)
 if(BINPICK_WITH_SIM)
   find_package(mujoco 2.2 REQUIRED)

@@ -14,12 +14,16 @@ add_library(binpick
   io/sequence_io.cpp
   perception/cvfh_crh_icp_estimator.cpp
   perception/global_descriptors.cpp
+  perception/incremental_recognizer.cpp
   perception/point_to_point_icp.cpp
   perception/pose_metrics.cpp
   perception/roll_alignment.cpp
   perception/segmentation.cpp
   perception/view_database.cpp
+  pipeline/pick_step.cpp
   pipeline/sequence_evaluation.cpp
+  pipeline/step_picture.cpp
+  pipeline/step_state.cpp
   render/depth_camera.cpp
   render/ray_caster.cpp
 )
@@ -32,7 +36,7 @@ target_compile_features(binpick PUBLIC cxx_std_17)
 target_link_libraries(binpick
   PUBLIC Eigen3::Eigen pcl_common pcl_io
   PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition
-          flann::flann_cpp PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+          flann::flann_cpp opencv_core opencv_imgproc opencv_imgcodecs PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
 target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)

@@ -1,4 +1,16 @@
-add_executable(binpick_cli binpick.cpp)
+add_executable(binpick_cli
+  binpick.cpp
+  cli_common.cpp
+  commands/bench.cpp
+  commands/eval.cpp
+  commands/parts.cpp
+  commands/recognize.cpp
+  commands/step.cpp
+  commands/views.cpp
+)
+if(BINPICK_WITH_SIM)
+  target_sources(binpick_cli PRIVATE commands/simulate.cpp)
+endif()
 set_target_properties(binpick_cli PROPERTIES OUTPUT_NAME binpick RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(binpick_cli PRIVATE binpick::binpick CLI11::CLI11)
 if(BINPICK_WITH_SIM)

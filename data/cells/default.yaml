@@ -37,3 +37,6 @@ recognition:                 # optional block; the values shown are the defaults
   voxel_size: 0.002          # segmentation downsampling
   cluster_tolerance: 0.006   # Euclidean clustering distance
   min_inlier_ratio: 0.7      # a detection needs this fraction of its segment explained
+  merge_min_distance: 0.006  # incremental steps, Algorithm 1: a current point this close to a previous one is 'near'
+  merge_threshold: 0.2       # a previous segment with far/near below this is unchanged and merged
+  reuse_fraction: 0.8        # a segment with this fraction of points on a previous pose reuses it

@@ -119,7 +119,8 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
   cell.object = read_object(root.map("object", {"part", "mesh", "collision_mesh", "scale", "symmetric", "density"}),
                             std::filesystem::absolute(path).parent_path());
   if (root.has("recognition")) {
-    const YamlMap r = root.map("recognition", {"segmenter", "voxel_size", "cluster_tolerance", "min_inlier_ratio"});
+    const YamlMap r = root.map("recognition", {"segmenter", "voxel_size", "cluster_tolerance", "min_inlier_ratio",
+                                                      "merge_min_distance", "merge_threshold", "reuse_fraction"});
     auto& rc = cell.recognition;
     rc.segmenter = r.string("segmenter", rc.segmenter);
     if (rc.segmenter != "euclidean" && rc.segmenter != "region_growing")
@@ -128,6 +129,10 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
     rc.cluster_tolerance = r.positive("cluster_tolerance", rc.cluster_tolerance);
     rc.min_inlier_ratio = r.number("min_inlier_ratio", rc.min_inlier_ratio);
     if (rc.min_inlier_ratio < 0 || rc.min_inlier_ratio > 1) r.fail("min_inlier_ratio", "must be in [0, 1]");
+    rc.merge_min_distance = r.positive("merge_min_distance", rc.merge_min_distance);
+    rc.merge_threshold = r.positive("merge_threshold", rc.merge_threshold);
+    rc.reuse_fraction = r.number("reuse_fraction", rc.reuse_fraction);
+    if (rc.reuse_fraction < 0 || rc.reuse_fraction > 1) r.fail("reuse_fraction", "must be in [0, 1]");
   }
   return cell;
 }
@@ -176,6 +181,8 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   out << YAML::Key << "recognition" << YAML::Value << YAML::BeginMap << YAML::Key << "segmenter" << YAML::Value
       << rc.segmenter << YAML::Key << "voxel_size" << YAML::Value << rc.voxel_size << YAML::Key << "cluster_tolerance"
       << YAML::Value << rc.cluster_tolerance << YAML::Key << "min_inlier_ratio" << YAML::Value << rc.min_inlier_ratio
+      << YAML::Key << "merge_min_distance" << YAML::Value << rc.merge_min_distance << YAML::Key << "merge_threshold"
+      << YAML::Value << rc.merge_threshold << YAML::Key << "reuse_fraction" << YAML::Value << rc.reuse_fraction
       << YAML::EndMap;
   out << YAML::EndMap;
 

@@ -94,9 +94,41 @@ class DepthGrid {
   std::vector<float> depth_;
 };
 
+Detection to_detection(const Scored& w, int segment_id, const Pose& T_world_camera) {
+  Detection d;
+  d.segment_id = segment_id;
+  Pose T_camera_object = Pose::Identity();
+  T_camera_object.matrix() = w.T_camera_object.cast<double>();
+  // Re-orthonormalize the float rotation.
+  T_camera_object.linear() = Eigen::Quaterniond(T_camera_object.linear()).normalized().toRotationMatrix();
+  d.T_world_object = T_world_camera * T_camera_object;
+  d.score = w.score();
+  d.inlier_ratio = w.inlier_ratio;
+  d.coverage = w.coverage;
+  d.free_space_violation = w.free_space_violation;
+  d.rmse = w.rmse;
+  return d;
+}
+
 }  // namespace
 
 struct CvfhCrhIcpEstimator::Impl {
+  // The Scene in the camera frame: the floor plane and the capture's depth grid.
+  struct CameraScene {
+    std::optional<Eigen::Vector4f> floor_camera;  // n_c = R^T n_w, d_c = n_w . t + d_w
+    std::optional<DepthGrid> capture;
+    CameraScene(const Scene& scene, const Pose& T_world_camera, const EstimatorParams& params) {
+      if (scene.floor_world) {
+        const Eigen::Vector3d n = scene.floor_world->head<3>();
+        const Eigen::Vector3d n_camera = T_world_camera.linear().transpose() * n;
+        floor_camera = Eigen::Vector4d(n_camera.x(), n_camera.y(), n_camera.z(),
+                                       n.dot(T_world_camera.translation()) + scene.floor_world->w()).cast<float>();
+      }
+      if (!scene.points_camera.empty()) capture.emplace(scene.points_camera, params.free_space_cell, params.free_space_margin);
+    }
+    const DepthGrid* grid() const { return capture ? &*capture : nullptr; }
+  };
+
   ViewDatabase db;
   EstimatorParams params;
   std::vector<std::pair<int, int>> entries;  // FLANN row -> (view, descriptor)
@@ -261,15 +293,9 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
   EstimationResult result;
   const auto& im = *impl_;
   const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
-  std::optional<Eigen::Vector4f> floor_camera;  // n_c = R^T n_w, d_c = n_w . t + d_w
-  if (scene.floor_world) {
-    const Eigen::Vector3d n = scene.floor_world->head<3>();
-    const Eigen::Vector3d n_camera = T_world_camera.linear().transpose() * n;
-    floor_camera = Eigen::Vector4d(n_camera.x(), n_camera.y(), n_camera.z(), n.dot(T_world_camera.translation()) + scene.floor_world->w()).cast<float>();
-  }
-  std::optional<DepthGrid> capture;
-  if (!scene.points_camera.empty()) capture.emplace(scene.points_camera, im.params.free_space_cell, im.params.free_space_margin);
-  const DepthGrid* capture_grid = capture ? &*capture : nullptr;
+  const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);
+  const auto& floor_camera = camera_scene.floor_camera;
+  const DepthGrid* capture_grid = camera_scene.grid();
   const int n = static_cast<int>(segments.size());
 
   // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
@@ -334,24 +360,39 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
   result.icp_seconds = seconds_since(t0);
   for (std::size_t s = 0; s < segments.size(); ++s) {
     if (best[s] < 0) continue;
-    const Scored& w = final[s];
-    if (w.inlier_ratio < im.params.min_inlier_ratio || w.coverage < im.params.min_coverage) continue;
-    Detection d;
-    d.segment_id = segments[s].id;
-    Pose T_camera_object = Pose::Identity();
-    T_camera_object.matrix() = w.T_camera_object.cast<double>();
-    // Re-orthonormalize the float rotation.
-    T_camera_object.linear() = Eigen::Quaterniond(T_camera_object.linear()).normalized().toRotationMatrix();
-    d.T_world_object = T_world_camera * T_camera_object;
-    d.score = w.score();
-    d.inlier_ratio = w.inlier_ratio;
-    d.coverage = w.coverage;
-    d.free_space_violation = w.free_space_violation;
-    d.rmse = w.rmse;
+    Detection d = to_detection(final[s], segments[s].id, T_world_camera);
+    if (!accepted(d)) continue;
     d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
     result.detections.push_back(d);
   }
   return result;
+}
+
+bool CvfhCrhIcpEstimator::accepted(const Detection& d) const {
+  const auto& p = impl_->params;
+  return d.inlier_ratio >= p.min_inlier_ratio && d.coverage >= p.min_coverage && d.free_space_violation <= p.max_free_space_violation;
+}
+
+std::vector<Detection> CvfhCrhIcpEstimator::score_poses(const std::vector<Segment>& segments,
+                                                        const std::vector<PoseGuess>& guesses, const Pose& T_world_camera,
+                                                        const Scene& scene, int icp_iterations) const {
+  const auto& im = *impl_;
+  const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
+  const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);
+  std::vector<Detection> out(guesses.size());
+  detail::parallel_for(static_cast<int>(guesses.size()), im.params.num_threads, [&](int i) {
+    const PoseGuess& g = guesses[static_cast<std::size_t>(i)];
+    if (g.segment < 0 || static_cast<std::size_t>(g.segment) >= segments.size())
+      throw InputError("parameter", "score_poses", "guess " + std::to_string(i) + " names segment " + std::to_string(g.segment));
+    std::vector<Eigen::Vector3f> cloud;
+    for (const auto& p : segments[static_cast<std::size_t>(g.segment)].points) cloud.push_back(T_camera_world * p);
+    const PointToPointIcp segment_index(cloud);
+    const Eigen::Matrix4f T_camera_object = (T_world_camera.inverse() * g.T_world_object).matrix().cast<float>();
+    const Scored s = im.refine(T_camera_object, cloud, segment_index, camera_scene.floor_camera, camera_scene.grid(),
+                               icp_iterations, im.params.refine_max_distance);
+    out[static_cast<std::size_t>(i)] = to_detection(s, segments[static_cast<std::size_t>(g.segment)].id, T_world_camera);
+  });
+  return out;
 }
 
 }  // namespace binpick::perception

@@ -274,41 +274,49 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
   return segments;
 }
 
+std::vector<int> label_points(const std::vector<Eigen::Vector3f>& points_world, const std::vector<Segment>& segments,
+                              double radius) {
+  std::vector<int> labels(points_world.size(), -1);
+  auto kept = std::make_shared<Cloud>();
+  std::vector<int> ids;
+  for (const auto& s : segments)
+    for (const auto& q : s.points) {
+      kept->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+      ids.push_back(s.id);
+    }
+  if (kept->empty()) return labels;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(kept);
+  std::vector<int> index(1);
+  std::vector<float> distance2(1);
+  const auto radius2 = static_cast<float>(radius * radius);
+  for (std::size_t i = 0; i < points_world.size(); ++i) {
+    const auto& q = points_world[i];
+    if (!q.allFinite()) continue;
+    if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance2) == 1 && distance2[0] <= radius2)
+      labels[i] = ids[static_cast<std::size_t>(index[0])];
+  }
+  return labels;
+}
+
 SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
                                  const SegmentationParams& p) {
   std::vector<Eigen::Vector3f> in_bin;
   Eigen::Vector4d bottom;
   const ObjectPoints objects = extract(points_world, bin, p, in_bin, bottom);
   SegmentationResult result;
-  result.labels.assign(points_world.size(), -1);
   result.points_in_bin = objects.points_in_bin;
   result.bottom_points = objects.bottom_points;
   result.floor_world = objects.floor_world;
   result.segments = cluster_object_points(objects.points, p, &result.rejected_by_size);
 
-  // Labels of the input points: the segment of the nearest kept point within a voxel.
-  auto kept_points = std::make_shared<Cloud>();
-  std::vector<int> kept_ids;
-  const Eigen::Isometry3f T_bin_world = bin.T_world_bin.inverse().cast<float>();
-  for (const auto& s : result.segments)
-    for (const auto& q : s.points) {
-      const Eigen::Vector3f b = T_bin_world * q;
-      kept_points->push_back(pcl::PointXYZ(b.x(), b.y(), b.z()));
-      kept_ids.push_back(s.id);
-    }
-  if (!kept_points->empty()) {
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(kept_points);
-    std::vector<int> index(1);
-    std::vector<float> distance2(1);
-    const float radius2 = static_cast<float>(std::pow(1.5 * p.voxel_size, 2));
-    for (std::size_t i = 0; i < in_bin.size(); ++i) {
-      if (!in_bin[i].allFinite() || bottom.head<3>().dot(in_bin[i].cast<double>()) + bottom.w() <= p.plane_distance) continue;
-      const pcl::PointXYZ q(in_bin[i].x(), in_bin[i].y(), in_bin[i].z());
-      if (tree.nearestKSearch(q, 1, index, distance2) == 1 && distance2[0] <= radius2)
-        result.labels[i] = kept_ids[static_cast<std::size_t>(index[0])];
-    }
-  }
+  // Labels of the input points above the bottom: the segment of the nearest kept point.
+  const Eigen::Isometry3f T_world_bin = bin.T_world_bin.cast<float>();
+  std::vector<Eigen::Vector3f> above(in_bin.size(), Eigen::Vector3f::Constant(NAN));
+  for (std::size_t i = 0; i < in_bin.size(); ++i)
+    if (in_bin[i].allFinite() && bottom.head<3>().dot(in_bin[i].cast<double>()) + bottom.w() > p.plane_distance)
+      above[i] = T_world_bin * in_bin[i];
+  result.labels = label_points(above, result.segments, 1.5 * p.voxel_size);
   return result;
 }
 

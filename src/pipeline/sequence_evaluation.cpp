@@ -29,9 +29,15 @@ void add(FrameEvaluation& total, const FrameEvaluation& f) {
   total.impure_segments += f.impure_segments;
   total.translation_error_sum += f.translation_error_sum;
   total.rotation_error_sum += f.rotation_error_sum;
+  total.reused += f.reused;
+  total.wrong_reuses += f.wrong_reuses;
+  total.static_reuses += f.static_reuses;
+  total.static_reuse_error_sum += f.static_reuse_error_sum;
   total.segmentation_seconds += f.segmentation_seconds;
+  total.reuse_seconds += f.reuse_seconds;
   total.descriptor_seconds += f.descriptor_seconds;
   total.icp_seconds += f.icp_seconds;
+  total.recognition_seconds += f.recognition_seconds;
 }
 
 // Segmentation against the ground-truth pixel ids: fills the segment fields of `objects` and
@@ -85,54 +91,64 @@ double SequenceEvaluation::mean_rotation_error() const {
 
 SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const perception::CvfhCrhIcpEstimator& estimator,
                                      const EvaluationParams& params) {
-  using Clock = std::chrono::steady_clock;
   const auto info = io::load_sequence_info(dir / "sequence.json");
   const auto cell = io::load_cell_config(dir / info.cell);
   const auto& model = estimator.database().model_points();
   const double diameter = estimator.database().object_diameter();
-  perception::SegmentationParams segmentation = params.segmentation;
-  segmentation.object_diameter = diameter;
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, params.recognition);
+  const double radius = 1.5 * params.recognition.segmentation.voxel_size;
 
   SequenceEvaluation evaluation;
+  evaluation.incremental = params.incremental;
   evaluation.symmetric = info.symmetric;
   evaluation.diameter = diameter;
   evaluation.total.frame = -1;
+  perception::RecognitionMemory memory;
+  std::map<int, Pose> previous_truth;  // object id -> pose in the previous frame
   for (const auto& name : info.frames) {
     const auto truth = io::load_frame_truth(dir / name);
     const auto capture = io::load_capture(dir / truth.cloud);
-    std::vector<Eigen::Vector3f> points;
-    for (const auto& p : capture.cloud) points.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
+    std::vector<Eigen::Vector3f> points_camera, points_world;
+    for (const auto& p : capture.cloud) {
+      points_camera.push_back(p.getVector3fMap());
+      points_world.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
+    }
 
     FrameEvaluation f;
     f.frame = truth.frame;
-    const auto t0 = Clock::now();
-    const auto segments = perception::segment_cloud(points, cell.bin, segmentation);
-    f.segmentation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    perception::Scene scene{segments.floor_world, {}};
-    for (const auto& p : capture.cloud) scene.points_camera.push_back(p.getVector3fMap());
-    const auto estimation = estimator.estimate(segments.segments, capture.T_world_camera, scene);
-    f.descriptor_seconds = estimation.descriptor_seconds;
-    f.icp_seconds = estimation.icp_seconds;
-    f.segments = static_cast<int>(segments.segments.size());
-    f.detections = static_cast<int>(estimation.detections.size());
+    if (!params.incremental) memory = {};
+    const auto step = recognizer.recognize(points_camera, capture.T_world_camera, memory);
+    memory = step.memory;
+    f.segmentation_seconds = step.segmentation_seconds;
+    f.reuse_seconds = step.reuse_seconds;
+    f.descriptor_seconds = step.descriptor_seconds;
+    f.icp_seconds = step.icp_seconds;
+    f.recognition_seconds = step.total_seconds;
+    f.segments = static_cast<int>(step.segments.size());
+    f.detections = static_cast<int>(step.objects.size());
     f.objects = static_cast<int>(truth.objects.size());
     for (const auto& o : truth.objects) {
       f.visible_objects += o.visible_fraction >= params.visible_threshold;
       f.object_results.push_back({o.id, o.visible_fraction});
     }
     const auto object_of_pixel = io::load_labels(dir / truth.labels);
-    if (object_of_pixel.size() != segments.labels.size())
+    if (object_of_pixel.size() != points_world.size())
       throw InputError((dir / truth.labels).string(), "POINTS",
                        "has " + std::to_string(object_of_pixel.size()) + " labels for a cloud of " +
-                           std::to_string(segments.labels.size()) + " points");
-    evaluate_segmentation(segments.labels, object_of_pixel, f.segments, params.visible_threshold, f.object_results, f);
-    for (const auto& d : estimation.detections) f.detection_results.push_back({d.segment_id, d.score});
+                           std::to_string(points_world.size()) + " points");
+    evaluate_segmentation(perception::label_points(points_world, step.segments, radius), object_of_pixel, f.segments,
+                          params.visible_threshold, f.object_results, f);
+    std::vector<perception::Detection> detections;
+    for (const auto& o : step.objects) {
+      detections.push_back(o.detection);
+      f.detection_results.push_back({o.detection.segment_id, o.detection.score, o.reused});
+    }
 
     // One-to-one matching, smallest pose error first, within the error bound.
     std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
-    for (std::size_t d = 0; d < estimation.detections.size(); ++d)
+    for (std::size_t d = 0; d < detections.size(); ++d)
       for (std::size_t o = 0; o < truth.objects.size(); ++o) {
-        const double e = perception::pose_error(model, estimation.detections[d].T_world_object,
+        const double e = perception::pose_error(model, detections[d].T_world_object,
                                                 truth.objects[o].T_world_object, info.symmetric);
         auto& r = f.detection_results[d];
         if (r.nearest_object < 0 || e < r.nearest_error) {
@@ -142,7 +158,7 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
         if (e < params.correct_fraction * diameter) pairs.emplace_back(e, d, o);
       }
     std::sort(pairs.begin(), pairs.end());
-    std::vector<bool> used_detection(estimation.detections.size()), used_object(truth.objects.size());
+    std::vector<bool> used_detection(detections.size()), used_object(truth.objects.size());
     for (const auto& [e, d, o] : pairs) {
       if (used_detection[d] || used_object[o]) continue;
       used_detection[d] = used_object[o] = true;
@@ -152,11 +168,29 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
       ++f.correct;
       ++f.found;
       f.found_visible += truth.objects[o].visible_fraction >= params.visible_threshold;
-      const auto& T_d = estimation.detections[d].T_world_object;
+      const auto& T_d = detections[d].T_world_object;
       const auto& T_o = truth.objects[o].T_world_object;
       f.translation_error_sum += (T_d.translation() - T_o.translation()).norm();
       f.rotation_error_sum += perception::rotation_error(T_d, T_o);
     }
+    // Reuses judged by the true motion of the nearest object since the previous frame.
+    for (const auto& r : f.detection_results) {
+      if (!r.reused) continue;
+      ++f.reused;
+      const auto was = previous_truth.find(r.nearest_object);
+      const auto is = std::find_if(truth.objects.begin(), truth.objects.end(),
+                                   [&r](const io::ObjectTruth& o) { return o.id == r.nearest_object; });
+      const bool moved = was == previous_truth.end() || is == truth.objects.end() ||
+                         perception::pose_error(model, was->second, is->T_world_object, info.symmetric) > params.moved_threshold;
+      if (moved) {
+        ++f.wrong_reuses;
+      } else {
+        ++f.static_reuses;
+        f.static_reuse_error_sum += r.nearest_error;
+      }
+    }
+    previous_truth.clear();
+    for (const auto& o : truth.objects) previous_truth[o.id] = o.T_world_object;
     evaluation.frames.push_back(f);
     add(evaluation.total, f);
   }
@@ -181,8 +215,16 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
            {"precision", ratio(f.correct, f.detections, 1.0)},
            {"mean_translation_error_m", f.correct ? f.translation_error_sum / f.correct : 0.0},
            {"mean_rotation_error_deg", nullptr},
+           {"reused", f.reused},
+           {"re_estimated", f.detections - f.reused},
+           {"wrong_reuses", f.wrong_reuses},
+           {"mean_static_reuse_error_m", f.static_reuses ? f.static_reuse_error_sum / f.static_reuses : 0.0},
            {"timings_s",
-            {{"segmentation", f.segmentation_seconds}, {"descriptors", f.descriptor_seconds}, {"icp", f.icp_seconds}}}};
+            {{"segmentation", f.segmentation_seconds},
+             {"reuse", f.reuse_seconds},
+             {"descriptors", f.descriptor_seconds},
+             {"icp", f.icp_seconds},
+             {"recognition", f.recognition_seconds}}}};
     if (!e.symmetric) j["mean_rotation_error_deg"] = f.correct ? f.rotation_error_sum / f.correct * 180.0 / M_PI : 0.0;
     if (f.frame < 0) return j;
     j["per_object"] = Json::array();
@@ -198,6 +240,7 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
     for (const auto& d : f.detection_results)
       j["per_detection"].push_back({{"segment", d.segment},
                                     {"score", d.score},
+                                    {"reused", d.reused},
                                     {"object", d.object},
                                     {"nearest_object", d.nearest_object},
                                     {"nearest_error_m", d.nearest_error}});
@@ -205,6 +248,7 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
   };
   Json j;
   j["format_version"] = 1;
+  j["mode"] = e.incremental ? "incremental" : "full";
   j["symmetric"] = e.symmetric;
   j["diameter_m"] = e.diameter;
   j["total"] = frame_json(e.total);

@@ -34,6 +34,9 @@ struct RecognitionConfig {
   double voxel_size = 0.002;            ///< [m] segmentation downsampling
   double cluster_tolerance = 0.006;     ///< [m] Euclidean clustering distance
   double min_inlier_ratio = 0.7;        ///< detection acceptance threshold
+  double merge_min_distance = 0.006;    ///< [m] Algorithm 1's MinDistance (incremental steps)
+  double merge_threshold = 0.2;         ///< Algorithm 1's Threshold on far/near
+  double reuse_fraction = 0.8;          ///< segment points on a previous pose needed to reuse it
 };
 
 struct CellConfig {

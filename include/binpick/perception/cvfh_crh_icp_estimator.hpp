@@ -91,6 +91,22 @@ class CvfhCrhIcpEstimator {
   EstimationResult estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
                             const Scene& scene = {}) const;
 
+  /// A known pose to check against a segment (index into the segments given with it).
+  struct PoseGuess {
+    int segment = 0;
+    Pose T_world_object = Pose::Identity();
+  };
+
+  /// Scores known poses (e.g. from a previous step) against segments as estimate() scores its
+  /// hypotheses, after `icp_iterations` of ICP on the segment's points (0: as given). One
+  /// Detection per guess, in order, accepted or not (see accepted()).
+  /// @throws InputError for a guess naming no segment
+  std::vector<Detection> score_poses(const std::vector<Segment>& segments, const std::vector<PoseGuess>& guesses,
+                                     const Pose& T_world_camera, const Scene& scene, int icp_iterations) const;
+
+  /// Whether a detection passes the acceptance thresholds (inliers, coverage, free space).
+  bool accepted(const Detection& detection) const;
+
   const ViewDatabase& database() const;
   const EstimatorParams& params() const;
 

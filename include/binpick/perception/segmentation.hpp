@@ -89,6 +89,11 @@ ObjectPoints extract_object_points(const std::vector<Eigen::Vector3f>& points_wo
 std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& points_world,
                                            const SegmentationParams& params, int* rejected_by_size = nullptr);
 
+/// Labels points (world frame, NaN allowed) with the id of the segment whose nearest point
+/// lies within `radius` [m], else -1.
+std::vector<int> label_points(const std::vector<Eigen::Vector3f>& points_world, const std::vector<Segment>& segments,
+                              double radius);
+
 /// Segments a world-frame cloud (NaN allowed) of the bin: extract_object_points(), then
 /// cluster_object_points(), then a label per input point. An empty cloud, or one with nothing
 /// in the bin, gives an empty result.

@@ -1,18 +1,21 @@
 #pragma once
 /// @file
-/// Evaluation of first-trial recognition on a recorded sequence against its ground truth
-/// (DESIGN.md Sec. 6): recall over objects with visible_fraction >= 0.5 and over all,
-/// precision, pose errors and time per stage, per frame and in total.
+/// Evaluation of recognition on a recorded sequence against its ground truth (DESIGN.md
+/// Sec. 6): recall over objects with visible_fraction >= 0.5 and over all, precision, pose
+/// errors and time per stage, per frame and in total; full recognition of every frame, or
+/// incremental (paper Sec. 4.2) with the reuse of poses judged against the true motion.
 
 #include <filesystem>
 #include <vector>
 
-#include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/incremental_recognizer.hpp"
 
 namespace binpick::pipeline {
 
 struct EvaluationParams {
-  perception::SegmentationParams segmentation;  ///< object_diameter is taken from the views
+  perception::IncrementalParams recognition;  ///< segmentation, Algorithm 1, pose reuse
+  bool incremental = false;        ///< frames after the first incrementally (else each in full)
+  double moved_threshold = 0.005;  ///< [m] an object whose true pose error to its previous frame exceeds this moved
   double correct_fraction = 0.1;   ///< a detection is correct when its pose error < this x diameter
   double visible_threshold = 0.5;  ///< recall is also reported over objects at least this visible
 };
@@ -32,6 +35,7 @@ struct ObjectEvaluation {
 struct DetectionEvaluation {
   int segment = -1;
   double score = 0.0;
+  bool reused = false;        ///< pose reused from the previous frame
   int object = -1;            ///< the object it was matched to, or -1 (a false positive)
   int nearest_object = -1;    ///< the object of smallest pose error (also when unmatched)
   double nearest_error = 0.0; ///< [m] that error
@@ -52,14 +56,24 @@ struct FrameEvaluation {
   int impure_segments = 0;
   double translation_error_sum = 0.0;  ///< [m] over correct detections
   double rotation_error_sum = 0.0;     ///< [rad] over correct detections
+  /// Pose reuse (incremental): reused detections, those whose nearest object moved more than
+  /// moved_threshold since the previous frame (wrong reuses), and the pose error of reuses
+  /// of objects that did not move.
+  int reused = 0;
+  int wrong_reuses = 0;
+  int static_reuses = 0;
+  double static_reuse_error_sum = 0.0;  ///< [m]
   double segmentation_seconds = 0.0;
+  double reuse_seconds = 0.0;
   double descriptor_seconds = 0.0;
   double icp_seconds = 0.0;
+  double recognition_seconds = 0.0;  ///< the whole recognition of the frame
   std::vector<ObjectEvaluation> object_results;        ///< per frame only
   std::vector<DetectionEvaluation> detection_results;  ///< per frame only
 };
 
 struct SequenceEvaluation {
+  bool incremental = false;
   bool symmetric = false;  ///< errors by ADD-S; rotation errors are then not meaningful
   double diameter = 0.0;   ///< [m] the object's; detections within correct_fraction x this are correct
   std::vector<FrameEvaluation> frames;
@@ -72,7 +86,7 @@ struct SequenceEvaluation {
   double mean_rotation_error() const;     ///< [rad]
 };
 
-/// Recognizes every frame of the sequence in `dir` and compares with its ground truth.
+/// Recognizes the frames of the sequence in `dir` in order and compares with its ground truth.
 /// @throws InputError for a missing or malformed sequence
 SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const perception::CvfhCrhIcpEstimator& estimator,
                                      const EvaluationParams& params);

@@ -1,0 +1,115 @@
+#pragma once
+/// @file
+/// Later-trial recognition (paper Sec. 4.2, Algorithm 1): the previous cloud's segments that
+/// did not change are merged into the current cloud, the merged cloud is segmented again, the
+/// poses of objects that did not move are reused, and only the other segments are estimated
+/// anew by the CvfhCrhIcpEstimator.
+
+#include <vector>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/segmentation.hpp"
+
+namespace binpick::perception {
+
+/// Algorithm 1's parameters.
+struct MergeParams {
+  /// [m] a current point this close to its nearest previous point counts as near(t), else
+  /// far(t). Two noisy samplings of one surface lie within about 2 sigma + one voxel.
+  double min_distance = 0.006;
+  /// A previous segment with far/near below this did not change and is merged (near = 0:
+  /// not merged).
+  double threshold = 0.2;
+  /// [m] merged points are kept only in voxels of this size that hold no current point and no
+  /// other merged point, so repeated merging does not grow the cloud.
+  double voxel_size = 0.002;
+};
+
+/// Algorithm 1's verdict on one previous segment.
+struct SegmentChange {
+  int segment = 0;  ///< previous segment id (label)
+  int near = 0;     ///< current points whose nearest previous point is in it and within min_distance
+  int far = 0;      ///< ... and farther
+  bool merged = false;
+};
+
+struct MergeResult {
+  std::vector<Eigen::Vector3f> points;  ///< P with the unchanged previous segments merged in
+  int current_points = 0;               ///< the first current_points of `points` are P itself
+  std::vector<SegmentChange> segments;  ///< one per previous segment id 0..s-1
+};
+
+/// Algorithm 1. `previous_labels[i]` is the segment (0..s-1) of `previous_points[i]`.
+/// The nearest-neighbour kd-tree over the previous points is built once per call.
+/// @throws InputError for labels that do not match the points or bad parameters
+MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
+                                     const std::vector<int>& previous_labels,
+                                     const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params);
+
+/// An object recognized at some step, carried to the next.
+struct TrackedObject {
+  int id = 0;  ///< stable over the steps while its pose is reused
+  Detection detection;
+  bool reused = false;  ///< pose reused from the previous step (else estimated anew)
+};
+
+/// What one step leaves for the next: P̄ with its segments, and the objects.
+struct RecognitionMemory {
+  std::vector<Eigen::Vector3f> points_world;  ///< the segment points of the last merged cloud
+  std::vector<int> labels;                    ///< their segment ids 0..s-1
+  std::vector<TrackedObject> objects;         ///< detection.segment_id refers to `labels`
+  int next_object_id = 0;
+  bool empty() const { return points_world.empty() && objects.empty() && next_object_id == 0; }
+};
+
+struct IncrementalParams {
+  SegmentationParams segmentation;  ///< object_diameter is taken from the estimator's database
+  MergeParams merge;
+  /// A segment reuses the pose of a previous object when at least reuse_fraction of its
+  /// points lie within the estimator's inlier_distance of that object's posed model ...
+  double reuse_fraction = 0.8;
+  /// ... and the pose, after this many ICP iterations on the segment, is still accepted
+  /// by the estimator (inliers, coverage, free space).
+  int reuse_icp_iterations = 10;
+};
+
+struct IncrementalResult {
+  std::vector<TrackedObject> objects;  ///< in segment order
+  std::vector<int> gone;               ///< ids of previous objects whose pose nobody reused
+  std::vector<SegmentChange> changes;  ///< Algorithm 1 per previous segment (empty at the first step)
+  std::vector<Segment> segments;       ///< of the merged cloud
+  MergeResult merged;                  ///< the merged cloud (at the first step: the current object points)
+  Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);
+  int points_in_bin = 0;               ///< capture points inside the bin volume
+  int estimated_segments = 0;          ///< segments given to the estimator
+  int hypotheses = 0;
+  double segmentation_seconds = 0.0;   ///< extraction, Algorithm 1, clustering
+  double reuse_seconds = 0.0;          ///< pose reuse checks and their ICP
+  double descriptor_seconds = 0.0;     ///< CvfhCrhIcpEstimator on the other segments: descriptors ...
+  double icp_seconds = 0.0;            ///< ... and ICP
+  double total_seconds = 0.0;          ///< the whole step
+  RecognitionMemory memory;            ///< for the next step
+};
+
+/// Thread-safe after construction; holds a reference to the estimator, which must outlive it.
+class IncrementalRecognizer {
+ public:
+  /// @throws InputError for bad parameters
+  IncrementalRecognizer(const CvfhCrhIcpEstimator& estimator, geometry::Bin bin, IncrementalParams params = {});
+
+  /// One recognition step on a capture (camera frame, NaN allowed) taken from T_world_camera.
+  /// With an empty `previous` this is the full first-trial recognition.
+  IncrementalResult recognize(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
+                              const RecognitionMemory& previous) const;
+
+  const IncrementalParams& params() const { return params_; }
+  const CvfhCrhIcpEstimator& estimator() const { return estimator_; }
+
+ private:
+  const CvfhCrhIcpEstimator& estimator_;
+  geometry::Bin bin_;
+  IncrementalParams params_;
+};
+
+}  // namespace binpick::perception

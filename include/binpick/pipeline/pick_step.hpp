@@ -1,0 +1,46 @@
+#pragma once
+/// @file
+/// PickStep: the vision side of one picking step, the entry point the CLI and the tests share.
+/// The first step (empty state) recognizes the capture in full; later steps incrementally
+/// (paper Sec. 4.2) from the state the previous step left in the state folder.
+
+#include <filesystem>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/pipeline/step_state.hpp"
+
+namespace binpick::pipeline {
+
+struct PickStepResult {
+  int step = 0;              ///< 0 for the first step
+  bool incremental = false;  ///< false at the first step
+  Pose T_world_camera = Pose::Identity();
+  perception::IncrementalResult recognition;
+  StepState state;           ///< as saved
+};
+
+/// Recognizes the capture (camera frame) from the state in `state_dir` and saves the new state.
+/// @param reset ignore (and replace) the state already there
+/// @throws InputError for a corrupt or foreign state, or one made with another view database
+PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer,
+                             const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
+                             const std::filesystem::path& state_dir, bool reset = false);
+
+/// STEP.json: every detection (T_world_object, score, reused, segment, id), the objects gone,
+/// Algorithm 1's verdict per previous segment, timings per stage. Written atomically.
+void save_step_report(const PickStepResult& result, const std::filesystem::path& path);
+
+struct StepPictureParams {
+  double cell_size = 0.005;  ///< [m] grid cell of the bin floor
+  int pixels_per_cell = 4;
+};
+
+/// A top view of the bin's grid cells like the paper's Fig. 7: cells holding newly captured
+/// points red, cells holding merged previous points green, detected objects outlined (white:
+/// reused pose, yellow: estimated anew). PNG, written atomically.
+void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
+                       const std::vector<Eigen::Vector3f>& model_points, const std::filesystem::path& path,
+                       const StepPictureParams& params = {});
+
+}  // namespace binpick::pipeline

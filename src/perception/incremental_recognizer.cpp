@@ -1,0 +1,178 @@
+#include "binpick/perception/incremental_recognizer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <tuple>
+#include <unordered_set>
+
+#include <pcl/kdtree/kdtree_flann.h>
+
+#include "binpick/error.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::perception {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::int64_t voxel_key(const Eigen::Vector3f& p, float voxel) {
+  const auto k = [voxel](float v) { return static_cast<std::int64_t>(std::floor(v / voxel)) & 0x1fffff; };
+  return (k(p.x()) << 42) | (k(p.y()) << 21) | k(p.z());
+}
+
+Eigen::Vector3f centroid(const std::vector<Eigen::Vector3f>& points) {
+  Eigen::Vector3f c = Eigen::Vector3f::Zero();
+  for (const auto& p : points) c += p;
+  return points.empty() ? c : Eigen::Vector3f(c / static_cast<float>(points.size()));
+}
+
+}  // namespace
+
+MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
+                                     const std::vector<int>& previous_labels,
+                                     const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params) {
+  if (previous_points.size() != previous_labels.size())
+    throw InputError("parameter", "previous_labels", "has " + std::to_string(previous_labels.size()) + " labels for " +
+                                                         std::to_string(previous_points.size()) + " points");
+  if (!(params.min_distance > 0) || !(params.threshold > 0) || !(params.voxel_size > 0))
+    throw InputError("parameter", "merge", "min_distance, threshold and voxel_size must be > 0");
+  MergeResult result;
+  result.points = current_points;
+  result.current_points = static_cast<int>(current_points.size());
+  int segments = 0;
+  for (int label : previous_labels) {
+    if (label < 0) throw InputError("parameter", "previous_labels", "holds a negative segment id");
+    segments = std::max(segments, label + 1);
+  }
+  for (int t = 0; t < segments; ++t) result.segments.push_back({t});
+  if (previous_points.empty()) return result;
+
+  // Algorithm 1, lines 1-8: for each current point p_j (the paper's "1:m" is a typo for 1:n),
+  // the nearest previous point (kd-tree built once) and its segment t; near(t) or far(t).
+  auto cloud = std::make_shared<Cloud>();
+  for (const auto& p : previous_points) cloud->push_back(Point(p.x(), p.y(), p.z()));
+  pcl::KdTreeFLANN<Point> tree;
+  tree.setInputCloud(cloud);
+  std::vector<int> index(1);
+  std::vector<float> distance2(1);
+  const float min_distance2 = static_cast<float>(params.min_distance * params.min_distance);
+  for (const auto& p : current_points) {
+    if (!p.allFinite() || tree.nearestKSearch(Point(p.x(), p.y(), p.z()), 1, index, distance2) != 1) continue;
+    SegmentChange& t = result.segments[static_cast<std::size_t>(previous_labels[static_cast<std::size_t>(index[0])])];
+    ++(distance2[0] < min_distance2 ? t.near : t.far);
+  }
+  // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged),
+  // keeping one point per voxel so that repeated merging stays bounded.
+  const auto voxel = static_cast<float>(params.voxel_size);
+  std::unordered_set<std::int64_t> occupied;
+  for (const auto& p : current_points) occupied.insert(voxel_key(p, voxel));
+  for (auto& t : result.segments)
+    t.merged = t.near > 0 && static_cast<double>(t.far) < params.threshold * static_cast<double>(t.near);
+  for (std::size_t i = 0; i < previous_points.size(); ++i)
+    if (result.segments[static_cast<std::size_t>(previous_labels[i])].merged &&
+        occupied.insert(voxel_key(previous_points[i], voxel)).second)
+      result.points.push_back(previous_points[i]);
+  return result;
+}
+
+IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimator, geometry::Bin bin,
+                                             IncrementalParams params)
+    : estimator_(estimator), bin_(std::move(bin)), params_(std::move(params)) {
+  if (params_.reuse_fraction < 0 || params_.reuse_fraction > 1 || params_.reuse_icp_iterations < 0)
+    throw InputError("parameter", "incremental", "reuse_fraction must be in [0, 1], reuse_icp_iterations >= 0");
+  params_.segmentation.object_diameter = estimator_.database().object_diameter();
+}
+
+IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vector3f>& points_camera,
+                                                   const Pose& T_world_camera, const RecognitionMemory& previous) const {
+  IncrementalResult result;
+  const auto start = Clock::now();
+  auto t0 = start;
+  const Eigen::Isometry3f T = T_world_camera.cast<float>();
+  std::vector<Eigen::Vector3f> points_world;
+  points_world.reserve(points_camera.size());
+  for (const auto& p : points_camera) points_world.push_back(T * p);
+  const ObjectPoints objects = extract_object_points(points_world, bin_, params_.segmentation);
+  result.floor_world = objects.floor_world;
+  result.points_in_bin = objects.points_in_bin;
+  result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge);
+  result.changes = result.merged.segments;
+  result.segments = cluster_object_points(result.merged.points, params_.segmentation);
+  result.segmentation_seconds = seconds_since(t0);
+  const Scene scene{objects.floor_world, points_camera};
+
+  // Pose reuse: each segment against the previous objects near it, as given (the fraction of
+  // its points on the posed model), best pairs first, one-to-one; then a few ICP iterations
+  // and the estimator's acceptance.
+  t0 = Clock::now();
+  const double diameter = estimator_.database().object_diameter();
+  std::vector<CvfhCrhIcpEstimator::PoseGuess> guesses;
+  std::vector<std::size_t> guess_object;
+  for (const auto& s : result.segments) {
+    const Eigen::Vector3d c = centroid(s.points).cast<double>();
+    for (std::size_t o = 0; o < previous.objects.size(); ++o)
+      if ((previous.objects[o].detection.T_world_object.translation() - c).norm() < diameter) {
+        guesses.push_back({s.id, previous.objects[o].detection.T_world_object});
+        guess_object.push_back(o);
+      }
+  }
+  const auto as_given = estimator_.score_poses(result.segments, guesses, T_world_camera, scene, 0);
+  std::vector<std::tuple<double, int, std::size_t>> pairs;  // (-fraction, segment, object): best first
+  for (std::size_t g = 0; g < guesses.size(); ++g)
+    if (as_given[g].inlier_ratio >= params_.reuse_fraction)
+      pairs.emplace_back(-as_given[g].inlier_ratio, guesses[g].segment, guess_object[g]);
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<bool> segment_taken(result.segments.size(), false), object_taken(previous.objects.size(), false);
+  std::vector<CvfhCrhIcpEstimator::PoseGuess> reuse;
+  std::vector<std::size_t> reuse_object;
+  for (const auto& [fraction, s, o] : pairs) {
+    if (segment_taken[static_cast<std::size_t>(s)] || object_taken[o]) continue;
+    segment_taken[static_cast<std::size_t>(s)] = object_taken[o] = true;
+    reuse.push_back({s, previous.objects[o].detection.T_world_object});
+    reuse_object.push_back(o);
+  }
+  const auto refined = estimator_.score_poses(result.segments, reuse, T_world_camera, scene, params_.reuse_icp_iterations);
+  std::vector<bool> reused_object(previous.objects.size(), false);
+  for (std::size_t r = 0; r < reuse.size(); ++r) {
+    if (!estimator_.accepted(refined[r])) {
+      segment_taken[static_cast<std::size_t>(reuse[r].segment)] = false;
+      continue;
+    }
+    reused_object[reuse_object[r]] = true;
+    result.objects.push_back({previous.objects[reuse_object[r]].id, refined[r], true});
+  }
+  result.reuse_seconds = seconds_since(t0);
+
+  // The other segments: estimated anew.
+  std::vector<Segment> fresh;
+  for (const auto& s : result.segments)
+    if (!segment_taken[static_cast<std::size_t>(s.id)]) fresh.push_back(s);
+  result.estimated_segments = static_cast<int>(fresh.size());
+  const auto estimation = estimator_.estimate(fresh, T_world_camera, scene);
+  result.hypotheses = estimation.hypotheses;
+  result.descriptor_seconds = estimation.descriptor_seconds;
+  result.icp_seconds = estimation.icp_seconds;
+  int next_id = previous.next_object_id;
+  for (const auto& d : estimation.detections) result.objects.push_back({next_id++, d, false});
+  std::stable_sort(result.objects.begin(), result.objects.end(), [](const TrackedObject& a, const TrackedObject& b) {
+    return a.detection.segment_id < b.detection.segment_id;
+  });
+  for (std::size_t o = 0; o < previous.objects.size(); ++o)
+    if (!reused_object[o]) result.gone.push_back(previous.objects[o].id);
+
+  // P̄ for the next step: the merged cloud's segment points with their labels.
+  for (const auto& s : result.segments)
+    for (const auto& p : s.points) {
+      result.memory.points_world.push_back(p);
+      result.memory.labels.push_back(s.id);
+    }
+  result.memory.objects = result.objects;
+  result.memory.next_object_id = next_id;
+  result.total_seconds = seconds_since(start);
+  return result;
+}
+
+}  // namespace binpick::perception

@@ -1,0 +1,67 @@
+#include "binpick/pipeline/pick_step.hpp"
+
+#include "binpick/error.hpp"
+#include "../io/json_util.hpp"
+
+namespace binpick::pipeline {
+
+PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer,
+                             const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
+                             const std::filesystem::path& state_dir, bool reset) {
+  const auto& db = recognizer.estimator().database();
+  StepState state;
+  if (!reset) {
+    if (auto loaded = load_step_state(state_dir)) {
+      if (std::abs(loaded->object_diameter - db.object_diameter()) > 1e-9 || loaded->model_points != db.model_points().size())
+        throw InputError(step_state_path(state_dir).string(), "object",
+                         "the state was made with another view database (object diameter " +
+                             std::to_string(loaded->object_diameter) + " m); start over with --reset");
+      state = std::move(*loaded);
+    }
+  }
+  PickStepResult result;
+  result.step = state.steps;
+  result.incremental = state.steps > 0;
+  result.T_world_camera = T_world_camera;
+  result.recognition = recognizer.recognize(points_camera, T_world_camera, state.memory);
+  state.steps += 1;
+  state.object_diameter = db.object_diameter();
+  state.model_points = db.model_points().size();
+  state.sensor_poses.push_back(T_world_camera);
+  state.memory = result.recognition.memory;
+  save_step_state(state, state_dir);
+  result.state = std::move(state);
+  return result;
+}
+
+void save_step_report(const PickStepResult& r, const std::filesystem::path& path) {
+  using io::detail::Json;
+  const auto& rec = r.recognition;
+  Json j;
+  j["format_version"] = 1;
+  j["step"] = r.step;
+  j["mode"] = r.incremental ? "incremental" : "full";
+  j["T_world_camera"] = io::detail::pose_to_json(r.T_world_camera);
+  j["detections"] = Json::array();
+  for (const auto& o : rec.objects)
+    j["detections"].push_back({{"id", o.id},
+                               {"segment", o.detection.segment_id},
+                               {"T_world_object", io::detail::pose_to_json(o.detection.T_world_object)},
+                               {"score", o.detection.score},
+                               {"inlier_ratio", o.detection.inlier_ratio},
+                               {"coverage", o.detection.coverage},
+                               {"reused", o.reused}});
+  j["gone"] = rec.gone;
+  j["previous_segments"] = Json::array();
+  for (const auto& c : rec.changes)
+    j["previous_segments"].push_back({{"segment", c.segment}, {"near", c.near}, {"far", c.far}, {"merged", c.merged}});
+  j["segments"] = rec.segments.size();
+  j["estimated_segments"] = rec.estimated_segments;
+  j["merged_cloud"] = {{"points", rec.merged.points.size()}, {"current_points", rec.merged.current_points}};
+  j["timings_s"] = {{"segmentation", rec.segmentation_seconds}, {"reuse", rec.reuse_seconds},
+                    {"descriptors", rec.descriptor_seconds},    {"icp", rec.icp_seconds},
+                    {"total", rec.total_seconds}};
+  io::detail::write_json_file(j, path);
+}
+
+}  // namespace binpick::pipeline

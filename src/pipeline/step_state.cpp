@@ -1,0 +1,103 @@
+#include "binpick/pipeline/step_state.hpp"
+
+#include <cmath>
+
+#include "../io/binary_io.hpp"
+
+namespace binpick::pipeline {
+namespace {
+
+constexpr char kMagic[9] = "BPSTATE\0";
+constexpr std::uint64_t kMaxItems = 100'000'000;
+
+// Detection fields, as stored.
+struct StoredObject {
+  std::int32_t id, segment_id, view, reused;
+  double T[16];
+  double score, inlier_ratio, coverage, free_space_violation, rmse;
+};
+
+void put_pose(io::detail::BinaryWriter& w, const Pose& T) {
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = T.matrix();
+  w.put_array(m.data(), 16);
+}
+
+Pose get_pose(io::detail::BinaryReader& r, const char* field) {
+  const auto v = r.get_array<double>(field, 16);
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m;
+  if (v.size() != 16) throw InputError(r.source(), field, "is not a 4x4 matrix");
+  std::copy(v.begin(), v.end(), m.data());
+  Pose T;
+  T.matrix() = m;
+  if (!m.allFinite() || (T.linear() * T.linear().transpose() - Mat3::Identity()).norm() > 1e-6)
+    throw InputError(r.source(), field, "is not a rigid transform");
+  return T;
+}
+
+}  // namespace
+
+std::filesystem::path step_state_path(const std::filesystem::path& dir) { return dir / "state.bin"; }
+
+void save_step_state(const StepState& s, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  io::detail::BinaryWriter w;
+  w.put<std::int32_t>(s.steps);
+  w.put(s.object_diameter);
+  w.put(s.model_points);
+  w.put<std::uint64_t>(s.sensor_poses.size());
+  for (const auto& T : s.sensor_poses) put_pose(w, T);
+  w.put_array(s.memory.points_world.data(), s.memory.points_world.size());
+  w.put_array(s.memory.labels.data(), s.memory.labels.size());
+  std::vector<StoredObject> objects;
+  for (const auto& o : s.memory.objects) {
+    const auto& d = o.detection;
+    StoredObject so{o.id, d.segment_id, d.view, o.reused, {}, d.score, d.inlier_ratio, d.coverage, d.free_space_violation, d.rmse};
+    Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(so.T) = d.T_world_object.matrix();
+    objects.push_back(so);
+  }
+  w.put_array(objects.data(), objects.size());
+  w.put<std::int32_t>(s.memory.next_object_id);
+  w.save(step_state_path(dir), kMagic, kStepStateVersion);
+}
+
+std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
+  const auto path = step_state_path(dir);
+  if (!std::filesystem::exists(path)) return std::nullopt;
+  io::detail::BinaryReader r(path, kMagic, kStepStateVersion, "binpick step state");
+  StepState s;
+  s.steps = r.get<std::int32_t>("steps");
+  s.object_diameter = r.get<double>("object_diameter");
+  s.model_points = r.get<std::uint64_t>("model_points");
+  const auto poses = r.get<std::uint64_t>("sensor_poses");
+  if (s.steps < 1 || poses != static_cast<std::uint64_t>(s.steps) || !(s.object_diameter > 0))
+    throw InputError(path.string(), "steps", "inconsistent with its sensor poses or object");
+  for (std::uint64_t i = 0; i < poses; ++i) s.sensor_poses.push_back(get_pose(r, "sensor_poses"));
+  s.memory.points_world = r.get_array<Eigen::Vector3f>("points", kMaxItems);
+  s.memory.labels = r.get_array<int>("labels", kMaxItems);
+  if (s.memory.labels.size() != s.memory.points_world.size())
+    throw InputError(path.string(), "labels", "count differs from the point count");
+  for (std::size_t i = 0; i < s.memory.labels.size(); ++i)
+    if (s.memory.labels[i] < 0 || !s.memory.points_world[i].allFinite())
+      throw InputError(path.string(), "points", "holds a negative label or a non-finite point");
+  for (const auto& so : r.get_array<StoredObject>("objects", kMaxItems)) {
+    perception::TrackedObject o;
+    o.id = so.id;
+    o.reused = so.reused != 0;
+    o.detection.segment_id = so.segment_id;
+    o.detection.view = so.view;
+    o.detection.score = so.score;
+    o.detection.inlier_ratio = so.inlier_ratio;
+    o.detection.coverage = so.coverage;
+    o.detection.free_space_violation = so.free_space_violation;
+    o.detection.rmse = so.rmse;
+    const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(so.T);
+    o.detection.T_world_object.matrix() = m;
+    if (!m.allFinite()) throw InputError(path.string(), "objects", "holds a non-finite pose");
+    s.memory.objects.push_back(o);
+  }
+  s.memory.next_object_id = r.get<std::int32_t>("next_object_id");
+  if (!r.done()) throw InputError(path.string(), "", "trailing bytes");
+  return s;
+}
+
+}  // namespace binpick::pipeline

@@ -1,0 +1,61 @@
+#include "cli_common.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+
+#include "binpick/error.hpp"
+#include "binpick/io/mesh_io.hpp"
+
+namespace binpick::cli {
+
+void progress(const std::string& line) { std::cerr << "binpick: " << line << std::endl; }
+
+perception::IncrementalParams recognition_params(const io::RecognitionConfig& r, const std::optional<std::string>& segmenter) {
+  perception::IncrementalParams p;
+  p.segmentation.type = perception::segmenter_from_string(segmenter.value_or(r.segmenter));
+  p.segmentation.voxel_size = r.voxel_size;
+  p.segmentation.cluster_tolerance = r.cluster_tolerance;
+  p.merge.min_distance = r.merge_min_distance;
+  p.merge.threshold = r.merge_threshold;
+  p.merge.voxel_size = r.voxel_size;
+  p.reuse_fraction = r.reuse_fraction;
+  return p;
+}
+
+perception::EstimatorParams estimator_params(const io::CellConfig& cell, int threads) {
+  perception::EstimatorParams p;
+  p.num_threads = threads;
+  p.min_inlier_ratio = cell.recognition.min_inlier_ratio;
+  return p;
+}
+
+perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads) {
+  if (views) return perception::ViewDatabase::load(*views);
+  perception::ViewDatabaseParams params;
+  params.intrinsics = cell.sensor.camera.intrinsics;
+  params.num_threads = threads;
+  return perception::ViewDatabase::from_mesh(io::load_object_model(cell.object).mesh, params);
+}
+
+std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, const fs::path& path) {
+  // Units: a depth sensor sees at most a few metres; larger coordinates mean millimetres.
+  float extent = 0.0f;
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(capture.cloud.size());
+  for (const auto& p : capture.cloud) {
+    if (std::isfinite(p.z)) extent = std::max(extent, p.getVector3fMap().cwiseAbs().maxCoeff());
+    points.push_back(p.getVector3fMap());
+  }
+  if (extent > 20.0f)
+    throw InputError(path.string(), "x/y/z", "coordinates reach " + std::to_string(extent) +
+                                                 ": the cloud looks like millimetres, binpick expects metres");
+  return points;
+}
+
+void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter) {
+  cmd->add_option("--segmenter", segmenter, "euclidean (the paper's) or region_growing; default: the cell's")
+      ->check(CLI::IsMember({"euclidean", "region_growing"}));
+}
+
+}  // namespace binpick::cli

@@ -1,0 +1,71 @@
+// binpick eval: recognition of a recorded sequence against its ground truth.
+#include <cstdio>
+#include <iostream>
+
+#include "binpick/io/sequence_io.hpp"
+#include "binpick/pipeline/sequence_evaluation.hpp"
+#include "commands.hpp"
+
+namespace binpick::cli {
+namespace {
+
+struct EvalOptions {
+  fs::path sequence;
+  std::optional<fs::path> views;
+  std::optional<fs::path> out;
+  std::optional<std::string> segmenter;
+  std::string mode = "full";
+  int threads = 2;
+};
+
+int run_eval(const EvalOptions& o) {
+  const auto info = io::load_sequence_info(o.sequence / "sequence.json");
+  const auto cell = io::load_cell_config(o.sequence / info.cell);
+  const perception::CvfhCrhIcpEstimator estimator(load_or_build_views(cell, o.views, o.threads), estimator_params(cell, o.threads));
+  pipeline::EvaluationParams params;
+  params.recognition = recognition_params(cell.recognition, o.segmenter);
+  params.incremental = o.mode == "incremental";
+  const auto e = pipeline::evaluate_sequence(o.sequence, estimator, params);
+  for (const auto& f : e.frames) {
+    std::cerr << "binpick: frame " << f.frame << ": " << f.found_visible << "/" << f.visible_objects
+              << " visible objects found, " << f.correct << "/" << f.detections << " detections correct, "
+              << f.segments << " segments (" << f.well_segmented_visible << " visible objects well segmented, "
+              << f.impure_segments << " impure)";
+    if (e.incremental) std::cerr << ", " << f.reused << " reused (" << f.wrong_reuses << " of moved objects)";
+    std::cerr << ", " << f.recognition_seconds << " s\n";
+  }
+  if (o.out) pipeline::save_evaluation(e, *o.out);
+  const auto& t = e.total;
+  const double frames = static_cast<double>(std::max<std::size_t>(1, e.frames.size()));
+  char rotation[32] = "n/a (symmetric)";
+  if (!e.symmetric) std::snprintf(rotation, sizeof rotation, "%.2f deg", e.mean_rotation_error() * 180 / M_PI);
+  std::printf("%s: %zu frames (%s), recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, error %.1f mm %s; "
+              "well segmented %.3f; per frame: segmentation %.3f s, descriptors %.3f s, ICP %.3f s, total %.3f s\n",
+              o.sequence.string().c_str(), e.frames.size(), o.mode.c_str(), e.recall_visible(), e.recall_all(),
+              e.precision(), 1000 * e.mean_translation_error(), rotation,
+              t.visible_objects ? static_cast<double>(t.well_segmented_visible) / t.visible_objects : 1.0,
+              t.segmentation_seconds / frames, t.descriptor_seconds / frames, t.icp_seconds / frames,
+              t.recognition_seconds / frames);
+  if (e.incremental)
+    std::printf("reuse: %d of %d detections reused, %d of objects that moved > %.0f mm; reused static poses %.2f mm\n",
+                t.reused, t.detections, t.wrong_reuses, 1000 * params.moved_threshold,
+                t.static_reuses ? 1000 * t.static_reuse_error_sum / t.static_reuses : 0.0);
+  return 0;
+}
+
+}  // namespace
+
+Command add_eval(CLI::App& app) {
+  auto o = std::make_shared<EvalOptions>();
+  CLI::App* cmd = app.add_subcommand("eval", "Recognize the frames of a recorded sequence and compare with its ground truth");
+  cmd->add_option("--sequence", o->sequence, "sequence folder (from binpick simulate)")->required();
+  cmd->add_option("--views", o->views, "view database; default: built from the sequence's object");
+  cmd->add_option("--out", o->out, "evaluation (JSON)");
+  cmd->add_option("--mode", o->mode, "full: every frame from scratch; incremental: frames after the first by Algorithm 1 and pose reuse")
+      ->check(CLI::IsMember({"full", "incremental"}));
+  add_segmenter_option(cmd, o->segmenter);
+  cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+  return {cmd, [o] { return run_eval(*o); }};
+}
+
+}  // namespace binpick::cli

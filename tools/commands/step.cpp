@@ -1,0 +1,80 @@
+// binpick step: one picking step on a PCD file, with the state kept in a folder.
+#include <iostream>
+
+#include "binpick/error.hpp"
+#include "binpick/io/sequence_io.hpp"
+#include "binpick/pipeline/pick_step.hpp"
+#include "commands.hpp"
+
+namespace binpick::cli {
+namespace {
+
+struct StepOptions {
+  fs::path cell;
+  fs::path cloud;
+  fs::path state;
+  std::optional<fs::path> views;
+  std::optional<fs::path> out;
+  std::optional<fs::path> picture;
+  std::optional<fs::path> camera_pose;
+  std::optional<std::string> segmenter;
+  bool reset = false;
+  int threads = 2;
+};
+
+// The view database: --views, else the one cached in the state folder, else rendered from the
+// cell's object and cached there.
+perception::ViewDatabase step_views(const StepOptions& o, const io::CellConfig& cell) {
+  if (o.views) return perception::ViewDatabase::load(*o.views);
+  const fs::path cached = o.state / "views.views";
+  if (fs::exists(cached) && !o.reset) return perception::ViewDatabase::load(cached);
+  progress("rendering the view database of the cell's object into " + cached.string());
+  auto db = load_or_build_views(cell, std::nullopt, o.threads);
+  fs::create_directories(o.state);
+  db.save(cached);
+  return db;
+}
+
+int run_step(const StepOptions& o) {
+  const auto cell = io::load_cell_config(o.cell);
+  auto capture = io::load_capture(o.cloud);
+  if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
+  const auto points = capture_points(capture, o.cloud);
+  if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
+  const perception::CvfhCrhIcpEstimator estimator(step_views(o, cell), estimator_params(cell, o.threads));
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell.recognition, o.segmenter));
+  const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset);
+  if (o.out) pipeline::save_step_report(result, *o.out);
+  if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);
+  const auto& r = result.recognition;
+  int reused = 0, merged = 0;
+  for (const auto& t : r.objects) reused += t.reused;
+  for (const auto& c : r.changes) merged += c.merged;
+  std::cout << "step " << result.step << " (" << (result.incremental ? "incremental" : "full") << "): "
+            << r.objects.size() << " detections (" << reused << " reused, " << r.objects.size() - reused
+            << " estimated), " << r.gone.size() << " gone; " << merged << "/" << r.changes.size()
+            << " previous segments merged; " << r.total_seconds << " s";
+  if (o.out) std::cout << "; wrote " << o.out->string();
+  std::cout << "\n";
+  return 0;
+}
+
+}  // namespace
+
+Command add_step(CLI::App& app) {
+  auto o = std::make_shared<StepOptions>();
+  CLI::App* cmd = app.add_subcommand("step", "One picking step: recognition of a capture, incremental after the first step");
+  cmd->add_option("--cell", o->cell, "cell configuration (YAML)")->required();
+  cmd->add_option("--cloud", o->cloud, "capture (PCD, camera frame, T_world_camera in VIEWPOINT)")->required();
+  cmd->add_option("--state", o->state, "state folder (created at the first step)")->required();
+  cmd->add_option("--views", o->views, "view database; default: rendered from the cell's object, cached in the state folder");
+  cmd->add_option("--out", o->out, "step report (JSON)");
+  cmd->add_option("--picture", o->picture, "top view of the bin (PNG): new points red, merged points green, objects outlined");
+  cmd->add_option("--camera-pose", o->camera_pose, "JSON file with T_world_camera, instead of VIEWPOINT");
+  cmd->add_flag("--reset", o->reset, "start over: ignore the state in the folder");
+  add_segmenter_option(cmd, o->segmenter);
+  cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+  return {cmd, [o] { return run_step(*o); }};
+}
+
+}  // namespace binpick::cli
