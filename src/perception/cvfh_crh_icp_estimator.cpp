@@ -1,5 +1,6 @@
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -209,6 +210,11 @@ struct CvfhCrhIcpEstimator::Impl {
     s.free_space_violation = static_cast<double>(violated) / visible;
   }
 
+  bool acceptable(const Scored& s) const {
+    return s.inlier_ratio >= params.min_inlier_ratio && s.coverage >= params.min_coverage &&
+           s.free_space_violation <= params.max_free_space_violation;
+  }
+
   // The fraction of (every 4th of) the model points more than floor_tolerance below the floor
   // (camera frame plane).
   double below_floor(const Eigen::Matrix4f& T_camera_object, const Eigen::Vector4f& floor_camera) const {
@@ -247,8 +253,9 @@ struct CvfhCrhIcpEstimator::Impl {
     s.inlier_ratio = segment_camera.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(segment_camera.size());
     s.rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
     score_visible_surface(s.T_camera_object, segment_index, capture, s);
-    if ((floor_camera && below_floor(s.T_camera_object, *floor_camera) > params.max_below_floor) ||
-        s.free_space_violation > params.max_free_space_violation)
+    // Through the floor: impossible. Free space only weights the score here (a coarse pose
+    // violates some); acceptable() rejects the final pose.
+    if (floor_camera && below_floor(s.T_camera_object, *floor_camera) > params.max_below_floor)
       s.inlier_ratio = s.coverage = 0.0;
     return s;
   }
@@ -291,6 +298,7 @@ const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->param
 EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
                                                const Scene& scene) const {
   EstimationResult result;
+  if (segments.empty()) return result;
   const auto& im = *impl_;
   const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
   const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);
@@ -347,10 +355,15 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     for (int c : candidates[k])
       refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, clouds[k], *segment_index[k],
                                   floor_camera, capture_grid, im.params.refine_iterations, im.params.refine_max_distance));
+    // Among the acceptable candidates (all of them when none is).
+    std::vector<bool> eligible(refined.size());
+    for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = im.acceptable(refined[c]);
+    if (std::none_of(eligible.begin(), eligible.end(), [](bool e) { return e; })) eligible.assign(refined.size(), true);
     double top = 0.0;
-    for (const auto& r : refined) top = std::max(top, r.score());
+    for (std::size_t c = 0; c < refined.size(); ++c)
+      if (eligible[c]) top = std::max(top, refined[c].score());
     for (std::size_t c = 0; c < refined.size(); ++c) {
-      if (refined[c].score() < top - im.params.score_tie) continue;
+      if (!eligible[c] || refined[c].score() < top - im.params.score_tie) continue;
       if (best[k] < 0 || refined[c].rmse < final[k].rmse) {
         final[k] = refined[c];
         best[k] = candidates[k][c];
@@ -369,13 +382,17 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
 }
 
 bool CvfhCrhIcpEstimator::accepted(const Detection& d) const {
-  const auto& p = impl_->params;
-  return d.inlier_ratio >= p.min_inlier_ratio && d.coverage >= p.min_coverage && d.free_space_violation <= p.max_free_space_violation;
+  Scored s;
+  s.inlier_ratio = d.inlier_ratio;
+  s.coverage = d.coverage;
+  s.free_space_violation = d.free_space_violation;
+  return impl_->acceptable(s);
 }
 
 std::vector<Detection> CvfhCrhIcpEstimator::score_poses(const std::vector<Segment>& segments,
                                                         const std::vector<PoseGuess>& guesses, const Pose& T_world_camera,
                                                         const Scene& scene, int icp_iterations) const {
+  if (guesses.empty()) return {};
   const auto& im = *impl_;
   const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
   const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);

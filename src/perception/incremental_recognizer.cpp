@@ -44,7 +44,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   result.current_points = static_cast<int>(current_points.size());
   int segments = 0;
   for (int label : previous_labels) {
-    if (label < 0) throw InputError("parameter", "previous_labels", "holds a negative segment id");
+    if (label < -1) throw InputError("parameter", "previous_labels", "holds a segment id below -1");
     segments = std::max(segments, label + 1);
   }
   for (int t = 0; t < segments; ++t) result.segments.push_back({t});
@@ -61,7 +61,9 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   const float min_distance2 = static_cast<float>(params.min_distance * params.min_distance);
   for (const auto& p : current_points) {
     if (!p.allFinite() || tree.nearestKSearch(Point(p.x(), p.y(), p.z()), 1, index, distance2) != 1) continue;
-    SegmentChange& t = result.segments[static_cast<std::size_t>(previous_labels[static_cast<std::size_t>(index[0])])];
+    const int label = previous_labels[static_cast<std::size_t>(index[0])];
+    if (label < 0) continue;
+    SegmentChange& t = result.segments[static_cast<std::size_t>(label)];
     ++(distance2[0] < min_distance2 ? t.near : t.far);
   }
   // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged),
@@ -72,7 +74,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   for (auto& t : result.segments)
     t.merged = t.near > 0 && static_cast<double>(t.far) < params.threshold * static_cast<double>(t.near);
   for (std::size_t i = 0; i < previous_points.size(); ++i)
-    if (result.segments[static_cast<std::size_t>(previous_labels[i])].merged &&
+    if (previous_labels[i] >= 0 && result.segments[static_cast<std::size_t>(previous_labels[i])].merged &&
         occupied.insert(voxel_key(previous_points[i], voxel)).second)
       result.points.push_back(previous_points[i]);
   return result;
@@ -100,7 +102,8 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   result.points_in_bin = objects.points_in_bin;
   result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge);
   result.changes = result.merged.segments;
-  result.segments = cluster_object_points(result.merged.points, params_.segmentation);
+  std::vector<int> labels;
+  result.segments = cluster_object_points(result.merged.points, params_.segmentation, nullptr, &labels);
   result.segmentation_seconds = seconds_since(t0);
   const Scene scene{objects.floor_world, points_camera};
 
@@ -163,12 +166,9 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   for (std::size_t o = 0; o < previous.objects.size(); ++o)
     if (!reused_object[o]) result.gone.push_back(previous.objects[o].id);
 
-  // P̄ for the next step: the merged cloud's segment points with their labels.
-  for (const auto& s : result.segments)
-    for (const auto& p : s.points) {
-      result.memory.points_world.push_back(p);
-      result.memory.labels.push_back(s.id);
-    }
+  // P̄ for the next step: the merged cloud with its segment labels.
+  result.memory.points_world = result.merged.points;
+  result.memory.labels = std::move(labels);
   result.memory.objects = result.objects;
   result.memory.next_object_id = next_id;
   result.total_seconds = seconds_since(start);

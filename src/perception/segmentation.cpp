@@ -104,7 +104,8 @@ bool fits_object(const std::vector<Eigen::Vector3f>& points, const SegmentationP
 }
 
 // Greedy merging of the closest pairs of fragments whose union still fits one object.
-void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, const SegmentationParams& p) {
+void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, std::vector<std::vector<int>>& indices,
+                     const SegmentationParams& p) {
   for (bool merged = true; merged;) {
     merged = false;
     double best_gap = p.merge_distance;
@@ -124,6 +125,8 @@ void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, const 
     if (!merged) break;
     segments[bi].insert(segments[bi].end(), segments[bj].begin(), segments[bj].end());
     segments.erase(segments.begin() + static_cast<long>(bj));
+    indices[bi].insert(indices[bi].end(), indices[bj].begin(), indices[bj].end());
+    indices.erase(indices.begin() + static_cast<long>(bj));
   }
 }
 
@@ -233,10 +236,11 @@ ObjectPoints extract_object_points(const std::vector<Eigen::Vector3f>& points_wo
 }
 
 std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& points_world, const SegmentationParams& p,
-                                           int* rejected_by_size) {
+                                           int* rejected_by_size, std::vector<int>* labels) {
   check(p);
   std::vector<Segment> segments;
   if (rejected_by_size) *rejected_by_size = 0;
+  if (labels) labels->assign(points_world.size(), -1);
   if (points_world.size() < static_cast<std::size_t>(p.min_points)) return segments;
   auto objects = std::make_shared<Cloud>();
   for (const auto& q : points_world) objects->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
@@ -244,6 +248,7 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
   // 4. Clusters; with region growing, clusters that do not fit one object are split.
   const bool size_known = p.object_diameter > 0;
   std::vector<std::vector<Eigen::Vector3f>> pieces;
+  std::vector<std::vector<int>> piece_indices;
   for (const auto& cluster : euclidean_clusters(objects, p)) {
     std::vector<std::vector<int>> parts{cluster.indices};
     if (p.type == SegmenterType::RegionGrowing && size_known) {
@@ -254,13 +259,14 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
     for (const auto& part : parts) {
       pieces.emplace_back();
       for (int i : part) pieces.back().push_back(points_world[static_cast<std::size_t>(i)]);
+      piece_indices.push_back(part);
     }
   }
   // 5. Fragments of one object merged, 6. the size filter.
-  if (p.merge_fragments && size_known) merge_fragments(pieces, p);
-  for (auto& piece : pieces) {
+  if (p.merge_fragments && size_known) merge_fragments(pieces, piece_indices, p);
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
     Segment s;
-    s.points = std::move(piece);
+    s.points = std::move(pieces[k]);
     s.extents = oriented_extents(s.points);
     s.diameter = point_set_diameter(s.points);
     if (size_known && (s.diameter < p.min_size_ratio * p.object_diameter ||
@@ -269,6 +275,8 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
       continue;
     }
     s.id = static_cast<int>(segments.size());
+    if (labels)
+      for (int i : piece_indices[k]) (*labels)[static_cast<std::size_t>(i)] = s.id;
     segments.push_back(std::move(s));
   }
   return segments;

@@ -77,8 +77,8 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
   if (s.memory.labels.size() != s.memory.points_world.size())
     throw InputError(path.string(), "labels", "count differs from the point count");
   for (std::size_t i = 0; i < s.memory.labels.size(); ++i)
-    if (s.memory.labels[i] < 0 || !s.memory.points_world[i].allFinite())
-      throw InputError(path.string(), "points", "holds a negative label or a non-finite point");
+    if (s.memory.labels[i] < -1 || !s.memory.points_world[i].allFinite())
+      throw InputError(path.string(), "points", "holds a label below -1 or a non-finite point");
   for (const auto& so : r.get_array<StoredObject>("objects", kMaxItems)) {
     perception::TrackedObject o;
     o.id = so.id;

@@ -50,8 +50,8 @@ struct EstimatorParams {
   double max_below_floor = 0.02;
   /// With the whole capture (Scene::points_camera), model surface that the camera would see
   /// under the pose but where it measured something more than free_space_tolerance farther
-  /// away is a free-space violation; a hypothesis violating more than max_free_space_violation
-  /// of its visible surface is rejected, and the score is weighted by (1 - violation).
+  /// away is a free-space violation; scores are weighted by (1 - violation), and a final pose
+  /// violating more than max_free_space_violation of its visible surface is rejected.
   double free_space_tolerance = 0.01;  ///< [m]
   double max_free_space_violation = 0.15;
   double free_space_cell = 0.002;      ///< angular cell (tangent) of the capture's depth grid

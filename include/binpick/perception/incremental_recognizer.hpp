@@ -40,7 +40,8 @@ struct MergeResult {
   std::vector<SegmentChange> segments;  ///< one per previous segment id 0..s-1
 };
 
-/// Algorithm 1. `previous_labels[i]` is the segment (0..s-1) of `previous_points[i]`.
+/// Algorithm 1. `previous_labels[i]` is the segment (0..s-1) of `previous_points[i]`, or -1
+/// for a point in no segment (current points nearest to one are not counted).
 /// The nearest-neighbour kd-tree over the previous points is built once per call.
 /// @throws InputError for labels that do not match the points or bad parameters
 MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
@@ -56,8 +57,8 @@ struct TrackedObject {
 
 /// What one step leaves for the next: P̄ with its segments, and the objects.
 struct RecognitionMemory {
-  std::vector<Eigen::Vector3f> points_world;  ///< the segment points of the last merged cloud
-  std::vector<int> labels;                    ///< their segment ids 0..s-1
+  std::vector<Eigen::Vector3f> points_world;  ///< the last merged cloud (object points)
+  std::vector<int> labels;                    ///< their segment ids 0..s-1, or -1
   std::vector<TrackedObject> objects;         ///< detection.segment_id refers to `labels`
   int next_object_id = 0;
   bool empty() const { return points_world.empty() && objects.empty() && next_object_id == 0; }

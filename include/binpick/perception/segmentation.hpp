@@ -86,8 +86,10 @@ ObjectPoints extract_object_points(const std::vector<Eigen::Vector3f>& points_wo
 /// Clustering, region growing, fragment merging and the size filter (stages 4-6) of points
 /// that extract_object_points() kept (or a merged cloud of such points). Segment ids 0..n-1.
 /// @param rejected_by_size optional: receives the number of clusters the size filter dropped
+/// @param labels optional: receives the segment id of every input point, or -1
 std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& points_world,
-                                           const SegmentationParams& params, int* rejected_by_size = nullptr);
+                                           const SegmentationParams& params, int* rejected_by_size = nullptr,
+                                           std::vector<int>* labels = nullptr);
 
 /// Labels points (world frame, NaN allowed) with the id of the segment whose nearest point
 /// lies within `radius` [m], else -1.

@@ -1,0 +1,201 @@
+// IncrementalRecognizer: Algorithm 1 against brute force, pose reuse on rendered scenes against
+// their true poses, the step state.
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/pipeline/pick_step.hpp"
+#include "binpick/render/depth_camera.hpp"
+#include "binpick/render/ray_caster.hpp"
+#include "test_paths.hpp"
+#include "test_util.hpp"
+
+namespace bp = binpick::perception;
+namespace bg = binpick::geometry;
+using binpick::Pose;
+using binpick::Vec3;
+
+namespace {
+
+const binpick::io::CellConfig& cell() {
+  static const auto c = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  return c;
+}
+
+const bp::CvfhCrhIcpEstimator& estimator() {
+  static const bp::CvfhCrhIcpEstimator e = [] {
+    bp::ViewDatabaseParams params;
+    params.intrinsics = cell().sensor.camera.intrinsics;
+    return bp::CvfhCrhIcpEstimator(bp::ViewDatabase::from_mesh(bg::make_part("l_bracket").mesh, params));
+  }();
+  return e;
+}
+
+// L-brackets lying flat (leg up) at these bin positions, yawed.
+std::vector<Pose> flat_brackets(const std::vector<Eigen::Vector3d>& xy_yaw) {
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  std::vector<Pose> poses;
+  for (const auto& v : xy_yaw) {
+    Pose T = Pose::Identity();
+    T.rotate(Eigen::AngleAxisd(v.z(), Vec3::UnitZ()));
+    T.pretranslate(Vec3(v.x(), v.y(), -mesh.transformed(T).bounds().min().z() + 0.001));
+    poses.push_back(cell().bin.T_world_bin * T);
+  }
+  return poses;
+}
+
+// The scene rendered by the cell's sensor with noise (camera frame, NaN where no return).
+std::vector<Eigen::Vector3f> render(const std::vector<Pose>& objects, std::uint64_t seed) {
+  binpick::render::RayCaster scene;
+  scene.add(cell().bin.mesh(), Pose::Identity(), binpick::kBackground);
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  for (std::size_t i = 0; i < objects.size(); ++i) scene.add(mesh, objects[i], static_cast<int>(i));
+  scene.commit();
+  return binpick::render::DepthCamera(cell().sensor.camera).render(scene, cell().sensor.T_world_camera, seed).points;
+}
+
+const bp::TrackedObject* nearest(const std::vector<bp::TrackedObject>& objects, const Pose& T) {
+  const bp::TrackedObject* best = nullptr;
+  for (const auto& o : objects)
+    if (!best || (o.detection.T_world_object.translation() - T.translation()).norm() <
+                     (best->detection.T_world_object.translation() - T.translation()).norm())
+      best = &o;
+  return best;
+}
+
+}  // namespace
+
+TEST(Algorithm1, CountsMatchBruteForceAndMergingStaysBounded) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 0.1f);
+  std::vector<Eigen::Vector3f> previous, current;
+  std::vector<int> labels;
+  for (int i = 0; i < 600; ++i) {
+    previous.emplace_back(u(rng), u(rng), u(rng));
+    labels.push_back(i % 4);
+  }
+  for (int i = 0; i < 500; ++i) current.emplace_back(u(rng), u(rng), u(rng));
+  bp::MergeParams params;
+  params.min_distance = 0.008;
+  params.threshold = 1.0;
+  const auto result = bp::merge_unchanged_segments(previous, labels, current, params);
+  ASSERT_EQ(result.segments.size(), 4u);
+  std::vector<int> near(4), far(4);
+  for (const auto& p : current) {
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < previous.size(); ++i)
+      if ((previous[i] - p).squaredNorm() < (previous[best] - p).squaredNorm()) best = i;
+    ++((previous[best] - p).norm() < params.min_distance ? near : far)[static_cast<std::size_t>(labels[best])];
+  }
+  for (int t = 0; t < 4; ++t) {
+    EXPECT_EQ(result.segments[t].near, near[t]);
+    EXPECT_EQ(result.segments[t].far, far[t]);
+    EXPECT_EQ(result.segments[t].merged, near[t] > 0 && far[t] < params.threshold * near[t]);
+  }
+  // Merging a cloud into itself adds nothing (every voxel is taken), however often.
+  auto again = bp::merge_unchanged_segments(previous, labels, previous, params);
+  EXPECT_EQ(again.points.size(), previous.size());
+  EXPECT_EQ(again.current_points, static_cast<int>(previous.size()));
+}
+
+TEST(Algorithm1, NearZeroIsNotMergedAndBadLabelsAreErrors) {
+  const std::vector<Eigen::Vector3f> previous{{0, 0, 0}, {1, 0, 0}};
+  const auto result = bp::merge_unchanged_segments(previous, {0, 1}, {{0.004f, 0, 0}}, {});
+  EXPECT_TRUE(result.segments[0].merged);
+  EXPECT_EQ(result.segments[1].near, 0);
+  EXPECT_FALSE(result.segments[1].merged);
+  EXPECT_EQ(result.points.size(), 2u);  // the current point and segment 0's
+  EXPECT_THROW(bp::merge_unchanged_segments(previous, {0}, {}, {}), binpick::InputError);
+  EXPECT_THROW(bp::merge_unchanged_segments(previous, {0, -2}, {}, {}), binpick::InputError);
+}
+
+// Four separated L-brackets; the second capture has new noise, the third has one bracket moved
+// by 3 cm and another removed (poses the estimator finds: its recall is tested elsewhere). Reused poses stay on the truth; moved ones are not reused.
+TEST(IncrementalRecognizer, ReusesUnmovedPosesAndReestimatesMovedOnes) {
+  const bp::IncrementalRecognizer recognizer(estimator(), cell().bin);
+  auto truth = flat_brackets({{-0.1, -0.07, 1.2}, {0.1, -0.08, 1.2}, {-0.11, 0.07, -0.8}, {0.11, 0.07, -0.8}});
+  const auto first = recognizer.recognize(render(truth, 1), cell().sensor.T_world_camera, {});
+  ASSERT_EQ(first.objects.size(), 4u);
+  EXPECT_TRUE(first.changes.empty());
+
+  const auto second = recognizer.recognize(render(truth, 2), cell().sensor.T_world_camera, first.memory);
+  ASSERT_EQ(second.changes.size(), first.segments.size());
+  for (const auto& c : second.changes) EXPECT_TRUE(c.merged) << "segment " << c.segment << " far " << c.far << " near " << c.near;
+  ASSERT_EQ(second.objects.size(), 4u);
+  EXPECT_EQ(second.estimated_segments, 0);
+  EXPECT_TRUE(second.gone.empty());
+  for (const auto& T : truth) {
+    const auto* o = nearest(second.objects, T);
+    EXPECT_TRUE(o->reused);
+    EXPECT_LT((o->detection.T_world_object.translation() - T.translation()).norm(), 0.002);
+  }
+
+  const int moved_id = nearest(second.objects, truth[1])->id, removed_id = nearest(second.objects, truth[3])->id;
+  truth[1].pretranslate(cell().bin.T_world_bin.linear() * Vec3(-0.03, 0.0, 0.0));
+  truth.pop_back();
+  const auto third = recognizer.recognize(render(truth, 3), cell().sensor.T_world_camera, second.memory);
+  ASSERT_EQ(third.objects.size(), 3u);
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const auto* o = nearest(third.objects, truth[k]);
+    EXPECT_LT((o->detection.T_world_object.translation() - truth[k].translation()).norm(), 0.003) << "object " << k;
+    EXPECT_EQ(o->reused, k != 1) << "object " << k;
+  }
+  EXPECT_EQ(third.gone.size(), 2u);
+  EXPECT_NE(std::find(third.gone.begin(), third.gone.end(), moved_id), third.gone.end());
+  EXPECT_NE(std::find(third.gone.begin(), third.gone.end(), removed_id), third.gone.end());
+}
+
+TEST(StepState, RoundTripAndBadStatesAreErrors) {
+  binpick::test::TempDir dir;
+  EXPECT_FALSE(binpick::pipeline::load_step_state(dir.path()).has_value());
+  const bp::IncrementalRecognizer recognizer(estimator(), cell().bin);
+  const auto truth = flat_brackets({{-0.12, -0.07, 0.3}, {0.1, -0.08, 1.2}});
+  const auto points = render(truth, 1);
+  const auto first = binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path());
+  EXPECT_EQ(first.step, 0);
+  const auto loaded = binpick::pipeline::load_step_state(dir.path());
+  ASSERT_TRUE(loaded.has_value());
+  EXPECT_EQ(loaded->steps, 1);
+  EXPECT_EQ(loaded->memory.points_world, first.recognition.memory.points_world);
+  EXPECT_EQ(loaded->memory.labels, first.recognition.memory.labels);
+  ASSERT_EQ(loaded->memory.objects.size(), first.recognition.objects.size());
+  for (std::size_t i = 0; i < loaded->memory.objects.size(); ++i)
+    EXPECT_TRUE(loaded->memory.objects[i].detection.T_world_object.isApprox(first.recognition.objects[i].detection.T_world_object, 1e-12));
+  const auto second = binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path());
+  EXPECT_EQ(second.step, 1);
+  EXPECT_TRUE(second.incremental);
+  EXPECT_EQ(binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path(), true).step, 0);
+
+  // A flipped byte (checksum), a truncated file, another file, another version.
+  const auto path = binpick::pipeline::step_state_path(dir.path());
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto write = [&path](const std::string& b) { std::ofstream(path, std::ios::binary) << b; };
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x5a;
+  write(flipped);
+  EXPECT_THROW(binpick::pipeline::load_step_state(dir.path()), binpick::InputError);
+  write(bytes.substr(0, bytes.size() - 9));
+  EXPECT_THROW(binpick::pipeline::load_step_state(dir.path()), binpick::InputError);
+  write("not a state");
+  EXPECT_THROW(binpick::pipeline::load_step_state(dir.path()), binpick::InputError);
+  std::string other_version = bytes;
+  other_version[8] = 9;
+  write(other_version);
+  EXPECT_THROW(binpick::pipeline::load_step_state(dir.path()), binpick::InputError);
+  // A state made with another object's view database.
+  write(bytes);
+  bp::ViewDatabaseParams params;
+  params.intrinsics = cell().sensor.camera.intrinsics;
+  const bp::CvfhCrhIcpEstimator bolts(bp::ViewDatabase::from_mesh(bg::make_part("hex_bolt").mesh, params));
+  const bp::IncrementalRecognizer other(bolts, cell().bin);
+  EXPECT_THROW(binpick::pipeline::run_pick_step(other, points, cell().sensor.T_world_camera, dir.path()), binpick::InputError);
+}
