@@ -6,6 +6,7 @@
 #include <limits>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/kdtree/kdtree_flann.h>
@@ -103,31 +104,51 @@ bool fits_object(const std::vector<Eigen::Vector3f>& points, const SegmentationP
   return point_set_diameter(points) <= p.max_size_ratio * p.object_diameter + 2 * p.voxel_size;
 }
 
-// Greedy merging of the closest pairs of fragments whose union still fits one object.
+// Greedy merging of the closest pairs of fragments whose union still fits one object. Gaps are
+// computed once (pairs whose bounding boxes are merge_distance apart skipped: the box gap
+// bounds the point gap from below) and updated on a merge (the union's gap is the smaller).
 void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, std::vector<std::vector<int>>& indices,
                      const SegmentationParams& p) {
-  for (bool merged = true; merged;) {
-    merged = false;
+  const std::size_t n = segments.size();
+  std::vector<Eigen::AlignedBox3f> boxes(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (const auto& q : segments[i]) boxes[i].extend(q);
+  const double none = std::numeric_limits<double>::infinity();
+  std::vector<std::vector<double>> gap(n, std::vector<double>(n, none));
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      if (boxes[i].exteriorDistance(boxes[j]) < p.merge_distance) gap[i][j] = gap[j][i] = gap_between(segments[i], segments[j]);
+  std::vector<bool> alive(n, true);
+  for (;;) {
     double best_gap = p.merge_distance;
-    std::size_t bi = 0, bj = 0;
-    for (std::size_t i = 0; i < segments.size(); ++i)
-      for (std::size_t j = i + 1; j < segments.size(); ++j) {
-        const double gap = gap_between(segments[i], segments[j]);
-        if (gap >= best_gap) continue;
+    std::size_t bi = n, bj = n;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j) {
+        if (!alive[i] || !alive[j] || gap[i][j] >= best_gap) continue;
         std::vector<Eigen::Vector3f> both = segments[i];
         both.insert(both.end(), segments[j].begin(), segments[j].end());
         if (!fits_object(both, p)) continue;
-        best_gap = gap;
+        best_gap = gap[i][j];
         bi = i;
         bj = j;
-        merged = true;
       }
-    if (!merged) break;
+    if (bi == n) break;
     segments[bi].insert(segments[bi].end(), segments[bj].begin(), segments[bj].end());
-    segments.erase(segments.begin() + static_cast<long>(bj));
     indices[bi].insert(indices[bi].end(), indices[bj].begin(), indices[bj].end());
-    indices.erase(indices.begin() + static_cast<long>(bj));
+    alive[bj] = false;
+    for (std::size_t k = 0; k < n; ++k) gap[bi][k] = gap[k][bi] = std::min(gap[bi][k], gap[bj][k]);
   }
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (alive[i]) {
+      if (kept != i) {
+        segments[kept] = std::move(segments[i]);
+        indices[kept] = std::move(indices[i]);
+      }
+      ++kept;
+    }
+  segments.resize(kept);
+  indices.resize(kept);
 }
 
 }  // namespace
