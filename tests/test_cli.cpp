@@ -233,3 +233,31 @@ TEST(Cli, EvalReportsConsistentTotals) {
   EXPECT_GT(correct, 0);
   EXPECT_EQ(run("eval --sequence " + (dir.path() / "none").string()).code, 2);
 }
+
+// binpick step over the demo: full first, then incremental with reused poses; the report and
+// the picture are written; a corrupt state is an error (exit 2) and --reset starts over.
+TEST(Cli, StepKeepsItsStateAndReusesPoses) {
+  binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const std::string base = "step --cell " + (demo / "cell.yaml").string() + " --state " + (dir.path() / "state").string();
+  const auto frame = [&demo](int k) { return " --cloud " + (demo / ("frame_00" + std::to_string(k) + ".pcd")).string(); };
+  const CliRun first = run(base + frame(0) + " --out " + (dir.path() / "step0.json").string());
+  ASSERT_EQ(first.code, 0) << first.output;
+  const CliRun second = run(base + frame(1) + " --out " + (dir.path() / "step1.json").string() + " --picture " +
+                            (dir.path() / "step1.png").string());
+  ASSERT_EQ(second.code, 0) << second.output;
+  std::ifstream in(dir.path() / "step1.json");
+  const auto report = nlohmann::json::parse(in);
+  EXPECT_EQ(report["mode"], "incremental");
+  int reused = 0;
+  for (const auto& d : report["detections"]) reused += d["reused"].get<bool>();
+  EXPECT_GE(reused, 3) << report.dump();
+  EXPECT_GT(std::filesystem::file_size(dir.path() / "step1.png"), 100u);
+  std::ofstream(dir.path() / "state" / "state.bin") << "garbage";
+  const CliRun corrupt = run(base + frame(2));
+  EXPECT_EQ(corrupt.code, 2) << corrupt.output;
+  EXPECT_NE(corrupt.output.find("state.bin"), std::string::npos) << corrupt.output;
+  const CliRun reset = run(base + frame(2) + " --reset");
+  EXPECT_EQ(reset.code, 0) << reset.output;
+  EXPECT_NE(reset.output.find("step 0 (full)"), std::string::npos) << reset.output;
+}
