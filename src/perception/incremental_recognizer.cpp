@@ -18,9 +18,11 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::int64_t voxel_key(const Eigen::Vector3f& p, float voxel) {
-  const auto k = [voxel](float v) { return static_cast<std::int64_t>(std::floor(v / voxel)) & 0x1fffff; };
-  return (k(p.x()) << 42) | (k(p.y()) << 21) | k(p.z());
+Eigen::Vector3i voxel_of(const Eigen::Vector3f& p, float voxel) { return (p / voxel).array().floor().cast<int>(); }
+
+std::int64_t voxel_key(const Eigen::Vector3i& v) {
+  const auto k = [](int c) { return static_cast<std::int64_t>(c) & 0x1fffff; };
+  return (k(v.x()) << 42) | (k(v.y()) << 21) | k(v.z());
 }
 
 Eigen::Vector3f centroid(const std::vector<Eigen::Vector3f>& points) {
@@ -42,6 +44,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   MergeResult result;
   result.points = current_points;
   result.current_points = static_cast<int>(current_points.size());
+  result.source.assign(current_points.size(), -1);
   int segments = 0;
   for (int label : previous_labels) {
     if (label < -1) throw InputError("parameter", "previous_labels", "holds a segment id below -1");
@@ -59,32 +62,48 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   std::vector<int> index(1);
   std::vector<float> distance2(1);
   const float min_distance2 = static_cast<float>(params.min_distance * params.min_distance);
-  for (const auto& p : current_points) {
+  for (std::size_t j = 0; j < current_points.size(); ++j) {
+    const auto& p = current_points[j];
     if (!p.allFinite() || tree.nearestKSearch(Point(p.x(), p.y(), p.z()), 1, index, distance2) != 1) continue;
     const int label = previous_labels[static_cast<std::size_t>(index[0])];
     if (label < 0) continue;
     SegmentChange& t = result.segments[static_cast<std::size_t>(label)];
-    ++(distance2[0] < min_distance2 ? t.near : t.far);
+    const bool near = distance2[0] < min_distance2;
+    ++(near ? t.near : t.far);
+    if (near) result.source[j] = label;
   }
-  // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged),
-  // keeping one point per voxel so that repeated merging stays bounded.
+  // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged).
+  // A merged point is kept only where the current cloud has no point in its voxel or the 26
+  // around it (what is seen now needs no old copy: merging fills what is not seen), and one
+  // per voxel, so that repeated merging stays bounded.
   const auto voxel = static_cast<float>(params.voxel_size);
-  std::unordered_set<std::int64_t> occupied;
-  for (const auto& p : current_points) occupied.insert(voxel_key(p, voxel));
+  std::unordered_set<std::int64_t> seen, occupied;
+  for (const auto& p : current_points) {
+    const Eigen::Vector3i v = voxel_of(p, voxel);
+    occupied.insert(voxel_key(v));
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) seen.insert(voxel_key(v + Eigen::Vector3i(dx, dy, dz)));
+  }
   for (auto& t : result.segments)
     t.merged = t.near > 0 && static_cast<double>(t.far) < params.threshold * static_cast<double>(t.near);
-  for (std::size_t i = 0; i < previous_points.size(); ++i)
-    if (previous_labels[i] >= 0 && result.segments[static_cast<std::size_t>(previous_labels[i])].merged &&
-        occupied.insert(voxel_key(previous_points[i], voxel)).second)
-      result.points.push_back(previous_points[i]);
+  for (std::size_t i = 0; i < previous_points.size(); ++i) {
+    if (previous_labels[i] < 0 || !result.segments[static_cast<std::size_t>(previous_labels[i])].merged) continue;
+    const std::int64_t key = voxel_key(voxel_of(previous_points[i], voxel));
+    if (seen.count(key) || !occupied.insert(key).second) continue;
+    result.points.push_back(previous_points[i]);
+    result.source.push_back(previous_labels[i]);
+  }
   return result;
 }
 
 IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimator, geometry::Bin bin,
                                              IncrementalParams params)
     : estimator_(estimator), bin_(std::move(bin)), params_(std::move(params)) {
-  if (params_.reuse_fraction < 0 || params_.reuse_fraction > 1 || params_.reuse_icp_iterations < 0)
-    throw InputError("parameter", "incremental", "reuse_fraction must be in [0, 1], reuse_icp_iterations >= 0");
+  if (params_.reuse_fraction < 0 || params_.reuse_fraction > 1 || params_.reuse_icp_iterations < 0 ||
+      params_.unexplained_share < 0 || params_.unexplained_share > 1)
+    throw InputError("parameter", "incremental",
+                     "reuse_fraction and unexplained_share must be in [0, 1], reuse_icp_iterations >= 0");
   params_.segmentation.object_diameter = estimator_.database().object_diameter();
 }
 
@@ -149,10 +168,35 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   }
   result.reuse_seconds = seconds_since(t0);
 
+  // Beyond the paper: a segment that continues (>= unexplained_share of its points) one
+  // previous segment that Algorithm 1 kept unchanged and no pose explained is not estimated again.
+  std::vector<bool> unexplained(result.changes.size(), true);
+  for (const auto& o : previous.objects)
+    if (o.detection.segment_id >= 0 && static_cast<std::size_t>(o.detection.segment_id) < unexplained.size())
+      unexplained[static_cast<std::size_t>(o.detection.segment_id)] = false;
+  std::vector<std::vector<int>> continues(result.segments.size(), std::vector<int>(result.changes.size(), 0));
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    if (labels[i] >= 0 && result.merged.source[i] >= 0)
+      ++continues[static_cast<std::size_t>(labels[i])][static_cast<std::size_t>(result.merged.source[i])];
+  const auto still_unexplained = [&](const Segment& s) {
+    if (!params_.skip_unexplained) return false;
+    const auto& c = continues[static_cast<std::size_t>(s.id)];
+    for (std::size_t t = 0; t < c.size(); ++t)
+      if (result.changes[t].merged && unexplained[t] &&
+          static_cast<double>(c[t]) >= params_.unexplained_share * static_cast<double>(s.points.size()))
+        return true;
+    return false;
+  };
+
   // The other segments: estimated anew.
   std::vector<Segment> fresh;
-  for (const auto& s : result.segments)
-    if (!segment_taken[static_cast<std::size_t>(s.id)]) fresh.push_back(s);
+  for (const auto& s : result.segments) {
+    if (segment_taken[static_cast<std::size_t>(s.id)]) continue;
+    if (still_unexplained(s))
+      ++result.skipped_segments;
+    else
+      fresh.push_back(s);
+  }
   result.estimated_segments = static_cast<int>(fresh.size());
   const auto estimation = estimator_.estimate(fresh, T_world_camera, scene);
   result.hypotheses = estimation.hypotheses;

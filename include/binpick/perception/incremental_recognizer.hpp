@@ -21,8 +21,8 @@ struct MergeParams {
   /// A previous segment with far/near below this did not change and is merged (near = 0:
   /// not merged).
   double threshold = 0.2;
-  /// [m] merged points are kept only in voxels of this size that hold no current point and no
-  /// other merged point, so repeated merging does not grow the cloud.
+  /// [m] merged points are kept only in voxels of this size with no current point in them or
+  /// next to them and no other merged point, so repeated merging does not grow the cloud.
   double voxel_size = 0.002;
 };
 
@@ -37,6 +37,9 @@ struct SegmentChange {
 struct MergeResult {
   std::vector<Eigen::Vector3f> points;  ///< P with the unchanged previous segments merged in
   int current_points = 0;               ///< the first current_points of `points` are P itself
+  /// Per point of `points`: the previous segment it continues (a merged point's segment, or
+  /// a current point's near segment), or -1.
+  std::vector<int> source;
   std::vector<SegmentChange> segments;  ///< one per previous segment id 0..s-1
 };
 
@@ -73,6 +76,11 @@ struct IncrementalParams {
   /// ... and the pose, after this many ICP iterations on the segment, is still accepted
   /// by the estimator (inliers, coverage, free space).
   int reuse_icp_iterations = 10;
+  /// Beyond the paper: a segment of which at least unexplained_share of the points continue one
+  /// previous segment that Algorithm 1 kept unchanged and that no pose explained is not
+  /// estimated again (it would fail again, at the cost of a whole estimation).
+  bool skip_unexplained = true;
+  double unexplained_share = 0.9;
 };
 
 struct IncrementalResult {
@@ -84,6 +92,7 @@ struct IncrementalResult {
   Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);
   int points_in_bin = 0;               ///< capture points inside the bin volume
   int estimated_segments = 0;          ///< segments given to the estimator
+  int skipped_segments = 0;            ///< unchanged segments no pose explained before (skip_unexplained)
   int hypotheses = 0;
   double segmentation_seconds = 0.0;   ///< extraction, Algorithm 1, clustering
   double reuse_seconds = 0.0;          ///< pose reuse checks and their ICP
