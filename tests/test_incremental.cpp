@@ -1,13 +1,17 @@
 // IncrementalRecognizer: Algorithm 1 against brute force, pose reuse on rendered scenes against
-// their true poses, the step state.
+// their true poses, the step state, sensor pose correction, Algorithm 1 on a real static scene.
 #include <fstream>
 #include <random>
 
 #include <gtest/gtest.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
 #include "binpick/pipeline/pick_step.hpp"
 #include "binpick/render/depth_camera.hpp"
@@ -198,4 +202,107 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   const bp::CvfhCrhIcpEstimator bolts(bp::ViewDatabase::from_mesh(bg::make_part("hex_bolt").mesh, params));
   const bp::IncrementalRecognizer other(bolts, cell().bin);
   EXPECT_THROW(binpick::pipeline::run_pick_step(other, points, cell().sensor.T_world_camera, dir.path()), binpick::InputError);
+}
+
+// The second capture is taken from a camera whose given pose is 6 mm and 0.6 degrees off: the
+// registration recovers the error and every pose is reused where it was.
+TEST(IncrementalRecognizer, CorrectsAnOffSensorPose) {
+  const bp::IncrementalRecognizer recognizer(estimator(), cell().bin);
+  const auto truth = flat_brackets({{-0.1, -0.07, 1.2}, {0.1, -0.08, 1.2}, {-0.11, 0.07, -0.8}, {0.11, 0.07, -0.8}});
+  const auto first = recognizer.recognize(render(truth, 1), cell().sensor.T_world_camera, {});
+  ASSERT_EQ(first.objects.size(), 4u);
+  Pose error = Pose::Identity();
+  error.rotate(Eigen::AngleAxisd(0.6 * M_PI / 180, Vec3(0.3, 1, 0.2).normalized()));
+  error.pretranslate(Vec3(0.004, -0.003, 0.003));
+  // The camera really is at T_world_camera; it is told error^-1 * T_world_camera.
+  const Pose told = error.inverse() * cell().sensor.T_world_camera;
+  const auto second = recognizer.recognize(render(truth, 2), told, first.memory);
+  EXPECT_LT((second.correction.translation() - error.translation()).norm(), 0.0015);
+  EXPECT_LT(Eigen::AngleAxisd(second.correction.linear() * error.linear().transpose()).angle() * 180 / M_PI, 0.2);
+  for (const auto& c : second.changes) EXPECT_TRUE(c.merged) << "segment " << c.segment;
+  ASSERT_EQ(second.objects.size(), 4u);
+  for (const auto& o : second.objects) EXPECT_TRUE(o.reused);
+  // Without the correction the same capture changes every segment.
+  bp::IncrementalParams off;
+  off.registration.enabled = false;
+  const auto uncorrected = bp::IncrementalRecognizer(estimator(), cell().bin, off).recognize(render(truth, 2), told, first.memory);
+  int merged = 0;
+  for (const auto& c : uncorrected.changes) merged += c.merged;
+  EXPECT_LT(merged, 4);
+}
+
+// A static real scene (three Kinect frames ~0.25 s apart, the sensor moving ~7 mm and 0.5
+// degrees between them): after registration at least 90 % of the first frame's segments away
+// from the image border are classified unchanged by Algorithm 1 with the default parameters
+// against both later frames (measured 18 and 19 of 20; without registration 12 and 5).
+TEST(RealScan, StaticSceneSegmentsAreMerged) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/grabber_sequences");
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(external_path)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_EQ(files.size(), 3u);
+  std::vector<std::vector<Eigen::Vector3f>> frames;
+  for (const auto& f : files) {
+    frames.emplace_back();
+    for (const auto& p : binpick::io::load_capture(f).cloud) frames.back().push_back(p.getVector3fMap());
+  }
+  // The dominant plane (PCL RANSAC) of the first frame as the "bin bottom", a large region over it.
+  auto cloud = std::make_shared<binpick::Cloud>();
+  for (const auto& p : frames[0])
+    if (p.allFinite()) cloud->push_back(binpick::Point(p.x(), p.y(), p.z()));
+  pcl::SACSegmentation<pcl::PointXYZ> sac;
+  sac.setModelType(pcl::SACMODEL_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setDistanceThreshold(0.01);
+  sac.setInputCloud(cloud);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients plane;
+  sac.segment(inliers, plane);
+  ASSERT_EQ(plane.values.size(), 4u);
+  Vec3 normal(plane.values[0], plane.values[1], plane.values[2]);
+  double offset = plane.values[3];
+  if (normal.z() > 0) normal = -normal, offset = -offset;  // towards the camera
+  Vec3 on_plane = Vec3::Zero();
+  for (int i : inliers.indices) on_plane += (*cloud)[static_cast<std::size_t>(i)].getVector3fMap().cast<double>();
+  on_plane /= static_cast<double>(inliers.indices.size());
+  bg::Bin region;
+  region.inner_size = Vec3(4.0, 4.0, 1.5);
+  region.T_world_bin.linear() = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), normal).toRotationMatrix();
+  region.T_world_bin.translation() = on_plane - (normal.dot(on_plane) + offset) * normal;
+
+  bp::SegmentationParams sp;
+  sp.plane_distance = 0.01;  // real sensor noise on the plane
+  sp.wall_margin = 0.0;
+  const auto previous = bp::extract_object_points(frames[0], region, sp).points;
+  std::vector<int> labels;
+  const auto segments = bp::cluster_object_points(previous, sp, nullptr, &labels);
+  ASSERT_GE(segments.size(), 2u);
+  // Segments that reach the image border gain and lose surface as the sensor moves (new
+  // surface counts as far): they are excluded. Kinect intrinsics (fx = fy = 525, 640 x 480).
+  std::vector<bool> at_border(segments.size(), false);
+  for (const auto& sg : segments)
+    for (const auto& p : sg.points) {
+      const double u = 525.0 * p.x() / p.z() + 319.5, v = 525.0 * p.y() / p.z() + 239.5;
+      if (u < 25 || v < 25 || u > 640 - 25 || v > 480 - 25) at_border[static_cast<std::size_t>(sg.id)] = true;
+    }
+  const auto interior = std::count(at_border.begin(), at_border.end(), false);
+  ASSERT_GE(interior, 10) << "of " << segments.size() << " segments";
+  for (std::size_t k = 1; k < frames.size(); ++k) {
+    auto current = bp::extract_object_points(frames[k], region, sp).points;
+    const Pose correction = bp::register_to_previous(previous, current, bp::RegistrationParams{});
+    EXPECT_GT(correction.translation().norm(), 0.002) << "the frames are not aligned as recorded";
+    for (auto& p : current) p = correction.cast<float>() * p;
+    const auto merged = bp::merge_unchanged_segments(previous, labels, current, bp::MergeParams{}, Eigen::Vector3f::Zero());
+    // Against the frame as recorded (uncorrected): the registration is what makes them unchanged.
+    const auto raw = bp::merge_unchanged_segments(previous, labels, bp::extract_object_points(frames[k], region, sp).points,
+                                                  bp::MergeParams{}, Eigen::Vector3f::Zero());
+    int merged_interior = 0, raw_interior = 0;
+    for (std::size_t t = 0; t < segments.size(); ++t) {
+      if (at_border[t]) continue;
+      merged_interior += merged.segments[t].merged;
+      raw_interior += raw.segments[t].merged;
+    }
+    EXPECT_GE(merged_interior, 0.9 * static_cast<double>(interior)) << "frame " << k;
+    EXPECT_GT(merged_interior, raw_interior) << "frame " << k;
+  }
 }

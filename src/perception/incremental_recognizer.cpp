@@ -9,6 +9,7 @@
 #include <pcl/kdtree/kdtree_flann.h>
 
 #include "binpick/error.hpp"
+#include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::perception {
@@ -35,12 +36,13 @@ Eigen::Vector3f centroid(const std::vector<Eigen::Vector3f>& points) {
 
 MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
                                      const std::vector<int>& previous_labels,
-                                     const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params) {
+                                     const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params,
+                                     const std::optional<Eigen::Vector3f>& sensor_world) {
   if (previous_points.size() != previous_labels.size())
     throw InputError("parameter", "previous_labels", "has " + std::to_string(previous_labels.size()) + " labels for " +
                                                          std::to_string(previous_points.size()) + " points");
-  if (!(params.min_distance > 0) || !(params.threshold > 0) || !(params.voxel_size > 0))
-    throw InputError("parameter", "merge", "min_distance, threshold and voxel_size must be > 0");
+  if (!(params.min_distance > 0) || !(params.threshold > 0) || !(params.voxel_size > 0) || !(params.range_coefficient >= 0))
+    throw InputError("parameter", "merge", "min_distance, threshold and voxel_size must be > 0, range_coefficient >= 0");
   MergeResult result;
   result.points = current_points;
   result.current_points = static_cast<int>(current_points.size());
@@ -61,9 +63,10 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   tree.setInputCloud(cloud);
   std::vector<int> index(1);
   std::vector<float> distance2(1);
-  const float min_distance2 = static_cast<float>(params.min_distance * params.min_distance);
   for (std::size_t j = 0; j < current_points.size(); ++j) {
     const auto& p = current_points[j];
+    const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
+    const auto min_distance2 = static_cast<float>(std::pow(params.min_distance + params.range_coefficient * range2, 2));
     if (!p.allFinite() || tree.nearestKSearch(Point(p.x(), p.y(), p.z()), 1, index, distance2) != 1) continue;
     const int label = previous_labels[static_cast<std::size_t>(index[0])];
     if (label < 0) continue;
@@ -97,6 +100,41 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   return result;
 }
 
+Pose register_to_previous(const std::vector<Eigen::Vector3f>& previous_points,
+                          const std::vector<Eigen::Vector3f>& current_points, const RegistrationParams& params) {
+  if (!params.enabled || previous_points.size() < 10 || current_points.size() < 10 || params.max_points < 10)
+    return Pose::Identity();
+  const std::size_t step = std::max<std::size_t>(1, current_points.size() / static_cast<std::size_t>(params.max_points));
+  std::vector<Eigen::Vector3f> source;
+  for (std::size_t i = 0; i < current_points.size(); i += step) source.push_back(current_points[i]);
+  IcpParams icp;
+  icp.max_iterations = params.iterations;
+  icp.max_distance = params.max_distance;
+  const PointToPointIcp previous(previous_points);
+  const IcpResult r = previous.align(source, Eigen::Matrix4f::Identity(), icp);
+  Pose T = Pose::Identity();
+  T.matrix() = r.T_target_source.cast<double>();
+  T.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
+  if (T.translation().norm() > params.max_translation ||
+      Eigen::AngleAxisd(T.linear()).angle() > params.max_rotation_deg * M_PI / 180.0)
+    return Pose::Identity();
+  // The gain over the points that have a previous point within max_distance (new surfaces,
+  // e.g. a wall strip entering the crop, do not dilute it).
+  const float near2 = static_cast<float>(params.near_distance * params.near_distance);
+  const float max2 = static_cast<float>(params.max_distance * params.max_distance);
+  const Eigen::Isometry3f Tf = T.cast<float>();
+  int overlapping = 0, before = 0, after = 0;
+  for (const auto& p : source) {
+    const float d2 = previous.nearest_squared_distance(p);
+    if (d2 > max2) continue;
+    ++overlapping;
+    before += d2 < near2;
+    after += previous.nearest_squared_distance(Tf * p) < near2;
+  }
+  if (after - before < params.min_gain * static_cast<double>(overlapping)) return Pose::Identity();
+  return T;
+}
+
 IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimator, geometry::Bin bin,
                                              IncrementalParams params)
     : estimator_(estimator), bin_(std::move(bin)), params_(std::move(params)) {
@@ -116,15 +154,25 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   std::vector<Eigen::Vector3f> points_world;
   points_world.reserve(points_camera.size());
   for (const auto& p : points_camera) points_world.push_back(T * p);
-  const ObjectPoints objects = extract_object_points(points_world, bin_, params_.segmentation);
-  result.floor_world = objects.floor_world;
+  ObjectPoints objects = extract_object_points(points_world, bin_, params_.segmentation);
   result.points_in_bin = objects.points_in_bin;
-  result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge);
+  // The capture registered onto the previous cloud (camera pose, points, floor corrected).
+  result.correction = register_to_previous(previous.points_world, objects.points, params_.registration);
+  result.T_world_camera = result.correction * T_world_camera;
+  const Eigen::Isometry3f C = result.correction.cast<float>();
+  if (!result.correction.isApprox(Pose::Identity())) {
+    for (auto& p : objects.points) p = C * p;
+    objects.points = keep_in_bin_crop(objects.points, bin_, params_.segmentation);  // walls the error let in
+  }
+  const Eigen::Vector3d n = result.correction.linear() * objects.floor_world.head<3>();
+  result.floor_world << n, objects.floor_world.w() - n.dot(result.correction.translation());
+  result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge,
+                                           result.T_world_camera.translation().cast<float>());
   result.changes = result.merged.segments;
   std::vector<int> labels;
   result.segments = cluster_object_points(result.merged.points, params_.segmentation, nullptr, &labels);
   result.segmentation_seconds = seconds_since(t0);
-  const Scene scene{objects.floor_world, points_camera};
+  const Scene scene{result.floor_world, points_camera};
 
   // Pose reuse: each segment against the previous objects near it, as given (the fraction of
   // its points on the posed model), best pairs first, one-to-one; then a few ICP iterations
@@ -141,7 +189,7 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
         guess_object.push_back(o);
       }
   }
-  const auto as_given = estimator_.score_poses(result.segments, guesses, T_world_camera, scene, 0);
+  const auto as_given = estimator_.score_poses(result.segments, guesses, result.T_world_camera, scene, 0);
   std::vector<std::tuple<double, int, std::size_t>> pairs;  // (-fraction, segment, object): best first
   for (std::size_t g = 0; g < guesses.size(); ++g)
     if (as_given[g].inlier_ratio >= params_.reuse_fraction)
@@ -156,7 +204,7 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
     reuse.push_back({s, previous.objects[o].detection.T_world_object});
     reuse_object.push_back(o);
   }
-  const auto refined = estimator_.score_poses(result.segments, reuse, T_world_camera, scene, params_.reuse_icp_iterations);
+  const auto refined = estimator_.score_poses(result.segments, reuse, result.T_world_camera, scene, params_.reuse_icp_iterations);
   std::vector<bool> reused_object(previous.objects.size(), false);
   for (std::size_t r = 0; r < reuse.size(); ++r) {
     if (!estimator_.accepted(refined[r])) {
@@ -198,7 +246,7 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
       fresh.push_back(s);
   }
   result.estimated_segments = static_cast<int>(fresh.size());
-  const auto estimation = estimator_.estimate(fresh, T_world_camera, scene);
+  const auto estimation = estimator_.estimate(fresh, result.T_world_camera, scene);
   result.hypotheses = estimation.hypotheses;
   result.descriptor_seconds = estimation.descriptor_seconds;
   result.icp_seconds = estimation.icp_seconds;

@@ -202,6 +202,20 @@ Eigen::Vector4d plane_in_world(const geometry::Bin& bin, const Eigen::Vector4d& 
   return Eigen::Vector4d(n.x(), n.y(), n.z(), plane_bin.w() - n.dot(bin.T_world_bin.translation()));
 }
 
+// The crop of stage 1: the bin's inner volume away from the walls, in the bin frame.
+struct BinCrop {
+  Eigen::Isometry3f T_bin_world;
+  float hx, hy, top;
+  BinCrop(const geometry::Bin& bin, const SegmentationParams& p)
+      : T_bin_world(bin.T_world_bin.inverse().cast<float>()),
+        hx(static_cast<float>(bin.inner_size.x() / 2 - p.wall_margin)),
+        hy(static_cast<float>(bin.inner_size.y() / 2 - p.wall_margin)),
+        top(static_cast<float>(bin.inner_size.z() + p.above_rim)) {}
+  bool contains(const Eigen::Vector3f& q_bin) const {
+    return std::abs(q_bin.x()) <= hx && std::abs(q_bin.y()) <= hy && q_bin.z() >= -0.01f && q_bin.z() <= top;
+  }
+};
+
 // Stages 1-3 in the bin frame; `in_bin` receives the cropped input (NaN outside).
 ObjectPoints extract(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
                      const SegmentationParams& p, std::vector<Eigen::Vector3f>& in_bin, Eigen::Vector4d& bottom) {
@@ -209,18 +223,15 @@ ObjectPoints extract(const std::vector<Eigen::Vector3f>& points_world, const geo
   ObjectPoints result;
   bottom = Eigen::Vector4d(0, 0, 1, 0);
   result.floor_world = plane_in_world(bin, bottom);
-  const Eigen::Isometry3f T_bin_world = bin.T_world_bin.inverse().cast<float>();
-  const float hx = static_cast<float>(bin.inner_size.x() / 2 - p.wall_margin);
-  const float hy = static_cast<float>(bin.inner_size.y() / 2 - p.wall_margin);
-  const float top = static_cast<float>(bin.inner_size.z() + p.above_rim);
+  const BinCrop crop(bin, p);
 
   // 1. Crop to the inner volume, away from the walls.
   in_bin.assign(points_world.size(), Eigen::Vector3f::Constant(NAN));
   auto cropped = std::make_shared<Cloud>();
   for (std::size_t i = 0; i < points_world.size(); ++i) {
     if (!points_world[i].allFinite()) continue;
-    const Eigen::Vector3f q = T_bin_world * points_world[i];
-    if (std::abs(q.x()) > hx || std::abs(q.y()) > hy || q.z() < -0.01f || q.z() > top) continue;
+    const Eigen::Vector3f q = crop.T_bin_world * points_world[i];
+    if (!crop.contains(q)) continue;
     in_bin[i] = q;
     cropped->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
   }
@@ -248,6 +259,15 @@ ObjectPoints extract(const std::vector<Eigen::Vector3f>& points_world, const geo
 }
 
 }  // namespace
+
+std::vector<Eigen::Vector3f> keep_in_bin_crop(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                                              const SegmentationParams& params) {
+  const BinCrop crop(bin, params);
+  std::vector<Eigen::Vector3f> kept;
+  for (const auto& p : points_world)
+    if (p.allFinite() && crop.contains(crop.T_bin_world * p)) kept.push_back(p);
+  return kept;
+}
 
 ObjectPoints extract_object_points(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
                                    const SegmentationParams& params) {

@@ -22,12 +22,12 @@ PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer
   PickStepResult result;
   result.step = state.steps;
   result.incremental = state.steps > 0;
-  result.T_world_camera = T_world_camera;
   result.recognition = recognizer.recognize(points_camera, T_world_camera, state.memory);
+  result.T_world_camera = result.recognition.T_world_camera;
   state.steps += 1;
   state.object_diameter = db.object_diameter();
   state.model_points = db.model_points().size();
-  state.sensor_poses.push_back(T_world_camera);
+  state.sensor_poses.push_back(result.T_world_camera);
   state.memory = result.recognition.memory;
   save_step_state(state, state_dir);
   result.state = std::move(state);
@@ -42,6 +42,7 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
   j["step"] = r.step;
   j["mode"] = r.incremental ? "incremental" : "full";
   j["T_world_camera"] = io::detail::pose_to_json(r.T_world_camera);
+  j["sensor_correction"] = io::detail::pose_to_json(rec.correction);
   j["detections"] = Json::array();
   for (const auto& o : rec.objects)
     j["detections"].push_back({{"id", o.id},

@@ -5,6 +5,7 @@
 /// poses of objects that did not move are reused, and only the other segments are estimated
 /// anew by the CvfhCrhIcpEstimator.
 
+#include <optional>
 #include <vector>
 
 #include "binpick/geometry/cell_geometry.hpp"
@@ -18,6 +19,10 @@ struct MergeParams {
   /// [m] a current point this close to its nearest previous point counts as near(t), else
   /// far(t). Two noisy samplings of one surface lie within about 2 sigma + one voxel.
   double min_distance = 0.006;
+  /// [1/m] with the sensor origin given, the near distance grows with the range r of the
+  /// current point: min_distance + range_coefficient r^2 (a structured-light sensor's depth
+  /// step grows with r^2: ~3 mm/m^2 for a Kinect). Zero: min_distance everywhere.
+  double range_coefficient = 0.004;
   /// A previous segment with far/near below this did not change and is merged (near = 0:
   /// not merged).
   double threshold = 0.2;
@@ -47,9 +52,34 @@ struct MergeResult {
 /// for a point in no segment (current points nearest to one are not counted).
 /// The nearest-neighbour kd-tree over the previous points is built once per call.
 /// @throws InputError for labels that do not match the points or bad parameters
+/// @param sensor_world the current capture's sensor origin (world), for range_coefficient
 MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
                                      const std::vector<int>& previous_labels,
-                                     const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params);
+                                     const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params,
+                                     const std::optional<Eigen::Vector3f>& sensor_world = std::nullopt);
+
+/// Sensor pose correction (beyond the paper): a capture whose T_world_camera is off (a
+/// hand-held sensor, robot calibration, the real grabber frames move ~7 mm and 0.5 degrees
+/// between captures) is registered onto the previous cloud by ICP before Algorithm 1.
+struct RegistrationParams {
+  bool enabled = true;
+  int iterations = 50;
+  double max_distance = 0.015;    ///< [m] ICP correspondence distance
+  double max_translation = 0.03;  ///< [m] a larger correction is not applied: the scene changed, ...
+  double max_rotation_deg = 3.0;  ///< ... not the sensor
+  int max_points = 3000;          ///< current points used (an even subsample)
+  /// Applied only when it raises the fraction of current points within near_distance of the
+  /// previous cloud (of those within max_distance) by at least min_gain: with a good sensor
+  /// pose (robot FK) and objects that moved, ICP would only drift.
+  double near_distance = 0.006;   ///< [m]
+  double min_gain = 0.05;
+};
+
+/// The rigid correction T (world to world) that maps the current object points onto the
+/// previous cloud, or the identity when disabled, with too few points, beyond the bounds or
+/// without the gain.
+Pose register_to_previous(const std::vector<Eigen::Vector3f>& previous_points,
+                          const std::vector<Eigen::Vector3f>& current_points, const RegistrationParams& params);
 
 /// An object recognized at some step, carried to the next.
 struct TrackedObject {
@@ -69,6 +99,7 @@ struct RecognitionMemory {
 
 struct IncrementalParams {
   SegmentationParams segmentation;  ///< object_diameter is taken from the estimator's database
+  RegistrationParams registration;
   MergeParams merge;
   /// A segment reuses the pose of a previous object when at least reuse_fraction of its
   /// points lie within the estimator's inlier_distance of that object's posed model ...
@@ -89,6 +120,8 @@ struct IncrementalResult {
   std::vector<SegmentChange> changes;  ///< Algorithm 1 per previous segment (empty at the first step)
   std::vector<Segment> segments;       ///< of the merged cloud
   MergeResult merged;                  ///< the merged cloud (at the first step: the current object points)
+  Pose T_world_camera = Pose::Identity();  ///< the capture pose used: the given one, corrected
+  Pose correction = Pose::Identity();      ///< register_to_previous()'s correction (world to world)
   Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);
   int points_in_bin = 0;               ///< capture points inside the bin volume
   int estimated_segments = 0;          ///< segments given to the estimator

@@ -79,6 +79,10 @@ struct ObjectPoints {
   Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);  ///< as SegmentationResult::floor_world
 };
 
+/// The points (world frame) inside stage 1's crop: the bin's inner volume away from the walls.
+std::vector<Eigen::Vector3f> keep_in_bin_crop(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
+                                              const SegmentationParams& params);
+
 /// Crop to the bin, voxel downsampling, bin bottom removal.
 ObjectPoints extract_object_points(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
                                    const SegmentationParams& params);

@@ -15,7 +15,7 @@ namespace binpick::pipeline {
 struct PickStepResult {
   int step = 0;              ///< 0 for the first step
   bool incremental = false;  ///< false at the first step
-  Pose T_world_camera = Pose::Identity();
+  Pose T_world_camera = Pose::Identity();  ///< the capture pose, corrected by registration
   perception::IncrementalResult recognition;
   StepState state;           ///< as saved
 };
@@ -27,7 +27,8 @@ PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer
                              const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                              const std::filesystem::path& state_dir, bool reset = false);
 
-/// STEP.json: every detection (T_world_object, score, reused, segment, id), the objects gone,
+/// STEP.json: the (corrected) capture pose and its correction, every detection
+/// (T_world_object, score, reused, segment, id), the objects gone,
 /// Algorithm 1's verdict per previous segment, timings per stage. Written atomically.
 void save_step_report(const PickStepResult& result, const std::filesystem::path& path);
 
