@@ -63,11 +63,11 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
 /// between captures) is registered onto the previous cloud by ICP before Algorithm 1.
 struct RegistrationParams {
   bool enabled = true;
-  int iterations = 50;
+  int iterations = 30;
   double max_distance = 0.015;    ///< [m] ICP correspondence distance
   double max_translation = 0.03;  ///< [m] a larger correction is not applied: the scene changed, ...
   double max_rotation_deg = 3.0;  ///< ... not the sensor
-  int max_points = 3000;          ///< current points used (an even subsample)
+  int max_points = 1500;          ///< current points used (an even subsample)
   /// Applied only when it raises the fraction of current points within near_distance of the
   /// previous cloud (of those within max_distance) by at least min_gain: with a good sensor
   /// pose (robot FK) and objects that moved, ICP would only drift.
