@@ -125,11 +125,11 @@ TEST(IncrementalRecognizer, ReusesUnmovedPosesAndReestimatesMovedOnes) {
   auto truth = flat_brackets({{-0.1, -0.07, 1.2}, {0.1, -0.08, 1.2}, {-0.11, 0.07, -0.8}, {0.11, 0.07, -0.8}});
   const auto first = recognizer.recognize(render(truth, 1), cell().sensor.T_world_camera, {});
   ASSERT_EQ(first.objects.size(), 4u);
-  EXPECT_TRUE(first.changes.empty());
+  EXPECT_TRUE(first.merged.segments.empty());
 
   const auto second = recognizer.recognize(render(truth, 2), cell().sensor.T_world_camera, first.memory);
-  ASSERT_EQ(second.changes.size(), first.segments.size());
-  for (const auto& c : second.changes) EXPECT_TRUE(c.merged) << "segment " << c.segment << " far " << c.far << " near " << c.near;
+  ASSERT_EQ(second.merged.segments.size(), first.segments.size());
+  for (const auto& c : second.merged.segments) EXPECT_TRUE(c.merged) << "segment " << c.segment << " far " << c.far << " near " << c.near;
   ASSERT_EQ(second.objects.size(), 4u);
   EXPECT_EQ(second.estimated_segments, 0);
   EXPECT_TRUE(second.gone.empty());
@@ -219,7 +219,7 @@ TEST(IncrementalRecognizer, CorrectsAnOffSensorPose) {
   const auto second = recognizer.recognize(render(truth, 2), told, first.memory);
   EXPECT_LT((second.correction.translation() - error.translation()).norm(), 0.0015);
   EXPECT_LT(Eigen::AngleAxisd(second.correction.linear() * error.linear().transpose()).angle() * 180 / M_PI, 0.2);
-  for (const auto& c : second.changes) EXPECT_TRUE(c.merged) << "segment " << c.segment;
+  for (const auto& c : second.merged.segments) EXPECT_TRUE(c.merged) << "segment " << c.segment;
   ASSERT_EQ(second.objects.size(), 4u);
   for (const auto& o : second.objects) EXPECT_TRUE(o.reused);
   // Without the correction the same capture changes every segment.
@@ -227,7 +227,7 @@ TEST(IncrementalRecognizer, CorrectsAnOffSensorPose) {
   off.registration.enabled = false;
   const auto uncorrected = bp::IncrementalRecognizer(estimator(), cell().bin, off).recognize(render(truth, 2), told, first.memory);
   int merged = 0;
-  for (const auto& c : uncorrected.changes) merged += c.merged;
+  for (const auto& c : uncorrected.merged.segments) merged += c.merged;
   EXPECT_LT(merged, 4);
 }
 

@@ -168,7 +168,6 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   result.floor_world << n, objects.floor_world.w() - n.dot(result.correction.translation());
   result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge,
                                            result.T_world_camera.translation().cast<float>());
-  result.changes = result.merged.segments;
   std::vector<int> labels;
   result.segments = cluster_object_points(result.merged.points, params_.segmentation, nullptr, &labels);
   result.segmentation_seconds = seconds_since(t0);
@@ -218,11 +217,11 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
 
   // Beyond the paper: a segment that continues (>= unexplained_share of its points) one
   // previous segment that Algorithm 1 kept unchanged and no pose explained is not estimated again.
-  std::vector<bool> unexplained(result.changes.size(), true);
+  std::vector<bool> unexplained(result.merged.segments.size(), true);
   for (const auto& o : previous.objects)
     if (o.detection.segment_id >= 0 && static_cast<std::size_t>(o.detection.segment_id) < unexplained.size())
       unexplained[static_cast<std::size_t>(o.detection.segment_id)] = false;
-  std::vector<std::vector<int>> continues(result.segments.size(), std::vector<int>(result.changes.size(), 0));
+  std::vector<std::vector<int>> continues(result.segments.size(), std::vector<int>(result.merged.segments.size(), 0));
   for (std::size_t i = 0; i < labels.size(); ++i)
     if (labels[i] >= 0 && result.merged.source[i] >= 0)
       ++continues[static_cast<std::size_t>(labels[i])][static_cast<std::size_t>(result.merged.source[i])];
@@ -230,7 +229,7 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
     if (!params_.skip_unexplained) return false;
     const auto& c = continues[static_cast<std::size_t>(s.id)];
     for (std::size_t t = 0; t < c.size(); ++t)
-      if (result.changes[t].merged && unexplained[t] &&
+      if (result.merged.segments[t].merged && unexplained[t] &&
           static_cast<double>(c[t]) >= params_.unexplained_share * static_cast<double>(s.points.size()))
         return true;
     return false;

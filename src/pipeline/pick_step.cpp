@@ -54,7 +54,7 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
                                {"reused", o.reused}});
   j["gone"] = rec.gone;
   j["previous_segments"] = Json::array();
-  for (const auto& c : rec.changes)
+  for (const auto& c : rec.merged.segments)
     j["previous_segments"].push_back({{"segment", c.segment}, {"near", c.near}, {"far", c.far}, {"merged", c.merged}});
   j["segments"] = rec.segments.size();
   j["estimated_segments"] = rec.estimated_segments;

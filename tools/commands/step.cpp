@@ -49,10 +49,10 @@ int run_step(const StepOptions& o) {
   const auto& r = result.recognition;
   int reused = 0, merged = 0;
   for (const auto& t : r.objects) reused += t.reused;
-  for (const auto& c : r.changes) merged += c.merged;
+  for (const auto& c : r.merged.segments) merged += c.merged;
   std::cout << "step " << result.step << " (" << (result.incremental ? "incremental" : "full") << "): "
             << r.objects.size() << " detections (" << reused << " reused, " << r.objects.size() - reused
-            << " estimated), " << r.gone.size() << " gone; " << merged << "/" << r.changes.size()
+            << " estimated), " << r.gone.size() << " gone; " << merged << "/" << r.merged.segments.size()
             << " previous segments merged; " << r.total_seconds << " s";
   if (o.out) std::cout << "; wrote " << o.out->string();
   std::cout << "\n";

@@ -117,9 +117,8 @@ struct IncrementalParams {
 struct IncrementalResult {
   std::vector<TrackedObject> objects;  ///< in segment order
   std::vector<int> gone;               ///< ids of previous objects whose pose nobody reused
-  std::vector<SegmentChange> changes;  ///< Algorithm 1 per previous segment (empty at the first step)
   std::vector<Segment> segments;       ///< of the merged cloud
-  MergeResult merged;                  ///< the merged cloud (at the first step: the current object points)
+  MergeResult merged;                  ///< the merged cloud and Algorithm 1 per previous segment (none at the first step)
   Pose T_world_camera = Pose::Identity();  ///< the capture pose used: the given one, corrected
   Pose correction = Pose::Identity();      ///< register_to_previous()'s correction (world to world)
   Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);
