@@ -173,6 +173,16 @@ TEST(Cli, RecognizeTheDemoFrameAndHandleBadInput) {
   EXPECT_EQ(empty.code, 0) << empty.output;
   EXPECT_NE(empty.output.find("0 detections"), std::string::npos) << empty.output;
   EXPECT_NE(empty.output.find("no point of the cloud lies inside the bin"), std::string::npos) << empty.output;
+  // Every point NaN (nothing seen): no detection, exit 0, also for a step.
+  nan.cloud[0].x = nan.cloud[0].y = nan.cloud[0].z = std::numeric_limits<float>::quiet_NaN();
+  binpick::io::save_capture(nan, dir.path() / "nan.pcd");
+  const CliRun all_nan = run("recognize --cell " + cell + " --views " + views + " --cloud " + (dir.path() / "nan.pcd").string());
+  EXPECT_EQ(all_nan.code, 0) << all_nan.output;
+  EXPECT_NE(all_nan.output.find("0 detections"), std::string::npos) << all_nan.output;
+  const CliRun nan_step = run("step --cell " + cell + " --views " + views + " --state " + (dir.path() / "state").string() +
+                              " --cloud " + (dir.path() / "nan.pcd").string());
+  EXPECT_EQ(nan_step.code, 0) << nan_step.output;
+  EXPECT_NE(nan_step.output.find("0 detections"), std::string::npos) << nan_step.output;
   // Millimetres instead of metres.
   binpick::io::CapturedCloud mm;
   mm.cloud = binpick::Cloud(2, 1);

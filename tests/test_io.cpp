@@ -179,7 +179,7 @@ TEST(PcdIo, RealKinectSceneLoads) {
   EXPECT_EQ(finite, 241407u);  // the count data/README.md gives
 }
 
-TEST(PcdIo, BadFilesNameFileAndField) {
+TEST(PcdIo, BadFilesNameFileAndFieldAllNanLoads) {
   const binpick::test::TempDir dir;
   auto expect_error = [&](const std::string& name, const std::string& text, const std::string& field) {
     const auto path = dir.path() / name;
@@ -197,7 +197,11 @@ TEST(PcdIo, BadFilesNameFileAndField) {
   expect_error("garbage.pcd", "this is not a point cloud\n", "");
   expect_error("noz.pcd", "VERSION .7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2\n", "z");
   expect_error("empty.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA ascii\n", "POINTS");
-  expect_error("nan.pcd", header + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\nnan nan nan\nnan nan nan\n", "x/y/z");
+  // Every point NaN: a valid capture in which nothing was seen.
+  write_text(dir.path() / "nan.pcd", header + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\nnan nan nan\nnan nan nan\n");
+  const auto nan = binpick::io::load_capture(dir.path() / "nan.pcd");
+  ASSERT_EQ(nan.cloud.size(), 2u);
+  EXPECT_TRUE(std::isnan(nan.cloud[0].z) && std::isnan(nan.cloud[1].z));
   expect_error("inf.pcd", header + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 inf\n1 2 3\n", "x/y/z");
   expect_error("viewpoint.pcd", header + "VIEWPOINT 0 0 0 2 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n1 2 3\n", "VIEWPOINT");
 }

@@ -54,14 +54,10 @@ CapturedCloud load_capture(const std::filesystem::path& path) {
   read_header(path, {"x", "y", "z"}, origin, orientation);
   CapturedCloud capture;
   if (pcl::PCDReader().read(source, capture.cloud) != 0) throw InputError(source, "", "malformed PCD data");
-  if (capture.cloud.empty()) throw InputError(source, "POINTS", "the cloud is empty");
-  std::size_t finite = 0;
-  for (const auto& p : capture.cloud) {
+  // An empty or all-NaN cloud is a valid capture (nothing seen): recognition finds nothing.
+  for (const auto& p : capture.cloud)
     if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z))
       throw InputError(source, "x/y/z", "holds an infinite coordinate");
-    finite += std::isfinite(p.z) && std::isfinite(p.x) && std::isfinite(p.y);
-  }
-  if (finite == 0) throw InputError(source, "x/y/z", "no finite point (every point is NaN)");
   if (!origin.head<3>().allFinite() || !orientation.coeffs().allFinite() ||
       std::abs(orientation.norm() - 1.0f) > 1e-3f)
     throw InputError(source, "VIEWPOINT", "is not a rigid transform (translation, unit quaternion)");

@@ -22,9 +22,10 @@ struct CapturedCloud {
 /// Writes a cloud (binary_compressed) with T_world_camera as its VIEWPOINT, atomically.
 void save_capture(const CapturedCloud& capture, const std::filesystem::path& path);
 
-/// Reads a PCD with x, y, z fields (other fields are ignored).
-/// @throws InputError for a missing or malformed file, missing x/y/z fields, an empty cloud,
-///         an infinite coordinate, or a VIEWPOINT that is not a rigid transform
+/// Reads a PCD with x, y, z fields (other fields are ignored). An empty or all-NaN cloud is a
+/// valid capture in which nothing was seen.
+/// @throws InputError for a missing or malformed file, missing x/y/z fields, an infinite
+///         coordinate, or a VIEWPOINT that is not a rigid transform
 CapturedCloud load_capture(const std::filesystem::path& path);
 
 /// Per-pixel ground-truth ids (object id, kNoReturn or kBackground) as an organized PCD of
