@@ -127,6 +127,7 @@ TEST(Estimator, PosesInObservedFreeSpaceAreRejected) {
   const Pose truth = resting_pose(mesh, Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Vec3(0.03, -0.02, 0));
   bp::Scene scene;
   const auto segments = single_object_segments(mesh, truth, false, &scene.points_camera);
+  scene.points_camera.emplace_back(1.0f, 1.0f, 1e-9f);  // a point at the lens must not stretch the depth grid
   const auto seen = estimator.estimate(segments, cell().sensor.T_world_camera, scene);
   ASSERT_EQ(seen.detections.size(), 1u);
   EXPECT_LT((seen.detections[0].T_world_object.translation() - truth.translation()).norm(), 0.002);

@@ -42,7 +42,7 @@ class DepthGrid {
   DepthGrid(const std::vector<Eigen::Vector3f>& points_camera, double cell, int margin) : cell_(static_cast<float>(cell)) {
     Eigen::Array2f lo = Eigen::Array2f::Constant(std::numeric_limits<float>::max()), hi = -lo;
     for (const auto& p : points_camera) {
-      if (!(p.z() > 0) || !p.allFinite()) continue;
+      if (!in_view(p)) continue;
       const Eigen::Array2f uv(p.x() / p.z(), p.y() / p.z());
       lo = lo.min(uv);
       hi = hi.max(uv);
@@ -53,12 +53,18 @@ class DepthGrid {
     height_ = static_cast<int>((hi.y() - lo.y()) / cell_) + 1;
     depth_.assign(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_), std::numeric_limits<float>::quiet_NaN());
     for (const auto& p : points_camera) {
-      if (!(p.z() > 0) || !p.allFinite()) continue;
+      if (!in_view(p)) continue;
       float& d = depth_[static_cast<std::size_t>(index(p))];
       if (!(d <= p.z())) d = p.z();
     }
     min_filter(margin, true);
     min_filter(margin, false);
+  }
+  // Within 76 degrees of the optical axis (wider than any depth sensor): a point at a grazing
+  // angle or at z ~ 0 cannot stretch the grid without bound.
+  static bool in_view(const Eigen::Vector3f& p) {
+    constexpr float kMaxTangent = 4.0f;
+    return p.z() > 0 && p.allFinite() && std::abs(p.x()) <= kMaxTangent * p.z() && std::abs(p.y()) <= kMaxTangent * p.z();
   }
   // Nearest measured depth in the cell of p, NaN when nothing was measured there.
   float depth_at(const Eigen::Vector3f& p) const {
