@@ -402,16 +402,28 @@ std::vector<Detection> CvfhCrhIcpEstimator::score_poses(const std::vector<Segmen
   const auto& im = *impl_;
   const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
   const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);
+  // The guessed segments in the camera frame with their kd-trees, once per segment.
+  std::vector<bool> used(segments.size(), false);
+  for (std::size_t i = 0; i < guesses.size(); ++i) {
+    const int s = guesses[i].segment;
+    if (s < 0 || static_cast<std::size_t>(s) >= segments.size())
+      throw InputError("parameter", "score_poses", "guess " + std::to_string(i) + " names segment " + std::to_string(s));
+    used[static_cast<std::size_t>(s)] = true;
+  }
+  std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size());
+  std::vector<std::unique_ptr<PointToPointIcp>> indices(segments.size());
+  detail::parallel_for(static_cast<int>(segments.size()), im.params.num_threads, [&](int s) {
+    const auto k = static_cast<std::size_t>(s);
+    if (!used[k]) return;
+    for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
+    indices[k] = std::make_unique<PointToPointIcp>(clouds[k]);
+  });
   std::vector<Detection> out(guesses.size());
   detail::parallel_for(static_cast<int>(guesses.size()), im.params.num_threads, [&](int i) {
     const PoseGuess& g = guesses[static_cast<std::size_t>(i)];
-    if (g.segment < 0 || static_cast<std::size_t>(g.segment) >= segments.size())
-      throw InputError("parameter", "score_poses", "guess " + std::to_string(i) + " names segment " + std::to_string(g.segment));
-    std::vector<Eigen::Vector3f> cloud;
-    for (const auto& p : segments[static_cast<std::size_t>(g.segment)].points) cloud.push_back(T_camera_world * p);
-    const PointToPointIcp segment_index(cloud);
+    const auto k = static_cast<std::size_t>(g.segment);
     const Eigen::Matrix4f T_camera_object = (T_world_camera.inverse() * g.T_world_object).matrix().cast<float>();
-    const Scored s = im.refine(T_camera_object, cloud, segment_index, camera_scene.floor_camera, camera_scene.grid(),
+    const Scored s = im.refine(T_camera_object, clouds[k], *indices[k], camera_scene.floor_camera, camera_scene.grid(),
                                icp_iterations, im.params.refine_max_distance);
     out[static_cast<std::size_t>(i)] = to_detection(s, segments[static_cast<std::size_t>(g.segment)].id, T_world_camera);
   });
