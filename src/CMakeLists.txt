@@ -15,6 +15,7 @@ add_library(binpick
   perception/cvfh_crh_icp_estimator.cpp
   perception/global_descriptors.cpp
   perception/incremental_recognizer.cpp
+  perception/nearest_neighbors.cpp
   perception/point_to_point_icp.cpp
   perception/pose_metrics.cpp
   perception/roll_alignment.cpp

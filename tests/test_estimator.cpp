@@ -1,5 +1,6 @@
 // CvfhCrhIcpEstimator: known poses of rendered objects recovered, thread-count independence.
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -7,6 +8,7 @@
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/nearest_neighbors.hpp"
 #include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/perception/pose_metrics.hpp"
 #include "binpick/perception/roll_alignment.hpp"
@@ -16,6 +18,7 @@
 
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
+#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/registration/icp.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
@@ -260,6 +263,46 @@ TEST(RealScan, MilkCartonFoundAndNothingElse) {
   ASSERT_EQ(result.detections.size(), 1u) << "only the milk carton is reported as milk";
   EXPECT_LT(result.detections[0].T_world_object.translation().norm(), 0.01);
   EXPECT_LT(rotation_error_deg(result.detections[0].T_world_object, Pose::Identity()), 5.0);
+}
+
+TEST(NearestNeighbors, AgreesWithBruteForceAndFlann) {
+  // A noisy surface with duplicated points (ties go to the lowest index), a grid with exact
+  // ties, and queries near, far above and outside the clouds.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  std::vector<Eigen::Vector3f> surface, grid, queries;
+  for (int i = 0; i < 4000; ++i) {
+    const float x = u(rng), y = u(rng);
+    surface.emplace_back(x, y, 0.02f * std::sin(30.0f * x) + 0.001f * u(rng));
+    if (i % 10 == 0) surface.push_back(surface.back());
+  }
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) grid.emplace_back(0.005f * static_cast<float>(i), 0.005f * static_cast<float>(j), 0.0f);
+  for (int i = 0; i < 600; ++i) queries.emplace_back(u(rng), u(rng), (i % 3 == 0 ? 10.0f : 0.3f) * u(rng));
+  for (int i = 0; i < 50; ++i) queries.emplace_back(0.0025f * static_cast<float>(i), 0.0025f, 0.0f);  // grid ties
+  for (const auto* points : {&surface, &grid}) {
+    auto cloud = std::make_shared<binpick::Cloud>();
+    for (const auto& p : *points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    pcl::KdTreeFLANN<pcl::PointXYZ> flann;
+    flann.setInputCloud(cloud);
+    const bp::NearestNeighbors one_thread(*points, 1), three_threads(*points, 3);
+    for (const auto& q : queries) {
+      std::size_t best = 0;
+      for (std::size_t i = 1; i < points->size(); ++i)
+        if ((points->at(i) - q).squaredNorm() < (points->at(best) - q).squaredNorm()) best = i;
+      const auto hit = one_thread.nearest(q);
+      ASSERT_EQ(hit.index, best);
+      EXPECT_EQ(hit.squared_distance, (points->at(best) - q).squaredNorm());
+      EXPECT_EQ(hit.point, points->at(best));
+      EXPECT_EQ(three_threads.nearest(q).index, best);
+      std::vector<int> index(1);
+      std::vector<float> distance2(1);
+      flann.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance2);
+      EXPECT_NEAR(hit.squared_distance, distance2[0], 1e-6f * distance2[0] + 1e-12f);  // float sums
+    }
+  }
+  EXPECT_THROW(bp::NearestNeighbors({}), binpick::InputError);
+  EXPECT_THROW(bp::NearestNeighbors({Eigen::Vector3f(NAN, 0, 0)}), binpick::InputError);
 }
 
 TEST(PointToPointIcp, RecoversAKnownMotionAndAgreesWithPcl) {

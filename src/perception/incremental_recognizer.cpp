@@ -4,13 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <tuple>
-#include <unordered_set>
-
-#include <pcl/kdtree/kdtree_flann.h>
 
 #include "binpick/error.hpp"
+#include "binpick/perception/nearest_neighbors.hpp"
 #include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/types.hpp"
+#include "../parallel.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -19,12 +18,63 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-Eigen::Vector3i voxel_of(const Eigen::Vector3f& p, float voxel) { return (p / voxel).array().floor().cast<int>(); }
+// A dense voxel grid over the merge candidates (grown by one voxel), one byte per voxel:
+// where the current cloud has points (kSeen) and where a merged point was kept (kTaken).
+class VoxelGrid {
+ public:
+  static constexpr std::uint8_t kSeen = 1, kTaken = 2;
 
-std::int64_t voxel_key(const Eigen::Vector3i& v) {
-  const auto k = [](int c) { return static_cast<std::int64_t>(c) & 0x1fffff; };
-  return (k(v.x()) << 42) | (k(v.y()) << 21) | k(v.z());
-}
+  VoxelGrid(const std::vector<Eigen::Vector3f>& points, const std::vector<std::size_t>& subset, double voxel)
+      : voxel_(static_cast<float>(voxel)) {
+    Eigen::Vector3f low = points[subset.front()], high = low;
+    for (std::size_t i : subset) {
+      low = low.cwiseMin(points[i]);
+      high = high.cwiseMax(points[i]);
+    }
+    origin_ = low - Eigen::Vector3f::Constant(voxel_);
+    const Eigen::Array3d size = ((high - origin_) / voxel_).cast<double>().array().floor() + 2;
+    if (size.prod() > kMaxVoxels)
+      throw InputError("parameter", "merge.voxel_size",
+                       "the merged segments span " + std::to_string(size.prod()) + " voxels (more than " +
+                           std::to_string(kMaxVoxels) + "); points outside the bin or a voxel size in mm?");
+    size_ = size.cast<std::int64_t>();
+    cells_.assign(static_cast<std::size_t>(size.prod()), 0);
+  }
+
+  void mark(const Eigen::Vector3f& p, std::uint8_t flag) {
+    const auto v = voxel_of(p);
+    if (inside(v)) cells_[index(v)] |= flag;
+  }
+
+  /// True (and the voxel taken) when p's voxel and its 26 neighbours hold no current point and
+  /// no merged point was kept in p's voxel yet.
+  bool claim_unseen(const Eigen::Vector3f& p) {
+    const auto v = voxel_of(p);  // inside with its neighbours: the grid is grown by one voxel
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          if (cells_[index(v + Eigen::Array3i(dx, dy, dz).cast<std::int64_t>())] & kSeen) return false;
+    std::uint8_t& cell = cells_[index(v)];
+    if (cell & kTaken) return false;
+    cell |= kTaken;
+    return true;
+  }
+
+ private:
+  static constexpr double kMaxVoxels = 1 << 28;
+  Eigen::Array3<std::int64_t> voxel_of(const Eigen::Vector3f& p) const {
+    return ((p - origin_) / voxel_).array().floor().cast<std::int64_t>();
+  }
+  bool inside(const Eigen::Array3<std::int64_t>& v) const { return (v >= 0).all() && (v < size_).all(); }
+  std::size_t index(const Eigen::Array3<std::int64_t>& v) const {
+    return static_cast<std::size_t>((v.x() * size_.y() + v.y()) * size_.z() + v.z());
+  }
+
+  float voxel_;
+  Eigen::Vector3f origin_;
+  Eigen::Array3<std::int64_t> size_;
+  std::vector<std::uint8_t> cells_;
+};
 
 Eigen::Vector3f centroid(const std::vector<Eigen::Vector3f>& points) {
   Eigen::Vector3f c = Eigen::Vector3f::Zero();
@@ -57,43 +107,47 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
 
   // Algorithm 1, lines 1-8: for each current point p_j (the paper's "1:m" is a typo for 1:n),
   // the nearest previous point (kd-tree built once) and its segment t; near(t) or far(t).
-  auto cloud = std::make_shared<Cloud>();
-  for (const auto& p : previous_points) cloud->push_back(Point(p.x(), p.y(), p.z()));
-  pcl::KdTreeFLANN<Point> tree;
-  tree.setInputCloud(cloud);
-  std::vector<int> index(1);
-  std::vector<float> distance2(1);
+  // The queries run in parallel chunks, each writing its own points' verdicts.
+  const NearestNeighbors previous(previous_points, params.num_threads);
+  std::vector<int> nearest_segment(current_points.size(), -1);
+  std::vector<char> is_near(current_points.size(), 0);
+  constexpr std::size_t kChunk = 4096;
+  detail::parallel_for(static_cast<int>((current_points.size() + kChunk - 1) / kChunk), params.num_threads, [&](int c) {
+    const std::size_t end = std::min(current_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
+    for (std::size_t j = static_cast<std::size_t>(c) * kChunk; j < end; ++j) {
+      const auto& p = current_points[j];
+      if (!p.allFinite()) continue;
+      const auto hit = previous.nearest(p);
+      const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
+      const double min_distance = params.min_distance + params.range_coefficient * range2;
+      nearest_segment[j] = previous_labels[hit.index];
+      is_near[j] = hit.squared_distance < min_distance * min_distance;
+    }
+  });
   for (std::size_t j = 0; j < current_points.size(); ++j) {
-    const auto& p = current_points[j];
-    const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
-    const auto min_distance2 = static_cast<float>(std::pow(params.min_distance + params.range_coefficient * range2, 2));
-    if (!p.allFinite() || tree.nearestKSearch(Point(p.x(), p.y(), p.z()), 1, index, distance2) != 1) continue;
-    const int label = previous_labels[static_cast<std::size_t>(index[0])];
-    if (label < 0) continue;
-    SegmentChange& t = result.segments[static_cast<std::size_t>(label)];
-    const bool near = distance2[0] < min_distance2;
-    ++(near ? t.near : t.far);
-    if (near) result.source[j] = label;
+    if (nearest_segment[j] < 0) continue;
+    SegmentChange& t = result.segments[static_cast<std::size_t>(nearest_segment[j])];
+    ++(is_near[j] ? t.near : t.far);
+    if (is_near[j]) result.source[j] = nearest_segment[j];
   }
+
   // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged).
   // A merged point is kept only where the current cloud has no point in its voxel or the 26
   // around it (what is seen now needs no old copy: merging fills what is not seen), and one
   // per voxel, so that repeated merging stays bounded.
-  const auto voxel = static_cast<float>(params.voxel_size);
-  std::unordered_set<std::int64_t> seen, occupied;
-  for (const auto& p : current_points) {
-    const Eigen::Vector3i v = voxel_of(p, voxel);
-    occupied.insert(voxel_key(v));
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) seen.insert(voxel_key(v + Eigen::Vector3i(dx, dy, dz)));
-  }
   for (auto& t : result.segments)
     t.merged = t.near > 0 && static_cast<double>(t.far) < params.threshold * static_cast<double>(t.near);
-  for (std::size_t i = 0; i < previous_points.size(); ++i) {
-    if (previous_labels[i] < 0 || !result.segments[static_cast<std::size_t>(previous_labels[i])].merged) continue;
-    const std::int64_t key = voxel_key(voxel_of(previous_points[i], voxel));
-    if (seen.count(key) || !occupied.insert(key).second) continue;
+  std::vector<std::size_t> candidates;
+  candidates.reserve(previous_points.size());
+  for (std::size_t i = 0; i < previous_points.size(); ++i)
+    if (previous_labels[i] >= 0 && result.segments[static_cast<std::size_t>(previous_labels[i])].merged)
+      candidates.push_back(i);
+  if (candidates.empty()) return result;
+  VoxelGrid grid(previous_points, candidates, params.voxel_size);
+  for (const auto& p : current_points)
+    if (p.allFinite()) grid.mark(p, VoxelGrid::kSeen);
+  for (std::size_t i : candidates) {
+    if (!grid.claim_unseen(previous_points[i])) continue;
     result.points.push_back(previous_points[i]);
     result.source.push_back(previous_labels[i]);
   }
@@ -143,6 +197,7 @@ IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimato
     throw InputError("parameter", "incremental",
                      "reuse_fraction and unexplained_share must be in [0, 1], reuse_icp_iterations >= 0");
   params_.segmentation.object_diameter = estimator_.database().object_diameter();
+  params_.merge.num_threads = estimator_.params().num_threads;
 }
 
 IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vector3f>& points_camera,

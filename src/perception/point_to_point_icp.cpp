@@ -1,44 +1,25 @@
 #include "binpick/perception/point_to_point_icp.hpp"
 
-#include <limits>
-
 #include <Eigen/Geometry>
-#include <flann/flann.hpp>
 
-#include "binpick/error.hpp"
+#include "binpick/perception/nearest_neighbors.hpp"
 
 namespace binpick::perception {
 
 struct PointToPointIcp::Impl {
-  std::vector<float> data;  // target, 3 floats per point
-  std::unique_ptr<flann::Index<flann::L2_Simple<float>>> index;
-
-  float nearest(const Eigen::Vector3f& p, std::size_t* which) const {
-    float query[3] = {p.x(), p.y(), p.z()};
-    std::size_t found = 0;
-    float distance = std::numeric_limits<float>::max();
-    flann::Matrix<float> q(query, 1, 3);
-    flann::Matrix<std::size_t> i(&found, 1, 1);
-    flann::Matrix<float> d(&distance, 1, 1);
-    index->knnSearch(q, i, d, 1, flann::SearchParams(-1));
-    if (which) *which = found;
-    return distance;
-  }
+  NearestNeighbors target;
 };
 
-PointToPointIcp::PointToPointIcp(const std::vector<Eigen::Vector3f>& target) : impl_(std::make_unique<Impl>()) {
-  if (target.empty()) throw InputError("parameter", "target", "ICP needs a non-empty target");
-  for (const auto& p : target) impl_->data.insert(impl_->data.end(), {p.x(), p.y(), p.z()});
-  flann::Matrix<float> m(impl_->data.data(), target.size(), 3);
-  impl_->index = std::make_unique<flann::Index<flann::L2_Simple<float>>>(m, flann::KDTreeSingleIndexParams(15));
-  impl_->index->buildIndex();
-}
+PointToPointIcp::PointToPointIcp(const std::vector<Eigen::Vector3f>& target)
+    : impl_(std::make_unique<Impl>(Impl{NearestNeighbors(target)})) {}
 
 PointToPointIcp::~PointToPointIcp() = default;
 PointToPointIcp::PointToPointIcp(PointToPointIcp&&) noexcept = default;
 PointToPointIcp& PointToPointIcp::operator=(PointToPointIcp&&) noexcept = default;
 
-float PointToPointIcp::nearest_squared_distance(const Eigen::Vector3f& p) const { return impl_->nearest(p, nullptr); }
+float PointToPointIcp::nearest_squared_distance(const Eigen::Vector3f& p) const {
+  return impl_->target.nearest(p).squared_distance;
+}
 
 IcpResult PointToPointIcp::align(const std::vector<Eigen::Vector3f>& source, const Eigen::Matrix4f& guess,
                                  const IcpParams& params) const {
@@ -52,10 +33,10 @@ IcpResult PointToPointIcp::align(const std::vector<Eigen::Vector3f>& source, con
     int n = 0;
     for (const auto& p : source) {
       const Eigen::Vector3d moved = T.topLeftCorner<3, 3>() * p.cast<double>() + T.topRightCorner<3, 1>();
-      std::size_t k = 0;
-      if (impl_->nearest(moved.cast<float>(), &k) > max2) continue;
+      const auto hit = impl_->target.nearest(moved.cast<float>());
+      if (hit.squared_distance > max2) continue;
       from.col(n) = moved;
-      to.col(n) = Eigen::Vector3d(impl_->data[3 * k], impl_->data[3 * k + 1], impl_->data[3 * k + 2]);
+      to.col(n) = hit.point.cast<double>();
       ++n;
     }
     if (n < 3) break;

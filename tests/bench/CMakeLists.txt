@@ -8,3 +8,7 @@ add_executable(bench_recognition bench_recognition.cpp)
 target_include_directories(bench_recognition PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
 target_link_libraries(bench_recognition PRIVATE binpick::binpick benchmark::benchmark)
 binpick_set_warnings(bench_recognition)
+
+add_executable(bench_incremental bench_incremental.cpp)
+target_link_libraries(bench_incremental PRIVATE binpick::binpick benchmark::benchmark)
+binpick_set_warnings(bench_incremental)

@@ -29,6 +29,7 @@ struct MergeParams {
   /// [m] merged points are kept only in voxels of this size with no current point in them or
   /// next to them and no other merged point, so repeated merging does not grow the cloud.
   double voxel_size = 0.002;
+  int num_threads = 0;  ///< for the nearest-neighbour queries; 0: all cores. Results do not depend on it.
 };
 
 /// Algorithm 1's verdict on one previous segment.
@@ -100,7 +101,7 @@ struct RecognitionMemory {
 struct IncrementalParams {
   SegmentationParams segmentation;  ///< object_diameter is taken from the estimator's database
   RegistrationParams registration;
-  MergeParams merge;
+  MergeParams merge;  ///< num_threads is taken from the estimator's
   /// A segment reuses the pose of a previous object when at least reuse_fraction of its
   /// points lie within the estimator's inlier_distance of that object's posed model ...
   double reuse_fraction = 0.8;

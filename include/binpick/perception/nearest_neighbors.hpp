@@ -1,0 +1,55 @@
+#pragma once
+/// @file
+/// Exact nearest-neighbour queries on a fixed 3D point set: a balanced kd-tree (median splits
+/// along the widest extent, leaves of up to 16 points, the points stored in tree order) whose
+/// nodes keep their points' bounding boxes, so a query far above a surface visits only the
+/// leaves below it; built once, optionally by several threads. binpick has its own because FLANN's single kd-tree
+/// takes ~75 ms to build over a 300k-point capture here and ~0.3 us a query through its
+/// virtual result sets, and Algorithm 1 needs one per capture (bench_incremental); it is
+/// tested against FLANN and brute force (tests/test_perception.cpp).
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace binpick::perception {
+
+/// Thread-safe after construction.
+class NearestNeighbors {
+ public:
+  struct Hit {
+    std::size_t index = 0;       ///< into the points given at construction
+    float squared_distance = 0;  ///< [m^2]
+    Eigen::Vector3f point = Eigen::Vector3f::Zero();
+  };
+
+  /// @param num_threads for the build (the tree is the same for any count); 0: all cores
+  /// @throws InputError for an empty point set or a non-finite point
+  explicit NearestNeighbors(const std::vector<Eigen::Vector3f>& points, int num_threads = 1);
+
+  /// The nearest point to p; of equally near points, the lowest index (as a brute force).
+  Hit nearest(const Eigen::Vector3f& p) const;
+
+  std::size_t size() const { return entries_.size(); }
+
+ private:
+  struct Entry {
+    Eigen::Vector3f p;
+    std::uint32_t index;
+  };
+  struct Node {
+    Eigen::Vector3f low, high;         ///< bounding box of the node's entries [begin, end)
+    std::uint32_t begin = 0, end = 0;
+    std::uint32_t right = 0;           ///< the right child (the left one follows the node); 0: a leaf
+  };
+  void build(std::uint32_t node, std::uint32_t begin, std::uint32_t end, int parallel_depth);
+  static float box_squared_distance(const Node& node, const Eigen::Vector3f& p);
+  void search(std::uint32_t node, const Eigen::Vector3f& p, Hit& best) const;
+
+  std::vector<Entry> entries_;  ///< the points in tree order
+  std::vector<Node> nodes_;     ///< pre-order; [0]: the root
+};
+
+}  // namespace binpick::perception
