@@ -1,6 +1,8 @@
 // CvfhCrhIcpEstimator: known poses of rendered objects recovered, thread-count independence.
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -14,11 +16,15 @@
 #include "binpick/perception/roll_alignment.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/io/pcd_io.hpp"
+#include "../src/perception/neighbor_search.hpp"
 #include "test_paths.hpp"
 
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
+#include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/registration/icp.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
@@ -298,11 +304,70 @@ TEST(NearestNeighbors, AgreesWithBruteForceAndFlann) {
       std::vector<int> index(1);
       std::vector<float> distance2(1);
       flann.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance2);
-      EXPECT_NEAR(hit.squared_distance, distance2[0], 1e-6f * distance2[0] + 1e-12f);  // float sums
+      EXPECT_NEAR(hit.squared_distance, distance2[0], 1e-6f * distance2[0] + 1e-12f);  // float sums in another order
     }
   }
+  // k nearest and radius queries against a sorted brute force.
+  const bp::NearestNeighbors tree(surface);
+  for (std::size_t q = 0; q < queries.size(); q += 7) {
+    std::vector<std::pair<float, std::size_t>> all;
+    for (std::size_t i = 0; i < surface.size(); ++i) all.emplace_back((surface[i] - queries[q]).squaredNorm(), i);
+    std::sort(all.begin(), all.end());
+    const auto k = tree.k_nearest(queries[q], 12);
+    ASSERT_EQ(k.size(), 12u);
+    for (std::size_t i = 0; i < k.size(); ++i) EXPECT_EQ(k[i].index, all[i].second);
+    const float radius = 0.01f;
+    const auto near = tree.within(queries[q], radius);
+    const auto inside = std::count_if(all.begin(), all.end(), [&](const auto& a) { return a.first <= radius * radius; });
+    ASSERT_EQ(near.size(), static_cast<std::size_t>(inside));
+    for (std::size_t i = 0; i < near.size(); ++i) EXPECT_EQ(near[i].index, all[i].second);
+  }
+  EXPECT_EQ(bp::NearestNeighbors(grid).k_nearest(Eigen::Vector3f::Zero(), 5000).size(), grid.size());
   EXPECT_THROW(bp::NearestNeighbors({}), binpick::InputError);
   EXPECT_THROW(bp::NearestNeighbors({Eigen::Vector3f(NAN, 0, 0)}), binpick::InputError);
+}
+
+TEST(NeighborSearch, PclAlgorithmsGiveWhatTheyGiveWithTheirKdTree) {
+  // Three noisy blobs and a plane: Euclidean clusters identical, normals within 1e-4.
+  std::mt19937 rng(5);
+  std::normal_distribution<float> n(0.0f, 0.004f);
+  auto cloud = std::make_shared<binpick::Cloud>();
+  for (int b = 0; b < 3; ++b)
+    for (int i = 0; i < 400; ++i) cloud->push_back(pcl::PointXYZ(0.1f * static_cast<float>(b) + n(rng), n(rng), n(rng)));
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) cloud->push_back(pcl::PointXYZ(0.003f * static_cast<float>(i), 0.2f + 0.003f * static_cast<float>(j), 0.0f));
+  const auto clusters = [&](pcl::search::Search<pcl::PointXYZ>::Ptr search) {
+    pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+    ec.setClusterTolerance(0.006);
+    ec.setMinClusterSize(20);
+    ec.setSearchMethod(search);
+    ec.setInputCloud(cloud);
+    std::vector<pcl::PointIndices> found;
+    ec.extract(found);
+    std::set<std::vector<int>> sets;
+    for (auto& c : found) {
+      std::sort(c.indices.begin(), c.indices.end());
+      sets.insert(c.indices);
+    }
+    return sets;
+  };
+  const auto ours = clusters(std::make_shared<bp::detail::NeighborSearch>());
+  EXPECT_EQ(ours, clusters(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>()));
+  EXPECT_GE(ours.size(), 4u);
+  const auto normals = [&](pcl::search::Search<pcl::PointXYZ>::Ptr search) {
+    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+    ne.setInputCloud(cloud);
+    ne.setSearchMethod(search);
+    ne.setRadiusSearch(0.01);
+    pcl::PointCloud<pcl::Normal> result;
+    ne.compute(result);
+    return result;
+  };
+  const auto a = normals(std::make_shared<bp::detail::NeighborSearch>());
+  const auto b = normals(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_LT((a[i].getNormalVector3fMap() - b[i].getNormalVector3fMap()).norm(), 1e-4f) << i;
 }
 
 TEST(PointToPointIcp, RecoversAKnownMotionAndAgreesWithPcl) {

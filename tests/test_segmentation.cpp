@@ -1,6 +1,7 @@
 // Segmentation against the renderer's ground-truth instance ids.
 #include <cmath>
 #include <map>
+#include <random>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -132,6 +133,27 @@ TEST(Segmentation, EmptyNaNAndOutsideCloudsGiveNoSegment) {
   bad.voxel_size = 0;
   EXPECT_THROW(bp::segment_cloud(far, bin, bad), binpick::InputError);
   EXPECT_THROW(bp::segmenter_from_string("watershed"), binpick::InputError);
+}
+
+TEST(Segmentation, PointSetDiameterWithinOnePercentOfBruteForce) {
+  std::mt19937 rng(11);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  for (int trial = 0; trial < 40; ++trial) {
+    // Anisotropic Gaussian blobs, randomly rotated: the diameter's direction is arbitrary.
+    const Eigen::Matrix3f R = Eigen::Quaternionf::UnitRandom().toRotationMatrix();
+    const Eigen::Vector3f scale(0.05f, 0.02f + 0.001f * static_cast<float>(trial), 0.005f);
+    std::vector<Eigen::Vector3f> points;
+    for (int i = 0; i < 3000; ++i) points.push_back(R * Eigen::Vector3f(n(rng), n(rng), n(rng)).cwiseProduct(scale));
+    float exact = 0.0f;
+    for (const auto& a : points)
+      for (const auto& b : points) exact = std::max(exact, (a - b).norm());
+    const double d = bp::point_set_diameter(points);
+    EXPECT_LE(d, exact + 1e-6);
+    EXPECT_GE(d, 0.99 * exact);
+  }
+  const std::vector<Eigen::Vector3f> two{{0, 0, 0}, {0.3f, 0.4f, 0}};
+  EXPECT_DOUBLE_EQ(bp::point_set_diameter(two), 0.5);
+  EXPECT_EQ(bp::point_set_diameter({}), 0.0);
 }
 
 TEST(Segmentation, OrientedExtentsOfABox) {

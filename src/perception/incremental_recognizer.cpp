@@ -109,27 +109,30 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   // the nearest previous point (kd-tree built once) and its segment t; near(t) or far(t).
   // The queries run in parallel chunks, each writing its own points' verdicts.
   const NearestNeighbors previous(previous_points, params.num_threads);
-  std::vector<int> nearest_segment(current_points.size(), -1);
-  std::vector<char> is_near(current_points.size(), 0);
   constexpr std::size_t kChunk = 4096;
-  detail::parallel_for(static_cast<int>((current_points.size() + kChunk - 1) / kChunk), params.num_threads, [&](int c) {
+  const std::size_t chunks = (current_points.size() + kChunk - 1) / kChunk;
+  std::vector<std::vector<SegmentChange>> counts(chunks, std::vector<SegmentChange>(result.segments.size()));
+  detail::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
     const std::size_t end = std::min(current_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
+    auto& count = counts[static_cast<std::size_t>(c)];
     for (std::size_t j = static_cast<std::size_t>(c) * kChunk; j < end; ++j) {
       const auto& p = current_points[j];
       if (!p.allFinite()) continue;
       const auto hit = previous.nearest(p);
+      const int t = previous_labels[hit.index];
+      if (t < 0) continue;
       const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
       const double min_distance = params.min_distance + params.range_coefficient * range2;
-      nearest_segment[j] = previous_labels[hit.index];
-      is_near[j] = hit.squared_distance < min_distance * min_distance;
+      const bool near = hit.squared_distance < min_distance * min_distance;
+      ++(near ? count[static_cast<std::size_t>(t)].near : count[static_cast<std::size_t>(t)].far);
+      if (near) result.source[j] = t;
     }
   });
-  for (std::size_t j = 0; j < current_points.size(); ++j) {
-    if (nearest_segment[j] < 0) continue;
-    SegmentChange& t = result.segments[static_cast<std::size_t>(nearest_segment[j])];
-    ++(is_near[j] ? t.near : t.far);
-    if (is_near[j]) result.source[j] = nearest_segment[j];
-  }
+  for (const auto& count : counts)
+    for (std::size_t t = 0; t < count.size(); ++t) {
+      result.segments[t].near += count[t].near;
+      result.segments[t].far += count[t].far;
+    }
 
   // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged).
   // A merged point is kept only where the current cloud has no point in its voxel or the 26

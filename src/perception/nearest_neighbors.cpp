@@ -13,13 +13,14 @@ namespace {
 constexpr std::uint32_t kLeafSize = 16;
 
 // Nodes of the tree over n points: it depends on n only, so subtrees can be built apart.
+bool closer(const NearestNeighbors::Hit& a, const NearestNeighbors::Hit& b) {
+  return a.squared_distance < b.squared_distance || (a.squared_distance == b.squared_distance && a.index < b.index);
+}
+
 std::uint32_t count_nodes(std::uint32_t n) { return n <= kLeafSize ? 1 : 1 + count_nodes(n / 2) + count_nodes(n - n / 2); }
 
 }  // namespace
 
-float NearestNeighbors::box_squared_distance(const Node& node, const Eigen::Vector3f& p) {
-  return (node.low - p).cwiseMax(p - node.high).cwiseMax(0.0f).squaredNorm();
-}
 
 NearestNeighbors::NearestNeighbors(const std::vector<Eigen::Vector3f>& points, int num_threads) {
   if (points.empty()) throw InputError("parameter", "points", "a nearest-neighbour index needs points");
@@ -80,6 +81,56 @@ void NearestNeighbors::search(std::uint32_t node, const Eigen::Vector3f& p, Hit&
   const int first = d[1] < d[0] ? 1 : 0;
   if (d[first] <= best.squared_distance) search(child[first], p, best);
   if (d[1 - first] <= best.squared_distance) search(child[1 - first], p, best);
+}
+
+// k nearest: `best` kept sorted, at most k long; a node is visited while it may hold a point
+// closer than the k-th so far.
+void NearestNeighbors::search(std::uint32_t node, const Eigen::Vector3f& p, std::size_t k, std::vector<Hit>& best) const {
+  const Node& n = nodes_[node];
+  if (n.right == 0) {
+    for (std::uint32_t e = n.begin; e < n.end; ++e) {
+      const Hit hit{entries_[e].index, (entries_[e].p - p).squaredNorm(), entries_[e].p};
+      if (best.size() == k && !closer(hit, best.back())) continue;
+      if (best.size() == k) best.pop_back();
+      best.insert(std::upper_bound(best.begin(), best.end(), hit, closer), hit);
+    }
+    return;
+  }
+  const std::uint32_t child[2] = {node + 1, n.right};
+  const float d[2] = {box_squared_distance(nodes_[child[0]], p), box_squared_distance(nodes_[child[1]], p)};
+  const int first = d[1] < d[0] ? 1 : 0;
+  for (int c : {first, 1 - first})
+    if (best.size() < k || d[c] <= best.back().squared_distance) search(child[c], p, k, best);
+}
+
+void NearestNeighbors::search(std::uint32_t node, const Eigen::Vector3f& p, float radius2, std::vector<Hit>& found) const {
+  const Node& n = nodes_[node];
+  if (box_squared_distance(n, p) > radius2) return;
+  if (n.right == 0) {
+    for (std::uint32_t e = n.begin; e < n.end; ++e) {
+      const float d2 = (entries_[e].p - p).squaredNorm();
+      if (d2 <= radius2) found.push_back({entries_[e].index, d2, entries_[e].p});
+    }
+    return;
+  }
+  search(node + 1, p, radius2, found);
+  search(n.right, p, radius2, found);
+}
+
+std::vector<NearestNeighbors::Hit> NearestNeighbors::k_nearest(const Eigen::Vector3f& p, std::size_t k) const {
+  std::vector<Hit> best;
+  if (k == 0) return best;
+  best.reserve(std::min(k, entries_.size()) + 1);
+  search(0, p, k, best);
+  return best;
+}
+
+std::vector<NearestNeighbors::Hit> NearestNeighbors::within(const Eigen::Vector3f& p, float radius, bool sorted) const {
+  std::vector<Hit> found;
+  found.reserve(32);
+  search(0, p, radius * radius, found);
+  if (sorted) std::sort(found.begin(), found.end(), closer);
+  return found;
 }
 
 NearestNeighbors::Hit NearestNeighbors::nearest(const Eigen::Vector3f& p) const {

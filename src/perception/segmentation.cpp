@@ -4,18 +4,20 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <tuple>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/region_growing.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "binpick/error.hpp"
 #include "binpick/types.hpp"
+#include "neighbor_search.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -49,7 +51,8 @@ Eigen::Vector4d fit_bottom(const CloudPtr& cloud, const SegmentationParams& p) {
 }
 
 std::vector<pcl::PointIndices> euclidean_clusters(const CloudPtr& cloud, const SegmentationParams& p) {
-  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  auto tree = std::make_shared<detail::NeighborSearch>();
+  tree->setSortedResults(false);  // clustering does not need the order
   tree->setInputCloud(cloud);
   pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
   ec.setClusterTolerance(p.cluster_tolerance);
@@ -67,7 +70,7 @@ std::vector<std::vector<int>> region_growing_split(const Cloud& all, const std::
                                                    const SegmentationParams& p) {
   auto cloud = std::make_shared<Cloud>();
   for (int i : cluster) cloud->push_back(all[static_cast<std::size_t>(i)]);
-  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  auto tree = std::make_shared<detail::NeighborSearch>();
   auto normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
   ne.setInputCloud(cloud);
@@ -93,10 +96,10 @@ std::vector<std::vector<int>> region_growing_split(const Cloud& all, const std::
   return fragments;
 }
 
-double gap_between(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b) {
+// The smallest distance between two point sets: b's points queried in a's kd-tree.
+double gap_between(const NearestNeighbors& a, const std::vector<Eigen::Vector3f>& b) {
   float best = std::numeric_limits<float>::max();
-  for (const auto& p : a)
-    for (const auto& q : b) best = std::min(best, (p - q).squaredNorm());
+  for (const auto& q : b) best = std::min(best, a.nearest(q).squared_distance);
   return std::sqrt(static_cast<double>(best));
 }
 
@@ -106,28 +109,39 @@ bool fits_object(const std::vector<Eigen::Vector3f>& points, const SegmentationP
 
 // Greedy merging of the closest pairs of fragments whose union still fits one object. Gaps are
 // computed once (pairs whose bounding boxes are merge_distance apart skipped: the box gap
-// bounds the point gap from below) and updated on a merge (the union's gap is the smaller).
+// bounds the point gap from below) and updated on a merge (the union's gap is the smaller);
+// a union's size is judged on the fragments' extreme points.
 void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, std::vector<std::vector<int>>& indices,
                      const SegmentationParams& p) {
   const std::size_t n = segments.size();
   std::vector<Eigen::AlignedBox3f> boxes(n);
-  for (std::size_t i = 0; i < n; ++i)
+  std::vector<std::vector<Eigen::Vector3f>> extremes(n);
+  for (std::size_t i = 0; i < n; ++i) {
     for (const auto& q : segments[i]) boxes[i].extend(q);
+    extremes[i] = extreme_points(segments[i]);
+  }
+  const auto joined = [&](std::size_t i, std::size_t j) {
+    std::vector<Eigen::Vector3f> both = extremes[i];
+    both.insert(both.end(), extremes[j].begin(), extremes[j].end());
+    return both;
+  };
   const double none = std::numeric_limits<double>::infinity();
   std::vector<std::vector<double>> gap(n, std::vector<double>(n, none));
+  std::vector<std::unique_ptr<NearestNeighbors>> trees(n);  // built when first needed
   for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j)
-      if (boxes[i].exteriorDistance(boxes[j]) < p.merge_distance) gap[i][j] = gap[j][i] = gap_between(segments[i], segments[j]);
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (segments[i].empty() || segments[j].empty() || boxes[i].exteriorDistance(boxes[j]) >= p.merge_distance) continue;
+      const std::size_t large = segments[i].size() >= segments[j].size() ? i : j, small = i + j - large;
+      if (!trees[large]) trees[large] = std::make_unique<NearestNeighbors>(segments[large]);
+      gap[i][j] = gap[j][i] = gap_between(*trees[large], segments[small]);
+    }
   std::vector<bool> alive(n, true);
   for (;;) {
     double best_gap = p.merge_distance;
     std::size_t bi = n, bj = n;
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t j = i + 1; j < n; ++j) {
-        if (!alive[i] || !alive[j] || gap[i][j] >= best_gap) continue;
-        std::vector<Eigen::Vector3f> both = segments[i];
-        both.insert(both.end(), segments[j].begin(), segments[j].end());
-        if (!fits_object(both, p)) continue;
+        if (!alive[i] || !alive[j] || gap[i][j] >= best_gap || !fits_object(joined(i, j), p)) continue;
         best_gap = gap[i][j];
         bi = i;
         bj = j;
@@ -135,6 +149,7 @@ void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, std::v
     if (bi == n) break;
     segments[bi].insert(segments[bi].end(), segments[bj].begin(), segments[bj].end());
     indices[bi].insert(indices[bi].end(), indices[bj].begin(), indices[bj].end());
+    extremes[bi] = extreme_points(joined(bi, bj));
     alive[bj] = false;
     for (std::size_t k = 0; k < n; ++k) gap[bi][k] = gap[k][bi] = std::min(gap[bi][k], gap[bj][k]);
   }
@@ -182,11 +197,43 @@ Eigen::Vector3d oriented_extents(const std::vector<Eigen::Vector3f>& points) {
   return extents;
 }
 
+std::vector<Eigen::Vector3f> extreme_points(const std::vector<Eigen::Vector3f>& points) {
+  // 128 directions spread over a half sphere (golden spiral), at most ~8 degrees from any
+  // direction: the extremes of a point set along them are vertices of its convex hull, where
+  // the diameter's end points lie.
+  static const std::vector<Eigen::Vector3f> directions = [] {
+    std::vector<Eigen::Vector3f> d;
+    for (int i = 0; i < 128; ++i) {
+      const double z = (i + 0.5) / 128.0, r = std::sqrt(1 - z * z), phi = i * M_PI * (3 - std::sqrt(5.0));
+      d.emplace_back(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)), static_cast<float>(z));
+    }
+    return d;
+  }();
+  if (points.size() <= 2 * directions.size()) return points;
+  std::vector<std::size_t> chosen;
+  for (const auto& u : directions) {
+    std::size_t low = 0, high = 0;
+    float t_low = u.dot(points[0]), t_high = t_low;
+    for (std::size_t i = 1; i < points.size(); ++i) {
+      const float t = u.dot(points[i]);
+      if (t < t_low) std::tie(low, t_low) = std::make_pair(i, t);
+      if (t > t_high) std::tie(high, t_high) = std::make_pair(i, t);
+    }
+    chosen.push_back(low);
+    chosen.push_back(high);
+  }
+  std::sort(chosen.begin(), chosen.end());
+  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+  std::vector<Eigen::Vector3f> extremes;
+  for (std::size_t i : chosen) extremes.push_back(points[i]);
+  return extremes;
+}
+
 double point_set_diameter(const std::vector<Eigen::Vector3f>& points) {
-  const std::size_t step = std::max<std::size_t>(1, points.size() / 2000);
+  const auto extremes = extreme_points(points);
   float best = 0.0f;
-  for (std::size_t i = 0; i < points.size(); i += step)
-    for (std::size_t j = i + step; j < points.size(); j += step) best = std::max(best, (points[i] - points[j]).squaredNorm());
+  for (std::size_t i = 0; i < extremes.size(); ++i)
+    for (std::size_t j = i + 1; j < extremes.size(); ++j) best = std::max(best, (extremes[i] - extremes[j]).squaredNorm());
   return std::sqrt(static_cast<double>(best));
 }
 
@@ -326,24 +373,20 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
 std::vector<int> label_points(const std::vector<Eigen::Vector3f>& points_world, const std::vector<Segment>& segments,
                               double radius) {
   std::vector<int> labels(points_world.size(), -1);
-  auto kept = std::make_shared<Cloud>();
+  std::vector<Eigen::Vector3f> kept;
   std::vector<int> ids;
   for (const auto& s : segments)
     for (const auto& q : s.points) {
-      kept->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+      kept.push_back(q);
       ids.push_back(s.id);
     }
-  if (kept->empty()) return labels;
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud(kept);
-  std::vector<int> index(1);
-  std::vector<float> distance2(1);
+  if (kept.empty()) return labels;
+  const NearestNeighbors tree(kept);
   const auto radius2 = static_cast<float>(radius * radius);
   for (std::size_t i = 0; i < points_world.size(); ++i) {
-    const auto& q = points_world[i];
-    if (!q.allFinite()) continue;
-    if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance2) == 1 && distance2[0] <= radius2)
-      labels[i] = ids[static_cast<std::size_t>(index[0])];
+    if (!points_world[i].allFinite()) continue;
+    const auto hit = tree.nearest(points_world[i]);
+    if (hit.squared_distance <= radius2) labels[i] = ids[hit.index];
   }
   return labels;
 }

@@ -10,5 +10,5 @@ target_link_libraries(bench_recognition PRIVATE binpick::binpick benchmark::benc
 binpick_set_warnings(bench_recognition)
 
 add_executable(bench_incremental bench_incremental.cpp)
-target_link_libraries(bench_incremental PRIVATE binpick::binpick benchmark::benchmark)
+target_link_libraries(bench_incremental PRIVATE binpick::binpick flann::flann_cpp PkgConfig::LZ4 benchmark::benchmark)
 binpick_set_warnings(bench_incremental)

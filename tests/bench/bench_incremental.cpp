@@ -6,8 +6,10 @@
 #include <random>
 
 #include <benchmark/benchmark.h>
+#include <flann/flann.hpp>
 
 #include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/perception/nearest_neighbors.hpp"
 
 namespace {
 
@@ -68,6 +70,35 @@ BENCHMARK(BM_Algorithm1)
     ->Args({20000, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The nearest-neighbour index Algorithm 1 uses (arg 0: binpick::NearestNeighbors) against
+// FLANN's single kd-tree (arg 1: leaves of 15, searched directly, without Index's per-call
+// OpenMP region): a build over the previous cloud and one query per current point, 300k x
+// 300k, one thread.
+void BM_NearestNeighbors(benchmark::State& state) {
+  static const Clouds clouds = make_clouds(300000);
+  for (auto _ : state) {
+    double sum = 0;
+    if (state.range(0) == 0) {
+      const perception::NearestNeighbors tree(clouds.previous);
+      for (const auto& p : clouds.current) sum += tree.nearest(p).squared_distance;
+    } else {
+      std::vector<float> data;
+      for (const auto& p : clouds.previous) data.insert(data.end(), {p.x(), p.y(), p.z()});
+      flann::KDTreeSingleIndex<flann::L2_Simple<float>> tree(flann::Matrix<float>(data.data(), clouds.previous.size(), 3),
+                                                             flann::KDTreeSingleIndexParams(15));
+      tree.buildIndex();
+      for (const auto& p : clouds.current) {
+        flann::KNNSimpleResultSet<float> result(1);
+        tree.findNeighbors(result, p.data(), flann::SearchParams(-1));
+        sum += result.worstDist();
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetLabel(state.range(0) == 0 ? "binpick" : "flann");
+}
+BENCHMARK(BM_NearestNeighbors)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

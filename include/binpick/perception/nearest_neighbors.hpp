@@ -3,10 +3,13 @@
 /// Exact nearest-neighbour queries on a fixed 3D point set: a balanced kd-tree (median splits
 /// along the widest extent, leaves of up to 16 points, the points stored in tree order) whose
 /// nodes keep their points' bounding boxes, so a query far above a surface visits only the
-/// leaves below it; built once, optionally by several threads. binpick has its own because FLANN's single kd-tree
-/// takes ~75 ms to build over a 300k-point capture here and ~0.3 us a query through its
-/// virtual result sets, and Algorithm 1 needs one per capture (bench_incremental); it is
-/// tested against FLANN and brute force (tests/test_perception.cpp).
+/// leaves below it; built once, by several threads if asked. binpick has its own because
+/// FLANN's single kd-tree builds on one thread (~75 ms over a 300k-point capture here):
+/// Algorithm 1 on 300k x 300k points took 189 ms with FLANN and takes 127 ms with this tree
+/// (2 threads, bench_incremental, which also compares the two on one thread). PCL's
+/// algorithms use it through src/perception/neighbor_search.hpp, which also avoids the OpenMP
+/// region FLANN's Index opens per query. Tested against FLANN and brute force
+/// (tests/test_estimator.cpp).
 
 #include <cstddef>
 #include <cstdint>
@@ -31,6 +34,11 @@ class NearestNeighbors {
 
   /// The nearest point to p; of equally near points, the lowest index (as a brute force).
   Hit nearest(const Eigen::Vector3f& p) const;
+  /// The k nearest points (fewer if there are fewer), nearest first, ties by index.
+  std::vector<Hit> k_nearest(const Eigen::Vector3f& p, std::size_t k) const;
+  /// The points within `radius` [m] of p: nearest first, ties by index, if `sorted`; else in
+  /// the tree's order (the same for the same points).
+  std::vector<Hit> within(const Eigen::Vector3f& p, float radius, bool sorted = true) const;
 
   std::size_t size() const { return entries_.size(); }
 
@@ -45,8 +53,12 @@ class NearestNeighbors {
     std::uint32_t right = 0;           ///< the right child (the left one follows the node); 0: a leaf
   };
   void build(std::uint32_t node, std::uint32_t begin, std::uint32_t end, int parallel_depth);
-  static float box_squared_distance(const Node& node, const Eigen::Vector3f& p);
+  static float box_squared_distance(const Node& node, const Eigen::Vector3f& p) {
+    return (node.low - p).cwiseMax(p - node.high).cwiseMax(0.0f).squaredNorm();
+  }
   void search(std::uint32_t node, const Eigen::Vector3f& p, Hit& best) const;
+  void search(std::uint32_t node, const Eigen::Vector3f& p, std::size_t k, std::vector<Hit>& best) const;
+  void search(std::uint32_t node, const Eigen::Vector3f& p, float radius2, std::vector<Hit>& found) const;
 
   std::vector<Entry> entries_;  ///< the points in tree order
   std::vector<Node> nodes_;     ///< pre-order; [0]: the root
