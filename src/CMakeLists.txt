@@ -20,6 +20,7 @@ add_library(binpick
   perception/pose_metrics.cpp
   perception/roll_alignment.cpp
   perception/segmentation.cpp
+  perception/view_coverage.cpp
   perception/view_database.cpp
   pipeline/pick_step.cpp
   pipeline/sequence_evaluation.cpp

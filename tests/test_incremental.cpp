@@ -107,6 +107,35 @@ TEST(Algorithm1, CountsMatchBruteForceAndMergingStaysBounded) {
   EXPECT_EQ(again.current_points, static_cast<int>(previous.size()));
 }
 
+TEST(Algorithm1, PointsThePreviousCaptureDidNotMeasureAreNotCounted) {
+  // The previous capture (camera at the origin, looking along +z, 2 mrad between pixels)
+  // measured a 20 x 20 cm patch at z = 1 m; segment 0 is that patch. The current capture sees
+  // the patch and a strip beside it, 2 cm closer, where the previous capture had no depth: far
+  // points that are new surface.
+  std::vector<Eigen::Vector3f> seen, strip;
+  for (int i = 0; i < 100; ++i)
+    for (int j = 0; j < 100; ++j) {
+      const float x = -0.1f + 0.002f * static_cast<float>(i), y = -0.1f + 0.002f * static_cast<float>(j);
+      seen.emplace_back(x, y, 1.0f);
+      if (i < 50) strip.emplace_back(0.1f + 0.002f * static_cast<float>(i), y, 0.98f);
+    }
+  const auto coverage = bp::ViewCoverage::of_capture(seen, Pose::Identity());
+  EXPECT_TRUE(coverage.observed(Eigen::Vector3f(0, 0, 0.5f)));
+  EXPECT_FALSE(coverage.observed(Eigen::Vector3f(0.15f, 0, 1)));
+  EXPECT_FALSE(coverage.observed(Eigen::Vector3f(0, 0, -1)));  // behind the camera
+  std::vector<Eigen::Vector3f> current = seen;
+  current.insert(current.end(), strip.begin(), strip.end());
+  const std::vector<int> labels(seen.size(), 0);
+  const auto blind = bp::merge_unchanged_segments(seen, labels, current, {}, Eigen::Vector3f::Zero());
+  EXPECT_FALSE(blind.segments[0].merged);  // far/near = 5000/10000 counted as change
+  const auto aware = bp::merge_unchanged_segments(seen, labels, current, {}, Eigen::Vector3f::Zero(), &coverage);
+  EXPECT_TRUE(aware.segments[0].merged);
+  EXPECT_EQ(aware.segments[0].far, 0);
+  EXPECT_GE(aware.segments[0].near, 9000);  // all but the patch's outermost directions
+  EXPECT_THROW(bp::ViewCoverage::of_capture(seen, Pose::Identity(), 0.0f), binpick::InputError);
+  EXPECT_TRUE(bp::ViewCoverage::of_capture({}, Pose::Identity()).empty());
+}
+
 TEST(Algorithm1, NearZeroIsNotMergedAndBadLabelsAreErrors) {
   const std::vector<Eigen::Vector3f> previous{{0, 0, 0}, {1, 0, 0}};
   const auto result = bp::merge_unchanged_segments(previous, {0, 1}, {{0.004f, 0, 0}}, {});
@@ -167,6 +196,8 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   EXPECT_EQ(loaded->steps, 1);
   EXPECT_EQ(loaded->memory.points_world, first.recognition.memory.points_world);
   EXPECT_EQ(loaded->memory.labels, first.recognition.memory.labels);
+  EXPECT_EQ(loaded->memory.coverage.measured, first.recognition.memory.coverage.measured);
+  EXPECT_GT(std::count(loaded->memory.coverage.measured.begin(), loaded->memory.coverage.measured.end(), 1), 10000);
   ASSERT_EQ(loaded->memory.objects.size(), first.recognition.objects.size());
   for (std::size_t i = 0; i < loaded->memory.objects.size(); ++i)
     EXPECT_TRUE(loaded->memory.objects[i].detection.T_world_object.isApprox(first.recognition.objects[i].detection.T_world_object, 1e-12));
@@ -277,8 +308,9 @@ TEST(RealScan, StaticSceneSegmentsAreMerged) {
   std::vector<int> labels;
   const auto segments = bp::cluster_object_points(previous, sp, nullptr, &labels);
   ASSERT_GE(segments.size(), 2u);
-  // Segments that reach the image border gain and lose surface as the sensor moves (new
-  // surface counts as far): they are excluded. Kinect intrinsics (fx = fy = 525, 640 x 480).
+  // Segments that reach the image border gain and lose surface as the sensor moves (parallax):
+  // every interior segment must be merged, 90 % of the border ones. Kinect intrinsics
+  // (fx = fy = 525, 640 x 480).
   std::vector<bool> at_border(segments.size(), false);
   for (const auto& sg : segments)
     for (const auto& p : sg.points) {
@@ -287,22 +319,30 @@ TEST(RealScan, StaticSceneSegmentsAreMerged) {
     }
   const auto interior = std::count(at_border.begin(), at_border.end(), false);
   ASSERT_GE(interior, 10) << "of " << segments.size() << " segments";
+  const auto previous_view = bp::ViewCoverage::of_capture(frames[0], Pose::Identity());
   for (std::size_t k = 1; k < frames.size(); ++k) {
     auto current = bp::extract_object_points(frames[k], region, sp).points;
     const Pose correction = bp::register_to_previous(previous, current, bp::RegistrationParams{});
     EXPECT_GT(correction.translation().norm(), 0.002) << "the frames are not aligned as recorded";
     for (auto& p : current) p = correction.cast<float>() * p;
-    const auto merged = bp::merge_unchanged_segments(previous, labels, current, bp::MergeParams{}, Eigen::Vector3f::Zero());
+    const auto merged = bp::merge_unchanged_segments(previous, labels, current, bp::MergeParams{}, Eigen::Vector3f::Zero(),
+                                                     &previous_view);
     // Against the frame as recorded (uncorrected): the registration is what makes them unchanged.
     const auto raw = bp::merge_unchanged_segments(previous, labels, bp::extract_object_points(frames[k], region, sp).points,
-                                                  bp::MergeParams{}, Eigen::Vector3f::Zero());
-    int merged_interior = 0, raw_interior = 0;
+                                                  bp::MergeParams{}, Eigen::Vector3f::Zero(), &previous_view);
+    int merged_interior = 0, raw_interior = 0, merged_border = 0;
     for (std::size_t t = 0; t < segments.size(); ++t) {
-      if (at_border[t]) continue;
+      if (at_border[t]) {
+        merged_border += merged.segments[t].merged;
+        continue;
+      }
       merged_interior += merged.segments[t].merged;
       raw_interior += raw.segments[t].merged;
     }
-    EXPECT_GE(merged_interior, 0.9 * static_cast<double>(interior)) << "frame " << k;
+    std::printf("frame %zu: %d of %d interior, %d of %d border segments merged (%d interior without registration)\n", k,
+                merged_interior, static_cast<int>(interior), merged_border, static_cast<int>(segments.size() - interior), raw_interior);
+    EXPECT_EQ(merged_interior, interior) << "frame " << k;
+    EXPECT_GE(merged_border, 0.9 * static_cast<double>(segments.size() - interior)) << "frame " << k;
     EXPECT_GT(merged_interior, raw_interior) << "frame " << k;
   }
 }

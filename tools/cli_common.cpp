@@ -11,7 +11,8 @@ namespace binpick::cli {
 
 void progress(const std::string& line) { std::cerr << "binpick: " << line << std::endl; }
 
-perception::IncrementalParams recognition_params(const io::RecognitionConfig& r, const std::optional<std::string>& segmenter) {
+perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter) {
+  const io::RecognitionConfig& r = cell.recognition;
   perception::IncrementalParams p;
   p.segmentation.type = perception::segmenter_from_string(segmenter.value_or(r.segmenter));
   p.segmentation.voxel_size = r.voxel_size;
@@ -20,6 +21,7 @@ perception::IncrementalParams recognition_params(const io::RecognitionConfig& r,
   p.merge.threshold = r.merge_threshold;
   p.merge.voxel_size = r.voxel_size;
   p.reuse_fraction = r.reuse_fraction;
+  p.coverage_cell = static_cast<float>(1.5 / cell.sensor.camera.intrinsics.fx);
   return p;
 }
 

@@ -24,8 +24,9 @@ struct Command {
 
 void progress(const std::string& line);
 
-/// Segmentation, Algorithm 1 and reuse settings from the cell's recognition block (and --segmenter).
-perception::IncrementalParams recognition_params(const io::RecognitionConfig& r, const std::optional<std::string>& segmenter);
+/// Segmentation, Algorithm 1 and reuse settings from the cell's recognition block (and --segmenter);
+/// the ViewCoverage cell from the sensor's focal length.
+perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter);
 
 perception::EstimatorParams estimator_params(const io::CellConfig& cell, int threads);
 

@@ -87,7 +87,8 @@ Eigen::Vector3f centroid(const std::vector<Eigen::Vector3f>& points) {
 MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
                                      const std::vector<int>& previous_labels,
                                      const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params,
-                                     const std::optional<Eigen::Vector3f>& sensor_world) {
+                                     const std::optional<Eigen::Vector3f>& sensor_world,
+                                     const ViewCoverage* previous_view) {
   if (previous_points.size() != previous_labels.size())
     throw InputError("parameter", "previous_labels", "has " + std::to_string(previous_labels.size()) + " labels for " +
                                                          std::to_string(previous_points.size()) + " points");
@@ -107,7 +108,8 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
 
   // Algorithm 1, lines 1-8: for each current point p_j (the paper's "1:m" is a typo for 1:n),
   // the nearest previous point (kd-tree built once) and its segment t; near(t) or far(t).
-  // The queries run in parallel chunks, each writing its own points' verdicts.
+  // Points in directions the previous capture did not measure are not counted (ViewCoverage).
+  // The queries run in parallel chunks, each counting its own points.
   const NearestNeighbors previous(previous_points, params.num_threads);
   constexpr std::size_t kChunk = 4096;
   const std::size_t chunks = (current_points.size() + kChunk - 1) / kChunk;
@@ -117,7 +119,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
     auto& count = counts[static_cast<std::size_t>(c)];
     for (std::size_t j = static_cast<std::size_t>(c) * kChunk; j < end; ++j) {
       const auto& p = current_points[j];
-      if (!p.allFinite()) continue;
+      if (!p.allFinite() || (previous_view && !previous_view->observed(p))) continue;
       const auto hit = previous.nearest(p);
       const int t = previous_labels[hit.index];
       if (t < 0) continue;
@@ -196,9 +198,9 @@ IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimato
                                              IncrementalParams params)
     : estimator_(estimator), bin_(std::move(bin)), params_(std::move(params)) {
   if (params_.reuse_fraction < 0 || params_.reuse_fraction > 1 || params_.reuse_icp_iterations < 0 ||
-      params_.unexplained_share < 0 || params_.unexplained_share > 1)
+      params_.unexplained_share < 0 || params_.unexplained_share > 1 || !(params_.coverage_cell > 0))
     throw InputError("parameter", "incremental",
-                     "reuse_fraction and unexplained_share must be in [0, 1], reuse_icp_iterations >= 0");
+                     "reuse_fraction and unexplained_share must be in [0, 1], reuse_icp_iterations >= 0, coverage_cell > 0");
   params_.segmentation.object_diameter = estimator_.database().object_diameter();
   params_.merge.num_threads = estimator_.params().num_threads;
 }
@@ -225,7 +227,8 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   const Eigen::Vector3d n = result.correction.linear() * objects.floor_world.head<3>();
   result.floor_world << n, objects.floor_world.w() - n.dot(result.correction.translation());
   result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge,
-                                           result.T_world_camera.translation().cast<float>());
+                                           result.T_world_camera.translation().cast<float>(),
+                                           previous.coverage.empty() ? nullptr : &previous.coverage);
   std::vector<int> labels;
   result.segments = cluster_object_points(result.merged.points, params_.segmentation, nullptr, &labels);
   result.segmentation_seconds = seconds_since(t0);
@@ -318,6 +321,7 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   // P̄ for the next step: the merged cloud with its segment labels.
   result.memory.points_world = result.merged.points;
   result.memory.labels = std::move(labels);
+  result.memory.coverage = ViewCoverage::of_capture(points_camera, result.T_world_camera, params_.coverage_cell);
   result.memory.objects = result.objects;
   result.memory.next_object_id = next_id;
   result.total_seconds = seconds_since(start);

@@ -57,6 +57,13 @@ void save_step_state(const StepState& s, const std::filesystem::path& dir) {
   }
   w.put_array(objects.data(), objects.size());
   w.put<std::int32_t>(s.memory.next_object_id);
+  const auto& c = s.memory.coverage;
+  put_pose(w, c.T_world_camera);
+  w.put(c.cell);
+  w.put_array(c.origin.data(), 2);
+  w.put<std::int32_t>(c.width);
+  w.put<std::int32_t>(c.height);
+  w.put_array(c.measured.data(), c.measured.size());
   w.save(step_state_path(dir), kMagic, kStepStateVersion);
 }
 
@@ -96,6 +103,17 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
     s.memory.objects.push_back(o);
   }
   s.memory.next_object_id = r.get<std::int32_t>("next_object_id");
+  auto& c = s.memory.coverage;
+  c.T_world_camera = get_pose(r, "coverage.T_world_camera");
+  c.cell = r.get<float>("coverage.cell");
+  const auto origin = r.get_array<float>("coverage.origin", 2);
+  c.width = r.get<std::int32_t>("coverage.width");
+  c.height = r.get<std::int32_t>("coverage.height");
+  c.measured = r.get_array<std::uint8_t>("coverage.measured", kMaxItems);
+  if (origin.size() != 2 || !std::isfinite(origin[0]) || !std::isfinite(origin[1]) || !(c.cell > 0) || c.width < 0 ||
+      c.height < 0 || c.measured.size() != static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height))
+    throw InputError(path.string(), "coverage", "is not a consistent grid");
+  c.origin = Eigen::Vector2f(origin[0], origin[1]);
   if (!r.done()) throw InputError(path.string(), "", "trailing bytes");
   return s;
 }

@@ -27,7 +27,7 @@ int run_bench(const BenchOptions& o) {
   const auto cell = io::load_cell_config(o.sequence / info.cell);
   if (info.frames.size() < 2) throw InputError((o.sequence / "sequence.json").string(), "frames", "needs at least 2 frames");
   const perception::CvfhCrhIcpEstimator estimator(load_or_build_views(cell, o.views, o.threads), estimator_params(cell, o.threads));
-  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell.recognition, o.segmenter));
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, o.segmenter));
   struct Frame {
     std::vector<Eigen::Vector3f> points;
     Pose T_world_camera;

@@ -23,7 +23,7 @@ int run_eval(const EvalOptions& o) {
   const auto cell = io::load_cell_config(o.sequence / info.cell);
   const perception::CvfhCrhIcpEstimator estimator(load_or_build_views(cell, o.views, o.threads), estimator_params(cell, o.threads));
   pipeline::EvaluationParams params;
-  params.recognition = recognition_params(cell.recognition, o.segmenter);
+  params.recognition = recognition_params(cell, o.segmenter);
   params.incremental = o.mode == "incremental";
   const auto e = pipeline::evaluate_sequence(o.sequence, estimator, params);
   for (const auto& f : e.frames) {

@@ -42,7 +42,7 @@ int run_step(const StepOptions& o) {
   const auto points = capture_points(capture, o.cloud);
   if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
   const perception::CvfhCrhIcpEstimator estimator(step_views(o, cell), estimator_params(cell, o.threads));
-  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell.recognition, o.segmenter));
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, o.segmenter));
   const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset);
   if (o.out) pipeline::save_step_report(result, *o.out);
   if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);

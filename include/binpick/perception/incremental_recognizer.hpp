@@ -11,6 +11,7 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/perception/segmentation.hpp"
+#include "binpick/perception/view_coverage.hpp"
 
 namespace binpick::perception {
 
@@ -54,10 +55,13 @@ struct MergeResult {
 /// The nearest-neighbour kd-tree over the previous points is built once per call.
 /// @throws InputError for labels that do not match the points or bad parameters
 /// @param sensor_world the current capture's sensor origin (world), for range_coefficient
+/// @param previous_view what the previous capture measured: current points in directions it
+///        did not measure are not counted (beyond the paper, see ViewCoverage)
 MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
                                      const std::vector<int>& previous_labels,
                                      const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params,
-                                     const std::optional<Eigen::Vector3f>& sensor_world = std::nullopt);
+                                     const std::optional<Eigen::Vector3f>& sensor_world = std::nullopt,
+                                     const ViewCoverage* previous_view = nullptr);
 
 /// Sensor pose correction (beyond the paper): a capture whose T_world_camera is off (a
 /// hand-held sensor, robot calibration, the real grabber frames move ~7 mm and 0.5 degrees
@@ -93,6 +97,7 @@ struct TrackedObject {
 struct RecognitionMemory {
   std::vector<Eigen::Vector3f> points_world;  ///< the last merged cloud (object points)
   std::vector<int> labels;                    ///< their segment ids 0..s-1, or -1
+  ViewCoverage coverage;                      ///< what the last capture measured
   std::vector<TrackedObject> objects;         ///< detection.segment_id refers to `labels`
   int next_object_id = 0;
   bool empty() const { return points_world.empty() && objects.empty() && next_object_id == 0; }
@@ -113,6 +118,9 @@ struct IncrementalParams {
   /// estimated again (it would fail again, at the cost of a whole estimation).
   bool skip_unexplained = true;
   double unexplained_share = 0.9;
+  /// ViewCoverage cell of each capture, in image-plane tangents: about 1.5 pixels (1.5 / fx;
+  /// a cell smaller than a pixel leaves holes, and points there go uncounted).
+  float coverage_cell = 0.003f;
 };
 
 struct IncrementalResult {

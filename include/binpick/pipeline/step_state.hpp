@@ -14,7 +14,7 @@
 
 namespace binpick::pipeline {
 
-constexpr std::uint32_t kStepStateVersion = 1;
+constexpr std::uint32_t kStepStateVersion = 2;  // 2: the last capture's ViewCoverage
 
 struct StepState {
   int steps = 0;                            ///< steps done
