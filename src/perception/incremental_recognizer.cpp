@@ -22,8 +22,6 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 // where the current cloud has points (kSeen) and where a merged point was kept (kTaken).
 class VoxelGrid {
  public:
-  static constexpr std::uint8_t kSeen = 1, kTaken = 2;
-
   VoxelGrid(const std::vector<Eigen::Vector3f>& points, const std::vector<std::size_t>& subset, double voxel)
       : voxel_(static_cast<float>(voxel)) {
     Eigen::Vector3f low = points[subset.front()], high = low;
@@ -41,9 +39,9 @@ class VoxelGrid {
     cells_.assign(static_cast<std::size_t>(size.prod()), 0);
   }
 
-  void mark(const Eigen::Vector3f& p, std::uint8_t flag) {
+  void mark_seen(const Eigen::Vector3f& p) {
     const auto v = voxel_of(p);
-    if (inside(v)) cells_[index(v)] |= flag;
+    if (inside(v)) cells_[index(v)] |= kSeen;
   }
 
   /// True (and the voxel taken) when p's voxel and its 26 neighbours hold no current point and
@@ -61,6 +59,7 @@ class VoxelGrid {
   }
 
  private:
+  static constexpr std::uint8_t kSeen = 1, kTaken = 2;
   static constexpr double kMaxVoxels = 1 << 28;
   Eigen::Array3<std::int64_t> voxel_of(const Eigen::Vector3f& p) const {
     return ((p - origin_) / voxel_).array().floor().cast<std::int64_t>();
@@ -150,7 +149,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   if (candidates.empty()) return result;
   VoxelGrid grid(previous_points, candidates, params.voxel_size);
   for (const auto& p : current_points)
-    if (p.allFinite()) grid.mark(p, VoxelGrid::kSeen);
+    if (p.allFinite()) grid.mark_seen(p);
   for (std::size_t i : candidates) {
     if (!grid.claim_unseen(previous_points[i])) continue;
     result.points.push_back(previous_points[i]);

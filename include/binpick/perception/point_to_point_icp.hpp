@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Point-to-point ICP (Besl & McKay 1992) of a small source cloud onto a fixed target whose
-/// kd-tree (FLANN) is built once. binpick uses it for the estimator's many hypotheses because
+/// kd-tree (NearestNeighbors) is built once. binpick uses it for the estimator's many hypotheses because
 /// PCL's IterativeClosestPoint costs about 6x its own nearest-neighbour queries here
 /// (per-query OpenMP regions in Debian's build, allocations per run); it is tested against
 /// PCL's ICP, which remains the reference (tests/test_estimator.cpp, bench_recognition).
