@@ -18,6 +18,11 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 # OpenCV: PNG pictures (imgcodecs, imgproc); the discriminator's ml module comes later.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+# Robot model (urdfdom -> KDL chains, FCL collision) and the view planner's occupancy map.
+find_package(urdfdom REQUIRED)
+find_package(orocos_kdl 1.4 REQUIRED)
+find_package(fcl 0.6 REQUIRED)
+find_package(octomap 1.9 REQUIRED)
 find_package(CLI11 2 REQUIRED)
 if(BINPICK_WITH_SIM)
   find_package(mujoco 2.2 REQUIRED)

@@ -28,6 +28,7 @@ add_library(binpick
   pipeline/step_state.cpp
   render/depth_camera.cpp
   render/ray_caster.cpp
+  robot/robot_model.cpp
 )
 add_library(binpick::binpick ALIAS binpick)
 set_target_properties(binpick PROPERTIES EXPORT_NAME binpick)
@@ -38,7 +39,8 @@ target_compile_features(binpick PUBLIC cxx_std_17)
 target_link_libraries(binpick
   PUBLIC Eigen3::Eigen pcl_common pcl_io
   PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition
-          flann::flann_cpp opencv_core opencv_imgproc opencv_imgcodecs PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+          flann::flann_cpp opencv_core opencv_imgproc opencv_imgcodecs PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json
+          ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
 configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
 target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)

@@ -1,0 +1,108 @@
+#pragma once
+/// @file
+/// A robot from its URDF (urdfdom): forward kinematics of every link, inverse kinematics of
+/// any link on a KDL chain built from the urdfdom model (no kdl_parser: it pulls ROS), and
+/// collision checks with FCL on the URDF's collision geometry (box, cylinder, sphere, mesh
+/// through assimp), against itself and against the cell's obstacles (paper Sec. 3: sensor
+/// poses the arm cannot reach or that collide are filtered out).
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "binpick/geometry/primitive.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::robot {
+
+struct RobotModelParams {
+  /// Where `package://NAME/...` URIs point: NAME -> folder. Other mesh paths are relative to
+  /// the URDF file.
+  std::map<std::string, std::filesystem::path> packages;
+  /// Link pairs never checked against each other (an SRDF's disable_collisions). Links of one
+  /// rigid body (joined by fixed joints) and of rigid bodies joined by one joint are never
+  /// checked either.
+  std::vector<std::pair<std::string, std::string>> disabled_collisions;
+};
+
+/// A movable joint (revolute, continuous or prismatic) of the configuration vector.
+struct Joint {
+  std::string name;
+  double lower = 0, upper = 0;  ///< [rad] or [m]; continuous joints: [-2 pi, 2 pi]
+  bool continuous = false;
+  bool prismatic = false;
+};
+
+struct IkParams {
+  int restarts = 24;                 ///< starts after the current configuration: random, from `seed`
+  std::uint64_t seed = 1;
+  int solutions = 4;                 ///< stop after this many distinct solutions; the nearest wins
+  int max_iterations = 500;          ///< per start (KDL's Levenberg-Marquardt solver)
+  double position_tolerance = 1e-5;  ///< [m]
+  double rotation_tolerance = 1e-5;  ///< [rad]
+};
+
+struct IkResult {
+  bool found = false;
+  Eigen::VectorXd q;            ///< the whole configuration: joints off the chain as given
+  double position_error = 0;    ///< [m] of the returned q (the best start's when not found)
+  double rotation_error = 0;    ///< [rad]
+  int starts = 0;               ///< starts tried
+};
+
+/// An obstacle of the cell, in the robot's root frame (Primitive: box, cylinder, sphere).
+struct Obstacle {
+  std::string name;
+  geometry::Primitive shape;
+};
+
+struct CollisionReport {
+  bool colliding = false;
+  std::vector<std::pair<std::string, std::string>> pairs;  ///< link/link or link/obstacle, sorted
+};
+
+/// Immutable and thread-safe after loading; cheap to copy (shared state).
+class RobotModel {
+ public:
+  /// @throws InputError for a URDF that does not parse, a mesh that is missing or unreadable,
+  ///         a package not in the map, a disabled pair naming an unknown link
+  static RobotModel load(const std::filesystem::path& urdf, const RobotModelParams& params = {});
+
+  const std::string& name() const;
+  const std::string& root_link() const;
+  const std::vector<std::string>& links() const;
+  bool has_link(const std::string& link) const;
+  /// The configuration's joints, in the URDF tree's depth-first order.
+  const std::vector<Joint>& joints() const;
+  /// Zero, moved into the limits.
+  Eigen::VectorXd home() const;
+  /// Indices into joints() of the joints on the chain from the root to `link`.
+  /// @throws InputError for an unknown link
+  std::vector<int> chain_joints(const std::string& link) const;
+
+  /// T_root_link at configuration q.
+  /// @throws InputError for an unknown link or a configuration of the wrong size
+  Pose forward(const std::string& link, const Eigen::VectorXd& q) const;
+
+  /// A configuration that puts `link` at T_root_link, within the joint limits, moving only the
+  /// joints on its chain: KDL's Levenberg-Marquardt solver from q_current, then from random
+  /// starts; of the solutions found, the one nearest to q_current. found = false when none
+  /// reaches the tolerances (unreachable, or out of the limits).
+  IkResult inverse(const std::string& link, const Pose& T_root_link, const Eigen::VectorXd& q_current,
+                   const IkParams& params = {}) const;
+
+  /// Self-collision of the links (see RobotModelParams) and collision with the obstacles.
+  CollisionReport check_collision(const Eigen::VectorXd& q, const std::vector<Obstacle>& obstacles = {}) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace binpick::robot

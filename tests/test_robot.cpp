@@ -1,0 +1,195 @@
+// RobotModel: forward kinematics against hand-computed poses, IK round trips (project arm,
+// UR5, Nextage), collisions against analytic geometry, bad URDFs.
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/robot/robot_model.hpp"
+#include "test_paths.hpp"
+#include "test_util.hpp"
+
+namespace br = binpick::robot;
+using binpick::Pose;
+using binpick::Vec3;
+
+namespace {
+
+const std::filesystem::path kArm = binpick::test::kDataDir / "robots" / "binpick_arm.urdf";
+
+double angle_between(const Pose& a, const Pose& b) { return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle(); }
+
+Eigen::VectorXd random_configuration(const br::RobotModel& robot, std::mt19937_64& rng, double margin = 0.2) {
+  Eigen::VectorXd q = robot.home();
+  for (std::size_t i = 0; i < robot.joints().size(); ++i) {
+    const auto& j = robot.joints()[i];
+    const double lo = std::max(j.lower, -M_PI) + margin, hi = std::min(j.upper, M_PI) - margin;
+    q[static_cast<Eigen::Index>(i)] = std::uniform_real_distribution<double>(lo, hi)(rng);
+  }
+  return q;
+}
+
+// FK(IK(FK(q))) for random q from a different start: within 0.1 mm and 0.01 degrees.
+void expect_ik_round_trips(const br::RobotModel& robot, const std::string& link, int trials, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  int found = 0;
+  for (int t = 0; t < trials; ++t) {
+    const Eigen::VectorXd q = random_configuration(robot, rng);
+    const Pose target = robot.forward(link, q);
+    const auto ik = robot.inverse(link, target, robot.home());
+    if (!ik.found) continue;
+    ++found;
+    const Pose reached = robot.forward(link, ik.q);
+    EXPECT_LT((reached.translation() - target.translation()).norm(), 1e-4) << link << " trial " << t;
+    EXPECT_LT(angle_between(reached, target) * 180 / M_PI, 0.01) << link << " trial " << t;
+    for (std::size_t i = 0; i < robot.joints().size(); ++i) {
+      EXPECT_GE(ik.q[static_cast<Eigen::Index>(i)], robot.joints()[i].lower - 1e-9);
+      EXPECT_LE(ik.q[static_cast<Eigen::Index>(i)], robot.joints()[i].upper + 1e-9);
+    }
+  }
+  EXPECT_GE(found, trials * 9 / 10) << link << ": reachable targets (they came from FK) not solved";
+}
+
+}  // namespace
+
+TEST(RobotModel, ProjectArmKinematicsMatchTheUrdf) {
+  const auto robot = br::RobotModel::load(kArm);
+  EXPECT_EQ(robot.name(), "binpick_arm");
+  EXPECT_EQ(robot.root_link(), "base_link");
+  ASSERT_EQ(robot.joints().size(), 6u);
+  EXPECT_EQ(robot.chain_joints("tool_link"), (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(robot.chain_joints("link_2"), (std::vector<int>{0, 1}));
+  // Straight up at zero: tool_link at 0.1 + 0.1 + 0.45 + 0.4 + 0.07 + 0.07 + 0.02 + 0.09 = 1.3 m.
+  const Pose home_tool = robot.forward("tool_link", robot.home());
+  EXPECT_LT((home_tool.translation() - Vec3(0, 0, 1.3)).norm(), 1e-12);
+  EXPECT_LT((robot.forward("camera_link", robot.home()).translation() - Vec3(0.08, 0, 1.23)).norm(), 1e-12);
+  // Joint 2 at +90 degrees lays the arm along +x (rotation about +y turns +z into +x).
+  Eigen::VectorXd q = robot.home();
+  q[1] = M_PI / 2;
+  EXPECT_LT((robot.forward("tool_link", q).translation() - Vec3(1.1, 0, 0.2)).norm(), 1e-12);
+  // ... and joint 6 turns the camera, 8 cm off the flange axis, about it.
+  q[1] = 0;
+  q[5] = M_PI / 2;
+  const Pose camera = robot.forward("camera_link", q);
+  EXPECT_LT((camera.translation() - Vec3(0, 0.08, 1.23)).norm(), 1e-12);
+  EXPECT_LT((camera.linear() * Vec3::UnitX() - Vec3::UnitY()).norm(), 1e-12);
+  // IK from a configuration returns that configuration (the nearest solution).
+  std::mt19937_64 rng(3);
+  for (int t = 0; t < 20; ++t) {
+    const Eigen::VectorXd r = random_configuration(robot, rng);
+    const auto ik = robot.inverse("tool_link", robot.forward("tool_link", r), r);  // from r itself
+    ASSERT_TRUE(ik.found);
+    EXPECT_LT((ik.q - r).cwiseAbs().maxCoeff(), 1e-6) << "the current configuration is the nearest solution";
+  }
+  EXPECT_THROW(robot.forward("no_such_link", robot.home()), binpick::InputError);
+  EXPECT_THROW(robot.forward("tool_link", Eigen::VectorXd::Zero(3)), binpick::InputError);
+}
+
+TEST(RobotModel, ProjectArmIkRoundTripsAndUnreachableTargets) {
+  const auto robot = br::RobotModel::load(kArm);
+  expect_ik_round_trips(robot, "tool_link", 40, 5);
+  expect_ik_round_trips(robot, "camera_link", 20, 6);
+  Pose far = Pose::Identity();
+  far.translation() = Vec3(2.5, 0, 0.5);  // beyond the 1.3 m reach
+  const auto ik = robot.inverse("tool_link", far, robot.home());
+  EXPECT_FALSE(ik.found);
+  EXPECT_GT(ik.position_error, 1.0);
+}
+
+TEST(RobotModel, CollisionsOfTheProjectArm) {
+  const auto robot = br::RobotModel::load(kArm);
+  EXPECT_FALSE(robot.check_collision(robot.home()).colliding);
+  // A box around the raised gripper, and one far away.
+  std::vector<br::Obstacle> obstacles{{"near_box", binpick::geometry::Primitive::box(Vec3(0.05, 0.05, 0.05))},
+                                      {"far_box", binpick::geometry::Primitive::box(Vec3(0.05, 0.05, 0.05))}};
+  obstacles[0].shape.T_parent_primitive.translation() = Vec3(0, 0, 1.25);
+  obstacles[1].shape.T_parent_primitive.translation() = Vec3(2, 2, 0);
+  const auto report = robot.check_collision(robot.home(), obstacles);
+  EXPECT_TRUE(report.colliding);
+  for (const auto& [link, obstacle] : report.pairs) EXPECT_EQ(obstacle, "near_box");
+  // The forearm folded down onto the upper arm: link_3 and link_2 are joined by one joint
+  // (never checked), but the wrist reaches the shoulder.
+  Eigen::VectorXd folded = robot.home();
+  folded[2] = 2.6;
+  folded[4] = 2.0;
+  const auto self = robot.check_collision(folded);
+  EXPECT_TRUE(self.colliding);
+  for (const auto& [a, b] : self.pairs) EXPECT_FALSE(a == "link_2" && b == "link_3");
+}
+
+TEST(RobotModel, SelfCollisionOfAHandBuiltChain) {
+  // a -(fixed)- a2, a -(revolute z)- b -(revolute z)- c: c's box overlaps a's box only when
+  // the joints turn it back over a.
+  binpick::test::TempDir dir;
+  const auto urdf = dir.path() / "chain.urdf";
+  std::ofstream(urdf) << R"(<robot name="chain">
+    <link name="a"><collision><geometry><box size="0.2 0.2 0.2"/></geometry></collision></link>
+    <link name="b"><collision><origin xyz="0.25 0 0"/><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+    <link name="c"><collision><origin xyz="0.25 0 0"/><geometry><sphere radius="0.05"/></geometry></collision></link>
+    <joint name="ab" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.3 0 0"/><axis xyz="0 0 1"/><limit lower="-3.2" upper="3.2" effort="1" velocity="1"/></joint>
+    <joint name="bc" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.5 0 0"/><axis xyz="0 0 1"/><limit lower="-3.2" upper="3.2" effort="1" velocity="1"/></joint>
+  </robot>)";
+  const auto robot = br::RobotModel::load(urdf);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(2);
+  EXPECT_FALSE(robot.check_collision(q).colliding);  // c's sphere at x = 1.05
+  q[0] = M_PI;  // b turned back: c's sphere at x = 0.3 - 0.75 = -0.45, beyond a (|x| <= 0.1)
+  EXPECT_FALSE(robot.check_collision(q).colliding);
+  q[1] = M_PI;  // c turned back over b: its sphere at x = 0.3 - 0.5 + 0.25 = 0.05, inside a
+  const auto report = robot.check_collision(q);
+  ASSERT_TRUE(report.colliding);
+  EXPECT_EQ(report.pairs, (std::vector<std::pair<std::string, std::string>>{{"a", "c"}}));
+  br::RobotModelParams disabled;
+  disabled.disabled_collisions = {{"c", "a"}};
+  EXPECT_FALSE(br::RobotModel::load(urdf, disabled).check_collision(q).colliding);
+  disabled.disabled_collisions = {{"c", "nowhere"}};
+  EXPECT_THROW(br::RobotModel::load(urdf, disabled), binpick::InputError);
+}
+
+TEST(RobotModel, BadUrdfsAreErrorsNamingTheProblem) {
+  binpick::test::TempDir dir;
+  const auto expect_error = [&](const std::string& xml, const std::string& fragment, const br::RobotModelParams& p = {}) {
+    const auto path = dir.path() / "bad.urdf";
+    std::ofstream(path) << xml;
+    try {
+      br::RobotModel::load(path, p);
+      ADD_FAILURE() << "no error for " << xml;
+    } catch (const binpick::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect_error("<robot name='x'><link name='a'>", "not a valid URDF");
+  expect_error("not xml at all", "not a valid URDF");
+  const std::string mesh = "<robot name='m'><link name='a'><collision><geometry><mesh filename='%s'/></geometry></collision></link></robot>";
+  const auto with = [&](const std::string& uri) { return mesh.substr(0, mesh.find("%s")) + uri + mesh.substr(mesh.find("%s") + 2); };
+  expect_error(with("missing.stl"), "does not exist");
+  expect_error(with("package://nowhere/a.stl"), "package 'nowhere'");
+  EXPECT_THROW(br::RobotModel::load(dir.path() / "absent.urdf"), binpick::InputError);
+}
+
+TEST(RealRobots, Ur5IkRoundTripsAndMeshCollisions) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("robots/example-robot-data");
+  br::RobotModelParams params;
+  params.packages["example-robot-data"] = external_path;
+  const auto robot = br::RobotModel::load(external_path / "robots/ur_description/urdf/ur5_robot.urdf", params);
+  ASSERT_EQ(robot.joints().size(), 6u);
+  expect_ik_round_trips(robot, "tool0", 30, 7);
+  EXPECT_FALSE(robot.check_collision(robot.home()).colliding);  // stretched out along the base
+  // Without the package map the STL collision meshes cannot be found.
+  EXPECT_THROW(br::RobotModel::load(external_path / "robots/ur_description/urdf/ur5_robot.urdf"), binpick::InputError);
+}
+
+TEST(RealRobots, NextageBothArmsIkRoundTrips) {
+  // The paper's robot: the sensor on one wrist, the hand on the other, one chest joint shared.
+  BINPICK_REQUIRE_EXTERNAL_DATA("robots/nextage_description");
+  br::RobotModelParams params;
+  params.packages["nextage_description"] = external_path;
+  const auto robot = br::RobotModel::load(external_path / "urdf/NextageOpen.urdf", params);
+  EXPECT_EQ(robot.joints().size(), 15u);
+  const auto right = robot.chain_joints("RARM_JOINT5_Link"), left = robot.chain_joints("LARM_JOINT5_Link");
+  ASSERT_EQ(right.size(), 7u);  // chest + 6
+  EXPECT_EQ(right.front(), left.front());
+  expect_ik_round_trips(robot, "RARM_JOINT5_Link", 20, 8);
+  expect_ik_round_trips(robot, "LARM_JOINT5_Link", 20, 9);
+}
