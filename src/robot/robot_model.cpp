@@ -414,8 +414,9 @@ CollisionReport RobotModel::check_collision(const Eigen::VectorXd& q, const std:
       for (const auto& b : placed[static_cast<std::size_t>(j)]) hit = hit || touch(*a.object, *b.object);
     if (hit) report.pairs.emplace_back(impl_->link_names[static_cast<std::size_t>(i)], impl_->link_names[static_cast<std::size_t>(j)]);
   }
+  // The root's rigid body never moves: it stands on (touches) the table in every configuration.
   for (std::size_t i = 0; i < placed.size(); ++i)
-    for (std::size_t k = 0; k < placed_obstacles.size(); ++k) {
+    for (std::size_t k = 0; k < placed_obstacles.size() && impl_->links[i].body != 0; ++k) {
       bool hit = false;
       for (const auto& a : placed[i]) hit = hit || touch(*a.object, *placed_obstacles[k].object);
       if (hit) report.pairs.emplace_back(impl_->link_names[i], obstacles[k].name);

@@ -97,7 +97,9 @@ class RobotModel {
   IkResult inverse(const std::string& link, const Pose& T_root_link, const Eigen::VectorXd& q_current,
                    const IkParams& params = {}) const;
 
-  /// Self-collision of the links (see RobotModelParams) and collision with the obstacles.
+  /// Self-collision of the links (see RobotModelParams) and collision with the obstacles; the
+  /// root's rigid body (joined to the root by fixed joints) is not checked against obstacles,
+  /// since it never moves (a base standing on the table touches it in every configuration).
   CollisionReport check_collision(const Eigen::VectorXd& q, const std::vector<Obstacle>& obstacles = {}) const;
 
  private:

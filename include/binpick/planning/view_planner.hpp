@@ -1,0 +1,95 @@
+#pragma once
+/// @file
+/// ViewPlanner (paper Sec. 3): the wrist-mounted sensor's pose. Candidates lie on the face
+/// normals of a regular polyhedron centred on the bin bottom's centre, at distances l1..lm,
+/// looking at the centre; they are kept if above the bin bottom, reachable (IK of the sensor
+/// link) and collision-free (the arm against itself, the bin and the table). The first trial
+/// maximizes the visible area of the bin bottom (walls occlude it; frustum and range limit it).
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/render/depth_camera.hpp"
+#include "binpick/robot/robot_model.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::planning {
+
+/// Where the robot stands and which links matter.
+struct RobotPlacement {
+  robot::RobotModel robot;
+  Pose T_world_base = Pose::Identity();  ///< the URDF's root link in the world
+  std::string sensor_link;               ///< the depth camera's optical frame (z forward, x right, y down)
+  Eigen::VectorXd q_current;             ///< IK starts here and prefers solutions near it
+};
+
+struct ViewPlannerParams {
+  int faces = 20;                           ///< regular polyhedron: 4, 6, 8, 12 or 20 faces
+  std::vector<double> distances{0.55, 0.65, 0.75};  ///< [m] l1..lm, from the bin bottom's centre
+  std::vector<double> rolls_deg{0.0};       ///< [deg] extra rotations about the optical axis
+  double min_height = 0.05;                 ///< [m] above the bin bottom (filter a)
+  double bottom_cell = 0.01;                ///< [m] sampling of the bin bottom (first trial)
+  robot::IkParams ik;
+  int num_threads = 2;                      ///< 0: all cores; the plan does not depend on it
+};
+
+enum class Rejection { None, BelowBottom, Unreachable, Collision };
+std::string to_string(Rejection r);
+
+struct ViewCandidate {
+  int face = 0;
+  double distance = 0;  ///< [m]
+  double roll_deg = 0;
+  Pose T_world_camera = Pose::Identity();
+  Rejection rejection = Rejection::None;
+  std::string reason;   ///< why rejected (e.g. the colliding links), empty if kept
+  Eigen::VectorXd q;    ///< the arm configuration (kept candidates)
+  double score = 0;     ///< first trial: visible bin-bottom area [m^2]; later: occluded cells seen
+};
+
+struct ViewPlan {
+  std::vector<ViewCandidate> candidates;  ///< every candidate, in (face, distance, roll) order
+  int best = -1;                          ///< index of the chosen one; -1: none kept
+  double bottom_area = 0;                 ///< [m^2] the whole bin bottom, for scale
+  bool found() const { return best >= 0; }
+};
+
+/// The camera orientation looking along `view` (unit, world frame) at a bin: the image's y
+/// axis is the world "down" projected on the image plane (the image is upright), so x is
+/// horizontal; straight down, x is the bin's x axis (the default sensor pose's convention).
+/// `roll_deg` then turns the camera about its optical axis.
+Mat3 look_rotation(const Vec3& view, const geometry::Bin& bin, double roll_deg = 0.0);
+
+class ViewPlanner {
+ public:
+  /// @throws InputError for bad parameters, an unknown sensor link or a configuration of the wrong size
+  ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, render::DepthCameraParams camera,
+              ViewPlannerParams params = {});
+
+  /// The candidates' geometry only (no filters, no score).
+  std::vector<ViewCandidate> candidates() const;
+
+  /// First trial: the kept candidate that sees the most bin-bottom area.
+  ViewPlan plan_first_trial() const;
+
+  /// Visible area [m^2] of the bin bottom from T_world_camera (walls, frustum, range).
+  double visible_bottom_area(const Pose& T_world_camera) const;
+
+  const ViewPlannerParams& params() const { return params_; }
+
+ private:
+  ViewPlan filter_and_score(const std::function<double(const Pose&)>& score) const;
+
+  RobotPlacement robot_;
+  geometry::Bin bin_;
+  geometry::Table table_;
+  render::DepthCameraParams camera_;
+  ViewPlannerParams params_;
+  std::vector<robot::Obstacle> obstacles_;  ///< bin and table boxes in the robot's root frame
+};
+
+}  // namespace binpick::planning

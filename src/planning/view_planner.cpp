@@ -1,0 +1,166 @@
+#include "binpick/planning/view_planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+
+#include "../parallel.hpp"
+#include "binpick/error.hpp"
+#include "binpick/geometry/polyhedron.hpp"
+
+namespace binpick::planning {
+namespace {
+
+// Does the segment from a to b (world) pass through the box (exclusive of its end points)?
+bool segment_hits_box(const Vec3& a, const Vec3& b, const geometry::Primitive& box) {
+  const Pose T_box_world = box.T_parent_primitive.inverse();
+  const Vec3 p = T_box_world * a, d = T_box_world.linear() * (b - a);
+  double t0 = 1e-9, t1 = 1.0 - 1e-6;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(d[k]) < 1e-15) {
+      if (std::abs(p[k]) > box.size[k]) return false;
+      continue;
+    }
+    double near = (-box.size[k] - p[k]) / d[k], far = (box.size[k] - p[k]) / d[k];
+    if (near > far) std::swap(near, far);
+    t0 = std::max(t0, near);
+    t1 = std::min(t1, far);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string to_string(Rejection r) {
+  switch (r) {
+    case Rejection::None: return "none";
+    case Rejection::BelowBottom: return "below_bottom";
+    case Rejection::Unreachable: return "unreachable";
+    case Rejection::Collision: return "collision";
+  }
+  return "unknown";
+}
+
+Mat3 look_rotation(const Vec3& view, const geometry::Bin& bin, double roll_deg) {
+  const Vec3 z = view.normalized();
+  const Vec3 down = -bin.T_world_bin.linear().col(2);
+  Vec3 y = down - down.dot(z) * z;  // world down on the image plane: the image is upright
+  if (y.norm() < 1e-6) y = z.cross(Vec3(bin.T_world_bin.linear().col(0)));  // straight down: x along the bin's x
+  y.normalize();
+  Mat3 R;
+  R.col(0) = y.cross(z);
+  R.col(1) = y;
+  R.col(2) = z;
+  return R * Eigen::AngleAxisd(roll_deg * M_PI / 180.0, Vec3::UnitZ()).toRotationMatrix();
+}
+
+ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, render::DepthCameraParams camera,
+                         ViewPlannerParams params)
+    : robot_(std::move(robot)), bin_(std::move(bin)), table_(std::move(table)), camera_(camera), params_(std::move(params)) {
+  geometry::regular_polyhedron_face_normals(params_.faces);  // throws for an unknown face count
+  if (params_.distances.empty() || std::any_of(params_.distances.begin(), params_.distances.end(), [](double l) { return !(l > 0); }))
+    throw InputError("parameter", "view_planning.distances", "needs at least one distance, all > 0");
+  if (params_.rolls_deg.empty()) throw InputError("parameter", "view_planning.rolls_deg", "needs at least one roll");
+  if (!(params_.bottom_cell > 0)) throw InputError("parameter", "view_planning.bottom_cell", "must be > 0");
+  if (!robot_.robot.has_link(robot_.sensor_link))
+    throw InputError("parameter", "robot.sensor_link", "robot " + robot_.robot.name() + " has no link '" + robot_.sensor_link + "'");
+  if (robot_.q_current.size() == 0) robot_.q_current = robot_.robot.home();
+  robot_.robot.forward(robot_.sensor_link, robot_.q_current);  // throws for a configuration of the wrong size
+  const Pose T_base_world = robot_.T_world_base.inverse();
+  const char* names[] = {"bin_bottom", "bin_wall_+x", "bin_wall_-x", "bin_wall_+y", "bin_wall_-y"};
+  const auto boxes = bin_.boxes();
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    robot::Obstacle o{names[i], boxes[i]};
+    o.shape.T_parent_primitive = T_base_world * o.shape.T_parent_primitive;
+    obstacles_.push_back(o);
+  }
+  robot::Obstacle t{"table", table_.box()};
+  t.shape.T_parent_primitive = T_base_world * t.shape.T_parent_primitive;
+  obstacles_.push_back(t);
+}
+
+std::vector<ViewCandidate> ViewPlanner::candidates() const {
+  const Pose& T_world_bin = bin_.T_world_bin;
+  const Vec3 centre = T_world_bin.translation();
+  std::vector<ViewCandidate> out;
+  const auto normals = geometry::regular_polyhedron_face_normals(params_.faces);
+  for (std::size_t f = 0; f < normals.size(); ++f)
+    for (double l : params_.distances)
+      for (double roll : params_.rolls_deg) {
+        ViewCandidate c;
+        c.face = static_cast<int>(f);
+        c.distance = l;
+        c.roll_deg = roll;
+        const Vec3 n = T_world_bin.linear() * normals[f];
+        c.T_world_camera.translation() = centre + l * n;
+        c.T_world_camera.linear() = look_rotation(-n, bin_, roll);
+        out.push_back(c);
+      }
+  return out;
+}
+
+double ViewPlanner::visible_bottom_area(const Pose& T_world_camera) const {
+  const auto walls = bin_.boxes();  // bottom and walls
+  const Vec3 eye = T_world_camera.translation();
+  const Pose T_camera_world = T_world_camera.inverse();
+  const auto& K = camera_.intrinsics;
+  const double cell = params_.bottom_cell, lx = bin_.inner_size.x(), ly = bin_.inner_size.y();
+  const int nx = std::max(1, static_cast<int>(std::round(lx / cell))), ny = std::max(1, static_cast<int>(std::round(ly / cell)));
+  int visible = 0;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j) {
+      const Vec3 p = bin_.T_world_bin * Vec3(-lx / 2 + (i + 0.5) * lx / nx, -ly / 2 + (j + 0.5) * ly / ny, 0.0);
+      const Vec3 q = T_camera_world * p;
+      if (q.z() < camera_.min_range || q.z() > camera_.max_range) continue;
+      const double u = K.fx * q.x() / q.z() + K.cx, v = K.fy * q.y() / q.z() + K.cy;
+      if (u < -0.5 || v < -0.5 || u > K.width - 0.5 || v > K.height - 0.5) continue;
+      // The walls hide it, and the bottom itself from a camera below it.
+      if (std::any_of(walls.begin(), walls.end(), [&](const auto& w) { return segment_hits_box(eye, p, w); })) continue;
+      ++visible;
+    }
+  return visible * (lx / nx) * (ly / ny);
+}
+
+ViewPlan ViewPlanner::plan_first_trial() const {
+  return filter_and_score([this](const Pose& T) { return visible_bottom_area(T); });
+}
+
+ViewPlan ViewPlanner::filter_and_score(const std::function<double(const Pose&)>& score) const {
+  ViewPlan plan;
+  plan.candidates = candidates();
+  plan.bottom_area = bin_.inner_size.x() * bin_.inner_size.y();
+  const Pose T_base_world = robot_.T_world_base.inverse();
+  const Pose T_bin_world = bin_.T_world_bin.inverse();
+  detail::parallel_for(static_cast<int>(plan.candidates.size()), params_.num_threads, [&](int k) {
+    ViewCandidate& c = plan.candidates[static_cast<std::size_t>(k)];
+    if ((T_bin_world * c.T_world_camera.translation()).z() < params_.min_height) {
+      c.rejection = Rejection::BelowBottom;
+      c.reason = "less than " + std::to_string(params_.min_height) + " m above the bin bottom";
+      return;
+    }
+    const auto ik = robot_.robot.inverse(robot_.sensor_link, T_base_world * c.T_world_camera, robot_.q_current, params_.ik);
+    if (!ik.found) {
+      c.rejection = Rejection::Unreachable;
+      c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
+      return;
+    }
+    c.q = ik.q;
+    const auto collision = robot_.robot.check_collision(ik.q, obstacles_);
+    if (collision.colliding) {
+      c.rejection = Rejection::Collision;
+      for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
+      return;
+    }
+    c.score = score(c.T_world_camera);
+  });
+  for (std::size_t k = 0; k < plan.candidates.size(); ++k)
+    if (plan.candidates[k].rejection == Rejection::None &&
+        (plan.best < 0 || plan.candidates[k].score > plan.candidates[static_cast<std::size_t>(plan.best)].score))
+      plan.best = static_cast<int>(k);
+  return plan;
+}
+
+}  // namespace binpick::planning

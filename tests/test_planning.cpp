@@ -1,0 +1,162 @@
+// ViewPlanner: candidate geometry per polyhedron, the filters, first-trial scoring against
+// analytic occlusion by the walls, a full plan with the project arm.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/geometry/polyhedron.hpp"
+#include "binpick/planning/view_planner.hpp"
+#include "test_paths.hpp"
+
+namespace bpl = binpick::planning;
+namespace bg = binpick::geometry;
+using binpick::Mat3;
+using binpick::Pose;
+using binpick::Vec3;
+
+namespace {
+
+bpl::RobotPlacement project_arm() {
+  bpl::RobotPlacement r{binpick::robot::RobotModel::load(binpick::test::kDataDir / "robots" / "binpick_arm.urdf"), Pose::Identity(),
+                        "camera_link", {}};
+  r.T_world_base.translation() = Vec3(-0.55, 0, 0);
+  r.sensor_link = "camera_link";
+  r.q_current = r.robot.home();
+  return r;
+}
+
+bg::Bin bin(double depth) {
+  bg::Bin b;
+  b.inner_size = Vec3(0.4, 0.3, depth);
+  b.T_world_bin.translation() = Vec3(0, 0, 0.01);
+  return b;
+}
+
+binpick::render::DepthCameraParams kinect() {
+  binpick::render::DepthCameraParams c;
+  c.min_range = 0.3;
+  c.max_range = 2.0;
+  return c;
+}
+
+}  // namespace
+
+TEST(ViewPlanner, CandidatesLieOnTheFaceNormalsAndLookAtTheBinCentre) {
+  for (int faces : {4, 6, 8, 12, 20}) {
+    bpl::ViewPlannerParams p;
+    p.faces = faces;
+    p.distances = {0.5, 0.7};
+    p.rolls_deg = {0, 90};
+    const bpl::ViewPlanner planner(project_arm(), bin(0.15), bg::Table{}, kinect(), p);
+    const auto candidates = planner.candidates();
+    ASSERT_EQ(candidates.size(), static_cast<std::size_t>(faces * 2 * 2));
+    const auto normals = bg::regular_polyhedron_face_normals(faces);
+    const Vec3 centre(0, 0, 0.01);
+    for (const auto& c : candidates) {
+      const Vec3 offset = c.T_world_camera.translation() - centre;
+      EXPECT_NEAR(offset.norm(), c.distance, 1e-12);
+      EXPECT_LT((offset.normalized() - normals[static_cast<std::size_t>(c.face)]).norm(), 1e-12);
+      const Mat3& R = c.T_world_camera.linear();
+      EXPECT_LT((R.transpose() * R - Mat3::Identity()).norm(), 1e-12);
+      EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+      EXPECT_LT((R.col(2) + offset.normalized()).norm(), 1e-12) << "optical axis towards the centre";
+    }
+  }
+  // Straight down into an axis-aligned bin: the default sensor pose's orientation (rpy 180, 0, 0).
+  EXPECT_LT((bpl::look_rotation(-Vec3::UnitZ(), bin(0.15)) - Vec3(1, -1, -1).asDiagonal().toDenseMatrix()).norm(), 1e-12);
+  // From the side: upright image (y has a downward component, x is horizontal).
+  const Mat3 side = bpl::look_rotation(Vec3(-1, 0, -1).normalized(), bin(0.15));
+  EXPECT_NEAR(side.col(0).z(), 0.0, 1e-12);
+  EXPECT_LT(side.col(1).z(), -0.5);
+  // A roll turns the image about the optical axis.
+  const Mat3 rolled = bpl::look_rotation(Vec3(-1, 0, -1).normalized(), bin(0.15), 90);
+  EXPECT_LT((rolled.col(2) - side.col(2)).norm(), 1e-12);
+  EXPECT_LT((rolled.col(0) - side.col(1)).norm(), 1e-12);
+}
+
+TEST(ViewPlanner, CandidatesBelowTheBottomAreRejected) {
+  bpl::ViewPlannerParams p;
+  p.faces = 6;  // the cube: one face up, four sideways at the bottom's height, one down
+  p.distances = {0.6};
+  const auto plan = bpl::ViewPlanner(project_arm(), bin(0.15), bg::Table{}, kinect(), p).plan_first_trial();
+  ASSERT_EQ(plan.candidates.size(), 6u);
+  int below = 0;
+  for (const auto& c : plan.candidates) {
+    const bool up = c.T_world_camera.translation().z() > 0.5;
+    EXPECT_EQ(c.rejection == bpl::Rejection::BelowBottom, !up) << c.face;
+    below += c.rejection == bpl::Rejection::BelowBottom;
+  }
+  EXPECT_EQ(below, 5);
+}
+
+TEST(ViewPlanner, FirstTrialAreaMatchesTheWallShadowAndPrefersStraightDown) {
+  // A camera far away (nearly orthographic): the near wall of height h hides a strip of
+  // width h tan(theta) along it.
+  const double depth = 0.3;
+  auto camera = kinect();
+  camera.max_range = 60;
+  camera.intrinsics.fx = camera.intrinsics.fy = 525.0 * 40;  // the bin fills the image at 40 m
+  bpl::ViewPlannerParams p;
+  p.bottom_cell = 0.005;
+  const bpl::ViewPlanner planner(project_arm(), bin(depth), bg::Table{}, camera, p);
+  for (double theta_deg : {0.0, 10.0, 20.0, 30.0}) {
+    const double theta = theta_deg * M_PI / 180;
+    const Vec3 n(std::sin(theta), 0, std::cos(theta));
+    Pose T = Pose::Identity();
+    T.translation() = Vec3(0, 0, 0.01) + 40.0 * n;
+    T.linear() = bpl::look_rotation(-n, bin(depth));
+    const double expected = std::max(0.0, 0.4 - depth * std::tan(theta)) * 0.3;
+    EXPECT_NEAR(planner.visible_bottom_area(T), expected, 0.3 * 0.005 * 2) << theta_deg << " degrees";
+  }
+  // Among the icosahedron's candidates, the best seen is one of those closest to straight down.
+  const auto candidates = planner.candidates();
+  std::size_t best = 0;
+  double steepest = -1;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    steepest = std::max(steepest, -candidates[k].T_world_camera.linear().col(2).z());
+    if (planner.visible_bottom_area(candidates[k].T_world_camera) > planner.visible_bottom_area(candidates[best].T_world_camera)) best = k;
+  }
+  EXPECT_NEAR(-candidates[best].T_world_camera.linear().col(2).z(), steepest, 1e-9);
+}
+
+TEST(ViewPlanner, FirstTrialPlanWithTheProjectArm) {
+  const bpl::ViewPlanner planner(project_arm(), bin(0.15), bg::Table{}, kinect());
+  const auto plan = planner.plan_first_trial();
+  ASSERT_TRUE(plan.found());
+  const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
+  int kept = 0;
+  for (const auto& c : plan.candidates) {
+    if (c.rejection != bpl::Rejection::None) {
+      EXPECT_FALSE(c.reason.empty());
+      continue;
+    }
+    ++kept;
+    EXPECT_LE(c.score, best.score);
+  }
+  EXPECT_GE(kept, 3);
+  EXPECT_GT(best.score, 0.9 * plan.bottom_area);
+  // The chosen joints put the camera where the plan says.
+  const auto robot = project_arm();
+  const Pose reached = robot.T_world_base * robot.robot.forward("camera_link", best.q);
+  EXPECT_LT((reached.translation() - best.T_world_camera.translation()).norm(), 1e-4);
+  EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * best.T_world_camera.linear()).angle(), 1e-4);
+  // Same plan for any thread count.
+  bpl::ViewPlannerParams one;
+  one.num_threads = 1;
+  const auto again = bpl::ViewPlanner(project_arm(), bin(0.15), bg::Table{}, kinect(), one).plan_first_trial();
+  EXPECT_EQ(again.best, plan.best);
+  for (std::size_t k = 0; k < plan.candidates.size(); ++k) EXPECT_EQ(again.candidates[k].score, plan.candidates[k].score);
+}
+
+TEST(ViewPlanner, BadParametersAreErrors) {
+  bpl::ViewPlannerParams p;
+  p.faces = 7;
+  EXPECT_THROW(bpl::ViewPlanner(project_arm(), bin(0.15), bg::Table{}, kinect(), p), binpick::InputError);
+  p = {};
+  p.distances = {};
+  EXPECT_THROW(bpl::ViewPlanner(project_arm(), bin(0.15), bg::Table{}, kinect(), p), binpick::InputError);
+  auto arm = project_arm();
+  arm.sensor_link = "no_camera";
+  EXPECT_THROW(bpl::ViewPlanner(arm, bin(0.15), bg::Table{}, kinect()), binpick::InputError);
+}
