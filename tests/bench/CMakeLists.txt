@@ -12,3 +12,8 @@ binpick_set_warnings(bench_recognition)
 add_executable(bench_incremental bench_incremental.cpp)
 target_link_libraries(bench_incremental PRIVATE binpick::binpick flann::flann_cpp PkgConfig::LZ4 benchmark::benchmark)
 binpick_set_warnings(bench_incremental)
+
+add_executable(bench_planning bench_planning.cpp)
+target_include_directories(bench_planning PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
+target_link_libraries(bench_planning PRIVATE binpick::binpick benchmark::benchmark)
+binpick_set_warnings(bench_planning)

@@ -43,7 +43,7 @@ struct IkParams {
   int restarts = 24;                 ///< starts after the current configuration: random, from `seed`
   std::uint64_t seed = 1;
   int solutions = 4;                 ///< stop after this many distinct solutions; the nearest wins
-  int max_iterations = 500;          ///< per start (KDL's Levenberg-Marquardt solver)
+  int max_iterations = 100;          ///< per start (KDL's Levenberg-Marquardt solver)
   double position_tolerance = 1e-5;  ///< [m]
   double rotation_tolerance = 1e-5;  ///< [rad]
 };
