@@ -22,6 +22,7 @@ add_library(binpick
   perception/segmentation.cpp
   perception/view_coverage.cpp
   perception/view_database.cpp
+  planning/occupancy_map.cpp
   planning/view_planner.cpp
   pipeline/pick_step.cpp
   pipeline/sequence_evaluation.cpp

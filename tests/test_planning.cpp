@@ -6,6 +6,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
+#include "binpick/planning/occupancy_map.hpp"
 #include "binpick/planning/view_planner.hpp"
 #include "test_paths.hpp"
 
@@ -159,4 +160,71 @@ TEST(ViewPlanner, BadParametersAreErrors) {
   auto arm = project_arm();
   arm.sensor_link = "no_camera";
   EXPECT_THROW(bpl::ViewPlanner(arm, bin(0.15), bg::Table{}, kinect()), binpick::InputError);
+}
+
+TEST(OccupancyMap, CapturesMarkOccupiedFreeAndOccludedCells) {
+  // A flat capture of the bin bottom from above: its cells occupied, the ones above observed;
+  // a slab 6 cm above the bottom instead hides the two layers of cells under it.
+  const auto b = bin(0.15);
+  bpl::OccupancyMap map(b, {0.02, 2.0});
+  std::vector<Eigen::Vector3f> bottom;
+  for (double x = -0.19; x <= 0.19; x += 0.005)
+    for (double y = -0.14; y <= 0.14; y += 0.005) bottom.emplace_back(x, y, 0.012);
+  map.insert(bottom, Vec3(0, 0, 0.8));
+  const auto low = [](const std::vector<Vec3>& cells) {
+    return std::count_if(cells.begin(), cells.end(), [](const Vec3& c) { return c.z() > 0.02 && c.z() < 0.06; });
+  };
+  EXPECT_GE(map.occupied_cells().size(), 250u);  // the 20 x 15 bottom cells, less the border
+  EXPECT_LT(low(map.occluded_cells()), 60);
+  bpl::OccupancyMap slab_map(b, {0.02, 2.0});
+  std::vector<Eigen::Vector3f> slab;
+  for (double x = -0.19; x <= 0.19; x += 0.005)
+    for (double y = -0.14; y <= 0.14; y += 0.005) slab.emplace_back(x, y, 0.07);
+  slab_map.insert(slab, Vec3(0, 0, 0.8));
+  EXPECT_GE(low(slab_map.occluded_cells()), 2 * 20 * 15 - 20);
+  EXPECT_THROW(bpl::OccupancyMap(b, {0.0, 2.0}), binpick::InputError);
+}
+
+TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
+  // A wall of occupied cells across the bin at x = 0 hides a column of occluded cells just on
+  // its -x side from a camera on the +x side; a camera on the -x side sees them.
+  const auto b = bin(0.15);
+  bpl::OccupancyMap map(b, {0.02, 2.0});
+  for (double y = -0.14; y <= 0.14; y += 0.01)
+    for (double z = 0.015; z <= 0.16; z += 0.01) map.set_occupied(Vec3(0.01, y, z));
+  // Everything else observed free, except a hidden block at x in [-0.06, 0].
+  for (double x = -0.19; x <= 0.19; x += 0.02)
+    for (double y = -0.14; y <= 0.14; y += 0.02)
+      for (double z = 0.02; z <= 0.16; z += 0.02)
+        if ((x < -0.06 || x > 0.0) && std::abs(x - 0.01) > 0.011) map.set_free(Vec3(x, y, z));
+  const auto occluded = map.occluded_cells();
+  ASSERT_GT(occluded.size(), 50u);
+  const auto camera = kinect();
+  const auto view_from = [&](double side) {
+    const Vec3 n = Vec3(side * std::sin(0.7), 0, std::cos(0.7));
+    Pose T = Pose::Identity();
+    T.translation() = Vec3(0, 0, 0.01) + 0.7 * n;
+    T.linear() = bpl::look_rotation(-n, b);
+    return T;
+  };
+  const int from_minus = map.visible_cells(occluded, view_from(-1), camera);
+  const int from_plus = map.visible_cells(occluded, view_from(+1), camera);
+  EXPECT_GT(from_minus, 2 * from_plus) << from_minus << " vs " << from_plus;
+  // The planner with candidates on both sides (cube rotated 45 degrees about y: two upper faces).
+  bpl::ViewPlannerParams p;
+  p.faces = 8;  // octahedron: faces towards (+-1, +-1, 1)
+  p.distances = {0.7};
+  const auto plan = bpl::ViewPlanner(project_arm(), b, bg::Table{}, camera, p).plan_later_trial(map);
+  EXPECT_EQ(plan.occluded_cells, static_cast<int>(occluded.size()));
+  ASSERT_TRUE(plan.found());
+  EXPECT_LT(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera.translation().x(), 0.0)
+      << "the view from the -x side wins";
+  for (const auto& c : plan.candidates)
+    if (c.rejection == bpl::Rejection::None) {
+      const double side = c.T_world_camera.translation().x();
+      EXPECT_EQ(c.score, map.visible_cells(occluded, c.T_world_camera, camera));
+      if (side > 0) {
+        EXPECT_LT(c.score, from_minus);
+      }
+    }
 }

@@ -9,30 +9,9 @@
 #include "../parallel.hpp"
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
+#include "binpick/planning/occupancy_map.hpp"
 
 namespace binpick::planning {
-namespace {
-
-// Does the segment from a to b (world) pass through the box (exclusive of its end points)?
-bool segment_hits_box(const Vec3& a, const Vec3& b, const geometry::Primitive& box) {
-  const Pose T_box_world = box.T_parent_primitive.inverse();
-  const Vec3 p = T_box_world * a, d = T_box_world.linear() * (b - a);
-  double t0 = 1e-9, t1 = 1.0 - 1e-6;
-  for (int k = 0; k < 3; ++k) {
-    if (std::abs(d[k]) < 1e-15) {
-      if (std::abs(p[k]) > box.size[k]) return false;
-      continue;
-    }
-    double near = (-box.size[k] - p[k]) / d[k], far = (box.size[k] - p[k]) / d[k];
-    if (near > far) std::swap(near, far);
-    t0 = std::max(t0, near);
-    t1 = std::min(t1, far);
-    if (t0 > t1) return false;
-  }
-  return true;
-}
-
-}  // namespace
 
 std::string to_string(Rejection r) {
   switch (r) {
@@ -126,6 +105,13 @@ double ViewPlanner::visible_bottom_area(const Pose& T_world_camera) const {
 
 ViewPlan ViewPlanner::plan_first_trial() const {
   return filter_and_score([this](const Pose& T) { return visible_bottom_area(T); });
+}
+
+ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map) const {
+  const auto occluded = map.occluded_cells();
+  auto plan = filter_and_score([&](const Pose& T) { return map.visible_cells(occluded, T, camera_); });
+  plan.occluded_cells = static_cast<int>(occluded.size());
+  return plan;
 }
 
 ViewPlan ViewPlanner::filter_and_score(const std::function<double(const Pose&)>& score) const {

@@ -4,7 +4,8 @@
 /// normals of a regular polyhedron centred on the bin bottom's centre, at distances l1..lm,
 /// looking at the centre; they are kept if above the bin bottom, reachable (IK of the sensor
 /// link) and collision-free (the arm against itself, the bin and the table). The first trial
-/// maximizes the visible area of the bin bottom (walls occlude it; frustum and range limit it).
+/// maximizes the visible area of the bin bottom (walls occlude it; frustum and range limit
+/// it), later trials the number of an OccupancyMap's occluded cells the view would see.
 
 #include <functional>
 #include <string>
@@ -18,6 +19,8 @@
 #include "binpick/types.hpp"
 
 namespace binpick::planning {
+
+class OccupancyMap;
 
 /// Where the robot stands and which links matter.
 struct RobotPlacement {
@@ -55,6 +58,7 @@ struct ViewPlan {
   std::vector<ViewCandidate> candidates;  ///< every candidate, in (face, distance, roll) order
   int best = -1;                          ///< index of the chosen one; -1: none kept
   double bottom_area = 0;                 ///< [m^2] the whole bin bottom, for scale
+  int occluded_cells = 0;                 ///< later trials: the map's occluded cells
   bool found() const { return best >= 0; }
 };
 
@@ -75,6 +79,9 @@ class ViewPlanner {
 
   /// First trial: the kept candidate that sees the most bin-bottom area.
   ViewPlan plan_first_trial() const;
+
+  /// Later trials: the kept candidate that sees the most occluded cells of the map.
+  ViewPlan plan_later_trial(const OccupancyMap& map) const;
 
   /// Visible area [m^2] of the bin bottom from T_world_camera (walls, frustum, range).
   double visible_bottom_area(const Pose& T_world_camera) const;

@@ -1,0 +1,64 @@
+#pragma once
+/// @file
+/// OccupancyMap (paper Sec. 3, later trials): an OctoMap of the bin built from the previous
+/// captures and their sensor origins. Cells holding captured points are occupied, cells their
+/// rays crossed are free, and the unknown cells inside the bin volume are the occluded ones,
+/// hidden behind occupied cells from every view so far. A candidate view is scored by the
+/// occluded cells it would see.
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/render/depth_camera.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::planning {
+
+struct OccupancyMapParams {
+  double resolution = 0.01;  ///< [m] cell size
+  double max_range = 2.0;    ///< [m] rays longer than this are cut (OctoMap's maxrange)
+};
+
+/// Not thread-safe while inserting; the queries are const and may run in parallel.
+class OccupancyMap {
+ public:
+  /// @throws InputError for a resolution that is not positive
+  OccupancyMap(geometry::Bin bin, OccupancyMapParams params = {});
+  ~OccupancyMap();
+  OccupancyMap(OccupancyMap&&) noexcept;
+  OccupancyMap& operator=(OccupancyMap&&) noexcept;
+
+  /// Adds a capture: world-frame points (NaN skipped; only those inside the bin's volume and
+  /// up to 5 cm above its rim are kept) seen from sensor_origin.
+  void insert(const std::vector<Eigen::Vector3f>& points_world, const Vec3& sensor_origin);
+
+  /// Centres of the cells inside the bin volume that are occupied / never observed (occluded).
+  std::vector<Vec3> occupied_cells() const;
+  std::vector<Vec3> occluded_cells() const;
+
+  /// How many of `cells` a camera at T_world_camera sees: inside its image and range, with a
+  /// ray from the camera that crosses no occupied cell and no bin wall or bottom (unknown
+  /// cells on the way count as transparent).
+  int visible_cells(const std::vector<Vec3>& cells, const Pose& T_world_camera,
+                    const render::DepthCameraParams& camera) const;
+
+  /// Marks a cell occupied (tests, known obstacles).
+  void set_occupied(const Vec3& p_world);
+  /// Marks a cell free.
+  void set_free(const Vec3& p_world);
+
+  const geometry::Bin& bin() const;
+  double resolution() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Does the segment from a to b pass through the box (end points excluded)?
+bool segment_hits_box(const Vec3& a, const Vec3& b, const geometry::Primitive& box);
+
+}  // namespace binpick::planning

@@ -1,0 +1,143 @@
+#include "binpick/planning/occupancy_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <octomap/OcTree.h>
+
+#include "binpick/error.hpp"
+
+namespace binpick::planning {
+
+struct OccupancyMap::Impl {
+  geometry::Bin bin;
+  OccupancyMapParams params;
+  octomap::OcTree tree;
+  std::vector<geometry::Primitive> walls;  // bottom and walls, world frame
+
+  Impl(geometry::Bin b, OccupancyMapParams p) : bin(std::move(b)), params(p), tree(p.resolution), walls(bin.boxes()) {}
+
+  // Centres of the cells whose centre lies inside the bin's inner volume.
+  template <typename Visit>
+  void for_each_bin_cell(Visit&& visit) const {
+    const Vec3 half(bin.inner_size.x() / 2, bin.inner_size.y() / 2, 0);
+    const Vec3 eps = Vec3::Constant(1e-9);  // a cell centred on the bottom plane is in
+    const Eigen::AlignedBox3d inner(-half - eps, half + Vec3(0, 0, bin.inner_size.z()) + eps);
+    Eigen::AlignedBox3d world;
+    for (int c = 0; c < 8; ++c) world.extend(bin.T_world_bin * inner.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+    const Pose T_bin_world = bin.T_world_bin.inverse();
+    const octomap::OcTreeKey low = tree.coordToKey(world.min().x(), world.min().y(), world.min().z());
+    const octomap::OcTreeKey high = tree.coordToKey(world.max().x(), world.max().y(), world.max().z());
+    for (unsigned x = low[0]; x <= high[0]; ++x)
+      for (unsigned y = low[1]; y <= high[1]; ++y)
+        for (unsigned z = low[2]; z <= high[2]; ++z) {
+          const octomap::OcTreeKey key(static_cast<octomap::key_type>(x), static_cast<octomap::key_type>(y), static_cast<octomap::key_type>(z));
+          const octomap::point3d c = tree.keyToCoord(key);
+          const Vec3 p(c.x(), c.y(), c.z());
+          if (inner.contains(T_bin_world * p)) visit(key, p);
+        }
+  }
+};
+
+OccupancyMap::OccupancyMap(geometry::Bin bin, OccupancyMapParams params) {
+  if (!(params.resolution > 0) || !(params.max_range > 0))
+    throw InputError("parameter", "occupancy.resolution", "resolution and max_range must be > 0");
+  impl_ = std::make_unique<Impl>(std::move(bin), params);
+}
+
+OccupancyMap::~OccupancyMap() = default;
+OccupancyMap::OccupancyMap(OccupancyMap&&) noexcept = default;
+OccupancyMap& OccupancyMap::operator=(OccupancyMap&&) noexcept = default;
+
+const geometry::Bin& OccupancyMap::bin() const { return impl_->bin; }
+double OccupancyMap::resolution() const { return impl_->params.resolution; }
+
+void OccupancyMap::insert(const std::vector<Eigen::Vector3f>& points_world, const Vec3& sensor_origin) {
+  if (!sensor_origin.allFinite()) throw InputError("parameter", "sensor_origin", "must be finite");
+  octomap::Pointcloud cloud;
+  for (const auto& p : points_world)
+    if (p.allFinite() && impl_->bin.contains(p.cast<double>(), 0.0)) cloud.push_back(p.x(), p.y(), p.z());
+  // Points above the rim (objects sticking out) are kept too.
+  const Pose T_bin_world = impl_->bin.T_world_bin.inverse();
+  const Vec3 half = impl_->bin.inner_size / 2;
+  for (const auto& p : points_world) {
+    if (!p.allFinite()) continue;
+    const Vec3 q = T_bin_world * p.cast<double>();
+    if (std::abs(q.x()) <= half.x() && std::abs(q.y()) <= half.y() && q.z() > impl_->bin.inner_size.z() &&
+        q.z() <= impl_->bin.inner_size.z() + 0.05)
+      cloud.push_back(p.x(), p.y(), p.z());
+  }
+  impl_->tree.insertPointCloud(cloud, octomap::point3d(static_cast<float>(sensor_origin.x()), static_cast<float>(sensor_origin.y()),
+                                                       static_cast<float>(sensor_origin.z())),
+                               impl_->params.max_range, false, true);
+}
+
+void OccupancyMap::set_occupied(const Vec3& p) { impl_->tree.updateNode(p.x(), p.y(), p.z(), true); }
+void OccupancyMap::set_free(const Vec3& p) { impl_->tree.updateNode(p.x(), p.y(), p.z(), false); }
+
+std::vector<Vec3> OccupancyMap::occupied_cells() const {
+  std::vector<Vec3> cells;
+  impl_->for_each_bin_cell([&](const octomap::OcTreeKey& key, const Vec3& p) {
+    const octomap::OcTreeNode* node = impl_->tree.search(key);
+    if (node && impl_->tree.isNodeOccupied(node)) cells.push_back(p);
+  });
+  return cells;
+}
+
+std::vector<Vec3> OccupancyMap::occluded_cells() const {
+  std::vector<Vec3> cells;
+  impl_->for_each_bin_cell([&](const octomap::OcTreeKey& key, const Vec3& p) {
+    if (!impl_->tree.search(key)) cells.push_back(p);
+  });
+  return cells;
+}
+
+int OccupancyMap::visible_cells(const std::vector<Vec3>& cells, const Pose& T_world_camera,
+                                const render::DepthCameraParams& camera) const {
+  const auto& tree = impl_->tree;
+  const Pose T_camera_world = T_world_camera.inverse();
+  const Vec3 eye = T_world_camera.translation();
+  const octomap::point3d origin(static_cast<float>(eye.x()), static_cast<float>(eye.y()), static_cast<float>(eye.z()));
+  const auto& K = camera.intrinsics;
+  octomap::KeyRay ray;
+  int visible = 0;
+  for (const Vec3& cell : cells) {
+    const Vec3 q = T_camera_world * cell;
+    if (q.z() < camera.min_range || q.z() > camera.max_range) continue;
+    const double u = K.fx * q.x() / q.z() + K.cx, v = K.fy * q.y() / q.z() + K.cy;
+    if (u < -0.5 || v < -0.5 || u > K.width - 0.5 || v > K.height - 0.5) continue;
+    if (std::any_of(impl_->walls.begin(), impl_->walls.end(), [&](const auto& w) { return segment_hits_box(eye, cell, w); }))
+      continue;
+    // The cells the ray crosses before this one (computeRayKeys leaves the end cell out).
+    if (!tree.computeRayKeys(origin, octomap::point3d(static_cast<float>(cell.x()), static_cast<float>(cell.y()),
+                                                      static_cast<float>(cell.z())),
+                             ray))
+      continue;
+    const bool blocked = std::any_of(ray.begin(), ray.end(), [&](const octomap::OcTreeKey& key) {
+      const octomap::OcTreeNode* node = tree.search(key);
+      return node && tree.isNodeOccupied(node);
+    });
+    visible += !blocked;
+  }
+  return visible;
+}
+
+bool segment_hits_box(const Vec3& a, const Vec3& b, const geometry::Primitive& box) {
+  const Pose T_box_world = box.T_parent_primitive.inverse();
+  const Vec3 p = T_box_world * a, d = T_box_world.linear() * (b - a);
+  double t0 = 1e-9, t1 = 1.0 - 1e-6;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(d[k]) < 1e-15) {
+      if (std::abs(p[k]) > box.size[k]) return false;
+      continue;
+    }
+    double near = (-box.size[k] - p[k]) / d[k], far = (box.size[k] - p[k]) / d[k];
+    if (near > far) std::swap(near, far);
+    t0 = std::max(t0, near);
+    t1 = std::min(t1, far);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+}  // namespace binpick::planning
