@@ -28,6 +28,7 @@ add_library(binpick
   pipeline/sequence_evaluation.cpp
   pipeline/step_picture.cpp
   pipeline/step_state.cpp
+  pipeline/view_planning.cpp
   render/depth_camera.cpp
   render/ray_caster.cpp
   robot/robot_model.cpp

@@ -1,5 +1,6 @@
 // ViewPlanner: candidate geometry per polyhedron, the filters, first-trial scoring against
 // analytic occlusion by the walls, a full plan with the project arm.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -52,7 +53,13 @@ TEST(ViewPlanner, CandidatesLieOnTheFaceNormalsAndLookAtTheBinCentre) {
     const bpl::ViewPlanner planner(project_arm(), bin(0.15), bg::Table{}, kinect(), p);
     const auto candidates = planner.candidates();
     ASSERT_EQ(candidates.size(), static_cast<std::size_t>(faces * 2 * 2));
-    const auto normals = bg::regular_polyhedron_face_normals(faces);
+    // The polyhedron's face normals, turned so that one points straight up.
+    const auto normals = bpl::view_directions(faces);
+    const auto raw = bg::regular_polyhedron_face_normals(faces);
+    ASSERT_EQ(normals.size(), raw.size());
+    EXPECT_TRUE(std::any_of(normals.begin(), normals.end(), [](const Vec3& n) { return n.z() > 1 - 1e-12; }));
+    for (std::size_t i = 0; i < raw.size(); ++i)
+      for (std::size_t j = 0; j < raw.size(); ++j) EXPECT_NEAR(normals[i].dot(normals[j]), raw[i].dot(raw[j]), 1e-12);
     const Vec3 centre(0, 0, 0.01);
     for (const auto& c : candidates) {
       const Vec3 offset = c.T_world_camera.translation() - centre;
@@ -110,15 +117,12 @@ TEST(ViewPlanner, FirstTrialAreaMatchesTheWallShadowAndPrefersStraightDown) {
     const double expected = std::max(0.0, 0.4 - depth * std::tan(theta)) * 0.3;
     EXPECT_NEAR(planner.visible_bottom_area(T), expected, 0.3 * 0.005 * 2) << theta_deg << " degrees";
   }
-  // Among the icosahedron's candidates, the best seen is one of those closest to straight down.
+  // Among the icosahedron's candidates, the view straight down sees the most.
   const auto candidates = planner.candidates();
   std::size_t best = 0;
-  double steepest = -1;
-  for (std::size_t k = 0; k < candidates.size(); ++k) {
-    steepest = std::max(steepest, -candidates[k].T_world_camera.linear().col(2).z());
+  for (std::size_t k = 0; k < candidates.size(); ++k)
     if (planner.visible_bottom_area(candidates[k].T_world_camera) > planner.visible_bottom_area(candidates[best].T_world_camera)) best = k;
-  }
-  EXPECT_NEAR(-candidates[best].T_world_camera.linear().col(2).z(), steepest, 1e-9);
+  EXPECT_NEAR(candidates[best].T_world_camera.linear().col(2).z(), -1.0, 1e-12);
 }
 
 TEST(ViewPlanner, FirstTrialPlanWithTheProjectArm) {
@@ -186,17 +190,20 @@ TEST(OccupancyMap, CapturesMarkOccupiedFreeAndOccludedCells) {
 }
 
 TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
-  // A wall of occupied cells across the bin at x = 0 hides a column of occluded cells just on
-  // its -x side from a camera on the +x side; a camera on the -x side sees them.
+  // A wall of occupied cells across the bin at x = 0 and a roof over x in [-0.06, 0] hide the
+  // occluded block under the roof from a camera on the +x side and from straight above; a
+  // camera on the -x side sees under the roof.
   const auto b = bin(0.15);
   bpl::OccupancyMap map(b, {0.02, 2.0});
   for (double y = -0.14; y <= 0.14; y += 0.01)
     for (double z = 0.015; z <= 0.16; z += 0.01) map.set_occupied(Vec3(0.01, y, z));
+  for (double x = -0.07; x <= 0.01; x += 0.01)
+    for (double y = -0.14; y <= 0.14; y += 0.01) map.set_occupied(Vec3(x, y, 0.15));
   // Everything else observed free, except a hidden block at x in [-0.06, 0].
   for (double x = -0.19; x <= 0.19; x += 0.02)
     for (double y = -0.14; y <= 0.14; y += 0.02)
-      for (double z = 0.02; z <= 0.16; z += 0.02)
-        if ((x < -0.06 || x > 0.0) && std::abs(x - 0.01) > 0.011) map.set_free(Vec3(x, y, z));
+      for (double z = 0.01; z <= 0.16; z += 0.02)
+        if ((x < -0.07 || x > 0.0) && std::abs(x - 0.01) > 0.011) map.set_free(Vec3(x, y, z));
   const auto occluded = map.occluded_cells();
   ASSERT_GT(occluded.size(), 50u);
   const auto camera = kinect();
@@ -210,21 +217,20 @@ TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
   const int from_minus = map.visible_cells(occluded, view_from(-1), camera);
   const int from_plus = map.visible_cells(occluded, view_from(+1), camera);
   EXPECT_GT(from_minus, 2 * from_plus) << from_minus << " vs " << from_plus;
-  // The planner with candidates on both sides (cube rotated 45 degrees about y: two upper faces).
+  // The planner: of the icosahedron's kept candidates, one on the -x side wins.
   bpl::ViewPlannerParams p;
-  p.faces = 8;  // octahedron: faces towards (+-1, +-1, 1)
   p.distances = {0.7};
   const auto plan = bpl::ViewPlanner(project_arm(), b, bg::Table{}, camera, p).plan_later_trial(map);
   EXPECT_EQ(plan.occluded_cells, static_cast<int>(occluded.size()));
   ASSERT_TRUE(plan.found());
-  EXPECT_LT(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera.translation().x(), 0.0)
+  EXPECT_LT(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera.translation().x(), -0.1)
       << "the view from the -x side wins";
   for (const auto& c : plan.candidates)
     if (c.rejection == bpl::Rejection::None) {
       const double side = c.T_world_camera.translation().x();
       EXPECT_EQ(c.score, map.visible_cells(occluded, c.T_world_camera, camera));
-      if (side > 0) {
-        EXPECT_LT(c.score, from_minus);
+      if (side > -0.01) {
+        EXPECT_LT(c.score, from_minus / 2) << "face " << c.face;
       }
     }
 }

@@ -4,6 +4,7 @@ add_executable(binpick_cli
   commands/bench.cpp
   commands/eval.cpp
   commands/parts.cpp
+  commands/plan_view.cpp
   commands/recognize.cpp
   commands/step.cpp
   commands/views.cpp

@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("binpick ") + binpick::kVersion);
   app.require_subcommand(1);
   std::vector<cli::Command> commands{cli::add_parts(app), cli::add_views(app), cli::add_recognize(app),
-                                     cli::add_step(app),  cli::add_eval(app),  cli::add_bench(app)};
+                                     cli::add_step(app),  cli::add_eval(app),  cli::add_bench(app),
+                                     cli::add_plan_view(app)};
 #ifdef BINPICK_WITH_SIM
   commands.push_back(cli::add_simulate(app));
 #endif

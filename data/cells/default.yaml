@@ -40,3 +40,19 @@ recognition:                 # optional block; the values shown are the defaults
   merge_min_distance: 0.006  # incremental steps, Algorithm 1: a current point this close to a previous one is 'near'
   merge_threshold: 0.2       # a previous segment with far/near below this is unchanged and merged
   reuse_fraction: 0.8        # a segment with this fraction of points on a previous pose reuses it
+
+robot:                       # optional: the arm that carries the sensor (view planning)
+  urdf: ../robots/binpick_arm.urdf
+  packages: {}               # package:// name -> folder, relative to this file
+  pose: {xyz: [-0.55, 0, 0], rpy_deg: [0, 0, 0]}   # T_world_base: the URDF's root link
+  sensor_link: camera_link   # the depth camera's optical frame (z forward, x right, y down)
+  tool_link: tool_link       # the gripper's tool frame
+  home_deg: [0, 5, 65, 0, 110, 0]   # start configuration (degrees; metres for prismatic joints)
+  disabled_collisions: []    # [[link, link], ...] never checked (an SRDF's disable_collisions)
+
+view_planning:               # optional block; the values shown are the defaults
+  faces: 20                  # regular polyhedron: 4, 6, 8, 12 or 20 faces
+  distances: [0.55, 0.65, 0.75]   # sensor distances from the bin bottom's centre
+  rolls_deg: [0]             # extra camera rolls about the optical axis
+  min_height: 0.05           # candidates must be this far above the bin bottom
+  occupancy_resolution: 0.01 # OccupancyMap cell size

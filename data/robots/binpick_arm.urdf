@@ -3,7 +3,7 @@
      yaw, pitch, pitch, roll, pitch, roll; a wrist-mounted depth camera (camera_link is its
      optical frame: z forward, x right, y down) and an open parallel two-finger gripper
      (tool_link between the fingertips, z the approach direction). Collision geometry from
-     primitives. Reach from the shoulder (joint_2) to tool_link: about 1.03 m. -->
+     primitives; the last joint turns two full turns, like most industrial wrists. Reach from the shoulder (joint_2) to tool_link: about 1.03 m. -->
 <robot name="binpick_arm">
   <link name="base_link">
     <collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.08" length="0.1"/></geometry></collision>
@@ -51,7 +51,7 @@
   <joint name="joint_6" type="revolute">
     <parent link="link_5"/><child link="flange"/>
     <origin xyz="0 0 0.07"/><axis xyz="0 0 1"/>
-    <limit lower="-3.05" upper="3.05" effort="30" velocity="3.0"/>
+    <limit lower="-6.283" upper="6.283" effort="30" velocity="3.0"/>
   </joint>
   <link name="flange">
     <collision><origin xyz="0 0 0.01"/><geometry><cylinder radius="0.035" length="0.02"/></geometry></collision>

@@ -80,6 +80,48 @@ ObjectConfig read_object(const YamlMap& m, const std::filesystem::path& folder) 
   return o;
 }
 
+RobotConfig read_robot(const YamlMap& m, const std::filesystem::path& folder) {
+  RobotConfig r;
+  r.urdf = folder / m.string("urdf");
+  if (!std::filesystem::is_regular_file(r.urdf)) m.fail("urdf", "file not found: " + r.urdf.string());
+  if (m.has("packages"))
+    for (const auto& [name, dir] : m.string_map("packages")) {
+      r.packages.emplace_back(name, folder / dir);
+      if (!std::filesystem::is_directory(r.packages.back().second))
+        m.fail("packages." + name, "folder not found: " + r.packages.back().second.string());
+    }
+  r.T_world_base = m.pose("pose");
+  r.sensor_link = m.string("sensor_link");
+  r.tool_link = m.string("tool_link");
+  if (m.has("home_deg")) r.home_deg = m.numbers("home_deg");
+  if (m.has("disabled_collisions")) r.disabled_collisions = m.string_pairs("disabled_collisions");
+  return r;
+}
+
+ViewPlanningConfig read_view_planning(const YamlMap& m) {
+  ViewPlanningConfig v;
+  if (m.has("faces")) {
+    v.faces = m.integer("faces");
+    if (v.faces != 4 && v.faces != 6 && v.faces != 8 && v.faces != 12 && v.faces != 20)
+      m.fail("faces", "must be 4, 6, 8, 12 or 20 (a regular polyhedron), got " + std::to_string(v.faces));
+  }
+  if (m.has("distances")) {
+    v.distances = m.numbers("distances");
+    if (v.distances.empty()) m.fail("distances", "needs at least one distance");
+    for (double l : v.distances)
+      if (!(l > 0) || l > 10) m.fail("distances", "must be in (0, 10] m");
+  }
+  if (m.has("rolls_deg")) {
+    v.rolls_deg = m.numbers("rolls_deg");
+    if (v.rolls_deg.empty()) m.fail("rolls_deg", "needs at least one roll");
+  }
+  v.min_height = m.non_negative("min_height", v.min_height);
+  v.occupancy_resolution = m.positive("occupancy_resolution", v.occupancy_resolution);
+  if (v.occupancy_resolution < 0.002 || v.occupancy_resolution > 0.1)
+    m.fail("occupancy_resolution", "must be in [0.002, 0.1] m");
+  return v;
+}
+
 void emit_vec3(YAML::Emitter& out, const char* key, const Vec3& v) {
   out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << v.x() << v.y() << v.z() << YAML::EndSeq;
 }
@@ -98,7 +140,8 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
   const YamlMap root =
-      detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object", "recognition"});
+      detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object", "recognition", "robot",
+                                      "view_planning"});
   const int version = root.integer("format_version");
   if (version != kCellFormatVersion)
     root.fail("format_version", "is " + std::to_string(version) + ", this binpick reads " +
@@ -134,6 +177,14 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
     rc.reuse_fraction = r.number("reuse_fraction", rc.reuse_fraction);
     if (rc.reuse_fraction < 0 || rc.reuse_fraction > 1) r.fail("reuse_fraction", "must be in [0, 1]");
   }
+  const auto folder = std::filesystem::absolute(path).parent_path();
+  if (root.has("robot"))
+    cell.robot = read_robot(root.map("robot", {"urdf", "packages", "pose", "sensor_link", "tool_link", "home_deg",
+                                               "disabled_collisions"}),
+                            folder);
+  if (root.has("view_planning"))
+    cell.view_planning = read_view_planning(
+        root.map("view_planning", {"faces", "distances", "rolls_deg", "min_height", "occupancy_resolution"}));
   return cell;
 }
 
@@ -184,6 +235,25 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
       << YAML::Key << "merge_min_distance" << YAML::Value << rc.merge_min_distance << YAML::Key << "merge_threshold"
       << YAML::Value << rc.merge_threshold << YAML::Key << "reuse_fraction" << YAML::Value << rc.reuse_fraction
       << YAML::EndMap;
+  if (cell.robot) {
+    const auto& r = *cell.robot;
+    out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap << YAML::Key << "urdf" << YAML::Value << r.urdf.string();
+    out << YAML::Key << "packages" << YAML::Value << YAML::BeginMap;
+    for (const auto& [name, dir] : r.packages) out << YAML::Key << name << YAML::Value << dir.string();
+    out << YAML::EndMap;
+    emit_pose(out, "pose", r.T_world_base);
+    out << YAML::Key << "sensor_link" << YAML::Value << r.sensor_link << YAML::Key << "tool_link" << YAML::Value
+        << r.tool_link;
+    out << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << r.home_deg;
+    out << YAML::Key << "disabled_collisions" << YAML::Value << YAML::BeginSeq;
+    for (const auto& [a, b] : r.disabled_collisions) out << YAML::Flow << YAML::BeginSeq << a << b << YAML::EndSeq;
+    out << YAML::EndSeq << YAML::EndMap;
+  }
+  const auto& v = cell.view_planning;
+  out << YAML::Key << "view_planning" << YAML::Value << YAML::BeginMap << YAML::Key << "faces" << YAML::Value << v.faces
+      << YAML::Key << "distances" << YAML::Value << YAML::Flow << v.distances << YAML::Key << "rolls_deg" << YAML::Value
+      << YAML::Flow << v.rolls_deg << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
+      << "occupancy_resolution" << YAML::Value << v.occupancy_resolution << YAML::EndMap;
   out << YAML::EndMap;
 
   write_atomically(path, [&](const std::filesystem::path& tmp) {

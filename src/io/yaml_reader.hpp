@@ -85,6 +85,40 @@ class YamlMap {
     return v;
   }
 
+  /// A list of numbers (any length, possibly empty).
+  std::vector<double> numbers(const std::string& key) const {
+    const YAML::Node n = get(key);
+    if (!n.IsSequence()) fail(key, "expected a list of numbers");
+    std::vector<double> v;
+    for (std::size_t i = 0; i < n.size(); ++i) v.push_back(to_number(n[i], key + "[" + std::to_string(i) + "]"));
+    return v;
+  }
+
+  /// A map of names to strings, e.g. {name: folder}.
+  std::vector<std::pair<std::string, std::string>> string_map(const std::string& key) const {
+    const YAML::Node n = get(key);
+    if (!n.IsMap()) fail(key, "expected a map of names to strings");
+    std::vector<std::pair<std::string, std::string>> v;
+    for (const auto& kv : n) {
+      if (!kv.second.IsScalar()) fail(key + "." + kv.first.as<std::string>(), "expected a string");
+      v.emplace_back(kv.first.as<std::string>(), kv.second.as<std::string>());
+    }
+    return v;
+  }
+
+  /// A list of pairs of strings, e.g. [[a, b], [c, d]].
+  std::vector<std::pair<std::string, std::string>> string_pairs(const std::string& key) const {
+    const YAML::Node n = get(key);
+    if (!n.IsSequence()) fail(key, "expected a list of [name, name] pairs");
+    std::vector<std::pair<std::string, std::string>> v;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (!n[i].IsSequence() || n[i].size() != 2 || !n[i][0].IsScalar() || !n[i][1].IsScalar())
+        fail(key + "[" + std::to_string(i) + "]", "expected [name, name]");
+      v.emplace_back(n[i][0].as<std::string>(), n[i][1].as<std::string>());
+    }
+    return v;
+  }
+
   /// A pose as {xyz: [m], rpy_deg: [roll, pitch, yaw]}, R = Rz(yaw) Ry(pitch) Rx(roll).
   Pose pose(const std::string& key) const {
     const YamlMap m = map(key, {"xyz", "rpy_deg"});

@@ -7,7 +7,8 @@ namespace binpick::pipeline {
 
 PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer,
                              const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
-                             const std::filesystem::path& state_dir, bool reset) {
+                             const std::filesystem::path& state_dir, bool reset,
+                             const planning::OccupancyMapParams& occupancy) {
   const auto& db = recognizer.estimator().database();
   StepState state;
   if (!reset) {
@@ -16,6 +17,10 @@ PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer
         throw InputError(step_state_path(state_dir).string(), "object",
                          "the state was made with another view database (object diameter " +
                              std::to_string(loaded->object_diameter) + " m); start over with --reset");
+      if (loaded->occupancy_resolution > 0 && std::abs(loaded->occupancy_resolution - occupancy.resolution) > 1e-9)
+        throw InputError(step_state_path(state_dir).string(), "occupancy",
+                         "the state's occupancy map has " + std::to_string(loaded->occupancy_resolution) +
+                             " m cells, the cell asks for " + std::to_string(occupancy.resolution) + "; start over with --reset");
       state = std::move(*loaded);
     }
   }
@@ -29,9 +34,27 @@ PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer
   state.model_points = db.model_points().size();
   state.sensor_poses.push_back(result.T_world_camera);
   state.memory = result.recognition.memory;
+  // The capture, in the world from its corrected pose, into the occupancy map.
+  planning::OccupancyMap map = state.occupancy.empty()
+                                   ? planning::OccupancyMap(recognizer.bin(), occupancy)
+                                   : planning::OccupancyMap::from_bytes(recognizer.bin(), occupancy, state.occupancy);
+  std::vector<Eigen::Vector3f> points_world;
+  points_world.reserve(points_camera.size());
+  const Eigen::Isometry3f T = result.T_world_camera.cast<float>();
+  for (const auto& p : points_camera) points_world.push_back(T * p);
+  map.insert(points_world, result.T_world_camera.translation());
+  state.occupancy = map.to_bytes();
+  state.occupancy_resolution = occupancy.resolution;
   save_step_state(state, state_dir);
   result.state = std::move(state);
   return result;
+}
+
+planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin& bin) {
+  if (state.occupancy.empty()) return planning::OccupancyMap(bin);
+  planning::OccupancyMapParams params;
+  params.resolution = state.occupancy_resolution;
+  return planning::OccupancyMap::from_bytes(bin, params, state.occupancy);
 }
 
 void save_step_report(const PickStepResult& r, const std::filesystem::path& path) {

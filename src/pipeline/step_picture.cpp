@@ -1,13 +1,11 @@
 // The step picture (paper Fig. 7) drawn with OpenCV.
 #include <cmath>
-#include <fstream>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "binpick/error.hpp"
-#include "binpick/io/atomic_file.hpp"
 #include "binpick/pipeline/pick_step.hpp"
+#include "write_png.hpp"
 
 namespace binpick::pipeline {
 
@@ -51,14 +49,7 @@ void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
     cv::polylines(image, hull, true, colour, 1, cv::LINE_AA);
     cv::putText(image, std::to_string(o.id), hull.front(), cv::FONT_HERSHEY_SIMPLEX, 0.35, colour, 1, cv::LINE_AA);
   }
-  io::write_atomically(path, [&](const std::filesystem::path& tmp) {
-    std::vector<unsigned char> png;
-    if (!cv::imencode(".png", image, png)) throw InputError(path.string(), "", "PNG encoding failed");
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-    out.close();
-    if (!out) throw InputError(path.string(), "", "write failed");
-  });
+  detail::write_png(image, path);
 }
 
 }  // namespace binpick::pipeline

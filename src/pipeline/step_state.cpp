@@ -64,6 +64,8 @@ void save_step_state(const StepState& s, const std::filesystem::path& dir) {
   w.put<std::int32_t>(c.width);
   w.put<std::int32_t>(c.height);
   w.put_array(c.measured.data(), c.measured.size());
+  w.put(s.occupancy_resolution);
+  w.put_array(s.occupancy.data(), s.occupancy.size());
   w.save(step_state_path(dir), kMagic, kStepStateVersion);
 }
 
@@ -114,6 +116,11 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
       c.height < 0 || c.measured.size() != static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height))
     throw InputError(path.string(), "coverage", "is not a consistent grid");
   c.origin = Eigen::Vector2f(origin[0], origin[1]);
+  s.occupancy_resolution = r.get<double>("occupancy_resolution");
+  const auto occupancy = r.get_array<char>("occupancy", kMaxItems);
+  s.occupancy.assign(occupancy.begin(), occupancy.end());
+  if (!(s.occupancy_resolution >= 0) || (s.occupancy.empty() != (s.occupancy_resolution == 0)))
+    throw InputError(path.string(), "occupancy", "resolution and map do not match");
   if (!r.done()) throw InputError(path.string(), "", "trailing bytes");
   return s;
 }

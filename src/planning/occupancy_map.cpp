@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include <octomap/OcTree.h>
 
@@ -70,6 +71,20 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3f>& points_world, cons
   impl_->tree.insertPointCloud(cloud, octomap::point3d(static_cast<float>(sensor_origin.x()), static_cast<float>(sensor_origin.y()),
                                                        static_cast<float>(sensor_origin.z())),
                                impl_->params.max_range, false, true);
+}
+
+std::string OccupancyMap::to_bytes() const {
+  std::ostringstream out;
+  impl_->tree.writeBinaryConst(out);
+  return out.str();
+}
+
+OccupancyMap OccupancyMap::from_bytes(geometry::Bin bin, OccupancyMapParams params, const std::string& bytes) {
+  OccupancyMap map(std::move(bin), params);
+  std::istringstream in(bytes);
+  if (!map.impl_->tree.readBinary(in) || std::abs(map.impl_->tree.getResolution() - params.resolution) > 1e-9)
+    throw InputError("parameter", "occupancy", "is not an OctoMap with " + std::to_string(params.resolution) + " m cells");
+  return map;
 }
 
 void OccupancyMap::set_occupied(const Vec3& p) { impl_->tree.updateNode(p.x(), p.y(), p.z(), true); }

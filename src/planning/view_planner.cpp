@@ -61,11 +61,19 @@ ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Tabl
   obstacles_.push_back(t);
 }
 
+std::vector<Vec3> view_directions(int faces) {
+  auto normals = geometry::regular_polyhedron_face_normals(faces);
+  const auto up = std::max_element(normals.begin(), normals.end(), [](const Vec3& a, const Vec3& b) { return a.z() < b.z(); });
+  const Mat3 R = Eigen::Quaterniond::FromTwoVectors(*up, Vec3::UnitZ()).toRotationMatrix();
+  for (auto& n : normals) n = R * n;
+  return normals;
+}
+
 std::vector<ViewCandidate> ViewPlanner::candidates() const {
   const Pose& T_world_bin = bin_.T_world_bin;
   const Vec3 centre = T_world_bin.translation();
   std::vector<ViewCandidate> out;
-  const auto normals = geometry::regular_polyhedron_face_normals(params_.faces);
+  const auto normals = view_directions(params_.faces);
   for (std::size_t f = 0; f < normals.size(); ++f)
     for (double l : params_.distances)
       for (double roll : params_.rolls_deg) {

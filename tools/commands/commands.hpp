@@ -10,6 +10,7 @@ Command add_recognize(CLI::App& app);
 Command add_step(CLI::App& app);
 Command add_eval(CLI::App& app);
 Command add_bench(CLI::App& app);
+Command add_plan_view(CLI::App& app);
 #ifdef BINPICK_WITH_SIM
 Command add_simulate(CLI::App& app);
 #endif

@@ -4,6 +4,7 @@
 /// in README.md ("Cell configuration").
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "binpick/geometry/cell_geometry.hpp"
@@ -39,6 +40,26 @@ struct RecognitionConfig {
   double reuse_fraction = 0.8;          ///< segment points on a previous pose needed to reuse it
 };
 
+/// The robot that carries the sensor (and the gripper): needed for view planning.
+struct RobotConfig {
+  std::filesystem::path urdf;                                   ///< absolute once loaded
+  std::vector<std::pair<std::string, std::filesystem::path>> packages;  ///< package:// name -> folder (absolute)
+  Pose T_world_base = Pose::Identity();                         ///< the URDF's root link in the world
+  std::string sensor_link;                                      ///< the depth camera's optical frame
+  std::string tool_link;                                        ///< the gripper's tool frame
+  std::vector<double> home_deg;                                 ///< [deg or m] start configuration; empty: zero
+  std::vector<std::pair<std::string, std::string>> disabled_collisions;
+};
+
+/// View planning settings (paper Sec. 3; all optional in the file).
+struct ViewPlanningConfig {
+  int faces = 20;                                   ///< 4, 6, 8, 12 or 20
+  std::vector<double> distances{0.55, 0.65, 0.75};  ///< [m] from the bin bottom's centre
+  std::vector<double> rolls_deg{0.0};
+  double min_height = 0.05;                         ///< [m] above the bin bottom
+  double occupancy_resolution = 0.01;               ///< [m] OccupancyMap cell
+};
+
 struct CellConfig {
   std::filesystem::path source;  ///< the file it was read from (for messages)
   geometry::Table table;
@@ -46,6 +67,8 @@ struct CellConfig {
   SensorConfig sensor;
   ObjectConfig object;
   RecognitionConfig recognition;
+  std::optional<RobotConfig> robot;
+  ViewPlanningConfig view_planning;
 };
 
 /// Current format_version of cell files.

@@ -156,6 +156,7 @@ class IncrementalRecognizer {
 
   const IncrementalParams& params() const { return params_; }
   const CvfhCrhIcpEstimator& estimator() const { return estimator_; }
+  const geometry::Bin& bin() const { return bin_; }
 
  private:
   const CvfhCrhIcpEstimator& estimator_;

@@ -8,6 +8,7 @@
 
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/planning/occupancy_map.hpp"
 #include "binpick/pipeline/step_state.hpp"
 
 namespace binpick::pipeline {
@@ -20,12 +21,18 @@ struct PickStepResult {
   StepState state;           ///< as saved
 };
 
-/// Recognizes the capture (camera frame) from the state in `state_dir` and saves the new state.
+/// Recognizes the capture (camera frame) from the state in `state_dir`, adds it to the state's
+/// occupancy map, and saves the new state.
 /// @param reset ignore (and replace) the state already there
 /// @throws InputError for a corrupt or foreign state, or one made with another view database
+///         or occupancy resolution
 PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer,
                              const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
-                             const std::filesystem::path& state_dir, bool reset = false);
+                             const std::filesystem::path& state_dir, bool reset = false,
+                             const planning::OccupancyMapParams& occupancy = {});
+
+/// The occupancy map a state holds (empty when it holds none).
+planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin& bin);
 
 /// STEP.json: the (corrected) capture pose and its correction, every detection
 /// (T_world_object, score, reused, segment, id), the objects gone,

@@ -1,20 +1,21 @@
 #pragma once
 /// @file
 /// The state `binpick step` keeps between runs in a state folder: the merged cloud with its
-/// segment labels (P̄ of Algorithm 1), the objects with their poses, the sensor poses, and the
-/// view database it was made with. One versioned, checksummed file (`state.bin`), written to a
+/// segment labels (P̄ of Algorithm 1), the objects with their poses, the sensor poses, the
+/// occupancy map of the captures (view planning), and the view database it was made with. One versioned, checksummed file (`state.bin`), written to a
 /// temporary file and renamed, so a crash leaves the old state or the new one.
 
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "binpick/perception/incremental_recognizer.hpp"
 
 namespace binpick::pipeline {
 
-constexpr std::uint32_t kStepStateVersion = 2;  // 2: the last capture's ViewCoverage
+constexpr std::uint32_t kStepStateVersion = 3;  // 2: the last capture's ViewCoverage; 3: the occupancy map
 
 struct StepState {
   int steps = 0;                            ///< steps done
@@ -22,6 +23,8 @@ struct StepState {
   std::uint64_t model_points = 0;           ///< ... and its model point count (a fingerprint)
   std::vector<Pose> sensor_poses;           ///< T_world_camera of every step
   perception::RecognitionMemory memory;
+  double occupancy_resolution = 0.0;        ///< [m] cell of `occupancy`
+  std::string occupancy;                    ///< OccupancyMap::to_bytes() of every capture so far
 };
 
 /// `dir`/state.bin

@@ -7,6 +7,7 @@
 /// occluded cells it would see.
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -44,6 +45,11 @@ class OccupancyMap {
   /// cells on the way count as transparent).
   int visible_cells(const std::vector<Vec3>& cells, const Pose& T_world_camera,
                     const render::DepthCameraParams& camera) const;
+
+  /// OctoMap's binary form (occupied / free per cell) and back, for the step state.
+  std::string to_bytes() const;
+  /// @throws InputError for bytes that are not an OctoMap of this resolution
+  static OccupancyMap from_bytes(geometry::Bin bin, OccupancyMapParams params, const std::string& bytes);
 
   /// Marks a cell occupied (tests, known obstacles).
   void set_occupied(const Vec3& p_world);

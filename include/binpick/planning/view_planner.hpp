@@ -62,6 +62,12 @@ struct ViewPlan {
   bool found() const { return best >= 0; }
 };
 
+/// The candidates' directions in the bin frame: the face normals of the regular polyhedron with
+/// `faces` faces, turned so that the one nearest to straight up points straight up (a view
+/// straight down into the bin is always a candidate).
+/// @throws InputError for a face count other than 4, 6, 8, 12, 20
+std::vector<Vec3> view_directions(int faces);
+
 /// The camera orientation looking along `view` (unit, world frame) at a bin: the image's y
 /// axis is the world "down" projected on the image plane (the image is upright), so x is
 /// horizontal; straight down, x is the bin's x axis (the default sensor pose's convention).

@@ -1,0 +1,70 @@
+// binpick plan-view: the next sensor pose (paper Sec. 3), from the step state's occupancy map
+// or, without one, for the first trial.
+#include <iostream>
+
+#include "binpick/error.hpp"
+#include "binpick/pipeline/pick_step.hpp"
+#include "binpick/pipeline/view_planning.hpp"
+#include "commands.hpp"
+
+namespace binpick::cli {
+namespace {
+
+struct PlanViewOptions {
+  fs::path cell;
+  std::optional<fs::path> state;
+  std::optional<fs::path> out;
+  std::optional<fs::path> picture;
+  int threads = 2;
+};
+
+int run_plan_view(const PlanViewOptions& o) {
+  const auto cell = io::load_cell_config(o.cell);
+  const auto planner = pipeline::view_planner(cell, o.threads);
+  std::optional<pipeline::StepState> state;
+  if (o.state) {
+    if (!fs::is_directory(*o.state)) throw InputError(o.state->string(), "--state", "is not a folder");
+    state = pipeline::load_step_state(*o.state);
+    if (!state) throw InputError(o.state->string(), "--state", "holds no step state (run binpick step first)");
+  }
+  const bool first = !state || state->occupancy.empty();
+  std::optional<planning::OccupancyMap> map;
+  if (!first) map = pipeline::occupancy_map(*state, cell.bin);
+  const auto plan = first ? planner.plan_first_trial() : planner.plan_later_trial(*map);
+  const auto robot = pipeline::robot_placement(cell);
+  if (o.out) pipeline::save_view_plan(plan, robot, first, *o.out);
+  if (o.picture) pipeline::save_view_picture(plan, cell.bin, map ? &*map : nullptr, *o.picture);
+  if (!plan.found()) {
+    std::string reasons;
+    for (const auto& c : plan.candidates)
+      reasons += "\n  face " + std::to_string(c.face) + " at " + std::to_string(c.distance) + " m: " +
+                 planning::to_string(c.rejection) + " (" + c.reason + ")";
+    throw InputError(o.cell.string(), "robot", "no candidate view is reachable and collision-free:" + reasons);
+  }
+  const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
+  int kept = 0;
+  for (const auto& c : plan.candidates) kept += c.rejection == planning::Rejection::None;
+  std::cout << (first ? "first trial" : "later trial") << ": " << kept << " of " << plan.candidates.size()
+            << " candidates kept; chosen face " << best.face << " at " << best.distance << " m, score " << best.score
+            << (first ? " m^2 of " + std::to_string(plan.bottom_area) + " m^2 bin bottom"
+                      : " of " + std::to_string(plan.occluded_cells) + " occluded cells")
+            << "; camera at [" << best.T_world_camera.translation().transpose() << "]";
+  if (o.out) std::cout << "; wrote " << o.out->string();
+  std::cout << "\n";
+  return 0;
+}
+
+}  // namespace
+
+Command add_plan_view(CLI::App& app) {
+  auto o = std::make_shared<PlanViewOptions>();
+  CLI::App* cmd = app.add_subcommand("plan-view", "The sensor pose that sees the most of the bin (first trial) or of its occluded cells");
+  cmd->add_option("--cell", o->cell, "cell configuration (YAML) with a robot block")->required();
+  cmd->add_option("--state", o->state, "step state folder: plan from its occupancy map (later trials)");
+  cmd->add_option("--out", o->out, "the plan (JSON): chosen pose, joints, score, every candidate");
+  cmd->add_option("--picture", o->picture, "top view (PNG): occupied and occluded cells, candidates by score");
+  cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+  return {cmd, [o] { return run_plan_view(*o); }};
+}
+
+}  // namespace binpick::cli
