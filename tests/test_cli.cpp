@@ -271,3 +271,58 @@ TEST(Cli, StepKeepsItsStateAndReusesPoses) {
   EXPECT_EQ(reset.code, 0) << reset.output;
   EXPECT_NE(reset.output.find("step 0 (full)"), std::string::npos) << reset.output;
 }
+
+TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
+  binpick::test::TempDir dir;
+  const auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return nlohmann::json::parse(in);
+  };
+  const CliRun first = run("plan-view --cell " + kCell + " --out " + (dir.path() / "view.json").string() + " --picture " +
+                           (dir.path() / "view.png").string());
+  ASSERT_EQ(first.code, 0) << first.output;
+  const auto view = read(dir.path() / "view.json");
+  EXPECT_EQ(view["trial"], "first");
+  ASSERT_TRUE(view["found"].get<bool>());
+  EXPECT_EQ(view["candidates"].size(), 60u);  // 20 faces x 3 distances
+  for (const auto& c : view["candidates"]) EXPECT_TRUE(c.contains("score") != c.contains("reason")) << c.dump();
+  EXPECT_GT(view["chosen"]["T_world_camera"][2][3].get<double>(), 0.4);
+  EXPECT_EQ(view["chosen"]["joints"].size(), 6u);
+  EXPECT_GT(std::filesystem::file_size(dir.path() / "view.png"), 100u);
+
+  // A step leaves an occupancy map: STEP.json has the next view, plan-view plans from it.
+  const auto frame = binpick::test::kDataDir / "sequences" / "demo" / "frame_000.pcd";
+  const std::string state = (dir.path() / "state").string();
+  const CliRun step = run("step --cell " + kCell + " --cloud " + frame.string() + " --state " + state + " --out " +
+                          (dir.path() / "step.json").string());
+  ASSERT_EQ(step.code, 0) << step.output;
+  const auto report = read(dir.path() / "step.json");
+  ASSERT_TRUE(report.contains("next_view")) << report.dump();
+  EXPECT_TRUE(report["next_view"]["found"].get<bool>());
+  EXPECT_GT(report["next_view"]["occluded_cells"].get<int>(), 0);
+  const CliRun later = run("plan-view --cell " + kCell + " --state " + state + " --out " + (dir.path() / "view2.json").string());
+  ASSERT_EQ(later.code, 0) << later.output;
+  const auto view2 = read(dir.path() / "view2.json");
+  EXPECT_EQ(view2["trial"], "later");
+  EXPECT_EQ(view2["occluded_cells"], report["next_view"]["occluded_cells"]);
+
+  // A cell without a robot, a robot that cannot see into the bin, a state folder without a state.
+  const std::string urdf = (binpick::test::kDataDir / "robots" / "binpick_arm.urdf").string();
+  std::ifstream in(kCell);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto no_robot = dir.path() / "no_robot.yaml";
+  std::ofstream(no_robot) << text.substr(0, text.find("\nrobot:")) << "\n";
+  const CliRun missing = run("plan-view --cell " + no_robot.string());
+  EXPECT_EQ(missing.code, 2) << missing.output;
+  EXPECT_NE(missing.output.find("robot"), std::string::npos) << missing.output;
+  std::string far = text;
+  far.replace(far.find("../robots/binpick_arm.urdf"), std::string("../robots/binpick_arm.urdf").size(), urdf);
+  far.replace(far.find("xyz: [-0.55, 0, 0]"), std::string("xyz: [-0.55, 0, 0]").size(), "xyz: [-5, 0, 0]");
+  const auto far_cell = dir.path() / "far.yaml";
+  std::ofstream(far_cell) << far;
+  const CliRun unreachable = run("plan-view --cell " + far_cell.string());
+  EXPECT_EQ(unreachable.code, 2) << unreachable.output;
+  EXPECT_NE(unreachable.output.find("unreachable"), std::string::npos) << unreachable.output;
+  std::filesystem::create_directories(dir.path() / "empty");
+  EXPECT_EQ(run("plan-view --cell " + kCell + " --state " + (dir.path() / "empty").string()).code, 2);
+}

@@ -34,6 +34,10 @@ std::filesystem::path edited_cell(const binpick::test::TempDir& dir, const std::
   const auto at = text.find(from);
   EXPECT_NE(at, std::string::npos) << from;
   if (at != std::string::npos) text.replace(at, from.size(), to);
+  // The robot's URDF is relative to the cell's folder: point at the bundled one.
+  const std::string urdf = "urdf: ../robots/binpick_arm.urdf";
+  if (const auto u = text.find(urdf); u != std::string::npos)
+    text.replace(u, urdf.size(), "urdf: " + (binpick::test::kDataDir / "robots" / "binpick_arm.urdf").string());
   const auto path = dir.path() / "cell.yaml";
   write_text(path, text);
   return path;
@@ -93,6 +97,35 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_DOUBLE_EQ(back.object.scale, 0.5);
   EXPECT_EQ(back.recognition.segmenter, "region_growing");
   EXPECT_DOUBLE_EQ(back.recognition.cluster_tolerance, 0.008);
+  ASSERT_TRUE(back.robot.has_value());
+  EXPECT_EQ(back.robot->urdf, cell.robot->urdf);
+  EXPECT_TRUE(back.robot->T_world_base.isApprox(cell.robot->T_world_base, 1e-12));
+  EXPECT_EQ(back.robot->sensor_link, "camera_link");
+  EXPECT_EQ(back.robot->home_deg, cell.robot->home_deg);
+  EXPECT_EQ(back.view_planning.distances, cell.view_planning.distances);
+  EXPECT_EQ(back.view_planning.faces, 20);
+}
+
+TEST(CellConfig, RobotAndViewPlanningBlocks) {
+  const auto cell = bio::load_cell_config(kDefaultCell);
+  ASSERT_TRUE(cell.robot.has_value());
+  EXPECT_TRUE(std::filesystem::is_regular_file(cell.robot->urdf));
+  EXPECT_TRUE(cell.robot->urdf.is_absolute());
+  EXPECT_TRUE(cell.robot->T_world_base.translation().isApprox(Vec3(-0.55, 0, 0)));
+  EXPECT_EQ(cell.robot->tool_link, "tool_link");
+  EXPECT_EQ(cell.robot->home_deg.size(), 6u);
+  EXPECT_EQ(cell.view_planning.rolls_deg, std::vector<double>{0.0});
+  EXPECT_DOUBLE_EQ(cell.view_planning.occupancy_resolution, 0.01);
+  const binpick::test::TempDir dir;
+  const std::string urdf = "urdf: " + (binpick::test::kDataDir / "robots" / "binpick_arm.urdf").string();
+  expect_cell_error(edited_cell(dir, "urdf: ../robots/binpick_arm.urdf", "urdf: nowhere.urdf"), "robot.urdf");
+  expect_cell_error(edited_cell(dir, "urdf: ../robots/binpick_arm.urdf", urdf + "\n  colour: red"), "robot.colour");
+  expect_cell_error(edited_cell(dir, "packages: {}", "packages: {a: no_such_folder}"), "robot.packages.a");
+  expect_cell_error(edited_cell(dir, "disabled_collisions: []", "disabled_collisions: [[a]]"), "robot.disabled_collisions[0]");
+  expect_cell_error(edited_cell(dir, "faces: 20", "faces: 7"), "view_planning.faces");
+  expect_cell_error(edited_cell(dir, "distances: [0.55, 0.65, 0.75]", "distances: []"), "view_planning.distances");
+  expect_cell_error(edited_cell(dir, "occupancy_resolution: 0.01", "occupancy_resolution: 10"),
+                    "view_planning.occupancy_resolution");
 }
 
 TEST(CellConfig, ScaledPartScalesMeshAndPrimitives) {

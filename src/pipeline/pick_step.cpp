@@ -57,7 +57,7 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
   return planning::OccupancyMap::from_bytes(bin, params, state.occupancy);
 }
 
-void save_step_report(const PickStepResult& r, const std::filesystem::path& path) {
+void save_step_report(const PickStepResult& r, const std::filesystem::path& path, const NextView* next_view) {
   using io::detail::Json;
   const auto& rec = r.recognition;
   Json j;
@@ -85,6 +85,20 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
   j["timings_s"] = {{"segmentation", rec.segmentation_seconds}, {"reuse", rec.reuse_seconds},
                     {"descriptors", rec.descriptor_seconds},    {"icp", rec.icp_seconds},
                     {"total", rec.total_seconds}};
+  if (next_view) {
+    const auto& plan = next_view->plan;
+    Json v = {{"found", plan.found()}, {"occluded_cells", plan.occluded_cells}};
+    if (plan.found()) {
+      const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
+      v["T_world_camera"] = io::detail::pose_to_json(best.T_world_camera);
+      v["score"] = best.score;
+      Json joints = Json::object();
+      for (std::size_t i = 0; i < next_view->joint_names.size() && static_cast<Eigen::Index>(i) < best.q.size(); ++i)
+        joints[next_view->joint_names[i]] = best.q[static_cast<Eigen::Index>(i)];
+      v["joints"] = joints;
+    }
+    j["next_view"] = v;
+  }
   io::detail::write_json_file(j, path);
 }
 

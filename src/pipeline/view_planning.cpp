@@ -97,7 +97,8 @@ void save_view_picture(const planning::ViewPlan& plan, const geometry::Bin& bin,
   };
   if (map) {
     const int half = std::max(1, static_cast<int>(map->resolution() * scale / 2));
-    for (const auto& c : map->occupied_cells()) cv::circle(image, pixel(c), half, cv::Scalar(150, 150, 150), cv::FILLED);
+    for (const auto& c : map->occupied_cells())  // objects: above the bottom's layer of cells
+      if ((T_bin_world * c).z() > map->resolution()) cv::circle(image, pixel(c), half, cv::Scalar(150, 150, 150), cv::FILLED);
     for (const auto& c : map->occluded_cells()) cv::circle(image, pixel(c), half, cv::Scalar(40, 40, 200), cv::FILLED);
   }
   const Vec3 h = bin.inner_size / 2;

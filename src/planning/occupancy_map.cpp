@@ -73,17 +73,21 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3f>& points_world, cons
                                impl_->params.max_range, false, true);
 }
 
+// The tree's data without OctoMap's file header (whose reader prints to stderr); the
+// resolution is the caller's to keep.
 std::string OccupancyMap::to_bytes() const {
   std::ostringstream out;
-  impl_->tree.writeBinaryConst(out);
+  impl_->tree.writeBinaryData(out);
   return out.str();
 }
 
 OccupancyMap OccupancyMap::from_bytes(geometry::Bin bin, OccupancyMapParams params, const std::string& bytes) {
   OccupancyMap map(std::move(bin), params);
+  if (bytes.empty()) return map;
   std::istringstream in(bytes);
-  if (!map.impl_->tree.readBinary(in) || std::abs(map.impl_->tree.getResolution() - params.resolution) > 1e-9)
-    throw InputError("parameter", "occupancy", "is not an OctoMap with " + std::to_string(params.resolution) + " m cells");
+  map.impl_->tree.readBinaryData(in);
+  if (in.fail() || in.peek() != std::char_traits<char>::eof())
+    throw InputError("parameter", "occupancy", "is not an OctoMap's data");
   return map;
 }
 

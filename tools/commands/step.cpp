@@ -4,6 +4,7 @@
 #include "binpick/error.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/pick_step.hpp"
+#include "binpick/pipeline/view_planning.hpp"
 #include "commands.hpp"
 
 namespace binpick::cli {
@@ -43,8 +44,17 @@ int run_step(const StepOptions& o) {
   if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
   const perception::CvfhCrhIcpEstimator estimator(step_views(o, cell), estimator_params(cell, o.threads));
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, o.segmenter));
-  const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset);
-  if (o.out) pipeline::save_step_report(result, *o.out);
+  planning::OccupancyMapParams occupancy;
+  occupancy.resolution = cell.view_planning.occupancy_resolution;
+  const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset, occupancy);
+  // With a robot in the cell, the next sensor pose from the occupancy map (paper Sec. 3).
+  std::optional<pipeline::NextView> next;
+  if (cell.robot) {
+    next = pipeline::NextView{pipeline::view_planner(cell, o.threads).plan_later_trial(pipeline::occupancy_map(result.state, cell.bin)), {}};
+    const auto robot = pipeline::robot_placement(cell);
+    for (const auto& j : robot.robot.joints()) next->joint_names.push_back(j.name);
+  }
+  if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr);
   if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);
   const auto& r = result.recognition;
   int reused = 0, merged = 0;
@@ -54,6 +64,9 @@ int run_step(const StepOptions& o) {
             << r.objects.size() << " detections (" << reused << " reused, " << r.objects.size() - reused
             << " estimated), " << r.gone.size() << " gone; " << merged << "/" << r.merged.segments.size()
             << " previous segments merged; " << r.total_seconds << " s";
+  if (next && next->plan.found())
+    std::cout << "; next view sees " << next->plan.candidates[static_cast<std::size_t>(next->plan.best)].score << " of "
+              << next->plan.occluded_cells << " occluded cells";
   if (o.out) std::cout << "; wrote " << o.out->string();
   std::cout << "\n";
   return 0;

@@ -9,6 +9,7 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
 #include "binpick/planning/occupancy_map.hpp"
+#include "binpick/planning/view_planner.hpp"
 #include "binpick/pipeline/step_state.hpp"
 
 namespace binpick::pipeline {
@@ -34,10 +35,17 @@ PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer
 /// The occupancy map a state holds (empty when it holds none).
 planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin& bin);
 
+/// The sensor pose planned for the next step (paper Sec. 3) from the state's occupancy map.
+struct NextView {
+  planning::ViewPlan plan;
+  std::vector<std::string> joint_names;  ///< of the configuration in the plan's candidates
+};
+
 /// STEP.json: the (corrected) capture pose and its correction, every detection
 /// (T_world_object, score, reused, segment, id), the objects gone,
-/// Algorithm 1's verdict per previous segment, timings per stage. Written atomically.
-void save_step_report(const PickStepResult& result, const std::filesystem::path& path);
+/// Algorithm 1's verdict per previous segment, timings per stage, and the next view when
+/// given (T_world_camera, joints, occluded cells seen). Written atomically.
+void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const NextView* next_view = nullptr);
 
 struct StepPictureParams {
   double cell_size = 0.005;  ///< [m] grid cell of the bin floor
