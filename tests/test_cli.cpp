@@ -69,6 +69,24 @@ TEST(Cli, VersionAndHelp) {
   EXPECT_EQ(run("frobnicate").code, 2);
 }
 
+TEST(Cli, SimulateFromPlannedViews) {
+  const binpick::test::TempDir dir;
+  const auto out = dir.path() / "seq";
+  const CliRun r = run("simulate --cell " + kCell + " --count 4 --picks 1 --seed 5 --planned-views --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in0(out / "frame_000.json"), in1(out / "frame_001.json");
+  const auto first = nlohmann::json::parse(in0), second = nlohmann::json::parse(in1);
+  // The first trial's plan: straight down from the nearest distance (0.55 m above the bottom).
+  EXPECT_NEAR(first["T_world_camera"][2][3].get<double>(), 0.56, 1e-9);
+  EXPECT_NEAR(first["T_world_camera"][2][2].get<double>(), -1.0, 1e-9);
+  EXPECT_FALSE(first.contains("view"));
+  ASSERT_TRUE(second.contains("view")) << second.dump();
+  EXPECT_TRUE(second["view"]["planned"].get<bool>());
+  EXPECT_GT(second["view"]["occluded_cells"].get<int>(), 0);
+  EXPECT_LE(second["view"]["revealed"].get<int>(), second["view"]["occluded_cells"].get<int>());
+  EXPECT_NE(r.output.find("planned view revealed"), std::string::npos) << r.output;
+}
+
 TEST(Cli, SimulateWritesASequence) {
   const binpick::test::TempDir dir;
   const auto out = dir.path() / "seq";

@@ -26,6 +26,11 @@ void save_frame_truth(const FrameTruth& t, const std::filesystem::path& path) {
   j["intrinsics"] = {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}};
   j["picked_before"] = t.picked_before ? Json(*t.picked_before) : Json(nullptr);
   if (t.pick_held) j["pick"] = {{"held", *t.pick_held}, {"touched", t.pick_touched}};
+  if (t.view)
+    j["view"] = {{"planned", t.view->planned},
+                 {"occluded_cells", t.view->occluded_cells},
+                 {"revealed", t.view->revealed},
+                 {"revealed_by_fixed", t.view->revealed_by_fixed}};
   j["objects"] = Json::array();
   for (const auto& o : t.objects)
     j["objects"].push_back({{"id", o.id},
@@ -56,6 +61,14 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
   if (j.contains("pick")) {
     t.pick_held = field<bool>(j["pick"], "held", s, "pick");
     t.pick_touched = field<std::vector<int>>(j["pick"], "touched", s, "pick");
+  }
+  if (j.contains("view")) {
+    ViewStats v;
+    v.planned = field<bool>(j["view"], "planned", s, "view");
+    v.occluded_cells = field<int>(j["view"], "occluded_cells", s, "view");
+    v.revealed = field<int>(j["view"], "revealed", s, "view");
+    v.revealed_by_fixed = field<int>(j["view"], "revealed_by_fixed", s, "view");
+    t.view = v;
   }
   if (!j.contains("objects") || !j["objects"].is_array()) throw InputError(s, "objects", "expected a list");
   for (std::size_t i = 0; i < j["objects"].size(); ++i) {

@@ -91,6 +91,12 @@ OccupancyMap OccupancyMap::from_bytes(geometry::Bin bin, OccupancyMapParams para
   return map;
 }
 
+int OccupancyMap::observed(const std::vector<Vec3>& cells) const {
+  return static_cast<int>(std::count_if(cells.begin(), cells.end(), [&](const Vec3& c) {
+    return impl_->tree.search(c.x(), c.y(), c.z()) != nullptr;
+  }));
+}
+
 void OccupancyMap::set_occupied(const Vec3& p) { impl_->tree.updateNode(p.x(), p.y(), p.z(), true); }
 void OccupancyMap::set_free(const Vec3& p) { impl_->tree.updateNode(p.x(), p.y(), p.z(), false); }
 

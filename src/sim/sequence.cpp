@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <system_error>
 
 #include "binpick/error.hpp"
@@ -9,6 +10,7 @@
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
+#include "binpick/pipeline/view_planning.hpp"
 #include "binpick/version.hpp"
 #include "../random.hpp"
 
@@ -136,12 +138,41 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     info.created_by = std::string("binpick ") + kVersion;
 
     io::FrameTruth truth;
-    const Pose T_world_camera = cell.sensor.T_world_camera;
+    std::optional<planning::ViewPlanner> planner;
+    std::optional<planning::OccupancyMap> map;
+    if (params.planned_views) {
+      planner = pipeline::view_planner(cell, params.num_threads);
+      map = planning::OccupancyMap(cell.bin, {cell.view_planning.occupancy_resolution});
+    }
     for (int frame = 0; frame <= params.picks; ++frame) {
       const auto objects = physics.objects();
       const auto scene = cell_scene(cell, object.mesh, objects);
       const std::uint64_t noise_seed = detail::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
+      Pose T_world_camera = cell.sensor.T_world_camera;
+      std::vector<Vec3> occluded;
+      if (planner) {
+        const auto plan = frame == 0 ? planner->plan_first_trial() : planner->plan_later_trial(*map);
+        if (!plan.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
+        T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
+        if (frame > 0) occluded = map->occluded_cells();
+      }
       const auto depth = camera.render(scene, T_world_camera, noise_seed);
+      if (map) {
+        // What this capture reveals of the cells occluded so far, against the fixed view's.
+        const auto insert = [&](planning::OccupancyMap& m, const render::DepthFrame& d, const Pose& T) {
+          std::vector<Eigen::Vector3f> points;
+          for (const auto& p : d.points) points.push_back(T.cast<float>() * p);
+          m.insert(points, T.translation());
+        };
+        if (frame > 0) {
+          auto fixed = planning::OccupancyMap::from_bytes(cell.bin, {cell.view_planning.occupancy_resolution}, map->to_bytes());
+          insert(fixed, camera.render(scene, cell.sensor.T_world_camera, noise_seed), cell.sensor.T_world_camera);
+          insert(*map, depth, T_world_camera);
+          truth.view = io::ViewStats{true, static_cast<int>(occluded.size()), map->observed(occluded), fixed.observed(occluded)};
+        } else {
+          insert(*map, depth, T_world_camera);
+        }
+      }
 
       io::CapturedCloud capture;
       capture.cloud = Cloud(static_cast<std::uint32_t>(depth.width), static_cast<std::uint32_t>(depth.height));
@@ -163,6 +194,11 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
       std::snprintf(line, sizeof(line), "frame %d/%d: %zu objects, %zu points", frame, params.picks, objects.size(),
                     depth.valid_count());
       say(line);
+      if (truth.view) {
+        std::snprintf(line, sizeof(line), "  planned view revealed %d of %d occluded cells (the fixed view: %d)",
+                      truth.view->revealed, truth.view->occluded_cells, truth.view->revealed_by_fixed);
+        say(line);
+      }
 
       if (frame == params.picks) break;
       const int target = highest_object(objects, object.mesh);

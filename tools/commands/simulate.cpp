@@ -19,6 +19,7 @@ struct SimulateOptions {
   bool no_noise = false;
   bool symmetric = false;
   bool force = false;
+  bool planned_views = false;
   int threads = 2;
 };
 
@@ -37,6 +38,7 @@ int run_simulate(const SimulateOptions& o) {
   params.seed = o.seed;
   params.noise = !o.no_noise;
   params.overwrite = o.force;
+  params.planned_views = o.planned_views;
   params.num_threads = o.threads;
   params.progress = progress;
   const auto result = sim::simulate_sequence(cell, params, o.out);
@@ -58,6 +60,8 @@ Command add_simulate(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "seed of the drop and the sensor noise");
   cmd->add_option("--out", o->out, "output folder (must not exist unless --force)")->required();
   cmd->add_flag("--no-noise", o->no_noise, "ideal sensor: exact depths, no shadows");
+  cmd->add_flag("--planned-views", o->planned_views,
+                "capture each frame from the view planner's pose (needs the cell's robot block)");
   cmd->add_flag("--symmetric", o->symmetric, "the object is rotationally symmetric: evaluate poses by ADD-S");
   cmd->add_flag("--force", o->force, "replace an existing output folder");
   cmd->add_option("--threads", o->threads, "rendering threads (0: all cores)")->check(CLI::Range(0, 256));

@@ -24,6 +24,15 @@ struct ObjectTruth {
   int visible_pixels = 0;         ///< pixels seen in the scene (noise-free)
 };
 
+/// How much of what earlier frames left occluded a frame's view revealed (sequences simulated
+/// with planned views; paper Sec. 3).
+struct ViewStats {
+  bool planned = false;         ///< the capture pose came from the ViewPlanner
+  int occluded_cells = 0;       ///< cells of the bin never observed before this frame
+  int revealed = 0;             ///< of them, observed by this frame's capture
+  int revealed_by_fixed = 0;    ///< ... and by a capture from the cell's fixed sensor pose
+};
+
 struct FrameTruth {
   int frame = 0;
   std::string cloud;   ///< capture file name, relative to the sequence folder
@@ -34,6 +43,7 @@ struct FrameTruth {
   std::optional<bool> pick_held;     ///< whether the gripper held it (simulation)
   std::vector<int> pick_touched;     ///< neighbours the fingers touched in that pick
   std::vector<ObjectTruth> objects;
+  std::optional<ViewStats> view;     ///< frames after the first of a planned-view sequence
 };
 
 struct SequenceInfo {

@@ -51,6 +51,9 @@ class OccupancyMap {
   /// @throws InputError for bytes that are not an OctoMap of this resolution
   static OccupancyMap from_bytes(geometry::Bin bin, OccupancyMapParams params, const std::string& bytes);
 
+  /// How many of `cells` have been observed (occupied or free).
+  int observed(const std::vector<Vec3>& cells) const;
+
   /// Marks a cell occupied (tests, known obstacles).
   void set_occupied(const Vec3& p_world);
   /// Marks a cell free.

@@ -19,6 +19,11 @@ struct SequenceParams {
   std::uint64_t seed = 1;   ///< drop poses, sensor noise
   bool noise = true;        ///< false: an ideal sensor, whatever the cell says
   bool overwrite = false;   ///< replace an existing output folder
+  /// Capture each frame from the ViewPlanner's pose (the cell needs a robot block): the first
+  /// frame's plan maximizes the visible bin bottom, later ones the occluded cells of the
+  /// occupancy map of the frames before; each frame's JSON then reports how many of those
+  /// cells the capture revealed, and how many a capture from the fixed sensor pose would have.
+  bool planned_views = false;
   int num_threads = 2;      ///< rendering threads; the output does not depend on it
   PhysicsParams physics;
   /// Called with one line of progress per stage (for stderr); may be empty.
