@@ -75,6 +75,7 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
               {"T_world_camera", io::detail::pose_to_json(c.T_world_camera)}, {"rejection", planning::to_string(c.rejection)}};
     if (c.rejection == planning::Rejection::None) {
       k["score"] = c.score;
+      k["visible_bottom"] = c.visible_bottom;
       k["joints"] = joints(c.q);
     } else {
       k["reason"] = c.reason;

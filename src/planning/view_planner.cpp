@@ -112,7 +112,7 @@ double ViewPlanner::visible_bottom_area(const Pose& T_world_camera) const {
 }
 
 ViewPlan ViewPlanner::plan_first_trial() const {
-  return filter_and_score([this](const Pose& T) { return visible_bottom_area(T); });
+  return filter_and_score([this](const Pose& T) { return visible_bottom_area(T); });  // computed twice: cheap
 }
 
 ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map) const {
@@ -148,11 +148,15 @@ ViewPlan ViewPlanner::filter_and_score(const std::function<double(const Pose&)>&
       for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
       return;
     }
+    c.visible_bottom = visible_bottom_area(c.T_world_camera);
     c.score = score(c.T_world_camera);
   });
+  const auto better = [](const ViewCandidate& a, const ViewCandidate& b) {
+    return a.score > b.score || (a.score == b.score && a.visible_bottom > b.visible_bottom);
+  };
   for (std::size_t k = 0; k < plan.candidates.size(); ++k)
     if (plan.candidates[k].rejection == Rejection::None &&
-        (plan.best < 0 || plan.candidates[k].score > plan.candidates[static_cast<std::size_t>(plan.best)].score))
+        (plan.best < 0 || better(plan.candidates[k], plan.candidates[static_cast<std::size_t>(plan.best)])))
       plan.best = static_cast<int>(k);
   return plan;
 }

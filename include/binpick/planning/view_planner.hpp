@@ -52,6 +52,7 @@ struct ViewCandidate {
   std::string reason;   ///< why rejected (e.g. the colliding links), empty if kept
   Eigen::VectorXd q;    ///< the arm configuration (kept candidates)
   double score = 0;     ///< first trial: visible bin-bottom area [m^2]; later: occluded cells seen
+  double visible_bottom = 0;  ///< [m^2] visible bin-bottom area (kept candidates): breaks ties of later trials
 };
 
 struct ViewPlan {
@@ -86,7 +87,8 @@ class ViewPlanner {
   /// First trial: the kept candidate that sees the most bin-bottom area.
   ViewPlan plan_first_trial() const;
 
-  /// Later trials: the kept candidate that sees the most occluded cells of the map.
+  /// Later trials: the kept candidate that sees the most occluded cells of the map; of equal
+  /// ones (often none is visible: cells under objects), the one that sees the most bin bottom.
   ViewPlan plan_later_trial(const OccupancyMap& map) const;
 
   /// Visible area [m^2] of the bin bottom from T_world_camera (walls, frustum, range).
