@@ -4,7 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <numeric>
+#include <limits>
 #include <random>
 #include <set>
 #include <sstream>
