@@ -17,16 +17,14 @@
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "../src/perception/neighbor_search.hpp"
+#include "real_scan.hpp"
 #include "test_paths.hpp"
 
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 #include <pcl/registration/icp.h>
-#include <pcl/segmentation/sac_segmentation.h>
 
 namespace bp = binpick::perception;
 namespace bg = binpick::geometry;
@@ -235,30 +233,14 @@ TEST(RealScan, MilkCartonFoundAndNothingElse) {
       centroid += p.getVector3fMap().cast<double>();
     }
   centroid /= static_cast<double>(view.points.size());
-  // The table as the "bin bottom": its plane by RANSAC (PCL), the bin frame's z its normal.
-  auto cloud = std::make_shared<binpick::Cloud>();
-  for (const auto& p : scene.cloud)
-    if (std::isfinite(p.z)) cloud->push_back(p);
-  pcl::SACSegmentation<pcl::PointXYZ> sac;
-  sac.setModelType(pcl::SACMODEL_PLANE);
-  sac.setMethodType(pcl::SAC_RANSAC);
-  sac.setDistanceThreshold(0.01);
-  sac.setInputCloud(cloud);
-  pcl::PointIndices inliers;
-  pcl::ModelCoefficients plane;
-  sac.segment(inliers, plane);
-  ASSERT_EQ(plane.values.size(), 4u);
-  Vec3 normal(plane.values[0], plane.values[1], plane.values[2]);
-  double offset = plane.values[3];
-  if (normal.z() > 0) normal = -normal, offset = -offset;  // towards the camera
-  bg::Bin table_region;
-  table_region.inner_size = Vec3(1.2, 1.2, 0.4);
-  table_region.T_world_bin.linear() = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), normal).toRotationMatrix();
-  table_region.T_world_bin.translation() = centroid - (normal.dot(centroid) + offset) * normal;
-
-  const bp::CvfhCrhIcpEstimator estimator(bp::ViewDatabase::from_recorded({view}, {}));
   std::vector<Eigen::Vector3f> points;
   for (const auto& p : scene.cloud) points.push_back(p.getVector3fMap());
+  // The table as the "bin bottom": its plane by RANSAC (PCL), the bin frame's z its normal.
+  const auto table = binpick::test::dominant_plane(points);
+  ASSERT_TRUE(table.found);
+  const bg::Bin table_region = binpick::test::region_on(table, centroid, Vec3(1.2, 1.2, 0.4));
+
+  const bp::CvfhCrhIcpEstimator estimator(bp::ViewDatabase::from_recorded({view}, {}));
   bp::SegmentationParams sp;
   sp.object_diameter = estimator.database().object_diameter();
   sp.plane_distance = 0.01;  // real sensor noise on the table

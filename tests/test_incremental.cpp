@@ -4,9 +4,6 @@
 #include <random>
 
 #include <gtest/gtest.h>
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
-#include <pcl/segmentation/sac_segmentation.h>
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
@@ -16,6 +13,7 @@
 #include "binpick/pipeline/pick_step.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/render/ray_caster.hpp"
+#include "real_scan.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -278,28 +276,9 @@ TEST(RealScan, StaticSceneSegmentsAreMerged) {
     for (const auto& p : binpick::io::load_capture(f).cloud) frames.back().push_back(p.getVector3fMap());
   }
   // The dominant plane (PCL RANSAC) of the first frame as the "bin bottom", a large region over it.
-  auto cloud = std::make_shared<binpick::Cloud>();
-  for (const auto& p : frames[0])
-    if (p.allFinite()) cloud->push_back(binpick::Point(p.x(), p.y(), p.z()));
-  pcl::SACSegmentation<pcl::PointXYZ> sac;
-  sac.setModelType(pcl::SACMODEL_PLANE);
-  sac.setMethodType(pcl::SAC_RANSAC);
-  sac.setDistanceThreshold(0.01);
-  sac.setInputCloud(cloud);
-  pcl::PointIndices inliers;
-  pcl::ModelCoefficients plane;
-  sac.segment(inliers, plane);
-  ASSERT_EQ(plane.values.size(), 4u);
-  Vec3 normal(plane.values[0], plane.values[1], plane.values[2]);
-  double offset = plane.values[3];
-  if (normal.z() > 0) normal = -normal, offset = -offset;  // towards the camera
-  Vec3 on_plane = Vec3::Zero();
-  for (int i : inliers.indices) on_plane += (*cloud)[static_cast<std::size_t>(i)].getVector3fMap().cast<double>();
-  on_plane /= static_cast<double>(inliers.indices.size());
-  bg::Bin region;
-  region.inner_size = Vec3(4.0, 4.0, 1.5);
-  region.T_world_bin.linear() = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), normal).toRotationMatrix();
-  region.T_world_bin.translation() = on_plane - (normal.dot(on_plane) + offset) * normal;
+  const auto plane = binpick::test::dominant_plane(frames[0]);
+  ASSERT_TRUE(plane.found);
+  const bg::Bin region = binpick::test::region_on(plane, plane.inlier_centroid, Vec3(4.0, 4.0, 1.5));
 
   bp::SegmentationParams sp;
   sp.plane_distance = 0.01;  // real sensor noise on the plane

@@ -111,17 +111,17 @@ double ViewPlanner::visible_bottom_area(const Pose& T_world_camera) const {
 }
 
 ViewPlan ViewPlanner::plan_first_trial() const {
-  return filter_and_score([this](const Pose& T) { return visible_bottom_area(T); });  // computed twice: cheap
+  return filter_and_score([](const ViewCandidate& c) { return c.visible_bottom; });
 }
 
 ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map) const {
   const auto occluded = map.occluded_cells();
-  auto plan = filter_and_score([&](const Pose& T) { return map.visible_cells(occluded, T, camera_); });
+  auto plan = filter_and_score([&](const ViewCandidate& c) { return map.visible_cells(occluded, c.T_world_camera, camera_); });
   plan.occluded_cells = static_cast<int>(occluded.size());
   return plan;
 }
 
-ViewPlan ViewPlanner::filter_and_score(const std::function<double(const Pose&)>& score) const {
+ViewPlan ViewPlanner::filter_and_score(const std::function<double(const ViewCandidate&)>& score) const {
   ViewPlan plan;
   plan.candidates = candidates();
   plan.bottom_area = bin_.inner_size.x() * bin_.inner_size.y();
@@ -148,7 +148,7 @@ ViewPlan ViewPlanner::filter_and_score(const std::function<double(const Pose&)>&
       return;
     }
     c.visible_bottom = visible_bottom_area(c.T_world_camera);
-    c.score = score(c.T_world_camera);
+    c.score = score(c);
   });
   const auto better = [](const ViewCandidate& a, const ViewCandidate& b) {
     return a.score > b.score || (a.score == b.score && a.visible_bottom > b.visible_bottom);

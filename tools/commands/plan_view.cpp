@@ -31,8 +31,7 @@ int run_plan_view(const PlanViewOptions& o) {
   std::optional<planning::OccupancyMap> map;
   if (!first) map = pipeline::occupancy_map(*state, cell.bin);
   const auto plan = first ? planner.plan_first_trial() : planner.plan_later_trial(*map);
-  const auto robot = pipeline::robot_placement(cell);
-  if (o.out) pipeline::save_view_plan(plan, robot, first, *o.out);
+  if (o.out) pipeline::save_view_plan(plan, planner.robot(), first, *o.out);
   if (o.picture) pipeline::save_view_picture(plan, cell.bin, map ? &*map : nullptr, *o.picture);
   if (!plan.found()) {
     std::string reasons;

@@ -50,9 +50,9 @@ int run_step(const StepOptions& o) {
   // With a robot in the cell, the next sensor pose from the occupancy map (paper Sec. 3).
   std::optional<pipeline::NextView> next;
   if (cell.robot) {
-    next = pipeline::NextView{pipeline::view_planner(cell, o.threads).plan_later_trial(pipeline::occupancy_map(result.state, cell.bin)), {}};
-    const auto robot = pipeline::robot_placement(cell);
-    for (const auto& j : robot.robot.joints()) next->joint_names.push_back(j.name);
+    const auto planner = pipeline::view_planner(cell, o.threads);
+    next = pipeline::NextView{planner.plan_later_trial(pipeline::occupancy_map(result.state, cell.bin)), {}};
+    for (const auto& j : planner.robot().robot.joints()) next->joint_names.push_back(j.name);
   }
   if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr);
   if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);

@@ -95,9 +95,11 @@ class ViewPlanner {
   double visible_bottom_area(const Pose& T_world_camera) const;
 
   const ViewPlannerParams& params() const { return params_; }
+  const RobotPlacement& robot() const { return robot_; }
 
  private:
-  ViewPlan filter_and_score(const std::function<double(const Pose&)>& score) const;
+  /// The filters, then `score` of each kept candidate (its visible_bottom already set).
+  ViewPlan filter_and_score(const std::function<double(const ViewCandidate&)>& score) const;
 
   RobotPlacement robot_;
   geometry::Bin bin_;
