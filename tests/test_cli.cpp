@@ -335,7 +335,7 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   EXPECT_NE(missing.output.find("robot"), std::string::npos) << missing.output;
   std::string far = text;
   far.replace(far.find("../robots/binpick_arm.urdf"), std::string("../robots/binpick_arm.urdf").size(), urdf);
-  far.replace(far.find("xyz: [-0.55, 0, 0]"), std::string("xyz: [-0.55, 0, 0]").size(), "xyz: [-5, 0, 0]");
+  far.replace(far.find("xyz: [0, -0.40, 0]"), std::string("xyz: [0, -0.40, 0]").size(), "xyz: [0, -5, 0]");
   const auto far_cell = dir.path() / "far.yaml";
   std::ofstream(far_cell) << far;
   const CliRun unreachable = run("plan-view --cell " + far_cell.string());

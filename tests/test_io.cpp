@@ -111,7 +111,8 @@ TEST(CellConfig, RobotAndViewPlanningBlocks) {
   ASSERT_TRUE(cell.robot.has_value());
   EXPECT_TRUE(std::filesystem::is_regular_file(cell.robot->urdf));
   EXPECT_TRUE(cell.robot->urdf.is_absolute());
-  EXPECT_TRUE(cell.robot->T_world_base.translation().isApprox(Vec3(-0.55, 0, 0)));
+  EXPECT_TRUE(cell.robot->T_world_base.translation().isApprox(Vec3(0, -0.40, 0)));
+  EXPECT_TRUE(cell.robot->T_world_base.linear().col(0).isApprox(Vec3(0, 1, 0), 1e-12));  // yaw 90 degrees
   EXPECT_EQ(cell.robot->tool_link, "tool_link");
   EXPECT_EQ(cell.robot->home_deg.size(), 6u);
   EXPECT_EQ(cell.view_planning.rolls_deg, std::vector<double>{0.0});

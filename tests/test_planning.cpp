@@ -189,6 +189,52 @@ TEST(OccupancyMap, CapturesMarkOccupiedFreeAndOccludedCells) {
   EXPECT_THROW(bpl::OccupancyMap(b, {0.0, 2.0}), binpick::InputError);
 }
 
+TEST(OccupancyMap, PointsJustBehindTheBottomStillMarkFreeSpace) {
+  // The bottom at z = 0.01 lies on a cell boundary of a 1 cm map; noise or rounding puts the
+  // points of a capture just below it. They must still count, and their rays clear the cells
+  // above the bottom.
+  const auto b = bin(0.15);
+  bpl::OccupancyMap map(b, {0.01, 2.0});
+  std::vector<Eigen::Vector3f> bottom;
+  for (double x = -0.195; x <= 0.195; x += 0.0025)
+    for (double y = -0.145; y <= 0.145; y += 0.0025) bottom.emplace_back(x, y, 0.0085);
+  bottom.emplace_back(0, 0, -0.05);  // far behind the bottom: dropped
+  map.insert(bottom, Vec3(0, 0, 0.8));
+  const auto low = map.occluded_cells();
+  EXPECT_EQ(std::count_if(low.begin(), low.end(), [](const Vec3& c) { return c.z() < 0.03; }), 0);  // (higher up, perspective misses the border columns)
+  const auto occupied = map.occupied_cells();
+  EXPECT_EQ(occupied.size(), 40u * 30u);  // the bottom layer, nothing below it
+  for (const auto& c : occupied) EXPECT_NEAR(c.z(), 0.015, 1e-6);
+}
+
+TEST(OccupancyMap, ClearingARemovedObjectOpensTheViewUnderIt) {
+  // A 10 x 10 x 4.5 cm block on the bottom, captured from above: its top is occupied, the cells
+  // under it occluded and hidden from above. Once it is picked (cleared), a camera straight
+  // above sees the cells it hid.
+  const auto b = bin(0.15);
+  bpl::OccupancyMap map(b, {0.01, 2.0});
+  std::vector<Eigen::Vector3f> capture;
+  for (double x = -0.19875; x < 0.2; x += 0.0025)  // no point on a cell boundary
+    for (double y = -0.14875; y < 0.15; y += 0.0025) {
+      const bool on_block = std::abs(x) < 0.05 && std::abs(y) < 0.05;
+      capture.emplace_back(x, y, on_block ? 0.055 : 0.0115);
+    }
+  Pose T_world_camera = Pose::Identity();
+  T_world_camera.translation() = Vec3(0, 0, 0.8);
+  T_world_camera.linear() = bpl::look_rotation(Vec3(0, 0, -1), b);
+  map.insert(capture, T_world_camera.translation());
+  const auto occluded = map.occluded_cells();
+  ASSERT_GE(occluded.size(), 10u * 10u * 4u);
+  const auto camera = kinect();
+  // Cells at the block's border may be seen past its edge; the inner 8 x 8 columns not.
+  EXPECT_LE(map.visible_cells(occluded, T_world_camera, camera), static_cast<int>(occluded.size()) - 8 * 8 * 4);
+  const binpick::geometry::TriangleMesh block =
+      bg::box_mesh(Vec3(0.05, 0.05, 0.0225)).transformed(Pose(Eigen::Translation3d(0, 0, 0.0325)));
+  map.clear(block);
+  EXPECT_EQ(map.visible_cells(occluded, T_world_camera, camera), static_cast<int>(occluded.size()));
+  for (const auto& c : map.occupied_cells()) EXPECT_LT(c.z(), 0.02) << "the block's top is no longer occupied";
+}
+
 TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
   // A wall of occupied cells across the bin at x = 0 and a roof over x in [-0.06, 0] hide the
   // occluded block under the roof from a camera on the +x side and from straight above; a

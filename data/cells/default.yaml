@@ -44,7 +44,7 @@ recognition:                 # optional block; the values shown are the defaults
 robot:                       # optional: the arm that carries the sensor (view planning)
   urdf: ../robots/binpick_arm.urdf
   packages: {}               # package:// name -> folder, relative to this file
-  pose: {xyz: [-0.55, 0, 0], rpy_deg: [0, 0, 0]}   # T_world_base: the URDF's root link
+  pose: {xyz: [0, -0.40, 0], rpy_deg: [0, 0, 90]}  # T_world_base: on the table beside the bin's long side
   sensor_link: camera_link   # the depth camera's optical frame (z forward, x right, y down)
   tool_link: tool_link       # the gripper's tool frame
   home_deg: [0, 5, 65, 0, 110, 0]   # start configuration (degrees; metres for prismatic joints)

@@ -55,18 +55,22 @@ double OccupancyMap::resolution() const { return impl_->params.resolution; }
 
 void OccupancyMap::insert(const std::vector<Eigen::Vector3f>& points_world, const Vec3& sensor_origin) {
   if (!sensor_origin.allFinite()) throw InputError("parameter", "sensor_origin", "must be finite");
-  octomap::Pointcloud cloud;
-  for (const auto& p : points_world)
-    if (p.allFinite() && impl_->bin.contains(p.cast<double>(), 0.0)) cloud.push_back(p.x(), p.y(), p.z());
-  // Points above the rim (objects sticking out) are kept too.
+  // Points on the bin's inner surfaces scatter to both sides of them (noise, rounding): those up
+  // to kMargin behind the bottom or a wall are moved onto the inside, so that their rays still
+  // mark free space. Points above the rim (objects sticking out) are kept up to 5 cm.
+  constexpr double kMargin = 0.01, kInside = 1e-4;
   const Pose T_bin_world = impl_->bin.T_world_bin.inverse();
   const Vec3 half = impl_->bin.inner_size / 2;
+  const double rim = impl_->bin.inner_size.z();
+  const Vec3 low(-half.x() + kInside, -half.y() + kInside, kInside), high(half.x() - kInside, half.y() - kInside, rim + 0.05);
+  octomap::Pointcloud cloud;
   for (const auto& p : points_world) {
     if (!p.allFinite()) continue;
     const Vec3 q = T_bin_world * p.cast<double>();
-    if (std::abs(q.x()) <= half.x() && std::abs(q.y()) <= half.y() && q.z() > impl_->bin.inner_size.z() &&
-        q.z() <= impl_->bin.inner_size.z() + 0.05)
-      cloud.push_back(p.x(), p.y(), p.z());
+    const double out_xy = std::max(std::abs(q.x()) - half.x(), std::abs(q.y()) - half.y());
+    if (q.z() < -kMargin || q.z() > high.z() || out_xy > (q.z() < rim ? kMargin : 0.0)) continue;
+    const Vec3 r = impl_->bin.T_world_bin * q.cwiseMax(low).cwiseMin(high);
+    cloud.push_back(static_cast<float>(r.x()), static_cast<float>(r.y()), static_cast<float>(r.z()));
   }
   impl_->tree.insertPointCloud(cloud, octomap::point3d(static_cast<float>(sensor_origin.x()), static_cast<float>(sensor_origin.y()),
                                                        static_cast<float>(sensor_origin.z())),
@@ -95,6 +99,23 @@ int OccupancyMap::observed(const std::vector<Vec3>& cells) const {
   return static_cast<int>(std::count_if(cells.begin(), cells.end(), [&](const Vec3& c) {
     return impl_->tree.search(c.x(), c.y(), c.z()) != nullptr;
   }));
+}
+
+void OccupancyMap::clear(const geometry::TriangleMesh& mesh) {
+  auto& tree = impl_->tree;
+  const double step = impl_->params.resolution / 2;  // every cell a triangle crosses gets a sample
+  octomap::KeySet keys;
+  for (const auto& t : mesh.triangles) {
+    const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+    const int n = std::max(1, static_cast<int>(std::ceil(std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()}) / step)));
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j) {
+        const Vec3 p = a + (b - a) * (static_cast<double>(i) / n) + (c - a) * (static_cast<double>(j) / n);
+        octomap::OcTreeKey key;
+        if (tree.coordToKeyChecked(p.x(), p.y(), p.z(), key)) keys.insert(key);
+      }
+  }
+  for (const auto& key : keys) tree.setNodeValue(key, tree.getClampingThresMinLog());
 }
 
 void OccupancyMap::set_occupied(const Vec3& p) { impl_->tree.updateNode(p.x(), p.y(), p.z(), true); }
@@ -126,23 +147,29 @@ int OccupancyMap::visible_cells(const std::vector<Vec3>& cells, const Pose& T_wo
   const auto& K = camera.intrinsics;
   octomap::KeyRay ray;
   int visible = 0;
-  for (const Vec3& cell : cells) {
-    const Vec3 q = T_camera_world * cell;
-    if (q.z() < camera.min_range || q.z() > camera.max_range) continue;
+  // A cell is seen if a ray reaches its centre or one of 8 points near its corners: a camera
+  // sees a cell when it sees part of it.
+  const double a = 0.35 * impl_->params.resolution;
+  const auto seen = [&](const Vec3& p) {
+    const Vec3 q = T_camera_world * p;
+    if (q.z() < camera.min_range || q.z() > camera.max_range) return false;
     const double u = K.fx * q.x() / q.z() + K.cx, v = K.fy * q.y() / q.z() + K.cy;
-    if (u < -0.5 || v < -0.5 || u > K.width - 0.5 || v > K.height - 0.5) continue;
-    if (std::any_of(impl_->walls.begin(), impl_->walls.end(), [&](const auto& w) { return segment_hits_box(eye, cell, w); }))
-      continue;
+    if (u < -0.5 || v < -0.5 || u > K.width - 0.5 || v > K.height - 0.5) return false;
+    if (std::any_of(impl_->walls.begin(), impl_->walls.end(), [&](const auto& w) { return segment_hits_box(eye, p, w); }))
+      return false;
     // The cells the ray crosses before this one (computeRayKeys leaves the end cell out).
-    if (!tree.computeRayKeys(origin, octomap::point3d(static_cast<float>(cell.x()), static_cast<float>(cell.y()),
-                                                      static_cast<float>(cell.z())),
+    if (!tree.computeRayKeys(origin, octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())),
                              ray))
-      continue;
-    const bool blocked = std::any_of(ray.begin(), ray.end(), [&](const octomap::OcTreeKey& key) {
+      return false;
+    return std::none_of(ray.begin(), ray.end(), [&](const octomap::OcTreeKey& key) {
       const octomap::OcTreeNode* node = tree.search(key);
       return node && tree.isNodeOccupied(node);
     });
-    visible += !blocked;
+  };
+  for (const Vec3& cell : cells) {
+    bool visible_cell = seen(cell);
+    for (int c = 0; c < 8 && !visible_cell; ++c) visible_cell = seen(cell + Vec3(c & 1 ? a : -a, c & 2 ? a : -a, c & 4 ? a : -a));
+    visible += visible_cell;
   }
   return visible;
 }

@@ -1,5 +1,6 @@
 #include "binpick/sim/sequence.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -203,6 +204,10 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
       if (frame == params.picks) break;
       const int target = highest_object(objects, object.mesh);
       const auto pick = physics.pick(target);
+      if (map) {  // the robot knows what it took out: the next plan looks through where it was
+        const auto taken = std::find_if(objects.begin(), objects.end(), [&](const ObjectState& o) { return o.id == target; });
+        map->clear(object.mesh.transformed(taken->T_world_object));
+      }
       result.picks_held += pick.held;
       truth.picked_before = target;
       truth.pick_held = pick.held;

@@ -1,38 +1,54 @@
-// Benchmark of view planning (paper Sec. 3): 20 faces x 5 distances = 100 candidates with IK,
-// collision checks and first-trial scoring, the project arm beside the default bin.
+// Benchmark of view planning (paper Sec. 3) in the default cell (the project arm beside the
+// bin): 20 faces x 5 distances = 100 candidates with IK, collision checks and scoring, for the
+// first trial (visible bin bottom) and a later one (occupancy map of the demo's first capture).
 // Run: build/tests/bench/bench_planning --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include "binpick/planning/view_planner.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/io/pcd_io.hpp"
+#include "binpick/pipeline/view_planning.hpp"
 #include "test_paths.hpp"
 
 namespace {
 
 using namespace binpick;
 
-void BM_PlanFirstTrial(benchmark::State& state) {
-  planning::RobotPlacement arm{robot::RobotModel::load(test::kDataDir / "robots" / "binpick_arm.urdf"), Pose::Identity(),
-                               "camera_link", {}};
-  arm.T_world_base.translation() = Vec3(-0.55, 0, 0);
-  geometry::Bin bin;
-  bin.T_world_bin.translation() = Vec3(0, 0, 0.01);
-  render::DepthCameraParams camera;
-  camera.max_range = 2.0;
-  planning::ViewPlannerParams params;
-  params.faces = 20;
-  params.distances = {0.45, 0.55, 0.65, 0.75, 0.85};
-  params.num_threads = static_cast<int>(state.range(0));
-  const planning::ViewPlanner planner(arm, bin, geometry::Table{}, camera, params);
+planning::ViewPlanner planner(const io::CellConfig& cell, int threads) {
+  io::CellConfig c = cell;
+  c.view_planning.faces = 20;
+  c.view_planning.distances = {0.45, 0.55, 0.65, 0.75, 0.85};
+  return pipeline::view_planner(c, threads);
+}
+
+void count_kept(benchmark::State& state, const planning::ViewPlan& plan) {
   int kept = 0;
-  for (auto _ : state) {
-    const auto plan = planner.plan_first_trial();
-    kept = 0;
-    for (const auto& c : plan.candidates) kept += c.rejection == planning::Rejection::None;
-    benchmark::DoNotOptimize(plan);
-  }
+  for (const auto& c : plan.candidates) kept += c.rejection == planning::Rejection::None;
   state.counters["kept"] = kept;
 }
+
+void BM_PlanFirstTrial(benchmark::State& state) {
+  const auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");
+  const auto view_planner = planner(cell, static_cast<int>(state.range(0)));
+  planning::ViewPlan plan;
+  for (auto _ : state) benchmark::DoNotOptimize(plan = view_planner.plan_first_trial());
+  count_kept(state, plan);
+}
 BENCHMARK(BM_PlanFirstTrial)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_PlanLaterTrial(benchmark::State& state) {
+  const auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");  // the demo's bin
+  const auto capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
+  planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : capture.cloud) points.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
+  map.insert(points, capture.T_world_camera.translation());
+  const auto view_planner = planner(cell, static_cast<int>(state.range(0)));
+  planning::ViewPlan plan;
+  for (auto _ : state) benchmark::DoNotOptimize(plan = view_planner.plan_later_trial(map));
+  count_kept(state, plan);
+  state.counters["occluded"] = plan.occluded_cells;
+}
+BENCHMARK(BM_PlanLaterTrial)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

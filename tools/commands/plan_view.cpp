@@ -1,5 +1,6 @@
 // binpick plan-view: the next sensor pose (paper Sec. 3), from the step state's occupancy map
 // or, without one, for the first trial.
+#include <cstdio>
 #include <iostream>
 
 #include "binpick/error.hpp"
@@ -43,11 +44,17 @@ int run_plan_view(const PlanViewOptions& o) {
   const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
   int kept = 0;
   for (const auto& c : plan.candidates) kept += c.rejection == planning::Rejection::None;
-  std::cout << (first ? "first trial" : "later trial") << ": " << kept << " of " << plan.candidates.size()
-            << " candidates kept; chosen face " << best.face << " at " << best.distance << " m, score " << best.score
-            << (first ? " m^2 of " + std::to_string(plan.bottom_area) + " m^2 bin bottom"
-                      : " of " + std::to_string(plan.occluded_cells) + " occluded cells")
-            << "; camera at [" << best.T_world_camera.translation().transpose() << "]";
+  const Vec3 eye = best.T_world_camera.translation();
+  char line[320];
+  if (first)
+    std::snprintf(line, sizeof(line), "first trial: %d of %zu candidates kept; chosen face %d at %.2f m, score %.3f m^2 of %.3f m^2 bin bottom",
+                  kept, plan.candidates.size(), best.face, best.distance, best.score, plan.bottom_area);
+  else
+    std::snprintf(line, sizeof(line), "later trial: %d of %zu candidates kept; chosen face %d at %.2f m, score %.0f of %d occluded cells", kept,
+                  plan.candidates.size(), best.face, best.distance, best.score, plan.occluded_cells);
+  std::cout << line;
+  std::snprintf(line, sizeof(line), "; camera at [%.3f %.3f %.3f]", eye.x(), eye.y(), eye.z());
+  std::cout << line;
   if (o.out) std::cout << "; wrote " << o.out->string();
   std::cout << "\n";
   return 0;

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/triangle_mesh.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/types.hpp"
 
@@ -40,9 +41,10 @@ class OccupancyMap {
   std::vector<Vec3> occupied_cells() const;
   std::vector<Vec3> occluded_cells() const;
 
-  /// How many of `cells` a camera at T_world_camera sees: inside its image and range, with a
-  /// ray from the camera that crosses no occupied cell and no bin wall or bottom (unknown
-  /// cells on the way count as transparent).
+  /// How many of `cells` a camera at T_world_camera sees: part of the cell (its centre or a
+  /// point near one of its corners) inside the image and range, with a ray from the camera
+  /// that crosses no occupied cell and no bin wall or bottom (unknown cells on the way count
+  /// as transparent).
   int visible_cells(const std::vector<Vec3>& cells, const Pose& T_world_camera,
                     const render::DepthCameraParams& camera) const;
 
@@ -53,6 +55,10 @@ class OccupancyMap {
 
   /// How many of `cells` have been observed (occupied or free).
   int observed(const std::vector<Vec3>& cells) const;
+
+  /// A removed object (the pick target, in the world frame): the cells its surface passes
+  /// through become free, so later plans look through where it was at what it hid.
+  void clear(const geometry::TriangleMesh& mesh_world);
 
   /// Marks a cell occupied (tests, known obstacles).
   void set_occupied(const Vec3& p_world);
