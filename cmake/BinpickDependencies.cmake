@@ -16,8 +16,8 @@ find_package(assimp 5 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-# OpenCV: PNG pictures (imgcodecs, imgproc); the discriminator's ml module comes later.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+# OpenCV: PNG pictures (imgcodecs, imgproc) and the grasp discriminator's classifiers (ml).
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs ml)
 # Robot model (urdfdom -> KDL chains, FCL collision) and the view planner's occupancy map.
 find_package(urdfdom REQUIRED)
 find_package(orocos_kdl 1.4 REQUIRED)

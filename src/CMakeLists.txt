@@ -1,6 +1,7 @@
 # binpick::binpick — the core library: geometry, io, render.
 add_library(binpick
   geometry/cell_geometry.cpp
+  geometry/gripper.cpp
   geometry/industrial_parts.cpp
   geometry/polyhedron.cpp
   geometry/primitive.cpp
@@ -22,7 +23,10 @@ add_library(binpick
   perception/segmentation.cpp
   perception/view_coverage.cpp
   perception/view_database.cpp
+  planning/grasp.cpp
   planning/occupancy_map.cpp
+  planning/swept_volume.cpp
+  planning/swept_volume_discriminator.cpp
   planning/view_planner.cpp
   pipeline/pick_step.cpp
   pipeline/sequence_evaluation.cpp
@@ -42,7 +46,7 @@ target_compile_features(binpick PUBLIC cxx_std_17)
 target_link_libraries(binpick
   PUBLIC Eigen3::Eigen pcl_common pcl_io
   PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition
-          flann::flann_cpp opencv_core opencv_imgproc opencv_imgcodecs PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json
+          flann::flann_cpp opencv_core opencv_imgproc opencv_imgcodecs opencv_ml PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json
           ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
 configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
 target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)

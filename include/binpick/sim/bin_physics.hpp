@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/gripper.hpp"
 #include "binpick/geometry/object_model.hpp"
 
 namespace binpick::sim {
@@ -18,13 +19,9 @@ struct ObjectState {
   Pose T_world_object = Pose::Identity();
 };
 
-/// The simulated parallel gripper. Its frame (the tool centre point) sits between the
-/// fingertips; z is the approach direction, x the closing direction.
-struct GripperParams {
-  double max_opening = 0.10;      ///< [m] finger gap when fully open
-  double finger_length = 0.07;    ///< [m]
-  double finger_width = 0.02;     ///< [m] across the closing direction
-  double finger_thickness = 0.008;///< [m] along the closing direction
+/// The simulated parallel gripper: its geometry (tool frame at the fingertips, z approach, x
+/// closing) and how it moves.
+struct GripperParams : geometry::GripperGeometry {
   double grip_force = 25.0;       ///< [N] force limit of each finger
   double speed = 0.15;            ///< [m/s] approach and lift
   double lift_height = 0.10;      ///< [m] lifted above the grasp

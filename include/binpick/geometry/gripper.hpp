@@ -1,0 +1,25 @@
+#pragma once
+/// @file
+/// The parallel two-finger gripper's geometry, shared by grasp planning, the swept volume and
+/// the simulated cell. Tool frame: the origin between the fingertips, z the approach
+/// direction, x the closing direction; each finger spans z in [-finger_length, 0].
+
+#include <array>
+
+#include "binpick/geometry/primitive.hpp"
+
+namespace binpick::geometry {
+
+struct GripperGeometry {
+  double max_opening = 0.10;        ///< [m] finger gap when fully open
+  double finger_length = 0.07;      ///< [m] along the approach
+  double finger_width = 0.02;       ///< [m] across the closing direction
+  double finger_thickness = 0.008;  ///< [m] along the closing direction
+
+  /// The two fingers (-x side, +x side) as boxes in the tool frame, open to `opening`.
+  std::array<Primitive, 2> fingers(double opening) const;
+  /// The palm the fingers slide on: a 2 cm slab behind them, as wide as the open fingers.
+  Primitive palm() const;
+};
+
+}  // namespace binpick::geometry

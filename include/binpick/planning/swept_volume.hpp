@@ -1,0 +1,66 @@
+#pragma once
+/// @file
+/// The discriminator's input (paper Sec. 4.3): the points inside the volume each finger sweeps
+/// while it closes, counted on a fixed grid per finger, plus the grasp's approach angle to
+/// the vertical and its distance to the nearest bin wall. The fingers may touch neighbouring
+/// objects and still succeed; the learned model tells which distributions of points do.
+
+#include <array>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/gripper.hpp"
+#include "binpick/perception/nearest_neighbors.hpp"
+#include "binpick/types.hpp"
+
+namespace binpick::planning {
+
+struct SweptVolumeParams {
+  int cells_closing = 3;           ///< grid cells per finger along the closing direction
+  int cells_width = 2;             ///< ... across it (the finger's width)
+  int cells_length = 4;            ///< ... along the finger
+  double saturation = 20;          ///< points in a cell that make its value 1 (2 mm voxel clouds)
+  double target_clearance = 0.004; ///< [m] points this close to the target's model are its own
+  double wall_scale = 0.10;        ///< [m] wall distances at or beyond this give 1
+};
+
+/// The box (tool frame) that the finger on `side` (-1: the -x finger, +1: the +x one) sweeps
+/// from `opening` to the centre line.
+geometry::Primitive finger_swept_box(const geometry::GripperGeometry& gripper, double opening, int side);
+
+struct GraspFeature {
+  std::vector<float> values;  ///< [0, 1] each: the two fingers' cells, then approach, wall distance
+  int points_in_volume = 0;   ///< points counted (both fingers), before saturation
+  double approach_angle = 0;  ///< [rad] of the approach from straight down
+  double wall_distance = 0;   ///< [m] horizontal, tool origin to the nearest inner wall
+};
+
+/// Thread-safe.
+class SweptVolume {
+ public:
+  /// @throws InputError for grid sizes < 1 or non-positive saturation, clearance or scale
+  SweptVolume(geometry::GripperGeometry gripper, geometry::Bin bin, SweptVolumeParams params = {});
+
+  /// 2 x cells + 2.
+  int feature_size() const;
+
+  /// The feature of a grasp at T_world_tool opened to `opening`. `scene`: the merged cloud
+  /// (world frame); `target`: the grasped object's model points placed at its pose, whose
+  /// neighbourhood is left out (the fingers are meant to touch the target).
+  /// Cell order: finger -x then +x; per finger closing (outer to inner) slowest, then width
+  /// (-y to +y), then length (fingertip to palm).
+  GraspFeature feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
+                       const Pose& T_world_tool, double opening) const;
+
+  const SweptVolumeParams& params() const { return params_; }
+  const geometry::GripperGeometry& gripper() const { return gripper_; }
+
+ private:
+  geometry::GripperGeometry gripper_;
+  geometry::Bin bin_;
+  SweptVolumeParams params_;
+};
+
+}  // namespace binpick::planning

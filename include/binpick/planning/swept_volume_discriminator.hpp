@@ -1,0 +1,90 @@
+#pragma once
+/// @file
+/// SweptVolumeDiscriminator (paper Sec. 4.3): predicts whether a grasp succeeds from its
+/// swept-volume feature, learned from earlier picking trials. The paper's two classifiers,
+/// both from OpenCV's ml module: a linear SVM (its decision value mapped to a probability by
+/// Platt scaling) and a random forest (the fraction of trees voting success).
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "binpick/planning/swept_volume.hpp"
+
+namespace binpick::planning {
+
+enum class ClassifierKind { LinearSvm, RandomForest };
+std::string to_string(ClassifierKind kind);
+/// "linear_svm" or "random_forest". @throws InputError otherwise
+ClassifierKind classifier_kind(const std::string& name);
+
+/// One labelled trial.
+struct TrainingSample {
+  std::vector<float> feature;
+  bool success = false;
+  std::string provenance;  ///< where it came from (e.g. "sim seed 3 trial 17 object 4 grasp 2")
+};
+
+struct DiscriminatorParams {
+  ClassifierKind kind = ClassifierKind::RandomForest;
+  double svm_c = 1.0;        ///< linear SVM: soft-margin penalty
+  int forest_trees = 100;
+  int forest_max_depth = 10;
+  int forest_min_samples = 2;  ///< per split
+  std::uint64_t seed = 1;      ///< the forest's bootstrap and feature sampling
+};
+
+/// Thread-safe for prediction after training or loading.
+class SweptVolumeDiscriminator {
+ public:
+  /// @param feature_params the grid the features were computed with (saved with the model)
+  /// @throws InputError for an empty or one-class training set, features of unequal size or
+  ///         of the wrong size for feature_params, non-finite values, bad parameters
+  static SweptVolumeDiscriminator train(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
+                                        const SweptVolumeParams& feature_params);
+
+  /// Success probability in [0, 1].
+  /// @throws InputError for a feature of the wrong size
+  double probability(const std::vector<float>& feature) const;
+
+  /// Versioned file (JSON around OpenCV's own model text), written atomically.
+  void save(const std::filesystem::path& path) const;
+  /// @throws InputError for a missing or malformed file, another format version, or a model
+  ///         whose feature size does not match its grid
+  static SweptVolumeDiscriminator load(const std::filesystem::path& path);
+
+  ClassifierKind kind() const;
+  int feature_size() const;
+  const SweptVolumeParams& feature_params() const;
+  int training_samples() const;
+
+  SweptVolumeDiscriminator(SweptVolumeDiscriminator&&) noexcept;
+  SweptVolumeDiscriminator& operator=(SweptVolumeDiscriminator&&) noexcept;
+  ~SweptVolumeDiscriminator();
+
+ private:
+  struct Impl;
+  explicit SweptVolumeDiscriminator(std::shared_ptr<const Impl> impl);
+  std::shared_ptr<const Impl> impl_;
+};
+
+constexpr int kDiscriminatorFormatVersion = 1;
+
+struct CrossValidation {
+  int folds = 0;
+  double accuracy = 0;  ///< at probability 0.5
+  double roc_auc = 0;   ///< area under the ROC curve of the held-out probabilities
+};
+
+/// k-fold cross-validation (stratified, folds from `seed`).
+/// @throws InputError as train(), or for folds < 2 or more folds than samples of either class
+CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
+                               const SweptVolumeParams& feature_params, int folds = 5, std::uint64_t seed = 1);
+
+/// Area under the ROC curve (ties count half): the probability that a random success scores
+/// above a random failure.
+double roc_auc(const std::vector<double>& scores, const std::vector<bool>& labels);
+
+}  // namespace binpick::planning

@@ -1,0 +1,17 @@
+#include "binpick/geometry/gripper.hpp"
+
+namespace binpick::geometry {
+
+std::array<Primitive, 2> GripperGeometry::fingers(double opening) const {
+  const Vec3 half(finger_thickness / 2, finger_width / 2, finger_length / 2);
+  const double x = opening / 2 + finger_thickness / 2;
+  return {Primitive::box(half, Pose(Eigen::Translation3d(-x, 0, -finger_length / 2))),
+          Primitive::box(half, Pose(Eigen::Translation3d(x, 0, -finger_length / 2)))};
+}
+
+Primitive GripperGeometry::palm() const {
+  return Primitive::box(Vec3(max_opening / 2 + finger_thickness, finger_width / 2, 0.01),
+                        Pose(Eigen::Translation3d(0, 0, -finger_length - 0.01)));
+}
+
+}  // namespace binpick::geometry

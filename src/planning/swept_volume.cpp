@@ -1,0 +1,62 @@
+#include "binpick/planning/swept_volume.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "binpick/error.hpp"
+
+namespace binpick::planning {
+
+geometry::Primitive finger_swept_box(const geometry::GripperGeometry& gripper, double opening, int side) {
+  const double outer = opening / 2 + gripper.finger_thickness;
+  return geometry::Primitive::box(Vec3(outer / 2, gripper.finger_width / 2, gripper.finger_length / 2),
+                                  Pose(Eigen::Translation3d(side * outer / 2, 0, -gripper.finger_length / 2)));
+}
+
+SweptVolume::SweptVolume(geometry::GripperGeometry gripper, geometry::Bin bin, SweptVolumeParams params)
+    : gripper_(gripper), bin_(std::move(bin)), params_(params) {
+  if (params_.cells_closing < 1 || params_.cells_width < 1 || params_.cells_length < 1)
+    throw InputError("parameter", "swept_volume.cells", "grid sizes must be >= 1");
+  if (!(params_.saturation > 0) || !(params_.target_clearance >= 0) || !(params_.wall_scale > 0))
+    throw InputError("parameter", "swept_volume", "saturation and wall_scale must be > 0, target_clearance >= 0");
+}
+
+int SweptVolume::feature_size() const { return 2 * params_.cells_closing * params_.cells_width * params_.cells_length + 2; }
+
+GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
+                                  const Pose& T_world_tool, double opening) const {
+  const int nc = params_.cells_closing, nw = params_.cells_width, nl = params_.cells_length, cells = nc * nw * nl;
+  std::vector<int> counts(static_cast<std::size_t>(2 * cells), 0);
+  const Pose T_tool_world = T_world_tool.inverse();
+  const float clearance2 = static_cast<float>(params_.target_clearance * params_.target_clearance);
+  GraspFeature f;
+  for (int s = 0; s < 2; ++s) {
+    const int side = s == 0 ? -1 : 1;
+    const auto box = finger_swept_box(gripper_, opening, side);
+    const Vec3 centre = T_world_tool * box.T_parent_primitive.translation();
+    const Vec3& half = box.size;
+    for (const auto& hit : scene.within(centre.cast<float>(), static_cast<float>(half.norm()), false)) {
+      const Vec3 p = T_tool_world * hit.point.cast<double>();
+      // Box coordinates in [0, 1): closing from the open finger inwards, width, length from the tip.
+      const double c = 1.0 - side * p.x() / (2 * half.x()), w = (p.y() + half.y()) / (2 * half.y()), l = -p.z() / (2 * half.z());
+      if (c < 0 || c >= 1 || w < 0 || w >= 1 || l < 0 || l >= 1) continue;
+      if (target.nearest(hit.point).squared_distance < clearance2) continue;
+      const int cell = (static_cast<int>(c * nc) * nw + static_cast<int>(w * nw)) * nl + static_cast<int>(l * nl);
+      ++counts[static_cast<std::size_t>(s * cells + cell)];
+      ++f.points_in_volume;
+    }
+  }
+  f.values.reserve(counts.size() + 2);
+  for (int n : counts) f.values.push_back(static_cast<float>(std::min(1.0, n / params_.saturation)));
+
+  const Vec3 approach = T_world_tool.linear().col(2);
+  const Vec3 down = -bin_.T_world_bin.linear().col(2);
+  f.approach_angle = std::acos(std::clamp(approach.dot(down), -1.0, 1.0));
+  const Vec3 q = bin_.T_world_bin.inverse() * T_world_tool.translation();
+  f.wall_distance = std::max(0.0, std::min(bin_.inner_size.x() / 2 - std::abs(q.x()), bin_.inner_size.y() / 2 - std::abs(q.y())));
+  f.values.push_back(static_cast<float>(f.approach_angle / M_PI));
+  f.values.push_back(static_cast<float>(std::min(1.0, f.wall_distance / params_.wall_scale)));
+  return f;
+}
+
+}  // namespace binpick::planning

@@ -1,0 +1,257 @@
+// Grasps (antipodal sampling on a box, against its geometry), the swept-volume feature
+// (against an analytic finger box), and the SweptVolumeDiscriminator (separable synthetic
+// trials; save/load round trip; bad training sets and model files).
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+
+#include <gtest/gtest.h>
+
+#include "binpick/error.hpp"
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/planning/grasp.hpp"
+#include "binpick/planning/swept_volume.hpp"
+#include "binpick/planning/swept_volume_discriminator.hpp"
+#include "test_util.hpp"
+
+namespace bpl = binpick::planning;
+namespace bg = binpick::geometry;
+using binpick::Pose;
+using binpick::Vec3;
+
+namespace {
+
+const Vec3 kBoxHalf(0.02, 0.01, 0.03);
+
+// The box's extent along a unit direction (its support width).
+double box_extent(const Vec3& d) { return 2 * (kBoxHalf.array() * d.array().abs()).sum(); }
+
+}  // namespace
+
+TEST(Grasp, AntipodalGraspsOfABoxCloseAcrossParallelFacesAndClearIt) {
+  const auto mesh = bg::box_mesh(kBoxHalf);
+  const bg::GripperGeometry gripper;
+  bpl::AntipodalParams params;
+  params.seed = 3;
+  const auto grasps = bpl::antipodal_grasps(mesh, gripper, params);
+  ASSERT_EQ(static_cast<int>(grasps.size()), params.max_grasps);
+  for (const auto& g : grasps) {
+    const Vec3 x = g.T_object_tool.linear().col(0), z = g.T_object_tool.linear().col(2);
+    // Closing along a face normal (a box axis); the opening is the box's width there plus the margin.
+    EXPECT_GT(x.cwiseAbs().maxCoeff(), std::cos(0.5 * M_PI / 180)) << x.transpose();
+    EXPECT_NEAR(g.opening, box_extent(x) + params.opening_margin, 1e-6);
+    EXPECT_LE(g.opening, gripper.max_opening);
+    EXPECT_NEAR(x.dot(z), 0.0, 1e-9);
+    // The contact line passes `depth` behind the fingertips.
+    const Vec3 centre = g.T_object_tool.translation() - params.depth * z;
+    EXPECT_LT(std::abs(centre.dot(x)), 1e-6) << "the contacts are symmetric about the tool's centre line";
+    EXPECT_TRUE((centre.cwiseAbs().array() <= kBoxHalf.array() + 1e-9).all());
+    // No corner of the box in a finger, its path or behind the palm.
+    const Pose T_tool_object = g.T_object_tool.inverse();
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner(c & 1 ? kBoxHalf.x() : -kBoxHalf.x(), c & 2 ? kBoxHalf.y() : -kBoxHalf.y(), c & 4 ? kBoxHalf.z() : -kBoxHalf.z());
+      EXPECT_FALSE(bpl::blocks_gripper(T_tool_object * corner, gripper, g.opening));
+    }
+  }
+  // Same seed, same grasps; another seed, other grasps.
+  const auto again = bpl::antipodal_grasps(mesh, gripper, params);
+  for (std::size_t i = 0; i < grasps.size(); ++i) EXPECT_TRUE(again[i].T_object_tool.isApprox(grasps[i].T_object_tool, 0.0));
+  params.seed = 4;
+  EXPECT_FALSE(bpl::antipodal_grasps(mesh, gripper, params)[0].T_object_tool.isApprox(grasps[0].T_object_tool, 1e-6));
+  // A gripper too small for every width of the box: none.
+  bg::GripperGeometry tiny = gripper;
+  tiny.max_opening = 0.02;
+  EXPECT_TRUE(bpl::antipodal_grasps(mesh, tiny, params).empty());
+}
+
+TEST(Grasp, ToolPoseAndValidation) {
+  const Pose T = bpl::tool_pose(Vec3(0.01, 0, 0), Vec3(0, 0, -2), Vec3(0, 3, 0), "cell.yaml");
+  EXPECT_TRUE(T.linear().col(2).isApprox(Vec3(0, 0, -1)));
+  EXPECT_TRUE(T.linear().col(0).isApprox(Vec3(0, 1, 0)));
+  EXPECT_NEAR(T.linear().determinant(), 1.0, 1e-12);
+  EXPECT_THROW(bpl::tool_pose(Vec3::Zero(), Vec3(0, 0, 1), Vec3(0, 0.1, 1), "cell.yaml"), binpick::InputError);
+  EXPECT_THROW(bpl::tool_pose(Vec3::Zero(), Vec3::Zero(), Vec3(1, 0, 0), "cell.yaml"), binpick::InputError);
+  const bg::GripperGeometry gripper;
+  EXPECT_NO_THROW(bpl::validate_grasps({{T, 0.05}}, gripper, "cell.yaml"));
+  try {
+    bpl::validate_grasps({{T, 0.05}, {T, 0.0}}, gripper, "cell.yaml");
+    FAIL() << "a zero opening is accepted";
+  } catch (const binpick::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("grasps[1].opening"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(bpl::validate_grasps({{T, 0.2}}, gripper, "cell.yaml"), binpick::InputError);
+}
+
+TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
+  bg::Bin bin;  // 40 x 30 cm, its bottom centre at the origin
+  const bg::GripperGeometry gripper;
+  const bpl::SweptVolume volume(gripper, bin);
+  const auto& p = volume.params();
+  ASSERT_EQ(volume.feature_size(), 2 * 3 * 2 * 4 + 2);
+  // The tool straight down at the bin's centre, 5 cm up, opened to 6 cm: the +x finger sweeps
+  // x in [0, 0.038], y in [-0.01, 0.01], z in [-0.07, 0] of the tool frame.
+  Pose T_world_tool = Pose::Identity();
+  T_world_tool.linear() = Eigen::AngleAxisd(M_PI, Vec3::UnitX()).toRotationMatrix();  // z down
+  T_world_tool.translation() = Vec3(0, 0, 0.05);
+  const double opening = 0.06;
+  std::vector<Eigen::Vector3f> points;
+  const auto add = [&](const Vec3& p_tool, int n) {
+    for (int i = 0; i < n; ++i) points.push_back((T_world_tool * p_tool).cast<float>());
+  };
+  add(Vec3(0.020, 0.005, -0.030), 5);   // +x finger: closing cell 1 (of 3), width 1, length 1
+  add(Vec3(-0.035, -0.005, -0.065), 30);// -x finger: outermost cell 0, width 0, length 3 (saturates)
+  add(Vec3(0.045, 0, -0.03), 7);        // beyond the open finger
+  add(Vec3(0.02, 0.015, -0.03), 7);     // beside the finger
+  add(Vec3(0.02, 0, 0.005), 7);         // in front of the tips
+  add(Vec3(0.02, 0, -0.075), 7);        // behind the palm side of the box
+  add(Vec3(-0.01, 0.0, -0.01), 3);      // -x finger, but the target's own points
+  const binpick::perception::NearestNeighbors scene(points);
+  const binpick::perception::NearestNeighbors target({(T_world_tool * Vec3(-0.01, 0.001, -0.01)).cast<float>()});
+  const auto f = volume.feature(scene, target, T_world_tool, opening);
+  ASSERT_EQ(static_cast<int>(f.values.size()), volume.feature_size());
+  EXPECT_EQ(f.points_in_volume, 35);
+  const int cells = p.cells_closing * p.cells_width * p.cells_length;
+  const auto index = [&](int finger, int c, int w, int l) { return finger * cells + (c * p.cells_width + w) * p.cells_length + l; };
+  for (int i = 0; i < 2 * cells; ++i) {
+    const float expected = i == index(1, 1, 1, 1) ? 5.0f / 20 : i == index(0, 0, 0, 3) ? 1.0f : 0.0f;
+    EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(i)], expected) << "cell " << i;
+  }
+  EXPECT_NEAR(f.approach_angle, 0.0, 1e-9);
+  EXPECT_NEAR(f.wall_distance, 0.15, 1e-9);
+  EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells)], 0.0f);
+  EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 1)], 1.0f);
+  // The box itself.
+  const auto box = bpl::finger_swept_box(gripper, opening, +1);
+  EXPECT_TRUE(box.size.isApprox(Vec3(0.019, 0.01, 0.035)));
+  EXPECT_TRUE(box.T_parent_primitive.translation().isApprox(Vec3(0.019, 0, -0.035)));
+}
+
+namespace {
+
+// Synthetic trials: success when the fingers' cells hold little (mean below 0.3), with 5 %
+// of the labels flipped.
+std::vector<bpl::TrainingSample> synthetic(int n, std::uint64_t seed, int size) {
+  std::vector<bpl::TrainingSample> out;
+  std::uint64_t s = seed;
+  const auto uniform = [&] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  for (int i = 0; i < n; ++i) {
+    bpl::TrainingSample t;
+    const double clutter = uniform() * 0.6;
+    double mean = 0;
+    for (int k = 0; k < size - 2; ++k) {
+      t.feature.push_back(static_cast<float>(std::clamp(clutter + 0.3 * (uniform() - 0.5), 0.0, 1.0)));
+      mean += t.feature.back();
+    }
+    t.feature.push_back(static_cast<float>(uniform()));
+    t.feature.push_back(static_cast<float>(uniform()));
+    t.success = (mean / (size - 2) < 0.3) != (uniform() < 0.05);
+    t.provenance = "synthetic " + std::to_string(i);
+    out.push_back(t);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
+  const bpl::SweptVolumeParams grid;
+  const int size = 2 * 3 * 2 * 4 + 2;
+  const auto train = synthetic(300, 1, size), test = synthetic(200, 2, size);
+  binpick::test::TempDir dir;
+  for (auto kind : {bpl::ClassifierKind::LinearSvm, bpl::ClassifierKind::RandomForest}) {
+    bpl::DiscriminatorParams params;
+    params.kind = kind;
+    const auto model = bpl::SweptVolumeDiscriminator::train(train, params, grid);
+    int correct = 0;
+    std::vector<double> scores;
+    std::vector<bool> labels;
+    for (const auto& t : test) {
+      const double p = model.probability(t.feature);
+      ASSERT_GE(p, 0.0);
+      ASSERT_LE(p, 1.0);
+      correct += (p >= 0.5) == t.success;
+      scores.push_back(p);
+      labels.push_back(t.success);
+    }
+    int bayes = 0;  // the rule itself, scored against the flipped labels
+    for (const auto& t : test) bayes += (std::accumulate(t.feature.begin(), t.feature.end() - 2, 0.0) / (size - 2) < 0.3) == t.success;
+    EXPECT_GE(correct, bayes - 10) << bpl::to_string(kind) << ": held-out accuracy " << correct << " / 200, the rule's " << bayes;
+    EXPECT_GE(bpl::roc_auc(scores, labels), 0.9) << bpl::to_string(kind);
+    const auto path = dir.path() / (bpl::to_string(kind) + ".json");
+    model.save(path);
+    const auto loaded = bpl::SweptVolumeDiscriminator::load(path);
+    EXPECT_EQ(loaded.kind(), kind);
+    EXPECT_EQ(loaded.feature_size(), size);
+    EXPECT_EQ(loaded.training_samples(), 300);
+    for (const auto& t : test) ASSERT_EQ(loaded.probability(t.feature), model.probability(t.feature)) << bpl::to_string(kind);
+    // Same seed, same model.
+    const auto again = bpl::SweptVolumeDiscriminator::train(train, params, grid);
+    for (const auto& t : test) ASSERT_EQ(again.probability(t.feature), model.probability(t.feature));
+  }
+  const auto cv = bpl::cross_validate(train, {}, grid, 5, 1);
+  EXPECT_EQ(cv.folds, 5);
+  EXPECT_GE(cv.accuracy, 0.85);
+  EXPECT_GE(cv.roc_auc, 0.9);
+}
+
+TEST(Discriminator, RocAucMatchesPairCounting) {
+  const std::vector<double> s{0.1, 0.4, 0.35, 0.8, 0.4, 0.9, 0.2};
+  const std::vector<bool> y{false, true, false, true, false, true, true};
+  double wins = 0, pairs = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = 0; j < s.size(); ++j)
+      if (y[i] && !y[j]) {
+        pairs += 1;
+        wins += s[i] > s[j] ? 1 : s[i] == s[j] ? 0.5 : 0;
+      }
+  EXPECT_DOUBLE_EQ(bpl::roc_auc(s, y), wins / pairs);
+}
+
+TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
+  const bpl::SweptVolumeParams grid;
+  const int size = 2 * 3 * 2 * 4 + 2;
+  EXPECT_THROW(bpl::SweptVolumeDiscriminator::train({}, {}, grid), binpick::InputError);
+  auto one_class = synthetic(20, 1, size);
+  for (auto& t : one_class) t.success = true;
+  EXPECT_THROW(bpl::SweptVolumeDiscriminator::train(one_class, {}, grid), binpick::InputError);
+  auto wrong_size = synthetic(20, 1, size);
+  wrong_size[3].feature.pop_back();
+  EXPECT_THROW(bpl::SweptVolumeDiscriminator::train(wrong_size, {}, grid), binpick::InputError);
+  auto nan = synthetic(20, 1, size);
+  nan[2].feature[0] = std::nanf("");
+  EXPECT_THROW(bpl::SweptVolumeDiscriminator::train(nan, {}, grid), binpick::InputError);
+
+  binpick::test::TempDir dir;
+  const auto model = bpl::SweptVolumeDiscriminator::train(synthetic(100, 1, size), {}, grid);
+  EXPECT_THROW(model.probability(std::vector<float>(static_cast<std::size_t>(size - 1), 0.0f)), binpick::InputError);
+  const auto path = dir.path() / "model.json";
+  model.save(path);
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto edited = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    t.replace(at, from.size(), to);
+    const auto p = dir.path() / "edited.json";
+    std::ofstream(p) << t;
+    return p;
+  };
+  const auto message = [](const std::filesystem::path& p) {
+    try {
+      bpl::SweptVolumeDiscriminator::load(p);
+    } catch (const binpick::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(edited("\"format_version\": 1", "\"format_version\": 2")).find("format_version"), std::string::npos);
+  EXPECT_NE(message(edited("\"feature_size\": 50", "\"feature_size\": 52")).find("feature_size"), std::string::npos);
+  EXPECT_NE(message(edited("\"cells_length\": 4", "\"cells_length\": 5")).find("feature_size"), std::string::npos);
+  EXPECT_NE(message(edited("\"classifier\": \"random_forest\"", "\"classifier\": \"linear_svm\"")).find("opencv_model"), std::string::npos);
+  EXPECT_NE(message(dir.path() / "missing.json").find("not found"), std::string::npos);
+}
