@@ -10,6 +10,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/planning/grasp.hpp"
 #include "binpick/planning/swept_volume.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
@@ -254,4 +255,17 @@ TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
   EXPECT_NE(message(edited("\"cells_length\": 4", "\"cells_length\": 5")).find("feature_size"), std::string::npos);
   EXPECT_NE(message(edited("\"classifier\": \"random_forest\"", "\"classifier\": \"linear_svm\"")).find("opencv_model"), std::string::npos);
   EXPECT_NE(message(dir.path() / "missing.json").find("not found"), std::string::npos);
+}
+
+TEST(Grasp, EveryBundledPartHasAntipodalGrasps) {
+  const bg::GripperGeometry gripper;
+  for (const auto& name : bg::part_names()) {
+    const auto part = bg::make_part(name);
+    const auto grasps = bpl::antipodal_grasps(part.mesh, gripper);
+    EXPECT_EQ(grasps.size(), 8u) << name;
+    for (const auto& g : grasps) {
+      const Pose T_tool_object = g.T_object_tool.inverse();
+      for (const auto& v : part.mesh.vertices) ASSERT_FALSE(bpl::blocks_gripper(T_tool_object * v, gripper, g.opening)) << name;
+    }
+  }
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <Eigen/Geometry>
 
@@ -113,11 +114,21 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
   std::vector<Candidate> candidates;
   for (const auto& s : surface) {
     const Vec3 axis = -s.n;  // into the object: the closing axis
-    constexpr double kStart = 1e-6;  // [m] inside the surface, so that the ray leaves it
-    const auto hit = caster.intersect(s.p + kStart * axis, axis, extent + 0.01);
-    if (!hit || hit->normal.dot(axis) <= 0) continue;  // leaves through a face that looks back
-    const double angle = std::acos(std::clamp(hit->normal.dot(axis), -1.0, 1.0));
-    const double width = hit->distance + kStart;
+    // The far contact: where the line leaves the object for the last time (a tube is
+    // grasped across its outside, not across its wall).
+    constexpr double kStart = 1e-6;  // [m] past each surface, so that the ray leaves it
+    std::optional<render::RayCaster::Hit> exit;
+    double travelled = kStart;
+    for (int crossing = 0; crossing < 16; ++crossing) {
+      const auto hit = caster.intersect(s.p + travelled * axis, axis, extent + 0.01);
+      if (!hit) break;
+      travelled += hit->distance;
+      if (hit->normal.dot(axis) > 0) exit = render::RayCaster::Hit{travelled, hit->id, hit->normal};
+      travelled += kStart;
+    }
+    if (!exit) continue;
+    const double angle = std::acos(std::clamp(exit->normal.dot(axis), -1.0, 1.0));
+    const double width = exit->distance;
     if (angle > cone || width < p.min_width || width + p.opening_margin > gripper.max_opening) continue;
     const double opening = width + p.opening_margin;
     const Vec3 centre = s.p + axis * (width / 2);

@@ -42,7 +42,8 @@ struct AntipodalParams {
 };
 
 /// Antipodal grasps of a closed mesh (object frame): a sampled surface point and the point
-/// where the ray into the object along its inward normal leaves it, when the normal there is
+/// where the ray into the object along its inward normal leaves it for the last time (a tube
+/// is grasped across its outside), when the normal there is
 /// within the friction cone of the closing axis and the width fits the gripper; approaches
 /// around the axis whose open fingers and palm stay clear of the object. Best contacts
 /// first, nearly equal grasps dropped, at most max_grasps. Same seed, same grasps.
