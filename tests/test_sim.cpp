@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "binpick/error.hpp"
+#include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/sim/bin_physics.hpp"
@@ -131,4 +132,52 @@ TEST(BinPhysics, YcbMeshWithConvexDecompositionSettlesInTheBin) {
   EXPECT_TRUE(drop.escaped.empty());
   for (const auto& o : sim.objects())
     for (const auto& v : model.mesh.vertices) ASSERT_TRUE(default_bin().contains(o.T_world_object * v, 0.004));
+}
+
+namespace {
+
+// A 3 x 6 x 2 cm block (aluminium), its own collision box.
+bg::ObjectModel block_model() {
+  bg::ObjectModel m;
+  m.name = "block";
+  const binpick::Vec3 half(0.015, 0.03, 0.01);
+  m.mesh = bg::box_mesh(half);
+  m.collision = {bg::Primitive::box(half)};
+  m.density = 2700;
+  return m;
+}
+
+// Straight down, closing along the world x axis, the fingertips 5 mm above the bottom at (x, 0).
+binpick::Pose top_down_tool_at(const bg::Bin& bin, double x) {
+  binpick::Pose T = binpick::Pose::Identity();
+  T.linear() = Eigen::AngleAxisd(M_PI, binpick::Vec3::UnitY()).toRotationMatrix();  // z down, x along -x
+  T.translation() = bin.T_world_bin * binpick::Vec3(x, 0, 0.005);
+  return T;
+}
+
+}  // namespace
+
+TEST(BinPhysics, GraspOfAnIsolatedBlockLiftsItOut) {
+  const auto bin = default_bin();
+  bs::BinPhysics physics(bin, bg::Table{}, block_model());
+  binpick::Pose T_world_block(Eigen::Translation3d(bin.T_world_bin * binpick::Vec3(0, 0, 0.0101)));
+  ASSERT_TRUE(physics.place({T_world_block}).at_rest);
+  const auto result = physics.grasp(0, top_down_tool_at(bin, 0.0), 0.05);
+  EXPECT_TRUE(result.held);
+  EXPECT_TRUE(result.touched.empty());
+  EXPECT_TRUE(physics.objects().empty()) << "a held object leaves the cell";
+}
+
+TEST(BinPhysics, GraspWithAFingerOnTheWallFailsAndLeavesTheBlock) {
+  // The block 5 mm from the +x wall: the +x finger of a 5 cm opening comes down on the wall.
+  const auto bin = default_bin();
+  bs::BinPhysics physics(bin, bg::Table{}, block_model());
+  const double x = bin.inner_size.x() / 2 - 0.005 - 0.015;
+  ASSERT_TRUE(physics.place({binpick::Pose(Eigen::Translation3d(bin.T_world_bin * binpick::Vec3(x, 0, 0.0101)))}).at_rest);
+  const auto result = physics.grasp(0, top_down_tool_at(bin, x), 0.05);
+  EXPECT_FALSE(result.held);
+  ASSERT_EQ(physics.objects().size(), 1u) << "a failed grasp leaves the object in the cell";
+  EXPECT_TRUE(bin.contains(physics.objects()[0].T_world_object.translation(), 0.0));
+  EXPECT_THROW(physics.grasp(7, top_down_tool_at(bin, 0), 0.05), binpick::InputError);
+  EXPECT_THROW(physics.grasp(0, top_down_tool_at(bin, 0), 0.0), binpick::InputError);
 }

@@ -410,6 +410,66 @@ struct BinPhysics::Impl {
       if (touched) finger_contacts(*touched);
     }
   }
+
+  // How many fingers (0, 1, 2) touch the body now.
+  int fingers_on(int body) const {
+    const int finger_l = mj_name2id(model, mjOBJ_BODY, "finger_l"), finger_r = mj_name2id(model, mjOBJ_BODY, "finger_r");
+    bool left = false, right = false;
+    for (int c = 0; c < data->ncon; ++c) {
+      const int b1 = model->geom_bodyid[data->contact[c].geom1], b2 = model->geom_bodyid[data->contact[c].geom2];
+      left |= (b1 == finger_l && b2 == body) || (b2 == finger_l && b1 == body);
+      right |= (b1 == finger_r && b2 == body) || (b2 == finger_r && b1 == body);
+    }
+    return left + right;
+  }
+
+  // One grasp trial: the open gripper from `start` straight to T_world_tool, close with the
+  // force limit, lift straight up, hold. Held: the target rose by more than half the lift and
+  // both fingers still touch it. A held target (or any, with take_out_anyway) leaves the
+  // cell; the rest settles.
+  PickResult trial(int id, const Pose& start, const Pose& T_world_tool, double opening, bool take_out_anyway) {
+    const auto& gp = params.gripper;
+    const int body = body_of(id);
+    PickResult result;
+    result.target_id = id;
+    result.opening = opening;
+    set_fingers(opening);
+    teleport_gripper(start);
+    run(0.1);  // fingers open before the approach
+    move_gripper(start, T_world_tool, result.touched, 200.0);
+    result.T_world_tool = T_world_tool;
+    result.T_world_tool.translation() = Vec3(data->mocap_pos[0], data->mocap_pos[1], data->mocap_pos[2]);
+    set_fingers(0.0);
+    run(0.4, &result.touched);
+    const double z_before = data->xpos[3 * body + 2];
+    Pose lifted = result.T_world_tool;
+    lifted.translation().z() += gp.lift_height;
+    move_gripper(result.T_world_tool, lifted, result.touched, 1e9);
+    run(0.3, &result.touched);  // hold
+    check_stable();
+    result.held = data->xpos[3 * body + 2] - z_before > 0.5 * gp.lift_height && fingers_on(body) == 2;
+    result.touched.erase(std::remove(result.touched.begin(), result.touched.end(), id), result.touched.end());
+    std::sort(result.touched.begin(), result.touched.end());
+
+    // Take the target out (when held, or anyway), keep everything else where the trial left
+    // it, park the gripper, and let the rest settle.
+    read_states();
+    const bool take_out = result.held || take_out_anyway;
+    std::vector<ObjectState> rest;
+    std::vector<mjtNum> velocities;
+    for (std::size_t k = 0; k < states.size(); ++k) {
+      if (take_out && states[k].id == id) continue;
+      rest.push_back(states[k]);
+      const mjtNum* v = data->qvel + model->jnt_dofadr[model->body_jntadr[k + 1]];
+      velocities.insert(velocities.end(), v, v + 6);
+    }
+    states = rest;
+    build();
+    for (std::size_t k = 0; k < states.size(); ++k)
+      std::copy_n(velocities.begin() + static_cast<long>(6 * k), 6, data->qvel + model->jnt_dofadr[model->body_jntadr[k + 1]]);
+    result.settle = settle();
+    return result;
+  }
 };
 
 BinPhysics::BinPhysics(geometry::Bin bin, geometry::Table table, geometry::ObjectModel object, PhysicsParams params)
@@ -500,59 +560,45 @@ DropResult BinPhysics::drop(int count, std::uint64_t seed) {
   return result;
 }
 
+SettleResult BinPhysics::place(const std::vector<Pose>& T_world_objects) {
+  auto& im = *impl_;
+  im.states.clear();
+  for (std::size_t i = 0; i < T_world_objects.size(); ++i) {
+    if (!T_world_objects[i].matrix().allFinite())
+      throw InputError("parameter", "poses[" + std::to_string(i) + "]", "must be finite");
+    im.states.push_back({static_cast<int>(i), T_world_objects[i]});
+  }
+  im.build();
+  return im.settle();
+}
+
 PickResult BinPhysics::pick(int id) {
   auto& im = *impl_;
   const auto& gp = im.params.gripper;
-  const int body = im.body_of(id);
-  const Pose T_world_object = im.states[static_cast<std::size_t>(body - 1)].T_world_object;
-
+  const Pose T_world_object = im.states[static_cast<std::size_t>(im.body_of(id) - 1)].T_world_object;
   constexpr double kOpeningMargin = 0.02;  // [m] finger clearance around the part on approach
   const TopGrasp grasp = plan_top_grasp(im.object, T_world_object, gp, kOpeningMargin);
   const double bottom = (im.bin.T_world_bin * Vec3::Zero()).z();
-  const double tip_z = std::max(grasp.centre.z(), bottom + gp.finger_thickness);
-
-  PickResult result;
-  result.target_id = id;
-  result.opening = std::min(gp.max_opening, grasp.width + kOpeningMargin);
   Pose T_world_tool = top_down_tool(grasp);
-  T_world_tool.translation().z() = tip_z;
+  T_world_tool.translation().z() = std::max(grasp.centre.z(), bottom + gp.finger_thickness);
   Pose above = T_world_tool;
   above.translation().z() = std::max(grasp.top, bottom + im.bin.inner_size.z()) + 0.03;
+  return im.trial(id, above, T_world_tool, std::min(gp.max_opening, grasp.width + kOpeningMargin), true);
+}
 
-  im.set_fingers(result.opening);
-  im.teleport_gripper(above);
-  im.run(0.1);  // fingers open before the approach
-  im.move_gripper(above, T_world_tool, result.touched, 200.0);
-  result.T_world_tool = T_world_tool;
-  result.T_world_tool.translation() = Vec3(im.data->mocap_pos[0], im.data->mocap_pos[1], im.data->mocap_pos[2]);
-  im.set_fingers(0.0);
-  im.run(0.4, &result.touched);
-  const double z_before = im.data->xpos[3 * body + 2];
-  Pose lifted = result.T_world_tool;
-  lifted.translation().z() += gp.lift_height;
-  im.move_gripper(result.T_world_tool, lifted, result.touched, 1e9);
-  im.run(0.3, &result.touched);  // hold
-  im.check_stable();
-  result.held = im.data->xpos[3 * body + 2] - z_before > 0.5 * gp.lift_height;
-  result.touched.erase(std::remove(result.touched.begin(), result.touched.end(), id), result.touched.end());
-  std::sort(result.touched.begin(), result.touched.end());
-
-  // Take the target out, keep everything else where the pick left it, and let it settle.
-  im.read_states();
-  std::vector<ObjectState> rest;
-  std::vector<mjtNum> velocities;
-  for (std::size_t k = 0; k < im.states.size(); ++k) {
-    if (im.states[k].id == id) continue;
-    rest.push_back(im.states[k]);
-    const mjtNum* v = im.data->qvel + im.model->jnt_dofadr[im.model->body_jntadr[k + 1]];
-    velocities.insert(velocities.end(), v, v + 6);
-  }
-  im.states = rest;
-  im.build();
-  for (std::size_t k = 0; k < im.states.size(); ++k)
-    std::copy_n(velocities.begin() + static_cast<long>(6 * k), 6, im.data->qvel + im.model->jnt_dofadr[im.model->body_jntadr[k + 1]]);
-  result.settle = im.settle();
-  return result;
+PickResult BinPhysics::grasp(int id, const Pose& T_world_tool, double opening) {
+  auto& im = *impl_;
+  im.body_of(id);  // throws for an unknown id
+  if (!(opening > 0) || opening > im.params.gripper.max_opening)
+    throw InputError("parameter", "opening", "must be in (0, " + std::to_string(im.params.gripper.max_opening) + "] m");
+  // Start back along the approach, far enough for the fingertips to clear the rim by 3 cm.
+  const Vec3 back = -T_world_tool.linear().col(2);
+  const double rim = (im.bin.T_world_bin * Vec3(0, 0, im.bin.inner_size.z())).z() + 0.03;
+  const double up = back.z();
+  const double distance = up > 0.2 ? std::clamp((rim - T_world_tool.translation().z()) / up, 0.05, 0.3) : 0.1;
+  Pose start = T_world_tool;
+  start.translation() += distance * back;
+  return im.trial(id, start, T_world_tool, opening, false);
 }
 
 std::vector<ObjectState> BinPhysics::objects() const { return impl_->states; }

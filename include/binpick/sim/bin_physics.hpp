@@ -50,7 +50,7 @@ struct DropResult {
 
 struct PickResult {
   int target_id = -1;
-  bool held = false;              ///< the target was lifted between the fingers
+  bool held = false;              ///< the target was lifted, both fingers on it
   std::vector<int> touched;       ///< other objects the fingers touched
   Pose T_world_tool = Pose::Identity();  ///< the grasp: tool frame at the closing pose
   double opening = 0.0;           ///< [m] finger gap on approach
@@ -74,11 +74,25 @@ class BinPhysics {
   /// @throws InputError when count is not in [1, capacity()]
   DropResult drop(int count, std::uint64_t seed);
 
+  /// Replaces the contents by objects at the given poses (ids 0..n-1, e.g. a scene for a
+  /// test) and steps until at rest.
+  /// @throws InputError for a non-finite pose
+  SettleResult place(const std::vector<Pose>& T_world_objects);
+
   /// Picks object `id` top-down: the gripper descends around its footprint (closing across
   /// its narrowest horizontal extent), closes with a force limit, lifts, and the object is
   /// taken out of the cell (also when it slipped: `held` tells). The rest then settles.
   /// @throws InputError for an id that is not in the cell
   PickResult pick(int id);
+
+  /// A grasp trial (paper Sec. 4.3's learning labels): the gripper, opened to `opening`,
+  /// comes along the tool's z axis from where its fingertips clear the bin's rim to
+  /// T_world_tool, closes with the force limit, lifts lift_height straight up and holds.
+  /// `held` (the label): the target rose by more than half the lift with both fingers on it.
+  /// A held target leaves the cell; one that was not stays where the trial left it. The rest
+  /// then settles. `touched`: the neighbours the fingers touched.
+  /// @throws InputError for an id that is not in the cell or an opening out of (0, max_opening]
+  PickResult grasp(int id, const Pose& T_world_tool, double opening);
 
   /// The objects now in the cell, in id order.
   std::vector<ObjectState> objects() const;
