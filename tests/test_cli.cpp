@@ -305,7 +305,7 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   EXPECT_EQ(view["candidates"].size(), 60u);  // 20 faces x 3 distances
   for (const auto& c : view["candidates"]) EXPECT_TRUE(c.contains("score") != c.contains("reason")) << c.dump();
   EXPECT_GT(view["chosen"]["T_world_camera"][2][3].get<double>(), 0.4);
-  EXPECT_EQ(view["chosen"]["joints"].size(), 6u);
+  EXPECT_EQ(view["chosen"]["joints"].size(), 8u);  // the arm and the two fingers
   EXPECT_GT(std::filesystem::file_size(dir.path() / "view.png"), 100u);
 
   // A step leaves an occupancy map: STEP.json has the next view, plan-view plans from it.

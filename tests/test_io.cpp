@@ -114,7 +114,7 @@ TEST(CellConfig, RobotAndViewPlanningBlocks) {
   EXPECT_TRUE(cell.robot->T_world_base.translation().isApprox(Vec3(0, -0.40, 0)));
   EXPECT_TRUE(cell.robot->T_world_base.linear().col(0).isApprox(Vec3(0, 1, 0), 1e-12));  // yaw 90 degrees
   EXPECT_EQ(cell.robot->tool_link, "tool_link");
-  EXPECT_EQ(cell.robot->home_deg.size(), 6u);
+  EXPECT_EQ(cell.robot->home_deg.size(), 8u);
   EXPECT_EQ(cell.view_planning.rolls_deg, std::vector<double>{0.0});
   EXPECT_DOUBLE_EQ(cell.view_planning.occupancy_resolution, 0.01);
   const binpick::test::TempDir dir;

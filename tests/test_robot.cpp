@@ -25,7 +25,8 @@ Eigen::VectorXd random_configuration(const br::RobotModel& robot, std::mt19937_6
   Eigen::VectorXd q = robot.home();
   for (std::size_t i = 0; i < robot.joints().size(); ++i) {
     const auto& j = robot.joints()[i];
-    const double lo = std::max(j.lower, -M_PI) + margin, hi = std::min(j.upper, M_PI) - margin;
+    const double m = j.prismatic ? 0.0 : margin;
+    const double lo = std::max(j.lower, -M_PI) + m, hi = std::min(j.upper, M_PI) - m;
     q[static_cast<Eigen::Index>(i)] = std::uniform_real_distribution<double>(lo, hi)(rng);
   }
   return q;
@@ -58,17 +59,26 @@ TEST(RobotModel, ProjectArmKinematicsMatchTheUrdf) {
   const auto robot = br::RobotModel::load(kArm);
   EXPECT_EQ(robot.name(), "binpick_arm");
   EXPECT_EQ(robot.root_link(), "base_link");
-  ASSERT_EQ(robot.joints().size(), 6u);
+  ASSERT_EQ(robot.joints().size(), 8u);  // six arm joints, two prismatic fingers
+  EXPECT_TRUE(robot.joints()[6].prismatic);
   EXPECT_EQ(robot.chain_joints("tool_link"), (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(robot.chain_joints("left_finger"), (std::vector<int>{0, 1, 2, 3, 4, 5, 6}));
   EXPECT_EQ(robot.chain_joints("link_2"), (std::vector<int>{0, 1}));
-  // Straight up at zero: tool_link at 0.1 + 0.1 + 0.45 + 0.4 + 0.07 + 0.07 + 0.02 + 0.09 = 1.3 m.
+  // Straight up at zero: tool_link at 0.1 + 0.1 + 0.45 + 0.4 + 0.07 + 0.07 + 0.02 + 0.11 = 1.32 m,
+  // its closing axis x along the flange's y.
   const Pose home_tool = robot.forward("tool_link", robot.home());
-  EXPECT_LT((home_tool.translation() - Vec3(0, 0, 1.3)).norm(), 1e-12);
+  EXPECT_LT((home_tool.translation() - Vec3(0, 0, 1.32)).norm(), 1e-12);
+  EXPECT_LT((home_tool.linear().col(0) - Vec3::UnitY()).norm(), 1e-12);
+  // Each finger's inner face 5 cm from the tool axis when open; closing 2 cm moves it to 3 cm.
+  Eigen::VectorXd closed = robot.home();
+  closed[6] = 0.02;
+  EXPECT_LT((robot.forward("left_finger", robot.home()).translation() - Vec3(0, 0.054, 1.25)).norm(), 1e-12);
+  EXPECT_LT((robot.forward("left_finger", closed).translation() - Vec3(0, 0.034, 1.25)).norm(), 1e-12);
   EXPECT_LT((robot.forward("camera_link", robot.home()).translation() - Vec3(0.08, 0, 1.23)).norm(), 1e-12);
   // Joint 2 at +90 degrees lays the arm along +x (rotation about +y turns +z into +x).
   Eigen::VectorXd q = robot.home();
   q[1] = M_PI / 2;
-  EXPECT_LT((robot.forward("tool_link", q).translation() - Vec3(1.1, 0, 0.2)).norm(), 1e-12);
+  EXPECT_LT((robot.forward("tool_link", q).translation() - Vec3(1.12, 0, 0.2)).norm(), 1e-12);
   // ... and joint 6 turns the camera, 8 cm off the flange axis, about it.
   q[1] = 0;
   q[5] = M_PI / 2;
@@ -92,7 +102,7 @@ TEST(RobotModel, ProjectArmIkRoundTripsAndUnreachableTargets) {
   expect_ik_round_trips(robot, "tool_link", 40, 5);
   expect_ik_round_trips(robot, "camera_link", 20, 6);
   Pose far = Pose::Identity();
-  far.translation() = Vec3(2.5, 0, 0.5);  // beyond the 1.3 m reach
+  far.translation() = Vec3(2.5, 0, 0.5);  // beyond the 1.32 m reach
   const auto ik = robot.inverse("tool_link", far, robot.home());
   EXPECT_FALSE(ik.found);
   EXPECT_GT(ik.position_error, 1.0);

@@ -47,7 +47,7 @@ robot:                       # optional: the arm that carries the sensor (view p
   pose: {xyz: [0, -0.40, 0], rpy_deg: [0, 0, 90]}  # T_world_base: on the table beside the bin's long side
   sensor_link: camera_link   # the depth camera's optical frame (z forward, x right, y down)
   tool_link: tool_link       # the gripper's tool frame
-  home_deg: [0, 5, 65, 0, 110, 0]   # start configuration (degrees; metres for prismatic joints)
+  home_deg: [0, 5, 65, 0, 110, 0, 0, 0]   # start configuration (degrees; metres for the prismatic fingers: 0 = open)
   disabled_collisions: []    # [[link, link], ...] never checked (an SRDF's disable_collisions)
 
 view_planning:               # optional block; the values shown are the defaults

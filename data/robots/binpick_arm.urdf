@@ -3,7 +3,7 @@
      yaw, pitch, pitch, roll, pitch, roll; a wrist-mounted depth camera (camera_link is its
      optical frame: z forward, x right, y down) and an open parallel two-finger gripper
      (tool_link between the fingertips, z the approach direction). Collision geometry from
-     primitives; the last joint turns two full turns, like most industrial wrists. Reach from the shoulder (joint_2) to tool_link: about 1.03 m. -->
+     primitives; the last joint turns two full turns, like most industrial wrists. Reach from the shoulder (joint_2) to tool_link: about 1.05 m. -->
 <robot name="binpick_arm">
   <link name="base_link">
     <collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.08" length="0.1"/></geometry></collision>
@@ -68,25 +68,30 @@
     <origin xyz="0 0 0.02"/>
   </joint>
   <link name="gripper_base">
-    <collision><origin xyz="0 0 0.02"/><geometry><box size="0.04 0.11 0.04"/></geometry></collision>
+    <collision><origin xyz="0 0 0.02"/><geometry><box size="0.04 0.126 0.04"/></geometry></collision>
   </link>
-  <joint name="left_finger_joint" type="fixed">
+  <!-- Parallel fingers 8 mm thick, 2 cm wide, 7 cm long, closing along gripper_base's y (the
+       tool's x). Joint value = how far each finger has closed from the 10 cm opening. -->
+  <joint name="left_finger_joint" type="prismatic">
     <parent link="gripper_base"/><child link="left_finger"/>
-    <origin xyz="0 0.045 0.04"/>
+    <origin xyz="0 0.054 0.04"/><axis xyz="0 -1 0"/>
+    <limit lower="0" upper="0.05" effort="25" velocity="0.1"/>
   </joint>
   <link name="left_finger">
-    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision>
+    <collision><origin xyz="0 0 0.035"/><geometry><box size="0.02 0.008 0.07"/></geometry></collision>
   </link>
-  <joint name="right_finger_joint" type="fixed">
+  <joint name="right_finger_joint" type="prismatic">
     <parent link="gripper_base"/><child link="right_finger"/>
-    <origin xyz="0 -0.045 0.04"/>
+    <origin xyz="0 -0.054 0.04"/><axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.05" effort="25" velocity="0.1"/>
   </joint>
   <link name="right_finger">
-    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision>
+    <collision><origin xyz="0 0 0.035"/><geometry><box size="0.02 0.008 0.07"/></geometry></collision>
   </link>
+  <!-- Tool frame between the fingertips: z the approach, x the closing direction. -->
   <joint name="tool_joint" type="fixed">
     <parent link="gripper_base"/><child link="tool_link"/>
-    <origin xyz="0 0 0.09"/>
+    <origin xyz="0 0 0.11" rpy="0 0 1.5707963267948966"/>
   </joint>
   <link name="tool_link"/>
 </robot>
