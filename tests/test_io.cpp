@@ -129,6 +129,42 @@ TEST(CellConfig, RobotAndViewPlanningBlocks) {
                     "view_planning.occupancy_resolution");
 }
 
+TEST(CellConfig, GripperGraspsAndGraspSelection) {
+  const binpick::test::TempDir dir;
+  const std::string grasps =
+      "density: 2700\n  grasps:\n    - {position: [0, 0, 0.01], approach: [0, 0, -1], closing: [1, 0, 0], opening: 0.05}\n"
+      "    - {position: [0.02, 0, 0], approach: [0, 0, -2], closing: [0, 3, 0], opening: 0.04}";
+  const auto cell = bio::load_cell_config(edited_cell(dir, "density: 2700", grasps));
+  ASSERT_EQ(cell.object.grasps.size(), 2u);
+  EXPECT_TRUE(cell.object.grasps[1].approach.isApprox(Vec3(0, 0, -1)));
+  EXPECT_TRUE(cell.object.grasps[1].closing.isApprox(Vec3(0, 1, 0)));
+  EXPECT_DOUBLE_EQ(cell.object.grasps[1].opening, 0.04);
+  EXPECT_EQ(cell.gripper.finger_joints, (std::vector<std::string>{"left_finger_joint", "right_finger_joint"}));
+  EXPECT_DOUBLE_EQ(cell.gripper.geometry.finger_thickness, 0.008);
+  EXPECT_DOUBLE_EQ(cell.grasp_selection.weight_height, 0.5);
+  // Round trip.
+  auto changed = cell;
+  changed.gripper.geometry.max_opening = 0.08;
+  changed.grasp_selection.min_probability = 0.7;
+  bio::save_cell_config(changed, dir.path() / "copy.yaml");
+  const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
+  ASSERT_EQ(back.object.grasps.size(), 2u);
+  EXPECT_TRUE(back.object.grasps[0].position.isApprox(Vec3(0, 0, 0.01)));
+  EXPECT_DOUBLE_EQ(back.gripper.geometry.max_opening, 0.08);
+  EXPECT_EQ(back.gripper.finger_joints, cell.gripper.finger_joints);
+  EXPECT_DOUBLE_EQ(back.grasp_selection.min_probability, 0.7);
+  // A zero width, a width the gripper cannot open to, a closing along the approach.
+  const auto one = [](const std::string& g) { return "density: 2700\n  grasps:\n    - " + g; };
+  expect_cell_error(edited_cell(dir, "density: 2700", one("{position: [0, 0, 0], approach: [0, 0, -1], closing: [1, 0, 0], opening: 0}")),
+                    "object.grasps[0].opening");
+  expect_cell_error(edited_cell(dir, "density: 2700", one("{position: [0, 0, 0], approach: [0, 0, -1], closing: [1, 0, 0], opening: 0.3}")),
+                    "object.grasps[0].opening");
+  expect_cell_error(edited_cell(dir, "density: 2700", one("{position: [0, 0, 0], approach: [0, 0, -1], closing: [0, 0.1, 1], opening: 0.05}")),
+                    "object.grasps[0].closing");
+  expect_cell_error(edited_cell(dir, "finger_thickness: 0.008", "finger_thickness: -1"), "gripper.finger_thickness");
+  expect_cell_error(edited_cell(dir, "min_probability: 0.5", "min_probability: 2"), "grasp_selection.min_probability");
+}
+
 TEST(CellConfig, ScaledPartScalesMeshAndPrimitives) {
   auto cell = bio::load_cell_config(kDefaultCell);
   const auto unit = bio::load_object_model(cell.object);

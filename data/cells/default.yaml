@@ -31,6 +31,25 @@ object:
   part: l_bracket
   symmetric: false
   density: 2700              # aluminium
+  # grasps: [{position: [x, y, z], approach: [x, y, z], closing: [x, y, z], opening: m}, ...]
+  #   in the object frame (tool origin between the fingertips); without it, antipodal grasps
+  #   are generated from the mesh.
+
+gripper:                     # optional block; the values shown are the defaults
+  max_opening: 0.10          # finger gap fully open
+  finger_length: 0.07
+  finger_width: 0.02
+  finger_thickness: 0.008
+  grip_force: 25             # [N] per finger (simulated trials)
+  finger_joints: [left_finger_joint, right_finger_joint]   # the URDF's prismatic fingers (default: none)
+
+grasp_selection:             # optional block; the values shown are the defaults
+  min_probability: 0.5       # grasps the discriminator predicts below this are not taken
+  max_approach_deg: 60       # approaches further than this from straight down are not tried
+  weight_probability: 1.0    # index = sum of weight x term (README: "Grasp selection")
+  weight_height: 0.5
+  weight_verticality: 0.3
+  weight_clearance: 0.2
 
 recognition:                 # optional block; the values shown are the defaults
   segmenter: euclidean       # the paper's Euclidean clustering, or region_growing

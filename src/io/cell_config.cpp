@@ -80,6 +80,51 @@ ObjectConfig read_object(const YamlMap& m, const std::filesystem::path& folder) 
   return o;
 }
 
+std::vector<GraspConfig> read_grasps(const YamlMap& m, double max_opening) {
+  std::vector<GraspConfig> grasps;
+  for (const auto& g : m.maps("grasps", {"position", "approach", "closing", "opening"})) {
+    GraspConfig c;
+    c.position = g.vec3("position");
+    c.approach = g.vec3("approach");
+    c.closing = g.vec3("closing");
+    if (c.approach.norm() < 1e-9) g.fail("approach", "must not be zero");
+    if (c.closing.norm() < 1e-9) g.fail("closing", "must not be zero");
+    c.approach.normalize();
+    c.closing.normalize();
+    if (std::abs(c.approach.dot(c.closing)) > std::sin(0.5 * M_PI / 180)) g.fail("closing", "must be perpendicular to approach");
+    c.opening = g.positive("opening");
+    if (c.opening > max_opening)
+      g.fail("opening", "exceeds the gripper's max_opening " + std::to_string(max_opening) + " m, got " + std::to_string(c.opening));
+    grasps.push_back(c);
+  }
+  return grasps;
+}
+
+GripperConfig read_gripper(const YamlMap& m) {
+  GripperConfig g;
+  auto& geo = g.geometry;
+  geo.max_opening = m.positive("max_opening", geo.max_opening);
+  geo.finger_length = m.positive("finger_length", geo.finger_length);
+  geo.finger_width = m.positive("finger_width", geo.finger_width);
+  geo.finger_thickness = m.positive("finger_thickness", geo.finger_thickness);
+  g.grip_force = m.positive("grip_force", g.grip_force);
+  if (m.has("finger_joints")) g.finger_joints = m.strings("finger_joints");
+  return g;
+}
+
+GraspSelectionConfig read_grasp_selection(const YamlMap& m) {
+  GraspSelectionConfig c;
+  c.min_probability = m.number("min_probability", c.min_probability);
+  if (c.min_probability < 0 || c.min_probability > 1) m.fail("min_probability", "must be in [0, 1]");
+  c.max_approach_deg = m.number("max_approach_deg", c.max_approach_deg);
+  if (c.max_approach_deg < 0 || c.max_approach_deg > 180) m.fail("max_approach_deg", "must be in [0, 180]");
+  c.weight_probability = m.non_negative("weight_probability", c.weight_probability);
+  c.weight_height = m.non_negative("weight_height", c.weight_height);
+  c.weight_verticality = m.non_negative("weight_verticality", c.weight_verticality);
+  c.weight_clearance = m.non_negative("weight_clearance", c.weight_clearance);
+  return c;
+}
+
 RobotConfig read_robot(const YamlMap& m, const std::filesystem::path& folder) {
   RobotConfig r;
   r.urdf = folder / m.string("urdf");
@@ -141,7 +186,7 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
   const YamlMap root =
       detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object", "recognition", "robot",
-                                      "view_planning"});
+                                      "view_planning", "gripper", "grasp_selection"});
   const int version = root.integer("format_version");
   if (version != kCellFormatVersion)
     root.fail("format_version", "is " + std::to_string(version) + ", this binpick reads " +
@@ -159,8 +204,16 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
   cell.bin.T_world_bin = bin.pose("pose");
 
   cell.sensor = read_sensor(root.map("sensor", {"intrinsics", "min_range", "max_range", "pose", "noise"}));
-  cell.object = read_object(root.map("object", {"part", "mesh", "collision_mesh", "scale", "symmetric", "density"}),
-                            std::filesystem::absolute(path).parent_path());
+  if (root.has("gripper"))
+    cell.gripper = read_gripper(
+        root.map("gripper", {"max_opening", "finger_length", "finger_width", "finger_thickness", "grip_force", "finger_joints"}));
+  const YamlMap object = root.map("object", {"part", "mesh", "collision_mesh", "scale", "symmetric", "density", "grasps"});
+  cell.object = read_object(object, std::filesystem::absolute(path).parent_path());
+  if (object.has("grasps")) cell.object.grasps = read_grasps(object, cell.gripper.geometry.max_opening);
+  if (root.has("grasp_selection"))
+    cell.grasp_selection = read_grasp_selection(root.map(
+        "grasp_selection", {"min_probability", "max_approach_deg", "weight_probability", "weight_height", "weight_verticality",
+                            "weight_clearance"}));
   if (root.has("recognition")) {
     const YamlMap r = root.map("recognition", {"segmenter", "voxel_size", "cluster_tolerance", "min_inlier_ratio",
                                                       "merge_min_distance", "merge_threshold", "reuse_fraction"});
@@ -227,7 +280,31 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   if (!o.mesh.empty()) out << YAML::Key << "mesh" << YAML::Value << o.mesh.string();
   if (!o.collision_mesh.empty()) out << YAML::Key << "collision_mesh" << YAML::Value << o.collision_mesh.string();
   out << YAML::Key << "scale" << YAML::Value << o.scale << YAML::Key << "symmetric" << YAML::Value << o.symmetric
-      << YAML::Key << "density" << YAML::Value << o.density << YAML::EndMap;
+      << YAML::Key << "density" << YAML::Value << o.density;
+  if (!o.grasps.empty()) {
+    out << YAML::Key << "grasps" << YAML::Value << YAML::BeginSeq;
+    for (const auto& g : o.grasps) {
+      out << YAML::Flow << YAML::BeginMap;
+      emit_vec3(out, "position", g.position);
+      emit_vec3(out, "approach", g.approach);
+      emit_vec3(out, "closing", g.closing);
+      out << YAML::Key << "opening" << YAML::Value << g.opening << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+  }
+  out << YAML::EndMap;
+  const auto& gr = cell.gripper;
+  out << YAML::Key << "gripper" << YAML::Value << YAML::BeginMap << YAML::Key << "max_opening" << YAML::Value
+      << gr.geometry.max_opening << YAML::Key << "finger_length" << YAML::Value << gr.geometry.finger_length << YAML::Key
+      << "finger_width" << YAML::Value << gr.geometry.finger_width << YAML::Key << "finger_thickness" << YAML::Value
+      << gr.geometry.finger_thickness << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key
+      << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
+  const auto& gs = cell.grasp_selection;
+  out << YAML::Key << "grasp_selection" << YAML::Value << YAML::BeginMap << YAML::Key << "min_probability" << YAML::Value
+      << gs.min_probability << YAML::Key << "max_approach_deg" << YAML::Value << gs.max_approach_deg << YAML::Key
+      << "weight_probability" << YAML::Value << gs.weight_probability << YAML::Key << "weight_height" << YAML::Value
+      << gs.weight_height << YAML::Key << "weight_verticality" << YAML::Value << gs.weight_verticality << YAML::Key
+      << "weight_clearance" << YAML::Value << gs.weight_clearance << YAML::EndMap;
   const auto& rc = cell.recognition;
   out << YAML::Key << "recognition" << YAML::Value << YAML::BeginMap << YAML::Key << "segmenter" << YAML::Value
       << rc.segmenter << YAML::Key << "voxel_size" << YAML::Value << rc.voxel_size << YAML::Key << "cluster_tolerance"

@@ -106,6 +106,27 @@ class YamlMap {
     return v;
   }
 
+  /// A list of strings.
+  std::vector<std::string> strings(const std::string& key) const {
+    const YAML::Node n = get(key);
+    if (!n.IsSequence()) fail(key, "expected a list of names");
+    std::vector<std::string> v;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (!n[i].IsScalar()) fail(key + "[" + std::to_string(i) + "]", "expected a name");
+      v.push_back(n[i].Scalar());
+    }
+    return v;
+  }
+
+  /// A list of maps, each with the schema `keys` (fields named key[i].field).
+  std::vector<YamlMap> maps(const std::string& key, const std::set<std::string>& keys) const {
+    const YAML::Node n = get(key);
+    if (!n.IsSequence()) fail(key, "expected a list");
+    std::vector<YamlMap> v;
+    for (std::size_t i = 0; i < n.size(); ++i) v.emplace_back(n[i], source_, field(key) + "[" + std::to_string(i) + "]", keys);
+    return v;
+  }
+
   /// A list of pairs of strings, e.g. [[a, b], [c, d]].
   std::vector<std::pair<std::string, std::string>> string_pairs(const std::string& key) const {
     const YAML::Node n = get(key);

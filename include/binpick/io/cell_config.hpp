@@ -8,6 +8,7 @@
 #include <string>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/gripper.hpp"
 #include "binpick/geometry/object_model.hpp"
 #include "binpick/render/depth_camera.hpp"
 
@@ -19,6 +20,33 @@ struct SensorConfig {
   Pose T_world_camera = Pose::Identity();  ///< default capture pose (optical frame)
 };
 
+/// One grasp of the object, in its frame (paper Sec. 4.3's grasp candidates).
+struct GraspConfig {
+  Vec3 position = Vec3::Zero();  ///< [m] the tool origin: between the fingertips
+  Vec3 approach = Vec3::UnitZ(); ///< the tool's z (unit)
+  Vec3 closing = Vec3::UnitX();  ///< the tool's x (unit, perpendicular to approach)
+  double opening = 0.05;         ///< [m] finger gap on approach
+};
+
+/// The parallel gripper (all optional in the file; these are the defaults).
+struct GripperConfig {
+  geometry::GripperGeometry geometry;
+  double grip_force = 25.0;  ///< [N] per finger (simulated trials)
+  /// The URDF's prismatic finger joints, set to (max_opening - opening) / 2 each when the
+  /// robot is checked for collisions at a grasp; empty when the URDF's fingers are fixed.
+  std::vector<std::string> finger_joints;
+};
+
+/// How a grasp is chosen (paper Sec. 4.3's index function; all optional in the file).
+struct GraspSelectionConfig {
+  double min_probability = 0.5;   ///< grasps predicted below this are not taken
+  double max_approach_deg = 60;   ///< approaches further than this from straight down are not tried
+  double weight_probability = 1.0;
+  double weight_height = 0.5;     ///< the object's height in the pile (over the bin depth)
+  double weight_verticality = 0.3;///< cos of the approach angle
+  double weight_clearance = 0.2;  ///< 1 - the occupied fraction of the swept volume's cells
+};
+
 /// Which object the bin holds: a procedural part by name, or a mesh file.
 struct ObjectConfig {
   std::string part;                       ///< geometry::part_names(); empty when `mesh` is set
@@ -27,6 +55,8 @@ struct ObjectConfig {
   double scale = 1.0;                     ///< file units to metres (0.001 for millimetres)
   bool symmetric = false;                 ///< pose error by ADD-S
   double density = 1200.0;                ///< [kg/m^3]
+  /// The grasp set; empty: generated from the mesh by antipodal sampling.
+  std::vector<GraspConfig> grasps;
 };
 
 /// Recognition settings a cell may override (all optional in the file).
@@ -69,6 +99,8 @@ struct CellConfig {
   RecognitionConfig recognition;
   std::optional<RobotConfig> robot;
   ViewPlanningConfig view_planning;
+  GripperConfig gripper;
+  GraspSelectionConfig grasp_selection;
 };
 
 /// Current format_version of cell files.
