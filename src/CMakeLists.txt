@@ -24,6 +24,7 @@ add_library(binpick
   perception/view_coverage.cpp
   perception/view_database.cpp
   planning/grasp.cpp
+  planning/grasp_selection.cpp
   planning/occupancy_map.cpp
   planning/swept_volume.cpp
   planning/swept_volume_discriminator.cpp

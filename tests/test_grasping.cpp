@@ -11,9 +11,13 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/view_planning.hpp"
+#include "binpick/planning/grasp_selection.hpp"
 #include "binpick/planning/grasp.hpp"
 #include "binpick/planning/swept_volume.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
+#include "test_paths.hpp"
 #include "test_util.hpp"
 
 namespace bpl = binpick::planning;
@@ -268,4 +272,117 @@ TEST(Grasp, EveryBundledPartHasAntipodalGrasps) {
       for (const auto& v : part.mesh.vertices) ASSERT_FALSE(bpl::blocks_gripper(T_tool_object * v, gripper, g.opening)) << name;
     }
   }
+}
+
+namespace {
+
+// The default cell's arm and bin; the block's surface points (3 x 6 x 2 cm) every 5 mm.
+struct Cell {
+  bpl::RobotPlacement robot;
+  bg::Bin bin;
+  bg::Table table;
+};
+
+Cell default_cell() {
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  return {binpick::pipeline::robot_placement(cell), cell.bin, cell.table};
+}
+
+std::vector<Eigen::Vector3f> block_points() {
+  std::vector<Eigen::Vector3f> points;
+  const Vec3 h(0.015, 0.03, 0.01);
+  for (double x = -h.x(); x <= h.x() + 1e-9; x += 0.005)
+    for (double y = -h.y(); y <= h.y() + 1e-9; y += 0.005)
+      for (double z = -h.z(); z <= h.z() + 1e-9; z += 0.005)
+        if (std::abs(std::abs(x) - h.x()) < 1e-9 || std::abs(std::abs(y) - h.y()) < 1e-9 || std::abs(std::abs(z) - h.z()) < 1e-9)
+          points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+  return points;
+}
+
+// Top-down grasps of the block (its z up): across its 3 cm (x) and across its 6 cm (y); and one
+// from the side.
+std::vector<bpl::Grasp> block_grasps() {
+  return {{bpl::tool_pose(Vec3(0, 0, -0.005), Vec3(0, 0, -1), Vec3(1, 0, 0), "test"), 0.05},
+          {bpl::tool_pose(Vec3(0, 0, -0.005), Vec3(0, 0, -1), Vec3(0, 1, 0), "test"), 0.08},
+          {bpl::tool_pose(Vec3(0.03, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), "test"), 0.08}};
+}
+
+// A linear SVM on synthetic trials: success when the fingers' cells are empty, failure when
+// 1 to 8 of them hold points.
+bpl::SweptVolumeDiscriminator clutter_discriminator(int size) {
+  std::vector<bpl::TrainingSample> trials;
+  for (int i = 0; i < 200; ++i) {
+    bpl::TrainingSample t;
+    t.feature.assign(static_cast<std::size_t>(size), 0.0f);
+    if (i % 2)
+      for (int m = 0; m <= i % 8; ++m)
+        t.feature[static_cast<std::size_t>((i * 7 + 5 * m) % (size - 2))] = 0.2f + 0.8f * static_cast<float>((i + m) % 5) / 4;
+    t.feature[static_cast<std::size_t>(size - 1)] = static_cast<float>(i % 10) / 10;
+    t.success = i % 2 == 0;
+    trials.push_back(t);
+  }
+  bpl::DiscriminatorParams params;
+  params.kind = bpl::ClassifierKind::LinearSvm;
+  return bpl::SweptVolumeDiscriminator::train(trials, params, {});
+}
+
+Pose at(const bg::Bin& bin, double x, double y, double z) { return Pose(Eigen::Translation3d(bin.T_world_bin * Vec3(x, y, z))); }
+
+}  // namespace
+
+TEST(GraspSelection, ClutterInAFingersPathMakesTheOtherGraspWinAndTheRobotReachesIt) {
+  const auto cell = default_cell();
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);
+  const std::vector<bpl::DetectedObject> objects{{4, at(cell.bin, 0.0, 0.0, 0.01)}};
+  // A neighbour right beside the block's +x face: inside the +x finger's path of the grasp
+  // across x, outside both fingers of the grasp across y.
+  std::vector<Eigen::Vector3f> scene;
+  for (double y = -0.008; y <= 0.008; y += 0.002)
+    for (double z = 0.012; z <= 0.03; z += 0.002) scene.push_back((cell.bin.T_world_bin * Vec3(0.022, y, z)).cast<float>());
+  for (int threads : {1, 2}) {
+    bpl::GraspSelectionParams params;
+    params.num_threads = threads;
+    const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume, params, clutter_discriminator(volume.feature_size()));
+    const auto choice = selector.choose(objects, block_grasps(), block_points(), scene);
+    ASSERT_TRUE(choice.found());
+    const auto& best = choice.candidates.front();
+    EXPECT_EQ(best.object_id, 4);
+    EXPECT_EQ(best.grasp, 1) << "the grasp across y keeps its fingers clear of the neighbour";
+    EXPECT_GE(best.probability, 0.5);
+    EXPECT_EQ(best.feature.points_in_volume, 0);
+    // The robot reaches it: FK of the tool link at q is the grasp; the fingers opened to 8 cm.
+    const Pose reached = cell.robot.T_world_base * cell.robot.robot.forward("tool_link", best.q);
+    EXPECT_LT((reached.translation() - best.T_world_tool.translation()).norm(), 1e-4);
+    EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * best.T_world_tool.linear()).angle(), 1e-3);
+    for (int j : cell.robot.finger_joints) EXPECT_NEAR(best.q[j], 0.01, 1e-12);
+    const auto find = [&](int grasp) {
+      return *std::find_if(choice.candidates.begin(), choice.candidates.end(), [&](const auto& c) { return c.grasp == grasp; });
+    };
+    EXPECT_EQ(find(0).rejection, bpl::GraspRejection::PredictedFailure);
+    EXPECT_GT(find(0).feature.points_in_volume, 50);
+    EXPECT_EQ(find(2).rejection, bpl::GraspRejection::Approach) << "from the side: 90 degrees";
+  }
+}
+
+TEST(GraspSelection, BaselineTakesTheHighestObjectAndReportsUnreachableOnes) {
+  const auto cell = default_cell();
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);
+  const bpl::GraspSelector baseline(cell.robot, cell.bin, cell.table, volume);
+  EXPECT_FALSE(baseline.has_discriminator());
+  // Object 1 lies on object 0's height + 3 cm; object 2 is far outside the arm's reach.
+  const std::vector<bpl::DetectedObject> objects{
+      {0, at(cell.bin, -0.1, 0.0, 0.01)}, {1, at(cell.bin, 0.1, 0.0, 0.04)}, {2, Pose(Eigen::Translation3d(3.0, 0, 0.5))}};
+  const auto choice = baseline.choose(objects, block_grasps(), block_points(), {});
+  ASSERT_TRUE(choice.found());
+  EXPECT_EQ(choice.candidates.front().object_id, 1) << "the highest object the arm reaches";
+  EXPECT_EQ(choice.candidates.front().grasp, 0) << "its first feasible grasp";
+  EXPECT_LT(choice.candidates.front().probability, 0) << "no discriminator";
+  const auto find = [&](int object, int grasp) {
+    return *std::find_if(choice.candidates.begin(), choice.candidates.end(),
+                         [&](const auto& c) { return c.object_id == object && c.grasp == grasp; });
+  };
+  EXPECT_EQ(find(2, 0).rejection, bpl::GraspRejection::Unreachable);
+  EXPECT_NE(find(2, 0).reason.find("no IK solution"), std::string::npos) << find(2, 0).reason;
+  EXPECT_EQ(find(0, 0).rejection, bpl::GraspRejection::NotChecked) << "checked after the higher object's";
+  EXPECT_EQ(choice.candidates.size(), 9u);
 }

@@ -21,9 +21,8 @@ namespace {
 
 bpl::RobotPlacement project_arm() {
   bpl::RobotPlacement r{binpick::robot::RobotModel::load(binpick::test::kDataDir / "robots" / "binpick_arm.urdf"), Pose::Identity(),
-                        "camera_link", {}};
+                        "camera_link", {}, "tool_link", {}};
   r.T_world_base.translation() = Vec3(-0.55, 0, 0);
-  r.sensor_link = "camera_link";
   r.q_current = r.robot.home();
   return r;
 }

@@ -17,11 +17,18 @@ planning::RobotPlacement robot_placement(const io::CellConfig& cell) {
   robot::RobotModelParams params;
   for (const auto& [name, dir] : r.packages) params.packages[name] = dir;
   params.disabled_collisions = r.disabled_collisions;
-  planning::RobotPlacement placement{robot::RobotModel::load(r.urdf, params), r.T_world_base, r.sensor_link, {}};
+  planning::RobotPlacement placement{robot::RobotModel::load(r.urdf, params), r.T_world_base, r.sensor_link, {}, r.tool_link, {}};
   const auto& model = placement.robot;
   for (const std::string& link : {r.sensor_link, r.tool_link})
     if (!model.has_link(link))
       throw InputError(cell.source.string(), "robot", "the URDF " + r.urdf.string() + " has no link '" + link + "'");
+  for (const auto& name : cell.gripper.finger_joints) {
+    const auto& joints = model.joints();
+    const auto it = std::find_if(joints.begin(), joints.end(), [&](const robot::Joint& j) { return j.name == name; });
+    if (it == joints.end() || !it->prismatic)
+      throw InputError(cell.source.string(), "gripper.finger_joints", "the URDF " + r.urdf.string() + " has no prismatic joint '" + name + "'");
+    placement.finger_joints.push_back(static_cast<int>(it - joints.begin()));
+  }
   placement.q_current = model.home();
   if (!r.home_deg.empty()) {
     if (r.home_deg.size() != model.joints().size())

@@ -47,17 +47,18 @@ ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Tabl
     throw InputError("parameter", "robot.sensor_link", "robot " + robot_.robot.name() + " has no link '" + robot_.sensor_link + "'");
   if (robot_.q_current.size() == 0) robot_.q_current = robot_.robot.home();
   robot_.robot.forward(robot_.sensor_link, robot_.q_current);  // throws for a configuration of the wrong size
-  const Pose T_base_world = robot_.T_world_base.inverse();
+  obstacles_ = cell_obstacles(bin_, table_, robot_.T_world_base);
+}
+
+std::vector<robot::Obstacle> cell_obstacles(const geometry::Bin& bin, const geometry::Table& table, const Pose& T_world_base) {
+  const Pose T_base_world = T_world_base.inverse();
   const char* names[] = {"bin_bottom", "bin_wall_+x", "bin_wall_-x", "bin_wall_+y", "bin_wall_-y"};
-  const auto boxes = bin_.boxes();
-  for (std::size_t i = 0; i < boxes.size(); ++i) {
-    robot::Obstacle o{names[i], boxes[i]};
-    o.shape.T_parent_primitive = T_base_world * o.shape.T_parent_primitive;
-    obstacles_.push_back(o);
-  }
-  robot::Obstacle t{"table", table_.box()};
-  t.shape.T_parent_primitive = T_base_world * t.shape.T_parent_primitive;
-  obstacles_.push_back(t);
+  const auto boxes = bin.boxes();
+  std::vector<robot::Obstacle> obstacles;
+  for (std::size_t i = 0; i < boxes.size(); ++i) obstacles.push_back({names[i], boxes[i]});
+  obstacles.push_back({"table", table.box()});
+  for (auto& o : obstacles) o.shape.T_parent_primitive = T_base_world * o.shape.T_parent_primitive;
+  return obstacles;
 }
 
 std::vector<Vec3> view_directions(int faces) {

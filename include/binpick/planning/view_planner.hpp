@@ -28,7 +28,13 @@ struct RobotPlacement {
   Pose T_world_base = Pose::Identity();  ///< the URDF's root link in the world
   std::string sensor_link;               ///< the depth camera's optical frame (z forward, x right, y down)
   Eigen::VectorXd q_current;             ///< IK starts here and prefers solutions near it
+  std::string tool_link;                 ///< the gripper's tool frame (z approach, x closing); may be empty
+  std::vector<int> finger_joints;        ///< prismatic finger joints (closing travel from max opening)
 };
+
+/// The cell as the robot's obstacles, in its root frame: the bin's bottom and walls
+/// (bin_bottom, bin_wall_+x, ...) and the table.
+std::vector<robot::Obstacle> cell_obstacles(const geometry::Bin& bin, const geometry::Table& table, const Pose& T_world_base);
 
 struct ViewPlannerParams {
   int faces = 20;                           ///< regular polyhedron: 4, 6, 8, 12 or 20 faces
@@ -106,7 +112,7 @@ class ViewPlanner {
   geometry::Table table_;
   render::DepthCameraParams camera_;
   ViewPlannerParams params_;
-  std::vector<robot::Obstacle> obstacles_;  ///< bin and table boxes in the robot's root frame
+  std::vector<robot::Obstacle> obstacles_;  ///< cell_obstacles()
 };
 
 }  // namespace binpick::planning

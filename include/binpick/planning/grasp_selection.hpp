@@ -1,0 +1,94 @@
+#pragma once
+/// @file
+/// Grasp choice (paper Sec. 4.3): for each detected object and each of its grasps, the grasp
+/// in the world, its swept-volume feature and the discriminator's success probability, IK
+/// reachability of the tool link and collision of the arm and the open gripper with the bin,
+/// the table and itself; among the grasps predicted to succeed, the one with the highest
+/// index (a documented weighted sum). Without a discriminator, the baseline: the highest
+/// object's first feasible grasp.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/planning/grasp.hpp"
+#include "binpick/planning/swept_volume.hpp"
+#include "binpick/planning/swept_volume_discriminator.hpp"
+#include "binpick/planning/view_planner.hpp"
+
+namespace binpick::planning {
+
+struct DetectedObject {
+  int id = 0;
+  Pose T_world_object = Pose::Identity();
+};
+
+struct GraspSelectionParams {
+  double min_probability = 0.5;     ///< grasps predicted below this are not taken
+  double max_approach_deg = 60;     ///< approaches further from straight down are not tried
+  double weight_probability = 1.0;  ///< index = w_p p + w_h height + w_v cos(approach) + w_c clearance
+  double weight_height = 0.5;       ///< height: the object's top over the bin depth, in [0, 1]
+  double weight_verticality = 0.3;
+  double weight_clearance = 0.2;    ///< clearance: 1 - the occupied fraction of the swept cells
+  robot::IkParams ik{8, 1, 2, 100, 1e-5, 1e-5};  ///< fewer restarts than view planning: many grasps are out of reach
+  int check_batch = 4;              ///< IK and collision run on this many ranked grasps at a time
+  int num_threads = 2;              ///< 0: all cores; the choice does not depend on it
+};
+
+enum class GraspRejection { None, Approach, PredictedFailure, Unreachable, Collision, NotChecked };
+std::string to_string(GraspRejection r);
+
+struct GraspCandidate {
+  int object_id = 0;
+  int grasp = 0;                        ///< index into the grasp set
+  Pose T_world_tool = Pose::Identity();
+  double opening = 0;                   ///< [m]
+  GraspFeature feature;
+  double probability = -1;              ///< the discriminator's; -1 without one
+  double height = 0;                    ///< [0, 1] the object's top over the bin depth
+  double clearance = 0;                 ///< [0, 1]
+  double index = 0;                     ///< the index function (with a discriminator)
+  Eigen::VectorXd q;                    ///< the robot configuration (reachable grasps)
+  GraspRejection rejection = GraspRejection::None;
+  std::string reason;                   ///< why rejected
+};
+
+struct GraspChoice {
+  std::vector<GraspCandidate> candidates;  ///< best first: the chosen one, the ranked rest, then the rejected
+  bool found() const { return !candidates.empty() && candidates.front().rejection == GraspRejection::None; }
+};
+
+/// Thread-safe.
+class GraspSelector {
+ public:
+  /// @param robot with tool_link set; its finger joints follow each grasp's opening
+  /// @param discriminator nullptr: the baseline choice
+  /// @throws InputError for a robot without a tool link or bad parameters
+  GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::Table table, SweptVolume volume,
+                GraspSelectionParams params = {}, std::optional<SweptVolumeDiscriminator> discriminator = std::nullopt);
+
+  /// @param grasps the object's grasp set (object frame)
+  /// @param model_points the object's surface points (object frame): its own points are left
+  ///        out of the swept volume, and its height in the pile comes from them
+  /// @param scene_world the merged cloud in the world frame (2 mm voxels; see SweptVolumeParams)
+  GraspChoice choose(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
+                     const std::vector<Eigen::Vector3f>& model_points, const std::vector<Eigen::Vector3f>& scene_world) const;
+
+  bool has_discriminator() const { return discriminator_.has_value(); }
+  const SweptVolume& volume() const { return volume_; }
+  const RobotPlacement& robot() const { return robot_; }
+
+ private:
+  /// IK and collision of one candidate; sets q or the rejection.
+  void check_robot(GraspCandidate& c) const;
+
+  RobotPlacement robot_;
+  geometry::Bin bin_;
+  SweptVolume volume_;
+  GraspSelectionParams params_;
+  std::optional<SweptVolumeDiscriminator> discriminator_;
+  std::vector<robot::Obstacle> obstacles_;  ///< bin and table in the robot's root frame
+};
+
+}  // namespace binpick::planning

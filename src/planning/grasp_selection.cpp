@@ -1,0 +1,143 @@
+#include "binpick/planning/grasp_selection.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "../parallel.hpp"
+#include "binpick/error.hpp"
+
+namespace binpick::planning {
+
+std::string to_string(GraspRejection r) {
+  switch (r) {
+    case GraspRejection::None: return "none";
+    case GraspRejection::Approach: return "approach";
+    case GraspRejection::PredictedFailure: return "predicted_failure";
+    case GraspRejection::Unreachable: return "unreachable";
+    case GraspRejection::Collision: return "collision";
+    case GraspRejection::NotChecked: return "not_checked";
+  }
+  return "unknown";
+}
+
+GraspSelector::GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::Table table, SweptVolume volume,
+                             GraspSelectionParams params, std::optional<SweptVolumeDiscriminator> discriminator)
+    : robot_(std::move(robot)), bin_(std::move(bin)), volume_(std::move(volume)), params_(params), discriminator_(std::move(discriminator)) {
+  if (robot_.tool_link.empty() || !robot_.robot.has_link(robot_.tool_link))
+    throw InputError("parameter", "robot.tool_link", "robot " + robot_.robot.name() + " has no tool link '" + robot_.tool_link + "'");
+  if (robot_.q_current.size() == 0) robot_.q_current = robot_.robot.home();
+  robot_.robot.forward(robot_.tool_link, robot_.q_current);  // throws for a configuration of the wrong size
+  if (params_.min_probability < 0 || params_.min_probability > 1 || params_.check_batch < 1 || params_.max_approach_deg < 0)
+    throw InputError("parameter", "grasp_selection", "min_probability must be in [0, 1], check_batch >= 1, max_approach_deg >= 0");
+  if (discriminator_ && discriminator_->feature_size() != volume_.feature_size())
+    throw InputError("parameter", "model", "the discriminator takes " + std::to_string(discriminator_->feature_size()) +
+                                               " features, the swept volume gives " + std::to_string(volume_.feature_size()));
+  obstacles_ = cell_obstacles(bin_, table, robot_.T_world_base);
+}
+
+void GraspSelector::check_robot(GraspCandidate& c) const {
+  const auto ik = robot_.robot.inverse(robot_.tool_link, robot_.T_world_base.inverse() * c.T_world_tool, robot_.q_current, params_.ik);
+  if (!ik.found) {
+    c.rejection = GraspRejection::Unreachable;
+    c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
+    return;
+  }
+  c.q = ik.q;
+  const double travel = (volume_.gripper().max_opening - c.opening) / 2;
+  for (int j : robot_.finger_joints) c.q[j] = std::clamp(travel, robot_.robot.joints()[static_cast<std::size_t>(j)].lower,
+                                                         robot_.robot.joints()[static_cast<std::size_t>(j)].upper);
+  const auto collision = robot_.robot.check_collision(c.q, obstacles_);
+  if (collision.colliding) {
+    c.rejection = GraspRejection::Collision;
+    for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
+  }
+}
+
+GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
+                                  const std::vector<Eigen::Vector3f>& model_points,
+                                  const std::vector<Eigen::Vector3f>& scene_world) const {
+  if (model_points.empty()) throw InputError("parameter", "model_points", "the object model has no points");
+  GraspChoice choice;
+  if (objects.empty() || grasps.empty()) return choice;
+  // An empty scene: a tree of one point far away, so that every swept volume is empty.
+  const perception::NearestNeighbors scene(scene_world.empty() ? std::vector<Eigen::Vector3f>{Eigen::Vector3f::Constant(1e3f)} : scene_world,
+                                           params_.num_threads);
+  const Pose T_bin_world = bin_.T_world_bin.inverse();
+  std::vector<perception::NearestNeighbors> targets;
+  std::vector<double> heights;
+  for (const auto& o : objects) {
+    std::vector<Eigen::Vector3f> posed;
+    double top = -1e18;
+    for (const auto& p : model_points) {
+      posed.push_back((o.T_world_object * p.cast<double>()).cast<float>());
+      top = std::max(top, (T_bin_world * posed.back().cast<double>()).z());
+    }
+    targets.emplace_back(posed);
+    heights.push_back(std::clamp(top / bin_.inner_size.z(), 0.0, 1.0));
+  }
+  auto& all = choice.candidates;
+  for (std::size_t o = 0; o < objects.size(); ++o)
+    for (std::size_t g = 0; g < grasps.size(); ++g) {
+      GraspCandidate c;
+      c.object_id = objects[o].id;
+      c.grasp = static_cast<int>(g);
+      c.T_world_tool = objects[o].T_world_object * grasps[g].T_object_tool;
+      c.opening = grasps[g].opening;
+      c.height = heights[o];
+      all.push_back(c);
+    }
+  const double max_approach = params_.max_approach_deg * M_PI / 180;
+  const auto& p = params_;
+  detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
+    auto& c = all[static_cast<std::size_t>(k)];
+    const std::size_t o = static_cast<std::size_t>(k) / grasps.size();
+    c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening);
+    const int cells = volume_.feature_size() - 2;
+    c.clearance = 1.0 - static_cast<double>(std::count_if(c.feature.values.begin(), c.feature.values.begin() + cells,
+                                                          [](float v) { return v > 0; })) / cells;
+    if (discriminator_) c.probability = discriminator_->probability(c.feature.values);
+    c.index = p.weight_probability * std::max(0.0, c.probability) + p.weight_height * c.height +
+              p.weight_verticality * std::cos(c.feature.approach_angle) + p.weight_clearance * c.clearance;
+    if (c.feature.approach_angle > max_approach) {
+      c.rejection = GraspRejection::Approach;
+      c.reason = "approach " + std::to_string(c.feature.approach_angle * 180 / M_PI) + " deg from straight down (max " +
+                 std::to_string(p.max_approach_deg) + ")";
+    } else if (discriminator_ && c.probability < p.min_probability) {
+      c.rejection = GraspRejection::PredictedFailure;
+      c.reason = "predicted success " + std::to_string(c.probability) + " < " + std::to_string(p.min_probability);
+    }
+  });
+  // Rank: by the index with a discriminator; the baseline takes the highest object's grasps in order.
+  std::vector<std::size_t> order(all.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return discriminator_ ? all[a].index > all[b].index : all[a].height > all[b].height;
+  });
+  std::vector<std::size_t> open;
+  for (std::size_t i : order)
+    if (all[i].rejection == GraspRejection::None) open.push_back(i);
+  // IK and collision, a fixed batch at a time in rank order, until one is feasible.
+  bool found = false;
+  std::size_t next = 0;
+  while (!found && next < open.size()) {
+    const std::size_t end = std::min(open.size(), next + static_cast<std::size_t>(p.check_batch));
+    detail::parallel_for(static_cast<int>(end - next), p.num_threads, [&](int k) { check_robot(all[open[next + static_cast<std::size_t>(k)]]); });
+    for (std::size_t i = next; i < end; ++i) found |= all[open[i]].rejection == GraspRejection::None;
+    next = end;
+  }
+  for (std::size_t i = next; i < open.size(); ++i) {
+    all[open[i]].rejection = GraspRejection::NotChecked;
+    all[open[i]].reason = "a higher-ranked grasp is feasible";
+  }
+  // Feasible first, then the unchecked, then the rejected, each in rank order.
+  const auto group = [](GraspRejection r) { return r == GraspRejection::None ? 0 : r == GraspRejection::NotChecked ? 1 : 2; };
+  std::vector<GraspCandidate> ranked;
+  for (int g = 0; g < 3; ++g)
+    for (std::size_t i : order)
+      if (group(all[i].rejection) == g) ranked.push_back(all[i]);
+  choice.candidates = std::move(ranked);
+  return choice;
+}
+
+}  // namespace binpick::planning
