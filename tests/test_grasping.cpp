@@ -386,3 +386,32 @@ TEST(GraspSelection, BaselineTakesTheHighestObjectAndReportsUnreachableOnes) {
   EXPECT_EQ(find(0, 0).rejection, bpl::GraspRejection::NotChecked) << "checked after the higher object's";
   EXPECT_EQ(choice.candidates.size(), 9u);
 }
+
+TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
+  binpick::test::TempDir dir;
+  const auto path = dir.path() / "trials.jsonl";
+  const auto a = synthetic(3, 1, 50), b = synthetic(2, 2, 50);
+  bpl::append_training_set(path, a);
+  bpl::append_training_set(path, b);
+  const auto all = bpl::load_training_set(path);
+  ASSERT_EQ(all.size(), 5u);
+  EXPECT_EQ(all[3].feature, b[0].feature);
+  EXPECT_EQ(all[4].success, b[1].success);
+  EXPECT_EQ(all[0].provenance, "synthetic 0");
+  const auto message = [](const std::filesystem::path& p) {
+    try {
+      bpl::load_training_set(p);
+    } catch (const binpick::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::ofstream(path, std::ios::app) << "{\"format_version\": 1, \"feature\": [0.5";  // an interrupted append
+  EXPECT_NE(message(path).find(":6"), std::string::npos) << message(path);
+  EXPECT_NE(message(path).find("truncated"), std::string::npos) << message(path);
+  const auto short_line = dir.path() / "short.jsonl";
+  bpl::append_training_set(short_line, a);
+  bpl::append_training_set(short_line, {{std::vector<float>(10, 0.0f), true, "other grid"}});
+  EXPECT_NE(message(short_line).find("short.jsonl:4"), std::string::npos) << message(short_line);
+  EXPECT_NE(message(dir.path() / "none.jsonl").find("not found"), std::string::npos);
+}

@@ -1,5 +1,7 @@
 #include "binpick/geometry/triangle_mesh.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <utility>
 
@@ -66,6 +68,18 @@ double TriangleMesh::diameter() const {
   for (std::size_t i = 0; i < vertices.size(); ++i)
     for (std::size_t j = i + 1; j < vertices.size(); ++j) best = std::max(best, (vertices[i] - vertices[j]).squaredNorm());
   return std::sqrt(best);
+}
+
+std::vector<Vec3> TriangleMesh::surface_points(double spacing) const {
+  std::vector<Vec3> points = vertices;
+  for (const auto& t : triangles) {
+    const Vec3 &a = vertices[t[0]], &b = vertices[t[1]], &c = vertices[t[2]];
+    const double longest = std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()});
+    const int n = std::clamp(static_cast<int>(std::ceil(longest / spacing)), 1, 50);
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j) points.push_back(a + (b - a) * (double(i) / n) + (c - a) * (double(j) / n));
+  }
+  return points;
 }
 
 }  // namespace binpick::geometry

@@ -77,18 +77,6 @@ std::vector<SurfacePoint> sample_surface(const geometry::TriangleMesh& mesh, int
   return out;
 }
 
-// Dense surface samples for the gripper clearance test: vertices and points every ~2 mm.
-std::vector<Vec3> clearance_samples(const geometry::TriangleMesh& mesh) {
-  std::vector<Vec3> points = mesh.vertices;
-  for (const auto& t : mesh.triangles) {
-    const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
-    const int n = std::clamp(static_cast<int>(std::ceil(std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()}) / 0.002)), 1, 50);
-    for (int i = 0; i <= n; ++i)
-      for (int j = 0; i + j <= n; ++j) points.push_back(a + (b - a) * (double(i) / n) + (c - a) * (double(j) / n));
-  }
-  return points;
-}
-
 struct Candidate {
   Grasp grasp;
   double cone_angle;  // [rad] of the far contact's normal from the closing axis
@@ -107,7 +95,7 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
   caster.commit();
   detail::Rng rng(p.seed);
   const auto surface = sample_surface(mesh, p.samples, rng);
-  const auto samples = clearance_samples(mesh);
+  const auto samples = mesh.surface_points(0.002);
   const double cone = p.friction_cone_deg * M_PI / 180;
   const double extent = mesh.bounds().diagonal().norm();
 

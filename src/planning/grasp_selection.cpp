@@ -36,12 +36,12 @@ GraspSelector::GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::
   obstacles_ = cell_obstacles(bin_, table, robot_.T_world_base);
 }
 
-void GraspSelector::check_robot(GraspCandidate& c) const {
+bool GraspSelector::check_robot(GraspCandidate& c) const {
   const auto ik = robot_.robot.inverse(robot_.tool_link, robot_.T_world_base.inverse() * c.T_world_tool, robot_.q_current, params_.ik);
   if (!ik.found) {
     c.rejection = GraspRejection::Unreachable;
     c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
-    return;
+    return false;
   }
   c.q = ik.q;
   const double travel = (volume_.gripper().max_opening - c.opening) / 2;
@@ -51,15 +51,17 @@ void GraspSelector::check_robot(GraspCandidate& c) const {
   if (collision.colliding) {
     c.rejection = GraspRejection::Collision;
     for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
+    return false;
   }
+  return true;
 }
 
-GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
-                                  const std::vector<Eigen::Vector3f>& model_points,
-                                  const std::vector<Eigen::Vector3f>& scene_world) const {
+std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
+                                                      const std::vector<Eigen::Vector3f>& model_points,
+                                                      const std::vector<Eigen::Vector3f>& scene_world) const {
   if (model_points.empty()) throw InputError("parameter", "model_points", "the object model has no points");
-  GraspChoice choice;
-  if (objects.empty() || grasps.empty()) return choice;
+  std::vector<GraspCandidate> all;
+  if (objects.empty() || grasps.empty()) return all;
   // An empty scene: a tree of one point far away, so that every swept volume is empty.
   const perception::NearestNeighbors scene(scene_world.empty() ? std::vector<Eigen::Vector3f>{Eigen::Vector3f::Constant(1e3f)} : scene_world,
                                            params_.num_threads);
@@ -76,7 +78,6 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
     targets.emplace_back(posed);
     heights.push_back(std::clamp(top / bin_.inner_size.z(), 0.0, 1.0));
   }
-  auto& all = choice.candidates;
   for (std::size_t o = 0; o < objects.size(); ++o)
     for (std::size_t g = 0; g < grasps.size(); ++g) {
       GraspCandidate c;
@@ -108,6 +109,15 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
       c.reason = "predicted success " + std::to_string(c.probability) + " < " + std::to_string(p.min_probability);
     }
   });
+  return all;
+}
+
+GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
+                                  const std::vector<Eigen::Vector3f>& model_points,
+                                  const std::vector<Eigen::Vector3f>& scene_world) const {
+  GraspChoice choice;
+  auto all = candidates(objects, grasps, model_points, scene_world);
+  const auto& p = params_;
   // Rank: by the index with a discriminator; the baseline takes the highest object's grasps in order.
   std::vector<std::size_t> order(all.size());
   std::iota(order.begin(), order.end(), 0);
@@ -122,7 +132,8 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
   std::size_t next = 0;
   while (!found && next < open.size()) {
     const std::size_t end = std::min(open.size(), next + static_cast<std::size_t>(p.check_batch));
-    detail::parallel_for(static_cast<int>(end - next), p.num_threads, [&](int k) { check_robot(all[open[next + static_cast<std::size_t>(k)]]); });
+    detail::parallel_for(static_cast<int>(end - next), p.num_threads,
+                         [&](int k) { check_robot(all[open[next + static_cast<std::size_t>(k)]]); });
     for (std::size_t i = next; i < end; ++i) found |= all[open[i]].rejection == GraspRejection::None;
     next = end;
   }

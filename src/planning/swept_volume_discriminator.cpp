@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numeric>
 
 #include <opencv2/core.hpp>
@@ -249,6 +250,54 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
     throw InputError(src, "opencv_model", std::string("OpenCV cannot read it: ") + e.what());
   }
   return SweptVolumeDiscriminator(impl);
+}
+
+void append_training_set(const std::filesystem::path& path, const std::vector<TrainingSample>& samples) {
+  std::string lines;
+  for (const auto& t : samples) {
+    io::detail::Json j;
+    j["format_version"] = kDiscriminatorFormatVersion;
+    j["feature"] = t.feature;
+    j["success"] = t.success;
+    j["provenance"] = t.provenance;
+    lines += j.dump() + "\n";
+  }
+  std::ofstream out(path, std::ios::app | std::ios::binary);
+  out.write(lines.data(), static_cast<std::streamsize>(lines.size()));  // one write: whole lines
+  out.close();
+  if (!out) throw InputError(path.string(), "", "cannot append to the training set");
+}
+
+std::vector<TrainingSample> load_training_set(const std::filesystem::path& path) {
+  using io::detail::field;
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path.string(), "", "training set not found");
+  std::ifstream in(path, std::ios::binary);
+  std::vector<TrainingSample> samples;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    const std::string where = path.string() + ":" + std::to_string(number);
+    io::detail::Json j;
+    try {
+      j = io::detail::Json::parse(line);
+    } catch (const io::detail::Json::parse_error&) {
+      throw InputError(where, "", in.eof() ? "truncated last line (an interrupted append?)" : "malformed JSON");
+    }
+    const int version = field<int>(j, "format_version", where);
+    if (version != kDiscriminatorFormatVersion)
+      throw InputError(where, "format_version", "is " + std::to_string(version) + ", this binpick reads " + std::to_string(kDiscriminatorFormatVersion));
+    TrainingSample t;
+    t.feature = field<std::vector<float>>(j, "feature", where);
+    t.success = field<bool>(j, "success", where);
+    t.provenance = field<std::string>(j, "provenance", where);
+    if (!samples.empty() && t.feature.size() != samples.front().feature.size())
+      throw InputError(where, "feature", "has " + std::to_string(t.feature.size()) + " values, the first line " +
+                                             std::to_string(samples.front().feature.size()));
+    if (!std::all_of(t.feature.begin(), t.feature.end(), [](float v) { return std::isfinite(v); }))
+      throw InputError(where, "feature", "has a non-finite value");
+    samples.push_back(std::move(t));
+  }
+  return samples;
 }
 
 double roc_auc(const std::vector<double>& scores, const std::vector<bool>& labels) {

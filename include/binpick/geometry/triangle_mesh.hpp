@@ -39,6 +39,10 @@ struct TriangleMesh {
 
   /// Unit normal of triangle i (zero for a degenerate triangle).
   Vec3 face_normal(std::size_t i) const;
+
+  /// Points covering the surface: the vertices and a barycentric grid on each triangle with
+  /// edges of at most `spacing` [m] (at most 50 steps per edge).
+  std::vector<Vec3> surface_points(double spacing) const;
 };
 
 }  // namespace binpick::geometry

@@ -75,14 +75,21 @@ class GraspSelector {
   GraspChoice choose(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
                      const std::vector<Eigen::Vector3f>& model_points, const std::vector<Eigen::Vector3f>& scene_world) const;
 
+  /// Every (object, grasp) with its feature, probability, index and the cheap rejections
+  /// (approach, predicted failure); IK and collision are not checked yet. Object-major order.
+  std::vector<GraspCandidate> candidates(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
+                                         const std::vector<Eigen::Vector3f>& model_points,
+                                         const std::vector<Eigen::Vector3f>& scene_world) const;
+
+  /// IK of the tool link and collision (the fingers at the grasp's opening) of one candidate:
+  /// sets q, or the rejection and its reason. @return feasible
+  bool check_robot(GraspCandidate& c) const;
+
   bool has_discriminator() const { return discriminator_.has_value(); }
   const SweptVolume& volume() const { return volume_; }
   const RobotPlacement& robot() const { return robot_; }
 
  private:
-  /// IK and collision of one candidate; sets q or the rejection.
-  void check_robot(GraspCandidate& c) const;
-
   RobotPlacement robot_;
   geometry::Bin bin_;
   SweptVolume volume_;

@@ -83,6 +83,13 @@ struct CrossValidation {
 CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
                                const SweptVolumeParams& feature_params, int folds = 5, std::uint64_t seed = 1);
 
+/// The training set file: JSON Lines, one trial per line ({"format_version", "feature",
+/// "success", "provenance"}), so that trials from several runs append to one file.
+void append_training_set(const std::filesystem::path& path, const std::vector<TrainingSample>& samples);
+/// @throws InputError naming the file and line for a missing file, a malformed or truncated
+///         line, another format version, or features of unequal size
+std::vector<TrainingSample> load_training_set(const std::filesystem::path& path);
+
 /// Area under the ROC curve (ties count half): the probability that a random success scores
 /// above a random failure.
 double roc_auc(const std::vector<double>& scores, const std::vector<bool>& labels);
