@@ -29,6 +29,7 @@ add_library(binpick
   planning/swept_volume.cpp
   planning/swept_volume_discriminator.cpp
   planning/view_planner.cpp
+  pipeline/cell_setup.cpp
   pipeline/pick_step.cpp
   pipeline/sequence_evaluation.cpp
   pipeline/step_picture.cpp
@@ -63,6 +64,7 @@ install(TARGETS binpick EXPORT binpickTargets
 if(BINPICK_WITH_SIM)
   add_library(binpick_sim
     sim/bin_physics.cpp
+    sim/picking.cpp
     sim/sequence.cpp
   )
   add_library(binpick::sim ALIAS binpick_sim)

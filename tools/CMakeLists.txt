@@ -10,7 +10,7 @@ add_executable(binpick_cli
   commands/views.cpp
 )
 if(BINPICK_WITH_SIM)
-  target_sources(binpick_cli PRIVATE commands/simulate.cpp)
+  target_sources(binpick_cli PRIVATE commands/run.cpp commands/simulate.cpp commands/train.cpp)
 endif()
 set_target_properties(binpick_cli PROPERTIES OUTPUT_NAME binpick RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(binpick_cli PRIVATE binpick::binpick CLI11::CLI11)

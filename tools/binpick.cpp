@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
                                      cli::add_plan_view(app)};
 #ifdef BINPICK_WITH_SIM
   commands.push_back(cli::add_simulate(app));
+  commands.push_back(cli::add_train(app));
+  commands.push_back(cli::add_run(app));
 #endif
   try {
     app.parse(argc, argv);

@@ -11,27 +11,6 @@ namespace binpick::cli {
 
 void progress(const std::string& line) { std::cerr << "binpick: " << line << std::endl; }
 
-perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter) {
-  const io::RecognitionConfig& r = cell.recognition;
-  perception::IncrementalParams p;
-  p.segmentation.type = perception::segmenter_from_string(segmenter.value_or(r.segmenter));
-  p.segmentation.voxel_size = r.voxel_size;
-  p.segmentation.cluster_tolerance = r.cluster_tolerance;
-  p.merge.min_distance = r.merge_min_distance;
-  p.merge.threshold = r.merge_threshold;
-  p.merge.voxel_size = r.voxel_size;
-  p.reuse_fraction = r.reuse_fraction;
-  p.coverage_cell = static_cast<float>(1.5 / cell.sensor.camera.intrinsics.fx);
-  return p;
-}
-
-perception::EstimatorParams estimator_params(const io::CellConfig& cell, int threads) {
-  perception::EstimatorParams p;
-  p.num_threads = threads;
-  p.min_inlier_ratio = cell.recognition.min_inlier_ratio;
-  return p;
-}
-
 perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads) {
   if (views) return perception::ViewDatabase::load(*views);
   perception::ViewDatabaseParams params;

@@ -11,10 +11,13 @@
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
 
 namespace binpick::cli {
 
 namespace fs = std::filesystem;
+using pipeline::estimator_params;
+using pipeline::recognition_params;
 
 /// A subcommand and what runs it when it was given.
 struct Command {
@@ -23,12 +26,6 @@ struct Command {
 };
 
 void progress(const std::string& line);
-
-/// Segmentation, Algorithm 1 and reuse settings from the cell's recognition block (and --segmenter);
-/// the ViewCoverage cell from the sensor's focal length.
-perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter);
-
-perception::EstimatorParams estimator_params(const io::CellConfig& cell, int threads);
 
 /// The view database from `views`, or rendered from the cell's object.
 perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads);

@@ -14,6 +14,7 @@ std::string to_string(GraspRejection r) {
     case GraspRejection::None: return "none";
     case GraspRejection::Approach: return "approach";
     case GraspRejection::PredictedFailure: return "predicted_failure";
+    case GraspRejection::FailedBefore: return "failed_before";
     case GraspRejection::Unreachable: return "unreachable";
     case GraspRejection::Collision: return "collision";
     case GraspRejection::NotChecked: return "not_checked";
@@ -114,9 +115,15 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
 
 GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
                                   const std::vector<Eigen::Vector3f>& model_points,
-                                  const std::vector<Eigen::Vector3f>& scene_world) const {
+                                  const std::vector<Eigen::Vector3f>& scene_world,
+                                  const std::vector<std::pair<int, int>>& failed) const {
   GraspChoice choice;
   auto all = candidates(objects, grasps, model_points, scene_world);
+  for (auto& c : all)
+    if (c.rejection == GraspRejection::None && std::find(failed.begin(), failed.end(), std::make_pair(c.object_id, c.grasp)) != failed.end()) {
+      c.rejection = GraspRejection::FailedBefore;
+      c.reason = "this grasp of this object failed before";
+    }
   const auto& p = params_;
   // Rank: by the index with a discriminator; the baseline takes the highest object's grasps in order.
   std::vector<std::size_t> order(all.size());

@@ -14,6 +14,7 @@
 #include "binpick/pipeline/view_planning.hpp"
 #include "binpick/version.hpp"
 #include "../random.hpp"
+#include "cell_scene.hpp"
 
 namespace binpick::sim {
 namespace {
@@ -36,16 +37,6 @@ render::PixelWindow projected_window(const geometry::TriangleMesh& mesh, const P
   auto clamp = [](double x, int hi) { return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(hi))); };
   return {clamp(std::floor(u0), k.width), clamp(std::floor(v0), k.height), clamp(std::ceil(u1) + 1, k.width),
           clamp(std::ceil(v1) + 1, k.height)};
-}
-
-render::RayCaster cell_scene(const io::CellConfig& cell, const geometry::TriangleMesh& mesh,
-                             const std::vector<ObjectState>& objects) {
-  render::RayCaster scene;
-  scene.add(cell.bin.mesh(), Pose::Identity(), kBackground);
-  scene.add(cell.table.mesh(), Pose::Identity(), kBackground);
-  for (const auto& o : objects) scene.add(mesh, o.T_world_object, o.id);
-  scene.commit();
-  return scene;
 }
 
 // Ground truth of one frame: poses and visible fractions (noise-free pixels in the scene /
@@ -147,8 +138,8 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     }
     for (int frame = 0; frame <= params.picks; ++frame) {
       const auto objects = physics.objects();
-      const auto scene = cell_scene(cell, object.mesh, objects);
-      const std::uint64_t noise_seed = detail::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
+      const auto scene = detail::cell_scene(cell, object.mesh, objects);
+      const std::uint64_t noise_seed = binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
       Pose T_world_camera = cell.sensor.T_world_camera;
       std::vector<Vec3> occluded;
       if (planner) {

@@ -13,6 +13,8 @@ Command add_bench(CLI::App& app);
 Command add_plan_view(CLI::App& app);
 #ifdef BINPICK_WITH_SIM
 Command add_simulate(CLI::App& app);
+Command add_train(CLI::App& app);
+Command add_run(CLI::App& app);
 #endif
 
 }  // namespace binpick::cli

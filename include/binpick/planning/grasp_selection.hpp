@@ -36,7 +36,7 @@ struct GraspSelectionParams {
   int num_threads = 2;              ///< 0: all cores; the choice does not depend on it
 };
 
-enum class GraspRejection { None, Approach, PredictedFailure, Unreachable, Collision, NotChecked };
+enum class GraspRejection { None, Approach, PredictedFailure, FailedBefore, Unreachable, Collision, NotChecked };
 std::string to_string(GraspRejection r);
 
 struct GraspCandidate {
@@ -72,8 +72,10 @@ class GraspSelector {
   /// @param model_points the object's surface points (object frame): its own points are left
   ///        out of the swept volume, and its height in the pile comes from them
   /// @param scene_world the merged cloud in the world frame (2 mm voxels; see SweptVolumeParams)
+  /// @param failed (object id, grasp index) pairs that failed on this object before: not retried
   GraspChoice choose(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
-                     const std::vector<Eigen::Vector3f>& model_points, const std::vector<Eigen::Vector3f>& scene_world) const;
+                     const std::vector<Eigen::Vector3f>& model_points, const std::vector<Eigen::Vector3f>& scene_world,
+                     const std::vector<std::pair<int, int>>& failed = {}) const;
 
   /// Every (object, grasp) with its feature, probability, index and the cheap rejections
   /// (approach, predicted failure); IK and collision are not checked yet. Object-major order.

@@ -1,0 +1,41 @@
+#pragma once
+/// @file
+/// The library's components configured from a cell file: recognition settings, the grasp set,
+/// the swept volume and the grasp selector. The CLI and the simulated loop share these.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "binpick/io/cell_config.hpp"
+#include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/planning/grasp_selection.hpp"
+
+namespace binpick::pipeline {
+
+/// Segmentation, Algorithm 1 and reuse settings from the cell's recognition block (a given
+/// segmenter name overrides the cell's); the ViewCoverage cell from the sensor's focal length.
+perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter = std::nullopt);
+
+perception::EstimatorParams estimator_params(const io::CellConfig& cell, int threads);
+
+/// The cell's grasps of its object (object.grasps), or 8 antipodal grasps of the mesh (seed 1).
+/// @throws InputError when the mesh gives none for this gripper
+std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometry::ObjectModel& object);
+
+/// The object's surface every 3 mm (object frame): the points the swept volume leaves out
+/// around a target, and its height in the pile.
+std::vector<Eigen::Vector3f> grasp_model_points(const geometry::ObjectModel& object);
+
+/// The grasp selector of the cell (its robot, bin, table, gripper and grasp_selection block);
+/// the swept-volume grid is the model's, or the default one.
+/// @throws InputError when the cell has no robot block
+planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional<planning::SweptVolumeDiscriminator> model,
+                                       int threads = 2);
+
+/// The points the swept volume counts: a world-frame cloud cropped to the bin, downsampled and
+/// without the bin bottom (what segmentation starts from).
+std::vector<Eigen::Vector3f> grasp_scene(const std::vector<Eigen::Vector3f>& points_world, const io::CellConfig& cell);
+
+}  // namespace binpick::pipeline

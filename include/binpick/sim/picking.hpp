@@ -1,0 +1,81 @@
+#pragma once
+/// @file
+/// Learning and picking in the simulated cell (paper Sec. 4.3 and the whole loop of Sec. 1):
+/// labelled grasp trials for the SweptVolumeDiscriminator, and the closed picking loop
+/// (planned view, capture, incremental recognition, grasp choice, trial) until the bin is
+/// empty or nothing in it is pickable.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "binpick/io/cell_config.hpp"
+#include "binpick/perception/view_database.hpp"
+#include "binpick/planning/swept_volume_discriminator.hpp"
+
+namespace binpick::sim {
+
+struct GraspTrialParams {
+  int trials = 100;             ///< labelled trials to collect
+  int count = 9;                ///< objects per pile
+  int max_trials_per_pile = 0;  ///< 0: twice the count
+  std::uint64_t seed = 1;       ///< piles and grasp draws
+  bool noise = true;
+  int num_threads = 2;
+  std::function<void(const std::string&)> progress;
+};
+
+/// Labelled trials: piles dropped with seeds from `seed`; per trial a capture from the cell's
+/// sensor pose, the objects at their true poses, a grasp drawn at random among those within
+/// the approach limit that the arm reaches without collision, executed; its swept-volume
+/// feature (default grid) labelled held or not. A pile is replaced when it is empty, when no
+/// grasp is feasible, or after max_trials_per_pile. Same seed, same trials.
+/// @param on_trial called after each trial (e.g. to append it to a file)
+/// @throws InputError for a cell without a robot, bad parameters
+std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig& cell, const GraspTrialParams& params,
+                                                           const std::function<void(const planning::TrainingSample&)>& on_trial = {});
+
+struct PickingRunParams {
+  int count = 9;               ///< objects dropped
+  std::uint64_t seed = 1;
+  bool noise = true;
+  bool planned_views = true;   ///< the ViewPlanner's pose (else the cell's fixed one)
+  int max_steps = 0;           ///< 0: three per object
+  std::optional<std::string> segmenter;  ///< default: the cell's
+  int num_threads = 2;
+  std::function<void(const std::string&)> progress;
+};
+
+struct PickingStep {
+  int detections = 0;
+  int object_id = -1;        ///< the recognizer's id of the grasped object; -1: nothing chosen
+  int true_id = -1;          ///< the simulated object the fingers closed on
+  int grasp = -1;
+  double probability = -1;   ///< predicted (-1: baseline)
+  bool held = false;
+  std::vector<int> touched;  ///< neighbours the fingers touched
+  double view_seconds = 0, recognition_seconds = 0, selection_seconds = 0, trial_seconds = 0;
+};
+
+struct PickingRunResult {
+  std::vector<PickingStep> steps;
+  int picks = 0;      ///< trials executed
+  int successes = 0;  ///< of them held
+  int remaining = 0;  ///< objects left in the bin
+  std::string stop;   ///< "bin empty", "nothing pickable", "step limit"
+  double success_rate() const { return picks > 0 ? static_cast<double>(successes) / picks : 0.0; }
+};
+
+/// The closed loop in simulation. Without a model: the baseline (highest object, first
+/// feasible grasp). A grasp that failed is not retried on an object whose pose was reused.
+/// @throws InputError for a cell without a robot, a model of another feature size, bad parameters
+PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
+                             std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params);
+
+/// RUN.json: the totals and every step's choice, outcome and timings (atomically).
+void save_picking_run(const PickingRunResult& run, const std::string& policy, const std::filesystem::path& path);
+
+}  // namespace binpick::sim

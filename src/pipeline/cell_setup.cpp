@@ -1,0 +1,68 @@
+#include "binpick/pipeline/cell_setup.hpp"
+
+#include "binpick/error.hpp"
+#include "binpick/perception/segmentation.hpp"
+#include "binpick/pipeline/view_planning.hpp"
+
+namespace binpick::pipeline {
+
+perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter) {
+  const io::RecognitionConfig& r = cell.recognition;
+  perception::IncrementalParams p;
+  p.segmentation.type = perception::segmenter_from_string(segmenter.value_or(r.segmenter));
+  p.segmentation.voxel_size = r.voxel_size;
+  p.segmentation.cluster_tolerance = r.cluster_tolerance;
+  p.merge.min_distance = r.merge_min_distance;
+  p.merge.threshold = r.merge_threshold;
+  p.merge.voxel_size = r.voxel_size;
+  p.reuse_fraction = r.reuse_fraction;
+  p.coverage_cell = static_cast<float>(1.5 / cell.sensor.camera.intrinsics.fx);
+  return p;
+}
+
+perception::EstimatorParams estimator_params(const io::CellConfig& cell, int threads) {
+  perception::EstimatorParams p;
+  p.num_threads = threads;
+  p.min_inlier_ratio = cell.recognition.min_inlier_ratio;
+  return p;
+}
+
+std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometry::ObjectModel& object) {
+  std::vector<planning::Grasp> grasps;
+  for (std::size_t i = 0; i < cell.object.grasps.size(); ++i) {
+    const auto& g = cell.object.grasps[i];
+    grasps.push_back({planning::tool_pose(g.position, g.approach, g.closing, cell.source.string()), g.opening});
+  }
+  if (grasps.empty()) grasps = planning::antipodal_grasps(object.mesh, cell.gripper.geometry);
+  if (grasps.empty())
+    throw InputError(cell.source.string(), "object.grasps", "none given, and the mesh has no antipodal grasp for this gripper");
+  planning::validate_grasps(grasps, cell.gripper.geometry, cell.source.string());
+  return grasps;
+}
+
+std::vector<Eigen::Vector3f> grasp_model_points(const geometry::ObjectModel& object) {
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : object.mesh.surface_points(0.003)) points.push_back(p.cast<float>());
+  return points;
+}
+
+planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional<planning::SweptVolumeDiscriminator> model, int threads) {
+  const auto& s = cell.grasp_selection;
+  planning::GraspSelectionParams p;
+  p.min_probability = s.min_probability;
+  p.max_approach_deg = s.max_approach_deg;
+  p.weight_probability = s.weight_probability;
+  p.weight_height = s.weight_height;
+  p.weight_verticality = s.weight_verticality;
+  p.weight_clearance = s.weight_clearance;
+  p.num_threads = threads;
+  const planning::SweptVolumeParams grid = model ? model->feature_params() : planning::SweptVolumeParams{};
+  return planning::GraspSelector(robot_placement(cell), cell.bin, cell.table, planning::SweptVolume(cell.gripper.geometry, cell.bin, grid), p,
+                                 std::move(model));
+}
+
+std::vector<Eigen::Vector3f> grasp_scene(const std::vector<Eigen::Vector3f>& points_world, const io::CellConfig& cell) {
+  return perception::extract_object_points(points_world, cell.bin, recognition_params(cell).segmentation).points;
+}
+
+}  // namespace binpick::pipeline

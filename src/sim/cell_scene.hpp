@@ -1,0 +1,28 @@
+#pragma once
+// Internal: the simulated cell as a ray-casting scene (bin, table, objects tagged by id).
+#include "binpick/io/cell_config.hpp"
+#include "binpick/render/ray_caster.hpp"
+#include "binpick/sim/bin_physics.hpp"
+#include "binpick/sim/sequence.hpp"
+
+namespace binpick::sim::detail {
+
+inline render::RayCaster cell_scene(const io::CellConfig& cell, const geometry::TriangleMesh& mesh,
+                                    const std::vector<ObjectState>& objects) {
+  render::RayCaster scene;
+  scene.add(cell.bin.mesh(), Pose::Identity(), kBackground);
+  scene.add(cell.table.mesh(), Pose::Identity(), kBackground);
+  for (const auto& o : objects) scene.add(mesh, o.T_world_object, o.id);
+  scene.commit();
+  return scene;
+}
+
+/// The cell's physics settings with its gripper.
+inline PhysicsParams physics_params(const io::CellConfig& cell) {
+  PhysicsParams p;
+  static_cast<geometry::GripperGeometry&>(p.gripper) = cell.gripper.geometry;
+  p.gripper.grip_force = cell.gripper.grip_force;
+  return p;
+}
+
+}  // namespace binpick::sim::detail

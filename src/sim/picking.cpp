@@ -1,0 +1,230 @@
+#include "binpick/sim/picking.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+#include "../io/json_util.hpp"
+#include "../random.hpp"
+#include "binpick/error.hpp"
+#include "binpick/io/mesh_io.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
+#include "binpick/pipeline/view_planning.hpp"
+#include "binpick/render/depth_camera.hpp"
+#include "binpick/sim/bin_physics.hpp"
+#include "cell_scene.hpp"
+
+namespace binpick::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+render::DepthCamera make_camera(const io::CellConfig& cell, bool noise, int threads) {
+  render::DepthCameraParams p = cell.sensor.camera;
+  p.num_threads = threads;
+  if (!noise) p.noise.enabled = false;
+  return render::DepthCamera(p);
+}
+
+std::vector<Eigen::Vector3f> to_world(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(points_camera.size());
+  const Eigen::Isometry3f T = T_world_camera.cast<float>();
+  for (const auto& p : points_camera)
+    if (p.allFinite()) out.push_back(T * p);
+  return out;
+}
+
+std::vector<planning::DetectedObject> true_objects(const BinPhysics& physics) {
+  std::vector<planning::DetectedObject> out;
+  for (const auto& o : physics.objects()) out.push_back({o.id, o.T_world_object});
+  return out;
+}
+
+// The simulated object the fingers close on: the one nearest to the point between them.
+int object_at_grip(const BinPhysics& physics, const std::vector<Eigen::Vector3f>& model_points, const Pose& T_world_tool,
+                   double finger_length) {
+  const Vec3 grip = T_world_tool * Vec3(0, 0, -std::min(0.012, finger_length / 2));
+  int best = -1;
+  double best_d = 1e18;
+  for (const auto& o : physics.objects())
+    for (const auto& p : model_points) {
+      const double d = (o.T_world_object * p.cast<double>() - grip).squaredNorm();
+      if (d < best_d) best_d = d, best = o.id;
+    }
+  return best;
+}
+
+}  // namespace
+
+std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig& cell, const GraspTrialParams& params,
+                                                           const std::function<void(const planning::TrainingSample&)>& on_trial) {
+  if (params.trials < 1 || params.count < 1 || params.max_trials_per_pile < 0)
+    throw InputError("parameter", "trials", "trials and count must be >= 1, max_trials_per_pile >= 0");
+  const auto object = io::load_object_model(cell.object);
+  const auto grasps = pipeline::grasp_set(cell, object);
+  const auto model_points = pipeline::grasp_model_points(object);
+  const auto selector = pipeline::grasp_selector(cell, std::nullopt, params.num_threads);
+  BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
+  const auto camera = make_camera(cell, params.noise, params.num_threads);
+  const int per_pile = params.max_trials_per_pile > 0 ? params.max_trials_per_pile : 2 * params.count;
+  binpick::detail::Rng rng(params.seed, 7);
+  std::vector<planning::TrainingSample> samples;
+  for (int pile = 0; static_cast<int>(samples.size()) < params.trials; ++pile) {
+    const std::uint64_t pile_seed = binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(pile) + 1).next();
+    physics.drop(params.count, pile_seed);
+    int held = 0, tried = 0;
+    for (int trial = 0; trial < per_pile && static_cast<int>(samples.size()) < params.trials && !physics.objects().empty(); ++trial) {
+      const auto objects = true_objects(physics);
+      const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), cell.sensor.T_world_camera,
+                                       binpick::detail::Rng(pile_seed, static_cast<std::uint64_t>(trial) + 1).next());
+      const auto scene = pipeline::grasp_scene(to_world(depth.points, cell.sensor.T_world_camera), cell);
+      auto candidates = selector.candidates(objects, grasps, model_points, scene);
+      std::vector<std::size_t> open;
+      for (std::size_t i = 0; i < candidates.size(); ++i)
+        if (candidates[i].rejection == planning::GraspRejection::None) open.push_back(i);
+      for (std::size_t i = open.size(); i > 1; --i) std::swap(open[i - 1], open[rng.next() % i]);
+      const planning::GraspCandidate* chosen = nullptr;
+      for (std::size_t i : open)
+        if (selector.check_robot(candidates[i])) {
+          chosen = &candidates[i];
+          break;
+        }
+      if (!chosen) break;  // nothing feasible in this pile
+      const auto result = physics.grasp(chosen->object_id, chosen->T_world_tool, chosen->opening);
+      planning::TrainingSample sample;
+      sample.feature = chosen->feature.values;
+      sample.success = result.held;
+      char provenance[160];
+      std::snprintf(provenance, sizeof(provenance), "sim seed %llu pile %d trial %d object %d grasp %d",
+                    static_cast<unsigned long long>(params.seed), pile, trial, chosen->object_id, chosen->grasp);
+      sample.provenance = provenance;
+      if (on_trial) on_trial(sample);
+      samples.push_back(std::move(sample));
+      held += result.held;
+      ++tried;
+    }
+    if (params.progress) {
+      char line[160];
+      std::snprintf(line, sizeof(line), "pile %d: %d trials, %d held; %zu of %d trials collected", pile, tried, held, samples.size(),
+                    params.trials);
+      params.progress(line);
+    }
+    if (tried == 0 && pile > 10 * params.trials)
+      throw InputError(cell.source.string(), "robot", "no grasp is feasible in any pile: check the robot placement and the grasps");
+  }
+  return samples;
+}
+
+PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
+                             std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
+  if (params.count < 1 || params.max_steps < 0) throw InputError("parameter", "count", "count must be >= 1, max_steps >= 0");
+  const auto object = io::load_object_model(cell.object);
+  const auto grasps = pipeline::grasp_set(cell, object);
+  const auto model_points = pipeline::grasp_model_points(object);
+  const auto selector = pipeline::grasp_selector(cell, std::move(model), params.num_threads);
+  const perception::CvfhCrhIcpEstimator estimator(views, pipeline::estimator_params(cell, params.num_threads));
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, params.segmenter));
+  std::optional<planning::ViewPlanner> planner;
+  if (params.planned_views) planner = pipeline::view_planner(cell, params.num_threads);
+  planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
+  BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
+  const auto camera = make_camera(cell, params.noise, params.num_threads);
+  physics.drop(params.count, params.seed);
+
+  PickingRunResult run;
+  perception::RecognitionMemory memory;
+  std::vector<std::pair<int, int>> failed;
+  const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * params.count;
+  for (int step = 0; step < max_steps; ++step) {
+    if (physics.objects().empty()) {
+      run.stop = "bin empty";
+      break;
+    }
+    PickingStep s;
+    auto t0 = Clock::now();
+    Pose T_world_camera = cell.sensor.T_world_camera;
+    if (planner) {
+      const auto plan = step == 0 ? planner->plan_first_trial() : planner->plan_later_trial(map);
+      if (!plan.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
+      T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
+    }
+    s.view_seconds = seconds_since(t0);
+    t0 = Clock::now();
+    const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_world_camera,
+                                     binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(step) + 1).next());
+    const auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
+    memory = recognition.memory;
+    map.insert(to_world(depth.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+    s.recognition_seconds = seconds_since(t0);
+    s.detections = static_cast<int>(recognition.objects.size());
+
+    t0 = Clock::now();
+    std::vector<planning::DetectedObject> detected;
+    for (const auto& o : recognition.objects) detected.push_back({o.id, o.detection.T_world_object});
+    // A failed grasp is not retried on an object that kept its id (its pose was reused).
+    failed.erase(std::remove_if(failed.begin(), failed.end(),
+                                [&](const auto& f) {
+                                  return std::none_of(recognition.objects.begin(), recognition.objects.end(),
+                                                      [&](const auto& o) { return o.id == f.first && o.reused; });
+                                }),
+                 failed.end());
+    const auto choice = selector.choose(detected, grasps, model_points, memory.points_world, failed);
+    s.selection_seconds = seconds_since(t0);
+    if (!choice.found()) {
+      run.steps.push_back(s);
+      run.stop = "nothing pickable";
+      break;
+    }
+    const auto& best = choice.candidates.front();
+    s.object_id = best.object_id;
+    s.grasp = best.grasp;
+    s.probability = best.probability;
+    s.true_id = object_at_grip(physics, model_points, best.T_world_tool, cell.gripper.geometry.finger_length);
+    t0 = Clock::now();
+    const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
+    s.trial_seconds = seconds_since(t0);
+    s.held = result.held;
+    s.touched = result.touched;
+    ++run.picks;
+    run.successes += result.held;
+    const auto it = std::find_if(recognition.objects.begin(), recognition.objects.end(), [&](const auto& o) { return o.id == best.object_id; });
+    if (result.held)
+      map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
+    else
+      failed.emplace_back(best.object_id, best.grasp);
+    if (params.progress) {
+      char line[200];
+      std::snprintf(line, sizeof(line), "step %d: %d detections, object %d grasp %d (p %.2f) %s; %zu left", step, s.detections,
+                    s.object_id, s.grasp, s.probability, s.held ? "held" : "FAILED", physics.objects().size());
+      params.progress(line);
+    }
+    run.steps.push_back(s);
+  }
+  if (run.stop.empty()) run.stop = physics.objects().empty() ? "bin empty" : "step limit";
+  run.remaining = static_cast<int>(physics.objects().size());
+  return run;
+}
+
+void save_picking_run(const PickingRunResult& r, const std::string& policy, const std::filesystem::path& path) {
+  using io::detail::Json;
+  Json j;
+  j["format_version"] = 1;
+  j["policy"] = policy;
+  j["picks"] = r.picks;
+  j["successes"] = r.successes;
+  j["success_rate"] = r.success_rate();
+  j["remaining"] = r.remaining;
+  j["stop"] = r.stop;
+  Json steps = Json::array();
+  for (const auto& s : r.steps)
+    steps.push_back({{"detections", s.detections}, {"object_id", s.object_id}, {"true_id", s.true_id}, {"grasp", s.grasp},
+                     {"probability", s.probability}, {"held", s.held}, {"touched", s.touched},
+                     {"seconds", {{"view", s.view_seconds}, {"recognition", s.recognition_seconds},
+                                  {"selection", s.selection_seconds}, {"trial", s.trial_seconds}}}});
+  j["steps"] = steps;
+  io::detail::write_json_file(j, path);
+}
+
+}  // namespace binpick::sim

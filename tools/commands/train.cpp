@@ -1,0 +1,85 @@
+// binpick train: labelled grasp trials in the simulated cell, both classifiers cross-validated,
+// the better one saved (paper Sec. 4.3).
+#include <cstdio>
+#include <iostream>
+
+#include "binpick/error.hpp"
+#include "binpick/planning/swept_volume_discriminator.hpp"
+#include "binpick/sim/picking.hpp"
+#include "commands.hpp"
+
+namespace binpick::cli {
+namespace {
+
+struct TrainOptions {
+  fs::path cell;
+  int trials = 200;
+  int count = 9;
+  std::uint64_t seed = 1;
+  fs::path out;
+  std::optional<fs::path> trials_file;
+  bool no_simulation = false;
+  std::string classifier = "best";
+  int folds = 5;
+  int threads = 2;
+};
+
+int run_train(const TrainOptions& o) {
+  const auto cell = io::load_cell_config(o.cell);
+  const fs::path file = o.trials_file.value_or(fs::path(o.out).replace_extension(".trials.jsonl"));
+  if (!o.no_simulation) {
+    sim::GraspTrialParams params;
+    params.trials = o.trials;
+    params.count = o.count;
+    params.seed = o.seed;
+    params.num_threads = o.threads;
+    params.progress = progress;
+    // Each trial is appended as soon as it is labelled: an interrupted run keeps what it did.
+    sim::collect_grasp_trials(cell, params, [&](const planning::TrainingSample& s) { planning::append_training_set(file, {s}); });
+  }
+  const auto samples = planning::load_training_set(file);
+  int successes = 0;
+  for (const auto& s : samples) successes += s.success;
+  std::printf("%zu trials in %s: %d held, %zu failed\n", samples.size(), file.string().c_str(), successes, samples.size() - successes);
+  const planning::SweptVolumeParams grid;  // the grid collect_grasp_trials() uses
+  std::optional<planning::ClassifierKind> best;
+  double best_auc = -1;
+  for (auto kind : {planning::ClassifierKind::LinearSvm, planning::ClassifierKind::RandomForest}) {
+    if (o.classifier != "best" && planning::to_string(kind) != o.classifier) continue;
+    planning::DiscriminatorParams params;
+    params.kind = kind;
+    params.seed = o.seed;
+    const auto cv = planning::cross_validate(samples, params, grid, o.folds, o.seed);
+    std::printf("%-13s %d-fold cross-validation: accuracy %.3f, ROC AUC %.3f\n", planning::to_string(kind).c_str(), cv.folds,
+                cv.accuracy, cv.roc_auc);
+    if (cv.roc_auc > best_auc) best_auc = cv.roc_auc, best = kind;
+  }
+  planning::DiscriminatorParams params;
+  params.kind = *best;
+  params.seed = o.seed;
+  planning::SweptVolumeDiscriminator::train(samples, params, grid).save(o.out);
+  std::printf("saved the %s (trained on all %zu trials) to %s\n", planning::to_string(*best).c_str(), samples.size(), o.out.string().c_str());
+  return 0;
+}
+
+}  // namespace
+
+Command add_train(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand("train", "Collect labelled grasp trials in simulation and train the grasp discriminator");
+  cmd->add_option("--cell", o->cell, "cell configuration (YAML, with a robot block)")->required();
+  cmd->add_option("--trials", o->trials, "trials to collect")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--count", o->count, "objects per pile")->check(CLI::Range(1, 1000));
+  cmd->add_option("--seed", o->seed, "seed of the piles, the grasp draws and the classifiers");
+  cmd->add_option("--out", o->out, "model file (JSON)")->required();
+  cmd->add_option("--trials-file", o->trials_file,
+                  "training set the trials are appended to, and trained on in full; default: the model's name with .trials.jsonl");
+  cmd->add_flag("--no-simulation", o->no_simulation, "train on the trials file as it is");
+  cmd->add_option("--classifier", o->classifier, "linear_svm, random_forest, or best (by cross-validated ROC AUC)")
+      ->check(CLI::IsMember({"linear_svm", "random_forest", "best"}));
+  cmd->add_option("--folds", o->folds, "cross-validation folds")->check(CLI::Range(2, 100));
+  cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+  return {cmd, [o] { return run_train(*o); }};
+}
+
+}  // namespace binpick::cli
