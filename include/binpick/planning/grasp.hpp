@@ -37,7 +37,7 @@ struct AntipodalParams {
   double opening_margin = 0.02;   ///< [m] opening = contact width + this (capped at the gripper's)
   double depth = 0.012;           ///< [m] how far the fingertips reach past the contacts
   double min_separation = 0.01;   ///< [m] grasps closer than this with similar axes are one
-  int max_grasps = 8;
+  int max_grasps = 24;
   std::uint64_t seed = 1;
 };
 
