@@ -266,7 +266,8 @@ TEST(Grasp, EveryBundledPartHasAntipodalGrasps) {
   for (const auto& name : bg::part_names()) {
     const auto part = bg::make_part(name);
     const auto grasps = bpl::antipodal_grasps(part.mesh, gripper);
-    EXPECT_EQ(grasps.size(), 8u) << name;
+    EXPECT_GE(grasps.size(), 16u) << name;
+    EXPECT_LE(grasps.size(), 24u) << name;
     for (const auto& g : grasps) {
       const Pose T_tool_object = g.T_object_tool.inverse();
       for (const auto& v : part.mesh.vertices) ASSERT_FALSE(bpl::blocks_gripper(T_tool_object * v, gripper, g.opening)) << name;

@@ -8,7 +8,9 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/perception/view_database.hpp"
 #include "binpick/sim/bin_physics.hpp"
+#include "binpick/sim/picking.hpp"
 #include "test_paths.hpp"
 
 namespace bg = binpick::geometry;
@@ -180,4 +182,47 @@ TEST(BinPhysics, GraspWithAFingerOnTheWallFailsAndLeavesTheBlock) {
   EXPECT_TRUE(bin.contains(physics.objects()[0].T_world_object.translation(), 0.0));
   EXPECT_THROW(physics.grasp(7, top_down_tool_at(bin, 0), 0.05), binpick::InputError);
   EXPECT_THROW(physics.grasp(0, top_down_tool_at(bin, 0), 0.0), binpick::InputError);
+}
+
+TEST(Picking, TrialsAreLabelledAndReproducible) {
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  bs::GraspTrialParams params;
+  params.trials = 4;
+  params.count = 4;
+  params.seed = 3;
+  int seen = 0;
+  const auto trials = bs::collect_grasp_trials(cell, params, [&](const binpick::planning::TrainingSample&) { ++seen; });
+  ASSERT_EQ(trials.size(), 4u);
+  EXPECT_EQ(seen, 4);
+  for (const auto& t : trials) {
+    EXPECT_EQ(t.feature.size(), 50u);
+    EXPECT_NE(t.provenance.find("sim seed 3"), std::string::npos) << t.provenance;
+  }
+  const auto again = bs::collect_grasp_trials(cell, params);
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    EXPECT_EQ(again[i].feature, trials[i].feature);
+    EXPECT_EQ(again[i].success, trials[i].success);
+  }
+}
+
+TEST(Picking, ClosedLoopEmptiesAThreeObjectPile) {
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  binpick::perception::ViewDatabaseParams views;
+  views.intrinsics = cell.sensor.camera.intrinsics;
+  const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
+  // Three L-brackets lying on the bottom, apart and away from the walls (a dropped pile may
+  // leave an object against a wall where the gripper cannot reach it).
+  bs::PickingRunParams params;
+  for (const binpick::Vec3& p : {binpick::Vec3(0.0, 0.0, 0.02), binpick::Vec3(0.1, 0.02, 0.02), binpick::Vec3(0.02, -0.08, 0.02)}) {
+    binpick::Pose T(Eigen::Translation3d(cell.bin.T_world_bin * p));
+    T.rotate(Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitX()));  // the L's plane horizontal
+    params.placed.push_back(T);
+  }
+  params.seed = 5;
+  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  EXPECT_EQ(run.stop, "bin empty");
+  EXPECT_EQ(run.remaining, 0);
+  EXPECT_EQ(run.successes, 3);
+  EXPECT_LE(run.picks, 9) << "at most three steps per object";
+  for (const auto& s : run.steps) EXPECT_GE(s.detections, 1);
 }

@@ -125,7 +125,7 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
     for (int k = 0; k < p.approaches; ++k) {
       const double theta = phase + 2 * M_PI * k / p.approaches;
       const Vec3 approach = std::cos(theta) * u + std::sin(theta) * v;
-      Grasp g{tool_pose(centre + p.depth * approach, approach, axis, "antipodal"), opening};
+      Grasp g{tool_pose(centre + p.depth * approach, approach, axis, "antipodal"), opening, p.depth};
       const Pose T_tool_object = g.T_object_tool.inverse();
       const bool clear = std::none_of(samples.begin(), samples.end(), [&](const Vec3& q) {
         return blocks_gripper(T_tool_object * q, gripper, opening, 0.001);

@@ -57,6 +57,29 @@ bool GraspSelector::check_robot(GraspCandidate& c) const {
   return true;
 }
 
+void GraspSelector::turn_towards_down(GraspCandidate& c, const Grasp& grasp, const std::vector<Eigen::Vector3f>& object_world) const {
+  const Vec3 x = c.T_world_tool.linear().col(0), z = c.T_world_tool.linear().col(2);
+  const Vec3 down = -bin_.T_world_bin.linear().col(2);
+  const Vec3 target = down - down.dot(x) * x;  // straight down, as far as turning about x allows
+  if (target.norm() < 1e-6) return;            // closing vertically: every approach is horizontal
+  const double angle = std::atan2(z.cross(target.normalized()).dot(x), z.dot(target.normalized()));
+  const Vec3 line = c.T_world_tool * Vec3(0, 0, -grasp.contact_depth);  // the closing line turns about itself
+  // Of the turns towards down in 10-degree steps, the largest that keeps the fingers and the
+  // palm clear of the object.
+  for (int step = static_cast<int>(std::ceil(std::abs(angle) / (10 * M_PI / 180))); step > 0; --step) {
+    const double a = std::copysign(std::min(std::abs(angle), step * 10 * M_PI / 180), angle);
+    Pose T = Pose(Eigen::Translation3d(line)) * Eigen::AngleAxisd(a, x) * Pose(Eigen::Translation3d(-line)) * c.T_world_tool;
+    const Pose T_tool_world = T.inverse();
+    const bool clear = std::none_of(object_world.begin(), object_world.end(), [&](const Eigen::Vector3f& q) {
+      return blocks_gripper(T_tool_world * q.cast<double>(), volume_.gripper(), c.opening, 0.001);
+    });
+    if (clear) {
+      c.T_world_tool = T;
+      return;
+    }
+  }
+}
+
 std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
                                                       const std::vector<Eigen::Vector3f>& model_points,
                                                       const std::vector<Eigen::Vector3f>& scene_world) const {
@@ -68,6 +91,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
                                            params_.num_threads);
   const Pose T_bin_world = bin_.T_world_bin.inverse();
   std::vector<perception::NearestNeighbors> targets;
+  std::vector<std::vector<Eigen::Vector3f>> targets_posed;
   std::vector<double> heights;
   for (const auto& o : objects) {
     std::vector<Eigen::Vector3f> posed;
@@ -77,6 +101,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
       top = std::max(top, (T_bin_world * posed.back().cast<double>()).z());
     }
     targets.emplace_back(posed);
+    targets_posed.push_back(std::move(posed));
     heights.push_back(std::clamp(top / bin_.inner_size.z(), 0.0, 1.0));
   }
   for (std::size_t o = 0; o < objects.size(); ++o)
@@ -91,9 +116,27 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     }
   const double max_approach = params_.max_approach_deg * M_PI / 180;
   const auto& p = params_;
+  const auto& gripper = volume_.gripper();
   detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
     auto& c = all[static_cast<std::size_t>(k)];
     const std::size_t o = static_cast<std::size_t>(k) / grasps.size();
+    if (p.turn_towards_down) turn_towards_down(c, grasps[c.grasp], targets_posed[o]);
+    // Fingertips below the bottom: back the grasp off along its approach (the contacts move
+    // towards the tips), as far as max_backoff allows.
+    double lowest = 1e18;
+    for (double x : {c.opening / 2, c.opening / 2 + gripper.finger_thickness})
+      for (double sx : {-1.0, 1.0})
+        for (double sy : {-1.0, 1.0})
+          lowest = std::min(lowest, (T_bin_world * (c.T_world_tool * Vec3(sx * x, sy * gripper.finger_width / 2, 0))).z());
+    const double up = -(T_bin_world.linear() * c.T_world_tool.linear().col(2)).z();  // of the way back
+    if (lowest < p.bottom_clearance && up > 1e-6) {
+      const double backoff = (p.bottom_clearance - lowest) / up;
+      const double limit = grasps[c.grasp].contact_depth > 0 ? grasps[c.grasp].contact_depth - p.min_contact_depth : p.max_backoff;
+      if (backoff <= limit) {
+        c.backoff = backoff;
+        c.T_world_tool.translation() -= backoff * c.T_world_tool.linear().col(2);
+      }
+    }
     c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening);
     const int cells = volume_.feature_size() - 2;
     c.clearance = 1.0 - static_cast<double>(std::count_if(c.feature.values.begin(), c.feature.values.begin() + cells,

@@ -119,7 +119,8 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
 
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
-  if (params.count < 1 || params.max_steps < 0) throw InputError("parameter", "count", "count must be >= 1, max_steps >= 0");
+  if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0)
+    throw InputError("parameter", "count", "count must be >= 1, max_steps >= 0");
   const auto object = io::load_object_model(cell.object);
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
@@ -131,12 +132,15 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
   BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
   const auto camera = make_camera(cell, params.noise, params.num_threads);
-  physics.drop(params.count, params.seed);
+  if (params.placed.empty())
+    physics.drop(params.count, params.seed);
+  else
+    physics.place(params.placed);
 
   PickingRunResult run;
   perception::RecognitionMemory memory;
   std::vector<std::pair<int, int>> failed;
-  const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * params.count;
+  const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
   for (int step = 0; step < max_steps; ++step) {
     if (physics.objects().empty()) {
       run.stop = "bin empty";
@@ -154,24 +158,39 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     t0 = Clock::now();
     const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_world_camera,
                                      binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(step) + 1).next());
-    const auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
-    memory = recognition.memory;
+    auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
     map.insert(to_world(depth.points, recognition.T_world_camera), recognition.T_world_camera.translation());
     s.recognition_seconds = seconds_since(t0);
-    s.detections = static_cast<int>(recognition.objects.size());
 
     t0 = Clock::now();
-    std::vector<planning::DetectedObject> detected;
-    for (const auto& o : recognition.objects) detected.push_back({o.id, o.detection.T_world_object});
-    // A failed grasp is not retried on an object that kept its id (its pose was reused).
-    failed.erase(std::remove_if(failed.begin(), failed.end(),
-                                [&](const auto& f) {
-                                  return std::none_of(recognition.objects.begin(), recognition.objects.end(),
-                                                      [&](const auto& o) { return o.id == f.first && o.reused; });
-                                }),
-                 failed.end());
-    const auto choice = selector.choose(detected, grasps, model_points, memory.points_world, failed);
+    const auto choose = [&] {
+      std::vector<planning::DetectedObject> detected;
+      for (const auto& o : recognition.objects) detected.push_back({o.id, o.detection.T_world_object});
+      // A failed grasp is not retried on an object that kept its id (its pose was reused).
+      failed.erase(std::remove_if(failed.begin(), failed.end(),
+                                  [&](const auto& f) {
+                                    return std::none_of(recognition.objects.begin(), recognition.objects.end(),
+                                                        [&](const auto& o) { return o.id == f.first && o.reused; });
+                                  }),
+                   failed.end());
+      return selector.choose(detected, grasps, model_points, recognition.memory.points_world, failed);
+    };
+    auto choice = choose();
     s.selection_seconds = seconds_since(t0);
+    if (!choice.found() && recognition.skipped_segments > 0) {
+      // Nothing pickable among the objects known so far, but segments that no pose explained
+      // were skipped as unchanged: recognize this capture in full before giving up.
+      t0 = Clock::now();
+      recognition = recognizer.recognize(depth.points, T_world_camera, {});
+      s.recognition_seconds += seconds_since(t0);
+      t0 = Clock::now();
+      choice = choose();
+      s.selection_seconds += seconds_since(t0);
+    }
+    memory = recognition.memory;
+    s.detections = static_cast<int>(recognition.objects.size());
+    for (const auto& c : choice.candidates)
+      if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
     if (!choice.found()) {
       run.steps.push_back(s);
       run.stop = "nothing pickable";
@@ -220,7 +239,7 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   Json steps = Json::array();
   for (const auto& s : r.steps)
     steps.push_back({{"detections", s.detections}, {"object_id", s.object_id}, {"true_id", s.true_id}, {"grasp", s.grasp},
-                     {"probability", s.probability}, {"held", s.held}, {"touched", s.touched},
+                     {"probability", s.probability}, {"held", s.held}, {"touched", s.touched}, {"rejected", s.rejected},
                      {"seconds", {{"view", s.view_seconds}, {"recognition", s.recognition_seconds},
                                   {"selection", s.selection_seconds}, {"trial", s.trial_seconds}}}});
   j["steps"] = steps;

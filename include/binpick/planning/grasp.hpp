@@ -17,7 +17,8 @@ namespace binpick::planning {
 /// between the fingertips, z the approach direction, x the closing direction.
 struct Grasp {
   Pose T_object_tool = Pose::Identity();
-  double opening = 0.0;  ///< [m] finger gap on approach
+  double opening = 0.0;        ///< [m] finger gap on approach
+  double contact_depth = 0.0;  ///< [m] behind the fingertips, where the closing line meets the object
 };
 
 /// The tool pose from a position, an approach and a closing direction (object frame).

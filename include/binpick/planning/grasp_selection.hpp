@@ -31,6 +31,13 @@ struct GraspSelectionParams {
   double weight_height = 0.5;       ///< height: the object's top over the bin depth, in [0, 1]
   double weight_verticality = 0.3;
   double weight_clearance = 0.2;    ///< clearance: 1 - the occupied fraction of the swept cells
+  /// Turn each grasp about its closing line towards straight down (a parallel gripper may
+  /// approach a contact pair from any side), where the fingers stay clear of the object.
+  bool turn_towards_down = true;
+  double bottom_clearance = 0.001;  ///< [m] fingertips stay this far above the bin bottom by backing
+                                    ///< the grasp off along its approach, ...
+  double min_contact_depth = 0.002; ///< [m] ... as long as the contacts stay this far behind the tips
+  double max_backoff = 0.01;        ///< [m] the limit for grasps without a contact depth (from the cell)
   robot::IkParams ik{8, 1, 2, 100, 1e-5, 1e-5};  ///< fewer restarts than view planning: many grasps are out of reach
   int check_batch = 4;              ///< IK and collision run on this many ranked grasps at a time
   int num_threads = 2;              ///< 0: all cores; the choice does not depend on it
@@ -48,6 +55,7 @@ struct GraspCandidate {
   double probability = -1;              ///< the discriminator's; -1 without one
   double height = 0;                    ///< [0, 1] the object's top over the bin depth
   double clearance = 0;                 ///< [0, 1]
+  double backoff = 0;                   ///< [m] moved back along the approach to clear the bottom
   double index = 0;                     ///< the index function (with a discriminator)
   Eigen::VectorXd q;                    ///< the robot configuration (reachable grasps)
   GraspRejection rejection = GraspRejection::None;
@@ -92,6 +100,9 @@ class GraspSelector {
   const RobotPlacement& robot() const { return robot_; }
 
  private:
+  /// Turns the candidate about its closing line towards straight down (turn_towards_down).
+  void turn_towards_down(GraspCandidate& c, const Grasp& grasp, const std::vector<Eigen::Vector3f>& object_world) const;
+
   RobotPlacement robot_;
   geometry::Bin bin_;
   SweptVolume volume_;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +41,7 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
 
 struct PickingRunParams {
   int count = 9;               ///< objects dropped
+  std::vector<Pose> placed;    ///< instead of a drop: objects placed here (and settled)
   std::uint64_t seed = 1;
   bool noise = true;
   bool planned_views = true;   ///< the ViewPlanner's pose (else the cell's fixed one)
@@ -57,6 +59,7 @@ struct PickingStep {
   double probability = -1;   ///< predicted (-1: baseline)
   bool held = false;
   std::vector<int> touched;  ///< neighbours the fingers touched
+  std::map<std::string, int> rejected;  ///< grasp candidates per rejection reason
   double view_seconds = 0, recognition_seconds = 0, selection_seconds = 0, trial_seconds = 0;
 };
 
