@@ -315,6 +315,12 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
                           (dir.path() / "step.json").string());
   ASSERT_EQ(step.code, 0) << step.output;
   const auto report = read(dir.path() / "step.json");
+  ASSERT_TRUE(report.contains("grasp")) << report.dump();
+  ASSERT_TRUE(report["grasp"]["found"].get<bool>()) << report["grasp"].dump();
+  EXPECT_EQ(report["grasp"]["chosen"]["joints"].size(), 8u);
+  EXPECT_FALSE(report["grasp"]["chosen"].contains("probability")) << "no model: the baseline";
+  EXPECT_GT(report["grasp"]["alternatives"].size(), 0u);
+  for (const auto& a : report["grasp"]["alternatives"]) EXPECT_TRUE(a.contains("joints") != a.contains("rejection")) << a.dump();
   ASSERT_TRUE(report.contains("next_view")) << report.dump();
   EXPECT_TRUE(report["next_view"]["found"].get<bool>());
   EXPECT_GT(report["next_view"]["occluded_cells"].get<int>(), 0);
@@ -322,7 +328,9 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   ASSERT_EQ(later.code, 0) << later.output;
   const auto view2 = read(dir.path() / "view2.json");
   EXPECT_EQ(view2["trial"], "later");
-  EXPECT_EQ(view2["occluded_cells"], report["next_view"]["occluded_cells"]);
+  // The step's plan has the object to be picked cleared from the map: fewer occluded cells.
+  EXPECT_LE(report["next_view"]["occluded_cells"].get<int>(), view2["occluded_cells"].get<int>());
+  EXPECT_GT(report["next_view"]["occluded_cells"].get<int>(), view2["occluded_cells"].get<int>() / 2);
 
   // A cell without a robot, a robot that cannot see into the bin, a state folder without a state.
   const std::string urdf = (binpick::test::kDataDir / "robots" / "binpick_arm.urdf").string();
@@ -343,4 +351,28 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   EXPECT_NE(unreachable.output.find("unreachable"), std::string::npos) << unreachable.output;
   std::filesystem::create_directories(dir.path() / "empty");
   EXPECT_EQ(run("plan-view --cell " + kCell + " --state " + (dir.path() / "empty").string()).code, 2);
+}
+
+TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
+  binpick::test::TempDir dir;
+  // A training set of one class: no classifier; the message says so.
+  const auto trials = dir.path() / "trials.jsonl";
+  {
+    std::ofstream out(trials);
+    std::string zeros = "[0";
+    for (int i = 1; i < 50; ++i) zeros += ",0";
+    zeros += "]";
+    for (int i = 0; i < 6; ++i) out << "{\"format_version\": 1, \"feature\": " << zeros << ", \"success\": true, \"provenance\": \"t\"}\n";
+  }
+  const auto model = (dir.path() / "model.json").string();
+  const CliRun one_class = run("train --cell " + kCell + " --no-simulation --trials-file " + trials.string() + " --out " + model);
+  EXPECT_EQ(one_class.code, 2) << one_class.output;
+  EXPECT_NE(one_class.output.find("one class"), std::string::npos) << one_class.output;
+  EXPECT_FALSE(std::filesystem::exists(model));
+  // A model of another format version, and neither --model nor --no-model.
+  std::ofstream(dir.path() / "old.json") << "{\"format\": \"binpick swept-volume discriminator\", \"format_version\": 0}";
+  const CliRun old = run("run --cell " + kCell + " --model " + (dir.path() / "old.json").string() + " --count 2");
+  EXPECT_EQ(old.code, 2) << old.output;
+  EXPECT_NE(old.output.find("format_version"), std::string::npos) << old.output;
+  EXPECT_EQ(run("run --cell " + kCell + " --count 2").code, 2);
 }

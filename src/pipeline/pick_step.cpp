@@ -1,5 +1,7 @@
 #include "binpick/pipeline/pick_step.hpp"
 
+#include <cmath>
+
 #include "binpick/error.hpp"
 #include "../io/json_util.hpp"
 
@@ -57,7 +59,8 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
   return planning::OccupancyMap::from_bytes(bin, params, state.occupancy);
 }
 
-void save_step_report(const PickStepResult& r, const std::filesystem::path& path, const NextView* next_view) {
+void save_step_report(const PickStepResult& r, const std::filesystem::path& path, const NextView* next_view,
+                      const planning::GraspChoice* grasp) {
   using io::detail::Json;
   const auto& rec = r.recognition;
   Json j;
@@ -85,6 +88,32 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
   j["timings_s"] = {{"segmentation", rec.segmentation_seconds}, {"reuse", rec.reuse_seconds},
                     {"descriptors", rec.descriptor_seconds},    {"icp", rec.icp_seconds},
                     {"total", rec.total_seconds}};
+  const auto joints_json = [&](const Eigen::VectorXd& q) {
+    Json joints = Json::object();
+    if (next_view)
+      for (std::size_t i = 0; i < next_view->joint_names.size() && static_cast<Eigen::Index>(i) < q.size(); ++i)
+        joints[next_view->joint_names[i]] = q[static_cast<Eigen::Index>(i)];
+    return joints;
+  };
+  if (grasp) {
+    // The chosen grasp, then the ranked alternatives with their reasons (at most 50).
+    const auto candidate_json = [&](const planning::GraspCandidate& c) {
+      Json g = {{"object_id", c.object_id}, {"grasp", c.grasp}, {"T_world_tool", io::detail::pose_to_json(c.T_world_tool)},
+                {"opening", c.opening}, {"height", c.height}, {"clearance", c.clearance}, {"points_in_swept_volume", c.feature.points_in_volume},
+                {"approach_deg", c.feature.approach_angle * 180 / M_PI}};
+      if (c.probability >= 0) g["probability"] = c.probability, g["index"] = c.index;
+      if (c.rejection == planning::GraspRejection::None) g["joints"] = joints_json(c.q);
+      else g["rejection"] = planning::to_string(c.rejection), g["reason"] = c.reason;
+      return g;
+    };
+    Json gj = {{"found", grasp->found()}, {"candidates", grasp->candidates.size()}};
+    if (grasp->found()) gj["chosen"] = candidate_json(grasp->candidates.front());
+    Json alternatives = Json::array();
+    for (std::size_t i = grasp->found() ? 1 : 0; i < grasp->candidates.size() && alternatives.size() < 50; ++i)
+      alternatives.push_back(candidate_json(grasp->candidates[i]));
+    gj["alternatives"] = alternatives;
+    j["grasp"] = gj;
+  }
   if (next_view) {
     const auto& plan = next_view->plan;
     Json v = {{"found", plan.found()}, {"occluded_cells", plan.occluded_cells}};
@@ -92,10 +121,7 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
       const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
       v["T_world_camera"] = io::detail::pose_to_json(best.T_world_camera);
       v["score"] = best.score;
-      Json joints = Json::object();
-      for (std::size_t i = 0; i < next_view->joint_names.size() && static_cast<Eigen::Index>(i) < best.q.size(); ++i)
-        joints[next_view->joint_names[i]] = best.q[static_cast<Eigen::Index>(i)];
-      v["joints"] = joints;
+      v["joints"] = joints_json(best.q);
     }
     j["next_view"] = v;
   }

@@ -2,7 +2,9 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/io/mesh_io.hpp"
 #include "binpick/io/sequence_io.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/pick_step.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "commands.hpp"
@@ -19,6 +21,7 @@ struct StepOptions {
   std::optional<fs::path> picture;
   std::optional<fs::path> camera_pose;
   std::optional<std::string> segmenter;
+  std::optional<fs::path> model;
   bool reset = false;
   int threads = 2;
 };
@@ -47,14 +50,30 @@ int run_step(const StepOptions& o) {
   planning::OccupancyMapParams occupancy;
   occupancy.resolution = cell.view_planning.occupancy_resolution;
   const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset, occupancy);
-  // With a robot in the cell, the next sensor pose from the occupancy map (paper Sec. 3).
+  // With a robot in the cell: the grasp (paper Sec. 4.3), then the next sensor pose from the
+  // occupancy map without the object to be picked (paper Sec. 3).
   std::optional<pipeline::NextView> next;
+  std::optional<planning::GraspChoice> grasp;
   if (cell.robot) {
+    std::optional<planning::SweptVolumeDiscriminator> model;
+    if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
+    const auto object = io::load_object_model(cell.object);
+    const auto selector = pipeline::grasp_selector(cell, std::move(model), o.threads);
+    std::vector<planning::DetectedObject> detected;
+    for (const auto& t : result.recognition.objects) detected.push_back({t.id, t.detection.T_world_object});
+    grasp = selector.choose(detected, pipeline::grasp_set(cell, object), pipeline::grasp_model_points(object),
+                            result.recognition.memory.points_world);
+    auto map = pipeline::occupancy_map(result.state, cell.bin);
+    if (grasp->found()) {
+      const int id = grasp->candidates.front().object_id;
+      for (const auto& t : result.recognition.objects)
+        if (t.id == id) map.clear(object.mesh.transformed(t.detection.T_world_object));
+    }
     const auto planner = pipeline::view_planner(cell, o.threads);
-    next = pipeline::NextView{planner.plan_later_trial(pipeline::occupancy_map(result.state, cell.bin)), {}};
+    next = pipeline::NextView{planner.plan_later_trial(map), {}};
     for (const auto& j : planner.robot().robot.joints()) next->joint_names.push_back(j.name);
   }
-  if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr);
+  if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr, grasp ? &*grasp : nullptr);
   if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);
   const auto& r = result.recognition;
   int reused = 0, merged = 0;
@@ -64,6 +83,15 @@ int run_step(const StepOptions& o) {
             << r.objects.size() << " detections (" << reused << " reused, " << r.objects.size() - reused
             << " estimated), " << r.gone.size() << " gone; " << merged << "/" << r.merged.segments.size()
             << " previous segments merged; " << r.total_seconds << " s";
+  if (grasp) {
+    if (grasp->found()) {
+      const auto& g = grasp->candidates.front();
+      std::cout << "; grasp " << g.grasp << " of object " << g.object_id;
+      if (g.probability >= 0) std::cout << " (p " << g.probability << ")";
+    } else {
+      std::cout << "; no grasp is pickable";
+    }
+  }
   if (next && next->plan.found())
     std::cout << "; next view sees " << next->plan.candidates[static_cast<std::size_t>(next->plan.best)].score << " of "
               << next->plan.occluded_cells << " occluded cells";
@@ -76,7 +104,7 @@ int run_step(const StepOptions& o) {
 
 Command add_step(CLI::App& app) {
   auto o = std::make_shared<StepOptions>();
-  CLI::App* cmd = app.add_subcommand("step", "One picking step: recognition of a capture, incremental after the first step");
+  CLI::App* cmd = app.add_subcommand("step", "One picking step: recognition (incremental after the first step), the grasp, the next sensor pose");
   cmd->add_option("--cell", o->cell, "cell configuration (YAML)")->required();
   cmd->add_option("--cloud", o->cloud, "capture (PCD, camera frame, T_world_camera in VIEWPOINT)")->required();
   cmd->add_option("--state", o->state, "state folder (created at the first step)")->required();
@@ -84,6 +112,7 @@ Command add_step(CLI::App& app) {
   cmd->add_option("--out", o->out, "step report (JSON)");
   cmd->add_option("--picture", o->picture, "top view of the bin (PNG): new points red, merged points green, objects outlined");
   cmd->add_option("--camera-pose", o->camera_pose, "JSON file with T_world_camera, instead of VIEWPOINT");
+  cmd->add_option("--model", o->model, "grasp discriminator (binpick train); default: the baseline choice (highest object)");
   cmd->add_flag("--reset", o->reset, "start over: ignore the state in the folder");
   add_segmenter_option(cmd, o->segmenter);
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));

@@ -8,6 +8,7 @@
 
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/planning/grasp_selection.hpp"
 #include "binpick/planning/occupancy_map.hpp"
 #include "binpick/planning/view_planner.hpp"
 #include "binpick/pipeline/step_state.hpp"
@@ -43,9 +44,12 @@ struct NextView {
 
 /// STEP.json: the (corrected) capture pose and its correction, every detection
 /// (T_world_object, score, reused, segment, id), the objects gone,
-/// Algorithm 1's verdict per previous segment, timings per stage, and the next view when
-/// given (T_world_camera, joints, occluded cells seen). Written atomically.
-void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const NextView* next_view = nullptr);
+/// Algorithm 1's verdict per previous segment, timings per stage, the grasp when given (the
+/// chosen one: T_world_tool, opening, joints, probability, index; the ranked alternatives
+/// with their rejections), and the next view when given (T_world_camera, joints, occluded
+/// cells seen). Written atomically.
+void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const NextView* next_view = nullptr,
+                      const planning::GraspChoice* grasp = nullptr);
 
 struct StepPictureParams {
   double cell_size = 0.005;  ///< [m] grid cell of the bin floor
