@@ -17,3 +17,8 @@ add_executable(bench_planning bench_planning.cpp)
 target_include_directories(bench_planning PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
 target_link_libraries(bench_planning PRIVATE binpick::binpick benchmark::benchmark)
 binpick_set_warnings(bench_planning)
+
+add_executable(bench_grasping bench_grasping.cpp)
+target_include_directories(bench_grasping PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
+target_link_libraries(bench_grasping PRIVATE binpick::binpick benchmark::benchmark)
+binpick_set_warnings(bench_grasping)
