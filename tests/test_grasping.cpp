@@ -343,6 +343,7 @@ TEST(GraspSelection, ClutterInAFingersPathMakesTheOtherGraspWinAndTheRobotReache
   for (int threads : {1, 2}) {
     bpl::GraspSelectionParams params;
     params.num_threads = threads;
+    params.turn_towards_down = false;  // the grasps as given
     const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume, params, clutter_discriminator(volume.feature_size()));
     const auto choice = selector.choose(objects, block_grasps(), block_points(), scene);
     ASSERT_TRUE(choice.found());
@@ -368,7 +369,9 @@ TEST(GraspSelection, ClutterInAFingersPathMakesTheOtherGraspWinAndTheRobotReache
 TEST(GraspSelection, BaselineTakesTheHighestObjectAndReportsUnreachableOnes) {
   const auto cell = default_cell();
   const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);
-  const bpl::GraspSelector baseline(cell.robot, cell.bin, cell.table, volume);
+  bpl::GraspSelectionParams params;
+  params.turn_towards_down = false;  // the grasps as given
+  const bpl::GraspSelector baseline(cell.robot, cell.bin, cell.table, volume, params);
   EXPECT_FALSE(baseline.has_discriminator());
   // Object 1 lies on object 0's height + 3 cm; object 2 is far outside the arm's reach.
   const std::vector<bpl::DetectedObject> objects{
@@ -415,4 +418,24 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   bpl::append_training_set(short_line, {{std::vector<float>(10, 0.0f), true, "other grid"}});
   EXPECT_NE(message(short_line).find("short.jsonl:4"), std::string::npos) << message(short_line);
   EXPECT_NE(message(dir.path() / "none.jsonl").find("not found"), std::string::npos);
+}
+
+TEST(GraspSelection, ASideGraspTurnsAboutItsClosingLineToStraightDown) {
+  // From the side (approach -x), closing along y, at the block's centre: turned about the
+  // closing line, the same contacts are taken from straight above, clear of the block.
+  const auto cell = default_cell();
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);
+  const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume);
+  const std::vector<bpl::Grasp> side{{bpl::tool_pose(Vec3::Zero(), Vec3(-1, 0, 0), Vec3(0, 1, 0), "test"), 0.08}};
+  const auto objects = std::vector<bpl::DetectedObject>{{0, at(cell.bin, 0.0, 0.0, 0.01)}};
+  const auto all = selector.candidates(objects, side, block_points(), {});
+  ASSERT_EQ(all.size(), 3u) << "turns of 0, +30 and -30 degrees";
+  EXPECT_NEAR(all[0].feature.approach_angle, 0.0, 1e-9);
+  EXPECT_NEAR(all[1].feature.approach_angle * 180 / M_PI, 30.0, 1e-6);
+  EXPECT_NEAR(all[2].feature.approach_angle * 180 / M_PI, 30.0, 1e-6);
+  EXPECT_TRUE(all[0].T_world_tool.translation().isApprox(objects[0].T_world_object.translation(), 1e-9)) << "turned about its own line";
+  EXPECT_TRUE(all[0].T_world_tool.linear().col(0).isApprox(Vec3(0, 1, 0), 1e-9)) << "the closing direction is kept";
+  const auto choice = selector.choose(objects, side, block_points(), {});
+  ASSERT_TRUE(choice.found());
+  EXPECT_EQ(choice.candidates.front().turn_deg, 0.0);
 }

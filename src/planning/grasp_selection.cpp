@@ -57,23 +57,34 @@ bool GraspSelector::check_robot(GraspCandidate& c) const {
   return true;
 }
 
+namespace {
+
+// T turned by `angle` about its closing line (the tool's x through the contacts, contact_depth
+// behind the tips).
+Pose turned(const Pose& T, double angle, double contact_depth) {
+  const Vec3 line = T * Vec3(0, 0, -contact_depth);
+  return Pose(Eigen::Translation3d(line)) * Eigen::AngleAxisd(angle, Vec3(T.linear().col(0))) * Pose(Eigen::Translation3d(-line)) * T;
+}
+
+bool clear_of(const Pose& T_world_tool, const geometry::GripperGeometry& gripper, double opening, const std::vector<Eigen::Vector3f>& object) {
+  const Pose T_tool_world = T_world_tool.inverse();
+  return std::none_of(object.begin(), object.end(),
+                      [&](const Eigen::Vector3f& q) { return blocks_gripper(T_tool_world * q.cast<double>(), gripper, opening, 0.001); });
+}
+
+}  // namespace
+
 void GraspSelector::turn_towards_down(GraspCandidate& c, const Grasp& grasp, const std::vector<Eigen::Vector3f>& object_world) const {
   const Vec3 x = c.T_world_tool.linear().col(0), z = c.T_world_tool.linear().col(2);
   const Vec3 down = -bin_.T_world_bin.linear().col(2);
   const Vec3 target = down - down.dot(x) * x;  // straight down, as far as turning about x allows
   if (target.norm() < 1e-6) return;            // closing vertically: every approach is horizontal
   const double angle = std::atan2(z.cross(target.normalized()).dot(x), z.dot(target.normalized()));
-  const Vec3 line = c.T_world_tool * Vec3(0, 0, -grasp.contact_depth);  // the closing line turns about itself
   // Of the turns towards down in 10-degree steps, the largest that keeps the fingers and the
   // palm clear of the object.
   for (int step = static_cast<int>(std::ceil(std::abs(angle) / (10 * M_PI / 180))); step > 0; --step) {
-    const double a = std::copysign(std::min(std::abs(angle), step * 10 * M_PI / 180), angle);
-    Pose T = Pose(Eigen::Translation3d(line)) * Eigen::AngleAxisd(a, x) * Pose(Eigen::Translation3d(-line)) * c.T_world_tool;
-    const Pose T_tool_world = T.inverse();
-    const bool clear = std::none_of(object_world.begin(), object_world.end(), [&](const Eigen::Vector3f& q) {
-      return blocks_gripper(T_tool_world * q.cast<double>(), volume_.gripper(), c.opening, 0.001);
-    });
-    if (clear) {
+    const Pose T = turned(c.T_world_tool, std::copysign(std::min(std::abs(angle), step * 10 * M_PI / 180), angle), grasp.contact_depth);
+    if (clear_of(T, volume_.gripper(), c.opening, object_world)) {
       c.T_world_tool = T;
       return;
     }
@@ -104,23 +115,36 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     targets_posed.push_back(std::move(posed));
     heights.push_back(std::clamp(top / bin_.inner_size.z(), 0.0, 1.0));
   }
+  const std::vector<double> turns = params_.turn_towards_down ? params_.turns_deg : std::vector<double>{0.0};
   for (std::size_t o = 0; o < objects.size(); ++o)
-    for (std::size_t g = 0; g < grasps.size(); ++g) {
-      GraspCandidate c;
-      c.object_id = objects[o].id;
-      c.grasp = static_cast<int>(g);
-      c.T_world_tool = objects[o].T_world_object * grasps[g].T_object_tool;
-      c.opening = grasps[g].opening;
-      c.height = heights[o];
-      all.push_back(c);
-    }
+    for (std::size_t g = 0; g < grasps.size(); ++g)
+      for (double turn : turns) {
+        GraspCandidate c;
+        c.object_id = objects[o].id;
+        c.grasp = static_cast<int>(g);
+        c.turn_deg = turn;
+        c.T_world_tool = objects[o].T_world_object * grasps[g].T_object_tool;
+        c.opening = grasps[g].opening;
+        c.height = heights[o];
+        all.push_back(c);
+      }
   const double max_approach = params_.max_approach_deg * M_PI / 180;
   const auto& p = params_;
   const auto& gripper = volume_.gripper();
   detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
     auto& c = all[static_cast<std::size_t>(k)];
-    const std::size_t o = static_cast<std::size_t>(k) / grasps.size();
-    if (p.turn_towards_down) turn_towards_down(c, grasps[c.grasp], targets_posed[o]);
+    const std::size_t o = static_cast<std::size_t>(k) / (grasps.size() * turns.size());
+    const auto& grasp = grasps[static_cast<std::size_t>(c.grasp)];
+    if (p.turn_towards_down) {
+      turn_towards_down(c, grasp, targets_posed[o]);
+      if (c.turn_deg != 0) {
+        c.T_world_tool = turned(c.T_world_tool, c.turn_deg * M_PI / 180, grasp.contact_depth);
+        if (!clear_of(c.T_world_tool, gripper, c.opening, targets_posed[o])) {
+          c.rejection = GraspRejection::Collision;
+          c.reason = "the open gripper would hit the object itself";
+        }
+      }
+    }
     // Fingertips below the bottom: back the grasp off along its approach (the contacts move
     // towards the tips), as far as max_backoff allows.
     double lowest = 1e18;
@@ -131,7 +155,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     const double up = -(T_bin_world.linear() * c.T_world_tool.linear().col(2)).z();  // of the way back
     if (lowest < p.bottom_clearance && up > 1e-6) {
       const double backoff = (p.bottom_clearance - lowest) / up;
-      const double limit = grasps[c.grasp].contact_depth > 0 ? grasps[c.grasp].contact_depth - p.min_contact_depth : p.max_backoff;
+      const double limit = grasp.contact_depth > 0 ? grasp.contact_depth - p.min_contact_depth : p.max_backoff;
       if (backoff <= limit) {
         c.backoff = backoff;
         c.T_world_tool.translation() -= backoff * c.T_world_tool.linear().col(2);
@@ -144,6 +168,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     if (discriminator_) c.probability = discriminator_->probability(c.feature.values);
     c.index = p.weight_probability * std::max(0.0, c.probability) + p.weight_height * c.height +
               p.weight_verticality * std::cos(c.feature.approach_angle) + p.weight_clearance * c.clearance;
+    if (c.rejection != GraspRejection::None) return;  // the turn hits the object itself
     if (c.feature.approach_angle > max_approach) {
       c.rejection = GraspRejection::Approach;
       c.reason = "approach " + std::to_string(c.feature.approach_angle * 180 / M_PI) + " deg from straight down (max " +

@@ -34,6 +34,9 @@ struct GraspSelectionParams {
   /// Turn each grasp about its closing line towards straight down (a parallel gripper may
   /// approach a contact pair from any side), where the fingers stay clear of the object.
   bool turn_towards_down = true;
+  /// Each grasp is also tried turned by these [deg] about its closing line from the most
+  /// vertical turn (away from a wall, say), where the fingers stay clear of the object.
+  std::vector<double> turns_deg{0, 30, -30};
   double bottom_clearance = 0.001;  ///< [m] fingertips stay this far above the bin bottom by backing
                                     ///< the grasp off along its approach, ...
   double min_contact_depth = 0.002; ///< [m] ... as long as the contacts stay this far behind the tips
@@ -49,6 +52,7 @@ std::string to_string(GraspRejection r);
 struct GraspCandidate {
   int object_id = 0;
   int grasp = 0;                        ///< index into the grasp set
+  double turn_deg = 0;                  ///< the turn about the closing line (turns_deg)
   Pose T_world_tool = Pose::Identity();
   double opening = 0;                   ///< [m]
   GraspFeature feature;
