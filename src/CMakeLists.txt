@@ -30,6 +30,7 @@ add_library(binpick
   planning/swept_volume_discriminator.cpp
   planning/view_planner.cpp
   pipeline/cell_setup.cpp
+  pipeline/learning_curve.cpp
   pipeline/pick_step.cpp
   pipeline/sequence_evaluation.cpp
   pipeline/step_picture.cpp

@@ -319,6 +319,47 @@ double roc_auc(const std::vector<double>& scores, const std::vector<bool>& label
   return (rank_sum - positives * (positives + 1) / 2) / (positives * negatives);
 }
 
+std::vector<LearningCurvePoint> learning_curve(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
+                                               const SweptVolumeParams& feature_params, double holdout, double* test_success_rate) {
+  const std::size_t test_size = static_cast<std::size_t>(std::lround(holdout * static_cast<double>(samples.size())));
+  if (test_size < 10 || test_size >= samples.size())
+    throw InputError("parameter", "holdout", "needs at least 10 held-out trials and some to train on");
+  const std::vector<TrainingSample> train(samples.begin(), samples.end() - static_cast<long>(test_size)),
+      test(samples.end() - static_cast<long>(test_size), samples.end());
+  std::vector<bool> labels;
+  for (const auto& t : test) labels.push_back(t.success);
+  const double held = static_cast<double>(std::count(labels.begin(), labels.end(), true));
+  if (held == 0 || held == static_cast<double>(test.size())) throw InputError("training set", "", "the held-out trials hold one class only");
+  if (test_success_rate) *test_success_rate = held / static_cast<double>(test.size());
+  std::vector<std::size_t> sizes;
+  for (std::size_t n = 20; n < train.size(); n *= 2) sizes.push_back(n);
+  sizes.push_back(train.size());
+  std::vector<LearningCurvePoint> curve;
+  for (std::size_t n : sizes) {
+    const std::vector<TrainingSample> first(train.begin(), train.begin() + static_cast<long>(n));
+    const auto successes = std::count_if(first.begin(), first.end(), [](const TrainingSample& t) { return t.success; });
+    if (successes == 0 || successes == static_cast<long>(n)) continue;
+    const auto model = SweptVolumeDiscriminator::train(first, params, feature_params);
+    LearningCurvePoint point;
+    point.trials = static_cast<int>(n);
+    std::vector<double> scores;
+    int accepted = 0, accepted_held = 0, correct = 0;
+    for (const auto& t : test) {
+      const double p = model.probability(t.feature);
+      scores.push_back(p);
+      accepted += p >= 0.5;
+      accepted_held += p >= 0.5 && t.success;
+      correct += (p >= 0.5) == t.success;
+    }
+    point.accepted_fraction = static_cast<double>(accepted) / static_cast<double>(test.size());
+    point.accepted_success_rate = accepted > 0 ? static_cast<double>(accepted_held) / accepted : 0.0;
+    point.accuracy = static_cast<double>(correct) / static_cast<double>(test.size());
+    point.roc_auc = roc_auc(scores, labels);
+    curve.push_back(point);
+  }
+  return curve;
+}
+
 CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
                                const SweptVolumeParams& feature_params, int folds, std::uint64_t seed) {
   check_samples(samples, expected_size(feature_params));

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/pipeline/learning_curve.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 #include "binpick/sim/picking.hpp"
 #include "commands.hpp"
@@ -20,6 +21,7 @@ struct TrainOptions {
   std::optional<fs::path> trials_file;
   bool no_simulation = false;
   std::string classifier = "best";
+  std::optional<fs::path> learning_curve;
   int folds = 5;
   int threads = 2;
 };
@@ -57,6 +59,15 @@ int run_train(const TrainOptions& o) {
   planning::DiscriminatorParams params;
   params.kind = *best;
   params.seed = o.seed;
+  if (o.learning_curve) {
+    double base = 0;
+    const auto curve = planning::learning_curve(samples, params, grid, 0.3, &base);
+    for (const auto& p : curve)
+      std::printf("learning curve: %4d trials: accepted grasps held %.3f (accepting %.2f of the held-out trials), accuracy %.3f, "
+                  "ROC AUC %.3f; every grasp: %.3f\n",
+                  p.trials, p.accepted_success_rate, p.accepted_fraction, p.accuracy, p.roc_auc, base);
+    pipeline::save_learning_curve_picture(curve, base, *o.learning_curve);
+  }
   planning::SweptVolumeDiscriminator::train(samples, params, grid).save(o.out);
   std::printf("saved the %s (trained on all %zu trials) to %s\n", planning::to_string(*best).c_str(), samples.size(), o.out.string().c_str());
   return 0;
@@ -78,6 +89,9 @@ Command add_train(CLI::App& app) {
   cmd->add_option("--classifier", o->classifier, "linear_svm, random_forest, or best (by cross-validated ROC AUC)")
       ->check(CLI::IsMember({"linear_svm", "random_forest", "best"}));
   cmd->add_option("--folds", o->folds, "cross-validation folds")->check(CLI::Range(2, 100));
+  cmd->add_option("--learning-curve", o->learning_curve,
+                  "picture (PNG): success rate of the grasps the model accepts among the last 30 % of the trials, against the "
+                  "number of trials it was trained on");
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_train(*o); }};
 }

@@ -90,6 +90,24 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
 ///         line, another format version, or features of unequal size
 std::vector<TrainingSample> load_training_set(const std::filesystem::path& path);
 
+/// One point of a learning curve: a model trained on the first `trials` trials, scored on
+/// the held-out ones.
+struct LearningCurvePoint {
+  int trials = 0;
+  double accepted_success_rate = 0;  ///< of the held-out trials it predicts to succeed, the fraction held
+  double accepted_fraction = 0;      ///< of the held-out trials, the fraction it accepts
+  double accuracy = 0;
+  double roc_auc = 0;
+};
+
+/// Learning curve (offline): the last `holdout` fraction of the trials is the test set; models
+/// are trained on the first n of the others for n = 20, 40, 80, ... and all of them. Training
+/// sets of one class are skipped. The test set's own success rate is what taking every
+/// grasp would give.
+/// @throws InputError for fewer than 10 held-out trials or a test set of one class
+std::vector<LearningCurvePoint> learning_curve(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
+                                               const SweptVolumeParams& feature_params, double holdout, double* test_success_rate);
+
 /// Area under the ROC curve (ties count half): the probability that a random success scores
 /// above a random failure.
 double roc_auc(const std::vector<double>& scores, const std::vector<bool>& labels);
