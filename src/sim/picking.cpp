@@ -129,6 +129,12 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, params.segmenter));
   std::optional<planning::ViewPlanner> planner;
   if (params.planned_views) planner = pipeline::view_planner(cell, params.num_threads);
+  Pose T_look_again = cell.sensor.T_world_camera;  // when nothing is pickable: the first trial's view
+  if (planner) {
+    const auto first = planner->plan_first_trial();
+    if (!first.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
+    T_look_again = first.candidates[static_cast<std::size_t>(first.best)].T_world_camera;
+  }
   planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
   BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
   const auto camera = make_camera(cell, params.noise, params.num_threads);
@@ -150,9 +156,12 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     auto t0 = Clock::now();
     Pose T_world_camera = cell.sensor.T_world_camera;
     if (planner) {
-      const auto plan = step == 0 ? planner->plan_first_trial() : planner->plan_later_trial(map);
-      if (!plan.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
-      T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
+      if (step == 0) {
+        T_world_camera = T_look_again;
+      } else {
+        const auto plan = planner->plan_later_trial(map);
+        T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
+      }
     }
     s.view_seconds = seconds_since(t0);
     t0 = Clock::now();
@@ -177,11 +186,14 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     };
     auto choice = choose();
     s.selection_seconds = seconds_since(t0);
-    if (!choice.found() && recognition.skipped_segments > 0) {
-      // Nothing pickable among the objects known so far, but segments that no pose explained
-      // were skipped as unchanged: recognize this capture in full before giving up.
+    if (!choice.found()) {
+      // Nothing pickable among the objects recognized (or remembered) from this view: one more
+      // look from the first trial's view, recognized in full, before giving up.
       t0 = Clock::now();
-      recognition = recognizer.recognize(depth.points, T_world_camera, {});
+      const auto again = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_look_again,
+                                       binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(step) + 1).next() + 1);
+      recognition = recognizer.recognize(again.points, T_look_again, {});
+      map.insert(to_world(again.points, recognition.T_world_camera), recognition.T_world_camera.translation());
       s.recognition_seconds += seconds_since(t0);
       t0 = Clock::now();
       choice = choose();

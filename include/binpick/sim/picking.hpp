@@ -74,6 +74,8 @@ struct PickingRunResult {
 
 /// The closed loop in simulation. Without a model: the baseline (highest object, first
 /// feasible grasp). A grasp that failed is not retried on an object whose pose was reused.
+/// When nothing is pickable, one more capture from the first trial's view is recognized in
+/// full before the run stops.
 /// @throws InputError for a cell without a robot, a model of another feature size, bad parameters
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params);
