@@ -46,7 +46,8 @@ std::vector<Eigen::Vector3f> grasp_model_points(const geometry::ObjectModel& obj
   return points;
 }
 
-planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional<planning::SweptVolumeDiscriminator> model, int threads) {
+planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional<planning::SweptVolumeDiscriminator> model, int threads,
+                                       const planning::RobotPlacement* robot) {
   const auto& s = cell.grasp_selection;
   planning::GraspSelectionParams p;
   p.min_probability = s.min_probability;
@@ -57,7 +58,7 @@ planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional
   p.weight_clearance = s.weight_clearance;
   p.num_threads = threads;
   const planning::SweptVolumeParams grid = model ? model->feature_params() : planning::SweptVolumeParams{};
-  return planning::GraspSelector(robot_placement(cell), cell.bin, cell.table, planning::SweptVolume(cell.gripper.geometry, cell.bin, grid), p,
+  return planning::GraspSelector(robot ? *robot : robot_placement(cell), cell.bin, cell.table, planning::SweptVolume(cell.gripper.geometry, cell.bin, grid), p,
                                  std::move(model));
 }
 

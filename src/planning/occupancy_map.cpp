@@ -103,17 +103,10 @@ int OccupancyMap::observed(const std::vector<Vec3>& cells) const {
 
 void OccupancyMap::clear(const geometry::TriangleMesh& mesh) {
   auto& tree = impl_->tree;
-  const double step = impl_->params.resolution / 2;  // every cell a triangle crosses gets a sample
   octomap::KeySet keys;
-  for (const auto& t : mesh.triangles) {
-    const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
-    const int n = std::max(1, static_cast<int>(std::ceil(std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()}) / step)));
-    for (int i = 0; i <= n; ++i)
-      for (int j = 0; i + j <= n; ++j) {
-        const Vec3 p = a + (b - a) * (static_cast<double>(i) / n) + (c - a) * (static_cast<double>(j) / n);
-        octomap::OcTreeKey key;
-        if (tree.coordToKeyChecked(p.x(), p.y(), p.z(), key)) keys.insert(key);
-      }
+  for (const Vec3& p : mesh.surface_points(impl_->params.resolution / 2)) {  // every cell a triangle crosses
+    octomap::OcTreeKey key;
+    if (tree.coordToKeyChecked(p.x(), p.y(), p.z(), key)) keys.insert(key);
   }
   for (const auto& key : keys) tree.setNodeValue(key, tree.getClampingThresMinLog());
 }

@@ -124,11 +124,11 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   const auto object = io::load_object_model(cell.object);
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
-  const auto selector = pipeline::grasp_selector(cell, std::move(model), params.num_threads);
   const perception::CvfhCrhIcpEstimator estimator(views, pipeline::estimator_params(cell, params.num_threads));
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, params.segmenter));
   std::optional<planning::ViewPlanner> planner;
   if (params.planned_views) planner = pipeline::view_planner(cell, params.num_threads);
+  const auto selector = pipeline::grasp_selector(cell, std::move(model), params.num_threads, planner ? &planner->robot() : nullptr);
   Pose T_look_again = cell.sensor.T_world_camera;  // when nothing is pickable: the first trial's view
   if (planner) {
     const auto first = planner->plan_first_trial();

@@ -58,7 +58,8 @@ int run_step(const StepOptions& o) {
     std::optional<planning::SweptVolumeDiscriminator> model;
     if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
     const auto object = io::load_object_model(cell.object);
-    const auto selector = pipeline::grasp_selector(cell, std::move(model), o.threads);
+    const auto planner = pipeline::view_planner(cell, o.threads);
+    const auto selector = pipeline::grasp_selector(cell, std::move(model), o.threads, &planner.robot());
     std::vector<planning::DetectedObject> detected;
     for (const auto& t : result.recognition.objects) detected.push_back({t.id, t.detection.T_world_object});
     grasp = selector.choose(detected, pipeline::grasp_set(cell, object), pipeline::grasp_model_points(object),
@@ -69,7 +70,6 @@ int run_step(const StepOptions& o) {
       for (const auto& t : result.recognition.objects)
         if (t.id == id) map.clear(object.mesh.transformed(t.detection.T_world_object));
     }
-    const auto planner = pipeline::view_planner(cell, o.threads);
     next = pipeline::NextView{planner.plan_later_trial(map), {}};
     for (const auto& j : planner.robot().robot.joints()) next->joint_names.push_back(j.name);
   }

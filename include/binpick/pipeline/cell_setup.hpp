@@ -29,10 +29,11 @@ std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometr
 std::vector<Eigen::Vector3f> grasp_model_points(const geometry::ObjectModel& object);
 
 /// The grasp selector of the cell (its robot, bin, table, gripper and grasp_selection block);
-/// the swept-volume grid is the model's, or the default one.
+/// the swept-volume grid is the model's, or the default one. `robot`: the cell's robot when
+/// already loaded (e.g. a ViewPlanner's), else loaded from the cell.
 /// @throws InputError when the cell has no robot block
 planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional<planning::SweptVolumeDiscriminator> model,
-                                       int threads = 2);
+                                       int threads = 2, const planning::RobotPlacement* robot = nullptr);
 
 /// The points the swept volume counts: a world-frame cloud cropped to the bin, downsampled and
 /// without the bin bottom (what segmentation starts from).
