@@ -439,3 +439,55 @@ TEST(GraspSelection, ASideGraspTurnsAboutItsClosingLineToStraightDown) {
   ASSERT_TRUE(choice.found());
   EXPECT_EQ(choice.candidates.front().turn_deg, 0.0);
 }
+
+TEST(SweptVolume, HalfATurnAboutTheApproachSwapsTheFingers) {
+  bg::Bin bin;
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, bin);
+  Pose T_world_tool(Eigen::Translation3d(0.02, -0.01, 0.05));
+  T_world_tool.linear() = (Eigen::AngleAxisd(0.3, Vec3::UnitZ()) * Eigen::AngleAxisd(M_PI - 0.2, Vec3::UnitX())).toRotationMatrix();
+  // Points scattered through both fingers' boxes (opened to 7 cm) and around them.
+  std::vector<Eigen::Vector3f> points;
+  std::uint64_t s = 5;
+  const auto uniform = [&] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  for (int i = 0; i < 3000; ++i)
+    points.push_back((T_world_tool * Vec3(0.1 * (uniform() - 0.5), 0.03 * (uniform() - 0.5), -0.08 * uniform())).cast<float>());
+  const binpick::perception::NearestNeighbors scene(points);
+  const binpick::perception::NearestNeighbors target({Eigen::Vector3f::Constant(1.0f)});
+  const auto f = volume.feature(scene, target, T_world_tool, 0.07);
+  const auto turned = volume.feature(scene, target, T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ()), 0.07);
+  ASSERT_GT(f.points_in_volume, 500);
+  EXPECT_EQ(turned.points_in_volume, f.points_in_volume);
+  const auto predicted = volume.half_turned(f);
+  ASSERT_EQ(predicted.values.size(), turned.values.size());
+  for (std::size_t i = 0; i < turned.values.size(); ++i) EXPECT_FLOAT_EQ(predicted.values[i], turned.values[i]) << "value " << i;
+  EXPECT_NE(f.values, turned.values) << "the points are not symmetric: the turn must move them between cells";
+  EXPECT_THROW(volume.half_turned(bpl::GraspFeature{}), binpick::InputError);
+}
+
+TEST(GraspSelection, TheSameGraspHalfATurnAboutItsApproachKeepsTheWristCameraOffTheWall) {
+  const auto cell = default_cell();
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);
+  bpl::GraspSelectionParams params;
+  params.turn_towards_down = false;
+  const bpl::GraspSelector baseline(cell.robot, cell.bin, cell.table, volume, params);
+  // The block 5 cm from a short wall, grasped across y: the camera (8 cm to one side of the
+  // wrist, across the closing direction) reaches over that wall on one side only.
+  const std::vector<bpl::Grasp> across_y{block_grasps()[1]};
+  int turned = 0;
+  for (double x : {-0.15, 0.15}) {
+    const auto choice = baseline.choose({{0, at(cell.bin, x, 0.0, 0.01)}}, across_y, block_points(), {});
+    ASSERT_TRUE(choice.found()) << "block at x " << x;
+    const auto& best = choice.candidates.front();
+    const Pose reached = cell.robot.T_world_base * cell.robot.robot.forward("tool_link", best.q);
+    EXPECT_LT((reached.translation() - best.T_world_tool.translation()).norm(), 1e-4);
+    EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * best.T_world_tool.linear()).angle(), 1e-3);
+    const Pose as_given = at(cell.bin, x, 0.0, 0.01) * across_y[0].T_object_tool;
+    const double angle = Eigen::AngleAxisd(as_given.linear().transpose() * best.T_world_tool.linear()).angle();
+    EXPECT_NEAR(angle, best.half_turned ? M_PI : 0.0, 1e-6);
+    turned += best.half_turned;
+  }
+  EXPECT_EQ(turned, 1) << "the grasp as given fits at one wall, its half turn at the other";
+}

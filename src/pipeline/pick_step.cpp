@@ -98,7 +98,7 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
   if (grasp) {
     // The chosen grasp, then the ranked alternatives with their reasons (at most 50).
     const auto candidate_json = [&](const planning::GraspCandidate& c) {
-      Json g = {{"object_id", c.object_id}, {"grasp", c.grasp}, {"turn_deg", c.turn_deg}, {"T_world_tool", io::detail::pose_to_json(c.T_world_tool)},
+      Json g = {{"object_id", c.object_id}, {"grasp", c.grasp}, {"turn_deg", c.turn_deg}, {"half_turned", c.half_turned}, {"T_world_tool", io::detail::pose_to_json(c.T_world_tool)},
                 {"opening", c.opening}, {"height", c.height}, {"clearance", c.clearance}, {"points_in_swept_volume", c.feature.points_in_volume},
                 {"approach_deg", c.feature.approach_angle * 180 / M_PI}};
       if (c.probability >= 0) g["probability"] = c.probability, g["index"] = c.index;

@@ -37,7 +37,7 @@ GraspSelector::GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::
   obstacles_ = cell_obstacles(bin_, table, robot_.T_world_base);
 }
 
-bool GraspSelector::check_robot(GraspCandidate& c) const {
+bool GraspSelector::reach(GraspCandidate& c) const {
   const auto ik = robot_.robot.inverse(robot_.tool_link, robot_.T_world_base.inverse() * c.T_world_tool, robot_.q_current, params_.ik);
   if (!ik.found) {
     c.rejection = GraspRejection::Unreachable;
@@ -54,6 +54,29 @@ bool GraspSelector::check_robot(GraspCandidate& c) const {
     for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
     return false;
   }
+  return true;
+}
+
+bool GraspSelector::check_robot(GraspCandidate& c) const {
+  if (reach(c)) return true;
+  // The fingers are symmetric, the wrist is not (the camera sits on one side): the same grasp
+  // half a turn about its approach may fit where this one does not.
+  GraspCandidate other = c;
+  other.T_world_tool = c.T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ());
+  other.feature = volume_.half_turned(c.feature);
+  other.half_turned = true;
+  other.rejection = GraspRejection::None;
+  other.reason.clear();
+  if (discriminator_) {
+    other.probability = discriminator_->probability(other.feature.values);
+    other.index += params_.weight_probability * (std::max(0.0, other.probability) - std::max(0.0, c.probability));
+    if (other.probability < params_.min_probability) return false;
+  }
+  if (!reach(other)) {
+    c.reason += "; half a turn about the approach: " + other.reason;
+    return false;
+  }
+  c = std::move(other);
   return true;
 }
 

@@ -59,4 +59,18 @@ GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, con
   return f;
 }
 
+GraspFeature SweptVolume::half_turned(const GraspFeature& f) const {
+  const int nc = params_.cells_closing, nw = params_.cells_width, nl = params_.cells_length, cells = nc * nw * nl;
+  if (static_cast<int>(f.values.size()) != feature_size())
+    throw InputError("parameter", "feature", "has " + std::to_string(f.values.size()) + " values, not " + std::to_string(feature_size()));
+  GraspFeature out = f;
+  for (int s = 0; s < 2; ++s)
+    for (int c = 0; c < nc; ++c)
+      for (int w = 0; w < nw; ++w)
+        for (int l = 0; l < nl; ++l)
+          out.values[static_cast<std::size_t>(s * cells + (c * nw + w) * nl + l)] =
+              f.values[static_cast<std::size_t>((1 - s) * cells + (c * nw + (nw - 1 - w)) * nl + l)];
+  return out;
+}
+
 }  // namespace binpick::planning

@@ -53,6 +53,7 @@ struct GraspCandidate {
   int object_id = 0;
   int grasp = 0;                        ///< index into the grasp set
   double turn_deg = 0;                  ///< the turn about the closing line (turns_deg)
+  bool half_turned = false;             ///< taken half a turn about its approach (check_robot)
   Pose T_world_tool = Pose::Identity();
   double opening = 0;                   ///< [m]
   GraspFeature feature;
@@ -95,8 +96,10 @@ class GraspSelector {
                                          const std::vector<Eigen::Vector3f>& model_points,
                                          const std::vector<Eigen::Vector3f>& scene_world) const;
 
-  /// IK of the tool link and collision (the fingers at the grasp's opening) of one candidate:
-  /// sets q, or the rejection and its reason. @return feasible
+  /// IK of the tool link and collision (the fingers at the grasp's opening) of one candidate,
+  /// and when that fails, of the same grasp half a turn about its approach (its feature and
+  /// probability follow): sets q (and the pose taken), or the rejection and its reason.
+  /// @return feasible
   bool check_robot(GraspCandidate& c) const;
 
   bool has_discriminator() const { return discriminator_.has_value(); }
@@ -104,6 +107,8 @@ class GraspSelector {
   const RobotPlacement& robot() const { return robot_; }
 
  private:
+  /// IK and collision of the candidate's pose as it is.
+  bool reach(GraspCandidate& c) const;
   /// Turns the candidate about its closing line towards straight down (turn_towards_down).
   void turn_towards_down(GraspCandidate& c, const Grasp& grasp, const std::vector<Eigen::Vector3f>& object_world) const;
 

@@ -54,6 +54,10 @@ class SweptVolume {
   GraspFeature feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
                        const Pose& T_world_tool, double opening) const;
 
+  /// The feature of the same grasp turned half a turn about its approach: the fingers swap
+  /// and their width axes reverse (exact up to points on cell boundaries).
+  GraspFeature half_turned(const GraspFeature& f) const;
+
   const SweptVolumeParams& params() const { return params_; }
   const geometry::GripperGeometry& gripper() const { return gripper_; }
 
