@@ -394,7 +394,9 @@ TEST(GraspSelection, BaselineTakesTheHighestObjectAndReportsUnreachableOnes) {
 TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   binpick::test::TempDir dir;
   const auto path = dir.path() / "trials.jsonl";
-  const auto a = synthetic(3, 1, 50), b = synthetic(2, 2, 50);
+  auto a = synthetic(3, 1, 50);
+  const auto b = synthetic(2, 2, 50);
+  a[1].group = "pile 7";
   bpl::append_training_set(path, a);
   bpl::append_training_set(path, b);
   const auto all = bpl::load_training_set(path);
@@ -402,6 +404,8 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   EXPECT_EQ(all[3].feature, b[0].feature);
   EXPECT_EQ(all[4].success, b[1].success);
   EXPECT_EQ(all[0].provenance, "synthetic 0");
+  EXPECT_EQ(all[1].group, "pile 7");
+  EXPECT_EQ(all[2].group, "");
   const auto message = [](const std::filesystem::path& p) {
     try {
       bpl::load_training_set(p);
@@ -415,7 +419,7 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   EXPECT_NE(message(path).find("truncated"), std::string::npos) << message(path);
   const auto short_line = dir.path() / "short.jsonl";
   bpl::append_training_set(short_line, a);
-  bpl::append_training_set(short_line, {{std::vector<float>(10, 0.0f), true, "other grid"}});
+  bpl::append_training_set(short_line, {{std::vector<float>(10, 0.0f), true, "other grid", ""}});
   EXPECT_NE(message(short_line).find("short.jsonl:4"), std::string::npos) << message(short_line);
   EXPECT_NE(message(dir.path() / "none.jsonl").find("not found"), std::string::npos);
 }
@@ -490,4 +494,37 @@ TEST(GraspSelection, TheSameGraspHalfATurnAboutItsApproachKeepsTheWristCameraOff
     turned += best.half_turned;
   }
   EXPECT_EQ(turned, 1) << "the grasp as given fits at one wall, its half turn at the other";
+}
+
+TEST(Discriminator, CrossValidationByPileDoesNotLearnThePiles) {
+  // 40 piles of 10 trials; a pile's trials share its label and (up to noise) its feature, and
+  // nothing else tells success from failure. Stratified folds put every pile into the
+  // training part and the forest looks the label up; folds of whole piles leave it guessing.
+  std::vector<bpl::TrainingSample> trials;
+  std::uint64_t s = 3;
+  const auto uniform = [&] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  for (int pile = 0; pile < 40; ++pile) {
+    const bool held = uniform() < 0.5;
+    std::vector<float> signature(50);
+    for (auto& v : signature) v = static_cast<float>(uniform());
+    for (int t = 0; t < 10; ++t) {
+      bpl::TrainingSample sample;
+      sample.feature = signature;
+      for (auto& v : sample.feature) v = std::clamp(v + 0.02f * static_cast<float>(uniform() - 0.5), 0.0f, 1.0f);
+      sample.success = held;
+      sample.group = "pile " + std::to_string(pile);
+      trials.push_back(sample);
+    }
+  }
+  bpl::DiscriminatorParams params;
+  const auto by_pile = bpl::cross_validate(trials, params, {}, 5, 1);
+  EXPECT_TRUE(by_pile.grouped);
+  EXPECT_LT(by_pile.accuracy, 0.75);
+  for (auto& t : trials) t.group.clear();
+  const auto stratified = bpl::cross_validate(trials, params, {}, 5, 1);
+  EXPECT_FALSE(stratified.grouped);
+  EXPECT_GT(stratified.accuracy, 0.9);
 }

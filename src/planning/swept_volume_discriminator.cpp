@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numeric>
 
 #include <opencv2/core.hpp>
@@ -260,6 +261,7 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
     j["feature"] = t.feature;
     j["success"] = t.success;
     j["provenance"] = t.provenance;
+    if (!t.group.empty()) j["group"] = t.group;
     lines += j.dump() + "\n";
   }
   std::ofstream out(path, std::ios::app | std::ios::binary);
@@ -290,6 +292,7 @@ std::vector<TrainingSample> load_training_set(const std::filesystem::path& path)
     t.feature = field<std::vector<float>>(j, "feature", where);
     t.success = field<bool>(j, "success", where);
     t.provenance = field<std::string>(j, "provenance", where);
+    if (j.contains("group")) t.group = field<std::string>(j, "group", where);
     if (!samples.empty() && t.feature.size() != samples.front().feature.size())
       throw InputError(where, "feature", "has " + std::to_string(t.feature.size()) + " values, the first line " +
                                              std::to_string(samples.front().feature.size()));
@@ -368,14 +371,29 @@ CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const
   if (folds < 2 || folds > static_cast<int>(std::min(pos.size(), neg.size())))
     throw InputError("parameter", "folds", "must be in [2, the smaller class's size " + std::to_string(std::min(pos.size(), neg.size())) + "]");
   detail::Rng rng(seed);
-  const auto shuffle = [&](std::vector<std::size_t>& v) {
+  const auto shuffle = [&](auto& v) {
     for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng.next() % i]);
   };
-  shuffle(pos);
-  shuffle(neg);
+  std::map<std::string, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < samples.size(); ++i) groups[samples[i].group].push_back(i);
+  const bool grouped = !groups.count("") && groups.size() >= static_cast<std::size_t>(folds);
   std::vector<int> fold(samples.size());
-  for (std::size_t i = 0; i < pos.size(); ++i) fold[pos[i]] = static_cast<int>(i % static_cast<std::size_t>(folds));
-  for (std::size_t i = 0; i < neg.size(); ++i) fold[neg[i]] = static_cast<int>(i % static_cast<std::size_t>(folds));
+  if (grouped) {
+    std::vector<const std::vector<std::size_t>*> order;
+    for (const auto& [name, members] : groups) order.push_back(&members);
+    shuffle(order);
+    std::vector<std::size_t> fold_size(static_cast<std::size_t>(folds), 0);
+    for (const auto* members : order) {
+      const auto k = static_cast<std::size_t>(std::min_element(fold_size.begin(), fold_size.end()) - fold_size.begin());
+      for (std::size_t i : *members) fold[i] = static_cast<int>(k);
+      fold_size[k] += members->size();
+    }
+  } else {
+    shuffle(pos);
+    shuffle(neg);
+    for (std::size_t i = 0; i < pos.size(); ++i) fold[pos[i]] = static_cast<int>(i % static_cast<std::size_t>(folds));
+    for (std::size_t i = 0; i < neg.size(); ++i) fold[neg[i]] = static_cast<int>(i % static_cast<std::size_t>(folds));
+  }
   std::vector<double> scores(samples.size());
   for (int k = 0; k < folds; ++k) {
     std::vector<TrainingSample> train;
@@ -387,6 +405,7 @@ CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const
   }
   CrossValidation cv;
   cv.folds = folds;
+  cv.grouped = grouped;
   std::vector<bool> labels;
   int correct = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {

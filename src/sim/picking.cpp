@@ -75,15 +75,29 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
     const std::uint64_t pile_seed = binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(pile) + 1).next();
     physics.drop(params.count, pile_seed);
     int held = 0, tried = 0;
+    // A failed grasp is not drawn again while its object has not moved (it would fail again).
+    struct Failure {
+      int object_id, grasp;
+      Pose T_world_object;
+    };
+    std::vector<Failure> failed;
     for (int trial = 0; trial < per_pile && static_cast<int>(samples.size()) < params.trials && !physics.objects().empty(); ++trial) {
       const auto objects = true_objects(physics);
+      const auto failed_before = [&](const planning::GraspCandidate& c) {
+        return std::any_of(failed.begin(), failed.end(), [&](const Failure& f) {
+          if (f.object_id != c.object_id || f.grasp != c.grasp) return false;
+          const auto o = std::find_if(objects.begin(), objects.end(), [&](const auto& d) { return d.id == f.object_id; });
+          return o != objects.end() && (o->T_world_object.translation() - f.T_world_object.translation()).norm() < 0.002 &&
+                 Eigen::AngleAxisd(o->T_world_object.linear().transpose() * f.T_world_object.linear()).angle() < 2 * M_PI / 180;
+        });
+      };
       const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), cell.sensor.T_world_camera,
                                        binpick::detail::Rng(pile_seed, static_cast<std::uint64_t>(trial) + 1).next());
       const auto scene = pipeline::grasp_scene(to_world(depth.points, cell.sensor.T_world_camera), cell);
       auto candidates = selector.candidates(objects, grasps, model_points, scene);
       std::vector<std::size_t> open;
       for (std::size_t i = 0; i < candidates.size(); ++i)
-        if (candidates[i].rejection == planning::GraspRejection::None) open.push_back(i);
+        if (candidates[i].rejection == planning::GraspRejection::None && !failed_before(candidates[i])) open.push_back(i);
       for (std::size_t i = open.size(); i > 1; --i) std::swap(open[i - 1], open[rng.next() % i]);
       const planning::GraspCandidate* chosen = nullptr;
       for (std::size_t i : open)
@@ -100,8 +114,14 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
       std::snprintf(provenance, sizeof(provenance), "sim seed %llu pile %d trial %d object %d grasp %d",
                     static_cast<unsigned long long>(params.seed), pile, trial, chosen->object_id, chosen->grasp);
       sample.provenance = provenance;
+      sample.group = "sim seed " + std::to_string(params.seed) + " pile " + std::to_string(pile);
       if (on_trial) on_trial(sample);
       samples.push_back(std::move(sample));
+      if (!result.held) {
+        const auto& now = physics.objects();  // where the trial left it
+        const auto o = std::find_if(now.begin(), now.end(), [&](const auto& d) { return d.id == chosen->object_id; });
+        if (o != now.end()) failed.push_back({chosen->object_id, chosen->grasp, o->T_world_object});
+      }
       held += result.held;
       ++tried;
     }

@@ -52,8 +52,8 @@ int run_train(const TrainOptions& o) {
     params.kind = kind;
     params.seed = o.seed;
     const auto cv = planning::cross_validate(samples, params, grid, o.folds, o.seed);
-    std::printf("%-13s %d-fold cross-validation: accuracy %.3f, ROC AUC %.3f\n", planning::to_string(kind).c_str(), cv.folds,
-                cv.accuracy, cv.roc_auc);
+    std::printf("%-13s %d-fold cross-validation%s: accuracy %.3f, ROC AUC %.3f\n", planning::to_string(kind).c_str(), cv.folds,
+                cv.grouped ? " (folds of whole piles)" : "", cv.accuracy, cv.roc_auc);
     if (cv.roc_auc > best_auc) best_auc = cv.roc_auc, best = kind;
   }
   planning::DiscriminatorParams params;

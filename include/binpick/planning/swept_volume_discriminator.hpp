@@ -25,6 +25,9 @@ struct TrainingSample {
   std::vector<float> feature;
   bool success = false;
   std::string provenance;  ///< where it came from (e.g. "sim seed 3 trial 17 object 4 grasp 2")
+  /// Trials that share a scene (a pile): cross-validation keeps a group in one fold, so that
+  /// no pile is both trained and tested on. Empty: no group.
+  std::string group;
 };
 
 struct DiscriminatorParams {
@@ -74,17 +77,21 @@ constexpr int kDiscriminatorFormatVersion = 1;
 
 struct CrossValidation {
   int folds = 0;
+  bool grouped = false; ///< folds of whole groups (TrainingSample::group)
   double accuracy = 0;  ///< at probability 0.5
   double roc_auc = 0;   ///< area under the ROC curve of the held-out probabilities
 };
 
-/// k-fold cross-validation (stratified, folds from `seed`).
-/// @throws InputError as train(), or for folds < 2 or more folds than samples of either class
+/// k-fold cross-validation, folds from `seed`: of whole groups when every sample has one and
+/// there are at least `folds` groups (each group to the fold with the fewest samples so far),
+/// else stratified by class.
+/// @throws InputError as train(), or for folds < 2 or more folds than samples of either class,
+///         or a training part of one class
 CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
                                const SweptVolumeParams& feature_params, int folds = 5, std::uint64_t seed = 1);
 
 /// The training set file: JSON Lines, one trial per line ({"format_version", "feature",
-/// "success", "provenance"}), so that trials from several runs append to one file.
+/// "success", "provenance", optional "group"}), so that trials from several runs append to one file.
 void append_training_set(const std::filesystem::path& path, const std::vector<TrainingSample>& samples);
 /// @throws InputError naming the file and line for a missing file, a malformed or truncated
 ///         line, another format version, or features of unequal size

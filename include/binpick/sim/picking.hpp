@@ -32,8 +32,9 @@ struct GraspTrialParams {
 /// Labelled trials: piles dropped with seeds from `seed`; per trial a capture from the cell's
 /// sensor pose, the objects at their true poses, a grasp drawn at random among those within
 /// the approach limit that the arm reaches without collision, executed; its swept-volume
-/// feature (default grid) labelled held or not. A pile is replaced when it is empty, when no
-/// grasp is feasible, or after max_trials_per_pile. Same seed, same trials.
+/// feature (default grid) labelled held or not, grouped by pile. A grasp that failed is not
+/// drawn again while its object lies where the trial left it. A pile is replaced when it is
+/// empty, when no grasp is feasible, or after max_trials_per_pile. Same seed, same trials.
 /// @param on_trial called after each trial (e.g. to append it to a file)
 /// @throws InputError for a cell without a robot, bad parameters
 std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig& cell, const GraspTrialParams& params,
