@@ -94,7 +94,7 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
   };
 
   const geometry::ObjectModel object = io::load_object_model(cell.object);
-  BinPhysics physics(cell.bin, cell.table, object, params.physics);
+  BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));  // the cell's gripper
   if (params.count > physics.capacity())
     throw InputError(cell.source.string(), "bin.inner_size",
                      std::to_string(params.count) + " objects do not fit the bin (capacity " +

@@ -25,7 +25,6 @@ struct SequenceParams {
   /// cells the capture revealed, and how many a capture from the fixed sensor pose would have.
   bool planned_views = false;
   int num_threads = 2;      ///< rendering threads; the output does not depend on it
-  PhysicsParams physics;
   /// Called with one line of progress per stage (for stderr); may be empty.
   std::function<void(const std::string&)> progress;
 };
