@@ -4,6 +4,8 @@ project(binpick VERSION 0.1.0 DESCRIPTION "Iterative visual recognition for lear
 option(BINPICK_WITH_SIM "Build binpick::sim (MuJoCo bin cell) and the simulate command" ON)
 option(BINPICK_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BINPICK_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(BINPICK_SANITIZE "" CACHE STRING "Build everything with these sanitizers (-fsanitize=): address,undefined or thread")
+option(BINPICK_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; with BINPICK_SANITIZE=address,undefined)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -16,6 +18,17 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 find_program(BINPICK_CCACHE ccache)
 if(BINPICK_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${BINPICK_CCACHE})
+endif()
+
+if(BINPICK_SANITIZE)
+  add_compile_options(-fsanitize=${BINPICK_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${BINPICK_SANITIZE})
+endif()
+if(BINPICK_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BINPICK_FUZZ needs clang (CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer in everything it calls
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

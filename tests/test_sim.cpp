@@ -197,6 +197,7 @@ TEST(Picking, TrialsAreLabelledAndReproducible) {
   for (const auto& t : trials) {
     EXPECT_EQ(t.feature.size(), 50u);
     EXPECT_NE(t.provenance.find("sim seed 3"), std::string::npos) << t.provenance;
+    EXPECT_EQ(t.group.rfind("sim seed 3 pile ", 0), 0u) << t.group;
   }
   const auto again = bs::collect_grasp_trials(cell, params);
   for (std::size_t i = 0; i < trials.size(); ++i) {
@@ -225,4 +226,41 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPile) {
   EXPECT_EQ(run.successes, 3);
   EXPECT_LE(run.picks, 9) << "at most three steps per object";
   for (const auto& s : run.steps) EXPECT_GE(s.detections, 1);
+}
+
+TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  binpick::perception::ViewDatabaseParams views;
+  views.intrinsics = cell.sensor.camera.intrinsics;
+  const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
+  // Six trials: the first two both held (one class: no model from them), then mixed.
+  std::vector<binpick::planning::TrainingSample> trials;
+  for (int i = 0; i < 6; ++i) {
+    binpick::planning::TrainingSample t;
+    t.feature.assign(50, 0.0f);
+    t.feature[static_cast<std::size_t>(i)] = 0.5f;
+    t.success = i < 2 || i % 2 == 0;
+    trials.push_back(t);
+  }
+  bs::LoopCurveParams params;
+  params.sizes = {2, 4};
+  params.seeds = {5};
+  params.counts = {3};
+  params.classifier.kind = binpick::planning::ClassifierKind::LinearSvm;
+  const auto curve = bs::closed_loop_learning_curve(cell, db, trials, params);
+  ASSERT_EQ(curve.points.size(), 2u) << "2 trials of one class are left out";
+  EXPECT_EQ(curve.points[0].trials, 4);
+  EXPECT_EQ(curve.points[1].trials, 6);
+  // Against the runs themselves.
+  bs::PickingRunParams run;
+  run.count = 3;
+  run.seed = 5;
+  const auto baseline = bs::run_picking(cell, db, std::nullopt, run);
+  EXPECT_EQ(curve.baseline.picks, baseline.picks);
+  EXPECT_EQ(curve.baseline.successes, baseline.successes);
+  const std::vector<binpick::planning::TrainingSample> first(trials.begin(), trials.begin() + 4);
+  const auto with_model = bs::run_picking(cell, db, binpick::planning::SweptVolumeDiscriminator::train(first, params.classifier, {}), run);
+  EXPECT_EQ(curve.points[0].picks, with_model.picks);
+  EXPECT_EQ(curve.points[0].successes, with_model.successes);
+  EXPECT_THROW(bs::closed_loop_learning_curve(cell, db, {}, params), binpick::InputError);
 }

@@ -45,8 +45,9 @@ std::vector<double> crh_roll_peaks(const CrhHistogram& segment, const CrhHistogr
   });
   std::vector<double> peaks;
   std::vector<int> taken;
-  for (const auto& [value, j] : scored) {
-    if (value < accept * scored[0].first || static_cast<int>(peaks.size()) >= max_peaks) break;
+  for (const auto& entry : scored) {
+    const int j = entry.second;  // (a lambda may not capture a structured binding before C++20)
+    if (entry.first < accept * scored[0].first || static_cast<int>(peaks.size()) >= max_peaks) break;
     const bool near = std::any_of(taken.begin(), taken.end(), [&](int t) {
       const int d = std::abs(t - j);
       return std::min(d, kSamples - d) <= 5;

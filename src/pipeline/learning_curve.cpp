@@ -10,8 +10,8 @@
 
 namespace binpick::pipeline {
 
-void save_learning_curve_picture(const std::vector<planning::LearningCurvePoint>& curve, double test_success_rate,
-                                 const std::filesystem::path& path) {
+void save_learning_curve_picture(const std::vector<planning::LearningCurvePoint>& curve, double reference_rate,
+                                 const std::filesystem::path& path, const CurvePictureLabels& labels) {
   const int width = 640, height = 400, left = 70, right = 20, top = 30, bottom = 50;
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   const int max_trials = curve.empty() ? 1 : std::max(1, curve.back().trials);
@@ -36,11 +36,11 @@ void save_learning_curve_picture(const std::vector<planning::LearningCurvePoint>
     cv::putText(image, label, pixel(p.trials, lo) + cv::Point(-10, 20), cv::FONT_HERSHEY_SIMPLEX, 0.45, axis, 1, cv::LINE_AA);
   }
   cv::putText(image, "training trials", cv::Point(width / 2 - 60, height - 10), cv::FONT_HERSHEY_SIMPLEX, 0.5, axis, 1, cv::LINE_AA);
-  cv::putText(image, "success rate of the accepted grasps (held-out trials)", cv::Point(left, 20), cv::FONT_HERSHEY_SIMPLEX, 0.5, blue, 1,
+  cv::putText(image, labels.title, cv::Point(left, 20), cv::FONT_HERSHEY_SIMPLEX, 0.5, blue, 1,
               cv::LINE_AA);
-  cv::line(image, pixel(0, test_success_rate), pixel(max_trials, test_success_rate), orange, 2, cv::LINE_AA);
-  cv::putText(image, "every grasp", pixel(max_trials, test_success_rate) + cv::Point(-110, -8), cv::FONT_HERSHEY_SIMPLEX, 0.45, orange,
-              1, cv::LINE_AA);
+  cv::line(image, pixel(0, reference_rate), pixel(max_trials, reference_rate), orange, 2, cv::LINE_AA);
+  cv::putText(image, labels.reference, pixel(max_trials, reference_rate) + cv::Point(-8 * static_cast<int>(labels.reference.size()) - 10, -8),
+              cv::FONT_HERSHEY_SIMPLEX, 0.45, orange, 1, cv::LINE_AA);
   for (std::size_t i = 0; i < curve.size(); ++i) {
     const cv::Point p = pixel(curve[i].trials, curve[i].accepted_success_rate);
     if (i > 0) cv::line(image, pixel(curve[i - 1].trials, curve[i - 1].accepted_success_rate), p, blue, 2, cv::LINE_AA);

@@ -258,6 +258,52 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   return run;
 }
 
+LoopCurve closed_loop_learning_curve(const io::CellConfig& cell, const perception::ViewDatabase& views,
+                                     const std::vector<planning::TrainingSample>& trials, const LoopCurveParams& params) {
+  if (trials.empty()) throw InputError("training set", "", "is empty");
+  if (params.seeds.empty() || params.counts.empty()) throw InputError("parameter", "seeds", "need at least one seed and one count");
+  std::vector<int> sizes;
+  for (int n : params.sizes)
+    if (n > 0 && n < static_cast<int>(trials.size())) sizes.push_back(n);
+  sizes.push_back(static_cast<int>(trials.size()));
+  std::sort(sizes.begin(), sizes.end());
+  sizes.erase(std::unique(sizes.begin(), sizes.end()), sizes.end());
+  // `model()`: a new model per run (run_picking takes it); the training is deterministic.
+  const auto runs = [&](const std::function<std::optional<planning::SweptVolumeDiscriminator>()>& model, int trained) {
+    LoopCurvePoint point;
+    point.trials = trained;
+    for (int count : params.counts)
+      for (std::uint64_t seed : params.seeds) {
+        PickingRunParams p;
+        p.count = count;
+        p.seed = seed;
+        p.planned_views = cell.robot.has_value();
+        p.segmenter = params.segmenter;
+        p.num_threads = params.num_threads;
+        const auto r = run_picking(cell, views, model(), p);
+        point.picks += r.picks;
+        point.successes += r.successes;
+      }
+    if (params.progress) {
+      char line[160];
+      std::snprintf(line, sizeof(line), "%s: %d/%d picks held (%.3f)",
+                    trained > 0 ? ("model of " + std::to_string(trained) + " trials").c_str() : "baseline", point.successes, point.picks,
+                    point.success_rate());
+      params.progress(line);
+    }
+    return point;
+  };
+  LoopCurve curve;
+  curve.baseline = runs([] { return std::nullopt; }, 0);
+  for (int n : sizes) {
+    const std::vector<planning::TrainingSample> first(trials.begin(), trials.begin() + n);
+    const int held = static_cast<int>(std::count_if(first.begin(), first.end(), [](const auto& t) { return t.success; }));
+    if (held == 0 || held == n) continue;  // one class: nothing to learn from yet
+    curve.points.push_back(runs([&] { return planning::SweptVolumeDiscriminator::train(first, params.classifier, {}); }, n));
+  }
+  return curve;
+}
+
 void save_picking_run(const PickingRunResult& r, const std::string& policy, const std::filesystem::path& path) {
   using io::detail::Json;
   Json j;

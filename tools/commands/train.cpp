@@ -22,6 +22,10 @@ struct TrainOptions {
   bool no_simulation = false;
   std::string classifier = "best";
   std::optional<fs::path> learning_curve;
+  std::optional<fs::path> loop_curve;
+  std::vector<std::uint64_t> loop_seeds{101, 102, 103};
+  std::optional<fs::path> views;
+  std::optional<std::string> segmenter;
   int folds = 5;
   int threads = 2;
 };
@@ -68,6 +72,26 @@ int run_train(const TrainOptions& o) {
                   p.trials, p.accepted_success_rate, p.accepted_fraction, p.accuracy, p.roc_auc, base);
     pipeline::save_learning_curve_picture(curve, base, *o.learning_curve);
   }
+  if (o.loop_curve) {
+    sim::LoopCurveParams loop;
+    loop.seeds = o.loop_seeds;
+    loop.classifier = params;
+    loop.segmenter = o.segmenter;
+    loop.num_threads = o.threads;
+    loop.progress = progress;
+    const auto curve = sim::closed_loop_learning_curve(cell, load_or_build_views(cell, o.views, o.threads), samples, loop);
+    std::vector<planning::LearningCurvePoint> points;
+    for (const auto& p : curve.points) {
+      std::printf("closed loop: %4d trials: %d/%d picks held (%.3f); baseline %d/%d (%.3f)\n", p.trials, p.successes, p.picks,
+                  p.success_rate(), curve.baseline.successes, curve.baseline.picks, curve.baseline.success_rate());
+      planning::LearningCurvePoint point;
+      point.trials = p.trials;
+      point.accepted_success_rate = p.success_rate();
+      points.push_back(point);
+    }
+    pipeline::save_learning_curve_picture(points, curve.baseline.success_rate(), *o.loop_curve,
+                                          {"closed loop: success rate of the picks", "baseline"});
+  }
   planning::SweptVolumeDiscriminator::train(samples, params, grid).save(o.out);
   std::printf("saved the %s (trained on all %zu trials) to %s\n", planning::to_string(*best).c_str(), samples.size(), o.out.string().c_str());
   return 0;
@@ -92,6 +116,12 @@ Command add_train(CLI::App& app) {
   cmd->add_option("--learning-curve", o->learning_curve,
                   "picture (PNG): success rate of the grasps the model accepts among the last 30 % of the trials, against the "
                   "number of trials it was trained on");
+  cmd->add_option("--loop-curve", o->loop_curve,
+                  "picture (PNG): success rate of the closed picking loop (binpick run, 9 and 20 objects) with models trained on "
+                  "the first 25, 50, 100, 200 and all trials, and of the baseline");
+  cmd->add_option("--loop-seeds", o->loop_seeds, "seeds of the closed-loop runs of --loop-curve")->delimiter(',');
+  cmd->add_option("--views", o->views, "view database for --loop-curve; default: rendered from the cell's object");
+  add_segmenter_option(cmd, o->segmenter);
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_train(*o); }};
 }

@@ -81,6 +81,35 @@ struct PickingRunResult {
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params);
 
+struct LoopCurveParams {
+  std::vector<int> sizes{25, 50, 100, 200};  ///< models trained on the first n trials (and on all of them)
+  std::vector<std::uint64_t> seeds{101, 102, 103};  ///< one run per seed and count, for every model and the baseline
+  std::vector<int> counts{9, 20};
+  planning::DiscriminatorParams classifier;
+  std::optional<std::string> segmenter;  ///< default: the cell's
+  int num_threads = 2;
+  std::function<void(const std::string&)> progress;
+};
+
+struct LoopCurvePoint {
+  int trials = 0;     ///< training trials of the model; 0: the baseline
+  int picks = 0, successes = 0;
+  double success_rate() const { return picks > 0 ? static_cast<double>(successes) / picks : 0.0; }
+};
+
+struct LoopCurve {
+  std::vector<LoopCurvePoint> points;  ///< by training size
+  LoopCurvePoint baseline;
+};
+
+/// The learning curve in closed loop (the success rate against the number of trials learned
+/// from): for each size n, a model trained on the first n trials runs the
+/// picking loop on every seed and count; the baseline runs the same piles. Sizes whose
+/// trials hold one class only are left out.
+/// @throws InputError for an empty training set or bad parameters
+LoopCurve closed_loop_learning_curve(const io::CellConfig& cell, const perception::ViewDatabase& views,
+                                     const std::vector<planning::TrainingSample>& trials, const LoopCurveParams& params);
+
 /// RUN.json: the totals and every step's choice, outcome and timings (atomically).
 void save_picking_run(const PickingRunResult& run, const std::string& policy, const std::filesystem::path& path);
 
