@@ -37,14 +37,19 @@ GraspSelector::GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::
   obstacles_ = cell_obstacles(bin_, table, robot_.T_world_base);
 }
 
-bool GraspSelector::reach(GraspCandidate& c) const {
-  const auto ik = robot_.robot.inverse(robot_.tool_link, robot_.T_world_base.inverse() * c.T_world_tool, robot_.q_current, params_.ik);
-  if (!ik.found) {
-    c.rejection = GraspRejection::Unreachable;
-    c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
-    return false;
+bool GraspSelector::reach(GraspCandidate& c, const Eigen::VectorXd* q_guess) const {
+  const Pose T_base_tool = robot_.T_world_base.inverse() * c.T_world_tool;
+  if (q_guess) {
+    c.q = *q_guess;
+  } else {
+    const auto ik = robot_.robot.inverse(robot_.tool_link, T_base_tool, robot_.q_current, params_.ik);
+    if (!ik.found) {
+      c.rejection = GraspRejection::Unreachable;
+      c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
+      return false;
+    }
+    c.q = ik.q;
   }
-  c.q = ik.q;
   const double travel = (volume_.gripper().max_opening - c.opening) / 2;
   for (int j : robot_.finger_joints) c.q[j] = std::clamp(travel, robot_.robot.joints()[static_cast<std::size_t>(j)].lower,
                                                          robot_.robot.joints()[static_cast<std::size_t>(j)].upper);
@@ -57,10 +62,32 @@ bool GraspSelector::reach(GraspCandidate& c) const {
   return true;
 }
 
+std::optional<Eigen::VectorXd> GraspSelector::wrist_half_turn(const Eigen::VectorXd& q, const Pose& T_world_tool) const {
+  // The last revolute joint before the tool, turned by half a turn either way within its
+  // limits, when that is the pose (a wrist joint about the approach): no IK needed.
+  const auto chain = robot_.robot.chain_joints(robot_.tool_link);
+  for (auto j = chain.rbegin(); j != chain.rend(); ++j) {
+    const auto& joint = robot_.robot.joints()[static_cast<std::size_t>(*j)];
+    if (joint.prismatic) continue;
+    for (double turn : {M_PI, -M_PI}) {
+      Eigen::VectorXd turned = q;
+      turned[*j] += turn;
+      if (turned[*j] < joint.lower || turned[*j] > joint.upper) continue;
+      const Pose T = robot_.T_world_base * robot_.robot.forward(robot_.tool_link, turned);
+      if ((T.translation() - T_world_tool.translation()).norm() < 1e-6 &&
+          Eigen::AngleAxisd(T.linear().transpose() * T_world_tool.linear()).angle() < 1e-6)
+        return turned;
+    }
+    break;
+  }
+  return std::nullopt;
+}
+
 bool GraspSelector::check_robot(GraspCandidate& c) const {
   if (reach(c)) return true;
+  if (c.rejection != GraspRejection::Collision) return false;
   // The fingers are symmetric, the wrist is not (the camera sits on one side): the same grasp
-  // half a turn about its approach may fit where this one does not.
+  // half a turn about its approach may clear what this one hits.
   GraspCandidate other = c;
   other.T_world_tool = c.T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ());
   other.feature = volume_.half_turned(c.feature);
@@ -72,7 +99,8 @@ bool GraspSelector::check_robot(GraspCandidate& c) const {
     other.index += params_.weight_probability * (std::max(0.0, other.probability) - std::max(0.0, c.probability));
     if (other.probability < params_.min_probability) return false;
   }
-  if (!reach(other)) {
+  const auto q_turned = wrist_half_turn(c.q, other.T_world_tool);
+  if (!reach(other, q_turned ? &*q_turned : nullptr)) {
     c.reason += "; half a turn about the approach: " + other.reason;
     return false;
   }

@@ -97,7 +97,7 @@ class GraspSelector {
                                          const std::vector<Eigen::Vector3f>& scene_world) const;
 
   /// IK of the tool link and collision (the fingers at the grasp's opening) of one candidate,
-  /// and when that fails, of the same grasp half a turn about its approach (its feature and
+  /// and when it collides, of the same grasp half a turn about its approach (its feature and
   /// probability follow): sets q (and the pose taken), or the rejection and its reason.
   /// @return feasible
   bool check_robot(GraspCandidate& c) const;
@@ -107,8 +107,10 @@ class GraspSelector {
   const RobotPlacement& robot() const { return robot_; }
 
  private:
-  /// IK and collision of the candidate's pose as it is.
-  bool reach(GraspCandidate& c) const;
+  /// IK (or the configuration q_guess reaching it) and collision of the candidate's pose.
+  bool reach(GraspCandidate& c, const Eigen::VectorXd* q_guess = nullptr) const;
+  /// q with the wrist's last joint half a turn on, when that reaches T_world_tool.
+  std::optional<Eigen::VectorXd> wrist_half_turn(const Eigen::VectorXd& q, const Pose& T_world_tool) const;
   /// Turns the candidate about its closing line towards straight down (turn_towards_down).
   void turn_towards_down(GraspCandidate& c, const Grasp& grasp, const std::vector<Eigen::Vector3f>& object_world) const;
 
