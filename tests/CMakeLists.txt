@@ -16,7 +16,7 @@ endfunction()
 binpick_add_test(test_geometry assimp::assimp)
 binpick_add_test(test_render)
 binpick_add_test(test_io)
-binpick_add_test(test_perception)
+binpick_add_test(test_perception pcl_features)  # PCL's CRH as the reference
 binpick_add_test(test_segmentation)
 binpick_add_test(test_estimator pcl_segmentation pcl_sample_consensus pcl_registration)
 binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus)

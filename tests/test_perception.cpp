@@ -3,10 +3,12 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <pcl/features/crh.h>
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/pcd_io.hpp"
+#include "binpick/perception/global_descriptors.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
@@ -183,4 +185,39 @@ TEST(ViewDatabase, OurCvfhOptionGivesDescriptorsToo) {
   EXPECT_GE(described, 38);
   // OUR-CVFH signatures differ from CVFH ones for the same view.
   EXPECT_NE(db.views()[0].descriptors.signatures, bolt_database().views()[0].descriptors.signatures);
+}
+
+TEST(CameraRollHistogram, MatchesPclsCrhEstimation) {
+  // Normals of a curved patch seen off the optical axis, and the same through PCL.
+  std::vector<Eigen::Vector3f> normals;
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  auto pcl_normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
+  std::uint64_t s = 11;
+  const auto uniform = [&] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<float>(static_cast<double>(s >> 11) * 0x1.0p-53);
+  };
+  for (int i = 0; i < 400; ++i) {
+    const Eigen::Vector3f n = Eigen::Vector3f(uniform() - 0.5f, uniform() - 0.5f, -1.0f + 0.3f * uniform()).normalized();
+    normals.push_back(n);
+    cloud->push_back(pcl::PointXYZ(0.1f * uniform(), 0.1f * uniform(), 0.6f));
+    pcl::Normal pn;
+    pn.normal_x = n.x(), pn.normal_y = n.y(), pn.normal_z = n.z();
+    pcl_normals->push_back(pn);
+  }
+  for (const Eigen::Vector3f& centroid : {Eigen::Vector3f(0.05f, -0.03f, 0.6f), Eigen::Vector3f(0.0f, 0.0f, 0.5f)}) {
+    pcl::CRHEstimation<pcl::PointXYZ, pcl::Normal, pcl::Histogram<90>> crh;
+    crh.setInputCloud(cloud);
+    crh.setInputNormals(pcl_normals);
+    Eigen::Vector4f c(centroid.x(), centroid.y(), centroid.z(), 1.0f);
+    crh.setCentroid(c);
+    pcl::PointCloud<pcl::Histogram<90>> reference;
+    crh.compute(reference);
+    ASSERT_EQ(reference.size(), 1u);
+    const auto ours = bp::camera_roll_histogram(normals, centroid);
+    ASSERT_TRUE(ours);
+    for (int k = 0; k < 90; ++k) EXPECT_NEAR((*ours)[static_cast<std::size_t>(k)], reference[0].histogram[k], 2e-6) << "bin " << k;
+  }
+  EXPECT_FALSE(bp::camera_roll_histogram({Eigen::Vector3f(0, 0, -1)}, Eigen::Vector3f(0, 0, 0.5f))) << "no normal across the axis";
+  EXPECT_FALSE(bp::camera_roll_histogram({}, Eigen::Vector3f(0, 0, 0.5f)));
 }

@@ -1,6 +1,8 @@
 #include "binpick/perception/global_descriptors.hpp"
 
-#include <pcl/features/crh.h>
+#include <cmath>
+#include <complex>
+
 #include <pcl/features/cvfh.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/features/our_cvfh.h>
@@ -32,6 +34,40 @@ void run_cvfh(const std::shared_ptr<Cloud>& cloud, const std::shared_ptr<Normals
 }
 
 }  // namespace
+
+std::optional<CrhHistogram> camera_roll_histogram(const std::vector<Eigen::Vector3f>& normals_camera,
+                                                  const Eigen::Vector3f& centroid_camera) {
+  constexpr int kBins = 90, kBinDegrees = 360 / kBins;
+  // The rotation taking the centroid's direction onto the optical axis (PCL's construction).
+  const Eigen::Vector3f towards_camera = (-centroid_camera).normalized();
+  Eigen::Vector3f axis = towards_camera.cross(Eigen::Vector3f::UnitZ());
+  const float angle = static_cast<float>(-std::asin(std::min(1.0f, axis.norm())));
+  axis.normalize();
+  const Eigen::Matrix3f R = Eigen::AngleAxisf(angle, axis).toRotationMatrix();
+  std::array<float, kBins> spatial{};
+  float total = 0;
+  for (const auto& n_camera : normals_camera) {
+    const Eigen::Vector3f n = R * n_camera;
+    const int bin = static_cast<int>(((std::atan2(n.y(), n.x()) + M_PI) * 180 / M_PI) / kBinDegrees) % kBins;
+    const float w = std::sqrt(n.y() * n.y() + n.x() * n.x());
+    total += w;
+    spatial[static_cast<std::size_t>(bin)] += w;
+  }
+  if (!(total > 0)) return std::nullopt;
+  for (auto& v : spatial) v /= total;
+  // The real DFT, bins 0 .. kBins / 2.
+  std::array<std::complex<double>, kBins / 2 + 1> freq{};
+  for (int k = 0; k <= kBins / 2; ++k)
+    for (int n = 0; n < kBins; ++n) freq[static_cast<std::size_t>(k)] += static_cast<double>(spatial[static_cast<std::size_t>(n)]) * std::polar(1.0, -2 * M_PI * k * n / kBins);
+  CrhHistogram h{};
+  h[0] = 1.0f;  // the DC of a normalized histogram (PCL divides by it)
+  for (int i = 1, k = 1; i < kBins / 2; ++i, k += 2) {
+    h[static_cast<std::size_t>(k)] = static_cast<float>(freq[static_cast<std::size_t>(i)].real());
+    h[static_cast<std::size_t>(k + 1)] = static_cast<float>(freq[static_cast<std::size_t>(i)].imag());
+  }
+  h[kBins - 1] = static_cast<float>(freq[kBins / 2].real());
+  return h;
+}
 
 GlobalDescriptors compute_global_descriptors(const std::vector<Eigen::Vector3f>& points_camera,
                                              const DescriptorParams& params) {
@@ -70,22 +106,16 @@ GlobalDescriptors compute_global_descriptors(const std::vector<Eigen::Vector3f>&
                                                                                      params, signatures, centroids);
   if (signatures.size() != centroids.size()) return out;  // PCL found no smooth region
 
+  std::vector<Eigen::Vector3f> normal_vectors;
+  for (const auto& n : *clean_normals) normal_vectors.emplace_back(n.normal_x, n.normal_y, n.normal_z);
   for (std::size_t i = 0; i < signatures.size(); ++i) {
     CvfhSignature s;
     std::copy(std::begin(signatures[i].histogram), std::end(signatures[i].histogram), s.begin());
-    pcl::CRHEstimation<pcl::PointXYZ, pcl::Normal, pcl::Histogram<90>> crh;
-    crh.setInputCloud(clean_cloud);
-    crh.setInputNormals(clean_normals);
-    Eigen::Vector4f c(centroids[i].x(), centroids[i].y(), centroids[i].z(), 1.0f);
-    crh.setCentroid(c);
-    pcl::PointCloud<pcl::Histogram<90>> histogram;
-    crh.compute(histogram);
-    if (histogram.size() != 1) continue;
-    CrhHistogram h;
-    std::copy(std::begin(histogram[0].histogram), std::end(histogram[0].histogram), h.begin());
+    const auto h = camera_roll_histogram(normal_vectors, centroids[i]);
+    if (!h) continue;
     out.signatures.push_back(s);
     out.centroids.push_back(centroids[i]);
-    out.roll_histograms.push_back(h);
+    out.roll_histograms.push_back(*h);
   }
   return out;
 }

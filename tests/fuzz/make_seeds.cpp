@@ -37,11 +37,12 @@ void write_seed(const fs::path& path, const std::string& bytes, int selector = -
   out << bytes;
 }
 
-// A box's top face seen from above: 8 x 6 points, camera frame.
+// A w x h grid of points 4 mm apart at depth z (camera frame), slightly uneven.
 std::vector<Eigen::Vector3f> grid_points(int w, int h, float z) {
   std::vector<Eigen::Vector3f> pts;
   for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) pts.emplace_back(0.004f * (u - w / 2), 0.004f * (v - h / 2), z + 0.001f * ((u * v) % 3));
+    for (int u = 0; u < w; ++u)
+      pts.emplace_back(0.004f * static_cast<float>(u - w / 2), 0.004f * static_cast<float>(v - h / 2), z + 0.001f * static_cast<float>((u * v) % 3));
   return pts;
 }
 

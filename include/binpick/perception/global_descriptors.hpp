@@ -2,9 +2,11 @@
 /// @file
 /// Global descriptors of a partial view (paper Sec. 4.1, after Aldoma et al. 2011): CVFH (or
 /// OUR-CVFH) signatures, one per smooth region with its centroid, and a Camera Roll
-/// Histogram per centroid. Computed with PCL; the PCL types stay in src/.
+/// Histogram per centroid. Computed with PCL (the roll histogram by our own code, the same
+/// computation); the PCL types stay in src/.
 
 #include <array>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -33,6 +35,15 @@ struct GlobalDescriptors {
 
   std::size_t size() const { return signatures.size(); }
 };
+
+/// The Camera Roll Histogram (Aldoma et al. 2011) of a view's normals (camera frame) about a
+/// centroid, as PCL's CRHEstimation computes it: the normals turned so that the centroid's
+/// direction is the optical axis, their angles about it binned in 90 bins weighted by their
+/// length across it, normalized, then the real DFT in PCL's layout (DC, 44 real/imaginary
+/// pairs, Nyquist). Ours because PCL's leaks its FFT plan on every call. Nothing when no
+/// normal has a component across the axis.
+std::optional<CrhHistogram> camera_roll_histogram(const std::vector<Eigen::Vector3f>& normals_camera,
+                                                  const Eigen::Vector3f& centroid_camera);
 
 /// Computes the descriptors of a cloud given in its camera frame (viewpoint at the origin).
 /// Finite points only are used; fewer than min_region_points points give no descriptor.
