@@ -184,7 +184,9 @@ TEST(OccupancyMap, CapturesMarkOccupiedFreeAndOccludedCells) {
   for (double x = -0.19; x <= 0.19; x += 0.005)
     for (double y = -0.14; y <= 0.14; y += 0.005) slab.emplace_back(x, y, 0.07);
   slab_map.insert(slab, Vec3(0, 0, 0.8));
-  EXPECT_GE(low(slab_map.occluded_cells()), 2 * 20 * 15 - 20);
+  // Two layers of 20 x 16 cells: the rows centred on the long walls (y = +-0.15) count as in.
+  EXPECT_GE(low(slab_map.occluded_cells()), 2 * 20 * 16 - 20);
+  EXPECT_LE(low(slab_map.occluded_cells()), 2 * 20 * 16);
   EXPECT_THROW(bpl::OccupancyMap(b, {0.0, 2.0}), binpick::InputError);
 }
 

@@ -104,6 +104,7 @@ class BinaryReader {
  private:
   void take(void* out, std::size_t n, const char* field) {
     if (n > bytes_.size() - offset_) throw InputError(source_, field, "truncated");
+    if (n == 0) return;  // an empty array's data() may be null, which memcpy must not get
     std::memcpy(out, bytes_.data() + offset_, n);
     offset_ += n;
   }

@@ -47,11 +47,14 @@ class VoxelGrid {
   /// True (and the voxel taken) when p's voxel and its 26 neighbours hold no current point and
   /// no merged point was kept in p's voxel yet.
   bool claim_unseen(const Eigen::Vector3f& p) {
-    const auto v = voxel_of(p);  // inside with its neighbours: the grid is grown by one voxel
+    const auto v = voxel_of(p);  // inside: the grid holds every merge candidate
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz)
-          if (cells_[index(v + Eigen::Array3i(dx, dy, dz).cast<std::int64_t>())] & kSeen) return false;
+        for (int dz = -1; dz <= 1; ++dz) {
+          // A neighbour off the grid (rounding at its lowest voxels) holds no current point.
+          const Eigen::Array3<std::int64_t> n = v + Eigen::Array3i(dx, dy, dz).cast<std::int64_t>();
+          if (inside(n) && (cells_[index(n)] & kSeen)) return false;
+        }
     std::uint8_t& cell = cells_[index(v)];
     if (cell & kTaken) return false;
     cell |= kTaken;

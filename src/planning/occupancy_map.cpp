@@ -22,7 +22,9 @@ struct OccupancyMap::Impl {
   template <typename Visit>
   void for_each_bin_cell(Visit&& visit) const {
     const Vec3 half(bin.inner_size.x() / 2, bin.inner_size.y() / 2, 0);
-    const Vec3 eps = Vec3::Constant(1e-9);  // a cell centred on the bottom plane is in
+    // A cell centred on the bottom plane or a wall is in, whatever the float rounding of
+    // OctoMap's coordinates (it differs between compilers at 1e-8).
+    const Vec3 eps = Vec3::Constant(1e-6);
     const Eigen::AlignedBox3d inner(-half - eps, half + Vec3(0, 0, bin.inner_size.z()) + eps);
     Eigen::AlignedBox3d world;
     for (int c = 0; c < 8; ++c) world.extend(bin.T_world_bin * inner.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
