@@ -21,7 +21,8 @@ export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$root/t
 CXX=clang++ cmake -S "$root" -B "$asan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=address,undefined -DBINPICK_FUZZ=ON \
   -DBINPICK_BUILD_BENCHMARKS=OFF
 cmake --build "$asan" -j "$jobs"
-ctest --test-dir "$asan" --output-on-failure -j "$jobs"
+# (the consumer-project test builds a plain project against the instrumented install tree)
+ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E consumer_project
 
 CXX=clang++ cmake -S "$root" -B "$tsan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=thread -DBINPICK_BUILD_BENCHMARKS=OFF \
   -DBINPICK_WITH_SIM=OFF
