@@ -1,6 +1,7 @@
 // io: cell YAML, PCD captures and labels, sequence JSON — round trips and every bad input.
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -348,4 +349,31 @@ TEST(CellConfig, BundledCellsLoad) {
     // The sensor sees the whole bin bottom from above.
     EXPECT_GT(cell.sensor.T_world_camera.translation().z(), cell.bin.T_world_bin.translation().z() + cell.bin.inner_size.z());
   }
+}
+
+// Inputs the fuzz targets found (tests/fuzz/corpus/*/regression-*): each is an InputError
+// naming the file, not an escaping third-party exception.
+TEST(FuzzRegressions, ThirdPartyParserErrorsBecomeInputErrors) {
+  const binpick::test::TempDir dir;
+  const auto expect_input_error = [](const std::filesystem::path& path, const auto& load) {
+    try {
+      load(path);
+      ADD_FAILURE() << path << " loaded";
+    } catch (const binpick::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    }
+  };
+  // A JSON number too large for a double: nlohmann's out_of_range, not a parse_error.
+  std::ofstream(dir.path() / "sequence.json") << "{\"format_version\": 0.02e69293217}";
+  expect_input_error(dir.path() / "sequence.json", [](const auto& p) { binpick::io::load_sequence_info(p); });
+  // A YAML map key that is a list.
+  std::ofstream(dir.path() / "cell.yaml") << "format_version: 1\n[table]: 1\n";
+  expect_input_error(dir.path() / "cell.yaml", [](const auto& p) { binpick::io::load_cell_config(p); });
+  // A label PCD with a mangled header (PCL's reader throws std::out_of_range): the fuzz
+  // input without its selector byte.
+  std::ifstream in(binpick::test::kSourceDir / "tests/fuzz/corpus/pcd/regression-0c9b4a700deb", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_GT(bytes.size(), 1u);
+  std::ofstream(dir.path() / "labels.pcd", std::ios::binary) << bytes.substr(1);
+  expect_input_error(dir.path() / "labels.pcd", [](const auto& p) { binpick::io::load_labels(p); });
 }

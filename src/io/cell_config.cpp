@@ -179,9 +179,7 @@ void emit_pose(YAML::Emitter& out, const char* key, const Pose& T) {
   out << YAML::EndMap;
 }
 
-}  // namespace
-
-CellConfig load_cell_config(const std::filesystem::path& path) {
+CellConfig read_cell_config(const std::filesystem::path& path) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
   const YamlMap root =
@@ -239,6 +237,17 @@ CellConfig load_cell_config(const std::filesystem::path& path) {
     cell.view_planning = read_view_planning(
         root.map("view_planning", {"faces", "distances", "rolls_deg", "min_height", "occupancy_resolution"}));
   return cell;
+}
+}  // namespace
+
+CellConfig load_cell_config(const std::filesystem::path& path) {
+  // The readers above name the field of every error they check; a conversion yaml-cpp refuses
+  // that they did not foresee still names the file and the place.
+  try {
+    return read_cell_config(path);
+  } catch (const YAML::Exception& e) {
+    throw InputError(path.string(), "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
 }
 
 void save_cell_config(const CellConfig& cell, const std::filesystem::path& path) {

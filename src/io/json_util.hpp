@@ -19,7 +19,7 @@ inline Json read_json_file(const std::filesystem::path& path) {
   std::ifstream in(path);
   try {
     return Json::parse(in);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse errors, and number overflow (out_of_range)
     throw InputError(path.string(), "", std::string("malformed JSON: ") + e.what());
   }
 }

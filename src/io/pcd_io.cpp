@@ -25,13 +25,29 @@ pcl::PCLPointCloud2 read_header(const std::filesystem::path& path, const std::ve
   pcl::PCLPointCloud2 header;
   int version = 0, type = 0;
   unsigned data_index = 0;
-  if (reader.readHeader(source, header, origin, orientation, version, type, data_index) != 0)
-    throw InputError(source, "", "malformed PCD header");
+  int status = -1;
+  try {
+    status = reader.readHeader(source, header, origin, orientation, version, type, data_index);
+  } catch (const std::exception& e) {  // PCL's parser throws on some malformed headers
+    throw InputError(source, "", std::string("malformed PCD header: ") + e.what());
+  }
+  if (status != 0) throw InputError(source, "", "malformed PCD header");
   if (header.fields.empty()) throw InputError(source, "", "not a PCD file (no FIELDS in its header)");
   for (const auto& f : fields)
     if (!has_field(header, f)) throw InputError(source, f, "field missing from the PCD");
-  if (header.width * header.height == 0) throw InputError(source, "POINTS", "the cloud is empty");
+  if (static_cast<std::uint64_t>(header.width) * header.height == 0) throw InputError(source, "POINTS", "the cloud is empty");
   return header;
+}
+
+template <typename CloudT>
+void read_data(const std::filesystem::path& path, CloudT& cloud) {
+  int status = -1;
+  try {
+    status = pcl::PCDReader().read(path.string(), cloud);
+  } catch (const std::exception& e) {
+    throw InputError(path.string(), "", std::string("malformed PCD data: ") + e.what());
+  }
+  if (status != 0) throw InputError(path.string(), "", "malformed PCD data");
 }
 
 }  // namespace
@@ -53,7 +69,7 @@ CapturedCloud load_capture(const std::filesystem::path& path) {
   Eigen::Quaternionf orientation;
   read_header(path, {"x", "y", "z"}, origin, orientation);
   CapturedCloud capture;
-  if (pcl::PCDReader().read(source, capture.cloud) != 0) throw InputError(source, "", "malformed PCD data");
+  read_data(path, capture.cloud);
   // An empty or all-NaN cloud is a valid capture (nothing seen): recognition finds nothing.
   for (const auto& p : capture.cloud)
     if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z))
@@ -83,7 +99,7 @@ std::vector<int> load_labels(const std::filesystem::path& path, int* width, int*
   Eigen::Quaternionf orientation;
   read_header(path, {"label"}, origin, orientation);
   pcl::PointCloud<pcl::Label> labels;
-  if (pcl::PCDReader().read(path.string(), labels) != 0) throw InputError(path.string(), "", "malformed PCD data");
+  read_data(path, labels);
   std::vector<int> ids(labels.size());
   for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<int>(labels[i].label);
   if (width) *width = static_cast<int>(labels.width);

@@ -20,6 +20,7 @@ class YamlMap {
       : node_(std::move(node)), source_(std::move(source)), path_(std::move(path)) {
     if (!node_.IsMap()) fail("", "must be a map of fields");
     for (const auto& kv : node_) {
+      if (!kv.first.IsScalar()) fail("", "has a key that is not a name");
       const auto key = kv.first.as<std::string>();
       if (!keys.count(key)) {
         std::string known;
@@ -100,6 +101,7 @@ class YamlMap {
     if (!n.IsMap()) fail(key, "expected a map of names to strings");
     std::vector<std::pair<std::string, std::string>> v;
     for (const auto& kv : n) {
+      if (!kv.first.IsScalar()) fail(key, "has a key that is not a name");
       if (!kv.second.IsScalar()) fail(key + "." + kv.first.as<std::string>(), "expected a string");
       v.emplace_back(kv.first.as<std::string>(), kv.second.as<std::string>());
     }

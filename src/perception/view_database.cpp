@@ -172,6 +172,9 @@ ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
   p.distance = r.get<double>("distance");
   const auto intrinsics = r.get_array<double>("intrinsics", 6);
   if (intrinsics.size() != 6) throw InputError(r.source(), "intrinsics", "expected 6 values");
+  for (int k = 0; k < 2; ++k)
+    if (!(intrinsics[static_cast<std::size_t>(k)] >= 1 && intrinsics[static_cast<std::size_t>(k)] <= 100000))
+      throw InputError(r.source(), "intrinsics", "width and height must be in [1, 100000] pixels");
   p.intrinsics = {int(intrinsics[0]), int(intrinsics[1]), intrinsics[2], intrinsics[3], intrinsics[4], intrinsics[5]};
   p.noise = r.get<std::uint8_t>("noise") != 0;
   p.seed = r.get<std::uint64_t>("seed");

@@ -282,7 +282,7 @@ std::vector<TrainingSample> load_training_set(const std::filesystem::path& path)
     io::detail::Json j;
     try {
       j = io::detail::Json::parse(line);
-    } catch (const io::detail::Json::parse_error&) {
+    } catch (const io::detail::Json::exception&) {  // parse errors, and number overflow
       throw InputError(where, "", in.eof() ? "truncated last line (an interrupted append?)" : "malformed JSON");
     }
     const int version = field<int>(j, "format_version", where);
