@@ -9,6 +9,7 @@ add_library(binpick
   io/atomic_file.cpp
   io/cell_config.cpp
   io/detections_io.cpp
+  io/input_limits.cpp
   io/mesh_io.cpp
   io/pcd_io.cpp
   io/scan_list.cpp

@@ -39,9 +39,7 @@ add_test(NAME consumer_project_builds_against_install
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer_project_builds_against_install PROPERTIES TIMEOUT 600)
 
-if(BINPICK_FUZZ)
-  add_subdirectory(fuzz)
-endif()
+add_subdirectory(fuzz)
 
 if(BINPICK_BUILD_BENCHMARKS AND BINPICK_WITH_SIM)
   add_subdirectory(bench)

@@ -9,6 +9,7 @@
 #include "binpick/error.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
+#include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "test_paths.hpp"
@@ -105,6 +106,19 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_EQ(back.robot->home_deg, cell.robot->home_deg);
   EXPECT_EQ(back.view_planning.distances, cell.view_planning.distances);
   EXPECT_EQ(back.view_planning.faces, 20);
+  EXPECT_EQ(back.limits.max_points, cell.limits.max_points);
+}
+
+TEST(CellConfig, LimitsBlock) {
+  const binpick::test::TempDir dir;
+  const auto cell = bio::load_cell_config(edited_cell(
+      dir, "format_version: 1", "format_version: 1\nlimits: {max_file_bytes: 1e6, max_points: 5000, max_triangles: 100}"));
+  EXPECT_EQ(cell.limits.max_file_bytes, 1'000'000u);
+  EXPECT_EQ(cell.limits.max_points, 5000u);
+  EXPECT_EQ(cell.limits.max_triangles, 100u);
+  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nlimits: {max_points: 2.5}"), "limits.max_points");
+  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nlimits: {max_points: 0}"), "limits.max_points");
+  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nlimits: {max_bytes: 10}"), "limits.max_bytes");
 }
 
 TEST(CellConfig, RobotAndViewPlanningBlocks) {
@@ -277,6 +291,73 @@ TEST(PcdIo, BadFilesNameFileAndFieldAllNanLoads) {
   expect_error("viewpoint.pcd", header + "VIEWPOINT 0 0 0 2 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n1 2 3\n", "VIEWPOINT");
 }
 
+// PCL's reader allocates what a header claims: the claims are checked against the file and
+// the limits before it runs (the fuzzer's 2.85 GB allocation from a 1 KB file).
+TEST(PcdIo, HeadersClaimingMoreThanTheFileOrTheLimitsAreRefused) {
+  const binpick::test::TempDir dir;
+  auto expect_error = [&](const std::filesystem::path& path, const bio::InputLimits& limits, const std::string& field,
+                          const std::string& message) {
+    try {
+      bio::load_capture(path, limits);
+      ADD_FAILURE() << path;
+    } catch (const binpick::InputError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  };
+  bio::CapturedCloud capture;
+  capture.cloud = binpick::Cloud(4, 3);
+  for (auto& p : capture.cloud) p = pcl::PointXYZ(0.1f, 0.2f, 0.5f);
+  const auto path = dir.path() / "c.pcd";
+  bio::save_capture(capture, path);
+  bio::InputLimits limits;
+  limits.max_points = 12;
+  EXPECT_EQ(bio::load_capture(path, limits).cloud.size(), 12u);
+  limits.max_points = 11;
+  expect_error(path, limits, "POINTS", "limits.max_points");
+  limits = {};
+  limits.max_file_bytes = std::filesystem::file_size(path) - 1;
+  expect_error(path, limits, "", "limits.max_file_bytes");
+
+  // binary_compressed: the two sizes after the DATA line (compressed, uncompressed).
+  const std::string bytes = read_text(path);
+  const auto block = bytes.find("DATA binary_compressed\n") + 23;
+  auto patched = [&](std::size_t at, std::uint32_t value) {
+    std::string b = bytes;
+    b.replace(at, 4, reinterpret_cast<const char*>(&value), 4);
+    const auto out = dir.path() / ("patched" + std::to_string(at) + ".pcd");
+    std::ofstream(out, std::ios::binary) << b;
+    return out;
+  };
+  expect_error(patched(block + 4, 0xaa010240u), {}, "DATA", "decodes to 2852192832 bytes");
+  expect_error(patched(block, 1u << 30), {}, "DATA", "larger than the file");
+
+  // binary: 3 points promised, 2 there; ascii: 1000 points promised, 2 there.
+  const std::string header = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  std::ofstream(dir.path() / "short.pcd", std::ios::binary)
+      << header << "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary\n" << std::string(24, '\0');
+  expect_error(dir.path() / "short.pcd", {}, "DATA", "36 bytes, the file holds 24");
+  write_text(dir.path() / "short_ascii.pcd", header + "WIDTH 1000\nHEIGHT 1\nPOINTS 1000\nDATA ascii\n1 2 3\n4 5 6\n");
+  expect_error(dir.path() / "short_ascii.pcd", {}, "DATA", "fewer values");
+}
+
+TEST(MeshIo, TriangleAndFileLimits) {
+  const binpick::test::TempDir dir;
+  binpick::geometry::TriangleMesh box;
+  box.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  box.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};  // a tetrahedron
+  bio::save_stl(box, dir.path() / "t.stl");
+  bio::InputLimits limits;
+  limits.max_triangles = 4;
+  EXPECT_EQ(bio::load_mesh(dir.path() / "t.stl", 1.0, limits).triangles.size(), 4u);
+  limits.max_triangles = 3;
+  EXPECT_THROW(bio::load_mesh(dir.path() / "t.stl", 1.0, limits), binpick::InputError);
+  limits = {};
+  limits.max_file_bytes = 84 + 4 * 50 - 1;  // a binary STL: 84-byte header, 50 bytes per triangle
+  EXPECT_THROW(bio::load_mesh(dir.path() / "t.stl", 1.0, limits), binpick::InputError);
+}
+
 TEST(SequenceIo, FrameTruthRoundTripAndErrors) {
   const binpick::test::TempDir dir;
   bio::FrameTruth t;
@@ -376,4 +457,15 @@ TEST(FuzzRegressions, ThirdPartyParserErrorsBecomeInputErrors) {
   ASSERT_GT(bytes.size(), 1u);
   std::ofstream(dir.path() / "labels.pcd", std::ios::binary) << bytes.substr(1);
   expect_input_error(dir.path() / "labels.pcd", [](const auto& p) { binpick::io::load_labels(p); });
+  // A frame without its camera pose (nlohmann's out_of_range from at()).
+  std::ofstream(dir.path() / "frame.json") << R"({"format_version": 1, "frame": 0, "cloud": "a", "labels": "b"})";
+  expect_input_error(dir.path() / "frame.json", [](const auto& p) { binpick::io::load_frame_truth(p); });
+  // An optional field of the wrong type (nlohmann's type_error from value()).
+  binpick::io::SequenceInfo info;
+  info.frames = {"frame_000.json"};
+  binpick::io::save_sequence_info(info, dir.path() / "sequence.json");
+  std::string text = read_text(dir.path() / "sequence.json");
+  text.replace(text.find("\"created_by\": \"\""), 16, "\"created_by\": 7");
+  write_text(dir.path() / "sequence.json", text);
+  expect_input_error(dir.path() / "sequence.json", [](const auto& p) { binpick::io::load_sequence_info(p); });
 }

@@ -11,6 +11,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
+#include "binpick/io/input_limits.hpp"
 
 namespace binpick::io::detail {
 
@@ -59,6 +60,7 @@ class BinaryReader {
   BinaryReader(const std::filesystem::path& path, const char (&magic)[9], std::uint32_t version, const char* what)
       : source_(path.string()) {
     if (!std::filesystem::is_regular_file(path)) throw InputError(source_, "", std::string(what) + " not found");
+    check_file_size(path);
     std::ifstream in(path, std::ios::binary);
     char head[8] = {};
     std::uint32_t file_version = 0;

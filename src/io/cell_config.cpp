@@ -184,13 +184,20 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
   const YamlMap root =
       detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object", "recognition", "robot",
-                                      "view_planning", "gripper", "grasp_selection"});
+                                      "view_planning", "gripper", "grasp_selection", "limits"});
   const int version = root.integer("format_version");
   if (version != kCellFormatVersion)
     root.fail("format_version", "is " + std::to_string(version) + ", this binpick reads " +
                                     std::to_string(kCellFormatVersion));
   CellConfig cell;
   cell.source = path;
+  if (root.has("limits")) {
+    const YamlMap m = root.map("limits", {"max_file_bytes", "max_points", "max_triangles"});
+    auto& l = cell.limits;
+    l.max_file_bytes = m.count("max_file_bytes", l.max_file_bytes);
+    l.max_points = m.count("max_points", l.max_points);
+    l.max_triangles = m.count("max_triangles", l.max_triangles);
+  }
 
   const YamlMap table = root.map("table", {"size", "pose"});
   cell.table.size = table.positive_vec3("size");
@@ -340,6 +347,10 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
       << YAML::Key << "distances" << YAML::Value << YAML::Flow << v.distances << YAML::Key << "rolls_deg" << YAML::Value
       << YAML::Flow << v.rolls_deg << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
       << "occupancy_resolution" << YAML::Value << v.occupancy_resolution << YAML::EndMap;
+  const auto& l = cell.limits;
+  out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap << YAML::Key << "max_file_bytes" << YAML::Value
+      << l.max_file_bytes << YAML::Key << "max_points" << YAML::Value << l.max_points << YAML::Key << "max_triangles"
+      << YAML::Value << l.max_triangles << YAML::EndMap;
   out << YAML::EndMap;
 
   write_atomically(path, [&](const std::filesystem::path& tmp) {
@@ -350,7 +361,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   });
 }
 
-geometry::ObjectModel load_object_model(const ObjectConfig& object) {
+geometry::ObjectModel load_object_model(const ObjectConfig& object, const InputLimits& limits) {
   geometry::ObjectModel model;
   model.symmetric = object.symmetric;
   model.density = object.density;
@@ -368,12 +379,12 @@ geometry::ObjectModel load_object_model(const ObjectConfig& object) {
     return model;
   }
   model.name = object.mesh.stem().string();
-  const auto visual_parts = load_mesh_parts(object.mesh, object.scale);
+  const auto visual_parts = load_mesh_parts(object.mesh, object.scale, limits);
   for (const auto& p : visual_parts) model.mesh.append(p);
   // Physics: one convex geom per part when the collision file holds several meshes (a convex
   // decomposition such as V-HACD's), otherwise the convex hull of the whole mesh.
   const bool separate = !object.collision_mesh.empty();
-  const auto parts = separate ? load_mesh_parts(object.collision_mesh, object.scale) : visual_parts;
+  const auto parts = separate ? load_mesh_parts(object.collision_mesh, object.scale, limits) : visual_parts;
   if (parts.size() > 1 || separate)
     for (const auto& p : parts) model.collision.push_back(geometry::Primitive::convex_hull(p.vertices));
   else

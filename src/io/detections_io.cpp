@@ -32,8 +32,7 @@ DetectionsFile load_detections(const std::filesystem::path& path) {
   detail::check_version(j, kDetectionsFormatVersion, s);
   DetectionsFile f;
   f.cloud = field<std::string>(j, "cloud", s);
-  if (!j.contains("T_world_camera")) throw InputError(s, "T_world_camera", "missing field");
-  f.T_world_camera = detail::pose_from_json(j["T_world_camera"], s, "T_world_camera");
+  f.T_world_camera = detail::pose_field(j, "T_world_camera", s);
   f.segments = field<int>(j, "segments", s);
   if (!j.contains("detections") || !j["detections"].is_array()) throw InputError(s, "detections", "expected a list");
   for (std::size_t i = 0; i < j["detections"].size(); ++i) {
@@ -41,8 +40,7 @@ DetectionsFile load_detections(const std::filesystem::path& path) {
     const std::string name = "detections[" + std::to_string(i) + "]";
     DetectionRecord r;
     r.segment = field<int>(d, "segment", s, name);
-    if (!d.contains("T_world_object")) throw InputError(s, name + ".T_world_object", "missing field");
-    r.T_world_object = detail::pose_from_json(d["T_world_object"], s, name + ".T_world_object");
+    r.T_world_object = detail::pose_field(d, "T_world_object", s, name);
     r.score = field<double>(d, "score", s, name);
     r.inlier_ratio = field<double>(d, "inlier_ratio", s, name);
     r.rmse = field<double>(d, "rmse", s, name);
@@ -50,11 +48,12 @@ DetectionsFile load_detections(const std::filesystem::path& path) {
     f.detections.push_back(r);
   }
   if (j.contains("timings_s")) {
-    f.segmentation_seconds = j["timings_s"].value("segmentation", 0.0);
-    f.descriptor_seconds = j["timings_s"].value("descriptors", 0.0);
-    f.icp_seconds = j["timings_s"].value("icp", 0.0);
+    const Json& t = j["timings_s"];
+    f.segmentation_seconds = detail::optional_field(t, "segmentation", 0.0, s, "timings_s");
+    f.descriptor_seconds = detail::optional_field(t, "descriptors", 0.0, s, "timings_s");
+    f.icp_seconds = detail::optional_field(t, "icp", 0.0, s, "timings_s");
   }
-  f.warnings = j.value("warnings", std::vector<std::string>{});
+  f.warnings = detail::optional_field(j, "warnings", std::vector<std::string>{}, s);
   return f;
 }
 

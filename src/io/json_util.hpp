@@ -8,6 +8,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
+#include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::io::detail {
@@ -16,6 +17,7 @@ using Json = nlohmann::json;
 
 inline Json read_json_file(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) throw InputError(path.string(), "", "file not found");
+  check_file_size(path);
   std::ifstream in(path);
   try {
     return Json::parse(in);
@@ -49,6 +51,13 @@ T field(const Json& j, const std::string& key, const std::string& source, const 
   }
 }
 
+/// A field of an object that may be absent (then `fallback`), of the type T when present.
+template <typename T>
+T optional_field(const Json& j, const std::string& key, T fallback, const std::string& source,
+                 const std::string& path = "") {
+  return j.is_object() && j.contains(key) ? field<T>(j, key, source, path) : fallback;
+}
+
 inline Json pose_to_json(const Pose& T) {
   Json rows = Json::array();
   const Mat4 m = T.matrix();
@@ -76,6 +85,13 @@ inline Pose pose_from_json(const Json& j, const std::string& source, const std::
   T.linear() = R;
   T.translation() = m.topRightCorner<3, 1>();
   return T;
+}
+
+/// A required pose field of an object (see pose_from_json()).
+inline Pose pose_field(const Json& j, const std::string& key, const std::string& source, const std::string& path = "") {
+  const std::string name = path.empty() ? key : path + "." + key;
+  if (!j.is_object() || !j.contains(key)) throw InputError(source, name, "missing field");
+  return pose_from_json(j.at(key), source, name);
 }
 
 inline void check_version(const Json& j, int expected, const std::string& source) {

@@ -44,11 +44,13 @@ void collect(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent
 
 }  // namespace
 
-std::vector<geometry::TriangleMesh> load_mesh_parts(const std::filesystem::path& path, double scale) {
+std::vector<geometry::TriangleMesh> load_mesh_parts(const std::filesystem::path& path, double scale,
+                                                     const InputLimits& limits) {
   const std::string source = path.string();
   if (!(scale > 0.0) || !std::isfinite(scale))
     throw InputError(source, "scale", "must be a positive finite number, got " + std::to_string(scale));
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "mesh file not found");
+  check_file_size(path, limits);
   Assimp::Importer importer;
   // Geometry only: without normals, texture coordinates and colours, JoinIdenticalVertices
   // welds by position, so a closed STL (one normal per face) comes back closed.
@@ -58,15 +60,18 @@ std::vector<geometry::TriangleMesh> load_mesh_parts(const std::filesystem::path&
                                                        aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
   if (scene == nullptr || scene->mRootNode == nullptr)
     throw InputError(source, "", std::string("cannot read mesh: ") + importer.GetErrorString());
+  std::uint64_t triangles = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) triangles += scene->mMeshes[m]->mNumFaces;
+  check_count(path, "", triangles, "triangles", limits.max_triangles, "max_triangles");
   std::vector<geometry::TriangleMesh> parts;
   collect(*scene, *scene->mRootNode, aiMatrix4x4(), scale, source, parts);
   if (parts.empty()) throw InputError(source, "", "mesh has no triangles");
   return parts;
 }
 
-geometry::TriangleMesh load_mesh(const std::filesystem::path& path, double scale) {
+geometry::TriangleMesh load_mesh(const std::filesystem::path& path, double scale, const InputLimits& limits) {
   geometry::TriangleMesh merged;
-  for (const auto& part : load_mesh_parts(path, scale)) merged.append(part);
+  for (const auto& part : load_mesh_parts(path, scale, limits)) merged.append(part);
   return merged;
 }
 

@@ -1,6 +1,8 @@
 #include "binpick/io/pcd_io.hpp"
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include <pcl/io/pcd_io.h>
 
@@ -16,11 +18,81 @@ bool has_field(const pcl::PCLPointCloud2& header, const std::string& name) {
   return false;
 }
 
+// Parses the header's numbers into a count, or 0 when malformed (PCL's reader then refuses it).
+std::uint64_t to_count(const std::string& token) {
+  if (token.empty() || token.find_first_not_of("0123456789") != std::string::npos || token.size() > 18) return 0;
+  return std::stoull(token);
+}
+
+std::uint64_t saturating_product(std::uint64_t a, std::uint64_t b) {
+  const std::uint64_t max = ~std::uint64_t{0};
+  return a != 0 && b > max / a ? max : a * b;
+}
+
+// PCL allocates what a header (and a compressed file's size fields) claims before it reads
+// the data, so we check the claim against the file and the limits first: the points, the
+// decoded bytes, and that the data the header promises is there (binary: every byte;
+// binary_compressed: the compressed block, which LZF expands at most 88-fold (a 3-byte back
+// reference copies 264 bytes); ascii: at least 2 characters per value).
+void check_pcd_layout(const std::filesystem::path& path, const InputLimits& limits) {
+  const std::string source = path.string();
+  check_file_size(path, limits);
+  const std::uint64_t file_bytes = std::filesystem::file_size(path);
+  std::ifstream in(path, std::ios::binary);
+  std::uint64_t points = 0, width = 0, height = 1, point_step = 0, values = 0;
+  bool has_points = false;
+  std::vector<std::uint64_t> sizes, counts;
+  std::string line, data;
+  while (data.empty() && std::getline(in, line)) {
+    if (in.tellg() > 65536) throw InputError(source, "DATA", "no DATA line in the first 64 KiB (not a PCD header)");
+    std::istringstream tokens(line);
+    std::string key, token;
+    tokens >> key;
+    std::vector<std::uint64_t> numbers;
+    std::vector<std::string> words;
+    while (tokens >> token) words.push_back(token), numbers.push_back(to_count(token));
+    if (key == "SIZE") sizes = numbers;
+    else if (key == "COUNT") counts = numbers;
+    else if (key == "WIDTH" && !numbers.empty()) width = numbers[0];
+    else if (key == "HEIGHT" && !numbers.empty()) height = numbers[0];
+    else if (key == "POINTS" && !numbers.empty()) points = numbers[0], has_points = true;
+    else if (key == "DATA") data = words.empty() ? "?" : words[0];
+  }
+  if (data.empty()) return;  // no DATA line: PCL's reader refuses the header
+  if (counts.empty()) counts.assign(sizes.size(), 1);
+  for (std::size_t i = 0; i < sizes.size() && i < counts.size(); ++i) {
+    if (sizes[i] > 8 || counts[i] > (std::uint64_t{1} << 20)) throw InputError(source, "SIZE/COUNT", "out of range");
+    point_step += sizes[i] * counts[i];
+    values += counts[i];
+  }
+  if (!has_points) points = saturating_product(width, height);
+  check_count(path, "POINTS", points, "points", limits.max_points, "max_points");
+  const std::uint64_t decoded = saturating_product(points, point_step);
+  check_count(path, "POINTS", decoded, "bytes of point data", limits.max_file_bytes, "max_file_bytes");
+  const std::uint64_t data_offset = static_cast<std::uint64_t>(in.tellg());
+  const std::uint64_t remaining = file_bytes > data_offset ? file_bytes - data_offset : 0;
+  const auto short_data = [&](const std::string& what) {
+    throw InputError(source, "DATA", "the header claims " + std::to_string(points) + " points, " + what);
+  };
+  if (data == "binary" && decoded > remaining)
+    short_data(std::to_string(decoded) + " bytes, the file holds " + std::to_string(remaining));
+  if (data == "binary_compressed") {
+    std::uint32_t sizes_field[2] = {0, 0};  // compressed, uncompressed
+    if (remaining < 8 || !in.read(reinterpret_cast<char*>(sizes_field), sizeof(sizes_field)))
+      short_data("the compressed block is missing");
+    if (sizes_field[0] > remaining - 8) short_data("its compressed block is larger than the file");
+    if (sizes_field[1] != decoded) short_data("its compressed block decodes to " + std::to_string(sizes_field[1]) + " bytes");
+    if (decoded > 88 * std::uint64_t{sizes_field[0]}) short_data("more than its compressed block can hold");
+  }
+  if (data == "ascii" && saturating_product(points, 2 * values) > remaining + 1) short_data("the file holds fewer values");
+}
+
 // Reads the header, checking the file exists, parses and holds the fields we need.
 pcl::PCLPointCloud2 read_header(const std::filesystem::path& path, const std::vector<std::string>& fields,
-                                Eigen::Vector4f& origin, Eigen::Quaternionf& orientation) {
+                                Eigen::Vector4f& origin, Eigen::Quaternionf& orientation, const InputLimits& limits) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "PCD file not found");
+  check_pcd_layout(path, limits);
   pcl::PCDReader reader;
   pcl::PCLPointCloud2 header;
   int version = 0, type = 0;
@@ -63,11 +135,11 @@ void save_capture(const CapturedCloud& capture, const std::filesystem::path& pat
   });
 }
 
-CapturedCloud load_capture(const std::filesystem::path& path) {
+CapturedCloud load_capture(const std::filesystem::path& path, const InputLimits& limits) {
   const std::string source = path.string();
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
-  read_header(path, {"x", "y", "z"}, origin, orientation);
+  read_header(path, {"x", "y", "z"}, origin, orientation, limits);
   CapturedCloud capture;
   read_data(path, capture.cloud);
   // An empty or all-NaN cloud is a valid capture (nothing seen): recognition finds nothing.
@@ -94,10 +166,10 @@ void save_labels(const std::vector<int>& ids, int width, int height, const std::
   });
 }
 
-std::vector<int> load_labels(const std::filesystem::path& path, int* width, int* height) {
+std::vector<int> load_labels(const std::filesystem::path& path, int* width, int* height, const InputLimits& limits) {
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
-  read_header(path, {"label"}, origin, orientation);
+  read_header(path, {"label"}, origin, orientation, limits);
   pcl::PointCloud<pcl::Label> labels;
   read_data(path, labels);
   std::vector<int> ids(labels.size());

@@ -4,7 +4,7 @@
 
 namespace binpick::io {
 
-std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path) {
+std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path, const InputLimits& limits) {
   const std::string s = path.string();
   const detail::Json j = detail::read_json_file(path);
   detail::check_version(j, kScanListFormatVersion, s);
@@ -16,9 +16,8 @@ std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path) {
     const std::string name = "views[" + std::to_string(i) + "]";
     RecordedScan scan;
     scan.cloud_path = path.parent_path() / detail::field<std::string>(v, "cloud", s, name);
-    if (!v.contains("T_camera_object")) throw InputError(s, name + ".T_camera_object", "missing field");
-    scan.T_camera_object = detail::pose_from_json(v["T_camera_object"], s, name + ".T_camera_object");
-    scan.capture = load_capture(scan.cloud_path);
+    scan.T_camera_object = detail::pose_field(v, "T_camera_object", s, name);
+    scan.capture = load_capture(scan.cloud_path, limits);
     scans.push_back(std::move(scan));
   }
   return scans;

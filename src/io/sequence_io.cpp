@@ -48,7 +48,7 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
   t.frame = field<int>(j, "frame", s);
   t.cloud = field<std::string>(j, "cloud", s);
   t.labels = field<std::string>(j, "labels", s);
-  t.T_world_camera = detail::pose_from_json(j.at("T_world_camera"), s, "T_world_camera");
+  t.T_world_camera = detail::pose_field(j, "T_world_camera", s);
   const Json& k = j.contains("intrinsics") ? j["intrinsics"] : Json();
   t.intrinsics.width = field<int>(k, "width", s, "intrinsics");
   t.intrinsics.height = field<int>(k, "height", s, "intrinsics");
@@ -76,8 +76,7 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
     const std::string name = "objects[" + std::to_string(i) + "]";
     ObjectTruth truth;
     truth.id = field<int>(o, "id", s, name);
-    if (!o.contains("T_world_object")) throw InputError(s, name + ".T_world_object", "missing field");
-    truth.T_world_object = detail::pose_from_json(o["T_world_object"], s, name + ".T_world_object");
+    truth.T_world_object = detail::pose_field(o, "T_world_object", s, name);
     truth.visible_fraction = field<double>(o, "visible_fraction", s, name);
     truth.visible_pixels = field<int>(o, "visible_pixels", s, name);
     t.objects.push_back(truth);
@@ -87,8 +86,7 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
 
 Pose load_camera_pose(const std::filesystem::path& path) {
   const Json j = detail::read_json_file(path);
-  if (!j.is_object() || !j.contains("T_world_camera")) throw InputError(path.string(), "T_world_camera", "missing field");
-  return detail::pose_from_json(j["T_world_camera"], path.string(), "T_world_camera");
+  return detail::pose_field(j, "T_world_camera", path.string());
 }
 
 void save_sequence_info(const SequenceInfo& info, const std::filesystem::path& path) {
@@ -124,7 +122,7 @@ SequenceInfo load_sequence_info(const std::filesystem::path& path) {
   info.picks = field<int>(j, "picks", s);
   info.noise = field<bool>(j, "noise", s);
   info.frames = field<std::vector<std::string>>(j, "frames", s);
-  info.created_by = j.value("created_by", "");
+  info.created_by = detail::optional_field<std::string>(j, "created_by", "", s);
   return info;
 }
 

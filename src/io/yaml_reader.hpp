@@ -2,6 +2,8 @@
 // Internal: strict YAML reading. Every value is checked for presence, type, finiteness and
 // range, and every map for unknown keys; errors name the file and the dotted field path.
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <set>
 #include <string>
 #include <vector>
@@ -9,6 +11,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "binpick/error.hpp"
+#include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::io::detail {
@@ -46,6 +49,14 @@ class YamlMap {
     const double v = number(key, fallback);
     if (v < 0) fail(key, "must be >= 0, got " + std::to_string(v));
     return v;
+  }
+
+  /// A whole number >= 1 (up to 2^53, a double's exact integers), e.g. a size limit.
+  std::uint64_t count(const std::string& key, std::uint64_t fallback) const {
+    if (!has(key)) return fallback;
+    const double v = number(key);
+    if (!(v >= 1 && v <= 9007199254740992.0) || std::floor(v) != v) fail(key, "must be a whole number >= 1");
+    return static_cast<std::uint64_t>(v);
   }
 
   int integer(const std::string& key) const {
@@ -197,6 +208,7 @@ class YamlMap {
 /// Parses a whole YAML file into its top-level map with the given schema.
 inline YamlMap load_yaml_file(const std::string& source, const std::set<std::string>& keys) {
   YAML::Node root;
+  if (std::filesystem::is_regular_file(source)) check_file_size(source);
   try {
     root = YAML::LoadFile(source);
   } catch (const YAML::BadFile&) {

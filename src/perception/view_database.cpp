@@ -16,16 +16,25 @@ namespace {
 constexpr char kMagic[9] = "BPVIEWS\n";
 constexpr std::uint64_t kMaxCount = 50'000'000;  // bounds every array read from a file
 
-void require(bool ok, const char* field, const std::string& problem) {
-  if (!ok) throw InputError("parameter", field, problem);
+void require(bool ok, const char* field, const std::string& problem, const std::string& source = "parameter") {
+  if (!ok) throw InputError(source, field, problem);
 }
 
-void check_params(const ViewDatabaseParams& p) {
-  require(p.icosphere_level >= 0 && p.icosphere_level <= 3, "icosphere_level", "must be in [0, 3]");
-  require(p.distance > 0 && std::isfinite(p.distance), "distance", "must be > 0");
-  require(p.voxel_size > 0 && std::isfinite(p.voxel_size), "voxel_size", "must be > 0");
-  require(p.model_voxel_size > 0 && std::isfinite(p.model_voxel_size), "model_voxel_size", "must be > 0");
-  require(p.descriptors.normal_radius > 0, "descriptors.normal_radius", "must be > 0");
+bool positive(double x) { return x > 0 && std::isfinite(x); }
+
+// `source`: "parameter" for the caller's params, the file for params read from one.
+void check_params(const ViewDatabaseParams& p, const std::string& source = "parameter") {
+  require(p.icosphere_level >= 0 && p.icosphere_level <= 3, "icosphere_level", "must be in [0, 3]", source);
+  require(positive(p.distance), "distance", "must be > 0", source);
+  require(positive(p.voxel_size), "voxel_size", "must be > 0", source);
+  require(positive(p.model_voxel_size), "model_voxel_size", "must be > 0", source);
+  const auto& d = p.descriptors;
+  require(positive(d.normal_radius), "descriptors.normal_radius", "must be > 0", source);
+  require(positive(d.cluster_tolerance), "descriptors.cluster_tolerance", "must be > 0", source);
+  require(positive(d.eps_angle_deg) && d.eps_angle_deg <= 180, "descriptors.eps_angle_deg", "must be in (0, 180]", source);
+  require(d.curvature_threshold >= 0 && std::isfinite(d.curvature_threshold), "descriptors.curvature_threshold",
+          "must be >= 0", source);
+  require(d.min_region_points >= 1, "descriptors.min_region_points", "must be >= 1", source);
 }
 
 double diameter_of(const std::vector<Eigen::Vector3f>& points) {
@@ -175,6 +184,8 @@ ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
   for (int k = 0; k < 2; ++k)
     if (!(intrinsics[static_cast<std::size_t>(k)] >= 1 && intrinsics[static_cast<std::size_t>(k)] <= 100000))
       throw InputError(r.source(), "intrinsics", "width and height must be in [1, 100000] pixels");
+  if (!positive(intrinsics[2]) || !positive(intrinsics[3]) || !std::isfinite(intrinsics[4]) || !std::isfinite(intrinsics[5]))
+    throw InputError(r.source(), "intrinsics", "fx and fy must be > 0, cx and cy finite");
   p.intrinsics = {int(intrinsics[0]), int(intrinsics[1]), intrinsics[2], intrinsics[3], intrinsics[4], intrinsics[5]};
   p.noise = r.get<std::uint8_t>("noise") != 0;
   p.seed = r.get<std::uint64_t>("seed");
@@ -182,9 +193,13 @@ ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
   p.model_voxel_size = r.get<double>("model_voxel_size");
   const auto d = r.get_array<double>("descriptor_params", 5);
   if (d.size() != 5) throw InputError(r.source(), "descriptor_params", "expected 5 values");
+  // Range-checked before the cast to int (a double beyond int's range is undefined behaviour).
+  if (!(d[4] >= 1 && d[4] <= kMaxCount)) throw InputError(r.source(), "descriptor_params", "min_region_points out of range");
   p.descriptors = {d[0], false, d[1], d[2], d[3], int(d[4])};
   p.descriptors.our_cvfh = r.get<std::uint8_t>("our_cvfh") != 0;
+  check_params(p, r.source());
   db.object_diameter_ = r.get<double>("object_diameter");
+  if (!positive(db.object_diameter_)) throw InputError(r.source(), "object_diameter", "must be > 0");
   db.model_points_ = r.get_array<Eigen::Vector3f>("model_points", kMaxCount);
   const auto count = r.get<std::uint64_t>("views");
   if (count > 10'000) throw InputError(r.source(), "views", "count " + std::to_string(count) + " is out of range");

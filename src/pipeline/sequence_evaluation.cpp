@@ -107,7 +107,7 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
   std::map<int, Pose> previous_truth;  // object id -> pose in the previous frame
   for (const auto& name : info.frames) {
     const auto truth = io::load_frame_truth(dir / name);
-    const auto capture = io::load_capture(dir / truth.cloud);
+    const auto capture = io::load_capture(dir / truth.cloud, cell.limits);
     std::vector<Eigen::Vector3f> points_camera, points_world;
     for (const auto& p : capture.cloud) {
       points_camera.push_back(p.getVector3fMap());
@@ -131,7 +131,7 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
       f.visible_objects += o.visible_fraction >= params.visible_threshold;
       f.object_results.push_back({o.id, o.visible_fraction});
     }
-    const auto object_of_pixel = io::load_labels(dir / truth.labels);
+    const auto object_of_pixel = io::load_labels(dir / truth.labels, nullptr, nullptr, cell.limits);
     if (object_of_pixel.size() != points_world.size())
       throw InputError((dir / truth.labels).string(), "POINTS",
                        "has " + std::to_string(object_of_pixel.size()) + " labels for a cloud of " +

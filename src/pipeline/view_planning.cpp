@@ -17,6 +17,7 @@ planning::RobotPlacement robot_placement(const io::CellConfig& cell) {
   robot::RobotModelParams params;
   for (const auto& [name, dir] : r.packages) params.packages[name] = dir;
   params.disabled_collisions = r.disabled_collisions;
+  params.limits = cell.limits;
   planning::RobotPlacement placement{robot::RobotModel::load(r.urdf, params), r.T_world_base, r.sensor_link, {}, r.tool_link, {}};
   const auto& model = placement.robot;
   for (const std::string& link : {r.sensor_link, r.tool_link})

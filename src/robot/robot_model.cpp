@@ -175,7 +175,7 @@ Geometry link_geometry(const urdf::Collision& c, const std::filesystem::path& ur
       const auto path = resolve_mesh(m.filename, urdf, params, link);
       if (!std::filesystem::exists(path))
         throw InputError(urdf.string(), "link " + link + " mesh", path.string() + " (from " + m.filename + ") does not exist");
-      auto mesh = io::load_mesh(path);
+      auto mesh = io::load_mesh(path, 1.0, params.limits);
       for (auto& v : mesh.vertices) v = v.cwiseProduct(Vec3(m.scale.x, m.scale.y, m.scale.z));
       g.shape = mesh_shape(mesh);
       break;
@@ -187,6 +187,7 @@ Geometry link_geometry(const urdf::Collision& c, const std::filesystem::path& ur
 }  // namespace
 
 RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelParams& params) {
+  if (std::filesystem::exists(urdf)) io::check_file_size(urdf, params.limits);
   std::ifstream in(urdf);
   if (!in) throw InputError(urdf.string(), "", "cannot be read");
   std::stringstream xml;

@@ -62,7 +62,7 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
                                                            const std::function<void(const planning::TrainingSample&)>& on_trial) {
   if (params.trials < 1 || params.count < 1 || params.max_trials_per_pile < 0)
     throw InputError("parameter", "trials", "trials and count must be >= 1, max_trials_per_pile >= 0");
-  const auto object = io::load_object_model(cell.object);
+  const auto object = io::load_object_model(cell.object, cell.limits);
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
   const auto selector = pipeline::grasp_selector(cell, std::nullopt, params.num_threads);
@@ -141,7 +141,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
   if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0)
     throw InputError("parameter", "count", "count must be >= 1, max_steps >= 0");
-  const auto object = io::load_object_model(cell.object);
+  const auto object = io::load_object_model(cell.object, cell.limits);
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
   const perception::CvfhCrhIcpEstimator estimator(views, pipeline::estimator_params(cell, params.num_threads));

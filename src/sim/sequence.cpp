@@ -93,7 +93,7 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     if (params.progress) params.progress(line);
   };
 
-  const geometry::ObjectModel object = io::load_object_model(cell.object);
+  const geometry::ObjectModel object = io::load_object_model(cell.object, cell.limits);
   BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));  // the cell's gripper
   if (params.count > physics.capacity())
     throw InputError(cell.source.string(), "bin.inner_size",

@@ -35,7 +35,7 @@ int run_bench(const BenchOptions& o) {
   std::vector<Frame> frames;
   for (const auto& name : info.frames) {
     const auto truth = io::load_frame_truth(o.sequence / name);
-    const auto capture = io::load_capture(o.sequence / truth.cloud);
+    const auto capture = io::load_capture(o.sequence / truth.cloud, cell.limits);
     frames.push_back({capture_points(capture, o.sequence / truth.cloud), capture.T_world_camera});
   }
   // The state each frame starts from: one incremental pass.

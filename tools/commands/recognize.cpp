@@ -21,7 +21,7 @@ struct RecognizeOptions {
 
 int run_recognize(const RecognizeOptions& o) {
   const auto cell = io::load_cell_config(o.cell);
-  auto capture = io::load_capture(o.cloud);
+  auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto points_camera = capture_points(capture, o.cloud);
   const perception::CvfhCrhIcpEstimator estimator(perception::ViewDatabase::load(o.views), estimator_params(cell, o.threads));

@@ -41,7 +41,7 @@ perception::ViewDatabase step_views(const StepOptions& o, const io::CellConfig& 
 
 int run_step(const StepOptions& o) {
   const auto cell = io::load_cell_config(o.cell);
-  auto capture = io::load_capture(o.cloud);
+  auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto points = capture_points(capture, o.cloud);
   if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
@@ -57,7 +57,7 @@ int run_step(const StepOptions& o) {
   if (cell.robot) {
     std::optional<planning::SweptVolumeDiscriminator> model;
     if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
-    const auto object = io::load_object_model(cell.object);
+    const auto object = io::load_object_model(cell.object, cell.limits);
     const auto planner = pipeline::view_planner(cell, o.threads);
     const auto selector = pipeline::grasp_selector(cell, std::move(model), o.threads, &planner.robot());
     std::vector<planning::DetectedObject> detected;

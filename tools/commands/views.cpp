@@ -34,7 +34,7 @@ int run_views(const ViewsOptions& o) {
   perception::ViewDatabase db;
   if (o.scans) {
     std::vector<perception::RecordedView> views;
-    for (const auto& scan : io::load_scan_list(*o.scans)) {
+    for (const auto& scan : io::load_scan_list(*o.scans, cell.limits)) {
       perception::RecordedView view;
       view.T_camera_object = scan.T_camera_object;
       for (const auto& p : scan.capture.cloud) view.points.push_back(p.getVector3fMap());
@@ -49,7 +49,7 @@ int run_views(const ViewsOptions& o) {
       object.mesh = fs::absolute(*o.object);
       object.scale = o.object_scale;
     }
-    db = perception::ViewDatabase::from_mesh(io::load_object_model(object).mesh, params);
+    db = perception::ViewDatabase::from_mesh(io::load_object_model(object, cell.limits).mesh, params);
   }
   db.save(o.out);
   std::size_t descriptors = 0;

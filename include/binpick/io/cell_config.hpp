@@ -10,6 +10,7 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/gripper.hpp"
 #include "binpick/geometry/object_model.hpp"
+#include "binpick/io/input_limits.hpp"
 #include "binpick/render/depth_camera.hpp"
 
 namespace binpick::io {
@@ -101,6 +102,7 @@ struct CellConfig {
   ViewPlanningConfig view_planning;
   GripperConfig gripper;
   GraspSelectionConfig grasp_selection;
+  InputLimits limits;  ///< for the cell's meshes and the captures read for it
 };
 
 /// Current format_version of cell files.
@@ -115,7 +117,7 @@ CellConfig load_cell_config(const std::filesystem::path& path);
 void save_cell_config(const CellConfig& cell, const std::filesystem::path& path);
 
 /// Builds the object model the cell names: the part, or the mesh (and its convex parts).
-/// @throws InputError for an unreadable or empty mesh
-geometry::ObjectModel load_object_model(const ObjectConfig& object);
+/// @throws InputError for an unreadable or empty mesh, or one over `limits`
+geometry::ObjectModel load_object_model(const ObjectConfig& object, const InputLimits& limits = {});
 
 }  // namespace binpick::io

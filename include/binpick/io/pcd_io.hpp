@@ -9,6 +9,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::io {
@@ -25,12 +26,14 @@ void save_capture(const CapturedCloud& capture, const std::filesystem::path& pat
 /// Reads a PCD with x, y, z fields (other fields are ignored). An empty or all-NaN cloud is a
 /// valid capture in which nothing was seen.
 /// @throws InputError for a missing or malformed file, missing x/y/z fields, an infinite
-///         coordinate, or a VIEWPOINT that is not a rigid transform
-CapturedCloud load_capture(const std::filesystem::path& path);
+///         coordinate, a VIEWPOINT that is not a rigid transform, a header claiming more
+///         points or data than `limits` allow or than the file holds
+CapturedCloud load_capture(const std::filesystem::path& path, const InputLimits& limits = {});
 
 /// Per-pixel ground-truth ids (object id, kNoReturn or kBackground) as an organized PCD of
 /// `label` (uint32, the id's two's complement), binary_compressed, written atomically.
 void save_labels(const std::vector<int>& ids, int width, int height, const std::filesystem::path& path);
-std::vector<int> load_labels(const std::filesystem::path& path, int* width = nullptr, int* height = nullptr);
+std::vector<int> load_labels(const std::filesystem::path& path, int* width = nullptr, int* height = nullptr,
+                             const InputLimits& limits = {});
 
 }  // namespace binpick::io

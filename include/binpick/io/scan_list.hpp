@@ -20,7 +20,8 @@ struct RecordedScan {
 
 constexpr int kScanListFormatVersion = 1;
 
-/// @throws InputError naming the file and field for a missing or malformed list or cloud
-std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path);
+/// @throws InputError naming the file and field for a missing or malformed list or cloud, or a
+///         cloud over `limits`
+std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path, const InputLimits& limits = {});
 
 }  // namespace binpick::io

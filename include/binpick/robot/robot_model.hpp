@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include "binpick/geometry/primitive.hpp"
+#include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::robot {
@@ -29,6 +30,7 @@ struct RobotModelParams {
   /// rigid body (joined by fixed joints) and of rigid bodies joined by one joint are never
   /// checked either.
   std::vector<std::pair<std::string, std::string>> disabled_collisions;
+  io::InputLimits limits;  ///< for the URDF and its meshes
 };
 
 /// A movable joint (revolute, continuous or prismatic) of the configuration vector.

@@ -1,0 +1,22 @@
+#include "binpick/io/input_limits.hpp"
+
+#include "binpick/error.hpp"
+
+namespace binpick::io {
+
+void check_file_size(const std::filesystem::path& path, const InputLimits& limits) {
+  std::error_code error;
+  const auto bytes = std::filesystem::file_size(path, error);
+  if (error) throw InputError(path.string(), "", "cannot be read: " + error.message());
+  check_count(path, "", bytes, "bytes", limits.max_file_bytes, "max_file_bytes");
+}
+
+void check_count(const std::filesystem::path& path, const std::string& field, std::uint64_t count, const char* unit,
+                 std::uint64_t max, const char* limit_name) {
+  if (count > max)
+    throw InputError(path.string(), field,
+                     "has " + std::to_string(count) + " " + unit + ", over the limit of " + std::to_string(max) +
+                         " (limits." + limit_name + ")");
+}
+
+}  // namespace binpick::io
