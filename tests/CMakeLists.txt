@@ -31,6 +31,9 @@ if(BINPICK_WITH_SIM)
   binpick_add_test(test_cli nlohmann_json::nlohmann_json)
   target_compile_definitions(test_cli PRIVATE BINPICK_CLI="$<TARGET_FILE:binpick_cli>")
   add_dependencies(test_cli binpick_cli)
+  binpick_add_test(test_faults nlohmann_json::nlohmann_json)
+  target_compile_definitions(test_faults PRIVATE BINPICK_CLI="$<TARGET_FILE:binpick_cli>")
+  add_dependencies(test_faults binpick_cli)
 endif()
 
 # The installed package works for a downstream project (find_package(binpick)).

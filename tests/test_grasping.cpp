@@ -414,9 +414,20 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
     }
     return std::string("no error");
   };
-  std::ofstream(path, std::ios::app) << "{\"format_version\": 1, \"feature\": [0.5";  // an interrupted append
-  EXPECT_NE(message(path).find(":6"), std::string::npos) << message(path);
-  EXPECT_NE(message(path).find("truncated"), std::string::npos) << message(path);
+  // An interrupted append (a process killed mid-write): the unfinished line is dropped when
+  // read, and cut off before the next append, which then reads back whole.
+  std::ofstream(path, std::ios::app) << "{\"format_version\": 1, \"feature\": [0.5";
+  EXPECT_EQ(bpl::load_training_set(path).size(), 5u);
+  bpl::append_training_set(path, b);
+  const auto appended = bpl::load_training_set(path);
+  ASSERT_EQ(appended.size(), 7u);
+  EXPECT_EQ(appended[6].feature, b[1].feature);
+  // An unreadable line before the last is an error naming it.
+  const auto broken = dir.path() / "broken.jsonl";
+  std::ofstream(broken) << "{\"format_version\": 1, \"feature\": [0.5\n";
+  bpl::append_training_set(broken, a);
+  EXPECT_NE(message(broken).find("broken.jsonl:1"), std::string::npos) << message(broken);
+  EXPECT_NE(message(broken).find("malformed"), std::string::npos) << message(broken);
   const auto short_line = dir.path() / "short.jsonl";
   bpl::append_training_set(short_line, a);
   bpl::append_training_set(short_line, {{std::vector<float>(10, 0.0f), true, "other grid", ""}});

@@ -189,6 +189,8 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   const auto points = render(truth, 1);
   const auto first = binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path());
   EXPECT_EQ(first.step, 0);
+  EXPECT_FALSE(binpick::pipeline::load_step_state(dir.path()).has_value());  // the caller saves it
+  binpick::pipeline::save_step_state(first.state, dir.path());
   const auto loaded = binpick::pipeline::load_step_state(dir.path());
   ASSERT_TRUE(loaded.has_value());
   EXPECT_EQ(loaded->steps, 1);
@@ -202,6 +204,7 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   const auto second = binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path());
   EXPECT_EQ(second.step, 1);
   EXPECT_TRUE(second.incremental);
+  EXPECT_EQ(second.state.steps, 2);
   EXPECT_EQ(binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path(), true).step, 0);
 
   // A flipped byte (checksum), a truncated file, another file, another version.

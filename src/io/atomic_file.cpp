@@ -1,19 +1,49 @@
 #include "binpick/io/atomic_file.hpp"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <cerrno>
 #include <string>
 #include <system_error>
-
-#include <unistd.h>
 
 #include "binpick/error.hpp"
 
 namespace binpick::io {
+namespace {
+
+std::string temporary_prefix(const std::filesystem::path& target) { return "." + target.filename().string() + ".tmp-"; }
+
+// Temporaries of processes that are gone (killed while they wrote): `.NAME.tmp-PID-N` with
+// no process PID. Those of running processes, this one's included, are left alone.
+void remove_stale_temporaries(const std::filesystem::path& target) {
+  namespace fs = std::filesystem;
+  const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  const std::string prefix = temporary_prefix(target);
+  std::error_code error;
+  for (fs::directory_iterator it(folder, error), end; !error && it != end; it.increment(error)) {
+    const std::string name = it->path().filename().string();
+    if (name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string rest = name.substr(prefix.size());
+    const auto dash = rest.find('-');
+    if (dash == 0 || dash == std::string::npos || rest.find_first_not_of("0123456789") != dash) continue;
+    const long pid = std::stol(rest.substr(0, dash));
+    if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+      std::error_code ignored;
+      fs::remove_all(it->path(), ignored);
+    }
+  }
+}
+
+}  // namespace
 
 std::filesystem::path temporary_sibling(const std::filesystem::path& target) {
   static std::atomic<unsigned> counter{0};
-  const auto name = "." + target.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                    std::to_string(counter++);
+  remove_stale_temporaries(target);
+  const auto name = temporary_prefix(target) + std::to_string(::getpid()) + "-" + std::to_string(counter++);
   return target.parent_path() / name;
 }
 
@@ -31,6 +61,25 @@ void write_atomically(const std::filesystem::path& target,
     fs::remove_all(tmp, ignored);
     throw;
   }
+}
+
+void replace_folder(const std::filesystem::path& folder, const std::filesystem::path& target) {
+  namespace fs = std::filesystem;
+  if (!fs::exists(target)) {
+    fs::rename(folder, target);
+    return;
+  }
+  // One step: `folder` becomes `target`, the old target takes `folder`'s name.
+  if (::renameat2(AT_FDCWD, folder.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
+    if (errno != EINVAL && errno != ENOSYS)  // a file system without RENAME_EXCHANGE: two renames
+      throw std::system_error(errno, std::generic_category(), "cannot replace " + target.string());
+    const fs::path old = temporary_sibling(target);
+    fs::rename(target, old);
+    fs::rename(folder, target);
+    fs::remove_all(old);
+    return;
+  }
+  fs::remove_all(folder);
 }
 
 }  // namespace binpick::io

@@ -47,7 +47,6 @@ PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer
   map.insert(points_world, result.T_world_camera.translation());
   state.occupancy = map.to_bytes();
   state.occupancy_resolution = occupancy.resolution;
-  save_step_state(state, state_dir);
   result.state = std::move(state);
   return result;
 }

@@ -264,6 +264,16 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
     if (!t.group.empty()) j["group"] = t.group;
     lines += j.dump() + "\n";
   }
+  // A process killed during an append leaves a last line without its newline: that trial is
+  // dropped (the file is cut back to its last whole line) before the new ones are appended.
+  if (std::filesystem::is_regular_file(path)) {
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    if (!bytes.empty() && bytes.back() != '\n') {
+      const auto last = bytes.rfind('\n');
+      std::filesystem::resize_file(path, last == std::string::npos ? 0 : last + 1);
+    }
+  }
   std::ofstream out(path, std::ios::app | std::ios::binary);
   out.write(lines.data(), static_cast<std::streamsize>(lines.size()));  // one write: whole lines
   out.close();
@@ -283,7 +293,8 @@ std::vector<TrainingSample> load_training_set(const std::filesystem::path& path)
     try {
       j = io::detail::Json::parse(line);
     } catch (const io::detail::Json::exception&) {  // parse errors, and number overflow
-      throw InputError(where, "", in.eof() ? "truncated last line (an interrupted append?)" : "malformed JSON");
+      if (in.eof()) break;  // a last line without its newline: an append that was interrupted
+      throw InputError(where, "", "malformed JSON");
     }
     const int version = field<int>(j, "format_version", where);
     if (version != kDiscriminatorFormatVersion)

@@ -219,14 +219,7 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     io::save_cell_config(copy, tmp / info.cell);
     io::save_sequence_info(info, tmp / "sequence.json");
 
-    if (fs::exists(out_dir)) {  // --force: swap the old folder out only now
-      const fs::path old = io::temporary_sibling(out_dir);
-      fs::rename(out_dir, old);
-      fs::rename(tmp, out_dir);
-      fs::remove_all(old);
-    } else {
-      fs::rename(tmp, out_dir);
-    }
+    io::replace_folder(tmp, out_dir);  // --force: the old folder is swapped out only now
   } catch (...) {
     std::error_code ignored;
     fs::remove_all(tmp, ignored);

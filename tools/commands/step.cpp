@@ -75,6 +75,7 @@ int run_step(const StepOptions& o) {
   }
   if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr, grasp ? &*grasp : nullptr);
   if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);
+  pipeline::save_step_state(result.state, o.state);  // last: killed before this, the step reruns the same
   const auto& r = result.recognition;
   int reused = 0, merged = 0;
   for (const auto& t : r.objects) reused += t.reused;

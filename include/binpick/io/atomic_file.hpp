@@ -12,7 +12,14 @@ namespace binpick::io {
 void write_atomically(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path& tmp)>& write);
 
-/// A fresh, unique temporary path beside `target` (same folder, so rename is atomic).
+/// A fresh, unique temporary path beside `target` (same folder, so rename is atomic):
+/// `.NAME.tmp-PID-N`. Removes the ones processes that no longer run left there (killed while
+/// they wrote).
 std::filesystem::path temporary_sibling(const std::filesystem::path& target);
+
+/// Moves the folder `folder` (a temporary sibling, complete) to `target` atomically: an old
+/// `target` is swapped out in one step (renameat2 RENAME_EXCHANGE), then removed, so that a
+/// process killed at any point leaves the old folder or the new one at `target`.
+void replace_folder(const std::filesystem::path& folder, const std::filesystem::path& target);
 
 }  // namespace binpick::io

@@ -23,8 +23,10 @@ struct PickStepResult {
   StepState state;           ///< as saved
 };
 
-/// Recognizes the capture (camera frame) from the state in `state_dir`, adds it to the state's
-/// occupancy map, and saves the new state.
+/// Recognizes the capture (camera frame) from the state in `state_dir` and adds it to the
+/// state's occupancy map. It does not save the new state (result.state): the caller does, with
+/// save_step_state(), once it has written what it reports, so that a process killed in between
+/// leaves the old state, and running the step again gives the same outputs.
 /// @param reset ignore (and replace) the state already there
 /// @throws InputError for a corrupt or foreign state, or one made with another view database
 ///         or occupancy resolution

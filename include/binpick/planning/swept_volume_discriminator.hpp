@@ -92,9 +92,10 @@ CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const
 
 /// The training set file: JSON Lines, one trial per line ({"format_version", "feature",
 /// "success", "provenance", optional "group"}), so that trials from several runs append to one file.
+/// A last line that an interrupted append left unfinished is dropped (by both functions).
 void append_training_set(const std::filesystem::path& path, const std::vector<TrainingSample>& samples);
-/// @throws InputError naming the file and line for a missing file, a malformed or truncated
-///         line, another format version, or features of unequal size
+/// @throws InputError naming the file and line for a missing file, a malformed line, another
+///         format version, or features of unequal size
 std::vector<TrainingSample> load_training_set(const std::filesystem::path& path);
 
 /// One point of a learning curve: a model trained on the first `trials` trials, scored on
