@@ -10,8 +10,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 asan=${BINPICK_ASAN_DIR:-$root/build-asan}
 tsan=${BINPICK_TSAN_DIR:-$root/build-tsan}
 jobs=${BINPICK_JOBS:-$(nproc)}
-# ccache across clones of the repository: paths relative to it, the working folder not hashed.
-export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
+export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1  # as scripts/setup.sh
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0
@@ -21,8 +20,9 @@ export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$root/t
 CXX=clang++ cmake -S "$root" -B "$asan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=address,undefined -DBINPICK_FUZZ=ON \
   -DBINPICK_BUILD_BENCHMARKS=OFF
 cmake --build "$asan" -j "$jobs"
-# (the consumer-project test builds a plain project against the instrumented install tree)
-ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E consumer_project
+# (the consumer-project test builds a plain project against the instrumented install tree; the
+# fault tests kill the CLI at random moments, which tests the file handling, not the memory)
+ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E "consumer_project|Faults\."
 
 CXX=clang++ cmake -S "$root" -B "$tsan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=thread -DBINPICK_BUILD_BENCHMARKS=OFF \
   -DBINPICK_WITH_SIM=OFF

@@ -6,6 +6,9 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${BINPICK_BUILD_DIR:-$root/build}
 jobs=${BINPICK_JOBS:-$(nproc)}
+# ccache across clones of the repository (CI builds a fresh one): paths relative to it, the
+# working folder not hashed.
+export CCACHE_BASEDIR=$root CCACHE_NOHASHDIR=1
 
 missing=()
 while read -r pkg; do

@@ -78,6 +78,7 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
                                {"coverage", o.detection.coverage},
                                {"reused", o.reused}});
   j["gone"] = rec.gone;
+  j["memory_points"] = rec.memory.points_world.size();  // the merged cloud the next step starts from
   j["previous_segments"] = Json::array();
   for (const auto& c : rec.merged.segments)
     j["previous_segments"].push_back({{"segment", c.segment}, {"near", c.near}, {"far", c.far}, {"merged", c.merged}});

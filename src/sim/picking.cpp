@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <unistd.h>
 
 #include "../io/json_util.hpp"
 #include "../random.hpp"
@@ -19,6 +23,21 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The process's resident memory now (/proc/self/statm) and at its peak (VmHWM); 0 elsewhere.
+std::uint64_t resident_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  std::uint64_t size = 0, resident = 0;
+  statm >> size >> resident;
+  return resident * static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
+}
+
+std::uint64_t peak_resident_bytes() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.compare(0, 6, "VmHWM:") == 0) return std::stoull(line.substr(6)) * 1024;  // "VmHWM:  1234 kB"
+  return 0;
+}
 
 render::DepthCamera make_camera(const io::CellConfig& cell, bool noise, int threads) {
   render::DepthCameraParams p = cell.sensor.camera;
@@ -139,8 +158,8 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
 
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
-  if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0)
-    throw InputError("parameter", "count", "count must be >= 1, max_steps >= 0");
+  if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0 || params.refills < 0)
+    throw InputError("parameter", "count", "count must be >= 1, max_steps and refills >= 0");
   const auto object = io::load_object_model(cell.object, cell.limits);
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
@@ -155,106 +174,113 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     if (!first.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
     T_look_again = first.candidates[static_cast<std::size_t>(first.best)].T_world_camera;
   }
-  planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
-  BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
   const auto camera = make_camera(cell, params.noise, params.num_threads);
-  if (params.placed.empty())
-    physics.drop(params.count, params.seed);
-  else
-    physics.place(params.placed);
-
   PickingRunResult run;
-  perception::RecognitionMemory memory;
-  std::vector<std::pair<int, int>> failed;
-  const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
-  for (int step = 0; step < max_steps; ++step) {
-    if (physics.objects().empty()) {
-      run.stop = "bin empty";
-      break;
-    }
-    PickingStep s;
-    auto t0 = Clock::now();
-    Pose T_world_camera = cell.sensor.T_world_camera;
-    if (planner) {
-      if (step == 0) {
-        T_world_camera = T_look_again;
-      } else {
-        const auto plan = planner->plan_later_trial(map);
-        T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
-      }
-    }
-    s.view_seconds = seconds_since(t0);
-    t0 = Clock::now();
-    const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_world_camera,
-                                     binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(step) + 1).next());
-    auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
-    map.insert(to_world(depth.points, recognition.T_world_camera), recognition.T_world_camera.translation());
-    s.recognition_seconds = seconds_since(t0);
-
-    t0 = Clock::now();
-    const auto choose = [&] {
-      std::vector<planning::DetectedObject> detected;
-      for (const auto& o : recognition.objects) detected.push_back({o.id, o.detection.T_world_object});
-      // A failed grasp is not retried on an object that kept its id (its pose was reused).
-      failed.erase(std::remove_if(failed.begin(), failed.end(),
-                                  [&](const auto& f) {
-                                    return std::none_of(recognition.objects.begin(), recognition.objects.end(),
-                                                        [&](const auto& o) { return o.id == f.first && o.reused; });
-                                  }),
-                   failed.end());
-      return selector.choose(detected, grasps, model_points, recognition.memory.points_world, failed);
-    };
-    auto choice = choose();
-    s.selection_seconds = seconds_since(t0);
-    if (!choice.found()) {
-      // Nothing pickable among the objects recognized (or remembered) from this view: one more
-      // look from the first trial's view, recognized in full, before giving up.
-      t0 = Clock::now();
-      const auto again = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_look_again,
-                                       binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(step) + 1).next() + 1);
-      recognition = recognizer.recognize(again.points, T_look_again, {});
-      map.insert(to_world(again.points, recognition.T_world_camera), recognition.T_world_camera.translation());
-      s.recognition_seconds += seconds_since(t0);
-      t0 = Clock::now();
-      choice = choose();
-      s.selection_seconds += seconds_since(t0);
-    }
-    memory = recognition.memory;
-    s.detections = static_cast<int>(recognition.objects.size());
-    for (const auto& c : choice.candidates)
-      if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
-    if (!choice.found()) {
-      run.steps.push_back(s);
-      run.stop = "nothing pickable";
-      break;
-    }
-    const auto& best = choice.candidates.front();
-    s.object_id = best.object_id;
-    s.grasp = best.grasp;
-    s.probability = best.probability;
-    s.true_id = object_at_grip(physics, model_points, best.T_world_tool, cell.gripper.geometry.finger_length);
-    t0 = Clock::now();
-    const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
-    s.trial_seconds = seconds_since(t0);
-    s.held = result.held;
-    s.touched = result.touched;
-    ++run.picks;
-    run.successes += result.held;
-    const auto it = std::find_if(recognition.objects.begin(), recognition.objects.end(), [&](const auto& o) { return o.id == best.object_id; });
-    if (result.held)
-      map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
+  for (int pile = 0; pile <= params.refills; ++pile) {
+    const std::uint64_t seed = params.seed + static_cast<std::uint64_t>(pile);
+    planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
+    BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
+    if (params.placed.empty())
+      physics.drop(params.count, seed);
     else
-      failed.emplace_back(best.object_id, best.grasp);
-    if (params.progress) {
-      char line[200];
-      std::snprintf(line, sizeof(line), "step %d: %d detections, object %d grasp %d (p %.2f) %s; %zu left", step, s.detections,
-                    s.object_id, s.grasp, s.probability, s.held ? "held" : "FAILED", physics.objects().size());
-      params.progress(line);
+      physics.place(params.placed);
+    perception::RecognitionMemory memory;
+    std::vector<std::pair<int, int>> failed;
+    run.stop.clear();
+    const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
+    for (int step = 0; step < max_steps; ++step) {
+      if (physics.objects().empty()) {
+        run.stop = "bin empty";
+        break;
+      }
+      PickingStep s;
+      s.pile = pile;
+      auto t0 = Clock::now();
+      Pose T_world_camera = cell.sensor.T_world_camera;
+      if (planner) {
+        if (step == 0) {
+          T_world_camera = T_look_again;
+        } else {
+          const auto plan = planner->plan_later_trial(map);
+          T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
+        }
+      }
+      s.view_seconds = seconds_since(t0);
+      t0 = Clock::now();
+      const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_world_camera,
+                                       binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next());
+      auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
+      map.insert(to_world(depth.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+      s.recognition_seconds = seconds_since(t0);
+
+      t0 = Clock::now();
+      const auto choose = [&] {
+        std::vector<planning::DetectedObject> detected;
+        for (const auto& o : recognition.objects) detected.push_back({o.id, o.detection.T_world_object});
+        // A failed grasp is not retried on an object that kept its id (its pose was reused).
+        failed.erase(std::remove_if(failed.begin(), failed.end(),
+                                    [&](const auto& f) {
+                                      return std::none_of(recognition.objects.begin(), recognition.objects.end(),
+                                                          [&](const auto& o) { return o.id == f.first && o.reused; });
+                                    }),
+                     failed.end());
+        return selector.choose(detected, grasps, model_points, recognition.memory.points_world, failed);
+      };
+      auto choice = choose();
+      s.selection_seconds = seconds_since(t0);
+      if (!choice.found()) {
+        // Nothing pickable among the objects recognized (or remembered) from this view: one more
+        // look from the first trial's view, recognized in full, before giving up.
+        t0 = Clock::now();
+        const auto again = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_look_again,
+                                         binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + 1);
+        recognition = recognizer.recognize(again.points, T_look_again, {});
+        map.insert(to_world(again.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+        s.recognition_seconds += seconds_since(t0);
+        t0 = Clock::now();
+        choice = choose();
+        s.selection_seconds += seconds_since(t0);
+      }
+      memory = recognition.memory;
+      s.detections = static_cast<int>(recognition.objects.size());
+      for (const auto& c : choice.candidates)
+        if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
+      if (!choice.found()) {
+        s.resident_bytes = resident_bytes();
+        run.steps.push_back(s);
+        run.stop = "nothing pickable";
+        break;
+      }
+      const auto& best = choice.candidates.front();
+      s.object_id = best.object_id;
+      s.grasp = best.grasp;
+      s.probability = best.probability;
+      s.true_id = object_at_grip(physics, model_points, best.T_world_tool, cell.gripper.geometry.finger_length);
+      t0 = Clock::now();
+      const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
+      s.trial_seconds = seconds_since(t0);
+      s.held = result.held;
+      s.touched = result.touched;
+      ++run.picks;
+      run.successes += result.held;
+      const auto it = std::find_if(recognition.objects.begin(), recognition.objects.end(), [&](const auto& o) { return o.id == best.object_id; });
+      if (result.held)
+        map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
+      else
+        failed.emplace_back(best.object_id, best.grasp);
+      if (params.progress) {
+        char line[200];
+        std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, object %d grasp %d (p %.2f) %s; %zu left", pile, step,
+                      s.detections, s.object_id, s.grasp, s.probability, s.held ? "held" : "FAILED", physics.objects().size());
+        params.progress(line);
+      }
+      s.resident_bytes = resident_bytes();
+      run.steps.push_back(s);
     }
-    run.steps.push_back(s);
+    if (run.stop.empty()) run.stop = physics.objects().empty() ? "bin empty" : "step limit";
+    run.remaining = static_cast<int>(physics.objects().size());
   }
-  if (run.stop.empty()) run.stop = physics.objects().empty() ? "bin empty" : "step limit";
-  run.remaining = static_cast<int>(physics.objects().size());
+  run.peak_resident_bytes = peak_resident_bytes();
   return run;
 }
 
@@ -314,12 +340,14 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   j["success_rate"] = r.success_rate();
   j["remaining"] = r.remaining;
   j["stop"] = r.stop;
+  j["peak_resident_mb"] = static_cast<double>(r.peak_resident_bytes) / (1 << 20);
   Json steps = Json::array();
   for (const auto& s : r.steps)
     steps.push_back({{"detections", s.detections}, {"object_id", s.object_id}, {"true_id", s.true_id}, {"grasp", s.grasp},
                      {"probability", s.probability}, {"held", s.held}, {"touched", s.touched}, {"rejected", s.rejected},
                      {"seconds", {{"view", s.view_seconds}, {"recognition", s.recognition_seconds},
-                                  {"selection", s.selection_seconds}, {"trial", s.trial_seconds}}}});
+                                  {"selection", s.selection_seconds}, {"trial", s.trial_seconds}}},
+                     {"pile", s.pile}, {"resident_mb", static_cast<double>(s.resident_bytes) / (1 << 20)}});
   j["steps"] = steps;
   io::detail::write_json_file(j, path);
 }

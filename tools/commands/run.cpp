@@ -17,6 +17,7 @@ struct RunOptions {
   std::uint64_t seed = 1;
   bool fixed_view = false;
   int max_steps = 0;
+  int refills = 0;
   std::optional<fs::path> views;
   std::optional<fs::path> out;
   std::optional<std::string> segmenter;
@@ -34,6 +35,7 @@ int run_run(const RunOptions& o) {
   params.seed = o.seed;
   params.planned_views = !o.fixed_view && cell.robot.has_value();
   params.max_steps = o.max_steps;
+  params.refills = o.refills;
   params.segmenter = o.segmenter;
   params.num_threads = o.threads;
   params.progress = progress;
@@ -42,9 +44,9 @@ int run_run(const RunOptions& o) {
   for (const auto& s : r.steps) view += s.view_seconds, recognition += s.recognition_seconds, selection += s.selection_seconds, trial += s.trial_seconds;
   const double n = static_cast<double>(std::max<std::size_t>(1, r.steps.size()));
   std::printf("%s: %d/%d picks held (success rate %.2f), %d of %d objects left (%s); per step: view %.3f s, recognition %.3f s, "
-              "grasp choice %.3f s, simulated trial %.3f s\n",
+              "grasp choice %.3f s, simulated trial %.3f s; peak resident memory %.0f MB\n",
               o.no_model ? "baseline" : "discriminator", r.successes, r.picks, r.success_rate(), r.remaining, o.count, r.stop.c_str(),
-              view / n, recognition / n, selection / n, trial / n);
+              view / n, recognition / n, selection / n, trial / n, static_cast<double>(r.peak_resident_bytes) / (1 << 20));
   if (o.out) sim::save_picking_run(r, o.no_model ? "baseline" : "discriminator " + o.model->string(), *o.out);
   return 0;
 }
@@ -60,7 +62,9 @@ Command add_run(CLI::App& app) {
   cmd->add_option("--count", o->count, "objects to drop")->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", o->seed, "seed of the pile and the sensor noise");
   cmd->add_flag("--fixed-view", o->fixed_view, "capture from the cell's sensor pose instead of the planned one");
-  cmd->add_option("--max-steps", o->max_steps, "step limit (0: three per object)")->check(CLI::Range(0, 100000));
+  cmd->add_option("--max-steps", o->max_steps, "step limit per pile (0: three per object)")->check(CLI::Range(0, 100000));
+  cmd->add_option("--refills", o->refills, "piles after the first: the bin emptied and refilled when a pile ends")
+      ->check(CLI::Range(0, 10000));
   cmd->add_option("--views", o->views, "view database; default: rendered from the cell's object");
   cmd->add_option("--out", o->out, "run report (JSON): every step's choice, outcome and timings");
   add_segmenter_option(cmd, o->segmenter);

@@ -46,7 +46,11 @@ struct PickingRunParams {
   std::uint64_t seed = 1;
   bool noise = true;
   bool planned_views = true;   ///< the ViewPlanner's pose (else the cell's fixed one)
-  int max_steps = 0;           ///< 0: three per object
+  int max_steps = 0;           ///< per pile; 0: three per object
+  /// Piles after the first: when a pile ends (bin empty, nothing pickable, step limit) the bin
+  /// is emptied and `count` objects are dropped again (seed + pile), the recognizer's memory
+  /// and the occupancy map starting over, as after an operator's refill.
+  int refills = 0;
   std::optional<std::string> segmenter;  ///< default: the cell's
   int num_threads = 2;
   std::function<void(const std::string&)> progress;
@@ -62,14 +66,17 @@ struct PickingStep {
   std::vector<int> touched;  ///< neighbours the fingers touched
   std::map<std::string, int> rejected;  ///< grasp candidates per rejection reason
   double view_seconds = 0, recognition_seconds = 0, selection_seconds = 0, trial_seconds = 0;
+  int pile = 0;                     ///< 0 for the first, then one per refill
+  std::uint64_t resident_bytes = 0; ///< the process's resident memory after the step (Linux)
 };
 
 struct PickingRunResult {
   std::vector<PickingStep> steps;
   int picks = 0;      ///< trials executed
   int successes = 0;  ///< of them held
-  int remaining = 0;  ///< objects left in the bin
-  std::string stop;   ///< "bin empty", "nothing pickable", "step limit"
+  int remaining = 0;  ///< objects left in the bin (the last pile)
+  std::string stop;   ///< "bin empty", "nothing pickable", "step limit" (the last pile)
+  std::uint64_t peak_resident_bytes = 0;  ///< the process's peak resident memory at the end (Linux)
   double success_rate() const { return picks > 0 ? static_cast<double>(successes) / picks : 0.0; }
 };
 

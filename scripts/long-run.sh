@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Long runs stay flat (README "Long runs"): `binpick run` over 200+ picks in one process (piles
+# of 20 refilled: per pick its time and the resident memory after it), and `binpick step`
+# over a 100-frame sequence, one process per step as a robot's software calls it (per step
+# its time, peak resident memory, the state's size and the merged cloud's points). Writes
+# OUT/run.json, OUT/steps.csv and prints the windows README compares. Needs python3.
+# Usage: scripts/long-run.sh [OUT]   (default: build/long-run)
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+bin="$root/build/binpick"
+out="${1:-$root/build/long-run}"
+[[ -x "$bin" ]] || { echo "long-run: build first (bash scripts/setup.sh)" >&2; exit 1; }
+mkdir -p "$out"
+
+"$bin" run --cell "$root/data/cells/default.yaml" --no-model --count 20 --refills 14 --seed 1 --out "$out/run.json" \
+  >"$out/run.log" 2>&1 || { cat "$out/run.log" >&2; exit 1; }
+
+[[ -f "$out/seq/sequence.json" ]] ||
+  "$bin" simulate --cell "$root/data/cells/large_bin.yaml" --count 100 --picks 99 --seed 1 --out "$out/seq" >"$out/simulate.log" 2>&1
+rm -rf "$out/state"
+echo "step,seconds,peak_rss_mb,state_mb,memory_points" >"$out/steps.csv"
+for k in $(seq 0 99); do
+  frame=$(printf "frame_%03d" "$k")
+  /usr/bin/time -f "%e %M" -o "$out/time.txt" "$bin" step --cell "$out/seq/cell.yaml" --state "$out/state" \
+    --cloud "$out/seq/$frame.pcd" --out "$out/step.json" >/dev/null 2>"$out/step.log" || { cat "$out/step.log" >&2; exit 1; }
+  read -r seconds kb <"$out/time.txt"
+  points=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['memory_points'])" "$out/step.json")
+  echo "$k,$seconds,$((kb / 1024)),$(($(stat -c %s "$out/state/state.bin") / 1024 / 1024)),$points" >>"$out/steps.csv"
+done
+
+python3 - "$out" <<'PY'
+import csv, json, statistics, sys
+out = sys.argv[1]
+run = json.load(open(f"{out}/run.json"))
+steps = run["steps"]
+def window(rows, lo, hi, key):
+    return statistics.median(key(r) for r in rows[lo:hi])
+total = lambda s: sum(s["seconds"].values())
+print(f"run: {run['picks']} picks in {1 + max(s['pile'] for s in steps)} piles, {run['successes']} held; "
+      f"peak resident {run['peak_resident_mb']:.0f} MB")
+for lo, hi in [(5, 15), (95, 105), (190, 200)]:
+    if hi <= len(steps):
+        print(f"  picks {lo + 1}-{hi}: median {window(steps, lo, hi, total):.3f} s per pick, "
+              f"resident {window(steps, lo, hi, lambda s: s['resident_mb']):.0f} MB")
+rows = list(csv.DictReader(open(f"{out}/steps.csv")))
+for lo, hi in [(5, 15), (45, 55), (90, 100)]:
+    f = lambda key: window(rows, lo, hi, lambda r: float(r[key]))
+    print(f"step {lo + 1}-{hi}: median {f('seconds'):.2f} s, peak RSS {f('peak_rss_mb'):.0f} MB, "
+          f"state {f('state_mb'):.0f} MB, merged cloud {f('memory_points'):.0f} points")
+PY
