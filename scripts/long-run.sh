@@ -12,7 +12,7 @@ out="${1:-$root/build/long-run}"
 [[ -x "$bin" ]] || { echo "long-run: build first (bash scripts/setup.sh)" >&2; exit 1; }
 mkdir -p "$out"
 
-"$bin" run --cell "$root/data/cells/default.yaml" --no-model --count 20 --refills 14 --seed 1 --out "$out/run.json" \
+"$bin" run --cell "$root/data/cells/default.yaml" --no-model --count 20 --refills 30 --seed 1 --out "$out/run.json" \
   >"$out/run.log" 2>&1 || { cat "$out/run.log" >&2; exit 1; }
 
 [[ -f "$out/seq/sequence.json" ]] ||

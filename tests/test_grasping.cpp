@@ -7,6 +7,8 @@
 #include <numeric>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/ml.hpp>
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
@@ -254,11 +256,85 @@ TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message(edited("\"format_version\": 1", "\"format_version\": 2")).find("format_version"), std::string::npos);
+  EXPECT_NE(message(edited("\"format_version\": 2", "\"format_version\": 1")).find("format_version"), std::string::npos);
   EXPECT_NE(message(edited("\"feature_size\": 50", "\"feature_size\": 52")).find("feature_size"), std::string::npos);
   EXPECT_NE(message(edited("\"cells_length\": 4", "\"cells_length\": 5")).find("feature_size"), std::string::npos);
-  EXPECT_NE(message(edited("\"classifier\": \"random_forest\"", "\"classifier\": \"linear_svm\"")).find("opencv_model"), std::string::npos);
+  EXPECT_NE(message(edited("\"classifier\": \"random_forest\"", "\"classifier\": \"linear_svm\"")).find("linear"), std::string::npos);
   EXPECT_NE(message(dir.path() / "missing.json").find("not found"), std::string::npos);
+  // Trees that are not trees (the fuzzer's class index out of range crashed OpenCV's predict
+  // when the file held OpenCV's model): a child before its parent, a feature out of range,
+  // a leaf of another class.
+  const auto tree_edited = [&](const std::string& key, int value) {
+    auto j = nlohmann::json::parse(text);
+    auto& tree = j["forest"]["trees"][0];
+    std::size_t node = 0;  // the root (a split), or for a label the first leaf
+    if (key == "label")
+      while (tree["var"][node].get<int>() >= 0) ++node;
+    tree[key][node] = value;
+    const auto p = dir.path() / "tree.json";
+    std::ofstream(p) << j.dump();
+    return p;
+  };
+  EXPECT_NE(message(tree_edited("left", 0)).find("forest.trees[0]"), std::string::npos);
+  EXPECT_NE(message(tree_edited("var", size)).find("node 0"), std::string::npos);
+  EXPECT_NE(message(tree_edited("label", 7)).find("forest.trees[0]"), std::string::npos);
+}
+
+// binpick evaluates the exported model; OpenCV's own prediction with the same training is the
+// reference: the fraction of trees voting held, and the SVM's raw decision value.
+TEST(Discriminator, ExportedModelsPredictAsOpenCv) {
+  const int size = 2 * 3 * 2 * 4 + 2;
+  const auto train = synthetic(120, 3, size), test = synthetic(60, 4, size);
+  cv::Mat x(static_cast<int>(train.size()), size, CV_32F), y(static_cast<int>(train.size()), 1, CV_32S);
+  for (std::size_t i = 0; i < train.size(); ++i) {
+    std::copy(train[i].feature.begin(), train[i].feature.end(), x.ptr<float>(static_cast<int>(i)));
+    y.at<int>(static_cast<int>(i)) = train[i].success;
+  }
+  const bpl::DiscriminatorParams params;  // the forest as train() builds it, same seed
+  const auto ours = bpl::SweptVolumeDiscriminator::train(train, params, {});
+  cv::theRNG().state = params.seed;
+  const auto forest = cv::ml::RTrees::create();
+  forest->setMaxDepth(params.forest_max_depth);
+  forest->setMinSampleCount(params.forest_min_samples);
+  forest->setCVFolds(0);
+  forest->setUseSurrogates(false);
+  forest->setCalculateVarImportance(false);
+  forest->setActiveVarCount(0);
+  forest->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, params.forest_trees, 0));
+  forest->train(cv::ml::TrainData::create(x, cv::ml::ROW_SAMPLE, y));
+  int differing = 0;
+  for (const auto& s : test) {
+    cv::Mat votes;
+    forest->getVotes(cv::Mat(1, size, CV_32F, const_cast<float*>(s.feature.data())), votes, 0);
+    double held = 0, total = 0;
+    for (int c = 0; c < votes.cols; ++c) {
+      total += votes.at<int>(1, c);
+      if (votes.at<int>(0, c) == 1) held += votes.at<int>(1, c);
+    }
+    EXPECT_DOUBLE_EQ(ours.probability(s.feature), held / total);
+    differing += ours.probability(s.feature) != ours.probability(test.front().feature);
+  }
+  EXPECT_GT(differing, 10) << "the test samples reach different leaves";
+
+  bpl::DiscriminatorParams linear;
+  linear.kind = bpl::ClassifierKind::LinearSvm;
+  const auto svm_ours = bpl::SweptVolumeDiscriminator::train(train, linear, {});
+  const auto svm = cv::ml::SVM::create();
+  svm->setType(cv::ml::SVM::C_SVC);
+  svm->setKernel(cv::ml::SVM::LINEAR);
+  svm->setC(linear.svm_c);
+  svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS, 10000, 1e-6));
+  svm->train(cv::ml::TrainData::create(x, cv::ml::ROW_SAMPLE, y));
+  // p = 1 / (1 + exp(a f + b)) of OpenCV's decision value f, with the Platt sigmoid saved.
+  binpick::test::TempDir dir;
+  svm_ours.save(dir.path() / "svm.json");
+  std::ifstream in(dir.path() / "svm.json");
+  const auto platt = nlohmann::json::parse(in)["linear"]["platt"];
+  for (const auto& s : test) {
+    const double f = svm->predict(cv::Mat(1, size, CV_32F, const_cast<float*>(s.feature.data())), cv::noArray(),
+                                  cv::ml::StatModel::RAW_OUTPUT);
+    EXPECT_NEAR(svm_ours.probability(s.feature), 1 / (1 + std::exp(platt[0].get<double>() * f + platt[1].get<double>())), 1e-5);
+  }
 }
 
 TEST(Grasp, EveryBundledPartHasAntipodalGrasps) {

@@ -211,7 +211,7 @@ TEST(Picking, TrialsAreLabelledAndReproducible) {
   }
 }
 
-TEST(Picking, ClosedLoopEmptiesAThreeObjectPile) {
+TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
   const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
@@ -225,12 +225,22 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPile) {
     params.placed.push_back(T);
   }
   params.seed = 5;
+  params.refills = 1;  // the same three placed again once the bin is empty
   const auto run = bs::run_picking(cell, db, std::nullopt, params);
   EXPECT_EQ(run.stop, "bin empty");
   EXPECT_EQ(run.remaining, 0);
-  EXPECT_EQ(run.successes, 3);
-  EXPECT_LE(run.picks, 9) << "at most three steps per object";
-  for (const auto& s : run.steps) EXPECT_GE(s.detections, 1);
+  EXPECT_EQ(run.successes, 6);
+  EXPECT_LE(run.picks, 18) << "at most three steps per object";
+  ASSERT_FALSE(run.steps.empty());
+  EXPECT_EQ(run.steps.front().pile, 0);
+  EXPECT_EQ(run.steps.back().pile, 1);
+  for (std::size_t i = 0; i < run.steps.size(); ++i) {
+    const auto& s = run.steps[i];
+    EXPECT_GE(s.detections, 1);
+    if (i > 0) EXPECT_GE(s.pile, run.steps[i - 1].pile);
+    EXPECT_GT(s.resident_bytes, std::uint64_t{20} << 20) << "measured: the process holds the cell, robot and views";
+    EXPECT_LE(s.resident_bytes, run.peak_resident_bytes);
+  }
 }
 
 TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <numeric>
 
@@ -23,14 +24,74 @@ ClassifierKind classifier_kind(const std::string& name) {
   throw InputError("parameter", "classifier", "must be linear_svm or random_forest, got '" + name + "'");
 }
 
+namespace {
+
+// OpenCV ml trains; its model is then exported into these plain structures, which binpick
+// evaluates and saves. A model file never reaches OpenCV's deserializer: it trusts what it
+// reads (a fuzzed class index in a forest node wrote past a stack buffer in predict).
+struct Tree {  // nodes in pre-order: a node's children come after it, so every walk ends
+  std::vector<int> var;          // the feature a node splits on; -1: a leaf
+  std::vector<float> threshold;  // left when feature <= threshold
+  std::vector<int> left, right;
+  std::vector<int> label;        // a leaf's class: 1 held, 0 failed
+};
+
+double tree_vote(const Tree& t, const std::vector<float>& x) {
+  int i = 0;
+  while (t.var[static_cast<std::size_t>(i)] >= 0) {
+    const auto k = static_cast<std::size_t>(i);
+    i = x[static_cast<std::size_t>(t.var[k])] <= t.threshold[k] ? t.left[k] : t.right[k];
+  }
+  return t.label[static_cast<std::size_t>(i)];
+}
+
+// The trees of a trained RTrees, with OpenCV's split direction (inversed splits swap sides).
+std::vector<Tree> export_forest(const cv::ml::RTrees& forest) {
+  const auto& nodes = forest.getNodes();
+  const auto& splits = forest.getSplits();
+  std::vector<Tree> trees;
+  for (int root : forest.getRoots()) {
+    Tree t;
+    const std::function<int(int)> add = [&](int n) {
+      const auto& node = nodes[static_cast<std::size_t>(n)];
+      const int at = static_cast<int>(t.var.size());
+      const bool leaf = node.split < 0;
+      const auto& split = splits[static_cast<std::size_t>(leaf ? 0 : node.split)];
+      t.var.push_back(leaf ? -1 : split.varIdx);
+      t.threshold.push_back(leaf ? 0.0f : split.c);
+      t.left.push_back(-1);
+      t.right.push_back(-1);
+      t.label.push_back(leaf ? static_cast<int>(std::lround(node.value)) : 0);
+      if (!leaf) {
+        const int l = add(node.left), r = add(node.right);
+        t.left[static_cast<std::size_t>(at)] = split.inversed ? r : l;
+        t.right[static_cast<std::size_t>(at)] = split.inversed ? l : r;
+      }
+      return at;
+    };
+    add(root);
+    trees.push_back(std::move(t));
+  }
+  return trees;
+}
+
+}  // namespace
+
 struct SweptVolumeDiscriminator::Impl {
   ClassifierKind kind = ClassifierKind::RandomForest;
   SweptVolumeParams feature_params;
   int feature_size = 0;
   int training_samples = 0;
-  double platt_a = -1, platt_b = 0;  // SVM: p = 1 / (1 + exp(a f + b))
-  cv::Ptr<cv::ml::SVM> svm;
-  cv::Ptr<cv::ml::RTrees> forest;
+  std::vector<double> weights;       // linear SVM: f = weights . x + bias (OpenCV's RAW_OUTPUT)
+  double bias = 0;
+  double platt_a = -1, platt_b = 0;  // and p = 1 / (1 + exp(a f + b))
+  std::vector<Tree> trees;           // random forest: p = the fraction of trees voting held
+
+  double decision(const std::vector<float>& x) const {
+    double f = bias;
+    for (std::size_t i = 0; i < weights.size(); ++i) f += weights[i] * x[i];
+    return f;
+  }
 };
 
 namespace {
@@ -53,8 +114,6 @@ void check_samples(const std::vector<TrainingSample>& samples, int size) {
     throw InputError("training set", "", "holds one class only (" + std::to_string(successes) + " successes of " +
                                              std::to_string(samples.size()) + "): a classifier needs both");
 }
-
-cv::Mat row(const std::vector<float>& f) { return cv::Mat(1, static_cast<int>(f.size()), CV_32F, const_cast<float*>(f.data())).clone(); }
 
 // Platt scaling (Platt 1999, with the Newton iteration of Lin, Lin and Weng 2007): the sigmoid
 // 1 / (1 + exp(a f + b)) fitted to the decision values f by regularized maximum likelihood.
@@ -140,29 +199,38 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::train(const std::vector<Train
   cv::theRNG().state = params.seed;  // the forest draws its bootstraps from OpenCV's generator
   const auto data = cv::ml::TrainData::create(x, cv::ml::ROW_SAMPLE, y);
   if (params.kind == ClassifierKind::LinearSvm) {
-    impl->svm = cv::ml::SVM::create();
-    impl->svm->setType(cv::ml::SVM::C_SVC);
-    impl->svm->setKernel(cv::ml::SVM::LINEAR);
-    impl->svm->setC(params.svm_c);
-    impl->svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS, 10000, 1e-6));
-    impl->svm->train(data);
+    const auto svm = cv::ml::SVM::create();
+    svm->setType(cv::ml::SVM::C_SVC);
+    svm->setKernel(cv::ml::SVM::LINEAR);
+    svm->setC(params.svm_c);
+    svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS, 10000, 1e-6));
+    svm->train(data);
+    // Linear kernel: sum_k alpha_k (sv_k . x) - rho = w . x - rho with w = sum_k alpha_k sv_k.
+    const cv::Mat sv = svm->getSupportVectors();
+    cv::Mat alpha, index;
+    impl->bias = -svm->getDecisionFunction(0, alpha, index);
+    impl->weights.assign(static_cast<std::size_t>(size), 0.0);
+    for (int k = 0; k < alpha.cols; ++k)
+      for (int i = 0; i < size; ++i)
+        impl->weights[static_cast<std::size_t>(i)] += alpha.at<double>(k) * sv.at<float>(index.at<int>(k), i);
     std::vector<double> f;
     std::vector<bool> labels;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      f.push_back(impl->svm->predict(x.row(static_cast<int>(i)), cv::noArray(), cv::ml::StatModel::RAW_OUTPUT));
-      labels.push_back(samples[i].success);
+    for (const auto& s : samples) {
+      f.push_back(impl->decision(s.feature));
+      labels.push_back(s.success);
     }
     std::tie(impl->platt_a, impl->platt_b) = fit_platt(f, labels);
   } else {
-    impl->forest = cv::ml::RTrees::create();
-    impl->forest->setMaxDepth(params.forest_max_depth);
-    impl->forest->setMinSampleCount(params.forest_min_samples);
-    impl->forest->setCVFolds(0);
-    impl->forest->setUseSurrogates(false);
-    impl->forest->setCalculateVarImportance(false);
-    impl->forest->setActiveVarCount(0);  // sqrt of the feature size
-    impl->forest->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, params.forest_trees, 0));
-    impl->forest->train(data);
+    const auto forest = cv::ml::RTrees::create();
+    forest->setMaxDepth(params.forest_max_depth);
+    forest->setMinSampleCount(params.forest_min_samples);
+    forest->setCVFolds(0);
+    forest->setUseSurrogates(false);
+    forest->setCalculateVarImportance(false);
+    forest->setActiveVarCount(0);  // sqrt of the feature size
+    forest->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, params.forest_trees, 0));
+    forest->train(data);
+    impl->trees = export_forest(*forest);
   }
   return SweptVolumeDiscriminator(impl);
 }
@@ -171,28 +239,13 @@ double SweptVolumeDiscriminator::probability(const std::vector<float>& feature) 
   if (static_cast<int>(feature.size()) != impl_->feature_size)
     throw InputError("parameter", "feature", "size " + std::to_string(feature.size()) + ", the model expects " +
                                                  std::to_string(impl_->feature_size));
-  const cv::Mat sample = row(feature);
-  if (impl_->kind == ClassifierKind::LinearSvm) {
-    const float f = impl_->svm->predict(sample, cv::noArray(), cv::ml::StatModel::RAW_OUTPUT);
-    return sigmoid_probability(f, impl_->platt_a, impl_->platt_b);
-  }
-  cv::Mat votes;
-  impl_->forest->getVotes(sample, votes, 0);  // row 0: the class labels, row 1: their votes
-  double success = 0, total = 0;
-  for (int c = 0; c < votes.cols; ++c) {
-    total += votes.at<int>(1, c);
-    if (votes.at<int>(0, c) == 1) success += votes.at<int>(1, c);
-  }
-  return total > 0 ? success / total : 0.0;
+  if (impl_->kind == ClassifierKind::LinearSvm) return sigmoid_probability(impl_->decision(feature), impl_->platt_a, impl_->platt_b);
+  double held = 0;
+  for (const auto& t : impl_->trees) held += tree_vote(t, feature);
+  return held / static_cast<double>(impl_->trees.size());
 }
 
 void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
-  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  const cv::Ptr<cv::ml::StatModel> model =
-      impl_->kind == ClassifierKind::LinearSvm ? cv::Ptr<cv::ml::StatModel>(impl_->svm) : cv::Ptr<cv::ml::StatModel>(impl_->forest);
-  fs << model->getDefaultName() << "{";
-  model->write(fs);
-  fs << "}";
   const auto& g = impl_->feature_params;
   io::detail::Json j;
   j["format"] = "binpick swept-volume discriminator";
@@ -202,8 +255,14 @@ void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
   j["training_samples"] = impl_->training_samples;
   j["swept_volume"] = {{"cells_closing", g.cells_closing}, {"cells_width", g.cells_width}, {"cells_length", g.cells_length},
                        {"saturation", g.saturation},       {"target_clearance", g.target_clearance}, {"wall_scale", g.wall_scale}};
-  j["platt"] = {impl_->platt_a, impl_->platt_b};
-  j["opencv_model"] = fs.releaseAndGetString();
+  if (impl_->kind == ClassifierKind::LinearSvm) {
+    j["linear"] = {{"weights", impl_->weights}, {"bias", impl_->bias}, {"platt", {impl_->platt_a, impl_->platt_b}}};
+  } else {
+    io::detail::Json trees = io::detail::Json::array();
+    for (const auto& t : impl_->trees)
+      trees.push_back({{"var", t.var}, {"threshold", t.threshold}, {"left", t.left}, {"right", t.right}, {"label", t.label}});
+    j["forest"] = {{"trees", trees}};
+  }
   io::detail::write_json_file(j, path);
 }
 
@@ -233,22 +292,45 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
     throw InputError(src, "feature_size", std::to_string(impl->feature_size) + " does not match the swept-volume grid (" +
                                               std::to_string(expected_size(g)) + ")");
   impl->training_samples = field<int>(j, "training_samples", src);
-  const auto platt = field<std::vector<double>>(j, "platt", src);
-  if (platt.size() != 2 || !std::isfinite(platt[0]) || !std::isfinite(platt[1])) throw InputError(src, "platt", "must be two finite numbers");
-  impl->platt_a = platt[0];
-  impl->platt_b = platt[1];
-  const std::string text = field<std::string>(j, "opencv_model", src);
-  try {
-    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    const cv::FileNode node = fs.getFirstTopLevelNode();
-    cv::Ptr<cv::ml::StatModel> model;
-    if (impl->kind == ClassifierKind::LinearSvm) model = impl->svm = cv::ml::SVM::create();
-    else model = impl->forest = cv::ml::RTrees::create();
-    model->read(node);
-    if (!model->isTrained() || model->getVarCount() != impl->feature_size)
-      throw InputError(src, "opencv_model", "is not a trained " + to_string(impl->kind) + " of " + std::to_string(impl->feature_size) + " features");
-  } catch (const cv::Exception& e) {
-    throw InputError(src, "opencv_model", std::string("OpenCV cannot read it: ") + e.what());
+  if (impl->kind == ClassifierKind::LinearSvm) {
+    const auto& m = j.contains("linear") ? j.at("linear") : io::detail::Json();
+    impl->weights = field<std::vector<double>>(m, "weights", src, "linear");
+    impl->bias = field<double>(m, "bias", src, "linear");
+    const auto platt = field<std::vector<double>>(m, "platt", src, "linear");
+    if (impl->weights.size() != static_cast<std::size_t>(impl->feature_size))
+      throw InputError(src, "linear.weights", "expected " + std::to_string(impl->feature_size) + " weights");
+    if (platt.size() != 2) throw InputError(src, "linear.platt", "must be two numbers");
+    const auto finite = [](double v) { return std::isfinite(v); };
+    if (!std::all_of(impl->weights.begin(), impl->weights.end(), finite) || !std::all_of(platt.begin(), platt.end(), finite))
+      throw InputError(src, "linear", "holds a non-finite number");
+    impl->platt_a = platt[0];
+    impl->platt_b = platt[1];
+  } else {
+    const auto& m = j.contains("forest") ? j.at("forest") : io::detail::Json();
+    if (!m.is_object() || !m.contains("trees") || !m.at("trees").is_array() || m.at("trees").empty() ||
+        m.at("trees").size() > 100'000)
+      throw InputError(src, "forest.trees", "expected a list of 1 to 100000 trees");
+    for (std::size_t n = 0; n < m.at("trees").size(); ++n) {
+      const auto& tj = m.at("trees")[n];
+      const std::string name = "forest.trees[" + std::to_string(n) + "]";
+      Tree t;
+      t.var = field<std::vector<int>>(tj, "var", src, name);
+      t.threshold = field<std::vector<float>>(tj, "threshold", src, name);
+      t.left = field<std::vector<int>>(tj, "left", src, name);
+      t.right = field<std::vector<int>>(tj, "right", src, name);
+      t.label = field<std::vector<int>>(tj, "label", src, name);
+      const std::size_t size = t.var.size();
+      if (size == 0 || t.threshold.size() != size || t.left.size() != size || t.right.size() != size || t.label.size() != size)
+        throw InputError(src, name, "needs var, threshold, left, right and label of one non-zero length");
+      for (std::size_t i = 0; i < size; ++i) {
+        const bool leaf = t.var[i] < 0;
+        const auto child = [&](int c) { return c > static_cast<int>(i) && c < static_cast<int>(size); };  // after it
+        const bool ok = leaf ? t.var[i] == -1 && (t.label[i] == 0 || t.label[i] == 1)
+                             : t.var[i] < impl->feature_size && std::isfinite(t.threshold[i]) && child(t.left[i]) && child(t.right[i]);
+        if (!ok) throw InputError(src, name, "node " + std::to_string(i) + " is not a leaf of class 0 or 1 or a split on a feature with children after it");
+      }
+      impl->trees.push_back(std::move(t));
+    }
   }
   return SweptVolumeDiscriminator(impl);
 }
@@ -257,7 +339,7 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
   std::string lines;
   for (const auto& t : samples) {
     io::detail::Json j;
-    j["format_version"] = kDiscriminatorFormatVersion;
+    j["format_version"] = kTrainingSetFormatVersion;
     j["feature"] = t.feature;
     j["success"] = t.success;
     j["provenance"] = t.provenance;
@@ -297,8 +379,8 @@ std::vector<TrainingSample> load_training_set(const std::filesystem::path& path)
       throw InputError(where, "", "malformed JSON");
     }
     const int version = field<int>(j, "format_version", where);
-    if (version != kDiscriminatorFormatVersion)
-      throw InputError(where, "format_version", "is " + std::to_string(version) + ", this binpick reads " + std::to_string(kDiscriminatorFormatVersion));
+    if (version != kTrainingSetFormatVersion)
+      throw InputError(where, "format_version", "is " + std::to_string(version) + ", this binpick reads " + std::to_string(kTrainingSetFormatVersion));
     TrainingSample t;
     t.feature = field<std::vector<float>>(j, "feature", where);
     t.success = field<bool>(j, "success", where);

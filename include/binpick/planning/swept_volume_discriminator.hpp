@@ -52,10 +52,13 @@ class SweptVolumeDiscriminator {
   /// @throws InputError for a feature of the wrong size
   double probability(const std::vector<float>& feature) const;
 
-  /// Versioned file (JSON around OpenCV's own model text), written atomically.
+  /// Versioned JSON file, written atomically: the grid, and the linear SVM's weights, bias and
+  /// Platt sigmoid, or the forest's trees (OpenCV trains; its model is exported, and a file
+  /// never reaches OpenCV's deserializer, which trusts its input).
   void save(const std::filesystem::path& path) const;
-  /// @throws InputError for a missing or malformed file, another format version, or a model
-  ///         whose feature size does not match its grid
+  /// @throws InputError for a missing or malformed file, another format version, a model whose
+  ///         feature size does not match its grid, or a tree that is not one (every node a
+  ///         leaf of class 0 or 1, or a split on a feature with both children after it)
   static SweptVolumeDiscriminator load(const std::filesystem::path& path);
 
   ClassifierKind kind() const;
@@ -73,7 +76,9 @@ class SweptVolumeDiscriminator {
   std::shared_ptr<const Impl> impl_;
 };
 
-constexpr int kDiscriminatorFormatVersion = 1;
+/// 2: the classifier as binpick evaluates it (weights, or trees), no longer OpenCV's model text.
+constexpr int kDiscriminatorFormatVersion = 2;
+constexpr int kTrainingSetFormatVersion = 1;
 
 struct CrossValidation {
   int folds = 0;
