@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Long runs stay flat (README "Long runs"): `binpick run` over 200+ picks in one process (piles
-# of 20 refilled: per pick its time and the resident memory after it), and `binpick step`
+# of 20 refilled: per pick its time and the resident memory after it; a late pile against the
+# same pile in a fresh process), and `binpick step`
 # over a 100-frame sequence, one process per step as a robot's software calls it (per step
 # its time, peak resident memory, the state's size and the merged cloud's points). Writes
 # OUT/run.json, OUT/steps.csv and prints the windows README compares. Needs python3.
@@ -12,20 +13,25 @@ out="${1:-$root/build/long-run}"
 [[ -x "$bin" ]] || { echo "long-run: build first (bash scripts/setup.sh)" >&2; exit 1; }
 mkdir -p "$out"
 
-"$bin" run --cell "$root/data/cells/default.yaml" --no-model --count 20 --refills 30 --seed 1 --out "$out/run.json" \
-  >"$out/run.log" 2>&1 || { cat "$out/run.log" >&2; exit 1; }
+# 31 piles of 20 (seeds 1-31), then pile 28 (seed 29) alone in a fresh process: the same
+# picks, so that their times compare the process after 28 piles with a new one.
+cell="$root/data/cells/default.yaml"
+"$bin" run --cell "$cell" --no-model --count 20 --refills 30 --seed 1 --out "$out/run.json" >"$out/run.log" 2>&1 ||
+  { cat "$out/run.log" >&2; exit 1; }
+"$bin" run --cell "$cell" --no-model --count 20 --seed 29 --out "$out/fresh.json" >"$out/fresh.log" 2>&1 ||
+  { cat "$out/fresh.log" >&2; exit 1; }
 
 [[ -f "$out/seq/sequence.json" ]] ||
   "$bin" simulate --cell "$root/data/cells/large_bin.yaml" --count 100 --picks 99 --seed 1 --out "$out/seq" >"$out/simulate.log" 2>&1
 rm -rf "$out/state"
-echo "step,seconds,peak_rss_mb,state_mb,memory_points" >"$out/steps.csv"
+echo "step,seconds,peak_rss_mb,state_kb,memory_points" >"$out/steps.csv"
 for k in $(seq 0 99); do
   frame=$(printf "frame_%03d" "$k")
   /usr/bin/time -f "%e %M" -o "$out/time.txt" "$bin" step --cell "$out/seq/cell.yaml" --state "$out/state" \
     --cloud "$out/seq/$frame.pcd" --out "$out/step.json" >/dev/null 2>"$out/step.log" || { cat "$out/step.log" >&2; exit 1; }
   read -r seconds kb <"$out/time.txt"
   points=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['memory_points'])" "$out/step.json")
-  echo "$k,$seconds,$((kb / 1024)),$(($(stat -c %s "$out/state/state.bin") / 1024 / 1024)),$points" >>"$out/steps.csv"
+  echo "$k,$seconds,$((kb / 1024)),$(($(stat -c %s "$out/state/state.bin") / 1024)),$points" >>"$out/steps.csv"
 done
 
 python3 - "$out" <<'PY'
@@ -42,9 +48,16 @@ for lo, hi in [(5, 15), (95, 105), (190, 200)]:
     if hi <= len(steps):
         print(f"  picks {lo + 1}-{hi}: median {window(steps, lo, hi, total):.3f} s per pick, "
               f"resident {window(steps, lo, hi, lambda s: s['resident_mb']):.0f} MB")
+late = [s for s in steps if s["pile"] == 28]
+fresh = json.load(open(f"{out}/fresh.json"))["steps"]
+same = [s["object_id"] for s in late] == [s["object_id"] for s in fresh]
+mean = lambda rows, key: statistics.mean(s["seconds"][key] if key else total(s) for s in rows)
+print(f"pile 28 after 28 piles / in a fresh process ({len(late)} steps, {'the same' if same else 'DIFFERENT'} picks): "
+      + ", ".join(f"{k or 'total'} {mean(late, k):.3f} / {mean(fresh, k):.3f} s" for k in ["view", "recognition", "selection", "trial", None])
+      + f"; resident {late[-1]['resident_mb']:.0f} / {fresh[-1]['resident_mb']:.0f} MB")
 rows = list(csv.DictReader(open(f"{out}/steps.csv")))
 for lo, hi in [(5, 15), (45, 55), (90, 100)]:
     f = lambda key: window(rows, lo, hi, lambda r: float(r[key]))
     print(f"step {lo + 1}-{hi}: median {f('seconds'):.2f} s, peak RSS {f('peak_rss_mb'):.0f} MB, "
-          f"state {f('state_mb'):.0f} MB, merged cloud {f('memory_points'):.0f} points")
+          f"state {f('state_kb'):.0f} KB, merged cloud {f('memory_points'):.0f} points")
 PY

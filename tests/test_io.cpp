@@ -338,6 +338,10 @@ TEST(PcdIo, HeadersClaimingMoreThanTheFileOrTheLimitsAreRefused) {
   std::ofstream(dir.path() / "short.pcd", std::ios::binary)
       << header << "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary\n" << std::string(24, '\0');
   expect_error(dir.path() / "short.pcd", {}, "DATA", "36 bytes, the file holds 24");
+  // PCL reads a type by its prefix ("binary_c" is binary: the fuzzer's 3 GB from 243 bytes).
+  std::ofstream(dir.path() / "prefix.pcd", std::ios::binary)
+      << header << "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary_c\n" << std::string(24, '\0');
+  expect_error(dir.path() / "prefix.pcd", {}, "DATA", "36 bytes, the file holds 24");
   write_text(dir.path() / "short_ascii.pcd", header + "WIDTH 1000\nHEIGHT 1\nPOINTS 1000\nDATA ascii\n1 2 3\n4 5 6\n");
   expect_error(dir.path() / "short_ascii.pcd", {}, "DATA", "fewer values");
 }

@@ -56,9 +56,11 @@ void check_pcd_layout(const std::filesystem::path& path, const InputLimits& limi
     else if (key == "WIDTH" && !numbers.empty()) width = numbers[0];
     else if (key == "HEIGHT" && !numbers.empty()) height = numbers[0];
     else if (key == "POINTS" && !numbers.empty()) points = numbers[0], has_points = true;
-    else if (key == "DATA") data = words.empty() ? "?" : words[0];
+    else if (key == "DATA") data = words.empty() ? "ascii" : words[0];
   }
   if (data.empty()) return;  // no DATA line: PCL's reader refuses the header
+  // PCL's reading of the type: by prefix, anything else is ascii.
+  data = data.rfind("binary_compressed", 0) == 0 ? "binary_compressed" : data.rfind("binary", 0) == 0 ? "binary" : "ascii";
   if (counts.empty()) counts.assign(sizes.size(), 1);
   for (std::size_t i = 0; i < sizes.size() && i < counts.size(); ++i) {
     if (sizes[i] > 8 || counts[i] > (std::uint64_t{1} << 20)) throw InputError(source, "SIZE/COUNT", "out of range");
