@@ -89,9 +89,10 @@ Outcome run_binpick(const std::vector<std::string>& args, std::chrono::microseco
 Outcome run_to_completion(const std::vector<std::string>& args) { return run_binpick(args, std::chrono::minutes(10)); }
 
 // The loop: `prepare` puts the old output in place; a complete run (timed: T) gives the new one,
-// which `record_new` keeps. Then 50 times: `prepare`, a run killed at a moment uniform in
-// [0, 1.1 T), `check` that what it left is old or new, and every tenth time `run_next`: the run
-// that follows a kill, to completion, and what it gave.
+// which `record_new` keeps. Then until 50 runs were killed: `prepare`, a run killed at a moment
+// uniform in [0, T) (one that ends first is a complete run, checked the same), `check` that what
+// it left is old or new, and every tenth kill `run_next`: the run that follows a kill, to
+// completion, and what it gave.
 void kill_at_random(const std::vector<std::string>& args, const std::function<void()>& prepare,
                     const std::function<void()>& record_new, const std::function<void(int kill)>& check,
                     const std::function<void(int kill)>& run_next, std::uint64_t seed) {
@@ -101,17 +102,19 @@ void kill_at_random(const std::vector<std::string>& args, const std::function<vo
   const auto full = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0);
   record_new();
   std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<long> moment(0, static_cast<long>(1.1 * static_cast<double>(full.count())));
+  std::uniform_int_distribution<long> moment(0, static_cast<long>(full.count()));
   int killed = 0;
-  for (int k = 0; k < kKills; ++k) {
+  for (int attempt = 0; killed < kKills && attempt < 4 * kKills; ++attempt) {
     prepare();
-    killed += run_binpick(args, std::chrono::microseconds(moment(rng))).killed;
-    check(k);
-    if ((k + 1) % kCompleteRunEvery == 0) run_next(k);
+    const Outcome o = run_binpick(args, std::chrono::microseconds(moment(rng)));
+    if (!o.killed) {
+      EXPECT_EQ(o.code, 0) << "a run that was not killed failed";
+    }
+    check(killed);
+    if (o.killed && ++killed % kCompleteRunEvery == 0) run_next(killed);
     if (::testing::Test::HasFailure()) return;
   }
-  // Most moments fall inside the run (the last tenth of the interval lies after its end).
-  EXPECT_GE(killed, kKills * 3 / 4) << "a complete run took " << full.count() << " us";
+  EXPECT_EQ(killed, kKills) << "runs ended before their moment (a complete run took " << full.count() << " us)";
 }
 
 const fs::path kCell = binpick::test::kDataDir / "cells" / "default.yaml";

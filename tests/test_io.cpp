@@ -464,6 +464,14 @@ TEST(FuzzRegressions, ThirdPartyParserErrorsBecomeInputErrors) {
   // A frame without its camera pose (nlohmann's out_of_range from at()).
   std::ofstream(dir.path() / "frame.json") << R"({"format_version": 1, "frame": 0, "cloud": "a", "labels": "b"})";
   expect_input_error(dir.path() / "frame.json", [](const auto& p) { binpick::io::load_frame_truth(p); });
+  // An integer field holding 1e30 (nlohmann's cast from double to int is undefined there).
+  std::ofstream(dir.path() / "frame2.json") << R"({"format_version": 1, "frame": 1e30, "cloud": "a", "labels": "b"})";
+  try {
+    binpick::io::load_frame_truth(dir.path() / "frame2.json");
+    ADD_FAILURE() << "loaded";
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(e.field(), "frame") << e.what();
+  }
   // An optional field of the wrong type (nlohmann's type_error from value()).
   binpick::io::SequenceInfo info;
   info.frames = {"frame_000.json"};

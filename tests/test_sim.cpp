@@ -237,7 +237,9 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
   for (std::size_t i = 0; i < run.steps.size(); ++i) {
     const auto& s = run.steps[i];
     EXPECT_GE(s.detections, 1);
-    if (i > 0) EXPECT_GE(s.pile, run.steps[i - 1].pile);
+    if (i > 0) {
+      EXPECT_GE(s.pile, run.steps[i - 1].pile);
+    }
     EXPECT_GT(s.resident_bytes, std::uint64_t{20} << 20) << "measured: the process holds the cell, robot and views";
     EXPECT_LE(s.resident_bytes, run.peak_resident_bytes);
   }

@@ -1,7 +1,11 @@
 #pragma once
 // Internal: JSON reading with errors that name the file and the field, and atomic writing.
 #include <cmath>
+#include <cstdint>
 #include <fstream>
+#include <limits>
+#include <type_traits>
+#include <vector>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -35,11 +39,40 @@ inline void write_json_file(const Json& j, const std::filesystem::path& path) {
   });
 }
 
+/// Whether `v` converts to the integer type I without loss (nlohmann casts a double to an
+/// integer unchecked: undefined behaviour beyond the type's range).
+template <typename I>
+bool fits_integer(const Json& v) {
+  if (v.is_number_integer() || v.is_number_unsigned()) {
+    if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<I>::max());
+    const auto x = v.get<std::int64_t>();
+    return x >= static_cast<std::int64_t>(std::numeric_limits<I>::min()) &&
+           (x < 0 || static_cast<std::uint64_t>(x) <= static_cast<std::uint64_t>(std::numeric_limits<I>::max()));
+  }
+  return !v.is_number();  // not a number: nlohmann's type error says so
+}
+
+template <typename T>
+struct is_vector : std::false_type {};
+template <typename U>
+struct is_vector<std::vector<U>> : std::true_type {};
+
 /// A field of an object, required, of the type T.
 template <typename T>
 T field(const Json& j, const std::string& key, const std::string& source, const std::string& path = "") {
   const std::string name = path.empty() ? key : path + "." + key;
   if (!j.is_object() || !j.contains(key)) throw InputError(source, name, "missing field");
+  const Json& v = j.at(key);
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (!fits_integer<T>(v)) throw InputError(source, name, "must be an integer in range, got " + v.dump());
+  } else if constexpr (is_vector<T>::value) {
+    using U = typename T::value_type;
+    if constexpr (std::is_integral_v<U> && !std::is_same_v<U, bool>) {
+      if (v.is_array())
+        for (const auto& e : v)
+          if (!fits_integer<U>(e)) throw InputError(source, name, "must hold integers in range, got " + e.dump());
+    }
+  }
   try {
     T value = j.at(key).get<T>();
     if constexpr (std::is_floating_point_v<T>) {

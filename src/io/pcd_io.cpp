@@ -18,11 +18,18 @@ bool has_field(const pcl::PCLPointCloud2& header, const std::string& name) {
   return false;
 }
 
-// Parses the header's numbers into a count, or 0 when malformed (PCL's reader then refuses it).
+// A header number as a stream reads it (leading digits); a sign or more than 18 digits counts
+// as too large, so that the limits refuse it.
 std::uint64_t to_count(const std::string& token) {
-  if (token.empty() || token.find_first_not_of("0123456789") != std::string::npos || token.size() > 18) return 0;
-  return std::stoull(token);
+  const auto digits = token.find_first_not_of("0123456789");
+  if (digits == 0 && !token.empty() && (token[0] == '-' || token[0] == '+')) return ~std::uint64_t{0};
+  const std::string number = token.substr(0, digits);
+  if (number.empty()) return 0;
+  return number.size() > 18 ? ~std::uint64_t{0} : std::stoull(number);
 }
+
+// PCL's header keywords, matched as it does: by prefix.
+bool is_keyword(const std::string& key, const char* word) { return key.rfind(word, 0) == 0; }
 
 std::uint64_t saturating_product(std::uint64_t a, std::uint64_t b) {
   const std::uint64_t max = ~std::uint64_t{0};
@@ -43,20 +50,27 @@ void check_pcd_layout(const std::filesystem::path& path, const InputLimits& limi
   bool has_points = false;
   std::vector<std::uint64_t> sizes, counts;
   std::string line, data;
-  while (data.empty() && std::getline(in, line)) {
-    if (in.tellg() > 65536) throw InputError(source, "DATA", "no DATA line in the first 64 KiB (not a PCD header)");
+  // As PCL's reader: header lines (keywords by prefix, '#' comments, empty lines) until the
+  // first other line; the last DATA line before it says where the data starts.
+  std::uint64_t data_offset = 0;
+  while (std::getline(in, line)) {
+    if (data.empty() && in.tellg() > 65536) throw InputError(source, "DATA", "no DATA line in the first 64 KiB (not a PCD header)");
     std::istringstream tokens(line);
     std::string key, token;
     tokens >> key;
+    if (key.empty() || key[0] == '#') continue;
     std::vector<std::uint64_t> numbers;
     std::vector<std::string> words;
     while (tokens >> token) words.push_back(token), numbers.push_back(to_count(token));
-    if (key == "SIZE") sizes = numbers;
-    else if (key == "COUNT") counts = numbers;
-    else if (key == "WIDTH" && !numbers.empty()) width = numbers[0];
-    else if (key == "HEIGHT" && !numbers.empty()) height = numbers[0];
-    else if (key == "POINTS" && !numbers.empty()) points = numbers[0], has_points = true;
-    else if (key == "DATA") data = words.empty() ? "ascii" : words[0];
+    if (is_keyword(key, "SIZE")) sizes = numbers;
+    else if (is_keyword(key, "COUNT")) counts = numbers;
+    else if (is_keyword(key, "WIDTH")) width = numbers.empty() ? 0 : numbers[0];
+    else if (is_keyword(key, "HEIGHT")) height = numbers.empty() ? 0 : numbers[0];
+    else if (is_keyword(key, "POINTS")) points = numbers.empty() ? 0 : numbers[0], has_points = true;
+    else if (is_keyword(key, "DATA")) data = words.empty() ? "ascii" : words[0], data_offset = static_cast<std::uint64_t>(in.tellg());
+    else if (!is_keyword(key, "VERSION") && !is_keyword(key, "FIELDS") && !is_keyword(key, "COLUMNS") &&
+             !is_keyword(key, "TYPE") && !is_keyword(key, "VIEWPOINT"))
+      break;
   }
   if (data.empty()) return;  // no DATA line: PCL's reader refuses the header
   // PCL's reading of the type: by prefix, anything else is ascii.
@@ -71,7 +85,6 @@ void check_pcd_layout(const std::filesystem::path& path, const InputLimits& limi
   check_count(path, "POINTS", points, "points", limits.max_points, "max_points");
   const std::uint64_t decoded = saturating_product(points, point_step);
   check_count(path, "POINTS", decoded, "bytes of point data", limits.max_file_bytes, "max_file_bytes");
-  const std::uint64_t data_offset = static_cast<std::uint64_t>(in.tellg());
   const std::uint64_t remaining = file_bytes > data_offset ? file_bytes - data_offset : 0;
   const auto short_data = [&](const std::string& what) {
     throw InputError(source, "DATA", "the header claims " + std::to_string(points) + " points, " + what);
@@ -80,6 +93,8 @@ void check_pcd_layout(const std::filesystem::path& path, const InputLimits& limi
     short_data(std::to_string(decoded) + " bytes, the file holds " + std::to_string(remaining));
   if (data == "binary_compressed") {
     std::uint32_t sizes_field[2] = {0, 0};  // compressed, uncompressed
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(data_offset));
     if (remaining < 8 || !in.read(reinterpret_cast<char*>(sizes_field), sizeof(sizes_field)))
       short_data("the compressed block is missing");
     if (sizes_field[0] > remaining - 8) short_data("its compressed block is larger than the file");
