@@ -1,41 +1,68 @@
 #!/usr/bin/env bash
-# Reproduces README's recognition table: simulates a spread scene (9 objects) and a pile
-# (20 objects), one pick each, for every bundled part and, when ../shared/data is present,
-# two YCB meshes, then runs `binpick eval` with both segmenters.
+# Reproduces README's recognition table over the parts zoo: for every zoo family (and, when
+# ../shared/data is present, two YCB meshes), a spread scene (9 objects) and a pile (20), one
+# pick each, noise on, for each seed. The seed draws the part's dimensions (zoo parts), the drop
+# and the noise, so every seed is another instance nobody tuned for. Then `binpick eval` with
+# the cell's segmenter, and one table row per part and scene: the means over the seeds.
 # Usage: scripts/evaluate-recognition.sh [OUT_DIR]   (default: build/recognition-eval)
+# Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default "1 2 3"),
+# SCENES (default "spread pile"), SEGMENTER (default: the cell's), THREADS (default 2).
+# Needs jq (Debian package).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="$root/build/binpick"
 out="${1:-$root/build/recognition-eval}"
 ycb="$root/../shared/data/objects/ycb"
 [[ -x "$bin" ]] || { echo "evaluate-recognition: build first (bash scripts/setup.sh)" >&2; exit 1; }
+command -v jq >/dev/null || { echo "evaluate-recognition: needs jq (apt-get install jq)" >&2; exit 1; }
 mkdir -p "$out"
 
-# name, cell, object mesh (symmetries are found from the mesh)
-cases=()
-for part in l_bracket pipe_elbow hex_bolt flanged_cylinder; do
-  cases+=("$part|$root/data/cells/default.yaml|$root/data/objects/$part.stl")
-done
-if [[ -d "$ycb" ]]; then
-  cases+=("mustard_bottle|$root/data/cells/large_bin.yaml|$ycb/YcbMustardBottle/textured_simple_reoriented.obj")
-  cases+=("tomato_soup_can|$root/data/cells/large_bin.yaml|$ycb/YcbTomatoSoupCan/textured_simple_reoriented.obj")
-else
-  echo "evaluate-recognition: $ycb not found, YCB meshes skipped" >&2
-fi
+zoo=$("$bin" parts --help | sed -nE 's/.*--name TEXT:\{([^}]*)\}.*/\1/p' | tr ',' ' ')
+declare -A ycb_mesh=([mustard_bottle]=YcbMustardBottle [tomato_soup_can]=YcbTomatoSoupCan)
+default_parts="$zoo"
+[[ -d "$ycb" ]] && default_parts="$zoo ${!ycb_mesh[*]}" || echo "evaluate-recognition: $ycb not found, YCB meshes skipped" >&2
+parts=${PARTS:-$default_parts}
+seeds=${SEEDS:-1 2 3}
+scenes=${SCENES:-spread pile}
+segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
 
-for c in "${cases[@]}"; do
-  IFS='|' read -r name cell mesh <<<"$c"
-  for scene in spread pile; do
-    count=9; seed=11; [[ $scene == pile ]] && count=20 && seed=12
-    seq="$out/${scene}_$name"
-    if [[ ! -d "$seq" ]]; then
-      "$bin" simulate --cell "$cell" --object "$mesh" --count $count --picks 1 --seed $seed --out "$seq" \
-        >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
-    fi
-    for segmenter in euclidean region_growing; do
-      printf '%-6s %-16s %-14s ' "$scene" "$name" "$segmenter"
-      "$bin" eval --sequence "$seq" --segmenter $segmenter --out "$seq/eval_$segmenter.json" 2>/dev/null |
-        sed -E 's/^[^:]*: 2 frames, //; s/; per frame.*//'
+# The cell of one part and seed: the default cell with the part drawn from the seed, or the
+# large bin with a YCB mesh.
+cell_for() {  # part seed -> cell path (and the simulate arguments in $object_args)
+  local part=$1 seed=$2 cell="$out/cells/${1}_$2.yaml"
+  mkdir -p "$out/cells"
+  if [[ -n ${ycb_mesh[$part]:-} ]]; then
+    object_args=(--object "$ycb/${ycb_mesh[$part]}/textured_simple_reoriented.obj")
+    cp "$root/data/cells/large_bin.yaml" "$cell"
+  else
+    object_args=()
+    sed -E -e "s/^  part: .*/  part: $part\n  seed: $seed/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
+  fi
+  echo "$cell"
+}
+
+printf '| part | scene | AR | MSSD | MSPD | recall | precision | s/frame |\n|---|---|---|---|---|---|---|---|\n'
+for part in $parts; do
+  for scene in $scenes; do
+    count=9; [[ $scene == pile ]] && count=20
+    evals=()
+    for seed in $seeds; do
+      cell=$(cell_for "$part" "$seed")
+      seq="$out/${scene}_${part}_$seed"
+      if [[ ! -d "$seq" ]]; then
+        "$bin" simulate --cell "$cell" "${object_args[@]}" --count $count --picks 1 --seed "$seed" --out "$seq" \
+          --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
+      fi
+      # shellcheck disable=SC2086
+      "$bin" eval --sequence "$seq" $segmenter --threads "${THREADS:-2}" --out "$seq/eval.json" >>"$seq.log" 2>&1 ||
+        { cat "$seq.log" >&2; exit 1; }
+      evals+=("$seq/eval.json")
     done
+    jq -rs --arg part "$part" --arg scene "$scene" '
+      def mean(f): (map(f) | add / length);
+      "| \($part) | \($scene) | " +
+      ([mean(.total.ar), mean(.total.ar_mssd), mean(.total.ar_mspd), mean(.total.recall_visible),
+        mean(.total.precision), mean(.total.timings_s.recognition / (.frames | length))]
+       | map(. * 1000 | round / 1000 | tostring) | join(" | ")) + " |"' "${evals[@]}"
   done
 done

@@ -99,7 +99,8 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_EQ(back.object.part, "l_bracket");
   EXPECT_DOUBLE_EQ(back.object.scale, 0.5);
   EXPECT_EQ(back.recognition.segmenter, "region_growing");
-  EXPECT_DOUBLE_EQ(back.recognition.cluster_tolerance, 0.008);
+  EXPECT_EQ(back.recognition.cluster_tolerance, std::optional<double>(0.008));
+  EXPECT_FALSE(back.recognition.voxel_size.has_value());  // unset: derived from the object
   ASSERT_TRUE(back.robot.has_value());
   EXPECT_EQ(back.robot->urdf, cell.robot->urdf);
   EXPECT_TRUE(back.robot->T_world_base.isApprox(cell.robot->T_world_base, 1e-12));

@@ -26,11 +26,11 @@ struct Scene {
   int objects = 0;
 };
 
-// `n` parts on a grid over the bin floor, separated by at least 2 cm, randomly turned,
-// rendered by the cell's sensor.
-Scene separated_scene(const std::string& part, int n, bool noise, unsigned seed) {
+// `n` parts on a grid over the bin floor, separated by at least 2 cm, randomly turned (or,
+// `lying_flat`, only about the vertical: on the face they were modelled on), rendered by the
+// cell's sensor.
+Scene separated_scene(const bg::TriangleMesh& mesh, int n, bool noise, unsigned seed, bool lying_flat = false) {
   const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
-  const auto mesh = bg::make_part(part).mesh;
   binpick::render::RayCaster scene;
   scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
   scene.add(cell.table.mesh(), Pose::Identity(), binpick::kBackground);
@@ -39,9 +39,10 @@ Scene separated_scene(const std::string& part, int n, bool noise, unsigned seed)
   std::srand(seed);
   for (int i = 0; i < n; ++i) {
     Pose T = Pose::Identity();
-    T.rotate(Eigen::AngleAxisd(6.28 * std::rand() / RAND_MAX, Vec3::Random().normalized()));
+    const Vec3 axis = lying_flat ? Vec3::UnitZ() : Vec3::Random().normalized();
+    T.rotate(Eigen::AngleAxisd(6.28 * std::rand() / RAND_MAX, axis));
     const auto placed = mesh.transformed(T);
-    const double lift = -placed.bounds().min().z() + 0.002;
+    const double lift = -placed.bounds().min().z() + (lying_flat ? 0.0001 : 0.002);  // resting, or just above
     T.pretranslate(Vec3((i % columns + 0.5) * spacing - cell.bin.inner_size.x() / 2 + 0.01,
                         (i / columns + 0.5) * spacing - cell.bin.inner_size.y() / 2 + 0.01, lift));
     scene.add(mesh, cell.bin.T_world_bin * T, i);
@@ -71,7 +72,7 @@ class SeparatedObjectsTest : public ::testing::TestWithParam<Case> {};
 
 TEST_P(SeparatedObjectsTest, OneSegmentPerObject) {
   const auto& c = GetParam();
-  const Scene scene = separated_scene(c.part, 6, c.noise, 3);
+  const Scene scene = separated_scene(bg::make_part(c.part).mesh, 6, c.noise, 3);
   bp::SegmentationParams params;
   params.type = c.type;
   params.object_diameter = bg::make_part(c.part).mesh.diameter();
@@ -110,8 +111,87 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"l_bracket", bp::SegmenterType::RegionGrowing, true},
                       Case{"hex_bolt", bp::SegmenterType::RegionGrowing, true}));
 
+// The default cell's sensor at the bin bottom: depth noise and one pixel's footprint [m].
+constexpr double kBottomSigma = 0.0012 + 0.0019 * 0.29 * 0.29, kBottomPixel = 0.69 / 525.0;
+
+bp::SegmentationParams scaled_to(const bg::TriangleMesh& mesh) {
+  std::vector<Eigen::Vector3f> surface;
+  for (const auto& p : mesh.surface_points(0.001)) surface.push_back(p.cast<float>());
+  return bp::scaled_to_object({}, mesh.diameter(), bp::oriented_extents(surface), kBottomPixel, kBottomSigma);
+}
+
+// The objects (ground-truth ids) that own most of one segment, with at least `share` of their
+// own visible pixels in it.
+std::set<int> objects_found(const Scene& scene, const bp::SegmentationResult& result, double share) {
+  std::map<int, int> visible;
+  std::map<int, std::map<int, int>> votes;  // segment -> gt id -> pixels
+  for (std::size_t i = 0; i < scene.ids.size(); ++i) {
+    if (scene.ids[i] >= 0) ++visible[scene.ids[i]];
+    if (result.labels[i] >= 0) ++votes[result.labels[i]][scene.ids[i]];
+  }
+  std::set<int> found;
+  for (const auto& [segment, ids] : votes) {
+    const auto best = std::max_element(ids.begin(), ids.end(), [](auto& a, auto& b) { return a.second < b.second; });
+    if (best->first >= 0 && best->second >= share * visible[best->first]) found.insert(best->first);
+  }
+  return found;
+}
+
+TEST(Segmentation, FlatPartsThinnerThanTheBottomsNoiseBandAreKept) {
+  // A washer 2.5 mm and a plate 4 mm thick lying flat, and a thin sheet-metal channel (its web
+  // on the bottom) under the sensor's noise (sigma 1.4 mm, band 4.1 mm): the plane band alone
+  // swallows the parts, the flat-part test keeps each as one segment with most of its pixels.
+  bg::UChannelParams channel;
+  channel.thickness = 0.0016;
+  channel.height = 0.012;
+  Pose web_down = Pose::Identity();  // the profile's y (flanges) up
+  web_down.rotate(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()));
+  for (const auto& mesh : {bg::make_part("washer").mesh, bg::make_part("plate_with_holes").mesh,
+                           bg::make_u_channel(channel).mesh.transformed(web_down)}) {
+    SCOPED_TRACE(mesh.diameter());
+    const Scene scene = separated_scene(mesh, 6, true, 7, true);
+    auto params = scaled_to(mesh);
+    ASSERT_TRUE(params.keep_flat_parts);
+    EXPECT_NEAR(params.plane_distance, 3 * kBottomSigma, 1e-9);
+    const auto kept = bp::segment_cloud(scene.points_world, default_bin(), params);
+    EXPECT_EQ(kept.segments.size(), 6u);
+    EXPECT_EQ(objects_found(scene, kept, 0.6).size(), 6u);
+    params.keep_flat_parts = false;
+    EXPECT_LE(objects_found(scene, bp::segment_cloud(scene.points_world, default_bin(), params), 0.6).size(), 2u);
+  }
+}
+
+TEST(Segmentation, TheBareBottomGivesNoSegmentWithFlatPartsKept) {
+  // Only the sensor's noise (and its disparity steps) on the bin bottom: nothing stands out.
+  const auto mesh = bg::make_part("washer").mesh;
+  const Scene scene = separated_scene(mesh, 0, true, 11);
+  const auto result = bp::segment_cloud(scene.points_world, default_bin(), scaled_to(mesh));
+  EXPECT_TRUE(result.segments.empty());
+  EXPECT_GT(result.bottom_points, 50000);
+}
+
+TEST(Segmentation, ParametersScaleWithSmallPartsDownToOnePixel) {
+  const Eigen::Vector3d large(0.08, 0.05, 0.02), nut(0.016, 0.014, 0.0065);
+  const bp::SegmentationParams d;
+  // 6 cm and more: the default distances, the band from the noise.
+  const auto p = bp::scaled_to_object(d, 0.095, large, kBottomPixel, kBottomSigma);
+  EXPECT_DOUBLE_EQ(p.voxel_size, d.voxel_size);
+  EXPECT_DOUBLE_EQ(p.cluster_tolerance, d.cluster_tolerance);
+  EXPECT_EQ(p.min_points, d.min_points);
+  EXPECT_DOUBLE_EQ(p.object_diameter, 0.095);
+  // A nut of 1.7 cm: voxels in proportion (0.57 mm) but no finer than a pixel (1.3 mm),
+  // clustering at 3 voxels, a tenth of its largest face's voxels, at least 10.
+  const auto q = bp::scaled_to_object(d, 0.017, nut, kBottomPixel, kBottomSigma);
+  EXPECT_DOUBLE_EQ(q.voxel_size, kBottomPixel);
+  EXPECT_NEAR(q.cluster_tolerance, 3 * kBottomPixel, 1e-12);
+  EXPECT_EQ(q.min_points, std::max(10, static_cast<int>(std::lround(0.1 * 0.016 * 0.014 / (kBottomPixel * kBottomPixel)))));
+  EXPECT_GE(q.normal_radius, 3 * q.voxel_size);
+  // Without a noise model the band stays as given.
+  EXPECT_DOUBLE_EQ(bp::scaled_to_object(d, 0.017, nut, kBottomPixel, 0.0).plane_distance, d.plane_distance);
+}
+
 TEST(Segmentation, SizeFilterDropsSegmentsUnlikeTheObject) {
-  const Scene scene = separated_scene("l_bracket", 4, false, 5);
+  const Scene scene = separated_scene(bg::make_part("l_bracket").mesh, 4, false, 5);
   bp::SegmentationParams params;
   params.object_diameter = 0.5;  // an object far larger than the brackets
   const auto result = bp::segment_cloud(scene.points_world, default_bin(), params);

@@ -53,8 +53,9 @@ grasp_selection:             # optional block; the values shown are the defaults
 
 recognition:                 # optional block; the values shown are the defaults
   segmenter: euclidean       # the paper's Euclidean clustering, or region_growing
-  voxel_size: 0.002          # segmentation downsampling
-  cluster_tolerance: 0.006   # Euclidean clustering distance
+  # voxel_size: 0.002        # segmentation downsampling; unset: from the object's size
+  # cluster_tolerance: 0.006  # Euclidean clustering distance; unset: 3 voxels
+  keep_flat_parts: true      # parts thinner than the bottom's noise band (needs a planar bottom)
   min_inlier_ratio: 0.7      # a detection needs this fraction of its segment explained
   merge_min_distance: 0.006  # incremental steps, Algorithm 1: a current point this close to a previous one is 'near'
   merge_threshold: 0.2       # a previous segment with far/near below this is unchanged and merged

@@ -266,14 +266,15 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
         "grasp_selection", {"min_probability", "max_approach_deg", "weight_probability", "weight_height", "weight_verticality",
                             "weight_clearance"}));
   if (root.has("recognition")) {
-    const YamlMap r = root.map("recognition", {"segmenter", "voxel_size", "cluster_tolerance", "min_inlier_ratio",
+    const YamlMap r = root.map("recognition", {"segmenter", "voxel_size", "cluster_tolerance", "keep_flat_parts", "min_inlier_ratio",
                                                       "merge_min_distance", "merge_threshold", "reuse_fraction"});
     auto& rc = cell.recognition;
     rc.segmenter = r.string("segmenter", rc.segmenter);
     if (rc.segmenter != "euclidean" && rc.segmenter != "region_growing")
       r.fail("segmenter", "unknown segmenter '" + rc.segmenter + "' (known: euclidean, region_growing)");
-    rc.voxel_size = r.positive("voxel_size", rc.voxel_size);
-    rc.cluster_tolerance = r.positive("cluster_tolerance", rc.cluster_tolerance);
+    if (r.has("voxel_size")) rc.voxel_size = r.positive("voxel_size");
+    if (r.has("cluster_tolerance")) rc.cluster_tolerance = r.positive("cluster_tolerance");
+    rc.keep_flat_parts = r.boolean("keep_flat_parts", rc.keep_flat_parts);
     rc.min_inlier_ratio = r.number("min_inlier_ratio", rc.min_inlier_ratio);
     if (rc.min_inlier_ratio < 0 || rc.min_inlier_ratio > 1) r.fail("min_inlier_ratio", "must be in [0, 1]");
     rc.merge_min_distance = r.positive("merge_min_distance", rc.merge_min_distance);
@@ -387,8 +388,11 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
       << "weight_clearance" << YAML::Value << gs.weight_clearance << YAML::EndMap;
   const auto& rc = cell.recognition;
   out << YAML::Key << "recognition" << YAML::Value << YAML::BeginMap << YAML::Key << "segmenter" << YAML::Value
-      << rc.segmenter << YAML::Key << "voxel_size" << YAML::Value << rc.voxel_size << YAML::Key << "cluster_tolerance"
-      << YAML::Value << rc.cluster_tolerance << YAML::Key << "min_inlier_ratio" << YAML::Value << rc.min_inlier_ratio
+      << rc.segmenter;
+  if (rc.voxel_size) out << YAML::Key << "voxel_size" << YAML::Value << *rc.voxel_size;
+  if (rc.cluster_tolerance) out << YAML::Key << "cluster_tolerance" << YAML::Value << *rc.cluster_tolerance;
+  out << YAML::Key << "keep_flat_parts" << YAML::Value << rc.keep_flat_parts << YAML::Key << "min_inlier_ratio"
+      << YAML::Value << rc.min_inlier_ratio
       << YAML::Key << "merge_min_distance" << YAML::Value << rc.merge_min_distance << YAML::Key << "merge_threshold"
       << YAML::Value << rc.merge_threshold << YAML::Key << "reuse_fraction" << YAML::Value << rc.reuse_fraction
       << YAML::EndMap;

@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <tuple>
+#include <unordered_map>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -263,6 +264,59 @@ struct BinCrop {
   }
 };
 
+// Which downsampled points (bin frame) are above the bottom plane: beyond plane_distance, or,
+// for flat parts, by the mean height of the near-bottom points in the 3 x 3 voxel columns
+// around them (a flat part thinner than the noise band stands out in the mean, not per point).
+std::vector<bool> above_bottom(const Cloud& down, const Eigen::Vector4d& bottom, const SegmentationParams& p) {
+  std::vector<bool> above(down.size());
+  std::vector<double> height(down.size());
+  for (std::size_t i = 0; i < down.size(); ++i) {
+    height[i] = bottom.head<3>().dot(down[i].getVector3fMap().cast<double>()) + bottom.w();
+    above[i] = height[i] > p.plane_distance;
+  }
+  if (!p.keep_flat_parts) return above;
+  // Columns of one voxel over the bin's xy; the band's points, their heights summed per column.
+  struct Column {
+    double sum = 0;
+    int count = 0;
+  };
+  std::unordered_map<std::int64_t, Column> columns;
+  const auto key = [&](const pcl::PointXYZ& q, int du, int dv) {
+    const auto u = static_cast<std::int64_t>(std::floor(q.x / p.voxel_size)) + du;
+    const auto v = static_cast<std::int64_t>(std::floor(q.y / p.voxel_size)) + dv;
+    return (u << 32) ^ (v & 0xffffffff);
+  };
+  double sum2 = 0;
+  int band = 0;
+  for (std::size_t i = 0; i < down.size(); ++i) {
+    if (std::abs(height[i]) > p.plane_distance) continue;
+    Column& c = columns[key(down[i], 0, 0)];
+    c.sum += height[i];
+    ++c.count;
+    sum2 += height[i] * height[i];
+    ++band;
+  }
+  if (band < 10) return above;
+  // The band's RMS height: the bottom's noise with its disparity steps (a median would see one
+  // step only), a little more with flat parts in the band (which errs on the safe side).
+  const double sigma = std::sqrt(sum2 / band);
+  for (std::size_t i = 0; i < down.size(); ++i) {
+    if (above[i] || std::abs(height[i]) > p.plane_distance) continue;
+    double sum = 0;
+    int count = 0;
+    for (int du = -1; du <= 1; ++du)
+      for (int dv = -1; dv <= 1; ++dv) {
+        const auto it = columns.find(key(down[i], du, dv));
+        if (it == columns.end()) continue;
+        sum += it->second.sum;
+        count += it->second.count;
+      }
+    const double mean = sum / count;
+    above[i] = mean > 3 * sigma / std::sqrt(count);
+  }
+  return above;
+}
+
 // Stages 1-3 in the bin frame; `in_bin` receives the cropped input (NaN outside).
 ObjectPoints extract(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
                      const SegmentationParams& p, std::vector<Eigen::Vector3f>& in_bin, Eigen::Vector4d& bottom) {
@@ -293,19 +347,38 @@ ObjectPoints extract(const std::vector<Eigen::Vector3f>& points_world, const geo
   grid.setLeafSize(leaf, leaf, leaf);
   grid.filter(*down);
 
-  // 3. The bin bottom.
+  // 3. The bin bottom, and flat parts on it.
   bottom = fit_bottom(down, p);
   result.floor_world = plane_in_world(bin, bottom);
   const Eigen::Isometry3f T_world_bin = bin.T_world_bin.cast<float>();
-  for (const auto& q : *down)
-    if (bottom.head<3>().dot(q.getVector3fMap().cast<double>()) + bottom.w() > p.plane_distance)
-      result.points.push_back(T_world_bin * q.getVector3fMap());
+  const std::vector<bool> object = above_bottom(*down, bottom, p);
+  for (std::size_t i = 0; i < down->size(); ++i)
+    if (object[i]) result.points.push_back(T_world_bin * (*down)[i].getVector3fMap());
   for (const auto& q : in_bin)
     if (q.allFinite() && bottom.head<3>().dot(q.cast<double>()) + bottom.w() <= p.plane_distance) ++result.bottom_points;
   return result;
 }
 
 }  // namespace
+
+SegmentationParams scaled_to_object(SegmentationParams p, double diameter, const Eigen::Vector3d& extents,
+                                    double pixel_footprint, double sensor_sigma) {
+  const SegmentationParams d;
+  p.object_diameter = diameter;
+  const double s = diameter / 0.06;
+  if (s < 1.0) {
+    p.voxel_size = std::max(d.voxel_size * s, pixel_footprint);
+    p.cluster_tolerance = d.cluster_tolerance * p.voxel_size / d.voxel_size;
+    p.normal_radius = std::max(d.normal_radius * s, 3 * p.voxel_size);
+    p.merge_distance = d.merge_distance * s;
+  }
+  // A tenth of the largest face's voxels: a part seen edge-on or half hidden still counts.
+  const double face = extents[0] * extents[1] / (p.voxel_size * p.voxel_size);
+  p.min_points = std::clamp(static_cast<int>(std::lround(0.1 * face)), 10, d.min_points);
+  if (sensor_sigma > 0) p.plane_distance = 3 * sensor_sigma;
+  p.keep_flat_parts = true;
+  return p;
+}
 
 std::vector<Eigen::Vector3f> keep_in_bin_crop(const std::vector<Eigen::Vector3f>& points_world, const geometry::Bin& bin,
                                               const SegmentationParams& params) {
@@ -405,8 +478,9 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
   // Labels of the input points above the bottom: the segment of the nearest kept point.
   const Eigen::Isometry3f T_world_bin = bin.T_world_bin.cast<float>();
   std::vector<Eigen::Vector3f> above(in_bin.size(), Eigen::Vector3f::Constant(NAN));
+  const double below = p.keep_flat_parts ? 0.0 : p.plane_distance;
   for (std::size_t i = 0; i < in_bin.size(); ++i)
-    if (in_bin[i].allFinite() && bottom.head<3>().dot(in_bin[i].cast<double>()) + bottom.w() > p.plane_distance)
+    if (in_bin[i].allFinite() && bottom.head<3>().dot(in_bin[i].cast<double>()) + bottom.w() > below)
       above[i] = T_world_bin * in_bin[i];
   result.labels = label_points(above, result.segments, 1.5 * p.voxel_size);
   return result;

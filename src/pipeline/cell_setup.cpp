@@ -6,15 +6,36 @@
 
 namespace binpick::pipeline {
 
-perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter) {
+namespace {
+
+// The sensor's distance to the bin bottom [m].
+double bin_distance(const io::CellConfig& cell) {
+  return (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).norm();
+}
+
+// The depth noise's standard deviation at the bin bottom [m] (0 without noise).
+double bin_depth_sigma(const io::CellConfig& cell) {
+  const auto& n = cell.sensor.camera.noise;
+  const double z = bin_distance(cell);
+  return n.enabled ? n.axial_a + n.axial_b * (z - n.axial_z0) * (z - n.axial_z0) : 0.0;
+}
+
+}  // namespace
+
+perception::IncrementalParams recognition_params(const io::CellConfig& cell, const perception::ViewDatabase& views,
+                                                 const std::optional<std::string>& segmenter) {
   const io::RecognitionConfig& r = cell.recognition;
   perception::IncrementalParams p;
+  p.segmentation = perception::scaled_to_object(p.segmentation, views.object_diameter(),
+                                                perception::oriented_extents(views.model_points()),
+                                                bin_distance(cell) / cell.sensor.camera.intrinsics.fx, bin_depth_sigma(cell));
   p.segmentation.type = perception::segmenter_from_string(segmenter.value_or(r.segmenter));
-  p.segmentation.voxel_size = r.voxel_size;
-  p.segmentation.cluster_tolerance = r.cluster_tolerance;
+  if (r.voxel_size) p.segmentation.voxel_size = *r.voxel_size;
+  if (r.cluster_tolerance) p.segmentation.cluster_tolerance = *r.cluster_tolerance;
+  p.segmentation.keep_flat_parts = r.keep_flat_parts;
   p.merge.min_distance = r.merge_min_distance;
   p.merge.threshold = r.merge_threshold;
-  p.merge.voxel_size = r.voxel_size;
+  p.merge.voxel_size = p.segmentation.voxel_size;
   p.reuse_fraction = r.reuse_fraction;
   p.coverage_cell = static_cast<float>(1.5 / cell.sensor.camera.intrinsics.fx);
   return p;
@@ -24,10 +45,7 @@ perception::EstimatorParams estimator_params(const io::CellConfig& cell, double 
   perception::EstimatorParams p;
   p.num_threads = threads;
   p.min_inlier_ratio = cell.recognition.min_inlier_ratio;
-  // The depth noise's model at the distance from the sensor to the bin bottom.
-  const auto& n = cell.sensor.camera.noise;
-  const double z = (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).norm();
-  return perception::scaled_to_object(p, object_diameter, n.axial_a + n.axial_b * (z - n.axial_z0) * (z - n.axial_z0));
+  return perception::scaled_to_object(p, object_diameter, bin_depth_sigma(cell));
 }
 
 std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometry::ObjectModel& object) {
@@ -66,7 +84,9 @@ planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional
 }
 
 std::vector<Eigen::Vector3f> grasp_scene(const std::vector<Eigen::Vector3f>& points_world, const io::CellConfig& cell) {
-  return perception::extract_object_points(points_world, cell.bin, recognition_params(cell).segmentation).points;
+  perception::SegmentationParams p;
+  if (cell.recognition.voxel_size) p.voxel_size = *cell.recognition.voxel_size;
+  return perception::extract_object_points(points_world, cell.bin, p).points;
 }
 
 }  // namespace binpick::pipeline

@@ -228,12 +228,14 @@ struct BinPhysics::Impl {
     // njmax squared by default (6.8 GB for 100 objects, zeroed by every mj_makeData: 12 s per
     // rebuild). Measured here: at most 37 constraint rows per object (a 20-object pile, the
     // gripper in it; 15 in a 100-object pile), the stack 4.05 mjNums per row and degree of
-    // freedom. check_stable() refuses a run that filled either buffer.
-    const long njmax = 1000 + 40 * n, nv = 6 * n + 8;  // free objects, the free gripper and two fingers
+    // freedom. check_stable() refuses a run that filled either buffer. Contacts grow with the
+    // primitives per object (measured with three); a plate with many holes has a dozen.
+    const double per_object = std::max(1.0, static_cast<double>(object.collision.size()) / 3.0);
+    const long njmax = 1000 + std::lround(40 * per_object * n), nv = 6 * n + 8;  // free objects, the free gripper and two fingers
     const long nstack = std::min(5 * njmax * nv + 100000, long{std::numeric_limits<int>::max()});
     x << "<mujoco model=\"binpick_cell\">\n<compiler angle=\"radian\" autolimits=\"true\"/>\n"
       << "<option timestep=\"" << params.timestep << "\" cone=\"elliptic\" jacobian=\"sparse\" noslip_iterations=\"3\"/>\n"
-      << "<size nconmax=\"" << 100 + 30 * n << "\" njmax=\"" << njmax << "\" nstack=\"" << nstack << "\"/>\n"
+      << "<size nconmax=\"" << 100 + std::lround(30 * per_object * n) << "\" njmax=\"" << njmax << "\" nstack=\"" << nstack << "\"/>\n"
       << "<default><geom condim=\"6\" friction=\"" << params.friction << " 0.005 " << params.rolling_friction << "\" solref=\"0.004 1\"/></default>\n<asset>\n";
     for (std::size_t p = 0; p < object.collision.size(); ++p) {
       if (object.collision[p].shape != geometry::Primitive::Shape::ConvexHull) continue;

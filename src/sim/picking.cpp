@@ -176,7 +176,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
   const perception::CvfhCrhIcpEstimator estimator(views, pipeline::estimator_params(cell, views.object_diameter(), params.num_threads));
-  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, params.segmenter));
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, views, params.segmenter));
   std::optional<planning::ViewPlanner> planner;
   if (params.planned_views) planner = pipeline::view_planner(cell, params.num_threads);
   const auto selector = pipeline::grasp_selector(cell, std::move(model), params.num_threads, planner ? &planner->robot() : nullptr);

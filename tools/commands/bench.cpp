@@ -29,7 +29,7 @@ int run_bench(const BenchOptions& o) {
   auto views = load_or_build_views(cell, o.views, o.threads);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
-  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, o.segmenter));
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, estimator.database(), o.segmenter));
   struct Frame {
     std::vector<Eigen::Vector3f> points;
     Pose T_world_camera;

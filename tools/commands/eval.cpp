@@ -25,7 +25,7 @@ int run_eval(const EvalOptions& o) {
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
   pipeline::EvaluationParams params;
-  params.recognition = recognition_params(cell, o.segmenter);
+  params.recognition = recognition_params(cell, estimator.database(), o.segmenter);
   params.incremental = o.mode == "incremental";
   const auto e = pipeline::evaluate_sequence(o.sequence, estimator, params);
   for (const auto& f : e.frames) {

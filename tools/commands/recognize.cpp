@@ -27,7 +27,7 @@ int run_recognize(const RecognizeOptions& o) {
   auto views = perception::ViewDatabase::load(o.views);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
-  const auto params = recognition_params(cell, o.segmenter);
+  const auto params = recognition_params(cell, estimator.database(), o.segmenter);
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, params);
   const auto step = recognizer.recognize(points_camera, capture.T_world_camera, {});
 

@@ -48,7 +48,7 @@ int run_step(const StepOptions& o) {
   auto views = step_views(o, cell);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
-  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, o.segmenter));
+  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, estimator.database(), o.segmenter));
   planning::OccupancyMapParams occupancy;
   occupancy.resolution = cell.view_planning.occupancy_resolution;
   const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset, occupancy);

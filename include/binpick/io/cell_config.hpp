@@ -67,8 +67,10 @@ struct ObjectConfig {
 /// Recognition settings a cell may override (all optional in the file).
 struct RecognitionConfig {
   std::string segmenter = "euclidean";  ///< "euclidean" (the paper's) or "region_growing"
-  double voxel_size = 0.002;            ///< [m] segmentation downsampling
-  double cluster_tolerance = 0.006;     ///< [m] Euclidean clustering distance
+  /// [m] segmentation downsampling and Euclidean clustering distance; unset: derived from the
+  /// object and the sensor (perception::scaled_to_object; 2 and 6 mm for parts of 6 cm and more)
+  std::optional<double> voxel_size, cluster_tolerance;
+  bool keep_flat_parts = true;          ///< perception::SegmentationParams::keep_flat_parts
   double min_inlier_ratio = 0.7;        ///< detection acceptance threshold
   double merge_min_distance = 0.006;    ///< [m] Algorithm 1's MinDistance (incremental steps)
   double merge_threshold = 0.2;         ///< Algorithm 1's Threshold on far/near

@@ -30,6 +30,12 @@ struct SegmentationParams {
   double wall_margin = 0.006;           ///< [m] points closer than this to an inner wall are wall points
   double above_rim = 0.05;              ///< [m] points up to this far above the rim still count
   double plane_distance = 0.004;        ///< [m] RANSAC inlier distance of the bin bottom plane
+  /// Flat parts (a washer, a sheet-metal web thinner than the noise band): a point within
+  /// plane_distance of the bottom is still an object point when the mean height of the band's
+  /// points around it (3 x 3 voxel columns) is above the noise of such a mean (3 sigma, sigma
+  /// measured on the band). This needs a planar bottom (a simulated or a rigid bin; a warped
+  /// one or a real table stands out too); off: plane_distance alone decides.
+  bool keep_flat_parts = false;
   double plane_max_tilt_deg = 10.0;     ///< [deg] the bottom plane's largest tilt from the bin's z
   int plane_iterations = 200;
   double cluster_tolerance = 0.006;     ///< [m] Euclidean clustering distance
@@ -52,6 +58,15 @@ struct SegmentationParams {
   bool merge_fragments = true;
   double merge_distance = 0.02;         ///< [m]
 };
+
+/// The segmentation's distances and sizes scaled to the object (defaults suit objects of 6 cm
+/// and more) and the sensor: voxel size in proportion to the diameter below 6 cm but no finer
+/// than one pixel's footprint at the bin bottom, clustering, normal and merge distances with it;
+/// the smallest segment from the object's largest face (extents, largest first) at that voxel
+/// size; the bottom's band 3 sensor_sigma wide (the depth noise at the bin bottom, if known),
+/// and flat parts kept (keep_flat_parts).
+SegmentationParams scaled_to_object(SegmentationParams base, double diameter, const Eigen::Vector3d& extents,
+                                    double pixel_footprint, double sensor_sigma);
 
 struct Segment {
   int id = 0;

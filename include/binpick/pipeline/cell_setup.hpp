@@ -14,9 +14,12 @@
 
 namespace binpick::pipeline {
 
-/// Segmentation, Algorithm 1 and reuse settings from the cell's recognition block (a given
+/// Segmentation, Algorithm 1 and reuse settings for the cell's object (its view database):
+/// segmentation scaled to the object's size and the sensor's noise and pixel at the bin bottom
+/// (perception::scaled_to_object), then what the cell's recognition block sets (a given
 /// segmenter name overrides the cell's); the ViewCoverage cell from the sensor's focal length.
-perception::IncrementalParams recognition_params(const io::CellConfig& cell, const std::optional<std::string>& segmenter = std::nullopt);
+perception::IncrementalParams recognition_params(const io::CellConfig& cell, const perception::ViewDatabase& views,
+                                                 const std::optional<std::string>& segmenter = std::nullopt);
 
 /// The estimator's settings for the cell's object (its view database's diameter): the cell's
 /// acceptance threshold, distances scaled to the object and the sensor's depth noise at the
