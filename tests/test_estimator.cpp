@@ -1,6 +1,7 @@
 // CvfhCrhIcpEstimator: known poses of rendered objects recovered, thread-count independence.
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <set>
 
@@ -15,6 +16,7 @@
 #include "binpick/perception/pose_metrics.hpp"
 #include "binpick/perception/roll_alignment.hpp"
 #include "binpick/geometry/polyhedron.hpp"
+#include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "../src/perception/neighbor_search.hpp"
 #include "real_scan.hpp"
@@ -102,6 +104,42 @@ TEST_P(KnownPoseTest, LBracketPoseRecoveredWithin2mmAnd2Degrees) {
 }
 
 INSTANTIATE_TEST_SUITE_P(FiveOrientations, KnownPoseTest, ::testing::Range(0, 5));
+
+TEST(Estimator, FlippedCandidatesFindPosesTheBestMatchGetsTurnedOver) {
+  // A drawn L-bracket (not the nominal one) in random resting orientations, with noise, the
+  // floor and the whole capture: with the principal-axis flips of the best candidates at
+  // least as many poses are right (ADD under the part's symmetries < 0.1 diameter), and most.
+  const auto part = bg::make_part("l_bracket", 1);
+  bp::ViewDatabaseParams vp;
+  vp.intrinsics = cell().sensor.camera.intrinsics;
+  const auto db = bp::ViewDatabase::from_mesh(part.mesh, vp);
+  bp::EstimatorParams with, without;
+  without.flip_candidates = false;
+  const bp::CvfhCrhIcpEstimator flipping(db, with), plain(db, without);
+  std::vector<Pose> symmetries{Pose::Identity()};
+  for (const auto& S : bg::detect_symmetries(part.mesh).transformations()) symmetries.push_back(S);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI);
+  int right_with = 0, right_without = 0;
+  const int trials = 8;
+  for (int t = 0; t < trials; ++t) {
+    const Vec3 axis(angle(rng), angle(rng), angle(rng));
+    const Pose truth = resting_pose(part.mesh, Eigen::AngleAxisd(angle(rng), axis.normalized()), Vec3(0.02, 0.01, 0));
+    bp::Scene scene;
+    const auto segments = single_object_segments(part.mesh, truth, true, &scene.points_camera);
+    scene.floor_world = Eigen::Vector4d(0, 0, 1, -cell().bin.T_world_bin.translation().z());
+    const auto right = [&](const bp::EstimationResult& r) {
+      return r.detections.size() == 1 &&
+             bp::add_symmetric_error(db.model_points(), r.detections[0].T_world_object, truth, symmetries).error <
+                 0.1 * db.object_diameter();
+    };
+    right_with += right(flipping.estimate(segments, cell().sensor.T_world_camera, scene));
+    right_without += right(plain.estimate(segments, cell().sensor.T_world_camera, scene));
+  }
+  EXPECT_GE(right_with, right_without);
+  EXPECT_GE(right_with, trials - 1);
+  std::cout << "right poses: " << right_with << " with flips, " << right_without << " without, of " << trials << "\n";
+}
 
 // With the true floor the pose is found; with a floor 1 cm higher, the true pose reaches
 // through it, and whatever is reported does not.

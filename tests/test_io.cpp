@@ -87,7 +87,7 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   cell.sensor.T_world_camera = some_pose();
   cell.bin.T_world_bin = some_pose();
   cell.object.scale = 0.5;
-  cell.recognition.segmenter = "region_growing";
+  cell.recognition.segmenter = "euclidean";
   cell.recognition.cluster_tolerance = 0.008;
   bio::save_cell_config(cell, dir.path() / "copy.yaml");
   const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
@@ -98,7 +98,7 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_DOUBLE_EQ(back.sensor.camera.noise.baseline, cell.sensor.camera.noise.baseline);
   EXPECT_EQ(back.object.part, "l_bracket");
   EXPECT_DOUBLE_EQ(back.object.scale, 0.5);
-  EXPECT_EQ(back.recognition.segmenter, "region_growing");
+  EXPECT_EQ(back.recognition.segmenter, "euclidean");
   EXPECT_EQ(back.recognition.cluster_tolerance, std::optional<double>(0.008));
   EXPECT_FALSE(back.recognition.voxel_size.has_value());  // unset: derived from the object
   ASSERT_TRUE(back.robot.has_value());

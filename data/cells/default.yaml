@@ -52,7 +52,7 @@ grasp_selection:             # optional block; the values shown are the defaults
   weight_clearance: 0.2
 
 recognition:                 # optional block; the values shown are the defaults
-  segmenter: euclidean       # the paper's Euclidean clustering, or region_growing
+  segmenter: region_growing  # Euclidean clusters split by normals where they exceed one object, or euclidean (the paper's)
   # voxel_size: 0.002        # segmentation downsampling; unset: from the object's size
   # cluster_tolerance: 0.006  # Euclidean clustering distance; unset: 3 voxels
   keep_flat_parts: true      # parts thinner than the bottom's noise band (needs a planar bottom)

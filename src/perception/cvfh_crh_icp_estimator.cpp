@@ -1,10 +1,12 @@
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
 #include <flann/flann.hpp>
 
 #include "binpick/error.hpp"
@@ -142,6 +144,7 @@ struct CvfhCrhIcpEstimator::Impl {
   std::vector<float> signatures;             // row-major, 308 per row
   std::unique_ptr<flann::Index<flann::L1<float>>> index;
   std::unique_ptr<PointToPointIcp> model_icp;  // ICP onto the model points, kd-tree built once
+  std::array<Eigen::Matrix4f, 3> flips;        // T_object_flipped: half turns about the principal axes
 
   std::vector<Hypothesis> hypotheses_for(int segment, const std::vector<Eigen::Vector3f>& points_camera) const {
     std::vector<Hypothesis> out;
@@ -292,6 +295,19 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
   impl_->index = std::make_unique<flann::Index<flann::L1<float>>>(data, flann::LinearIndexParams());
   impl_->index->buildIndex();
   impl_->model_icp = std::make_unique<PointToPointIcp>(impl_->db.model_points());
+  // The model's principal axes through its centroid.
+  const auto& model = impl_->db.model_points();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : model) centroid += p.cast<double>();
+  centroid /= static_cast<double>(model.size());
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (const auto& p : model) covariance += (p.cast<double>() - centroid) * (p.cast<double>() - centroid).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(covariance);
+  for (int a = 0; a < 3; ++a) {
+    Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
+    flip.translate(centroid).rotate(Eigen::AngleAxisd(M_PI, axes.eigenvectors().col(a))).translate(-centroid);
+    impl_->flips[static_cast<std::size_t>(a)] = flip.matrix().cast<float>();
+  }
 }
 
 CvfhCrhIcpEstimator::~CvfhCrhIcpEstimator() = default;
@@ -342,13 +358,39 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
 
   // The candidates per segment: highest score (most of the segment explained, most of the
   // surface the model should show seen: most inliers, fewest outliers), ties by index.
-  std::vector<std::vector<int>> candidates(segments.size());
-  for (std::size_t i = 0; i < hypotheses.size(); ++i) candidates[static_cast<std::size_t>(hypotheses[i].segment)].push_back(static_cast<int>(i));
-  for (auto& c : candidates) {
-    std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
-      return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
+  const auto best_candidates = [&] {
+    std::vector<std::vector<int>> candidates(segments.size());
+    for (std::size_t i = 0; i < hypotheses.size(); ++i)
+      candidates[static_cast<std::size_t>(hypotheses[i].segment)].push_back(static_cast<int>(i));
+    for (auto& c : candidates) {
+      std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
+        return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
+      });
+      if (c.size() > static_cast<std::size_t>(im.params.refine_candidates)) c.resize(static_cast<std::size_t>(im.params.refine_candidates));
+    }
+    return candidates;
+  };
+  std::vector<std::vector<int>> candidates = best_candidates();
+  // Stage 2b: the near-symmetric flips of the best candidates (half turns about the model's
+  // principal axes), which a partial view of a box-like part hardly tells apart, compete as
+  // hypotheses of their own.
+  if (im.params.flip_candidates) {
+    const std::size_t first = hypotheses.size();
+    for (const auto& c : candidates)
+      for (int i : c)
+        for (const Eigen::Matrix4f& flip : im.flips) {
+          const Hypothesis h = hypotheses[static_cast<std::size_t>(i)];  // a copy: push_back may reallocate
+          hypotheses.push_back({h.segment, h.view, scored[static_cast<std::size_t>(i)].T_camera_object * flip});
+        }
+    scored.resize(hypotheses.size());
+    detail::parallel_for(static_cast<int>(hypotheses.size() - first), im.params.num_threads, [&](int j) {
+      const std::size_t i = first + static_cast<std::size_t>(j);
+      const auto k = static_cast<std::size_t>(hypotheses[i].segment);
+      scored[i] = im.refine(hypotheses[i].T_camera_object, coarse[k], *segment_index[k], floor_camera, capture_grid,
+                            im.params.icp_iterations, im.params.icp_max_distance);
     });
-    if (c.size() > static_cast<std::size_t>(im.params.refine_candidates)) c.resize(static_cast<std::size_t>(im.params.refine_candidates));
+    result.hypotheses = static_cast<int>(hypotheses.size());
+    candidates = best_candidates();
   }
   // Stage 3, per segment in parallel: a finer ICP of the best candidates on all points; the
   // best score wins, and candidates within score_tie of it are ties, broken by the lower RMSE

@@ -66,7 +66,7 @@ struct ObjectConfig {
 
 /// Recognition settings a cell may override (all optional in the file).
 struct RecognitionConfig {
-  std::string segmenter = "euclidean";  ///< "euclidean" (the paper's) or "region_growing"
+  std::string segmenter = "region_growing";  ///< "region_growing" (best on the parts zoo) or "euclidean" (the paper's)
   /// [m] segmentation downsampling and Euclidean clustering distance; unset: derived from the
   /// object and the sensor (perception::scaled_to_object; 2 and 6 mm for parts of 6 cm and more)
   std::optional<double> voxel_size, cluster_tolerance;

@@ -36,6 +36,9 @@ struct EstimatorParams {
   int icp_points = 150;                ///< ... this many segment points (an even subsample)
   double icp_max_distance = 0.015;     ///< [m] ICP correspondence distance
   double score_tie = 0.03;             ///< refined candidates this close to the best score: lowest RMSE wins
+  /// The best candidates' half turns about the model's principal axes (through its centroid)
+  /// compete too: a flipped box-like part shows a partial view much like the right one.
+  bool flip_candidates = true;
   int refine_candidates = 3;           ///< best-scoring hypotheses per segment refined by a ...
   int refine_iterations = 60;          ///< final ICP on all points, ...
   double refine_max_distance = 0.006;  ///< [m] ... with this correspondence distance
