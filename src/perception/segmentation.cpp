@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -280,11 +281,11 @@ std::vector<bool> above_bottom(const Cloud& down, const Eigen::Vector4d& bottom,
     double sum = 0;
     int count = 0;
   };
-  std::unordered_map<std::int64_t, Column> columns;
-  const auto key = [&](const pcl::PointXYZ& q, int du, int dv) {
-    const auto u = static_cast<std::int64_t>(std::floor(q.x / p.voxel_size)) + du;
-    const auto v = static_cast<std::int64_t>(std::floor(q.y / p.voxel_size)) + dv;
-    return (u << 32) ^ (v & 0xffffffff);
+  std::unordered_map<std::uint64_t, Column> columns;
+  const auto key = [&](const pcl::PointXYZ& q, int du, int dv) {  // (u, v) as two 32-bit halves
+    const auto u = static_cast<std::int32_t>(std::floor(q.x / p.voxel_size)) + du;
+    const auto v = static_cast<std::int32_t>(std::floor(q.y / p.voxel_size)) + dv;
+    return static_cast<std::uint64_t>(static_cast<std::uint32_t>(u)) << 32 | static_cast<std::uint32_t>(v);
   };
   double sum2 = 0;
   int band = 0;
