@@ -3,7 +3,8 @@
 # ../shared/data is present, two YCB meshes), a spread scene (9 objects) and a pile (20), one
 # pick each, noise on, for each seed. The seed draws the part's dimensions (zoo parts), the drop
 # and the noise, so every seed is another instance nobody tuned for. Then `binpick eval` with
-# the cell's segmenter, and one table row per part and scene: the means over the seeds.
+# the cell's segmenter (or SEGMENTER's: eval_SEGMENTER.json, so segmenters share the sequences),
+# and one table row per part and scene: the means over the seeds.
 # Usage: scripts/evaluate-recognition.sh [OUT_DIR]   (default: build/recognition-eval)
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default "1 2 3"),
 # SCENES (default "spread pile"), SEGMENTER (default: the cell's), THREADS (default 2).
@@ -54,9 +55,10 @@ for part in $parts; do
           --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
       fi
       # shellcheck disable=SC2086
-      "$bin" eval --sequence "$seq" $segmenter --threads "${THREADS:-2}" --out "$seq/eval.json" >>"$seq.log" 2>&1 ||
+      result="$seq/eval${SEGMENTER:+_$SEGMENTER}.json"
+      "$bin" eval --sequence "$seq" $segmenter --threads "${THREADS:-2}" --out "$result" >>"$seq.log" 2>&1 ||
         { cat "$seq.log" >&2; exit 1; }
-      evals+=("$seq/eval.json")
+      evals+=("$result")
     done
     jq -rs --arg part "$part" --arg scene "$scene" '
       def mean(f): (map(f) | add / length);

@@ -26,6 +26,7 @@ add_library(binpick
   perception/pose_metrics.cpp
   perception/roll_alignment.cpp
   perception/segmentation.cpp
+  perception/segmentation_agreement.cpp
   perception/view_coverage.cpp
   perception/view_database.cpp
   planning/grasp.cpp

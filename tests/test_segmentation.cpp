@@ -9,8 +9,11 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/segmentation.hpp"
+#include "binpick/perception/segmentation_agreement.hpp"
 #include "binpick/render/depth_camera.hpp"
+#include "real_scan.hpp"
 #include "test_paths.hpp"
 
 namespace bp = binpick::perception;
@@ -109,7 +112,137 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"hex_bolt", bp::SegmenterType::Euclidean, true}, Case{"pipe_elbow", bp::SegmenterType::Euclidean, true},
                       Case{"flanged_cylinder", bp::SegmenterType::Euclidean, true},
                       Case{"l_bracket", bp::SegmenterType::RegionGrowing, true},
-                      Case{"hex_bolt", bp::SegmenterType::RegionGrowing, true}));
+                      Case{"hex_bolt", bp::SegmenterType::RegionGrowing, true},
+                      Case{"l_bracket", bp::SegmenterType::Lccp, true}, Case{"hex_bolt", bp::SegmenterType::Lccp, true}),
+    [](const ::testing::TestParamInfo<Case>& info) {
+      return info.param.part + "_" + bp::to_string(info.param.type) + (info.param.noise ? "_noise" : "");
+    });
+
+// Two boxes side by side, leaning towards each other until their tops touch: one Euclidean
+// cluster with a concave edge where they meet. LCCP cuts it; region growing (not asserted)
+// grows across it under noise: its 1 cm normals turn smoothly through the valley.
+TEST(Segmentation, TouchingBoxesAreSplitAtTheConcaveEdge) {
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  binpick::render::RayCaster scene;
+  scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
+  // Tilted 20 degrees towards each other: their tops meet at x = 0 in a 40-degree valley.
+  const Vec3 half(0.03, 0.02, 0.015);
+  for (const int side : {-1, 1}) {
+    Pose T_bin_box(Eigen::Translation3d(side * 0.0333, 0.0, 0.025));
+    T_bin_box.rotate(Eigen::AngleAxisd(-side * 20.0 * M_PI / 180.0, Vec3::UnitY()));
+    scene.add(bg::box_mesh(half), cell.bin.T_world_bin * T_bin_box, side < 0 ? 0 : 1);
+  }
+  scene.commit();
+  const auto frame = binpick::render::DepthCamera(cell.sensor.camera).render(scene, cell.sensor.T_world_camera, 5);
+  std::vector<Eigen::Vector3f> points_world;
+  for (const auto& p : frame.points) points_world.push_back(cell.sensor.T_world_camera.cast<float>() * p);
+  for (const auto type : {bp::SegmenterType::Euclidean, bp::SegmenterType::Lccp}) {
+    bp::SegmentationParams params;
+    params.type = type;
+    params.object_diameter = 2 * half.norm();
+    const auto result = bp::segment_cloud(points_world, cell.bin, params);
+    const auto agreement = bp::compare_with_truth(result.labels, frame.ids, {0, 1}, static_cast<int>(result.segments.size()));
+    if (type == bp::SegmenterType::Euclidean) {
+      EXPECT_EQ(result.segments.size(), 0u) << "the two boxes are one cluster, too large for one box";
+      continue;
+    }
+    EXPECT_EQ(result.segments.size(), 2u) << bp::to_string(type);
+    for (const auto& o : agreement.objects) {
+      EXPECT_GE(o.share, 0.8) << bp::to_string(type) << ", box " << o.id;
+      EXPECT_GE(o.purity, 0.95) << bp::to_string(type) << ", box " << o.id;
+    }
+  }
+}
+
+// Hand-counted: 10 points of object 7 (8 in segment 0, 2 in segment 1), 4 of object 9 (all in
+// segment 1), 2 background points in segment 1, 3 points in no segment.
+TEST(SegmentationAgreement, SharesAndPuritiesOfAHandCountedCase) {
+  std::vector<int> truth, segment;
+  const auto add = [&](int object, int s, int count) {
+    for (int i = 0; i < count; ++i) truth.push_back(object), segment.push_back(s);
+  };
+  add(7, 0, 8);
+  add(7, 1, 2);
+  add(9, 1, 4);
+  add(0, 1, 2);
+  add(9, -1, 3);
+  const auto a = bp::compare_with_truth(segment, truth, {7, 9}, 2);
+  ASSERT_EQ(a.objects.size(), 2u);
+  EXPECT_EQ(a.objects[0].points, 10);
+  EXPECT_EQ(a.objects[0].segment, 0);
+  EXPECT_DOUBLE_EQ(a.objects[0].share, 0.8);
+  EXPECT_DOUBLE_EQ(a.objects[0].purity, 1.0);
+  EXPECT_TRUE(a.objects[0].well_segmented());
+  EXPECT_EQ(a.objects[1].points, 7);
+  EXPECT_EQ(a.objects[1].segment, 1);
+  EXPECT_DOUBLE_EQ(a.objects[1].share, 4.0 / 7.0);
+  EXPECT_DOUBLE_EQ(a.objects[1].purity, 0.5);  // 4 of the segment's 8
+  EXPECT_FALSE(a.objects[1].well_segmented());
+  EXPECT_EQ(a.impure_segments, 1);
+  EXPECT_EQ(a.well_segmented(), 1);
+  EXPECT_THROW(bp::compare_with_truth({0}, {}, {7}, 1), binpick::InputError);
+}
+
+// mOSD (Richtsfeld et al.'s Object Segmentation Database as modified by PCL): 8 real Kinect
+// frames of stacked, touching and occluding objects on a table, labelled per pixel. The table
+// is the "bin bottom" (the dominant plane), the bin a 3 m region standing on it; no models, so
+// no object size: every cluster is split, nothing merged or filtered by size.
+namespace {
+
+struct MosdScore {
+  int objects = 0, well_segmented = 0;
+};
+
+MosdScore segment_mosd(bp::SegmenterType type, std::vector<std::string>* rows) {
+  const auto dir = binpick::test::external_data_dir() / "pcl" / "mOSD";
+  MosdScore score;
+  for (const char* name : {"test16", "test20", "test24", "test28", "test43", "test50", "test55", "test60"}) {
+    const auto path = dir / (std::string(name) + ".pcd");
+    const auto capture = binpick::io::load_capture(path);
+    const auto truth = binpick::io::load_labels(path);
+    std::vector<Eigen::Vector3f> points;
+    for (const auto& p : capture.cloud) points.push_back(p.getVector3fMap());
+    // Objects: labels of 20 and up (each disjoint part apart), at least 500 pixels.
+    std::map<int, int> object_points;
+    for (std::size_t i = 0; i < truth.size(); ++i)
+      if (truth[i] >= 20 && points[i].allFinite()) ++object_points[truth[i]];
+    std::vector<int> ids;
+    for (const auto& [id, q] : object_points)
+      if (q >= 500) ids.push_back(id);
+    const auto table = binpick::test::dominant_plane(points);
+    EXPECT_TRUE(table.found) << path;
+    bp::SegmentationParams params;
+    params.type = type;
+    const auto region = binpick::test::region_on(table, table.inlier_centroid, Vec3(3.0, 3.0, 1.0));
+    const auto result = bp::segment_cloud(points, region, params);
+    const auto agreement = bp::compare_with_truth(result.labels, truth, ids, static_cast<int>(result.segments.size()));
+    score.objects += static_cast<int>(ids.size());
+    score.well_segmented += agreement.well_segmented();
+    if (rows)
+      rows->push_back(std::string(name) + ": " + std::to_string(agreement.well_segmented()) + " / " +
+                      std::to_string(ids.size()) + " well segmented, " + std::to_string(result.segments.size()) + " segments");
+  }
+  return score;
+}
+
+}  // namespace
+
+TEST(RealScan, MosdTouchingObjectsAreSplit) {
+  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/mOSD/test16.pcd");
+  std::map<bp::SegmenterType, double> share;
+  for (const auto type : {bp::SegmenterType::Euclidean, bp::SegmenterType::RegionGrowing, bp::SegmenterType::Lccp}) {
+    std::vector<std::string> rows;
+    const auto score = segment_mosd(type, &rows);
+    share[type] = static_cast<double>(score.well_segmented) / score.objects;
+    std::printf("mOSD %s: %d of %d objects well segmented (%.2f)\n", bp::to_string(type).c_str(), score.well_segmented,
+                score.objects, share[type]);
+    for (const auto& r : rows) std::printf("  %s\n", r.c_str());
+  }
+  // Measured: Euclidean 0.48, region growing 0.66, LCCP 0.68 (27, 37, 38 of 56).
+  EXPECT_GE(share[bp::SegmenterType::RegionGrowing], share[bp::SegmenterType::Euclidean] + 0.1);
+  EXPECT_GE(share[bp::SegmenterType::Lccp], share[bp::SegmenterType::Euclidean] + 0.1);
+  EXPECT_GE(share[bp::SegmenterType::Lccp], 0.6);
+}
 
 // The default cell's sensor at the bin bottom: depth noise and one pixel's footprint [m].
 constexpr double kBottomSigma = 0.0012 + 0.0019 * 0.29 * 0.29, kBottomPixel = 0.69 / 525.0;

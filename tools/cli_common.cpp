@@ -36,8 +36,8 @@ std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, co
 }
 
 void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter) {
-  cmd->add_option("--segmenter", segmenter, "euclidean (the paper's) or region_growing; default: the cell's")
-      ->check(CLI::IsMember({"euclidean", "region_growing"}));
+  cmd->add_option("--segmenter", segmenter, "euclidean (the paper's), region_growing or lccp; default: the cell's")
+      ->check(CLI::IsMember({"euclidean", "region_growing", "lccp"}));
 }
 
 }  // namespace binpick::cli

@@ -270,8 +270,8 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
                                                       "merge_min_distance", "merge_threshold", "reuse_fraction"});
     auto& rc = cell.recognition;
     rc.segmenter = r.string("segmenter", rc.segmenter);
-    if (rc.segmenter != "euclidean" && rc.segmenter != "region_growing")
-      r.fail("segmenter", "unknown segmenter '" + rc.segmenter + "' (known: euclidean, region_growing)");
+    if (rc.segmenter != "euclidean" && rc.segmenter != "region_growing" && rc.segmenter != "lccp")
+      r.fail("segmenter", "unknown segmenter '" + rc.segmenter + "' (known: euclidean, region_growing, lccp)");
     if (r.has("voxel_size")) rc.voxel_size = r.positive("voxel_size");
     if (r.has("cluster_tolerance")) rc.cluster_tolerance = r.positive("cluster_tolerance");
     rc.keep_flat_parts = r.boolean("keep_flat_parts", rc.keep_flat_parts);

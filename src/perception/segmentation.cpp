@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <tuple>
 #include <unordered_map>
@@ -14,8 +15,10 @@
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/lccp_segmentation.h>
 #include <pcl/segmentation/region_growing.h>
 #include <pcl/segmentation/sac_segmentation.h>
+#include <pcl/segmentation/supervoxel_clustering.h>
 
 #include "binpick/error.hpp"
 #include "binpick/types.hpp"
@@ -98,6 +101,51 @@ std::vector<std::vector<int>> region_growing_split(const Cloud& all, const std::
   return fragments;
 }
 
+// LCCP (Stein et al., "Object Partitioning using Local Convexity", CVPR 2014) on one
+// cluster's points: supervoxels (PCL's, on position and normal), joined across convex or
+// smooth edges, cut at concave ones; fragments as indices into `all`.
+std::vector<std::vector<int>> lccp_split(const Cloud& all, const std::vector<int>& cluster, const SegmentationParams& p) {
+  // Supervoxel normals are turned towards the origin: the cloud is shifted to put it far above.
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  for (int i : cluster) centroid += all[static_cast<std::size_t>(i)].getVector3fMap();
+  const Eigen::Vector3f viewpoint = centroid / static_cast<float>(cluster.size()) + 10.0f * p.up_world.cast<float>();
+  auto cloud = std::make_shared<Cloud>();
+  for (int i : cluster) {
+    const Eigen::Vector3f q = all[static_cast<std::size_t>(i)].getVector3fMap() - viewpoint;
+    cloud->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+  }
+  const auto voxel = static_cast<float>(p.voxel_size), seed = static_cast<float>(p.seed_resolution);
+  pcl::SupervoxelClustering<pcl::PointXYZ> supervoxels(voxel, seed);
+  supervoxels.setUseSingleCameraTransform(false);
+  supervoxels.setInputCloud(cloud);
+  supervoxels.setColorImportance(0.0f);
+  supervoxels.setSpatialImportance(1.0f);
+  supervoxels.setNormalImportance(4.0f);
+  std::map<std::uint32_t, pcl::Supervoxel<pcl::PointXYZ>::Ptr> clusters;
+  supervoxels.extract(clusters);
+  std::multimap<std::uint32_t, std::uint32_t> adjacency;
+  supervoxels.getSupervoxelAdjacency(adjacency);
+  auto labeled = supervoxels.getLabeledCloud();
+  if (clusters.size() > 1) {
+    pcl::LCCPSegmentation<pcl::PointXYZ> lccp;
+    lccp.setConcavityToleranceThreshold(static_cast<float>(p.concavity_deg));
+    lccp.setSanityCheck(true);
+    lccp.setSmoothnessCheck(true, voxel, seed);
+    lccp.setKFactor(0);
+    lccp.setMinSegmentSize(3);  // supervoxels; smaller segments join their largest neighbour
+    lccp.setInputSupervoxels(clusters, adjacency);
+    lccp.segment();
+    lccp.relabelCloud(*labeled);
+  }
+  std::map<std::uint32_t, std::vector<int>> by_label;  // ordered: the same fragments on every run
+  for (std::size_t k = 0; k < labeled->size(); ++k)
+    if ((*labeled)[k].label != 0) by_label[(*labeled)[k].label].push_back(cluster[k]);
+  std::vector<std::vector<int>> fragments;
+  for (auto& [label, indices] : by_label)
+    if (indices.size() >= static_cast<std::size_t>(p.min_points)) fragments.push_back(std::move(indices));
+  return fragments;
+}
+
 // The smallest distance between two point sets: b's points queried in a's kd-tree.
 double gap_between(const NearestNeighbors& a, const std::vector<Eigen::Vector3f>& b) {
   float best = std::numeric_limits<float>::max();
@@ -173,11 +221,17 @@ void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, std::v
 SegmenterType segmenter_from_string(const std::string& name) {
   if (name == "euclidean") return SegmenterType::Euclidean;
   if (name == "region_growing") return SegmenterType::RegionGrowing;
-  throw InputError("parameter", "segmenter", "unknown segmenter '" + name + "' (known: euclidean, region_growing)");
+  if (name == "lccp") return SegmenterType::Lccp;
+  throw InputError("parameter", "segmenter", "unknown segmenter '" + name + "' (known: euclidean, region_growing, lccp)");
 }
 
 std::string to_string(SegmenterType type) {
-  return type == SegmenterType::Euclidean ? "euclidean" : "region_growing";
+  switch (type) {
+    case SegmenterType::Euclidean: return "euclidean";
+    case SegmenterType::RegionGrowing: return "region_growing";
+    case SegmenterType::Lccp: return "lccp";
+  }
+  return "euclidean";
 }
 
 Eigen::Vector3d oriented_extents(const std::vector<Eigen::Vector3f>& points) {
@@ -371,6 +425,7 @@ SegmentationParams scaled_to_object(SegmentationParams p, double diameter, const
     p.voxel_size = std::max(d.voxel_size * s, pixel_footprint);
     p.cluster_tolerance = d.cluster_tolerance * p.voxel_size / d.voxel_size;
     p.normal_radius = std::max(d.normal_radius * s, 3 * p.voxel_size);
+    p.seed_resolution = std::max(d.seed_resolution * s, 3 * p.voxel_size);
     p.merge_distance = d.merge_distance * s;
   }
   // A tenth of the largest face's voxels: a part seen edge-on or half hidden still counts.
@@ -407,16 +462,18 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
   auto objects = std::make_shared<Cloud>();
   for (const auto& q : points_world) objects->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
 
-  // 4. Clusters; with region growing, clusters that do not fit one object are split.
+  // 4. Clusters; with region growing or LCCP, clusters that do not fit one object are split.
   const bool size_known = p.object_diameter > 0;
   std::vector<std::vector<Eigen::Vector3f>> pieces;
   std::vector<std::vector<int>> piece_indices;
   for (const auto& cluster : euclidean_clusters(objects, p)) {
     std::vector<std::vector<int>> parts{cluster.indices};
-    if (p.type == SegmenterType::RegionGrowing && size_known) {
+    if (p.type != SegmenterType::Euclidean) {
       std::vector<Eigen::Vector3f> points;
       for (int i : cluster.indices) points.push_back(points_world[static_cast<std::size_t>(i)]);
-      if (!fits_object(points, p)) parts = region_growing_split(*objects, cluster.indices, p);
+      if (!size_known || !fits_object(points, p))
+        parts = p.type == SegmenterType::Lccp ? lccp_split(*objects, cluster.indices, p)
+                                              : region_growing_split(*objects, cluster.indices, p);
     }
     for (const auto& part : parts) {
       pieces.emplace_back();
@@ -474,7 +531,9 @@ SegmentationResult segment_cloud(const std::vector<Eigen::Vector3f>& points_worl
   result.points_in_bin = objects.points_in_bin;
   result.bottom_points = objects.bottom_points;
   result.floor_world = objects.floor_world;
-  result.segments = cluster_object_points(objects.points, p, &result.rejected_by_size);
+  SegmentationParams in_bin_params = p;
+  in_bin_params.up_world = bin.T_world_bin.linear().col(2);
+  result.segments = cluster_object_points(objects.points, in_bin_params, &result.rejected_by_size);
 
   // Labels of the input points above the bottom: the segment of the nearest kept point.
   const Eigen::Isometry3f T_world_bin = bin.T_world_bin.cast<float>();

@@ -11,6 +11,7 @@
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/perception/pose_metrics.hpp"
+#include "binpick/perception/segmentation_agreement.hpp"
 #include "../io/json_util.hpp"
 
 namespace binpick::pipeline {
@@ -51,35 +52,16 @@ void add(FrameEvaluation& total, const FrameEvaluation& f) {
 void evaluate_segmentation(const std::vector<int>& segment_of_pixel, const std::vector<int>& object_of_pixel,
                            int segments, double visible_threshold, std::vector<ObjectEvaluation>& objects,
                            FrameEvaluation& f) {
-  std::map<int, std::size_t> index_of_id;
-  for (std::size_t o = 0; o < objects.size(); ++o) index_of_id[objects[o].id] = o;
-  // overlap[s][o]: pixels of object o in segment s; the last column counts other pixels.
-  std::vector<std::vector<int>> overlap(static_cast<std::size_t>(segments), std::vector<int>(objects.size() + 1));
-  std::vector<int> object_pixels(objects.size()), segment_pixels(static_cast<std::size_t>(segments));
-  for (std::size_t i = 0; i < segment_of_pixel.size(); ++i) {
-    const auto it = index_of_id.find(object_of_pixel[i]);
-    const std::size_t o = it == index_of_id.end() ? objects.size() : it->second;
-    if (o < objects.size()) ++object_pixels[o];
-    const int s = segment_of_pixel[i];
-    if (s < 0 || s >= segments) continue;
-    ++overlap[static_cast<std::size_t>(s)][o];
-    ++segment_pixels[static_cast<std::size_t>(s)];
-  }
-  for (std::size_t s = 0; s < overlap.size(); ++s) {
-    const int most = *std::max_element(overlap[s].begin(), overlap[s].end() - 1);
-    f.impure_segments += most < 0.8 * segment_pixels[s];
-  }
+  std::vector<int> ids;
+  for (const auto& o : objects) ids.push_back(o.id);
+  const auto agreement = perception::compare_with_truth(segment_of_pixel, object_of_pixel, ids, segments);
+  f.impure_segments += agreement.impure_segments;
   for (std::size_t o = 0; o < objects.size(); ++o) {
-    auto& r = objects[o];
-    for (std::size_t s = 0; s < overlap.size(); ++s)
-      if (overlap[s][o] > 0 && (r.segment < 0 || overlap[s][o] > overlap[static_cast<std::size_t>(r.segment)][o]))
-        r.segment = static_cast<int>(s);
-    if (r.segment < 0) continue;
-    const int shared = overlap[static_cast<std::size_t>(r.segment)][o];
-    r.segment_share = ratio(shared, object_pixels[o], 0.0);
-    r.segment_purity = ratio(shared, segment_pixels[static_cast<std::size_t>(r.segment)], 0.0);
-    f.well_segmented_visible +=
-        r.visible_fraction >= visible_threshold && r.segment_share >= 0.5 && r.segment_purity >= 0.8;
+    const auto& a = agreement.objects[o];
+    objects[o].segment = a.segment;
+    objects[o].segment_share = a.share;
+    objects[o].segment_purity = a.purity;
+    f.well_segmented_visible += objects[o].visible_fraction >= visible_threshold && a.well_segmented();
   }
 }
 

@@ -2,9 +2,9 @@
 /// @file
 /// Segmentation of one captured cloud in the world frame (paper Sec. 4.1): crop to the bin's
 /// inner volume, voxel downsampling, removal of the bin bottom (RANSAC plane) and walls,
-/// Euclidean clustering (PCL, as in the paper), optionally region growing on normals (PCL)
-/// inside clusters too large for one object (touching objects), merging of fragments of one
-/// object, and a size filter against the object.
+/// Euclidean clustering (PCL, as in the paper), optionally a split of the clusters too large for
+/// one object (touching objects: PCL region growing on normals, or LCCP on supervoxels),
+/// merging of fragments of one object, and a size filter against the object.
 
 #include <string>
 #include <vector>
@@ -15,12 +15,13 @@
 
 namespace binpick::perception {
 
-/// Euclidean: the paper's clustering. RegionGrowing: the same, then every cluster that does
-/// not fit one object is split by PCL region growing on normals (touching objects meet at a
-/// crease).
-enum class SegmenterType { Euclidean, RegionGrowing };
+/// Euclidean: the paper's clustering. RegionGrowing and Lccp: the same, then every cluster that
+/// does not fit one object (every cluster when the object's size is unknown) is split where
+/// touching objects meet: by PCL region growing on normals (a crease), or by PCL's LCCP
+/// (Stein et al., CVPR 2014: supervoxels joined across convex edges, cut at concave ones).
+enum class SegmenterType { Euclidean, RegionGrowing, Lccp };
 
-/// "euclidean" or "region_growing".
+/// "euclidean", "region_growing" or "lccp".
 SegmenterType segmenter_from_string(const std::string& name);
 std::string to_string(SegmenterType type);
 
@@ -45,6 +46,12 @@ struct SegmentationParams {
   int neighbours = 20;                  ///< region growing: k nearest neighbours
   double smoothness_deg = 6.0;          ///< [deg] region growing: normal angle between neighbours
   double curvature_threshold = 0.1;     ///< region growing: seeds below this curvature
+  double seed_resolution = 0.02;        ///< [m] LCCP: spacing of the supervoxels' seeds
+  double concavity_deg = 10.0;          ///< [deg] LCCP: concave edges sharper than this cut
+  /// World frame: the side the surfaces are seen from (convex and concave tell apart by it).
+  /// cluster_object_points() uses it; segment_cloud() and the IncrementalRecognizer take the
+  /// bin's z instead.
+  Eigen::Vector3d up_world = Eigen::Vector3d::UnitZ();
   /// The object's diameter [m]; zero disables the size logic. A segment *fits* the object
   /// when its diameter (largest distance between two of its points, rotation invariant, never
   /// larger for a partial view than for the whole object) is at most max_size_ratio times the
@@ -61,10 +68,10 @@ struct SegmentationParams {
 
 /// The segmentation's distances and sizes scaled to the object (defaults suit objects of 6 cm
 /// and more) and the sensor: voxel size in proportion to the diameter below 6 cm but no finer
-/// than one pixel's footprint at the bin bottom, clustering, normal and merge distances with it;
-/// the smallest segment from the object's largest face (extents, largest first) at that voxel
-/// size; the bottom's band 3 sensor_sigma wide (the depth noise at the bin bottom, if known),
-/// and flat parts kept (keep_flat_parts).
+/// than one pixel's footprint at the bin bottom, clustering, normal, supervoxel and merge
+/// distances with it; the smallest segment from the object's largest face (extents, largest
+/// first) at that voxel size; the bottom's band 3 sensor_sigma wide (the depth noise at the
+/// bin bottom, if known), and flat parts kept (keep_flat_parts).
 SegmentationParams scaled_to_object(SegmentationParams base, double diameter, const Eigen::Vector3d& extents,
                                     double pixel_footprint, double sensor_sigma);
 
