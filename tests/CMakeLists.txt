@@ -18,6 +18,7 @@ binpick_add_test(test_symmetry)
 binpick_add_test(test_render)
 binpick_add_test(test_io)
 binpick_add_test(test_perception pcl_features)  # PCL's CRH as the reference
+binpick_add_test(test_zoo)
 binpick_add_test(test_segmentation pcl_segmentation pcl_sample_consensus)  # real_scan.hpp: the table by PCL RANSAC
 binpick_add_test(test_estimator pcl_segmentation pcl_sample_consensus pcl_registration)
 binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus)

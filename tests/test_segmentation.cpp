@@ -114,8 +114,9 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"l_bracket", bp::SegmenterType::RegionGrowing, true},
                       Case{"hex_bolt", bp::SegmenterType::RegionGrowing, true},
                       Case{"l_bracket", bp::SegmenterType::Lccp, true}, Case{"hex_bolt", bp::SegmenterType::Lccp, true}),
-    [](const ::testing::TestParamInfo<Case>& info) {
-      return info.param.part + "_" + bp::to_string(info.param.type) + (info.param.noise ? "_noise" : "");
+    [](const ::testing::TestParamInfo<Case>& param_info) {
+      const Case& c = param_info.param;
+      return c.part + "_" + bp::to_string(c.type) + (c.noise ? "_noise" : "");
     });
 
 // Two boxes side by side, leaning towards each other until their tops touch: one Euclidean
