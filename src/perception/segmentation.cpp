@@ -157,6 +157,23 @@ bool fits_object(const std::vector<Eigen::Vector3f>& points, const SegmentationP
   return point_set_diameter(points) <= p.max_size_ratio * p.object_diameter + 2 * p.voxel_size;
 }
 
+// Region growing's fragments that still do not fit one object (coplanar parts side by side:
+// one smooth region) split by LCCP, which also cuts at steps between supervoxels.
+std::vector<std::vector<int>> lccp_oversized(const Cloud& all, std::vector<std::vector<int>> fragments,
+                                             const SegmentationParams& p) {
+  std::vector<std::vector<int>> out;
+  for (auto& fragment : fragments) {
+    std::vector<Eigen::Vector3f> points;
+    for (int i : fragment) points.push_back(all[static_cast<std::size_t>(i)].getVector3fMap());
+    if (fits_object(points, p)) {
+      out.push_back(std::move(fragment));
+      continue;
+    }
+    for (auto& piece : lccp_split(all, fragment, p)) out.push_back(std::move(piece));
+  }
+  return out;
+}
+
 // Greedy merging of the closest pairs of fragments whose union still fits one object. Gaps are
 // computed once (pairs whose bounding boxes are merge_distance apart skipped: the box gap
 // bounds the point gap from below) and updated on a merge (the union's gap is the smaller);
@@ -474,6 +491,7 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
       if (!size_known || !fits_object(points, p))
         parts = p.type == SegmenterType::Lccp ? lccp_split(*objects, cluster.indices, p)
                                               : region_growing_split(*objects, cluster.indices, p);
+      if (p.type == SegmenterType::RegionGrowing && size_known) parts = lccp_oversized(*objects, std::move(parts), p);
     }
     for (const auto& part : parts) {
       pieces.emplace_back();

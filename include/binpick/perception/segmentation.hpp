@@ -19,6 +19,8 @@ namespace binpick::perception {
 /// does not fit one object (every cluster when the object's size is unknown) is split where
 /// touching objects meet: by PCL region growing on normals (a crease), or by PCL's LCCP
 /// (Stein et al., CVPR 2014: supervoxels joined across convex edges, cut at concave ones).
+/// Region growing's regions that still do not fit one object (coplanar parts side by side)
+/// are split by LCCP too.
 enum class SegmenterType { Euclidean, RegionGrowing, Lccp };
 
 /// "euclidean", "region_growing" or "lccp".
