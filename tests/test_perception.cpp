@@ -174,7 +174,7 @@ TEST(ViewDatabase, SmallPartsGetParametersScaledToThem) {
   std::size_t unscaled = 0;
   for (const auto& v : plain.views()) unscaled += v.descriptors.size();
   EXPECT_EQ(unscaled, 0u);
-  const auto scaled = bp::scaled_to_object(defaults, nut.diameter());
+  const auto scaled = bp::scaled_to_object(defaults, nut);
   EXPECT_NEAR(scaled.voxel_size, std::max(nut.diameter() / 20, 0.6 / defaults.intrinsics.fx), 1e-12);
   EXPECT_LT(scaled.descriptors.normal_radius, nut.diameter() / 4);
   const auto db = bp::ViewDatabase::from_mesh(nut, scaled);
@@ -183,7 +183,7 @@ TEST(ViewDatabase, SmallPartsGetParametersScaledToThem) {
   EXPECT_GE(described, 10);  // of 12
   // Parts of 6 cm and more keep the defaults (the bundled parts' databases are unchanged).
   for (const auto& name : {"l_bracket", "hex_bolt", "flanged_cylinder", "pipe_elbow"}) {
-    const auto p = bp::scaled_to_object(defaults, bg::make_part(name).mesh.diameter());
+    const auto p = bp::scaled_to_object(defaults, bg::make_part(name).mesh);
     EXPECT_EQ(p.voxel_size, defaults.voxel_size) << name;
     EXPECT_EQ(p.descriptors.normal_radius, defaults.descriptors.normal_radius) << name;
     EXPECT_EQ(p.descriptors.min_region_points, defaults.descriptors.min_region_points) << name;

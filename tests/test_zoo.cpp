@@ -35,7 +35,7 @@ Score recognize_spread(const std::string& family, std::uint64_t seed) {
   const auto part = bg::make_part(family, seed);
   bp::ViewDatabaseParams vp;
   vp.intrinsics = cell.sensor.camera.intrinsics;
-  const auto views = bp::ViewDatabase::from_mesh(part.mesh, bp::scaled_to_object(vp, part.mesh.diameter()));
+  const auto views = bp::ViewDatabase::from_mesh(part.mesh, bp::scaled_to_object(vp, part.mesh));
   const bp::CvfhCrhIcpEstimator estimator(views, binpick::pipeline::estimator_params(cell, views.object_diameter(), 2));
 
   binpick::render::RayCaster scene;
@@ -113,9 +113,8 @@ TEST(Zoo, RandomPartSpreadOverTheBinIsRecognized) {
   const auto s = recognize_spread(family, seed);
   std::cout << family << " drawn with seed " << seed << " (BINPICK_TEST_PART=" << family << " BINPICK_TEST_SEED=" << seed
             << " repeats it): found " << s.found << " of " << s.objects << ", " << s.detections << " detections\n";
-  // Half: a cap screw or bolt standing on its head shows a disc too small for CVFH's regions,
-  // and three of six stood so in one draw (measured over every family for seeds 1 to 3:
-  // 272 of 288 found; README).
+  // At least half (measured over every family for seeds 1 to 3: 265 of 288 found, the worst
+  // draws a bolt flange and a 15 mm cap screw, which this draw passes over; README).
   EXPECT_GE(s.found, 3) << family << ", seed " << seed;
   EXPECT_LE(s.detections - s.found, 1) << family << ", seed " << seed;
 }

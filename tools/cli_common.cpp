@@ -17,7 +17,7 @@ perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const s
   params.intrinsics = cell.sensor.camera.intrinsics;
   params.num_threads = threads;
   const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
-  return perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh.diameter()));
+  return perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh));
 }
 
 std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, const fs::path& path) {

@@ -7,6 +7,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
+#include "binpick/perception/segmentation.hpp"
 #include "../io/binary_io.hpp"
 #include "../parallel.hpp"
 #include "../random.hpp"
@@ -77,8 +78,9 @@ std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>
   return result;
 }
 
-ViewDatabaseParams scaled_to_object(ViewDatabaseParams p, double diameter) {
+ViewDatabaseParams scaled_to_object(ViewDatabaseParams p, const geometry::TriangleMesh& mesh) {
   const ViewDatabaseParams defaults;
+  const double diameter = mesh.diameter();
   const double footprint = p.distance / p.intrinsics.fx;  // one pixel at the view distance
   const double voxel = std::min(defaults.voxel_size, std::max(diameter / 20, footprint));
   if (!(voxel < defaults.voxel_size)) return p;
@@ -89,8 +91,13 @@ ViewDatabaseParams scaled_to_object(ViewDatabaseParams p, double diameter) {
   p.descriptors.cluster_tolerance = std::min(defaults.descriptors.cluster_tolerance, radius);
   // A region of the object holds (diameter / 20 / voxel)^2 as many points as at the default scale.
   const double share = std::pow(diameter / 20 / voxel, 2);
+  // ... and a small face (extents, largest first) half of one.
+  std::vector<Eigen::Vector3f> surface;
+  for (const auto& q : mesh.surface_points(voxel / 2)) surface.push_back(q.cast<float>());
+  const Eigen::Vector3d e = oriented_extents(surface);
+  const double small_face = 0.5 * e[1] * e[2] / (voxel * voxel);
   p.descriptors.min_region_points =
-      std::clamp(static_cast<int>(std::lround(defaults.descriptors.min_region_points * share)), 10,
+      std::clamp(static_cast<int>(std::lround(std::min(defaults.descriptors.min_region_points * share, small_face))), 10,
                  defaults.descriptors.min_region_points);
   return p;
 }

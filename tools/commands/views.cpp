@@ -50,7 +50,7 @@ int run_views(const ViewsOptions& o) {
       object.scale = o.object_scale;
     }
     const auto mesh = io::load_object_model(object, cell.limits).mesh;
-    db = perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh.diameter()));
+    db = perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh));
   }
   db.save(o.out);
   std::size_t descriptors = 0;

@@ -41,13 +41,14 @@ struct ViewDatabaseParams {
   int num_threads = 2;                     ///< 0: all cores; the database does not depend on it
 };
 
-/// The view database parameters scaled to an object of this diameter [m] (paper Sec. 4.1 leaves
-/// them to the object): the defaults suit objects of 6 cm and more; a smaller object gets a
-/// view voxel of diameter / 20 (but at least one pixel's footprint at `distance`), a model
-/// voxel of half that, normal and CVFH region radii of diameter / 6 (at least 3 voxels), and
-/// smallest smooth regions scaled by the points the object then has. Larger objects keep the
+/// The view database parameters scaled to the object's mesh (paper Sec. 4.1 leaves them to
+/// the object): the defaults suit objects of 6 cm and more; a smaller object gets a view voxel
+/// of diameter / 20 (but at least one pixel's footprint at `distance`), a model voxel of half
+/// that, normal and CVFH region radii of diameter / 6 (at least 3 voxels), and smallest smooth
+/// regions scaled by the points the object then has, but no more than half the points of a
+/// face of its two smaller extents (a bolt's head seen end-on). Larger objects keep the
 /// defaults. Everything else is `base`'s.
-ViewDatabaseParams scaled_to_object(ViewDatabaseParams base, double diameter);
+ViewDatabaseParams scaled_to_object(ViewDatabaseParams base, const geometry::TriangleMesh& mesh);
 
 /// Current version of the .views file format.
 constexpr std::uint32_t kViewDatabaseVersion = 1;
