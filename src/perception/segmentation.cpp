@@ -488,10 +488,11 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
     if (p.type != SegmenterType::Euclidean) {
       std::vector<Eigen::Vector3f> points;
       for (int i : cluster.indices) points.push_back(points_world[static_cast<std::size_t>(i)]);
-      if (!size_known || !fits_object(points, p))
+      if (!size_known || !fits_object(points, p)) {
         parts = p.type == SegmenterType::Lccp ? lccp_split(*objects, cluster.indices, p)
                                               : region_growing_split(*objects, cluster.indices, p);
-      if (p.type == SegmenterType::RegionGrowing && size_known) parts = lccp_oversized(*objects, std::move(parts), p);
+        if (p.type == SegmenterType::RegionGrowing && size_known) parts = lccp_oversized(*objects, std::move(parts), p);
+      }
     }
     for (const auto& part : parts) {
       pieces.emplace_back();
