@@ -207,6 +207,7 @@ struct BinPhysics::Impl {
   PhysicsParams params;
 
   std::vector<ObjectState> states;  // objects in the cell, in id order; body k+1 = states[k]
+  double buffer_scale = 1.0;        // of the contact and constraint buffers (mjcf())
   mjModel* model = nullptr;
   mjData* data = nullptr;
 
@@ -229,8 +230,9 @@ struct BinPhysics::Impl {
     // rebuild). Measured here: at most 37 constraint rows per object (a 20-object pile, the
     // gripper in it; 15 in a 100-object pile), the stack 4.05 mjNums per row and degree of
     // freedom. check_stable() refuses a run that filled either buffer. Contacts grow with the
-    // primitives per object (measured with three); a plate with many holes has a dozen.
-    const double per_object = std::max(1.0, static_cast<double>(object.collision.size()) / 3.0);
+    // primitives per object (measured with three); a plate with many holes has a dozen, and
+    // flat ones stacked touch with many at once: settle() doubles buffer_scale when full.
+    const double per_object = buffer_scale * std::max(1.0, static_cast<double>(object.collision.size()) / 3.0);
     const long njmax = 1000 + std::lround(40 * per_object * n), nv = 6 * n + 8;  // free objects, the free gripper and two fingers
     const long nstack = std::min(5 * njmax * nv + 100000, long{std::numeric_limits<int>::max()});
     x << "<mujoco model=\"binpick_cell\">\n<compiler angle=\"radian\" autolimits=\"true\"/>\n"
@@ -301,11 +303,15 @@ struct BinPhysics::Impl {
 
   // MuJoCo resets the state when the accelerations blow up, and drops the contacts and
   // constraints its buffers cannot hold; never let either pass silently.
+  bool buffers_full() const {
+    return data->warning[mjWARN_CONTACTFULL].number > 0 || data->warning[mjWARN_CNSTRFULL].number > 0;
+  }
+
   void check_stable() const {
     if (data->warning[mjWARN_BADQACC].number > 0)
       throw Error("MuJoCo: the simulation became unstable (bad accelerations) at t = " + std::to_string(data->time) +
                   " s; try a smaller physics timestep");
-    if (data->warning[mjWARN_CONTACTFULL].number > 0 || data->warning[mjWARN_CNSTRFULL].number > 0)
+    if (buffers_full())
       throw Error("MuJoCo: more contacts or constraints than the cell model holds (nconmax " + std::to_string(model->nconmax) +
                   ", njmax " + std::to_string(model->njmax) + ")");
   }
@@ -339,7 +345,26 @@ struct BinPhysics::Impl {
     return true;
   }
 
+  // Runs the cell from the state build() made (and the velocities given it) until at rest; a
+  // run that filled MuJoCo's buffers is run again from there with twice the buffers (up to 8x).
   SettleResult settle() {
+    const std::vector<ObjectState> initial = states;
+    const std::vector<mjtNum> velocities(data->qvel, data->qvel + model->nv);
+    for (;;) {
+      const SettleResult r = run_to_rest();
+      if (!buffers_full() || buffer_scale >= 8) {
+        check_stable();
+        read_states();
+        return r;
+      }
+      buffer_scale *= 2;
+      states = initial;
+      build();
+      std::copy(velocities.begin(), velocities.end(), data->qvel);
+    }
+  }
+
+  SettleResult run_to_rest() {
     SettleResult r;
     const int window = std::max(1, static_cast<int>(std::lround(params.rest_hold_time / params.timestep)));
     auto start = current_poses();
@@ -354,8 +379,6 @@ struct BinPhysics::Impl {
       }
       start = std::move(now);
     }
-    check_stable();
-    read_states();
     return r;
   }
 
