@@ -27,10 +27,12 @@ seeds=${SEEDS:-1 2 3}
 scenes=${SCENES:-spread pile}
 segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
 
-# The cell of one part and seed: the default cell with the part drawn from the seed, or the
-# large bin with a YCB mesh.
-cell_for() {  # part seed -> cell path (and the simulate arguments in $object_args)
-  local part=$1 seed=$2 cell="$out/cells/${1}_$2.yaml"
+# The cell of one part and seed, in $cell: the default cell with the part drawn from the seed,
+# or the large bin with a YCB mesh (then $object_args names it for simulate). Sets globals: a
+# command substitution would run it in a subshell and lose $object_args.
+cell_for() {  # part seed
+  local part=$1 seed=$2
+  cell="$out/cells/${part}_$seed.yaml"
   mkdir -p "$out/cells"
   if [[ -n ${ycb_mesh[$part]:-} ]]; then
     object_args=(--object "$ycb/${ycb_mesh[$part]}/textured_simple_reoriented.obj")
@@ -39,7 +41,6 @@ cell_for() {  # part seed -> cell path (and the simulate arguments in $object_ar
     object_args=()
     sed -E -e "s/^  part: .*/  part: $part\n  seed: $seed/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
   fi
-  echo "$cell"
 }
 
 printf '| part | scene | AR | MSSD | MSPD | recall | precision | s/frame |\n|---|---|---|---|---|---|---|---|\n'
@@ -48,7 +49,7 @@ for part in $parts; do
     count=9; [[ $scene == pile ]] && count=20
     evals=()
     for seed in $seeds; do
-      cell=$(cell_for "$part" "$seed")
+      cell_for "$part" "$seed"
       seq="$out/${scene}_${part}_$seed"
       if [[ ! -d "$seq" ]]; then
         "$bin" simulate --cell "$cell" "${object_args[@]}" --count $count --picks 1 --seed "$seed" --out "$seq" \
