@@ -13,13 +13,16 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="$root/build/binpick"
 out="${1:-$root/build/recognition-eval}"
-ycb="$root/../shared/data/objects/ycb"
+ycb="$(dirname "$root")/shared/data/objects/ycb"
 [[ -x "$bin" ]] || { echo "evaluate-recognition: build first (bash scripts/setup.sh)" >&2; exit 1; }
 command -v jq >/dev/null || { echo "evaluate-recognition: needs jq (apt-get install jq)" >&2; exit 1; }
 mkdir -p "$out"
 
 zoo=$("$bin" parts --help | sed -nE 's/.*--name TEXT:\{([^}]*)\}.*/\1/p' | tr ',' ' ')
 declare -A ycb_mesh=([mustard_bottle]=YcbMustardBottle [tomato_soup_can]=YcbTomatoSoupCan)
+# The scanned can is not round within the 1 % detect_symmetries() asks for, so its group is
+# given as BOP gives it for YCB-V's can: any turn about its axis, and the half turn end over end.
+declare -A ycb_symmetries=([tomato_soup_can]="\n  symmetries: {continuous: [{axis: [0, 0, 1], offset: [0.004719, 0.007551, -0.0073155]}], discrete: [[1, 0, 0, 0, 0, -1, 0, 0.015102, 0, 0, -1, -0.014631, 0, 0, 0, 1]]}")
 default_parts="$zoo"
 [[ -d "$ycb" ]] && default_parts="$zoo ${!ycb_mesh[*]}" || echo "evaluate-recognition: $ycb not found, YCB meshes skipped" >&2
 parts=${PARTS:-$default_parts}
@@ -28,17 +31,16 @@ scenes=${SCENES:-spread pile}
 segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
 
 # The cell of one part and seed, in $cell: the default cell with the part drawn from the seed,
-# or the large bin with a YCB mesh (then $object_args names it for simulate). Sets globals: a
-# command substitution would run it in a subshell and lose $object_args.
+# or the large bin with a YCB mesh and its convex decomposition.
 cell_for() {  # part seed
   local part=$1 seed=$2
   cell="$out/cells/${part}_$seed.yaml"
   mkdir -p "$out/cells"
   if [[ -n ${ycb_mesh[$part]:-} ]]; then
-    object_args=(--object "$ycb/${ycb_mesh[$part]}/textured_simple_reoriented.obj")
-    cp "$root/data/cells/large_bin.yaml" "$cell"
+    local mesh="$ycb/${ycb_mesh[$part]}"
+    sed -E -e "s#^  part: .*#  mesh: $mesh/textured_simple_reoriented.obj\n  collision_mesh: $mesh/collision_vhacd.obj${ycb_symmetries[$part]:-}#" \
+      -e "s#\.\./#$root/data/#" "$root/data/cells/large_bin.yaml" >"$cell"
   else
-    object_args=()
     sed -E -e "s/^  part: .*/  part: $part\n  seed: $seed/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
   fi
 }
@@ -52,7 +54,7 @@ for part in $parts; do
       cell_for "$part" "$seed"
       seq="$out/${scene}_${part}_$seed"
       if [[ ! -d "$seq" ]]; then
-        "$bin" simulate --cell "$cell" "${object_args[@]}" --count $count --picks 1 --seed "$seed" --out "$seq" \
+        "$bin" simulate --cell "$cell" --count $count --picks 1 --seed "$seed" --out "$seq" \
           --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
       fi
       # shellcheck disable=SC2086
