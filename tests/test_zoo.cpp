@@ -107,7 +107,7 @@ TEST(Zoo, RandomPartSpreadOverTheBinIsRecognized) {
   std::string family;
   for (;; ++seed) {
     family = part ? part : families[seed % families.size()];
-    if (fixed || (family != "bolt_flange" && bg::make_part(family, seed).mesh.diameter() >= 15 * pixel)) break;
+    if (fixed || part || (family != "bolt_flange" && bg::make_part(family, seed).mesh.diameter() >= 15 * pixel)) break;
     std::cout << family << " with seed " << seed << " passed over\n";
   }
   const auto s = recognize_spread(family, seed);
