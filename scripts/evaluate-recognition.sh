@@ -7,7 +7,8 @@
 # and one table row per part and scene: the means over the seeds.
 # Usage: scripts/evaluate-recognition.sh [OUT_DIR]   (default: build/recognition-eval)
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default "1 2 3"),
-# SCENES (default "spread pile"), SEGMENTER (default: the cell's), THREADS (default 2).
+# SCENES (default "spread pile"), SEGMENTER (default: the cell's), THREADS (default 2),
+# PIPELINE (binpick, or pcl: the PCL reference pipeline on the same sequences, eval[_SEGMENTER]_pcl.json).
 # Needs jq (Debian package).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -29,6 +30,7 @@ parts=${PARTS:-$default_parts}
 seeds=${SEEDS:-1 2 3}
 scenes=${SCENES:-spread pile}
 segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
+pipeline=${PIPELINE:+--pipeline $PIPELINE}
 
 # The cell of one part and seed, in $cell: the default cell with the part drawn from the seed,
 # or the large bin with a YCB mesh and its convex decomposition.
@@ -58,8 +60,8 @@ for part in $parts; do
           --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
       fi
       # shellcheck disable=SC2086
-      result="$seq/eval${SEGMENTER:+_$SEGMENTER}.json"
-      "$bin" eval --sequence "$seq" $segmenter --threads "${THREADS:-2}" --out "$result" >>"$seq.log" 2>&1 ||
+      result="$seq/eval${SEGMENTER:+_$SEGMENTER}${PIPELINE:+_$PIPELINE}.json"
+      "$bin" eval --sequence "$seq" $segmenter $pipeline --threads "${THREADS:-2}" --out "$result" >>"$seq.log" 2>&1 ||
         { cat "$seq.log" >&2; exit 1; }
       evals+=("$result")
     done

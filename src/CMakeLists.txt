@@ -22,6 +22,7 @@ add_library(binpick
   perception/global_descriptors.cpp
   perception/incremental_recognizer.cpp
   perception/nearest_neighbors.cpp
+  perception/pcl_reference_estimator.cpp
   perception/point_to_point_icp.cpp
   perception/pose_metrics.cpp
   perception/roll_alignment.cpp

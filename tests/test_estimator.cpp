@@ -11,6 +11,7 @@
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/pcl_reference_estimator.hpp"
 #include "binpick/perception/nearest_neighbors.hpp"
 #include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/perception/pose_metrics.hpp"
@@ -446,4 +447,37 @@ TEST(EstimatorParams, DistancesScaleWithSmallPartsDownToTheSensorNoise) {
   EXPECT_NEAR(small.icp_max_distance, 0.0042, 1e-12);
   EXPECT_NEAR(small.free_space_tolerance, 0.0042, 1e-12);
   EXPECT_EQ(small.min_inlier_ratio, defaults.min_inlier_ratio);
+}
+
+// The PCL reference pipeline (pcl_reference_estimator.hpp) on one rendered object with its
+// whole capture, noise on: what its verification accepts is the rendered truth, and one of
+// five orientations at least is recovered (its CRH hypotheses miss the others: the flat
+// faces of the bracket give no roll, which binpick's extra rolls and flips make up for).
+TEST(PclReference, VerifiedPosesOfAnObjectAloneAreTheTruth) {
+  static const bp::PclReferenceEstimator reference(database("l_bracket"), cell().sensor.camera.intrinsics);
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  const std::vector<Eigen::AngleAxisd> rotations{
+      Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()),
+      Eigen::AngleAxisd(1.0, Vec3(1, 1, 0).normalized()), Eigen::AngleAxisd(2.5, Vec3(0.2, -1, 0.4).normalized()),
+      Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitY())};
+  int recovered = 0;
+  for (const auto& rotation : rotations) {
+    const Pose truth = resting_pose(mesh, rotation, Vec3(0.03, -0.02, 0));
+    std::vector<Eigen::Vector3f> capture;
+    const auto segments = single_object_segments(mesh, truth, true, &capture);
+    const auto result = reference.estimate(segments, cell().sensor.T_world_camera, capture);
+    EXPECT_GT(result.hypotheses, 0);
+    EXPECT_LE(result.detections.size(), 1u);
+    for (const auto& d : result.detections) {
+      EXPECT_LT((d.T_world_object.translation() - truth.translation()).norm(), 0.003);
+      EXPECT_LT(rotation_error_deg(d.T_world_object, truth), 3.0);
+      EXPECT_GT(d.inlier_ratio, 0.8);
+      ++recovered;
+    }
+  }
+  EXPECT_GE(recovered, 1);
+  // A capture that is not the intrinsics' image is refused.
+  EXPECT_THROW(reference.estimate(single_object_segments(mesh, resting_pose(mesh, rotations[0], Vec3::Zero()), false),
+                                  cell().sensor.T_world_camera, std::vector<Eigen::Vector3f>(10)),
+               binpick::InputError);
 }

@@ -44,6 +44,7 @@ void add(FrameEvaluation& total, const FrameEvaluation& f) {
   total.reuse_seconds += f.reuse_seconds;
   total.descriptor_seconds += f.descriptor_seconds;
   total.icp_seconds += f.icp_seconds;
+  total.verification_seconds += f.verification_seconds;
   total.recognition_seconds += f.recognition_seconds;
 }
 
@@ -98,6 +99,27 @@ std::vector<Eigen::Vector3f> thinned(const std::vector<Eigen::Vector3f>& points,
   return out;
 }
 
+// One frame by the PCL reference pipeline, on the segments of the recognizer's segmentation.
+perception::IncrementalResult recognize_with(const perception::PclReferenceEstimator& reference,
+                                             const perception::IncrementalRecognizer& recognizer,
+                                             const std::vector<Eigen::Vector3f>& points_camera,
+                                             const std::vector<Eigen::Vector3f>& points_world, const Pose& T_world_camera,
+                                             FrameEvaluation& f) {
+  perception::IncrementalResult step;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto segmentation = perception::segment_cloud(points_world, recognizer.bin(), recognizer.params().segmentation);
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto estimated = reference.estimate(segmentation.segments, T_world_camera, points_camera);
+  step.segments = std::move(segmentation.segments);
+  for (const auto& d : estimated.detections) step.objects.push_back({static_cast<int>(step.objects.size()), d, false});
+  step.segmentation_seconds = std::chrono::duration<double>(t1 - t0).count();
+  step.descriptor_seconds = estimated.descriptor_seconds;
+  step.icp_seconds = estimated.icp_seconds;
+  f.verification_seconds = estimated.verification_seconds;
+  step.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return step;
+}
+
 }  // namespace
 
 double SequenceEvaluation::recall_visible() const { return ratio(total.found_visible, total.visible_objects, 1.0); }
@@ -123,6 +145,10 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
   const auto& vertices = object.mesh.vertices;
   const double diameter = estimator.database().object_diameter();
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, params.recognition);
+  if (params.reference && params.incremental)
+    throw InputError("parameter", "evaluation", "the reference pipeline recognizes every frame in full");
+  std::optional<perception::PclReferenceEstimator> reference;
+  if (params.reference) reference.emplace(estimator.database(), cell.sensor.camera.intrinsics, *params.reference);
   const double radius = 1.5 * params.recognition.segmentation.voxel_size;
 
   SequenceEvaluation evaluation;
@@ -144,7 +170,8 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
     FrameEvaluation f;
     f.frame = truth.frame;
     if (!params.incremental) memory = {};
-    const auto step = recognizer.recognize(points_camera, capture.T_world_camera, memory);
+    const auto step = reference ? recognize_with(*reference, recognizer, points_camera, points_world, capture.T_world_camera, f)
+                                : recognizer.recognize(points_camera, capture.T_world_camera, memory);
     memory = step.memory;
     f.segmentation_seconds = step.segmentation_seconds;
     f.reuse_seconds = step.reuse_seconds;
@@ -299,6 +326,7 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
              {"reuse", f.reuse_seconds},
              {"descriptors", f.descriptor_seconds},
              {"icp", f.icp_seconds},
+             {"verification", f.verification_seconds},
              {"recognition", f.recognition_seconds}}}};
     if (f.frame < 0) return j;
     j["per_object"] = Json::array();

@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "binpick/error.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/sequence_evaluation.hpp"
 #include "commands.hpp"
@@ -15,6 +16,7 @@ struct EvalOptions {
   std::optional<fs::path> out;
   std::optional<std::string> segmenter;
   std::string mode = "full";
+  std::string pipeline = "binpick";
   int threads = 2;
 };
 
@@ -25,8 +27,12 @@ int run_eval(const EvalOptions& o) {
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
   pipeline::EvaluationParams params;
-  params.recognition = recognition_params(cell, estimator.database(), o.segmenter);
+  // The reference pipeline segments as PCL's framework does (Euclidean clusters) unless told otherwise.
+  const bool reference = o.pipeline == "pcl";
+  params.recognition = recognition_params(cell, estimator.database(), reference && !o.segmenter ? "euclidean" : o.segmenter);
   params.incremental = o.mode == "incremental";
+  if (reference && params.incremental) throw InputError("--mode", "incremental", "the pcl pipeline recognizes every frame in full");
+  if (reference) params.reference = perception::reference_params_like(estimator.params(), estimator.database());
   const auto e = pipeline::evaluate_sequence(o.sequence, estimator, params);
   for (const auto& f : e.frames) {
     std::cerr << "binpick: frame " << f.frame << ": " << f.found_visible << "/" << f.visible_objects
@@ -41,13 +47,14 @@ int run_eval(const EvalOptions& o) {
   const double frames = static_cast<double>(std::max<std::size_t>(1, e.frames.size()));
   std::printf("%s: %zu frames (%s), recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, error %.1f mm %.2f deg; "
               "BOP AR %.3f (MSSD %.3f, MSPD %.3f; %d symmetries); "
-              "well segmented %.3f; per frame: segmentation %.3f s, descriptors %.3f s, ICP %.3f s, total %.3f s\n",
-              o.sequence.string().c_str(), e.frames.size(), o.mode.c_str(), e.recall_visible(), e.recall_all(),
+              "well segmented %.3f; per frame: segmentation %.3f s, descriptors %.3f s, ICP %.3f s, verification %.3f s, "
+              "total %.3f s\n",
+              o.sequence.string().c_str(), e.frames.size(), (o.pipeline + ", " + o.mode).c_str(), e.recall_visible(), e.recall_all(),
               e.precision(), 1000 * e.mean_translation_error(), e.mean_rotation_error() * 180 / M_PI, e.ar(), e.ar_mssd(),
               e.ar_mspd(), e.symmetries,
               t.visible_objects ? static_cast<double>(t.well_segmented_visible) / t.visible_objects : 1.0,
               t.segmentation_seconds / frames, t.descriptor_seconds / frames, t.icp_seconds / frames,
-              t.recognition_seconds / frames);
+              t.verification_seconds / frames, t.recognition_seconds / frames);
   if (e.incremental)
     std::printf("reuse: %d of %d detections reused, %d of objects that moved > %.0f mm; reused static poses %.2f mm\n",
                 t.reused, t.detections, t.wrong_reuses, 1000 * params.moved_threshold,
@@ -65,6 +72,10 @@ Command add_eval(CLI::App& app) {
   cmd->add_option("--out", o->out, "evaluation (JSON)");
   cmd->add_option("--mode", o->mode, "full: every frame from scratch; incremental: frames after the first by Algorithm 1 and pose reuse")
       ->check(CLI::IsMember({"full", "incremental"}));
+  cmd->add_option("--pipeline", o->pipeline,
+                  "binpick: CvfhCrhIcpEstimator; pcl: the reference built of PCL's classes (CVFH, CRH, PCL ICP, "
+                  "GlobalHypothesesVerification; Euclidean segments unless --segmenter)")
+      ->check(CLI::IsMember({"binpick", "pcl"}));
   add_segmenter_option(cmd, o->segmenter);
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_eval(*o); }};

@@ -9,15 +9,20 @@
 
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 #include "binpick/perception/incremental_recognizer.hpp"
+#include "binpick/perception/pcl_reference_estimator.hpp"
 
 namespace binpick::pipeline {
 
 struct EvaluationParams {
   perception::IncrementalParams recognition;  ///< segmentation, Algorithm 1, pose reuse
   bool incremental = false;        ///< frames after the first incrementally (else each in full)
+  /// Estimate with the PCL reference pipeline (pcl_reference_estimator.hpp) on the same
+  /// segments, instead of CvfhCrhIcpEstimator; every frame in full.
+  std::optional<perception::PclReferenceParams> reference;
   double moved_threshold = 0.005;  ///< [m] an object whose true pose error to its previous frame exceeds this moved
   double correct_fraction = 0.1;   ///< a detection is correct when its pose error < this x diameter
   double visible_threshold = 0.5;  ///< recall is also reported over objects at least this visible
@@ -83,6 +88,7 @@ struct FrameEvaluation {
   double reuse_seconds = 0.0;
   double descriptor_seconds = 0.0;
   double icp_seconds = 0.0;
+  double verification_seconds = 0.0;  ///< the reference pipeline's hypothesis verification
   double recognition_seconds = 0.0;  ///< the whole recognition of the frame
   std::vector<ObjectEvaluation> object_results;        ///< per frame only
   std::vector<DetectionEvaluation> detection_results;  ///< per frame only
@@ -106,7 +112,7 @@ struct SequenceEvaluation {
 };
 
 /// Recognizes the frames of the sequence in `dir` in order and compares with its ground truth.
-/// @throws InputError for a missing or malformed sequence
+/// @throws InputError for a missing or malformed sequence, or `reference` with `incremental`
 SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const perception::CvfhCrhIcpEstimator& estimator,
                                      const EvaluationParams& params);
 
