@@ -262,6 +262,26 @@ TEST(Cli, EvalReportsConsistentTotals) {
   EXPECT_EQ(run("eval --sequence " + (dir.path() / "none").string()).code, 2);
 }
 
+// The PCL reference pipeline on the demo, against binpick's estimator on the same frames: the
+// reference verifies few poses but right ones; binpick's AR is well ahead (0.91 against 0.26
+// when written).
+TEST(Cli, EvalOfThePclReferenceOnTheDemo) {
+  const binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const auto ours = dir.path() / "binpick.json", reference = dir.path() / "pcl.json";
+  ASSERT_EQ(run("eval --sequence " + demo.string() + " --out " + ours.string()).code, 0);
+  const CliRun r = run("eval --sequence " + demo.string() + " --pipeline pcl --out " + reference.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("(pcl, full)"), std::string::npos) << r.output;
+  std::ifstream in_ours(ours), in_reference(reference);
+  const auto a = nlohmann::json::parse(in_ours)["total"], b = nlohmann::json::parse(in_reference)["total"];
+  EXPECT_GT(b["correct"].get<int>(), 0);
+  EXPECT_GE(b["correct"].get<double>(), 0.8 * b["detections"].get<double>());
+  EXPECT_GT(b["timings_s"]["verification"].get<double>(), 0.0);
+  EXPECT_GT(a["ar"].get<double>(), b["ar"].get<double>() + 0.3);
+  EXPECT_EQ(run("eval --sequence " + demo.string() + " --pipeline pcl --mode incremental").code, 2);
+}
+
 // binpick step over the demo: full first, then incremental with reused poses; the report and
 // the picture are written; a corrupt state is an error (exit 2) and --reset starts over.
 TEST(Cli, StepKeepsItsStateAndReusesPoses) {

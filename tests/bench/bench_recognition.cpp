@@ -5,6 +5,7 @@
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
+#include "binpick/perception/pcl_reference_estimator.hpp"
 #include "test_paths.hpp"
 
 namespace {
@@ -63,6 +64,27 @@ void BM_RecognizeFrame(benchmark::State& state) {
   state.counters["hypotheses"] = hypotheses;
 }
 BENCHMARK(BM_RecognizeFrame)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The PCL reference pipeline (pcl_reference_estimator.hpp) on the same frame and Euclidean
+// segments, its distances scaled as binpick's; arg: threads.
+void BM_PclReferenceFrame(benchmark::State& state) {
+  perception::EstimatorParams params;
+  params.num_threads = static_cast<int>(state.range(0));
+  const perception::PclReferenceEstimator reference(demo().views, demo().cell.sensor.camera.intrinsics,
+                                                    perception::reference_params_like(params, demo().views));
+  std::vector<Eigen::Vector3f> capture;
+  for (const auto& p : demo().capture.cloud) capture.push_back(p.getVector3fMap());
+  double hypotheses = 0;
+  for (auto _ : state) {
+    const auto segments = perception::segment_cloud(demo().points_world, demo().cell.bin,
+                                                    segmentation(perception::SegmenterType::Euclidean));
+    const auto result = reference.estimate(segments.segments, demo().capture.T_world_camera, capture);
+    hypotheses = result.hypotheses;
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["hypotheses"] = hypotheses;
+}
+BENCHMARK(BM_PclReferenceFrame)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace
 
