@@ -53,6 +53,11 @@ target_include_directories(binpick PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(binpick PUBLIC cxx_std_17)
+# Debian's PCL 1.13 is built as C++14, where its classes carry Eigen's own aligned operator
+# new; in C++17 Eigen drops that operator, so a PCL object made inside PCL and deleted here (or
+# the other way round) went through two allocators (AddressSanitizer: alloc-dealloc-mismatch
+# in pcl::PapazovHV). PCL 1.14's own CMake config sets this for its C++17 users (PCL PR 5793).
+target_compile_definitions(binpick PUBLIC EIGEN_HAS_CXX17_OVERALIGN=0)
 target_link_libraries(binpick
   PUBLIC Eigen3::Eigen pcl_common pcl_io
   PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition

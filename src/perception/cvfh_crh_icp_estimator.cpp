@@ -28,6 +28,12 @@ struct Hypothesis {
   Eigen::Matrix4f T_camera_object;
 };
 
+// Model surface points for the visible-surface score and the floor test, with their spacing.
+struct SurfaceSample {
+  std::vector<Eigen::Vector3f> points;
+  double spacing = 0.0;  // [m] voxel of the sample
+};
+
 struct Scored {
   Eigen::Matrix4f T_camera_object = Eigen::Matrix4f::Identity();
   double inlier_ratio = 0.0;
@@ -144,6 +150,8 @@ struct CvfhCrhIcpEstimator::Impl {
   std::vector<float> signatures;             // row-major, 308 per row
   std::unique_ptr<flann::Index<flann::L1<float>>> index;
   std::unique_ptr<PointToPointIcp> model_icp;  // ICP onto the model points, kd-tree built once
+  SurfaceSample surface;         // all model points: final refinement, known poses
+  SurfaceSample coarse_surface;  // at most score_points of them: every hypothesis
   std::array<Eigen::Matrix4f, 3> flips;        // T_object_flipped: half turns about the principal axes
 
   std::vector<Hypothesis> hypotheses_for(int segment, const std::vector<Eigen::Vector3f>& points_camera) const {
@@ -181,13 +189,13 @@ struct CvfhCrhIcpEstimator::Impl {
   // that explains the segment but shows surface the sensor did not see scores low), and the
   // fraction where the capture measured something farther behind (free-space violation).
   void score_visible_surface(const Eigen::Matrix4f& T_camera_object, const PointToPointIcp& segment_index,
-                             const DepthGrid* capture, Scored& s) const {
+                             const DepthGrid* capture, const SurfaceSample& surface, Scored& s) const {
     s.coverage = s.free_space_violation = 0.0;
-    const auto& model = db.model_points();
+    const auto& model = surface.points;
     const Eigen::Vector3f centre = T_camera_object.block<3, 1>(0, 3);
     if (!(centre.z() > 0)) return;
-    // Cells of one model voxel x 1.5 at the object's depth, over the object's angular extent.
-    const float cell = static_cast<float>(1.5 * db.params().model_voxel_size) / centre.z();
+    // Cells of one sample spacing x 1.5 at the object's depth, over the object's angular extent.
+    const float cell = static_cast<float>(1.5 * surface.spacing) / centre.z();
     const float half_extent = static_cast<float>(db.object_diameter()) / centre.z();
     const int side = 2 * static_cast<int>(std::ceil(half_extent / cell)) + 3;
     std::vector<float> depth(static_cast<std::size_t>(side * side), std::numeric_limits<float>::max());
@@ -226,8 +234,9 @@ struct CvfhCrhIcpEstimator::Impl {
 
   // The fraction of (every 4th of) the model points more than floor_tolerance below the floor
   // (camera frame plane).
-  double below_floor(const Eigen::Matrix4f& T_camera_object, const Eigen::Vector4f& floor_camera) const {
-    const auto& model = db.model_points();
+  double below_floor(const Eigen::Matrix4f& T_camera_object, const Eigen::Vector4f& floor_camera,
+                     const SurfaceSample& surface) const {
+    const auto& model = surface.points;
     int below = 0, checked = 0;
     for (std::size_t i = 0; i < model.size(); i += 4, ++checked) {
       const Eigen::Vector3f p = (T_camera_object * model[i].homogeneous()).head<3>();
@@ -236,19 +245,17 @@ struct CvfhCrhIcpEstimator::Impl {
     return checked > 0 ? static_cast<double>(below) / checked : 0.0;
   }
 
-  // ICP of a hypothesis, then its inlier ratio (segment explained by the model), coverage
-  // (`segment_index` over the segment's points), free space and the floor check.
-  Scored refine(const Eigen::Matrix4f& T_camera_object, const std::vector<Eigen::Vector3f>& segment_camera,
-                const PointToPointIcp& segment_index, const std::optional<Eigen::Vector4f>& floor_camera,
-                const DepthGrid* capture, int iterations, double max_distance) const {
+  // ICP of a hypothesis on `icp_points` of the segment, then the inlier ratio (the fraction
+  // of `segment_camera` the posed model explains) and the inliers' RMSE.
+  Scored align(const Eigen::Matrix4f& T_camera_object, const std::vector<Eigen::Vector3f>& icp_points,
+               const std::vector<Eigen::Vector3f>& segment_camera, int iterations, double max_distance) const {
     // ICP of the segment onto the model (the model's kd-tree was built once).
     IcpParams icp_params;
     icp_params.max_iterations = iterations;
     icp_params.max_distance = max_distance;
-    const IcpResult icp = model_icp->align(segment_camera, T_camera_object.inverse(), icp_params);
+    const IcpResult icp = model_icp->align(icp_points, T_camera_object.inverse(), icp_params);
     Scored s;
     s.T_camera_object = icp.T_target_source.inverse();
-    // Score: the fraction of segment points the posed model explains.
     int inliers = 0;
     double sum2 = 0;
     const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
@@ -261,10 +268,20 @@ struct CvfhCrhIcpEstimator::Impl {
     }
     s.inlier_ratio = segment_camera.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(segment_camera.size());
     s.rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
-    score_visible_surface(s.T_camera_object, segment_index, capture, s);
+    return s;
+  }
+
+  // align(), then the coverage (`segment_index` over the segment's points) and free space of
+  // the `surface` sample, and the floor check.
+  Scored refine(const Eigen::Matrix4f& T_camera_object, const std::vector<Eigen::Vector3f>& icp_points,
+                const std::vector<Eigen::Vector3f>& segment_camera, const PointToPointIcp& segment_index,
+                const std::optional<Eigen::Vector4f>& floor_camera, const DepthGrid* capture, const SurfaceSample& surface,
+                int iterations, double max_distance) const {
+    Scored s = align(T_camera_object, icp_points, segment_camera, iterations, max_distance);
+    score_visible_surface(s.T_camera_object, segment_index, capture, surface, s);
     // Through the floor: impossible. Free space only weights the score here (a coarse pose
     // violates some); acceptable() rejects the final pose.
-    if (floor_camera && below_floor(s.T_camera_object, *floor_camera) > params.max_below_floor)
+    if (floor_camera && below_floor(s.T_camera_object, *floor_camera, surface) > params.max_below_floor)
       s.inlier_ratio = s.coverage = 0.0;
     return s;
   }
@@ -272,12 +289,13 @@ struct CvfhCrhIcpEstimator::Impl {
 
 CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
     : impl_(std::make_unique<Impl>()) {
-  if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.extra_rolls < 0 ||
+  if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.score_points < 100 || params.refine_points < 3 || params.screen_keep < 0 ||
+      params.screen_iterations < 1 || params.extra_rolls < 0 ||
       params.refine_candidates < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
       !(params.free_space_cell > 0) || params.free_space_margin < 0 || !(params.max_free_space_violation >= 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
       params.min_coverage < 0 || params.min_coverage > 1)
-    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, distances must be > 0, "
+    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, distances must be > 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
                                                "min_inlier_ratio and min_coverage in [0, 1]");
   impl_->db = std::move(database);
   impl_->params = params;
@@ -295,6 +313,12 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
   impl_->index = std::make_unique<flann::Index<flann::L1<float>>>(data, flann::LinearIndexParams());
   impl_->index->buildIndex();
   impl_->model_icp = std::make_unique<PointToPointIcp>(impl_->db.model_points());
+  impl_->surface = {impl_->db.model_points(), impl_->db.params().model_voxel_size};
+  impl_->coarse_surface = impl_->surface;
+  while (static_cast<int>(impl_->coarse_surface.points.size()) > params.score_points) {
+    impl_->coarse_surface.spacing *= 1.25;
+    impl_->coarse_surface.points = voxel_downsample(impl_->db.model_points(), impl_->coarse_surface.spacing);
+  }
   // The model's principal axes through its centroid.
   const auto& model = impl_->db.model_points();
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
@@ -330,7 +354,7 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
 
   // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
   auto t0 = Clock::now();
-  std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size());
+  std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size()), fine(segments.size());
   std::vector<std::unique_ptr<PointToPointIcp>> segment_index(segments.size());
   std::vector<std::vector<Hypothesis>> per_segment(segments.size());
   detail::parallel_for(n, im.params.num_threads, [&](int s) {
@@ -338,6 +362,9 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
     const std::size_t step = std::max<std::size_t>(1, clouds[k].size() / static_cast<std::size_t>(im.params.icp_points));
     for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
+    const auto limit = static_cast<std::size_t>(im.params.refine_points);
+    const std::size_t fine_step = (clouds[k].size() + limit - 1) / limit;
+    for (std::size_t i = 0; i < clouds[k].size(); i += std::max<std::size_t>(1, fine_step)) fine[k].push_back(clouds[k][i]);
     segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
     per_segment[k] = im.hypotheses_for(s, clouds[k]);
   });
@@ -346,13 +373,39 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
   result.descriptor_seconds = seconds_since(t0);
 
   // Stage 2, per hypothesis in parallel: coarse ICP and scoring; results stored by index.
+  // The budget: every hypothesis first gets screen_iterations of ICP and its inlier ratio;
+  // per segment only the screen_keep best go on to the rest of the iterations and the scoring.
   t0 = Clock::now();
-  std::vector<Scored> scored(hypotheses.size());
-  detail::parallel_for(static_cast<int>(hypotheses.size()), im.params.num_threads, [&](int i) {
+  const int H = static_cast<int>(hypotheses.size());
+  std::vector<bool> kept(hypotheses.size(), true);
+  int iterations = im.params.icp_iterations;
+  if (im.params.screen_keep > 0 && im.params.screen_iterations < iterations) {
+    std::vector<Scored> screened(hypotheses.size());
+    detail::parallel_for(H, im.params.num_threads, [&](int i) {
+      const auto& h = hypotheses[static_cast<std::size_t>(i)];
+      const auto k = static_cast<std::size_t>(h.segment);
+      screened[static_cast<std::size_t>(i)] = im.refine(h.T_camera_object, coarse[k], coarse[k], *segment_index[k], floor_camera,
+                                                         capture_grid, im.coarse_surface, im.params.screen_iterations,
+                                                         im.params.icp_max_distance);
+    });
+    std::vector<std::vector<int>> of_segment(segments.size());
+    for (int i = 0; i < H; ++i) of_segment[static_cast<std::size_t>(hypotheses[static_cast<std::size_t>(i)].segment)].push_back(i);
+    for (auto& c : of_segment) {
+      std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
+        return screened[static_cast<std::size_t>(a)].score() > screened[static_cast<std::size_t>(b)].score();
+      });
+      for (std::size_t j = static_cast<std::size_t>(im.params.screen_keep); j < c.size(); ++j) kept[static_cast<std::size_t>(c[j])] = false;
+    }
+    for (std::size_t i = 0; i < hypotheses.size(); ++i) hypotheses[i].T_camera_object = screened[i].T_camera_object;
+    iterations -= im.params.screen_iterations;
+  }
+  std::vector<Scored> scored(hypotheses.size());  // hypotheses not kept score 0
+  detail::parallel_for(H, im.params.num_threads, [&](int i) {
+    if (!kept[static_cast<std::size_t>(i)]) return;
     const auto& h = hypotheses[static_cast<std::size_t>(i)];
     const auto k = static_cast<std::size_t>(h.segment);
-    scored[static_cast<std::size_t>(i)] = im.refine(h.T_camera_object, coarse[k], *segment_index[k], floor_camera,
-                                                     capture_grid, im.params.icp_iterations, im.params.icp_max_distance);
+    scored[static_cast<std::size_t>(i)] = im.refine(h.T_camera_object, coarse[k], coarse[k], *segment_index[k], floor_camera,
+                                                     capture_grid, im.coarse_surface, iterations, im.params.icp_max_distance);
   });
   result.hypotheses = static_cast<int>(hypotheses.size());
 
@@ -386,8 +439,8 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     detail::parallel_for(static_cast<int>(hypotheses.size() - first), im.params.num_threads, [&](int j) {
       const std::size_t i = first + static_cast<std::size_t>(j);
       const auto k = static_cast<std::size_t>(hypotheses[i].segment);
-      scored[i] = im.refine(hypotheses[i].T_camera_object, coarse[k], *segment_index[k], floor_camera, capture_grid,
-                            im.params.icp_iterations, im.params.icp_max_distance);
+      scored[i] = im.refine(hypotheses[i].T_camera_object, coarse[k], coarse[k], *segment_index[k], floor_camera, capture_grid,
+                            im.coarse_surface, im.params.icp_iterations, im.params.icp_max_distance);
     });
     result.hypotheses = static_cast<int>(hypotheses.size());
     candidates = best_candidates();
@@ -401,8 +454,9 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
     const auto k = static_cast<std::size_t>(s);
     std::vector<Scored> refined;
     for (int c : candidates[k])
-      refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, clouds[k], *segment_index[k],
-                                  floor_camera, capture_grid, im.params.refine_iterations, im.params.refine_max_distance));
+      refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, fine[k], clouds[k], *segment_index[k],
+                                  floor_camera, capture_grid, im.surface, im.params.refine_iterations,
+                                  im.params.refine_max_distance));
     // Among the acceptable candidates (all of them when none is).
     std::vector<bool> eligible(refined.size());
     for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = im.acceptable(refined[c]);
@@ -465,8 +519,8 @@ std::vector<Detection> CvfhCrhIcpEstimator::score_poses(const std::vector<Segmen
     const PoseGuess& g = guesses[static_cast<std::size_t>(i)];
     const auto k = static_cast<std::size_t>(g.segment);
     const Eigen::Matrix4f T_camera_object = (T_world_camera.inverse() * g.T_world_object).matrix().cast<float>();
-    const Scored s = im.refine(T_camera_object, clouds[k], *indices[k], camera_scene.floor_camera, camera_scene.grid(),
-                               icp_iterations, im.params.refine_max_distance);
+    const Scored s = im.refine(T_camera_object, clouds[k], clouds[k], *indices[k], camera_scene.floor_camera, camera_scene.grid(),
+                               im.surface, icp_iterations, im.params.refine_max_distance);
     out[static_cast<std::size_t>(i)] = to_detection(s, segments[static_cast<std::size_t>(g.segment)].id, T_world_camera);
   });
   return out;

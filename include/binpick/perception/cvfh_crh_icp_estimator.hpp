@@ -32,15 +32,23 @@ struct EstimatorParams {
   /// their best CRH roll: a flat face seen head-on has no roll information in its normals.
   int extra_rolls = 11;
   int extra_roll_views = 2;
-  int icp_iterations = 25;             ///< ICP of every hypothesis, on at most ...
+  /// The hypothesis budget: every hypothesis gets screen_iterations of ICP first; per segment
+  /// only the screen_keep with the most inliers then go on (0: all of them).
+  int screen_iterations = 5;
+  int screen_keep = 40;
+  int icp_iterations = 25;             ///< ICP of every hypothesis (screening included), on at most ...
   int icp_points = 150;                ///< ... this many segment points (an even subsample)
   double icp_max_distance = 0.015;     ///< [m] ICP correspondence distance
+  /// Every hypothesis is scored (visible surface, free space, floor) against at most this
+  /// many model points, a voxel subsample; the final refinement against all of them.
+  int score_points = 2000;
   double score_tie = 0.03;             ///< refined candidates this close to the best score: lowest RMSE wins
   /// The best candidates' half turns about the model's principal axes (through its centroid)
   /// compete too: a flipped box-like part shows a partial view much like the right one.
   bool flip_candidates = true;
   int refine_candidates = 3;           ///< best-scoring hypotheses per segment refined by a ...
-  int refine_iterations = 60;          ///< final ICP on all points, ...
+  int refine_iterations = 60;          ///< final ICP on at most refine_points (an even subsample; inliers over all), ...
+  int refine_points = 1000;
   double refine_max_distance = 0.006;  ///< [m] ... with this correspondence distance
   double inlier_distance = 0.004;      ///< [m] a segment point within this of the model is an inlier
   double min_inlier_ratio = 0.7;       ///< acceptance: the segment is explained by the model ...
