@@ -315,7 +315,10 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
   impl_->model_icp = std::make_unique<PointToPointIcp>(impl_->db.model_points());
   impl_->surface = {impl_->db.model_points(), impl_->db.params().model_voxel_size};
   impl_->coarse_surface = impl_->surface;
-  while (static_cast<int>(impl_->coarse_surface.points.size()) > params.score_points) {
+  // Thinned no further than a z-buffer cell (1.5 spacings) of the inlier distance: coarser
+  // cells merge the two walls of a thin-walled part (a cup lost 0.18 AR).
+  while (static_cast<int>(impl_->coarse_surface.points.size()) > params.score_points &&
+         1.5 * 1.25 * impl_->coarse_surface.spacing <= params.inlier_distance) {
     impl_->coarse_surface.spacing *= 1.25;
     impl_->coarse_surface.points = voxel_downsample(impl_->db.model_points(), impl_->coarse_surface.spacing);
   }

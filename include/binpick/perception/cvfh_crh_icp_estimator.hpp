@@ -40,7 +40,8 @@ struct EstimatorParams {
   int icp_points = 150;                ///< ... this many segment points (an even subsample)
   double icp_max_distance = 0.015;     ///< [m] ICP correspondence distance
   /// Every hypothesis is scored (visible surface, free space, floor) against at most this
-  /// many model points, a voxel subsample; the final refinement against all of them.
+  /// many model points, a voxel subsample no coarser than 1.5 voxels per inlier_distance;
+  /// the final refinement against all of them.
   int score_points = 2000;
   double score_tie = 0.03;             ///< refined candidates this close to the best score: lowest RMSE wins
   /// The best candidates' half turns about the model's principal axes (through its centroid)
