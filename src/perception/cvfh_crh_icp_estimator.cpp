@@ -376,7 +376,7 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
   result.descriptor_seconds = seconds_since(t0);
 
   // Stage 2, per hypothesis in parallel: coarse ICP and scoring; results stored by index.
-  // The budget: every hypothesis first gets screen_iterations of ICP and its inlier ratio;
+  // The budget: every hypothesis first gets screen_iterations of ICP and its score;
   // per segment only the screen_keep best go on to the rest of the iterations and the scoring.
   t0 = Clock::now();
   const int H = static_cast<int>(hypotheses.size());

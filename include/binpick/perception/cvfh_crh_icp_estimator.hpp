@@ -33,7 +33,7 @@ struct EstimatorParams {
   int extra_rolls = 11;
   int extra_roll_views = 2;
   /// The hypothesis budget: every hypothesis gets screen_iterations of ICP first; per segment
-  /// only the screen_keep with the most inliers then go on (0: all of them).
+  /// only the screen_keep best-scoring then go on (0: all of them).
   int screen_iterations = 5;
   int screen_keep = 40;
   int icp_iterations = 25;             ///< ICP of every hypothesis (screening included), on at most ...
