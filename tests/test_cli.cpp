@@ -380,10 +380,10 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
   {
     std::ofstream out(trials);
     std::string zeros = "[0";
-    for (int i = 1; i < 50; ++i) zeros += ",0";
+    for (int i = 1; i < 53; ++i) zeros += ",0";
     zeros += "]";
     for (int i = 0; i < 6; ++i)
-      out << "{\"format_version\": 1, \"feature\": " << zeros << ", \"success\": true, \"provenance\": \"t" << i << "\"}\n";
+      out << "{\"format_version\": 2, \"feature\": " << zeros << ", \"success\": true, \"provenance\": \"t" << i << "\"}\n";
   }
   const auto model = (dir.path() / "model.json").string();
   const CliRun one_class = run("train --cell " + kCell + " --no-simulation --trials-file " + trials.string() + " --out " + model);
@@ -398,8 +398,8 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
       std::ofstream out(few);
       for (int i = 0; i < 12; ++i) {
         std::string feature = "[" + std::to_string(i % 4);
-        for (int k = 1; k < 50; ++k) feature += "," + std::to_string((i * k) % 7);
-        out << "{\"format_version\": 1, \"feature\": " << feature << "], \"success\": " << (i < failed ? "false" : "true")
+        for (int k = 1; k < 53; ++k) feature += "," + std::to_string((i * k) % 7);
+        out << "{\"format_version\": 2, \"feature\": " << feature << "], \"success\": " << (i < failed ? "false" : "true")
             << ", \"provenance\": \"t" << i << "\"}\n";
       }
     }
@@ -412,7 +412,7 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
   // Collecting again with a seed whose trials the file holds would append duplicates: refused
   // before any simulation.
   const auto seeded = dir.path() / "seeded.jsonl";
-  std::ofstream(seeded) << "{\"format_version\": 1, \"feature\": [0, 1], \"success\": true, \"provenance\": \"sim seed 7 pile 0 trial 0 "
+  std::ofstream(seeded) << "{\"format_version\": 2, \"feature\": [0, 1], \"success\": true, \"provenance\": \"sim seed 7 pile 0 trial 0 "
                            "object 1 grasp 2\"}\n";
   const CliRun rerun = run("train --cell " + kCell + " --seed 7 --trials-file " + seeded.string() + " --out " + model);
   EXPECT_EQ(rerun.code, 2) << rerun.output;
@@ -424,10 +424,18 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
     EXPECT_NE(bad.output.find("--shard"), std::string::npos) << bad.output;
   }
   EXPECT_EQ(run("train --cell " + kCell + " --collect-only --shard 0/2 --out " + model).code, 2);
-  // A model of another format version, and neither --model nor --no-model.
-  std::ofstream(dir.path() / "old.json") << "{\"format\": \"binpick swept-volume discriminator\", \"format_version\": 0}";
+  // Trials and a model of the feature layout before contact quality, opening and object size
+  // (50 values), and neither --model nor --no-model: the file and line named.
+  const auto old_trials = dir.path() / "old.jsonl";
+  std::ofstream(old_trials) << "{\"format_version\": 1, \"feature\": [0, 1], \"success\": true, \"provenance\": \"t\"}\n";
+  const CliRun old_set = run("train --cell " + kCell + " --no-simulation --trials-file " + old_trials.string() + " --out " + model);
+  EXPECT_EQ(old_set.code, 2) << old_set.output;
+  EXPECT_NE(old_set.output.find(old_trials.string() + ":1"), std::string::npos) << old_set.output;
+  EXPECT_NE(old_set.output.find("another layout"), std::string::npos) << old_set.output;
+  std::ofstream(dir.path() / "old.json") << "{\"format\": \"binpick swept-volume discriminator\", \"format_version\": 2}";
   const CliRun old = run("run --cell " + kCell + " --model " + (dir.path() / "old.json").string() + " --count 2");
   EXPECT_EQ(old.code, 2) << old.output;
   EXPECT_NE(old.output.find("format_version"), std::string::npos) << old.output;
+  EXPECT_NE(old.output.find("another layout"), std::string::npos) << old.output;
   EXPECT_EQ(run("run --cell " + kCell + " --count 2").code, 2);
 }

@@ -34,6 +34,14 @@ const Vec3 kBoxHalf(0.02, 0.01, 0.03);
 // The box's extent along a unit direction (its support width).
 double box_extent(const Vec3& d) { return 2 * (kBoxHalf.array() * d.array().abs()).sum(); }
 
+// How far the line from c (inside the box) along the unit d runs before it leaves the box.
+double box_exit(const Vec3& c, const Vec3& d) {
+  double t = 1e9;
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(d[i]) > 1e-12) t = std::min(t, (kBoxHalf[i] - std::copysign(1.0, d[i]) * c[i]) / std::abs(d[i]));
+  return t;
+}
+
 }  // namespace
 
 TEST(Grasp, AntipodalGraspsOfABoxCloseAcrossParallelFacesAndClearIt) {
@@ -41,35 +49,58 @@ TEST(Grasp, AntipodalGraspsOfABoxCloseAcrossParallelFacesAndClearIt) {
   const bg::GripperGeometry gripper;
   bpl::AntipodalParams params;
   params.seed = 3;
-  const auto grasps = bpl::antipodal_grasps(mesh, gripper, params);
-  ASSERT_EQ(static_cast<int>(grasps.size()), params.max_grasps);
-  for (const auto& g : grasps) {
-    const Vec3 x = g.T_object_tool.linear().col(0), z = g.T_object_tool.linear().col(2);
-    // Closing along a face normal (a box axis); the opening is the box's width there plus the margin.
-    EXPECT_GT(x.cwiseAbs().maxCoeff(), std::cos(0.5 * M_PI / 180)) << x.transpose();
-    EXPECT_NEAR(g.opening, box_extent(x) + params.opening_margin, 1e-6);
-    EXPECT_LE(g.opening, gripper.max_opening);
-    EXPECT_NEAR(x.dot(z), 0.0, 1e-9);
-    // The contact line passes `depth` behind the fingertips.
-    const Vec3 centre = g.T_object_tool.translation() - params.depth * z;
-    EXPECT_LT(std::abs(centre.dot(x)), 1e-6) << "the contacts are symmetric about the tool's centre line";
-    EXPECT_TRUE((centre.cwiseAbs().array() <= kBoxHalf.array() + 1e-9).all());
-    // No corner of the box in a finger, its path or behind the palm.
-    const Pose T_tool_object = g.T_object_tool.inverse();
-    for (int c = 0; c < 8; ++c) {
-      const Vec3 corner(c & 1 ? kBoxHalf.x() : -kBoxHalf.x(), c & 2 ? kBoxHalf.y() : -kBoxHalf.y(), c & 4 ? kBoxHalf.z() : -kBoxHalf.z());
-      EXPECT_FALSE(bpl::blocks_gripper(T_tool_object * corner, gripper, g.opening));
+  const double cone = params.friction_cone_deg * M_PI / 180;
+  for (double tilt : {0.0, 8.0}) {
+    params.max_tilt_deg = tilt;
+    const auto grasps = bpl::antipodal_grasps(mesh, gripper, params);
+    ASSERT_EQ(static_cast<int>(grasps.size()), params.max_grasps) << "tilt " << tilt;
+    for (const auto& g : grasps) {
+      const Vec3 x = g.T_object_tool.linear().col(0), z = g.T_object_tool.linear().col(2);
+      // Closing across two opposite faces, within the tilt of their normal (a box axis); the
+      // quality is what the angle leaves of the friction cone, at both contacts alike.
+      const double angle = std::acos(std::min(1.0, x.cwiseAbs().maxCoeff()));
+      EXPECT_LE(angle, tilt * M_PI / 180 + 1e-9) << x.transpose();
+      EXPECT_NEAR(g.contact_quality, 1 - angle / cone, 1e-6);
+      EXPECT_NEAR(x.dot(z), 0.0, 1e-9);
+      // The contact line passes `depth` behind the fingertips, its contacts symmetric about
+      // the tool's centre on the box's surface; the opening is their distance plus the margin.
+      const Vec3 centre = g.T_object_tool.translation() - params.depth * z;
+      ASSERT_TRUE((centre.cwiseAbs().array() <= kBoxHalf.array() + 1e-9).all());
+      const double half_width = box_exit(centre, x);
+      EXPECT_NEAR(box_exit(centre, -x), half_width, 1e-6) << "the contacts are symmetric about the tool's centre";
+      EXPECT_NEAR(g.opening, std::min(2 * half_width + params.opening_margin, gripper.max_opening), 1e-6);
+      if (tilt == 0) EXPECT_NEAR(2 * half_width, box_extent(x), 1e-6);
+      // No corner of the box in a finger, its path or behind the palm.
+      const Pose T_tool_object = g.T_object_tool.inverse();
+      for (int c = 0; c < 8; ++c) {
+        const Vec3 corner(c & 1 ? kBoxHalf.x() : -kBoxHalf.x(), c & 2 ? kBoxHalf.y() : -kBoxHalf.y(), c & 4 ? kBoxHalf.z() : -kBoxHalf.z());
+        EXPECT_FALSE(bpl::blocks_gripper(T_tool_object * corner, gripper, g.opening));
+      }
     }
+    // Same seed, same grasps; another seed, other grasps.
+    const auto again = bpl::antipodal_grasps(mesh, gripper, params);
+    for (std::size_t i = 0; i < grasps.size(); ++i) EXPECT_TRUE(again[i].T_object_tool.isApprox(grasps[i].T_object_tool, 0.0));
+    auto other = params;
+    other.seed = 4;
+    EXPECT_FALSE(bpl::antipodal_grasps(mesh, gripper, other)[0].T_object_tool.isApprox(grasps[0].T_object_tool, 1e-6));
   }
-  // Same seed, same grasps; another seed, other grasps.
-  const auto again = bpl::antipodal_grasps(mesh, gripper, params);
-  for (std::size_t i = 0; i < grasps.size(); ++i) EXPECT_TRUE(again[i].T_object_tool.isApprox(grasps[i].T_object_tool, 0.0));
-  params.seed = 4;
-  EXPECT_FALSE(bpl::antipodal_grasps(mesh, gripper, params)[0].T_object_tool.isApprox(grasps[0].T_object_tool, 1e-6));
   // A gripper too small for every width of the box: none.
   bg::GripperGeometry tiny = gripper;
   tiny.max_opening = 0.02;
   EXPECT_TRUE(bpl::antipodal_grasps(mesh, tiny, params).empty());
+}
+
+TEST(Grasp, TheOpenGripperIsBlockedByWhatLiesInAFingerItsPathOrBehindThePalm) {
+  const bg::GripperGeometry gripper;  // 7 cm fingers, 8 mm thick, 2 cm wide
+  const double opening = 0.04;        // the fingers' inner faces at x = +-2 cm
+  EXPECT_TRUE(bpl::blocks_gripper(Vec3(0.024, 0, -0.01), gripper, opening)) << "in a finger";
+  EXPECT_TRUE(bpl::blocks_gripper(Vec3(-0.024, 0.009, -0.2), gripper, opening)) << "in the column the finger came down";
+  EXPECT_TRUE(bpl::blocks_gripper(Vec3(0.0, 0, -0.08), gripper, opening)) << "behind the palm";
+  EXPECT_FALSE(bpl::blocks_gripper(Vec3(0.024, 0, 0.01), gripper, opening)) << "in front of a fingertip: never reached";
+  EXPECT_FALSE(bpl::blocks_gripper(Vec3(0.0, 0, -0.05), gripper, opening)) << "between the fingers";
+  EXPECT_FALSE(bpl::blocks_gripper(Vec3(0.024, 0.011, -0.01), gripper, opening)) << "beside the finger";
+  EXPECT_FALSE(bpl::blocks_gripper(Vec3(0.029, 0, -0.01), gripper, opening)) << "outside the finger";
+  EXPECT_TRUE(bpl::blocks_gripper(Vec3(0.0285, 0, -0.01), gripper, opening, 0.001)) << "within the margin";
 }
 
 TEST(Grasp, ToolPoseAndValidation) {
@@ -95,7 +126,8 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   const bg::GripperGeometry gripper;
   const bpl::SweptVolume volume(gripper, bin);
   const auto& p = volume.params();
-  ASSERT_EQ(volume.feature_size(), 2 * 3 * 2 * 4 + 2);
+  ASSERT_EQ(volume.cell_count(), 2 * 3 * 2 * 4);
+  ASSERT_EQ(volume.feature_size(), volume.cell_count() + 5);
   // The tool straight down at the bin's centre, 5 cm up, opened to 6 cm: the +x finger sweeps
   // x in [0, 0.038], y in [-0.01, 0.01], z in [-0.07, 0] of the tool frame.
   Pose T_world_tool = Pose::Identity();
@@ -115,7 +147,7 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   add(Vec3(-0.01, 0.0, -0.01), 3);      // -x finger, but the target's own points
   const binpick::perception::NearestNeighbors scene(points);
   const binpick::perception::NearestNeighbors target({(T_world_tool * Vec3(-0.01, 0.001, -0.01)).cast<float>()});
-  const auto f = volume.feature(scene, target, T_world_tool, opening);
+  const auto f = volume.feature(scene, target, T_world_tool, opening, {0.7, 0.05});
   ASSERT_EQ(static_cast<int>(f.values.size()), volume.feature_size());
   EXPECT_EQ(f.points_in_volume, 35);
   const int cells = p.cells_closing * p.cells_width * p.cells_length;
@@ -128,6 +160,10 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   EXPECT_NEAR(f.wall_distance, 0.15, 1e-9);
   EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells)], 0.0f);
   EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 1)], 1.0f);
+  EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 2)], 0.7f) << "contact quality";
+  EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 3)], 0.6f) << "opening over the gripper's 10 cm";
+  EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 4)], 0.25f) << "a 5 cm object over the 20 cm scale";
+  EXPECT_FLOAT_EQ(volume.feature(scene, target, T_world_tool, opening, {1.5, 0.5}).values.back(), 1.0f) << "clamped";
   // The box itself.
   const auto box = bpl::finger_swept_box(gripper, opening, +1);
   EXPECT_TRUE(box.size.isApprox(Vec3(0.019, 0.01, 0.035)));
@@ -149,13 +185,12 @@ std::vector<bpl::TrainingSample> synthetic(int n, std::uint64_t seed, int size) 
     bpl::TrainingSample t;
     const double clutter = uniform() * 0.6;
     double mean = 0;
-    for (int k = 0; k < size - 2; ++k) {
+    for (int k = 0; k < size - 5; ++k) {
       t.feature.push_back(static_cast<float>(std::clamp(clutter + 0.3 * (uniform() - 0.5), 0.0, 1.0)));
       mean += t.feature.back();
     }
-    t.feature.push_back(static_cast<float>(uniform()));
-    t.feature.push_back(static_cast<float>(uniform()));
-    t.success = (mean / (size - 2) < 0.3) != (uniform() < 0.05);
+    for (int k = 0; k < 5; ++k) t.feature.push_back(static_cast<float>(uniform()));
+    t.success = (mean / (size - 5) < 0.3) != (uniform() < 0.05);
     t.provenance = "synthetic " + std::to_string(i);
     out.push_back(t);
   }
@@ -166,7 +201,7 @@ std::vector<bpl::TrainingSample> synthetic(int n, std::uint64_t seed, int size) 
 
 TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
   const bpl::SweptVolumeParams grid;
-  const int size = 2 * 3 * 2 * 4 + 2;
+  const int size = 2 * 3 * 2 * 4 + 5;
   const auto train = synthetic(300, 1, size), test = synthetic(200, 2, size);
   binpick::test::TempDir dir;
   for (auto kind : {bpl::ClassifierKind::LinearSvm, bpl::ClassifierKind::RandomForest}) {
@@ -185,7 +220,7 @@ TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
       labels.push_back(t.success);
     }
     int bayes = 0;  // the rule itself, scored against the flipped labels
-    for (const auto& t : test) bayes += (std::accumulate(t.feature.begin(), t.feature.end() - 2, 0.0) / (size - 2) < 0.3) == t.success;
+    for (const auto& t : test) bayes += (std::accumulate(t.feature.begin(), t.feature.end() - 5, 0.0) / (size - 5) < 0.3) == t.success;
     EXPECT_GE(correct, bayes - 10) << bpl::to_string(kind) << ": held-out accuracy " << correct << " / 200, the rule's " << bayes;
     EXPECT_GE(bpl::roc_auc(scores, labels), 0.9) << bpl::to_string(kind);
     const auto path = dir.path() / (bpl::to_string(kind) + ".json");
@@ -220,7 +255,7 @@ TEST(Discriminator, RocAucMatchesPairCounting) {
 
 TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
   const bpl::SweptVolumeParams grid;
-  const int size = 2 * 3 * 2 * 4 + 2;
+  const int size = 2 * 3 * 2 * 4 + 5;
   EXPECT_THROW(bpl::SweptVolumeDiscriminator::train({}, {}, grid), binpick::InputError);
   auto one_class = synthetic(20, 1, size);
   for (auto& t : one_class) t.success = true;
@@ -256,8 +291,8 @@ TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message(edited("\"format_version\": 2", "\"format_version\": 1")).find("format_version"), std::string::npos);
-  EXPECT_NE(message(edited("\"feature_size\": 50", "\"feature_size\": 52")).find("feature_size"), std::string::npos);
+  EXPECT_NE(message(edited("\"format_version\": 3", "\"format_version\": 2")).find("format_version"), std::string::npos);
+  EXPECT_NE(message(edited("\"feature_size\": 53", "\"feature_size\": 52")).find("feature_size"), std::string::npos);
   EXPECT_NE(message(edited("\"cells_length\": 4", "\"cells_length\": 5")).find("feature_size"), std::string::npos);
   // A grid whose feature size overflows an int (the fuzzer's cells_length 1111111114).
   EXPECT_NE(message(edited("\"cells_length\": 4", "\"cells_length\": 1111111114")).find("swept_volume.cells"), std::string::npos);
@@ -285,7 +320,7 @@ TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
 // binpick evaluates the exported model; OpenCV's own prediction with the same training is the
 // reference: the fraction of trees voting held, and the SVM's raw decision value.
 TEST(Discriminator, ExportedModelsPredictAsOpenCv) {
-  const int size = 2 * 3 * 2 * 4 + 2;
+  const int size = 2 * 3 * 2 * 4 + 5;
   const auto train = synthetic(120, 3, size), test = synthetic(60, 4, size);
   cv::Mat x(static_cast<int>(train.size()), size, CV_32F), y(static_cast<int>(train.size()), 1, CV_32S);
   for (std::size_t i = 0; i < train.size(); ++i) {
@@ -344,13 +379,42 @@ TEST(Grasp, EveryBundledPartHasAntipodalGrasps) {
   for (const auto& name : bg::part_names()) {
     const auto part = bg::make_part(name);
     const auto grasps = bpl::antipodal_grasps(part.mesh, gripper);
-    EXPECT_GE(grasps.size(), 16u) << name;
-    EXPECT_LE(grasps.size(), 24u) << name;
+    EXPECT_GE(grasps.size(), 12u) << name;
+    EXPECT_LE(static_cast<int>(grasps.size()), bpl::AntipodalParams{}.max_grasps) << name;
     for (const auto& g : grasps) {
       const Pose T_tool_object = g.T_object_tool.inverse();
       for (const auto& v : part.mesh.vertices) ASSERT_FALSE(bpl::blocks_gripper(T_tool_object * v, gripper, g.opening)) << name;
     }
   }
+}
+
+TEST(Grasp, ACupIsPinchedAcrossItsWallAndGraspedAcrossItsOutside) {
+  // The nominal cup: 3 cm outer radius, 2 mm wall, its axis z from the bottom at z = 0.
+  const bg::CupParams cup;
+  const auto mesh = bg::make_cup(cup).mesh;
+  const bg::GripperGeometry gripper;
+  const bpl::AntipodalParams params;
+  const auto grasps = bpl::antipodal_grasps(mesh, gripper, params);
+  int pinches = 0, across = 0;
+  for (const auto& g : grasps) {
+    const Vec3 x = g.T_object_tool.linear().col(0), z = g.T_object_tool.linear().col(2);
+    const Vec3 centre = g.T_object_tool.translation() - params.depth * z;
+    if (g.opening < 0.03) {
+      // A pinch: the closing line within the tilt of radial, through the wall's middle (its
+      // 2 mm seen along a line up to 8 degrees off), a finger inside the cup.
+      ++pinches;
+      const Vec3 radial = Vec3(centre.x(), centre.y(), 0).normalized();
+      EXPECT_LE(std::acos(std::min(1.0, std::abs(x.dot(radial)))), (params.max_tilt_deg + 1) * M_PI / 180);
+      EXPECT_NEAR(Vec3(centre.x(), centre.y(), 0).norm(), cup.radius - cup.wall_thickness / 2, 0.0005);
+      EXPECT_GE(g.opening - params.opening_margin, cup.wall_thickness - 1e-4);
+      EXPECT_LE(g.opening - params.opening_margin, cup.wall_thickness / std::cos(params.max_tilt_deg * M_PI / 180) + 1e-4);
+    } else {
+      ++across;
+      EXPECT_NEAR(g.opening, std::min(gripper.max_opening, 2 * cup.radius + params.opening_margin), 0.002);
+    }
+  }
+  EXPECT_GE(pinches, 4);
+  EXPECT_GE(across, 4);
 }
 
 namespace {
@@ -395,7 +459,7 @@ bpl::SweptVolumeDiscriminator clutter_discriminator(int size) {
     t.feature.assign(static_cast<std::size_t>(size), 0.0f);
     if (i % 2)
       for (int m = 0; m <= i % 8; ++m)
-        t.feature[static_cast<std::size_t>((i * 7 + 5 * m) % (size - 2))] = 0.2f + 0.8f * static_cast<float>((i + m) % 5) / 4;
+        t.feature[static_cast<std::size_t>((i * 7 + 5 * m) % (size - 5))] = 0.2f + 0.8f * static_cast<float>((i + m) % 5) / 4;
     t.feature[static_cast<std::size_t>(size - 1)] = static_cast<float>(i % 10) / 10;
     t.success = i % 2 == 0;
     trials.push_back(t);
@@ -494,7 +558,7 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   };
   // An interrupted append (a process killed mid-write): the unfinished line is dropped when
   // read, and cut off before the next append, which then reads back whole.
-  std::ofstream(path, std::ios::app) << "{\"format_version\": 1, \"feature\": [0.5";
+  std::ofstream(path, std::ios::app) << "{\"format_version\": 2, \"feature\": [0.5";
   EXPECT_EQ(bpl::load_training_set(path).size(), 5u);
   const auto c = synthetic(2, 3, 50);
   bpl::append_training_set(path, c);
@@ -509,7 +573,7 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   EXPECT_NE(message(twice).find("repeats the trial of line 2"), std::string::npos) << message(twice);
   // An unreadable line before the last is an error naming it.
   const auto broken = dir.path() / "broken.jsonl";
-  std::ofstream(broken) << "{\"format_version\": 1, \"feature\": [0.5\n";
+  std::ofstream(broken) << "{\"format_version\": 2, \"feature\": [0.5\n";
   bpl::append_training_set(broken, a);
   EXPECT_NE(message(broken).find("broken.jsonl:1"), std::string::npos) << message(broken);
   EXPECT_NE(message(broken).find("malformed"), std::string::npos) << message(broken);
@@ -556,8 +620,8 @@ TEST(SweptVolume, HalfATurnAboutTheApproachSwapsTheFingers) {
     points.push_back((T_world_tool * Vec3(0.1 * (uniform() - 0.5), 0.03 * (uniform() - 0.5), -0.08 * uniform())).cast<float>());
   const binpick::perception::NearestNeighbors scene(points);
   const binpick::perception::NearestNeighbors target({Eigen::Vector3f::Constant(1.0f)});
-  const auto f = volume.feature(scene, target, T_world_tool, 0.07);
-  const auto turned = volume.feature(scene, target, T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ()), 0.07);
+  const auto f = volume.feature(scene, target, T_world_tool, 0.07, {0.8, 0.06});
+  const auto turned = volume.feature(scene, target, T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ()), 0.07, {0.8, 0.06});
   ASSERT_GT(f.points_in_volume, 500);
   EXPECT_EQ(turned.points_in_volume, f.points_in_volume);
   const auto predicted = volume.half_turned(f);
@@ -604,7 +668,7 @@ TEST(Discriminator, CrossValidationByPileDoesNotLearnThePiles) {
   };
   for (int pile = 0; pile < 40; ++pile) {
     const bool held = uniform() < 0.5;
-    std::vector<float> signature(50);
+    std::vector<float> signature(53);
     for (auto& v : signature) v = static_cast<float>(uniform());
     for (int t = 0; t < 10; ++t) {
       bpl::TrainingSample sample;

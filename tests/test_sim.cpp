@@ -199,6 +199,24 @@ TEST(BinPhysics, GraspOfAnIsolatedBlockLiftsItOut) {
   EXPECT_TRUE(physics.objects().empty()) << "a held object leaves the cell";
 }
 
+TEST(BinPhysics, AHexNutLyingFlatIsHeldAcrossItsFlats) {
+  // A small part of convex pieces: a finger used to slide through a piece sideways (MuJoCo's
+  // box-mesh contact along the line between the centres of a long finger box and the piece).
+  const auto bin = default_bin();
+  const bg::HexNutParams nut;
+  bs::BinPhysics physics(bin, bg::Table{}, part_model("hex_nut"));
+  ASSERT_TRUE(physics.place({binpick::Pose(Eigen::Translation3d(bin.T_world_bin * binpick::Vec3(0, 0, nut.height / 2 + 1e-4)))}).at_rest);
+  for (double turn_deg : {0.0, 30.0}) {  // across flats and across corners, whichever way the nut lies
+    bs::BinPhysics again(bin, bg::Table{}, part_model("hex_nut"));
+    ASSERT_TRUE(again.place({physics.objects()[0].T_world_object}).at_rest);
+    binpick::Pose T = top_down_tool_at(bin, 0.0);
+    T.translation() = physics.objects()[0].T_world_object.translation();
+    T.translation().z() = bin.T_world_bin.translation().z() + 0.003;
+    T.linear() = T.linear() * Eigen::AngleAxisd(turn_deg * M_PI / 180, binpick::Vec3::UnitZ());
+    EXPECT_TRUE(again.grasp(0, T, 0.06).held) << turn_deg << " deg";
+  }
+}
+
 TEST(BinPhysics, GraspWithAFingerOnTheWallFailsAndLeavesTheBlock) {
   // The block 5 mm from the +x wall: the +x finger of a 5 cm opening comes down on the wall.
   const auto bin = default_bin();
@@ -227,7 +245,7 @@ TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
   ASSERT_EQ(trials.size(), 5u);
   EXPECT_EQ(seen, 5);
   for (const auto& t : trials) {
-    EXPECT_EQ(t.feature.size(), 50u);
+    EXPECT_EQ(t.feature.size(), 2u * 3 * 2 * 4 + 5) << "the default grid's cells, then 5 values";
     EXPECT_NE(t.provenance.find("sim seed 3"), std::string::npos) << t.provenance;
     EXPECT_EQ(t.group.rfind("sim seed 3 pile ", 0), 0u) << t.group;
   }
@@ -319,7 +337,7 @@ TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {
   std::vector<binpick::planning::TrainingSample> trials;
   for (int i = 0; i < 6; ++i) {
     binpick::planning::TrainingSample t;
-    t.feature.assign(50, 0.0f);
+    t.feature.assign(2 * 3 * 2 * 4 + 5, 0.0f);
     t.feature[static_cast<std::size_t>(i)] = 0.5f;
     t.success = i < 2 || i % 2 == 0;
     trials.push_back(t);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include <Eigen/Geometry>
 
@@ -44,8 +43,8 @@ void validate_grasps(const std::vector<Grasp>& grasps, const geometry::GripperGe
 bool blocks_gripper(const Vec3& p, const geometry::GripperGeometry& gripper, double opening, double margin) {
   if (std::abs(p.y()) > gripper.finger_width / 2 + margin) return false;
   const double x = std::abs(p.x()), inner = opening / 2 - margin, outer = opening / 2 + gripper.finger_thickness + margin;
-  if (x >= inner && x <= outer && p.z() > -gripper.finger_length - margin) return true;  // a finger or its path
-  return x <= outer && p.z() <= -gripper.finger_length + margin;                          // the palm and behind it
+  if (x >= inner && x <= outer && p.z() <= margin) return true;  // a finger, or the path it came along
+  return x <= outer && p.z() <= -gripper.finger_length + margin;  // the palm and behind it
 }
 
 namespace {
@@ -77,72 +76,129 @@ std::vector<SurfacePoint> sample_surface(const geometry::TriangleMesh& mesh, int
   return out;
 }
 
-struct Candidate {
-  Grasp grasp;
-  double cone_angle;  // [rad] of the far contact's normal from the closing axis
+// A closing line through the object: from the sampled point along `axis` to a far contact.
+struct ContactPair {
+  Vec3 near, axis;     // the sampled contact and the closing direction into the object
+  double width;        // [m] to the far contact
+  double margin;       // [m] opening - width
+  double quality;      // Grasp::contact_quality
 };
+
+// Where the line from `p` along `axis` crosses the mesh: distance, and whether it leaves the
+// object there (the face normal along the line).
+struct Crossing {
+  double distance;
+  bool leaving;
+  Vec3 normal;
+};
+
+std::vector<Crossing> crossings(const render::RayCaster& caster, const Vec3& p, const Vec3& axis, double extent) {
+  constexpr double kStart = 1e-6;  // [m] past each surface, so that the ray leaves it
+  std::vector<Crossing> out;
+  double travelled = kStart;
+  for (int k = 0; k < 16; ++k) {
+    const auto hit = caster.intersect(p + travelled * axis, axis, extent + 0.01);
+    if (!hit) break;
+    travelled += hit->distance;
+    out.push_back({travelled, hit->normal.dot(axis) > 0, hit->normal});
+    travelled += kStart;
+  }
+  return out;
+}
+
+// A direction drawn uniformly within `max_angle` of `d` (unit).
+Vec3 tilted(const Vec3& d, double max_angle, detail::Rng& rng) {
+  const double cos_t = 1.0 - rng.uniform() * (1.0 - std::cos(max_angle)), phi = 2 * M_PI * rng.uniform();
+  const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
+  const Vec3 u = d.unitOrthogonal(), v = d.cross(u);
+  return (cos_t * d + sin_t * (std::cos(phi) * u + std::sin(phi) * v)).normalized();
+}
 
 }  // namespace
 
 std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
                                     const AntipodalParams& p) {
   if (mesh.empty()) throw InputError("parameter", "mesh", "has no triangles");
-  if (p.samples < 1 || p.approaches < 1 || p.max_grasps < 1 || !(p.friction_cone_deg > 0) || !(p.depth >= 0) ||
-      !(p.opening_margin >= 0) || !(p.min_width > 0))
+  if (p.samples < 1 || p.approaches < 1 || p.approaches_kept < 1 || p.max_grasps < 1 || !(p.friction_cone_deg > 0) ||
+      !(p.depth >= 0) || !(p.opening_margin >= 0) || !(p.min_margin >= 0) || !(p.min_width > 0))
     throw InputError("parameter", "antipodal", "samples, approaches, max_grasps, friction cone and min_width must be > 0");
+  if (!(p.max_tilt_deg >= 0) || !(p.max_tilt_deg < p.friction_cone_deg))
+    throw InputError("parameter", "antipodal.max_tilt_deg", "must be in [0, friction_cone_deg)");
   render::RayCaster caster;
   caster.add(mesh, Pose::Identity(), 0);
   caster.commit();
   detail::Rng rng(p.seed);
   const auto surface = sample_surface(mesh, p.samples, rng);
-  const auto samples = mesh.surface_points(0.002);
   const double cone = p.friction_cone_deg * M_PI / 180;
   const double extent = mesh.bounds().diagonal().norm();
 
-  std::vector<Candidate> candidates;
+  std::vector<ContactPair> pairs;
   for (const auto& s : surface) {
-    const Vec3 axis = -s.n;  // into the object: the closing axis
-    // The far contact: where the line leaves the object for the last time (a tube is
-    // grasped across its outside, not across its wall).
-    constexpr double kStart = 1e-6;  // [m] past each surface, so that the ray leaves it
-    std::optional<render::RayCaster::Hit> exit;
-    double travelled = kStart;
-    for (int crossing = 0; crossing < 16; ++crossing) {
-      const auto hit = caster.intersect(s.p + travelled * axis, axis, extent + 0.01);
-      if (!hit) break;
-      travelled += hit->distance;
-      if (hit->normal.dot(axis) > 0) exit = render::RayCaster::Hit{travelled, hit->id, hit->normal};
-      travelled += kStart;
+    const Vec3 axis = tilted(-s.n, p.max_tilt_deg * M_PI / 180, rng);
+    const double near_angle = std::acos(std::clamp(axis.dot(-s.n), -1.0, 1.0));
+    const auto line = crossings(caster, s.p, axis, extent);
+    // The far contacts: the first exit (a pinch across one wall, when the object goes on
+    // behind a cavity) and the last (across the whole part).
+    std::vector<std::size_t> exits;
+    for (std::size_t k = 0; k < line.size(); ++k)
+      if (line[k].leaving) exits.push_back(k);
+    if (exits.empty()) continue;
+    if (exits.front() != exits.back()) exits = {exits.front(), exits.back()};
+    else exits = {exits.front()};
+    for (std::size_t k : exits) {
+      const double width = line[k].distance;
+      const double far_angle = std::acos(std::clamp(line[k].normal.dot(axis), -1.0, 1.0));
+      if (std::max(near_angle, far_angle) > cone || width < p.min_width) continue;
+      // The margin: the usual one, less where the gripper's opening or (a pinch) the cavity
+      // behind the wall leaves less room for the inner finger.
+      double margin = std::min(p.opening_margin, gripper.max_opening - width);
+      if (k + 1 < line.size()) margin = std::min(margin, 2 * (line[k + 1].distance - width - gripper.finger_thickness - 0.001));
+      if (margin < p.min_margin) continue;
+      pairs.push_back({s.p, axis, width, margin, 1.0 - std::max(near_angle, far_angle) / cone});
     }
-    if (!exit) continue;
-    const double angle = std::acos(std::clamp(exit->normal.dot(axis), -1.0, 1.0));
-    const double width = exit->distance;
-    if (angle > cone || width < p.min_width || width + p.opening_margin > gripper.max_opening) continue;
-    const double opening = width + p.opening_margin;
-    const Vec3 centre = s.p + axis * (width / 2);
-    Vec3 u = axis.unitOrthogonal(), v = axis.cross(u);
+  }
+  std::stable_sort(pairs.begin(), pairs.end(), [](const ContactPair& a, const ContactPair& b) { return a.quality > b.quality; });
+
+  const auto samples = mesh.surface_points(0.002);
+  std::vector<Grasp> out;
+  std::vector<std::pair<Vec3, Vec3>> kept;  // centre and axis of the contact pairs taken
+  for (const auto& c : pairs) {
+    const Vec3 centre = c.near + c.axis * (c.width / 2);
+    const bool similar = std::any_of(kept.begin(), kept.end(), [&](const std::pair<Vec3, Vec3>& k) {
+      return (k.first - centre).norm() < p.min_separation && std::abs(k.second.dot(c.axis)) > std::cos(20 * M_PI / 180);
+    });
+    if (similar) continue;
+    // The clear approaches around the line, then of them the first and those furthest from
+    // the ones taken.
+    const double opening = c.width + c.margin;
+    const Vec3 u = c.axis.unitOrthogonal(), v = c.axis.cross(u);
     const double phase = rng.uniform() * 2 * M_PI / p.approaches;
+    std::vector<Grasp> clear;
     for (int k = 0; k < p.approaches; ++k) {
       const double theta = phase + 2 * M_PI * k / p.approaches;
       const Vec3 approach = std::cos(theta) * u + std::sin(theta) * v;
-      Grasp g{tool_pose(centre + p.depth * approach, approach, axis, "antipodal"), opening, p.depth};
+      Grasp g{tool_pose(centre + p.depth * approach, approach, c.axis, "antipodal"), opening, p.depth, c.quality};
       const Pose T_tool_object = g.T_object_tool.inverse();
-      const bool clear = std::none_of(samples.begin(), samples.end(), [&](const Vec3& q) {
-        return blocks_gripper(T_tool_object * q, gripper, opening, 0.001);
-      });
-      if (clear) candidates.push_back({g, angle});
+      if (std::none_of(samples.begin(), samples.end(),
+                       [&](const Vec3& q) { return blocks_gripper(T_tool_object * q, gripper, opening, 0.001); }))
+        clear.push_back(g);
     }
-  }
-  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.cone_angle < b.cone_angle; });
-  std::vector<Grasp> out;
-  for (const auto& c : candidates) {
-    const auto similar = [&](const Grasp& g) {
-      const Mat3 &A = g.T_object_tool.linear(), &B = c.grasp.T_object_tool.linear();
-      return (g.T_object_tool.translation() - c.grasp.T_object_tool.translation()).norm() < p.min_separation &&
-             std::abs(A.col(0).dot(B.col(0))) > std::cos(20 * M_PI / 180) && A.col(2).dot(B.col(2)) > std::cos(30 * M_PI / 180);
-    };
-    if (std::none_of(out.begin(), out.end(), similar)) out.push_back(c.grasp);
-    if (static_cast<int>(out.size()) == p.max_grasps) break;
+    if (clear.empty()) continue;
+    kept.emplace_back(centre, c.axis);
+    std::vector<Grasp> taken{clear.front()};
+    while (static_cast<int>(taken.size()) < std::min<int>(p.approaches_kept, static_cast<int>(clear.size()))) {
+      const auto closeness = [&](const Grasp& g) {  // cos of the angle to the nearest taken approach
+        double cos_nearest = -1;
+        for (const auto& t : taken) cos_nearest = std::max(cos_nearest, t.T_object_tool.linear().col(2).dot(g.T_object_tool.linear().col(2)));
+        return cos_nearest;
+      };
+      taken.push_back(*std::min_element(clear.begin(), clear.end(),
+                                        [&](const Grasp& a, const Grasp& b) { return closeness(a) < closeness(b); }));
+    }
+    for (const auto& g : taken) {
+      if (static_cast<int>(out.size()) == p.max_grasps) return out;
+      out.push_back(g);
+    }
   }
   return out;
 }

@@ -155,6 +155,9 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   std::vector<perception::NearestNeighbors> targets;
   std::vector<std::vector<Eigen::Vector3f>> targets_posed;
   std::vector<double> heights;
+  Eigen::AlignedBox3f model_box;
+  for (const auto& p : model_points) model_box.extend(p);
+  const double object_size = model_box.diagonal().norm();
   for (const auto& o : objects) {
     std::vector<Eigen::Vector3f> posed;
     double top = -1e18;
@@ -212,8 +215,8 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
         c.T_world_tool.translation() -= backoff * c.T_world_tool.linear().col(2);
       }
     }
-    c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening);
-    const int cells = volume_.feature_size() - 2;
+    c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size});
+    const int cells = volume_.cell_count();
     c.clearance = 1.0 - static_cast<double>(std::count_if(c.feature.values.begin(), c.feature.values.begin() + cells,
                                                           [](float v) { return v > 0; })) / cells;
     if (discriminator_) c.probability = discriminator_->probability(c.feature.values);

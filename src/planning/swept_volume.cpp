@@ -18,14 +18,16 @@ SweptVolume::SweptVolume(geometry::GripperGeometry gripper, geometry::Bin bin, S
   constexpr int kMaxCells = 64;  // per axis (the default grid: 3 x 2 x 4)
   for (int n : {params_.cells_closing, params_.cells_width, params_.cells_length})
     if (n < 1 || n > kMaxCells) throw InputError("parameter", "swept_volume.cells", "grid sizes must be in [1, 64]");
-  if (!(params_.saturation > 0) || !(params_.target_clearance >= 0) || !(params_.wall_scale > 0))
-    throw InputError("parameter", "swept_volume", "saturation and wall_scale must be > 0, target_clearance >= 0");
+  if (!(params_.saturation > 0) || !(params_.target_clearance >= 0) || !(params_.wall_scale > 0) || !(params_.size_scale > 0))
+    throw InputError("parameter", "swept_volume", "saturation, wall_scale and size_scale must be > 0, target_clearance >= 0");
 }
 
-int SweptVolume::feature_size() const { return 2 * params_.cells_closing * params_.cells_width * params_.cells_length + 2; }
+int SweptVolume::cell_count() const { return 2 * params_.cells_closing * params_.cells_width * params_.cells_length; }
+
+int SweptVolume::feature_size() const { return cell_count() + 5; }
 
 GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
-                                  const Pose& T_world_tool, double opening) const {
+                                  const Pose& T_world_tool, double opening, const GraspTraits& traits) const {
   const int nc = params_.cells_closing, nw = params_.cells_width, nl = params_.cells_length, cells = nc * nw * nl;
   std::vector<int> counts(static_cast<std::size_t>(2 * cells), 0);
   const Pose T_tool_world = T_world_tool.inverse();
@@ -47,7 +49,7 @@ GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, con
       ++f.points_in_volume;
     }
   }
-  f.values.reserve(counts.size() + 2);
+  f.values.reserve(static_cast<std::size_t>(feature_size()));
   for (int n : counts) f.values.push_back(static_cast<float>(std::min(1.0, n / params_.saturation)));
 
   const Vec3 approach = T_world_tool.linear().col(2);
@@ -57,6 +59,9 @@ GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, con
   f.wall_distance = std::max(0.0, std::min(bin_.inner_size.x() / 2 - std::abs(q.x()), bin_.inner_size.y() / 2 - std::abs(q.y())));
   f.values.push_back(static_cast<float>(f.approach_angle / M_PI));
   f.values.push_back(static_cast<float>(std::min(1.0, f.wall_distance / params_.wall_scale)));
+  f.values.push_back(static_cast<float>(std::clamp(traits.contact_quality, 0.0, 1.0)));
+  f.values.push_back(static_cast<float>(std::clamp(opening / gripper_.max_opening, 0.0, 1.0)));
+  f.values.push_back(static_cast<float>(std::clamp(traits.object_size / params_.size_scale, 0.0, 1.0)));
   return f;
 }
 

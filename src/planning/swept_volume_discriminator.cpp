@@ -255,7 +255,8 @@ void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
   j["feature_size"] = impl_->feature_size;
   j["training_samples"] = impl_->training_samples;
   j["swept_volume"] = {{"cells_closing", g.cells_closing}, {"cells_width", g.cells_width}, {"cells_length", g.cells_length},
-                       {"saturation", g.saturation},       {"target_clearance", g.target_clearance}, {"wall_scale", g.wall_scale}};
+                       {"saturation", g.saturation},       {"target_clearance", g.target_clearance}, {"wall_scale", g.wall_scale},
+                       {"size_scale", g.size_scale}};
   if (impl_->kind == ClassifierKind::LinearSvm) {
     j["linear"] = {{"weights", impl_->weights}, {"bias", impl_->bias}, {"platt", {impl_->platt_a, impl_->platt_b}}};
   } else {
@@ -276,7 +277,8 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
   const int version = field<int>(j, "format_version", src);
   if (version != kDiscriminatorFormatVersion)
     throw InputError(src, "format_version", "is " + std::to_string(version) + ", this binpick reads " +
-                                                std::to_string(kDiscriminatorFormatVersion) + " (train the model again)");
+                                                std::to_string(kDiscriminatorFormatVersion) +
+                                                " (features of another layout: train the model again on trials of this binpick)");
   auto impl = std::make_shared<Impl>();
   impl->kind = classifier_kind(field<std::string>(j, "classifier", src));
   auto& g = impl->feature_params;
@@ -287,6 +289,7 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
   g.saturation = field<double>(sv, "saturation", src, "swept_volume");
   g.target_clearance = field<double>(sv, "target_clearance", src, "swept_volume");
   g.wall_scale = field<double>(sv, "wall_scale", src, "swept_volume");
+  g.size_scale = field<double>(sv, "size_scale", src, "swept_volume");
   impl->feature_size = field<int>(j, "feature_size", src);
   if (impl->feature_size != expected_size(g))
     throw InputError(src, "feature_size", std::to_string(impl->feature_size) + " does not match the swept-volume grid (" +
@@ -381,7 +384,9 @@ std::vector<TrainingSample> load_training_set(const std::filesystem::path& path)
     }
     const int version = field<int>(j, "format_version", where);
     if (version != kTrainingSetFormatVersion)
-      throw InputError(where, "format_version", "is " + std::to_string(version) + ", this binpick reads " + std::to_string(kTrainingSetFormatVersion));
+      throw InputError(where, "format_version", "is " + std::to_string(version) + ", this binpick reads " +
+                                                    std::to_string(kTrainingSetFormatVersion) +
+                                                    " (features of another layout: collect the trials again)");
     TrainingSample t;
     t.feature = field<std::vector<float>>(j, "feature", where);
     t.success = field<bool>(j, "success", where);

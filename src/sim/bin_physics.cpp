@@ -275,12 +275,27 @@ struct BinPhysics::Impl {
       << "<body name=\"gripper\" pos=\"" << vec(kParking) << "\">\n<freejoint name=\"gripper\"/>\n"
       << "<geom type=\"box\" size=\"" << vec(Vec3(half_gap + t, gp.finger_width / 2, 0.01)) << "\" pos=\"0 0 "
       << -gp.finger_length - 0.01 << "\" contype=\"2\" conaffinity=\"2\" density=\"2000\"/>\n";
+    // Each finger collides as a stack of boxes, short at the tip and doubling towards the palm:
+    // MuJoCo 2.2 finds box-mesh contacts along the line between the two centres (MPR), and from
+    // the centre of one long finger box that line runs steeply down into a small part lying
+    // under it, so that the finger slid through the part sideways.
+    std::vector<double> segments;  // lengths from the tip
+    for (double length = t / 2, left = gp.finger_length; left > 0; length *= 2) {
+      segments.push_back(left > 2 * length ? length : left);
+      left -= segments.back();
+    }
     for (int side : {-1, 1}) {
       const char* name = side < 0 ? "finger_l" : "finger_r";
       x << "<body name=\"" << name << "\" pos=\"" << side * (half_gap + t / 2) << " 0 " << -gp.finger_length / 2
         << "\">\n<joint name=\"" << name << "\" type=\"slide\" axis=\"" << -side << " 0 0\" range=\"0 " << half_gap
-        << "\" damping=\"20\"/>\n<geom name=\"" << name << "\" type=\"box\" size=\"" << vec(finger_half)
-        << "\" density=\"2000\"/>\n</body>\n";
+        << "\" damping=\"20\"/>\n";
+      double from_tip = 0;  // the finger body's frame is at the finger's middle, z towards the tip
+      for (double length : segments) {
+        x << "<geom type=\"box\" size=\"" << vec(Vec3(finger_half.x(), finger_half.y(), length / 2)) << "\" pos=\"0 0 "
+          << gp.finger_length / 2 - from_tip - length / 2 << "\" density=\"2000\"/>\n";
+        from_tip += length;
+      }
+      x << "</body>\n";
     }
     x << "</body>\n</worldbody>\n"
       << "<equality><weld body1=\"gripper_target\" body2=\"gripper\" solref=\"0.01 1\"/></equality>\n<actuator>\n";

@@ -353,7 +353,10 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     if (run.stop.empty()) run.stop = physics.objects().empty() ? "bin empty" : "step limit";
     run.remaining = static_cast<int>(physics.objects().size());
   }
+  // The kernel updates VmHWM lazily (when the resident set shrinks), so a step's reading may
+  // lie above it.
   run.peak_resident_bytes = peak_resident_bytes();
+  for (const auto& step : run.steps) run.peak_resident_bytes = std::max(run.peak_resident_bytes, step.resident_bytes);
   return run;
 }
 

@@ -19,6 +19,10 @@ struct Grasp {
   Pose T_object_tool = Pose::Identity();
   double opening = 0.0;        ///< [m] finger gap on approach
   double contact_depth = 0.0;  ///< [m] behind the fingertips, where the closing line meets the object
+  /// [0, 1] how far inside the friction cone both contact normals are: 1 - (the larger angle
+  /// of a contact normal to the closing line) / (the cone's half angle). Grasps given in a cell
+  /// file are taken as 1.
+  double contact_quality = 1.0;
 };
 
 /// The tool pose from a position, an approach and a closing direction (object frame).
@@ -32,28 +36,36 @@ void validate_grasps(const std::vector<Grasp>& grasps, const geometry::GripperGe
 
 struct AntipodalParams {
   int samples = 600;              ///< surface points tried (area-weighted, seeded)
-  int approaches = 8;             ///< approach directions tried around each closing axis
-  double friction_cone_deg = 12;  ///< the far contact's normal within this of the closing axis
-  double min_width = 0.003;       ///< [m] thinner contacts are not grasped
-  double opening_margin = 0.02;   ///< [m] opening = contact width + this (capped at the gripper's)
+  int approaches = 8;             ///< approach directions tried around each closing line ...
+  int approaches_kept = 2;        ///< ... of which at most this many clear ones are kept, far apart
+  double friction_cone_deg = 12;  ///< both contact normals within this of the closing line
+  /// Closing lines are drawn within this of the sampled point's inward normal, so that a grasp
+  /// may close at a slant (away from a wall, say); the quality tells the cost.
+  double max_tilt_deg = 8;
+  double min_width = 0.001;       ///< [m] thinner contacts are not grasped
+  double opening_margin = 0.02;   ///< [m] opening = contact width + this (capped at the gripper's) ...
+  double min_margin = 0.006;      ///< [m] ... or, for a pinch, what the cavity behind the wall allows, at least this
   double depth = 0.012;           ///< [m] how far the fingertips reach past the contacts
-  double min_separation = 0.01;   ///< [m] grasps closer than this with similar axes are one
-  int max_grasps = 24;
+  double min_separation = 0.01;   ///< [m] contact lines closer than this with similar directions are one
+  int max_grasps = 32;
   std::uint64_t seed = 1;
 };
 
-/// Antipodal grasps of a closed mesh (object frame): a sampled surface point and the point
-/// where the ray into the object along its inward normal leaves it for the last time (a tube
-/// is grasped across its outside), when the normal there is
-/// within the friction cone of the closing axis and the width fits the gripper; approaches
-/// around the axis whose open fingers and palm stay clear of the object. Best contacts
-/// first, nearly equal grasps dropped, at most max_grasps. Same seed, same grasps.
+/// Antipodal grasps of a closed mesh (object frame). From a sampled surface point, a closing
+/// line into the object (its inward normal, tilted by up to max_tilt_deg) and two far
+/// contacts on it: where it first leaves the object (a pinch across one wall, rim or flange,
+/// with a finger in the cavity behind it) and where it leaves it for the last time (across
+/// the whole part). A contact pair is kept when both contact normals lie in the friction cone
+/// and the width fits the gripper; around the line, approaches whose open fingers and palm
+/// stay clear of the object. Contact pairs best quality first, nearly equal ones dropped, up
+/// to approaches_kept approaches each, at most max_grasps. Same seed, same grasps.
 /// @throws InputError for an empty mesh or bad parameters
 std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
                                     const AntipodalParams& params = {});
 
-/// True when a point (tool frame) lies in an open finger, in the path of a finger's approach
-/// (in front of it along z), or behind the fingertips within the palm's footprint.
+/// True when a point (tool frame) lies in an open finger or in the column it came down along
+/// the approach (behind its tip), or behind the fingers within the palm's footprint. What lies
+/// in front of the fingertips is never reached: a finger may end above a cup's bottom.
 bool blocks_gripper(const Vec3& p_tool, const geometry::GripperGeometry& gripper, double opening, double margin = 0.0);
 
 }  // namespace binpick::planning

@@ -1,9 +1,11 @@
 #pragma once
 /// @file
 /// The discriminator's input (paper Sec. 4.3): the points inside the volume each finger sweeps
-/// while it closes, counted on a fixed grid per finger, plus the grasp's approach angle to
-/// the vertical and its distance to the nearest bin wall. The fingers may touch neighbouring
-/// objects and still succeed; the learned model tells which distributions of points do.
+/// while it closes, counted on a fixed grid per finger, plus what does not depend on which part
+/// it is: the grasp's approach angle to the vertical, its distance to the nearest bin wall, its
+/// contact quality, its opening and the object's size. The fingers may touch neighbouring
+/// objects and still succeed; the learned model tells which distributions of points do. A
+/// model trained on trials of many parts applies to a part it never saw.
 
 #include <array>
 #include <vector>
@@ -24,6 +26,13 @@ struct SweptVolumeParams {
   double saturation = 20;          ///< points in a cell that make its value 1 (2 mm voxel clouds)
   double target_clearance = 0.004; ///< [m] points this close to the target's model are its own
   double wall_scale = 0.10;        ///< [m] wall distances at or beyond this give 1
+  double size_scale = 0.20;        ///< [m] object sizes at or beyond this give 1
+};
+
+/// What the feature takes from the grasp set and the model besides the points.
+struct GraspTraits {
+  double contact_quality = 1.0;  ///< Grasp::contact_quality
+  double object_size = 0.0;      ///< [m] the model's bounding-box diagonal
 };
 
 /// The box (tool frame) that the finger on `side` (-1: the -x finger, +1: the +x one) sweeps
@@ -31,7 +40,9 @@ struct SweptVolumeParams {
 geometry::Primitive finger_swept_box(const geometry::GripperGeometry& gripper, double opening, int side);
 
 struct GraspFeature {
-  std::vector<float> values;  ///< [0, 1] each: the two fingers' cells, then approach, wall distance
+  /// [0, 1] each: the two fingers' cells, then approach angle / pi, wall distance / wall_scale,
+  /// contact quality, opening / max_opening, object size / size_scale
+  std::vector<float> values;
   int points_in_volume = 0;   ///< points counted (both fingers), before saturation
   double approach_angle = 0;  ///< [rad] of the approach from straight down
   double wall_distance = 0;   ///< [m] horizontal, tool origin to the nearest inner wall
@@ -40,10 +51,12 @@ struct GraspFeature {
 /// Thread-safe.
 class SweptVolume {
  public:
-  /// @throws InputError for grid sizes < 1 or non-positive saturation, clearance or scale
+  /// @throws InputError for grid sizes < 1 or non-positive saturation, clearance or scales
   SweptVolume(geometry::GripperGeometry gripper, geometry::Bin bin, SweptVolumeParams params = {});
 
-  /// 2 x cells + 2.
+  /// The grid cells of both fingers: the first values of a feature.
+  int cell_count() const;
+  /// cell_count() + 5.
   int feature_size() const;
 
   /// The feature of a grasp at T_world_tool opened to `opening`. `scene`: the merged cloud
@@ -52,7 +65,7 @@ class SweptVolume {
   /// Cell order: finger -x then +x; per finger closing (outer to inner) slowest, then width
   /// (-y to +y), then length (fingertip to palm).
   GraspFeature feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
-                       const Pose& T_world_tool, double opening) const;
+                       const Pose& T_world_tool, double opening, const GraspTraits& traits) const;
 
   /// The feature of the same grasp turned half a turn about its approach: the fingers swap
   /// and their width axes reverse (exact up to points on cell boundaries).

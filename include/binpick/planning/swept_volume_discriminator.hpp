@@ -77,8 +77,10 @@ class SweptVolumeDiscriminator {
 };
 
 /// 2: the classifier as binpick evaluates it (weights, or trees), no longer OpenCV's model text.
-constexpr int kDiscriminatorFormatVersion = 2;
-constexpr int kTrainingSetFormatVersion = 1;
+/// 3: features with contact quality, opening and object size (GraspFeature::values).
+constexpr int kDiscriminatorFormatVersion = 3;
+/// 2: features with contact quality, opening and object size.
+constexpr int kTrainingSetFormatVersion = 2;
 
 struct CrossValidation {
   int folds = 0;
