@@ -656,6 +656,51 @@ TEST(GraspSelection, TheSameGraspHalfATurnAboutItsApproachKeepsTheWristCameraOff
   EXPECT_EQ(turned, 1) << "the grasp as given fits at one wall, its half turn at the other";
 }
 
+TEST(Discriminator, LeaveOnePartOutScoresEachPartWithAModelThatNeverSawIt) {
+  // Three parts whose trials follow one rule (held when the fingers' cells are nearly empty):
+  // a model of the other two parts predicts the third.
+  const int size = 2 * 3 * 2 * 4 + 5;
+  auto trials = synthetic(360, 7, size);
+  const std::vector<std::string> parts{"washer", "cup", "l_bracket"};
+  for (std::size_t i = 0; i < trials.size(); ++i) trials[i].part = parts[i % 3];
+  bpl::DiscriminatorParams params;
+  params.kind = bpl::ClassifierKind::LinearSvm;
+  const auto holdouts = bpl::leave_one_part_out(trials, params, {});
+  ASSERT_EQ(holdouts.size(), 3u);
+  EXPECT_EQ(holdouts[0].part, "cup") << "in name order";
+  for (const auto& h : holdouts) {
+    ASSERT_TRUE(h.trained);
+    // The reference: the model trained on the other parts by hand, its predictions counted.
+    std::vector<bpl::TrainingSample> others, own;
+    for (const auto& t : trials) (t.part == h.part ? own : others).push_back(t);
+    const auto model = bpl::SweptVolumeDiscriminator::train(others, params, {});
+    int held = 0, accepted = 0, accepted_held = 0;
+    for (const auto& t : own) {
+      const bool accept = model.probability(t.feature) >= 0.5;
+      held += t.success, accepted += accept, accepted_held += accept && t.success;
+    }
+    EXPECT_EQ(h.score.trials, 120);
+    EXPECT_DOUBLE_EQ(h.score.success_rate, held / 120.0);
+    EXPECT_DOUBLE_EQ(h.score.accepted_fraction, accepted / 120.0);
+    EXPECT_DOUBLE_EQ(h.score.accepted_success_rate, static_cast<double>(accepted_held) / accepted);
+    EXPECT_GT(h.score.accepted_success_rate, h.score.success_rate + 0.2) << h.part << ": the rule carries over";
+    EXPECT_GT(h.score.roc_auc, 0.9) << h.part;
+  }
+  // The part survives the training set file.
+  binpick::test::TempDir dir;
+  bpl::append_training_set(dir.path() / "trials.jsonl", {trials[0], trials[1]});
+  const auto loaded = bpl::load_training_set(dir.path() / "trials.jsonl");
+  ASSERT_EQ(loaded.size(), 2u);
+  EXPECT_EQ(loaded[0].part, trials[0].part);
+  EXPECT_EQ(loaded[1].part, trials[1].part);
+  // A trial without a part, or one part only: errors.
+  auto unknown = trials;
+  unknown[5].part.clear();
+  EXPECT_THROW(bpl::leave_one_part_out(unknown, params, {}), binpick::InputError);
+  for (auto& t : unknown) t.part = "cup";
+  EXPECT_THROW(bpl::leave_one_part_out(unknown, params, {}), binpick::InputError);
+}
+
 TEST(Discriminator, CrossValidationByPileDoesNotLearnThePiles) {
   // 40 piles of 10 trials; a pile's trials share its label and (up to noise) its feature, and
   // nothing else tells success from failure. Stratified folds put every pile into the

@@ -1,8 +1,10 @@
 // The simulated cell: piles at rest inside the bin, reproducible, and picks that only disturb
 // the neighbourhood of the target.
 #include <cmath>
+#include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
@@ -12,6 +14,7 @@
 #include "binpick/sim/bin_physics.hpp"
 #include "binpick/sim/picking.hpp"
 #include "test_paths.hpp"
+#include "test_util.hpp"
 
 namespace bg = binpick::geometry;
 namespace bs = binpick::sim;
@@ -248,6 +251,7 @@ TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
     EXPECT_EQ(t.feature.size(), 2u * 3 * 2 * 4 + 5) << "the default grid's cells, then 5 values";
     EXPECT_NE(t.provenance.find("sim seed 3"), std::string::npos) << t.provenance;
     EXPECT_EQ(t.group.rfind("sim seed 3 pile ", 0), 0u) << t.group;
+    EXPECT_EQ(t.part, cell.object.part) << "the cell's part, for a part-agnostic training set";
   }
   for (int threads : {1, 3}) {
     params.num_threads = threads;
@@ -326,6 +330,48 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
     EXPECT_GT(s.resident_bytes, std::uint64_t{20} << 20) << "measured: the process holds the cell, robot and views";
     EXPECT_LE(s.resident_bytes, run.peak_resident_bytes);
   }
+  EXPECT_EQ(run.objects, 6);
+  EXPECT_EQ(run.piles, 2);
+  EXPECT_EQ(run.bins_emptied, 2);
+  // RUN.json: the totals a cell's commissioning report needs.
+  binpick::test::TempDir dir;
+  bs::save_picking_run(run, "baseline", dir.path() / "RUN.json");
+  std::ifstream in(dir.path() / "RUN.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["bins_emptied"], 2);
+  EXPECT_EQ(j["objects"], 6);
+  EXPECT_DOUBLE_EQ(j["picks_per_object"].get<double>(), run.picks / 6.0);
+  double vision_planning = 0;
+  for (const auto& s : run.steps) vision_planning += s.view_seconds + s.recognition_seconds + s.selection_seconds;
+  EXPECT_NEAR(j["vision_planning_seconds_per_pick"].get<double>(), vision_planning / run.picks, 1e-9);
+  EXPECT_TRUE(j["fallbacks"].is_object());
+}
+
+TEST(Picking, AnObjectThatKeepsFailingIsSeenAgainThenLeftAlone) {
+  // Fingers too weak to lift anything: every pick of the one L-bracket fails where it lies.
+  auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  cell.gripper.grip_force = 0.01;
+  binpick::perception::ViewDatabaseParams views;
+  views.intrinsics = cell.sensor.camera.intrinsics;
+  const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
+  bs::PickingRunParams params;
+  binpick::Pose T(Eigen::Translation3d(cell.bin.T_world_bin * binpick::Vec3(0.0, 0.0, 0.02)));
+  T.rotate(Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitX()));
+  params.placed = {T};
+  params.seed = 5;
+  params.max_steps = 8;
+  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  ASSERT_EQ(run.picks, 3) << "two failed picks, one more after another look, then no more";
+  EXPECT_EQ(run.successes, 0);
+  EXPECT_EQ(run.stop, "nothing pickable");
+  EXPECT_EQ(run.remaining, 1);
+  EXPECT_EQ(run.bins_emptied, 0);
+  ASSERT_EQ(run.steps.size(), 4u);
+  EXPECT_TRUE(run.steps[0].fallbacks.empty());
+  EXPECT_TRUE(run.steps[1].fallbacks.empty());
+  EXPECT_EQ(run.steps[2].fallbacks, std::vector<std::string>{"re-view failing object"});
+  EXPECT_EQ(run.steps[3].given_up, 1);
+  EXPECT_EQ(run.steps[3].object_id, -1);
 }
 
 TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {

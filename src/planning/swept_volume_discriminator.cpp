@@ -347,6 +347,7 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
     j["success"] = t.success;
     j["provenance"] = t.provenance;
     if (!t.group.empty()) j["group"] = t.group;
+    if (!t.part.empty()) j["part"] = t.part;
     lines += j.dump() + "\n";
   }
   // A process killed during an append leaves a last line without its newline: that trial is
@@ -392,6 +393,7 @@ std::vector<TrainingSample> load_training_set(const std::filesystem::path& path)
     t.success = field<bool>(j, "success", where);
     t.provenance = field<std::string>(j, "provenance", where);
     if (j.contains("group")) t.group = field<std::string>(j, "group", where);
+    if (j.contains("part")) t.part = field<std::string>(j, "part", where);
     if (!samples.empty() && t.feature.size() != samples.front().feature.size())
       throw InputError(where, "feature", "has " + std::to_string(t.feature.size()) + " values, the first line " +
                                              std::to_string(samples.front().feature.size()));
@@ -427,6 +429,54 @@ double roc_auc(const std::vector<double>& scores, const std::vector<bool>& label
   return (rank_sum - positives * (positives + 1) / 2) / (positives * negatives);
 }
 
+HeldOutScore score_held_out(const SweptVolumeDiscriminator& model, const std::vector<TrainingSample>& trials) {
+  HeldOutScore out;
+  out.trials = static_cast<int>(trials.size());
+  if (trials.empty()) return out;
+  std::vector<double> scores;
+  std::vector<bool> labels;
+  int held = 0, accepted = 0, accepted_held = 0;
+  for (const auto& t : trials) {
+    const double p = model.probability(t.feature);
+    scores.push_back(p);
+    labels.push_back(t.success);
+    held += t.success;
+    accepted += p >= 0.5;
+    accepted_held += p >= 0.5 && t.success;
+  }
+  const double n = static_cast<double>(trials.size());
+  out.success_rate = held / n;
+  out.accepted_fraction = accepted / n;
+  out.accepted_success_rate = accepted > 0 ? static_cast<double>(accepted_held) / accepted : 0.0;
+  if (held > 0 && held < out.trials) out.roc_auc = roc_auc(scores, labels);
+  return out;
+}
+
+std::vector<PartHoldout> leave_one_part_out(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
+                                            const SweptVolumeParams& feature_params) {
+  std::map<std::string, std::vector<TrainingSample>> by_part;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (samples[i].part.empty())
+      throw InputError("training set", "trial " + std::to_string(i) + ".part", "is unknown (" + samples[i].provenance + ")");
+    by_part[samples[i].part].push_back(samples[i]);
+  }
+  if (by_part.size() < 2) throw InputError("training set", "part", "leave-one-part-out needs trials of at least two parts");
+  std::vector<PartHoldout> out;
+  for (const auto& [part, held_out] : by_part) {
+    PartHoldout h;
+    h.part = part;
+    std::vector<TrainingSample> others;
+    for (const auto& t : samples)
+      if (t.part != part) others.push_back(t);
+    const auto successes = std::count_if(others.begin(), others.end(), [](const TrainingSample& t) { return t.success; });
+    h.trained = successes > 0 && successes < static_cast<long>(others.size());
+    if (h.trained) h.score = score_held_out(SweptVolumeDiscriminator::train(others, params, feature_params), held_out);
+    else h.score.trials = static_cast<int>(held_out.size());
+    out.push_back(std::move(h));
+  }
+  return out;
+}
+
 std::vector<LearningCurvePoint> learning_curve(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
                                                const SweptVolumeParams& feature_params, double holdout, double* test_success_rate) {
   const std::size_t test_size = static_cast<std::size_t>(std::lround(holdout * static_cast<double>(samples.size())));
@@ -450,19 +500,13 @@ std::vector<LearningCurvePoint> learning_curve(const std::vector<TrainingSample>
     const auto model = SweptVolumeDiscriminator::train(first, params, feature_params);
     LearningCurvePoint point;
     point.trials = static_cast<int>(n);
-    std::vector<double> scores;
-    int accepted = 0, accepted_held = 0, correct = 0;
-    for (const auto& t : test) {
-      const double p = model.probability(t.feature);
-      scores.push_back(p);
-      accepted += p >= 0.5;
-      accepted_held += p >= 0.5 && t.success;
-      correct += (p >= 0.5) == t.success;
-    }
-    point.accepted_fraction = static_cast<double>(accepted) / static_cast<double>(test.size());
-    point.accepted_success_rate = accepted > 0 ? static_cast<double>(accepted_held) / accepted : 0.0;
+    int correct = 0;
+    for (const auto& t : test) correct += (model.probability(t.feature) >= 0.5) == t.success;
+    const auto score = score_held_out(model, test);
+    point.accepted_fraction = score.accepted_fraction;
+    point.accepted_success_rate = score.accepted_success_rate;
     point.accuracy = static_cast<double>(correct) / static_cast<double>(test.size());
-    point.roc_auc = roc_auc(scores, labels);
+    point.roc_auc = score.roc_auc;
     curve.push_back(point);
   }
   return curve;
@@ -480,7 +524,9 @@ CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const
     for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng.next() % i]);
   };
   std::map<std::string, std::vector<std::size_t>> groups;
-  for (std::size_t i = 0; i < samples.size(); ++i) groups[samples[i].group].push_back(i);
+  // Piles of different parts may share a group name (the same seed): the part tells them apart.
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    groups[samples[i].group.empty() ? "" : samples[i].part + '\n' + samples[i].group].push_back(i);
   const bool grouped = !groups.count("") && groups.size() >= static_cast<std::size_t>(folds);
   std::vector<int> fold(samples.size());
   if (grouped) {

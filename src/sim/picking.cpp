@@ -159,6 +159,7 @@ PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& param
                   static_cast<unsigned long long>(params.seed), pile, trial, chosen->object_id, chosen->grasp);
     sample.provenance = provenance;
     sample.group = "sim seed " + std::to_string(params.seed) + " pile " + std::to_string(pile);
+    sample.part = object.name;
     out.samples.push_back(std::move(sample));
     if (!result.held) {
       const auto now = physics.objects();  // where the trial left it
@@ -255,8 +256,19 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       physics.drop(params.count, seed);
     else
       physics.place(params.placed);
+    run.objects += static_cast<int>(physics.objects().size());
     perception::RecognitionMemory memory;
     std::vector<std::pair<int, int>> failed;
+    struct FailureSite {
+      Vec3 position;  // where the object lay
+      int picks;      // failed picks there
+      bool reviewed;  // seen again from another view after its second
+    };
+    std::vector<FailureSite> sites;
+    const double same_object = 0.5 * views.object_diameter();
+    const auto site_of = [&](const Vec3& p) {
+      return std::find_if(sites.begin(), sites.end(), [&](const FailureSite& f) { return (f.position - p).norm() < same_object; });
+    };
     run.stop.clear();
     const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
     for (int step = 0; step < max_steps; ++step) {
@@ -282,12 +294,37 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
                                        binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next());
       auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
       map.insert(to_world(depth.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+
+      const auto look_from = [&](const Pose& T_view, int stream) {
+        const auto again = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
+                                         binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream);
+        recognition = recognizer.recognize(again.points, T_view, {});
+        map.insert(to_world(again.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+      };
+      // An object where two picks failed: seen again from another view before its last try.
+      const Pose T_other_view = T_world_camera.isApprox(T_look_again) ? cell.sensor.T_world_camera : T_look_again;
+      for (const auto& o : recognition.objects) {
+        const auto f = site_of(o.detection.T_world_object.translation());
+        if (f == sites.end() || f->picks != 2 || f->reviewed) continue;
+        f->reviewed = true;
+        look_from(T_other_view, 2);
+        s.fallbacks.push_back("re-view failing object");
+        break;
+      }
       s.recognition_seconds = seconds_since(t0);
 
       t0 = Clock::now();
       const auto choose = [&] {
         std::vector<planning::DetectedObject> detected;
-        for (const auto& o : recognition.objects) detected.push_back({o.id, o.detection.T_world_object});
+        s.given_up = 0;
+        for (const auto& o : recognition.objects) {
+          const auto f = site_of(o.detection.T_world_object.translation());
+          if (f != sites.end() && f->picks >= 3) {
+            ++s.given_up;
+            continue;
+          }
+          detected.push_back({o.id, o.detection.T_world_object});
+        }
         // A failed grasp is not retried on an object that kept its id (its pose was reused).
         failed.erase(std::remove_if(failed.begin(), failed.end(),
                                     [&](const auto& f) {
@@ -303,10 +340,8 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         // Nothing pickable among the objects recognized (or remembered) from this view: one more
         // look from the first trial's view, recognized in full, before giving up.
         t0 = Clock::now();
-        const auto again = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_look_again,
-                                         binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + 1);
-        recognition = recognizer.recognize(again.points, T_look_again, {});
-        map.insert(to_world(again.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+        look_from(T_look_again, 1);
+        s.fallbacks.push_back("look again");
         s.recognition_seconds += seconds_since(t0);
         t0 = Clock::now();
         choice = choose();
@@ -336,10 +371,15 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       ++run.picks;
       run.successes += result.held;
       const auto it = std::find_if(recognition.objects.begin(), recognition.objects.end(), [&](const auto& o) { return o.id == best.object_id; });
-      if (result.held)
+      const Vec3 where = it->detection.T_world_object.translation();
+      if (result.held) {
         map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
-      else
+        if (const auto f = site_of(where); f != sites.end()) sites.erase(f);
+      } else {
         failed.emplace_back(best.object_id, best.grasp);
+        if (const auto f = site_of(where); f != sites.end()) ++f->picks, f->position = where;
+        else sites.push_back({where, 1, false});
+      }
       if (params.progress) {
         char line[200];
         std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, object %d grasp %d (p %.2f) %s; %zu left", pile, step,
@@ -352,6 +392,8 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     }
     if (run.stop.empty()) run.stop = physics.objects().empty() ? "bin empty" : "step limit";
     run.remaining = static_cast<int>(physics.objects().size());
+    run.bins_emptied += physics.objects().empty();
+    ++run.piles;
   }
   // The kernel updates VmHWM lazily (when the resident set shrinks), so a step's reading may
   // lie above it.
@@ -416,11 +458,24 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   j["success_rate"] = r.success_rate();
   j["remaining"] = r.remaining;
   j["stop"] = r.stop;
+  j["objects"] = r.objects;
+  j["bins_emptied"] = r.bins_emptied;
+  j["piles"] = r.piles;
+  j["picks_per_object"] = r.objects > 0 ? static_cast<double>(r.picks) / r.objects : 0.0;
+  std::map<std::string, int> fallbacks;
+  double vision_planning = 0;
+  for (const auto& s : r.steps) {
+    for (const auto& f : s.fallbacks) ++fallbacks[f];
+    if (s.object_id >= 0) vision_planning += s.view_seconds + s.recognition_seconds + s.selection_seconds;
+  }
+  j["fallbacks"] = fallbacks;
+  j["vision_planning_seconds_per_pick"] = r.picks > 0 ? vision_planning / r.picks : 0.0;
   j["peak_resident_mb"] = static_cast<double>(r.peak_resident_bytes) / (1 << 20);
   Json steps = Json::array();
   for (const auto& s : r.steps)
     steps.push_back({{"detections", s.detections}, {"object_id", s.object_id}, {"true_id", s.true_id}, {"grasp", s.grasp},
                      {"probability", s.probability}, {"held", s.held}, {"touched", s.touched}, {"rejected", s.rejected},
+                     {"fallbacks", s.fallbacks}, {"given_up", s.given_up},
                      {"seconds", {{"view", s.view_seconds}, {"recognition", s.recognition_seconds},
                                   {"selection", s.selection_seconds}, {"trial", s.trial_seconds}}},
                      {"pile", s.pile}, {"resident_mb", static_cast<double>(s.resident_bytes) / (1 << 20)},

@@ -43,10 +43,13 @@ int run_run(const RunOptions& o) {
   double view = 0, recognition = 0, selection = 0, trial = 0;
   for (const auto& s : r.steps) view += s.view_seconds, recognition += s.recognition_seconds, selection += s.selection_seconds, trial += s.trial_seconds;
   const double n = static_cast<double>(std::max<std::size_t>(1, r.steps.size()));
+  int fallbacks = 0;
+  for (const auto& s : r.steps) fallbacks += static_cast<int>(s.fallbacks.size());
   std::printf("%s: %d/%d picks held (success rate %.2f), %d of %d objects left (%s); per step: view %.3f s, recognition %.3f s, "
-              "grasp choice %.3f s, simulated trial %.3f s; peak resident memory %.0f MB\n",
+              "grasp choice %.3f s, simulated trial %.3f s; peak resident memory %.0f MB; bins emptied %d/%d, fallbacks %d\n",
               o.no_model ? "baseline" : "discriminator", r.successes, r.picks, r.success_rate(), r.remaining, o.count, r.stop.c_str(),
-              view / n, recognition / n, selection / n, trial / n, static_cast<double>(r.peak_resident_bytes) / (1 << 20));
+              view / n, recognition / n, selection / n, trial / n, static_cast<double>(r.peak_resident_bytes) / (1 << 20),
+              r.bins_emptied, r.piles, fallbacks);
   if (o.out) sim::save_picking_run(r, o.no_model ? "baseline" : "discriminator " + o.model->string(), *o.out);
   return 0;
 }

@@ -34,6 +34,7 @@ struct TrainOptions {
   int piles = 0;
   std::optional<std::string> shard;
   bool collect_only = false;
+  bool leave_one_part_out = false;
 };
 
 // "K/N" with 0 <= K < N.
@@ -51,11 +52,12 @@ int run_train(const TrainOptions& o) {
     throw InputError("option", "--out", "is required (with --collect-only, --trials-file will do)");
   const fs::path file = o.trials_file.value_or(fs::path(o.out).replace_extension(".trials.jsonl"));
   if (!o.no_simulation) {
-    // The same seed gives the same trials: appended again, they would be duplicates.
+    // The same seed gives the same trials of a part: appended again, they would be duplicates.
     if (fs::exists(file)) {
       const std::string own = "sim seed " + std::to_string(o.seed) + " ";
+      const std::string part = cell.object.part.empty() ? cell.object.mesh.stem().string() : cell.object.part;
       for (const auto& s : planning::load_training_set(file))
-        if (s.provenance.rfind(own, 0) == 0)
+        if (s.provenance.rfind(own, 0) == 0 && (s.part.empty() || s.part == part))
           throw InputError(file.string(), "--seed", "already holds the trials of seed " + std::to_string(o.seed) +
                                                         ": collect with another seed, or train on the file with --no-simulation");
     }
@@ -106,6 +108,20 @@ int run_train(const TrainOptions& o) {
   planning::DiscriminatorParams params;
   params.kind = *best;
   params.seed = o.seed;
+  if (o.leave_one_part_out) {
+    std::printf("leave-one-part-out (%s trained on the other parts' trials):\n", planning::to_string(*best).c_str());
+    std::printf("| part | trials | every grasp held | accepted | accepted held | ROC AUC |\n|---|---|---|---|---|---|\n");
+    for (const auto& h : planning::leave_one_part_out(samples, params, grid)) {
+      const auto& r = h.score;
+      if (!h.trained) {
+        std::printf("| %s | %d | %.3f | the other parts' trials hold one class | | |\n", h.part.c_str(), r.trials, r.success_rate);
+        continue;
+      }
+      const std::string auc = r.roc_auc < 0 ? "one class" : std::to_string(r.roc_auc).substr(0, 5);
+      std::printf("| %s | %d | %.3f | %.2f | %.3f | %s |\n", h.part.c_str(), r.trials, r.success_rate, r.accepted_fraction,
+                  r.accepted_success_rate, auc.c_str());
+    }
+  }
   if (o.learning_curve) {
     double base = 0;
     const auto curve = planning::learning_curve(samples, params, grid, 0.3, &base);
@@ -163,6 +179,8 @@ Command add_train(CLI::App& app) {
   cmd->add_option("--learning-curve", o->learning_curve,
                   "picture (PNG): success rate of the grasps the model accepts among the last 30 % of the trials, against the "
                   "number of trials it was trained on");
+  cmd->add_flag("--leave-one-part-out", o->leave_one_part_out,
+                "for each part in the trials, a model trained on the other parts' trials scored on its own: a table");
   cmd->add_option("--loop-curve", o->loop_curve,
                   "picture (PNG): success rate of the closed picking loop (binpick run, 9 and 20 objects) with models trained on "
                   "the first 25, 50, 100, 200 and all trials, and of the baseline");

@@ -28,6 +28,9 @@ struct TrainingSample {
   /// Trials that share a scene (a pile): cross-validation keeps a group in one fold, so that
   /// no pile is both trained and tested on. Empty: no group.
   std::string group;
+  /// The part grasped (a zoo family's name, a mesh's): trials of several parts in one set train
+  /// a part-agnostic model, and leave_one_part_out() scores it on parts it never saw. Empty: unknown.
+  std::string part;
 };
 
 struct DiscriminatorParams {
@@ -98,7 +101,7 @@ CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const
                                const SweptVolumeParams& feature_params, int folds = 5, std::uint64_t seed = 1);
 
 /// The training set file: JSON Lines, one trial per line ({"format_version", "feature",
-/// "success", "provenance", optional "group"}), so that trials from several runs append to one file.
+/// "success", "provenance", optional "group" and "part"}), so that trials from several runs append to one file.
 /// A last line that an interrupted append left unfinished is dropped (by both functions).
 void append_training_set(const std::filesystem::path& path, const std::vector<TrainingSample>& samples);
 /// @throws InputError naming the file and line for a missing file, a malformed line, another
@@ -123,6 +126,28 @@ struct LearningCurvePoint {
 /// @throws InputError for fewer than 10 held-out trials or a test set of one class
 std::vector<LearningCurvePoint> learning_curve(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
                                                const SweptVolumeParams& feature_params, double holdout, double* test_success_rate);
+
+/// A model's predictions on trials it was not trained on.
+struct HeldOutScore {
+  int trials = 0;
+  double success_rate = 0;           ///< of all the trials: what taking every grasp gives
+  double accepted_fraction = 0;      ///< of the trials, those predicted to succeed (p >= 0.5)
+  double accepted_success_rate = 0;  ///< of those, the fraction held (0 when none)
+  double roc_auc = -1;               ///< -1 when the trials hold one class
+};
+HeldOutScore score_held_out(const SweptVolumeDiscriminator& model, const std::vector<TrainingSample>& trials);
+
+struct PartHoldout {
+  std::string part;
+  bool trained = false;  ///< false: the other parts' trials hold one class, no model
+  HeldOutScore score;
+};
+
+/// Leave-one-part-out: for each part, a model trained on the trials of every other part,
+/// scored on that part's trials. Parts in name order.
+/// @throws InputError as train(), for a trial without a part, or fewer than two parts
+std::vector<PartHoldout> leave_one_part_out(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
+                                            const SweptVolumeParams& feature_params);
 
 /// Area under the ROC curve (ties count half): the probability that a random success scores
 /// above a random failure.

@@ -71,6 +71,11 @@ struct PickingStep {
   bool held = false;
   std::vector<int> touched;  ///< neighbours the fingers touched
   std::map<std::string, int> rejected;  ///< grasp candidates per rejection reason
+  /// What the loop did when the plain choice did not do: "look again" (nothing pickable from
+  /// the planned view: the first trial's view, recognized in full), "re-view failing object"
+  /// (an object where two picks failed: recognized again from another view before its last try).
+  std::vector<std::string> fallbacks;
+  int given_up = 0;          ///< objects not tried any more (three failed picks where they lie)
   double view_seconds = 0, recognition_seconds = 0, selection_seconds = 0, trial_seconds = 0;
   int pile = 0;                     ///< 0 for the first, then one per refill
   std::uint64_t resident_bytes = 0; ///< the process's resident memory after the step (Linux)
@@ -85,6 +90,9 @@ struct PickingRunResult {
   int picks = 0;      ///< trials executed
   int successes = 0;  ///< of them held
   int remaining = 0;  ///< objects left in the bin (the last pile)
+  int objects = 0;    ///< objects that came to rest in the bin, over every pile
+  int piles = 0;      ///< the first and its refills
+  int bins_emptied = 0;  ///< piles that ended with the bin empty
   std::string stop;   ///< "bin empty", "nothing pickable", "step limit" (the last pile)
   std::uint64_t peak_resident_bytes = 0;  ///< the process's peak resident memory at the end (Linux)
   double success_rate() const { return picks > 0 ? static_cast<double>(successes) / picks : 0.0; }
@@ -92,8 +100,11 @@ struct PickingRunResult {
 
 /// The closed loop in simulation. Without a model: the baseline (highest object, first
 /// feasible grasp). A grasp that failed is not retried on an object whose pose was reused.
-/// When nothing is pickable, one more capture from the first trial's view is recognized in
-/// full before the run stops.
+/// Failures are also counted where they happened (within half the object's size, so that an
+/// object the failed pick moved stays the same one): after two, the object is recognized again
+/// from another view before its next try; after three, it is not tried any more. When nothing
+/// is pickable, one more capture from the first trial's view is recognized in full before the
+/// run stops.
 /// @throws InputError for a cell without a robot, a model of another feature size, bad parameters
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params);
