@@ -1,28 +1,44 @@
 #!/usr/bin/env bash
-# Reproduces README's closed-loop numbers: `binpick run` on piles of 9 and 20 objects, seeds
-# 101-105 (not used for training), with the discriminator MODEL and with the baseline; per
-# run and in total: picks held / picks, objects left.
-# Usage: scripts/evaluate-picking.sh MODEL [OUT_DIR]   (default: build/picking-eval)
+# Reproduces README's picking table: for every zoo part (and, with ../shared/data, the YCB
+# meshes), `binpick run` on piles of COUNT objects, one pile per seed (SEEDS, not used for
+# training; they also draw the zoo part's dimensions), with the discriminator MODEL and with
+# the baseline on the same piles. Per part and policy, from the runs' RUN.json: bins emptied,
+# picks held / picks, picks per object, objects left, fallbacks used, vision + planning seconds
+# per pick.
+# Usage: scripts/evaluate-picking.sh [MODEL [OUT_DIR]]
+#   (default: data/models/part_agnostic.json, build/picking-eval)
+# Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default
+# "101 102 103 104 105"), COUNT (20), POLICIES (default "model baseline"), THREADS (2).
+# Needs jq (Debian package).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="$root/build/binpick"
-model="${1:?usage: evaluate-picking.sh MODEL [OUT_DIR]}"
+model="${1:-$root/data/models/part_agnostic.json}"
 out="${2:-$root/build/picking-eval}"
 [[ -x "$bin" ]] || { echo "evaluate-picking: build first (bash scripts/setup.sh)" >&2; exit 1; }
-[[ -f "$model" ]] || { echo "evaluate-picking: $model: model not found (binpick train)" >&2; exit 1; }
+[[ -f "$model" ]] || { echo "evaluate-picking: $model: model not found (scripts/train-models.sh)" >&2; exit 1; }
+command -v jq >/dev/null || { echo "evaluate-picking: needs jq (apt-get install jq)" >&2; exit 1; }
 mkdir -p "$out"
+# shellcheck source=zoo-cells.sh
+source "$root/scripts/zoo-cells.sh"
 
-for policy in model baseline; do
-  args=(--model "$model"); [[ $policy == baseline ]] && args=(--no-model)
-  for count in 9 20; do
-    for seed in 101 102 103 104 105; do
-      log="$out/${policy}_${count}_$seed.log"
-      "$bin" run --cell "$root/data/cells/default.yaml" --segmenter region_growing --count $count --seed $seed \
-        "${args[@]}" --out "$out/${policy}_${count}_$seed.json" >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
-      # "...: H/P picks held (success rate R), L of N objects left (STOP); per step: ..."
-      sed -nE "s|^[a-z]+: ([0-9]+)/([0-9]+) picks held.*, ([0-9]+) of [0-9]+ objects left \(([^)]*)\).*|$policy $count $seed \1 \2 \3 \4|p" "$log"
+printf '| part | policy | bins emptied | held / picks | picks per object | objects left | fallbacks | vision + planning s/pick |\n'
+printf '|---|---|---|---|---|---|---|---|\n'
+for part in ${PARTS:-$zoo $ycb_parts}; do
+  for policy in ${POLICIES:-model baseline}; do
+    args=(--model "$model"); [[ $policy == baseline ]] && args=(--no-model)
+    runs=()
+    for seed in ${SEEDS:-101 102 103 104 105}; do
+      cell_for "$part" "$seed" "$out"
+      run="$out/${part}_${policy}_$seed.json"
+      "$bin" run --cell "$cell" --count "${COUNT:-20}" --seed "$seed" "${args[@]}" --threads "${THREADS:-2}" \
+        --out "$run" >"${run%.json}.log" 2>&1 || { cat "${run%.json}.log" >&2; exit 1; }
+      runs+=("$run")
     done
+    jq -rs --arg part "$part" --arg policy "$policy" '
+      def sum(f): (map(f) | add);
+      "| \($part) | \($policy) | \(sum(.bins_emptied))/\(sum(.piles)) | \(sum(.successes))/\(sum(.picks)) | " +
+      "\(sum(.picks) / sum(.objects) * 100 | round / 100) | \(sum(.remaining)) | \(sum(.fallbacks | add // 0)) | " +
+      "\(sum(.vision_planning_seconds_per_pick * .picks) / ([sum(.picks), 1] | max) * 1000 | round / 1000) |"' "${runs[@]}"
   done
-done | awk '{ printf "%-8s %2d objects seed %d: %2d/%2d held, %2d left (%s %s)\n", $1, $2, $3, $4, $5, $6, $7, $8
-              held[$1] += $4; picks[$1] += $5; left[$1] += $6 }
-        END { for (p in held) printf "%-8s total: %d/%d held = %.3f, %d objects left\n", p, held[p], picks[p], held[p] / picks[p], left[p] }'
+done

@@ -19,33 +19,15 @@ ycb="$(dirname "$root")/shared/data/objects/ycb"
 command -v jq >/dev/null || { echo "evaluate-recognition: needs jq (apt-get install jq)" >&2; exit 1; }
 mkdir -p "$out"
 
-zoo=$("$bin" parts --help | sed -nE 's/.*--name TEXT:\{([^}]*)\}.*/\1/p' | tr ',' ' ')
-declare -A ycb_mesh=([mustard_bottle]=YcbMustardBottle [tomato_soup_can]=YcbTomatoSoupCan)
-# The scanned can is not round within the 1 % detect_symmetries() asks for, so its group is
-# given as BOP gives it for YCB-V's can: any turn about its axis, and the half turn end over end.
-declare -A ycb_symmetries=([tomato_soup_can]="\n  symmetries: {continuous: [{axis: [0, 0, 1], offset: [0.004719, 0.007551, -0.0073155]}], discrete: [[1, 0, 0, 0, 0, -1, 0, 0.015102, 0, 0, -1, -0.014631, 0, 0, 0, 1]]}")
-default_parts="$zoo"
-[[ -d "$ycb" ]] && default_parts="$zoo ${!ycb_mesh[*]}" || echo "evaluate-recognition: $ycb not found, YCB meshes skipped" >&2
+# shellcheck source=zoo-cells.sh
+source "$root/scripts/zoo-cells.sh"
+default_parts="$zoo $ycb_parts"
+[[ -n $ycb_parts ]] || echo "evaluate-recognition: $ycb not found, YCB meshes skipped" >&2
 parts=${PARTS:-$default_parts}
 seeds=${SEEDS:-1 2 3}
 scenes=${SCENES:-spread pile}
 segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
 pipeline=${PIPELINE:+--pipeline $PIPELINE}
-
-# The cell of one part and seed, in $cell: the default cell with the part drawn from the seed,
-# or the large bin with a YCB mesh and its convex decomposition.
-cell_for() {  # part seed
-  local part=$1 seed=$2
-  cell="$out/cells/${part}_$seed.yaml"
-  mkdir -p "$out/cells"
-  if [[ -n ${ycb_mesh[$part]:-} ]]; then
-    local mesh="$ycb/${ycb_mesh[$part]}"
-    sed -E -e "s#^  part: .*#  mesh: $mesh/textured_simple_reoriented.obj\n  collision_mesh: $mesh/collision_vhacd.obj${ycb_symmetries[$part]:-}#" \
-      -e "s#\.\./#$root/data/#" "$root/data/cells/large_bin.yaml" >"$cell"
-  else
-    sed -E -e "s/^  part: .*/  part: $part\n  seed: $seed/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
-  fi
-}
 
 printf '| part | scene | AR | MSSD | MSPD | recall | precision | s/frame |\n|---|---|---|---|---|---|---|---|\n'
 for part in $parts; do
@@ -53,7 +35,7 @@ for part in $parts; do
     count=9; [[ $scene == pile ]] && count=20
     evals=()
     for seed in $seeds; do
-      cell_for "$part" "$seed"
+      cell_for "$part" "$seed" "$out"
       seq="$out/${scene}_${part}_$seed"
       if [[ ! -d "$seq" ]]; then
         "$bin" simulate --cell "$cell" --count $count --picks 1 --seed "$seed" --out "$seq" \

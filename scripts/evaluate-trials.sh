@@ -13,11 +13,11 @@ out="${1:-$root/build/trials-eval}"
 [[ -x "$bin" ]] || { echo "evaluate-trials: build first (bash scripts/setup.sh)" >&2; exit 1; }
 mkdir -p "$out/cells"
 seed=${SEED:-1}
-zoo=$("$bin" parts --help | sed -nE 's/.*--name TEXT:\{([^}]*)\}.*/\1/p' | tr ',' ' ')
+# shellcheck source=zoo-cells.sh
+source "$root/scripts/zoo-cells.sh"
 printf '| part | held / trials | s |\n|---|---|---|\n'
 for part in ${PARTS:-$zoo}; do
-  cell="$out/cells/${part}_$seed.yaml"
-  sed -E -e "s/^  part: .*/  part: $part\n  seed: $seed/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
+  cell_for "$part" "$seed" "$out"
   trials="$out/${part}_$seed.jsonl"
   rm -f "$trials"
   start=$(date +%s)

@@ -6,21 +6,21 @@
 # training set; then `binpick train --leave-one-part-out` on it and the model saved.
 # Usage: scripts/train-models.sh [OUT_DIR]   (default: build/models; the model goes to data/models/)
 # Environment: PARTS (default: every zoo family), SEEDS (default "11 12"), PILES (3), COUNT (12),
-# THREADS (2), MODEL (default: data/models/part_agnostic.json).
+# THREADS (2), MODEL (default: data/models/part_agnostic.json), BIN (default: build/binpick).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="$root/build/binpick"
+bin="${BIN:-$root/build/binpick}"
 out="${1:-$root/build/models}"
 model="${MODEL:-$root/data/models/part_agnostic.json}"
 [[ -x "$bin" ]] || { echo "train-models: build first (bash scripts/setup.sh)" >&2; exit 1; }
 mkdir -p "$out/cells" "$(dirname "$model")"
-zoo=$("$bin" parts --help | sed -nE 's/.*--name TEXT:\{([^}]*)\}.*/\1/p' | tr ',' ' ')
+# shellcheck source=zoo-cells.sh
+source "$root/scripts/zoo-cells.sh"
 all="$out/trials.jsonl"
 rm -f "$all"
 for part in ${PARTS:-$zoo}; do
   for seed in ${SEEDS:-11 12}; do
-    cell="$out/cells/${part}_$seed.yaml"
-    sed -E -e "s/^  part: .*/  part: $part\n  seed: $seed/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
+    cell_for "$part" "$seed" "$out"
     trials="$out/${part}_$seed.jsonl"
     rm -f "$trials"
     # A part with no feasible grasp in these piles makes train exit 2: it adds no trials.

@@ -36,6 +36,11 @@ if(BINPICK_WITH_SIM)
   binpick_add_test(test_faults nlohmann_json::nlohmann_json)
   target_compile_definitions(test_faults PRIVATE BINPICK_CLI="$<TARGET_FILE:binpick_cli>")
   add_dependencies(test_faults binpick_cli)
+  # Trial collection as a 4-task Slurm array on a single-node Slurm the test starts (skipped,
+  # with the reason, where Slurm is not installed or cannot start).
+  add_test(NAME Slurm.FourShardsThroughSbatchAreTheUnshardedTrialsAndTrain
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_collection.sh $<TARGET_FILE:binpick_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Slurm.FourShardsThroughSbatchAreTheUnshardedTrialsAndTrain PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()
 
 # The installed package works for a downstream project (find_package(binpick)).

@@ -6,7 +6,7 @@
 # it again (`sbatch --array=K ...`) and it starts that shard over.
 # Submit: sbatch --array=0-3 scripts/slurm/collect-trials.sbatch CELL.yaml PILES SEED OUT_DIR
 # Merge:  scripts/slurm/merge-trials.sh OUT_DIR N MODEL.json CELL.yaml   (all N shards must be there)
-# Environment: BINPICK (default: binpick on PATH, else build/binpick next to this script's repo).
+# Environment: BINPICK (default: binpick on PATH).
 #SBATCH --job-name=binpick-trials
 #SBATCH --cpus-per-task=2
 #SBATCH --output=binpick-trials-%A_%a.log
@@ -14,8 +14,9 @@ set -euo pipefail
 [[ $# -eq 4 ]] || { echo "usage: sbatch --array=0-(N-1) $0 CELL.yaml PILES SEED OUT_DIR" >&2; exit 2; }
 cell=$1 piles=$2 seed=$3 out=$4
 : "${SLURM_ARRAY_TASK_ID:?submit as an array job (sbatch --array=0-N)}" "${SLURM_ARRAY_TASK_COUNT:?}"
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-bin=${BINPICK:-$(command -v binpick || echo "$root/build/binpick")}
+# Slurm runs a copy of this script from its spool folder: the repository is not beside it.
+bin=${BINPICK:-$(command -v binpick || true)}
+[[ -x $bin ]] || { echo "collect-trials: set BINPICK (sbatch --export=ALL,BINPICK=/path/to/binpick) or put binpick on PATH" >&2; exit 2; }
 k=$SLURM_ARRAY_TASK_ID n=$SLURM_ARRAY_TASK_COUNT
 mkdir -p "$out"
 partial="$out/shard_$k.partial.jsonl"
