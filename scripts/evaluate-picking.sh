@@ -8,11 +8,11 @@
 # Usage: scripts/evaluate-picking.sh [MODEL [OUT_DIR]]
 #   (default: data/models/part_agnostic.json, build/picking-eval)
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default
-# "101 102 103 104 105"), COUNT (20), POLICIES (default "model baseline"), THREADS (2).
+# "101 102 103 104 105"), COUNT (20), POLICIES (default "model baseline"), THREADS (2), BIN (build/binpick).
 # Needs jq (Debian package).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="$root/build/binpick"
+bin="${BIN:-$root/build/binpick}"
 model="${1:-$root/data/models/part_agnostic.json}"
 out="${2:-$root/build/picking-eval}"
 [[ -x "$bin" ]] || { echo "evaluate-picking: build first (bash scripts/setup.sh)" >&2; exit 1; }

@@ -5,10 +5,10 @@
 # cell). Per part: trials held / trials, and the seconds it took. A part with few trials has
 # few feasible grasps; one with few held has grasps that do not hold it.
 # Usage: scripts/evaluate-trials.sh [OUT_DIR]   (default: build/trials-eval)
-# Environment: PARTS (default: every zoo family), SEED (1), PILES (2), COUNT (12), THREADS (2).
+# Environment: PARTS (default: every zoo family), SEED (1), PILES (2), COUNT (12), THREADS (2), BIN (build/binpick).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="$root/build/binpick"
+bin="${BIN:-$root/build/binpick}"
 out="${1:-$root/build/trials-eval}"
 [[ -x "$bin" ]] || { echo "evaluate-trials: build first (bash scripts/setup.sh)" >&2; exit 1; }
 mkdir -p "$out/cells"

@@ -344,6 +344,14 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   ASSERT_TRUE(report.contains("next_view")) << report.dump();
   EXPECT_TRUE(report["next_view"]["found"].get<bool>());
   EXPECT_GT(report["next_view"]["occluded_cells"].get<int>(), 0);
+  // The quick start's step: the shipped part-agnostic model chooses the grasp.
+  const CliRun shipped = run("step --cell " + kCell + " --cloud " + frame.string() + " --state " + state + "_shipped --model " +
+                             (binpick::test::kDataDir / "models" / "part_agnostic.json").string() + " --out " +
+                             (dir.path() / "shipped.json").string());
+  ASSERT_EQ(shipped.code, 0) << shipped.output;
+  const auto with_model = read(dir.path() / "shipped.json");
+  ASSERT_TRUE(with_model["grasp"]["found"].get<bool>()) << with_model["grasp"].dump();
+  EXPECT_GE(with_model["grasp"]["chosen"]["probability"].get<double>(), 0.5);
   const CliRun later = run("plan-view --cell " + kCell + " --state " + state + " --out " + (dir.path() / "view2.json").string());
   ASSERT_EQ(later.code, 0) << later.output;
   const auto view2 = read(dir.path() / "view2.json");

@@ -701,6 +701,26 @@ TEST(Discriminator, LeaveOnePartOutScoresEachPartWithAModelThatNeverSawIt) {
   EXPECT_THROW(bpl::leave_one_part_out(unknown, params, {}), binpick::InputError);
 }
 
+TEST(Discriminator, TheShippedPartAgnosticModelTakesThisFeatureLayout) {
+  // data/models/part_agnostic.json (scripts/train-models.sh): trials of every zoo part.
+  const auto model = bpl::SweptVolumeDiscriminator::load(binpick::test::kDataDir / "models" / "part_agnostic.json");
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, bg::Bin{});
+  ASSERT_EQ(model.feature_size(), volume.feature_size());
+  EXPECT_GE(model.training_samples(), 500);
+  // What it learned: fingers closing on clutter fail more often than fingers in free space
+  // (the same straight-down grasp, the same part and contacts otherwise).
+  std::vector<float> free_space(static_cast<std::size_t>(volume.feature_size()), 0.0f), cluttered = free_space;
+  for (int i = 0; i < volume.cell_count(); ++i) cluttered[static_cast<std::size_t>(i)] = 1.0f;
+  for (auto* f : {&free_space, &cluttered}) {
+    const std::size_t tail = static_cast<std::size_t>(volume.cell_count());
+    (*f)[tail + 1] = 1.0f;   // away from the walls
+    (*f)[tail + 2] = 0.9f;   // contact quality
+    (*f)[tail + 3] = 0.5f;   // a 5 cm opening
+    (*f)[tail + 4] = 0.35f;  // a 7 cm part
+  }
+  EXPECT_GT(model.probability(free_space), model.probability(cluttered) + 0.1);
+}
+
 TEST(Discriminator, CrossValidationByPileDoesNotLearnThePiles) {
   // 40 piles of 10 trials; a pile's trials share its label and (up to noise) its feature, and
   // nothing else tells success from failure. Stratified folds put every pile into the
