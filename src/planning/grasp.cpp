@@ -142,9 +142,7 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
     std::vector<std::size_t> exits;
     for (std::size_t k = 0; k < line.size(); ++k)
       if (line[k].leaving) exits.push_back(k);
-    if (exits.empty()) continue;
-    if (exits.front() != exits.back()) exits = {exits.front(), exits.back()};
-    else exits = {exits.front()};
+    if (exits.size() > 2) exits = {exits.front(), exits.back()};
     for (std::size_t k : exits) {
       const double width = line[k].distance;
       const double far_angle = std::acos(std::clamp(line[k].normal.dot(axis), -1.0, 1.0));
