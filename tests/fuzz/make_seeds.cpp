@@ -111,9 +111,9 @@ int main(int argc, char** argv) {
   std::vector<binpick::planning::TrainingSample> trials;
   for (int i = 0; i < 40; ++i) {
     binpick::planning::TrainingSample t;
-    t.feature.assign(50, 0.0f);
+    t.feature.assign(53, 0.0f);  // the default grid's 48 cells, then 5 values
     t.feature[static_cast<std::size_t>(i % 48)] = i % 2 ? 0.9f : 0.0f;
-    t.feature[49] = 0.1f * static_cast<float>(i % 10);
+    t.feature[52] = 0.1f * static_cast<float>(i % 10);
     t.success = i % 2 == 0;
     trials.push_back(t);
   }
