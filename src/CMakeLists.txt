@@ -31,6 +31,7 @@ add_library(binpick
   perception/view_coverage.cpp
   perception/view_database.cpp
   planning/grasp.cpp
+  planning/drag_planning.cpp
   planning/grasp_selection.cpp
   planning/occupancy_map.cpp
   planning/swept_volume.cpp

@@ -69,7 +69,9 @@ TEST(Grasp, AntipodalGraspsOfABoxCloseAcrossParallelFacesAndClearIt) {
       const double half_width = box_exit(centre, x);
       EXPECT_NEAR(box_exit(centre, -x), half_width, 1e-6) << "the contacts are symmetric about the tool's centre";
       EXPECT_NEAR(g.opening, std::min(2 * half_width + params.opening_margin, gripper.max_opening), 1e-6);
-      if (tilt == 0) EXPECT_NEAR(2 * half_width, box_extent(x), 1e-6);
+      if (tilt == 0) {
+        EXPECT_NEAR(2 * half_width, box_extent(x), 1e-6);
+      }
       // No corner of the box in a finger, its path or behind the palm.
       const Pose T_tool_object = g.T_object_tool.inverse();
       for (int c = 0; c < 8; ++c) {
@@ -579,7 +581,7 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   EXPECT_NE(message(broken).find("malformed"), std::string::npos) << message(broken);
   const auto short_line = dir.path() / "short.jsonl";
   bpl::append_training_set(short_line, a);
-  bpl::append_training_set(short_line, {{std::vector<float>(10, 0.0f), true, "other grid", ""}});
+  bpl::append_training_set(short_line, {{std::vector<float>(10, 0.0f), true, "other grid", "", ""}});
   EXPECT_NE(message(short_line).find("short.jsonl:4"), std::string::npos) << message(short_line);
   EXPECT_NE(message(dir.path() / "none.jsonl").find("not found"), std::string::npos);
 }
@@ -752,4 +754,82 @@ TEST(Discriminator, CrossValidationByPileDoesNotLearnThePiles) {
   const auto stratified = bpl::cross_validate(trials, params, {}, 5, 1);
   EXPECT_FALSE(stratified.grouped);
   EXPECT_GT(stratified.accuracy, 0.9);
+}
+
+TEST(Grasp, WallGraspsCloseAlongTheWallsTheObjectLiesAgainst) {
+  // A 6 x 3 x 2 cm block, turned 30 degrees about z: against the +x wall, in the middle, in
+  // the +x/+y corner.
+  const bg::TriangleMesh mesh = bg::box_mesh(Vec3(0.03, 0.015, 0.01));
+  const bg::GripperGeometry gripper;
+  const auto cell = default_cell();
+  const binpick::Mat3 R = Eigen::AngleAxisd(30 * M_PI / 180, Vec3::UnitZ()).toRotationMatrix();
+  const double reach_x = 0.03 * std::cos(M_PI / 6) + 0.015 * std::sin(M_PI / 6);  // the block's extent from its centre along x
+  const double reach_y = 0.03 * std::sin(M_PI / 6) + 0.015 * std::cos(M_PI / 6);
+  const auto posed = [&](double x, double y) {
+    Pose T = at(cell.bin, x, y, 0.01);
+    T.linear() = R;
+    return T;
+  };
+  const double wall_x = cell.bin.inner_size.x() / 2, wall_y = cell.bin.inner_size.y() / 2;
+  const double max_across = std::sin(bpl::AntipodalParams{}.max_wall_angle_deg * M_PI / 180) + 1e-9;
+  // Against the +x wall: every closing line within the angle of parallel to it (across x).
+  const Pose T_wall = posed(wall_x - reach_x - 0.002, 0.0);
+  const auto along = bpl::wall_grasps(mesh, gripper, cell.bin, T_wall);
+  ASSERT_FALSE(along.empty());
+  EXPECT_LE(static_cast<int>(along.size()), bpl::WallGraspParams{}.grasps_per_wall);
+  for (const auto& g : along) EXPECT_LE(std::abs((T_wall * g.T_object_tool).linear().col(0).x()), max_across);
+  // In the middle, further than a palm half-width from every wall: none.
+  EXPECT_TRUE(bpl::wall_grasps(mesh, gripper, cell.bin, posed(0.0, 0.0)).empty());
+  // In the corner: along either wall, and some along each.
+  const Pose T_corner = posed(wall_x - reach_x - 0.002, wall_y - reach_y - 0.002);
+  int along_x_wall = 0, along_y_wall = 0;
+  for (const auto& g : bpl::wall_grasps(mesh, gripper, cell.bin, T_corner)) {
+    const Vec3 x = (T_corner * g.T_object_tool).linear().col(0);
+    ASSERT_TRUE(std::abs(x.x()) <= max_across || std::abs(x.y()) <= max_across);
+    along_x_wall += std::abs(x.x()) <= max_across;
+    along_y_wall += std::abs(x.y()) <= max_across;
+  }
+  EXPECT_GT(along_x_wall, 0);
+  EXPECT_GT(along_y_wall, 0);
+  bpl::WallGraspParams bad;
+  bad.grasps_per_wall = 0;
+  EXPECT_THROW(bpl::wall_grasps(mesh, gripper, cell.bin, T_wall, bad), binpick::InputError);
+}
+
+TEST(GraspSelection, APartAgainstAWallIsDraggedAwayFromIt) {
+  // The 3 x 6 x 2 cm block 2 mm from the +x wall, its long side along it.
+  const auto cell = default_cell();
+  const bg::GripperGeometry gripper;
+  const bpl::SweptVolume volume(gripper, cell.bin);
+  const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume);
+  const double gap = 0.002, x = cell.bin.inner_size.x() / 2 - 0.015 - gap;
+  const bpl::DragParams params;
+  const auto plan = selector.plan_drag({{3, at(cell.bin, 0.0, 0.0, 0.01)}, {7, at(cell.bin, x, 0.0, 0.01)}}, block_points(), {}, params);
+  ASSERT_TRUE(plan.found()) << plan.reason;
+  EXPECT_EQ(plan.object_id, 7) << "the block in the middle is not against a wall";
+  const Vec3 inward = cell.bin.T_world_bin.linear() * -Vec3::UnitX();
+  EXPECT_LT((plan.direction - inward).norm(), 1e-9);
+  const double near = gripper.max_opening / 2 + gripper.finger_thickness;
+  EXPECT_NEAR(plan.distance, near + params.clearance - gap, 1e-6) << "until a palm half-width and the clearance from the wall";
+  ASSERT_EQ(plan.T_world_tool_path.size(), 2u);
+  const Pose T_bin_start = cell.bin.T_world_bin.inverse() * plan.T_world_tool_path[0];
+  EXPECT_NEAR(T_bin_start.translation().z(), 0.02 - params.press_depth, 1e-6) << "the pads pressed into the top";
+  EXPECT_LE(std::abs(T_bin_start.translation().x() - x), 0.015 + 1e-6) << "on the block";
+  EXPECT_LE(std::abs(T_bin_start.translation().y()), 0.03 + 1e-6);
+  EXPECT_LT(T_bin_start.linear().col(2).z(), -std::cos(50 * M_PI / 180)) << "the tool points down";
+  EXPECT_LT((plan.T_world_tool_path[1].translation() - plan.T_world_tool_path[0].translation() - plan.distance * plan.direction).norm(), 1e-9);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Pose reached = cell.robot.T_world_base * cell.robot.robot.forward("tool_link", plan.q_path[i]);
+    EXPECT_LT((reached.translation() - plan.T_world_tool_path[i].translation()).norm(), 1e-4) << i;
+  }
+  // Nothing against a wall; and the block's top covered by something it does not explain.
+  const auto none = selector.plan_drag({{3, at(cell.bin, 0.0, 0.0, 0.01)}}, block_points(), {});
+  EXPECT_FALSE(none.found());
+  EXPECT_EQ(none.reason, "no object lies against a wall");
+  std::vector<Eigen::Vector3f> over;
+  for (double y = -0.03; y <= 0.03; y += 0.002)
+    for (double dx = -0.015; dx <= 0.015; dx += 0.002) over.push_back((cell.bin.T_world_bin * Vec3(x + dx, y, 0.04)).cast<float>());
+  const auto covered = selector.plan_drag({{7, at(cell.bin, x, 0.0, 0.01)}}, block_points(), over);
+  EXPECT_FALSE(covered.found());
+  EXPECT_NE(covered.reason.find("covered"), std::string::npos) << covered.reason;
 }

@@ -234,6 +234,32 @@ TEST(BinPhysics, GraspWithAFingerOnTheWallFailsAndLeavesTheBlock) {
   EXPECT_THROW(physics.grasp(0, top_down_tool_at(bin, 0), 0.0), binpick::InputError);
 }
 
+TEST(BinPhysics, ADragOnItsTopPullsABlockOffTheWall) {
+  // The block touches the +x wall; the closed fingers press 3 mm into its top and drag it 6 cm
+  // towards the centre. Friction pad / block 1.2 against block / bottom 0.7: it follows the
+  // fingers (less the pads' compliance) and keeps lying flat.
+  const auto bin = default_bin();
+  bs::BinPhysics physics(bin, bg::Table{}, block_model());
+  const double x = bin.inner_size.x() / 2 - 0.015 - 0.0005;
+  ASSERT_TRUE(physics.place({binpick::Pose(Eigen::Translation3d(bin.T_world_bin * binpick::Vec3(x, 0, 0.0101)))}).at_rest);
+  const binpick::Pose T_before = physics.objects()[0].T_world_object;
+  binpick::Pose from = top_down_tool_at(bin, x);
+  from.translation().z() = (bin.T_world_bin * binpick::Vec3(0, 0, 0.02 - 0.003)).z();
+  binpick::Pose to = from;
+  to.translation().x() -= 0.06;
+  const auto result = physics.push(0, {from, to});
+  EXPECT_FALSE(result.blocked);
+  EXPECT_EQ(result.touched, std::vector<int>{0});
+  ASSERT_EQ(physics.objects().size(), 1u);
+  const binpick::Pose T_after = physics.objects()[0].T_world_object;
+  EXPECT_NEAR(result.moved, (T_after.translation() - T_before.translation()).norm(), 1e-9);
+  EXPECT_NEAR(T_after.translation().x() - T_before.translation().x(), -0.06, 0.01);
+  EXPECT_NEAR(T_after.translation().y(), T_before.translation().y(), 0.005);
+  EXPECT_LT(rotation_angle(T_after, T_before), 10 * M_PI / 180);
+  EXPECT_THROW(physics.push(7, {from, to}), binpick::InputError);
+  EXPECT_THROW(physics.push(0, {from}), binpick::InputError);
+}
+
 TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
   // Three piles (2 trials each, the last cut to 1): run in parallel, one per thread.
   const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
@@ -409,4 +435,33 @@ TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {
   EXPECT_EQ(curve.points[0].picks, with_model.picks);
   EXPECT_EQ(curve.points[0].successes, with_model.successes);
   EXPECT_THROW(bs::closed_loop_learning_curve(cell, db, {}, params), binpick::InputError);
+}
+
+TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
+  // An L-bracket 2 mm from both walls of the corner nearest the robot: no grasp reaches it
+  // (the palm, the wrist and the camera meet the walls), a drag does.
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto object = binpick::io::load_object_model(cell.object);
+  binpick::perception::ViewDatabaseParams views;
+  views.intrinsics = cell.sensor.camera.intrinsics;
+  const auto db = binpick::perception::ViewDatabase::from_mesh(object.mesh, views);
+  const auto box = object.mesh.bounds();
+  const double r = 0.5 * std::hypot(box.sizes().x(), box.sizes().y());  // from its centre to the walls, whichever way it turns
+  const binpick::Vec3 corner(-cell.bin.inner_size.x() / 2 + r + 0.002, -cell.bin.inner_size.y() / 2 + r + 0.002, -box.min().z() + 0.001);
+  binpick::Pose T(Eigen::Translation3d(cell.bin.T_world_bin * corner));
+  T.rotate(Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitZ()));
+  bs::PickingRunParams params;
+  params.placed = {T};
+  params.seed = 5;
+  params.max_steps = 6;
+  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  EXPECT_EQ(run.stop, "bin empty");
+  EXPECT_EQ(run.successes, 1);
+  ASSERT_GE(run.steps.size(), 2u);
+  const auto& first = run.steps.front();
+  EXPECT_EQ(first.fallbacks, (std::vector<std::string>{"look again", "drag off the wall"}));
+  EXPECT_EQ(first.object_id, -1) << "a drag is not a pick";
+  EXPECT_GE(first.dragged_id, 0);
+  EXPECT_GT(first.dragged, 0.01);
+  EXPECT_TRUE(run.steps.back().held);
 }

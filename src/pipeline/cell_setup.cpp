@@ -61,6 +61,10 @@ std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometr
   return grasps;
 }
 
+void add_wall_grasps(const io::CellConfig& cell, const geometry::ObjectModel& object, std::vector<planning::DetectedObject>& objects) {
+  for (auto& o : objects) o.own_grasps = planning::wall_grasps(object.mesh, cell.gripper.geometry, cell.bin, o.T_world_object);
+}
+
 std::vector<Eigen::Vector3f> grasp_model_points(const geometry::ObjectModel& object) {
   std::vector<Eigen::Vector3f> points;
   for (const auto& p : object.mesh.surface_points(0.003)) points.push_back(p.cast<float>());

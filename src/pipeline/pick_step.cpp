@@ -61,7 +61,7 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
 }
 
 void save_step_report(const PickStepResult& r, const std::filesystem::path& path, const NextView* next_view,
-                      const planning::GraspChoice* grasp) {
+                      const planning::GraspChoice* grasp, const planning::DragPlan* drag) {
   using io::detail::Json;
   const auto& rec = r.recognition;
   Json j;
@@ -115,6 +115,22 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
       alternatives.push_back(candidate_json(grasp->candidates[i]));
     gj["alternatives"] = alternatives;
     j["grasp"] = gj;
+  }
+  if (drag) {
+    Json d = {{"found", drag->found()}};
+    if (drag->found()) {
+      d["object_id"] = drag->object_id;
+      d["direction"] = {drag->direction.x(), drag->direction.y(), drag->direction.z()};
+      d["distance"] = drag->distance;
+      Json path = Json::array(), joints = Json::array();
+      for (const auto& T : drag->T_world_tool_path) path.push_back(io::detail::pose_to_json(T));
+      for (const auto& q : drag->q_path) joints.push_back(joints_json(q));
+      d["T_world_tool_path"] = path;
+      d["joints"] = joints;
+    } else {
+      d["reason"] = drag->reason;
+    }
+    j["drag"] = d;
   }
   if (next_view) {
     const auto& plan = next_view->plan;

@@ -124,6 +124,10 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
     throw InputError("parameter", "antipodal", "samples, approaches, max_grasps, friction cone and min_width must be > 0");
   if (!(p.max_tilt_deg >= 0) || !(p.max_tilt_deg < p.friction_cone_deg))
     throw InputError("parameter", "antipodal.max_tilt_deg", "must be in [0, friction_cone_deg)");
+  const bool along_wall = p.wall_normal.squaredNorm() > 0;
+  if (!p.wall_normal.allFinite() || (along_wall && std::abs(p.wall_normal.norm() - 1) > 1e-6) || !(p.max_wall_angle_deg >= 0))
+    throw InputError("parameter", "antipodal.wall_normal", "must be zero or a unit vector, max_wall_angle_deg >= 0");
+  const double max_across_wall = std::sin(p.max_wall_angle_deg * M_PI / 180);
   render::RayCaster caster;
   caster.add(mesh, Pose::Identity(), 0);
   caster.commit();
@@ -135,6 +139,7 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
   std::vector<ContactPair> pairs;
   for (const auto& s : surface) {
     const Vec3 axis = tilted(-s.n, p.max_tilt_deg * M_PI / 180, rng);
+    if (along_wall && std::abs(axis.dot(p.wall_normal)) > max_across_wall) continue;
     const double near_angle = std::acos(std::clamp(axis.dot(-s.n), -1.0, 1.0));
     const auto line = crossings(caster, s.p, axis, extent);
     // The far contacts: the first exit (a pinch across one wall, when the object goes on
@@ -197,6 +202,33 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
       if (static_cast<int>(out.size()) == p.max_grasps) return out;
       out.push_back(g);
     }
+  }
+  return out;
+}
+
+std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper, const geometry::Bin& bin,
+                               const Pose& T_world_object, const WallGraspParams& params) {
+  if (!(params.near_distance >= 0) || params.grasps_per_wall < 1)
+    throw InputError("parameter", "wall_grasps", "near_distance must be >= 0 and grasps_per_wall >= 1");
+  const double near = params.near_distance > 0 ? params.near_distance : gripper.max_opening / 2 + gripper.finger_thickness;
+  const Pose T_bin_object = bin.T_world_bin.inverse() * T_world_object;
+  // The object's reach towards each wall (+x, -x, +y, -y of the bin frame), from its vertices.
+  double reach[4] = {-1e18, -1e18, -1e18, -1e18};
+  for (const auto& v : mesh.vertices) {
+    const Vec3 q = T_bin_object * v;
+    reach[0] = std::max(reach[0], q.x()), reach[1] = std::max(reach[1], -q.x());
+    reach[2] = std::max(reach[2], q.y()), reach[3] = std::max(reach[3], -q.y());
+  }
+  const Vec3 normals[4] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY()};  // outward, bin frame
+  const double half[4] = {bin.inner_size.x() / 2, bin.inner_size.x() / 2, bin.inner_size.y() / 2, bin.inner_size.y() / 2};
+  std::vector<Grasp> out;
+  for (int w = 0; w < 4; ++w) {
+    if (half[w] - reach[w] > near) continue;
+    AntipodalParams p = params.antipodal;
+    p.wall_normal = T_bin_object.linear().transpose() * normals[w];
+    p.max_grasps = params.grasps_per_wall;
+    const auto along = antipodal_grasps(mesh, gripper, p);
+    out.insert(out.end(), along.begin(), along.end());
   }
   return out;
 }

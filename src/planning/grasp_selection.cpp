@@ -37,29 +37,40 @@ GraspSelector::GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::
   obstacles_ = cell_obstacles(bin_, table, robot_.T_world_base);
 }
 
-bool GraspSelector::reach(GraspCandidate& c, const Eigen::VectorXd* q_guess) const {
-  const Pose T_base_tool = robot_.T_world_base.inverse() * c.T_world_tool;
-  if (q_guess) {
-    c.q = *q_guess;
+GraspSelector::Reach GraspSelector::reach(const Pose& T_world_tool, double opening, const Eigen::VectorXd& q_start,
+                                          const Eigen::VectorXd* q_given) const {
+  Reach r;
+  if (q_given) {
+    r.q = *q_given;
   } else {
-    const auto ik = robot_.robot.inverse(robot_.tool_link, T_base_tool, robot_.q_current, params_.ik);
+    const auto ik = robot_.robot.inverse(robot_.tool_link, robot_.T_world_base.inverse() * T_world_tool, q_start, params_.ik);
     if (!ik.found) {
-      c.rejection = GraspRejection::Unreachable;
-      c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
-      return false;
+      r.rejection = GraspRejection::Unreachable;
+      r.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
+      return r;
     }
-    c.q = ik.q;
+    r.q = ik.q;
   }
-  const double travel = (volume_.gripper().max_opening - c.opening) / 2;
-  for (int j : robot_.finger_joints) c.q[j] = std::clamp(travel, robot_.robot.joints()[static_cast<std::size_t>(j)].lower,
+  const double travel = (volume_.gripper().max_opening - opening) / 2;
+  for (int j : robot_.finger_joints) r.q[j] = std::clamp(travel, robot_.robot.joints()[static_cast<std::size_t>(j)].lower,
                                                          robot_.robot.joints()[static_cast<std::size_t>(j)].upper);
-  const auto collision = robot_.robot.check_collision(c.q, obstacles_);
+  const auto collision = robot_.robot.check_collision(r.q, obstacles_);
   if (collision.colliding) {
-    c.rejection = GraspRejection::Collision;
-    for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
-    return false;
+    r.rejection = GraspRejection::Collision;
+    r.collision_pairs = collision.pairs;
+    for (const auto& [a, b] : collision.pairs) r.reason += (r.reason.empty() ? "" : ", ") + a + " / " + b;
   }
-  return true;
+  return r;
+}
+
+bool GraspSelector::reach(GraspCandidate& c, const Eigen::VectorXd* q_guess) const {
+  auto r = reach(c.T_world_tool, c.opening, robot_.q_current, q_guess);
+  c.q = std::move(r.q);
+  if (r.rejection == GraspRejection::None) return true;
+  c.rejection = r.rejection;
+  c.reason = std::move(r.reason);
+  c.collision_pairs = std::move(r.collision_pairs);
+  return false;
 }
 
 std::optional<Eigen::VectorXd> GraspSelector::wrist_half_turn(const Eigen::VectorXd& q, const Pose& T_world_tool) const {
@@ -147,7 +158,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
                                                       const std::vector<Eigen::Vector3f>& scene_world) const {
   if (model_points.empty()) throw InputError("parameter", "model_points", "the object model has no points");
   std::vector<GraspCandidate> all;
-  if (objects.empty() || grasps.empty()) return all;
+  if (objects.empty()) return all;
   // An empty scene: a tree of one point far away, so that every swept volume is empty.
   const perception::NearestNeighbors scene(scene_world.empty() ? std::vector<Eigen::Vector3f>{Eigen::Vector3f::Constant(1e3f)} : scene_world,
                                            params_.num_threads);
@@ -170,25 +181,30 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     heights.push_back(std::clamp(top / bin_.inner_size.z(), 0.0, 1.0));
   }
   const std::vector<double> turns = params_.turn_towards_down ? params_.turns_deg : std::vector<double>{0.0};
+  const auto grasp_of = [&](std::size_t o, std::size_t g) -> const Grasp& {
+    return g < grasps.size() ? grasps[g] : objects[o].own_grasps[g - grasps.size()];
+  };
+  std::vector<std::size_t> object_of;  // of each candidate
   for (std::size_t o = 0; o < objects.size(); ++o)
-    for (std::size_t g = 0; g < grasps.size(); ++g)
+    for (std::size_t g = 0; g < grasps.size() + objects[o].own_grasps.size(); ++g)
       for (double turn : turns) {
         GraspCandidate c;
         c.object_id = objects[o].id;
         c.grasp = static_cast<int>(g);
         c.turn_deg = turn;
-        c.T_world_tool = objects[o].T_world_object * grasps[g].T_object_tool;
-        c.opening = grasps[g].opening;
+        c.T_world_tool = objects[o].T_world_object * grasp_of(o, g).T_object_tool;
+        c.opening = grasp_of(o, g).opening;
         c.height = heights[o];
         all.push_back(c);
+        object_of.push_back(o);
       }
   const double max_approach = params_.max_approach_deg * M_PI / 180;
   const auto& p = params_;
   const auto& gripper = volume_.gripper();
   detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
     auto& c = all[static_cast<std::size_t>(k)];
-    const std::size_t o = static_cast<std::size_t>(k) / (grasps.size() * turns.size());
-    const auto& grasp = grasps[static_cast<std::size_t>(c.grasp)];
+    const std::size_t o = object_of[static_cast<std::size_t>(k)];
+    const auto& grasp = grasp_of(o, static_cast<std::size_t>(c.grasp));
     if (p.turn_towards_down) {
       turn_towards_down(c, grasp, targets_posed[o]);
       if (c.turn_deg != 0) {

@@ -291,8 +291,11 @@ struct BinPhysics::Impl {
         << "\" damping=\"20\"/>\n";
       double from_tip = 0;  // the finger body's frame is at the finger's middle, z towards the tip
       for (double length : segments) {
+        // The tip segment carries the rubber pad (MuJoCo takes the larger friction of a pair).
+        const std::string pad = from_tip == 0 ? " friction=\"" + std::to_string(gp.pad_friction) + " 0.005 " +
+                                                    std::to_string(params.rolling_friction) + "\"" : "";
         x << "<geom type=\"box\" size=\"" << vec(Vec3(finger_half.x(), finger_half.y(), length / 2)) << "\" pos=\"0 0 "
-          << gp.finger_length / 2 - from_tip - length / 2 << "\" density=\"2000\"/>\n";
+          << gp.finger_length / 2 - from_tip - length / 2 << "\" density=\"2000\"" << pad << "/>\n";
         from_tip += length;
       }
       x << "</body>\n";
@@ -612,6 +615,44 @@ struct BinPhysics::Impl {
     return result;
   }
 };
+
+PushResult BinPhysics::push(int id, const std::vector<Pose>& T_world_tool_path) {
+  auto& im = *impl_;
+  const int body = im.body_of(id);  // throws for an unknown id
+  if (T_world_tool_path.size() < 2) throw InputError("parameter", "path", "a push needs at least two poses");
+  for (std::size_t i = 0; i < T_world_tool_path.size(); ++i)
+    if (!T_world_tool_path[i].matrix().allFinite()) throw InputError("parameter", "path[" + std::to_string(i) + "]", "must be finite");
+  constexpr double kBlockForce = 100.0;  // [N]
+  PushResult result;
+  result.target_id = id;
+  const Vec3 before = im.states[static_cast<std::size_t>(body - 1)].T_world_object.translation();
+  const double rim = (im.bin.T_world_bin * Vec3(0, 0, im.bin.inner_size.z())).z() + 0.03;
+  const auto above = [&](const Pose& T) {
+    Pose up = T;
+    up.translation().z() = std::max(T.translation().z(), rim);
+    return up;
+  };
+  im.open_fingers(0.0);
+  const Pose& first = T_world_tool_path.front();
+  const Pose start = above(first);
+  im.teleport_gripper(start);
+  const Pose approach = im.free_space_end(start, first);
+  im.teleport_gripper(approach);
+  bool clear = im.move_gripper(approach, first, result.touched, kBlockForce);
+  for (std::size_t i = 1; clear && i < T_world_tool_path.size(); ++i)
+    clear = im.move_gripper(T_world_tool_path[i - 1], T_world_tool_path[i], result.touched, kBlockForce);
+  result.blocked = !clear;
+  Pose here = T_world_tool_path.back();
+  here.translation() = Vec3(im.data->mocap_pos[0], im.data->mocap_pos[1], im.data->mocap_pos[2]);
+  im.move_gripper(here, above(here), result.touched, 1e9);
+  im.check_stable();
+  im.park_gripper();
+  result.settle = im.settle();
+  std::sort(result.touched.begin(), result.touched.end());
+  for (std::size_t k = 0; k < im.states.size(); ++k)
+    if (im.states[k].id == id && !im.is_parked(k)) result.moved = (im.states[k].T_world_object.translation() - before).norm();
+  return result;
+}
 
 BinPhysics::BinPhysics(geometry::Bin bin, geometry::Table table, geometry::ObjectModel object, PhysicsParams params)
     : impl_(std::make_unique<Impl>()) {

@@ -26,6 +26,8 @@
 namespace binpick::sim {
 namespace {
 
+constexpr int kMaxDragsInARow = 3;  // drags without a pick between them, before "nothing pickable"
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -75,10 +77,8 @@ std::vector<planning::DetectedObject> true_objects(const BinPhysics& physics) {
   return out;
 }
 
-// The simulated object the fingers close on: the one nearest to the point between them.
-int object_at_grip(const BinPhysics& physics, const std::vector<Eigen::Vector3f>& model_points, const Pose& T_world_tool,
-                   double finger_length) {
-  const Vec3 grip = T_world_tool * Vec3(0, 0, -std::min(0.012, finger_length / 2));
+// The simulated object nearest to a point (world frame).
+int object_nearest(const BinPhysics& physics, const std::vector<Eigen::Vector3f>& model_points, const Vec3& grip) {
   int best = -1;
   double best_d = 1e18;
   for (const auto& o : physics.objects())
@@ -87,6 +87,17 @@ int object_at_grip(const BinPhysics& physics, const std::vector<Eigen::Vector3f>
       if (d < best_d) best_d = d, best = o.id;
     }
   return best;
+}
+
+// From the object's nearest model point to the nearest inner wall of the bin.
+double wall_distance(const geometry::Bin& bin, const std::vector<Eigen::Vector3f>& model_points, const Pose& T_world_object) {
+  const Pose T_bin_object = bin.T_world_bin.inverse() * T_world_object;
+  double d = 1e18;
+  for (const auto& p : model_points) {
+    const Vec3 q = T_bin_object * p.cast<double>();
+    d = std::min({d, bin.inner_size.x() / 2 - std::abs(q.x()), bin.inner_size.y() / 2 - std::abs(q.y())});
+  }
+  return d;
 }
 
 }  // namespace
@@ -126,7 +137,8 @@ PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& param
   };
   std::vector<Failure> failed;
   for (int trial = 0; trial < limit && !physics.objects().empty(); ++trial) {
-    const auto objects = true_objects(physics);
+    auto objects = true_objects(physics);
+    pipeline::add_wall_grasps(cell, object, objects);
     const auto failed_before = [&](const planning::GraspCandidate& c) {
       return std::any_of(failed.begin(), failed.end(), [&](const Failure& f) {
         if (f.object_id != c.object_id || f.grasp != c.grasp) return false;
@@ -270,6 +282,8 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       return std::find_if(sites.begin(), sites.end(), [&](const FailureSite& f) { return (f.position - p).norm() < same_object; });
     };
     run.stop.clear();
+    std::vector<Vec3> last_seen;  // where the last step's detections lay
+    int drags_in_a_row = 0;
     const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
     for (int step = 0; step < max_steps; ++step) {
       if (physics.objects().empty()) {
@@ -325,6 +339,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
           }
           detected.push_back({o.id, o.detection.T_world_object});
         }
+        pipeline::add_wall_grasps(cell, object, detected);
         // A failed grasp is not retried on an object that kept its id (its pose was reused).
         failed.erase(std::remove_if(failed.begin(), failed.end(),
                                     [&](const auto& f) {
@@ -349,8 +364,39 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       }
       memory = recognition.memory;
       s.detections = static_cast<int>(recognition.objects.size());
-      for (const auto& c : choice.candidates)
+      last_seen.clear();
+      for (const auto& o : recognition.objects) last_seen.push_back(o.detection.T_world_object.translation());
+      for (const auto& c : choice.candidates) {
         if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
+        for (const auto& [a, b] : c.collision_pairs) ++s.collisions[a + " / " + b];
+      }
+      if (!choice.found() && drags_in_a_row < kMaxDragsInARow) {
+        // Still nothing: a part against the walls is dragged off them, to be seen again.
+        std::vector<planning::DetectedObject> detected;
+        for (const auto& o : recognition.objects) detected.emplace_back(o.id, o.detection.T_world_object);
+        t0 = Clock::now();
+        const auto drag = selector.plan_drag(detected, model_points, recognition.memory.points_world);
+        s.selection_seconds += seconds_since(t0);
+        if (drag.found()) {
+          s.dragged_id = drag.object_id;
+          s.true_id = object_nearest(physics, model_points, drag.T_world_tool_path.front().translation());
+          t0 = Clock::now();
+          s.dragged = physics.push(s.true_id, drag.T_world_tool_path).moved;
+          s.trial_seconds = seconds_since(t0);
+          s.fallbacks.push_back("drag off the wall");
+          ++drags_in_a_row;
+          if (params.progress) {
+            char line[200];
+            std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, nothing pickable: object %d dragged %.0f mm off the wall",
+                          pile, step, s.detections, s.dragged_id, s.dragged * 1000);
+            params.progress(line);
+          }
+          s.resident_bytes = resident_bytes();
+          s.heap_bytes = heap_bytes();
+          run.steps.push_back(s);
+          continue;
+        }
+      }
       if (!choice.found()) {
         s.resident_bytes = resident_bytes();
         s.heap_bytes = heap_bytes();
@@ -362,9 +408,11 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       s.object_id = best.object_id;
       s.grasp = best.grasp;
       s.probability = best.probability;
-      s.true_id = object_at_grip(physics, model_points, best.T_world_tool, cell.gripper.geometry.finger_length);
+      // The simulated object the fingers close on: the one nearest to the point between them.
+      s.true_id = object_nearest(physics, model_points, best.T_world_tool * Vec3(0, 0, -std::min(0.012, cell.gripper.geometry.finger_length / 2)));
       t0 = Clock::now();
       const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
+      drags_in_a_row = 0;
       s.trial_seconds = seconds_since(t0);
       s.held = result.held;
       s.touched = result.touched;
@@ -392,6 +440,11 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     }
     if (run.stop.empty()) run.stop = physics.objects().empty() ? "bin empty" : "step limit";
     run.remaining = static_cast<int>(physics.objects().size());
+    run.left.clear();
+    for (const auto& o : physics.objects())
+      run.left.push_back({o.id, o.T_world_object, wall_distance(cell.bin, model_points, o.T_world_object),
+                          std::any_of(last_seen.begin(), last_seen.end(),
+                                      [&](const Vec3& p) { return (p - o.T_world_object.translation()).norm() < same_object; })});
     run.bins_emptied += physics.objects().empty();
     ++run.piles;
   }
@@ -475,12 +528,21 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   for (const auto& s : r.steps)
     steps.push_back({{"detections", s.detections}, {"object_id", s.object_id}, {"true_id", s.true_id}, {"grasp", s.grasp},
                      {"probability", s.probability}, {"held", s.held}, {"touched", s.touched}, {"rejected", s.rejected},
+                     {"collisions", s.collisions},
+                     {"dragged_id", s.dragged_id}, {"dragged_mm", s.dragged * 1000},
                      {"fallbacks", s.fallbacks}, {"given_up", s.given_up},
                      {"seconds", {{"view", s.view_seconds}, {"recognition", s.recognition_seconds},
                                   {"selection", s.selection_seconds}, {"trial", s.trial_seconds}}},
                      {"pile", s.pile}, {"resident_mb", static_cast<double>(s.resident_bytes) / (1 << 20)},
                      {"heap_mb", static_cast<double>(s.heap_bytes) / (1 << 20)}});
   j["steps"] = steps;
+  Json left = Json::array();
+  for (const auto& o : r.left) {
+    const Vec3 t = o.T_world_object.translation(), up = o.T_world_object.linear().col(2);
+    left.push_back({{"id", o.id}, {"xyz", {t.x(), t.y(), t.z()}}, {"z_axis", {up.x(), up.y(), up.z()}},
+                    {"wall_distance", o.wall_distance}, {"recognized", o.recognized}});
+  }
+  j["left"] = left;
   io::detail::write_json_file(j, path);
 }
 

@@ -1,4 +1,5 @@
 // binpick step: one picking step on a PCD file, with the state kept in a folder.
+#include <cmath>
 #include <iostream>
 
 #include "binpick/error.hpp"
@@ -56,6 +57,7 @@ int run_step(const StepOptions& o) {
   // occupancy map without the object to be picked (paper Sec. 3).
   std::optional<pipeline::NextView> next;
   std::optional<planning::GraspChoice> grasp;
+  std::optional<planning::DragPlan> drag;
   if (cell.robot) {
     std::optional<planning::SweptVolumeDiscriminator> model;
     if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
@@ -64,8 +66,11 @@ int run_step(const StepOptions& o) {
     const auto selector = pipeline::grasp_selector(cell, std::move(model), o.threads, &planner.robot());
     std::vector<planning::DetectedObject> detected;
     for (const auto& t : result.recognition.objects) detected.push_back({t.id, t.detection.T_world_object});
-    grasp = selector.choose(detected, pipeline::grasp_set(cell, object), pipeline::grasp_model_points(object),
-                            result.recognition.memory.points_world);
+    pipeline::add_wall_grasps(cell, object, detected);
+    const auto model_points = pipeline::grasp_model_points(object);
+    grasp = selector.choose(detected, pipeline::grasp_set(cell, object), model_points, result.recognition.memory.points_world);
+    // No grasp: a part against the walls is dragged off them (then the next step looks again).
+    if (!grasp->found()) drag = selector.plan_drag(detected, model_points, result.recognition.memory.points_world);
     auto map = pipeline::occupancy_map(result.state, cell.bin);
     if (grasp->found()) {
       const int id = grasp->candidates.front().object_id;
@@ -75,7 +80,7 @@ int run_step(const StepOptions& o) {
     next = pipeline::NextView{planner.plan_later_trial(map), {}};
     for (const auto& j : planner.robot().robot.joints()) next->joint_names.push_back(j.name);
   }
-  if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr, grasp ? &*grasp : nullptr);
+  if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr, grasp ? &*grasp : nullptr, drag ? &*drag : nullptr);
   if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);
   pipeline::save_step_state(result.state, o.state);  // last: killed before this, the step reruns the same
   const auto& r = result.recognition;
@@ -93,6 +98,8 @@ int run_step(const StepOptions& o) {
       if (g.probability >= 0) std::cout << " (p " << g.probability << ")";
     } else {
       std::cout << "; no grasp is pickable";
+      if (drag && drag->found())
+        std::cout << ", drag object " << drag->object_id << " " << std::lround(drag->distance * 1000) << " mm off the wall";
     }
   }
   if (next && next->plan.found())

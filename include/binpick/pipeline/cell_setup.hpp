@@ -30,6 +30,10 @@ perception::EstimatorParams estimator_params(const io::CellConfig& cell, double 
 /// @throws InputError when the mesh gives none for this gripper
 std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometry::ObjectModel& object);
 
+/// Gives each object lying near a bin wall its wall grasps (planning::wall_grasps, with the
+/// cell's gripper) as its own grasps.
+void add_wall_grasps(const io::CellConfig& cell, const geometry::ObjectModel& object, std::vector<planning::DetectedObject>& objects);
+
 /// The object's surface every 3 mm (object frame): the points the swept volume leaves out
 /// around a target, and its height in the pile.
 std::vector<Eigen::Vector3f> grasp_model_points(const geometry::ObjectModel& object);

@@ -49,9 +49,10 @@ struct NextView {
 /// Algorithm 1's verdict per previous segment, timings per stage, the grasp when given (the
 /// chosen one: T_world_tool, opening, joints, probability, index; the ranked alternatives
 /// with their rejections), and the next view when given (T_world_camera, joints, occluded
-/// cells seen). Written atomically.
+/// cells seen), and the drag when given (no grasp found: the object, the tool's path and the
+/// joints along it, the direction and distance; or why none). Written atomically.
 void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const NextView* next_view = nullptr,
-                      const planning::GraspChoice* grasp = nullptr);
+                      const planning::GraspChoice* grasp = nullptr, const planning::DragPlan* drag = nullptr);
 
 struct StepPictureParams {
   double cell_size = 0.005;  ///< [m] grid cell of the bin floor

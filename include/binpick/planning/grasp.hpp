@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/gripper.hpp"
 #include "binpick/geometry/triangle_mesh.hpp"
 #include "binpick/types.hpp"
@@ -49,6 +50,10 @@ struct AntipodalParams {
   double min_separation = 0.01;   ///< [m] contact lines closer than this with similar directions are one
   int max_grasps = 32;
   std::uint64_t seed = 1;
+  /// Non-zero (unit, object frame): only closing lines within max_wall_angle_deg of parallel
+  /// to a wall with this normal are drawn (wall_grasps()).
+  Vec3 wall_normal = Vec3::Zero();
+  double max_wall_angle_deg = 25;
 };
 
 /// Antipodal grasps of a closed mesh (object frame). From a sampled surface point, a closing
@@ -62,6 +67,26 @@ struct AntipodalParams {
 /// @throws InputError for an empty mesh or bad parameters
 std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
                                     const AntipodalParams& params = {});
+
+struct WallGraspParams {
+  /// [m] walls this close to the object's surface get grasps of their own; default: a palm
+  /// half-width (the gripper's max_opening / 2 + finger_thickness), which is how far the palm
+  /// reaches along the closing line from the grasp's centre.
+  double near_distance = 0;
+  int grasps_per_wall = 16;
+  AntipodalParams antipodal;  ///< wall_normal and max_grasps are set per wall
+};
+
+/// Grasps for an object lying near the bin's walls (object frame). The palm reaches as far as
+/// the opening along the closing line, so a grasp closing towards a wall the object touches
+/// puts the palm into it. For each inner wall within near_distance of the object (at its pose
+/// T_world_object), antipodal grasps whose closing lines run along that wall (within
+/// max_wall_angle_deg); the grasp selection then tilts their approach away from the wall
+/// (GraspSelectionParams::turns_deg turn about the closing line). Empty far from the walls.
+/// Same pose and seed, same grasps.
+/// @throws InputError as antipodal_grasps()
+std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper, const geometry::Bin& bin,
+                               const Pose& T_world_object, const WallGraspParams& params = {});
 
 /// True when a point (tool frame) lies in an open finger or in the column it came down along
 /// the approach (behind its tip), or behind the fingers within the palm's footprint. What lies

@@ -9,9 +9,11 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/planning/drag.hpp"
 #include "binpick/planning/grasp.hpp"
 #include "binpick/planning/swept_volume.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
@@ -20,8 +22,14 @@
 namespace binpick::planning {
 
 struct DetectedObject {
+  DetectedObject() = default;
+  DetectedObject(int object_id, const Pose& T_world, std::vector<Grasp> own = {})
+      : id(object_id), T_world_object(T_world), own_grasps(std::move(own)) {}
   int id = 0;
   Pose T_world_object = Pose::Identity();
+  /// Grasps of this object alone (e.g. wall_grasps() at its pose), tried after the shared
+  /// set: grasp index grasps.size() + k is own_grasps[k].
+  std::vector<Grasp> own_grasps;
 };
 
 struct GraspSelectionParams {
@@ -51,7 +59,7 @@ std::string to_string(GraspRejection r);
 
 struct GraspCandidate {
   int object_id = 0;
-  int grasp = 0;                        ///< index into the grasp set
+  int grasp = 0;                        ///< index into the grasp set, then the object's own grasps
   double turn_deg = 0;                  ///< the turn about the closing line (turns_deg)
   bool half_turned = false;             ///< taken half a turn about its approach (check_robot)
   Pose T_world_tool = Pose::Identity();
@@ -65,6 +73,9 @@ struct GraspCandidate {
   Eigen::VectorXd q;                    ///< the robot configuration (reachable grasps)
   GraspRejection rejection = GraspRejection::None;
   std::string reason;                   ///< why rejected
+  /// Collision rejections: the colliding pairs (link / link or link / obstacle) of the pose
+  /// tried first (not of its half turn).
+  std::vector<std::pair<std::string, std::string>> collision_pairs;
 };
 
 struct GraspChoice {
@@ -102,12 +113,29 @@ class GraspSelector {
   /// @return feasible
   bool check_robot(GraspCandidate& c) const;
 
+  /// A drag for the objects lying against the bin's walls (nearest to a wall first; their
+  /// tops clear of the other objects): the pads on the object's top, pulled along the sum of
+  /// the near walls' inward normals until it is near_distance + clearance from each, the
+  /// wrist turned to the first yaw at which both ends are reachable and collision-free.
+  /// @param scene_world the merged cloud (world frame): a top covered by another object is not pressed
+  DragPlan plan_drag(const std::vector<DetectedObject>& objects, const std::vector<Eigen::Vector3f>& model_points,
+                     const std::vector<Eigen::Vector3f>& scene_world, const DragParams& params = {}) const;
+
   bool has_discriminator() const { return discriminator_.has_value(); }
   const SweptVolume& volume() const { return volume_; }
   const RobotPlacement& robot() const { return robot_; }
 
  private:
-  /// IK (or the configuration q_guess reaching it) and collision of the candidate's pose.
+  struct Reach {
+    Eigen::VectorXd q;
+    GraspRejection rejection = GraspRejection::None;
+    std::string reason;
+    std::vector<std::pair<std::string, std::string>> collision_pairs;
+  };
+  /// IK of the tool link from q_start (or the configuration q_given, known to reach it) and
+  /// collision, the fingers at `opening`.
+  Reach reach(const Pose& T_world_tool, double opening, const Eigen::VectorXd& q_start, const Eigen::VectorXd* q_given) const;
+  /// reach() of the candidate's pose: sets q, or the rejection, its reason and pairs.
   bool reach(GraspCandidate& c, const Eigen::VectorXd* q_guess = nullptr) const;
   /// q with the wrist's last joint half a turn on, when that reaches T_world_tool.
   std::optional<Eigen::VectorXd> wrist_half_turn(const Eigen::VectorXd& q, const Pose& T_world_tool) const;

@@ -25,6 +25,7 @@ struct GripperParams : geometry::GripperGeometry {
   double grip_force = 25.0;       ///< [N] force limit of each finger
   double speed = 0.15;            ///< [m/s] approach and lift
   double lift_height = 0.10;      ///< [m] lifted above the grasp
+  double pad_friction = 1.2;      ///< sliding friction of the fingertips' rubber pads (drags)
 };
 
 struct PhysicsParams {
@@ -55,6 +56,14 @@ struct PickResult {
   Pose T_world_tool = Pose::Identity();  ///< the grasp: tool frame at the closing pose
   double opening = 0.0;           ///< [m] finger gap on approach
   SettleResult settle;            ///< the rest of the pile settling after the pick
+};
+
+struct PushResult {
+  int target_id = -1;
+  double moved = 0;          ///< [m] how far the target's origin moved (0 when it left the cell)
+  bool blocked = false;      ///< a finger met more than the block force and the push stopped there
+  std::vector<int> touched;  ///< objects the fingers touched, the target among them
+  SettleResult settle;       ///< the pile settling after the gripper left
 };
 
 /// Simulated cell. Not thread-safe; one instance per thread.
@@ -93,6 +102,16 @@ class BinPhysics {
   /// then settles. `touched`: the neighbours the fingers touched.
   /// @throws InputError for an id that is not in the cell or an opening out of (0, max_opening]
   PickResult grasp(int id, const Pose& T_world_tool, double opening);
+
+  /// A push or drag (a fallback for a part no grasp reaches, e.g. against a wall): the gripper,
+  /// fingers closed, comes along the first pose's z axis from above the rim to it, follows the
+  /// path in straight lines at the gripper speed (stopping where a finger meets more than
+  /// 100 N) and rises straight up out of the bin. A drag presses the fingertips' pads a few
+  /// millimetres into the part's top. The pile then settles; `moved` tells how far object `id`
+  /// went.
+  /// @throws InputError for an id that is not in the cell, a path of fewer than two poses or
+  ///         a non-finite pose
+  PushResult push(int id, const std::vector<Pose>& T_world_tool_path);
 
   /// The objects now in the cell, in id order.
   std::vector<ObjectState> objects() const;

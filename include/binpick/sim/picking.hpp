@@ -71,11 +71,15 @@ struct PickingStep {
   bool held = false;
   std::vector<int> touched;  ///< neighbours the fingers touched
   std::map<std::string, int> rejected;  ///< grasp candidates per rejection reason
+  std::map<std::string, int> collisions; ///< collision rejections per colliding pair ("gripper_base / bin_wall_+x")
   /// What the loop did when the plain choice did not do: "look again" (nothing pickable from
   /// the planned view: the first trial's view, recognized in full), "re-view failing object"
-  /// (an object where two picks failed: recognized again from another view before its last try).
+  /// (an object where two picks failed: recognized again from another view before its last try),
+  /// "drag off the wall" (still nothing: the fingers' pads pulled a part off the walls; no pick).
   std::vector<std::string> fallbacks;
   int given_up = 0;          ///< objects not tried any more (three failed picks where they lie)
+  int dragged_id = -1;       ///< the recognizer's id of the object dragged off the wall instead of a pick; -1: none
+  double dragged = 0;        ///< [m] how far the drag moved it
   double view_seconds = 0, recognition_seconds = 0, selection_seconds = 0, trial_seconds = 0;
   int pile = 0;                     ///< 0 for the first, then one per refill
   std::uint64_t resident_bytes = 0; ///< the process's resident memory after the step (Linux)
@@ -85,8 +89,17 @@ struct PickingStep {
   std::uint64_t heap_bytes = 0;
 };
 
+/// An object left in the bin when the last pile ended (the simulator's truth).
+struct LeftObject {
+  int id = 0;
+  Pose T_world_object = Pose::Identity();
+  double wall_distance = 0;  ///< [m] from its nearest model point to the nearest inner bin wall
+  bool recognized = false;   ///< a detection of the last step lay within half its size
+};
+
 struct PickingRunResult {
   std::vector<PickingStep> steps;
+  std::vector<LeftObject> left;  ///< what the last pile left
   int picks = 0;      ///< trials executed
   int successes = 0;  ///< of them held
   int remaining = 0;  ///< objects left in the bin (the last pile)
@@ -102,9 +115,11 @@ struct PickingRunResult {
 /// feasible grasp). A grasp that failed is not retried on an object whose pose was reused.
 /// Failures are also counted where they happened (within half the object's size, so that an
 /// object the failed pick moved stays the same one): after two, the object is recognized again
-/// from another view before its next try; after three, it is not tried any more. When nothing
-/// is pickable, one more capture from the first trial's view is recognized in full before the
-/// run stops.
+/// from another view before its next try; after three, it is not tried any more. Objects near
+/// a wall also get their wall grasps. When nothing is pickable, one more capture from the first
+/// trial's view is recognized in full; when still nothing is, a part against the walls is
+/// dragged off them (GraspSelector::plan_drag) and the next step looks again. The pile stops
+/// with "nothing pickable" when no drag is feasible either, or after 3 drags without a pick.
 /// @throws InputError for a cell without a robot, a model of another feature size, bad parameters
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params);
