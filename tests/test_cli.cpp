@@ -1,5 +1,6 @@
 // The binpick executable: exit codes and messages for good and bad input.
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -12,8 +13,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
+#include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
+#include "binpick/render/depth_camera.hpp"
+#include "binpick/render/ray_caster.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -379,6 +384,51 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   EXPECT_NE(unreachable.output.find("unreachable"), std::string::npos) << unreachable.output;
   std::filesystem::create_directories(dir.path() / "empty");
   EXPECT_EQ(run("plan-view --cell " + kCell + " --state " + (dir.path() / "empty").string()).code, 2);
+}
+
+TEST(Cli, StepReportsADragWhenAPartInACornerHasNoGrasp) {
+  // The default cell's L-bracket alone, 2 mm from both walls of the corner nearest the robot,
+  // captured from the cell's sensor: no grasp reaches it, STEP.json says how to drag it.
+  const binpick::test::TempDir dir;
+  const auto cell = binpick::io::load_cell_config(kCell);
+  const auto object = binpick::io::load_object_model(cell.object);
+  const auto box = object.mesh.bounds();
+  const double r = 0.5 * std::hypot(box.sizes().x(), box.sizes().y());
+  binpick::Pose T(Eigen::Translation3d(cell.bin.T_world_bin * binpick::Vec3(-cell.bin.inner_size.x() / 2 + r + 0.002,
+                                                                         -cell.bin.inner_size.y() / 2 + r + 0.002, -box.min().z() + 0.001)));
+  T.rotate(Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitZ()));
+  binpick::render::RayCaster scene;
+  scene.add(cell.bin.mesh(), binpick::Pose::Identity(), 1);
+  scene.add(object.mesh, T, 2);
+  scene.commit();
+  const auto depth = binpick::render::DepthCamera(cell.sensor.camera).render(scene, cell.sensor.T_world_camera, 3);
+  binpick::io::CapturedCloud capture;
+  capture.T_world_camera = cell.sensor.T_world_camera;
+  for (const auto& p : depth.points) capture.cloud.push_back(binpick::Point(p.x(), p.y(), p.z()));
+  capture.cloud.width = static_cast<std::uint32_t>(depth.width);
+  capture.cloud.height = static_cast<std::uint32_t>(depth.height);
+  capture.cloud.is_dense = false;
+  const auto frame = dir.path() / "corner.pcd";
+  binpick::io::save_capture(capture, frame);
+  const CliRun step = run("step --cell " + kCell + " --cloud " + frame.string() + " --state " + (dir.path() / "state").string() +
+                          " --out " + (dir.path() / "step.json").string());
+  ASSERT_EQ(step.code, 0) << step.output;
+  EXPECT_NE(step.output.find("no grasp is pickable, drag object"), std::string::npos) << step.output;
+  std::ifstream in(dir.path() / "step.json");
+  const auto report = nlohmann::json::parse(in);
+  ASSERT_EQ(report["detections"].size(), 1u) << report.dump();
+  EXPECT_FALSE(report["grasp"]["found"].get<bool>());
+  const auto& drag = report["drag"];
+  ASSERT_TRUE(drag["found"].get<bool>()) << drag.dump();
+  EXPECT_EQ(drag["object_id"], report["detections"][0]["id"]);
+  ASSERT_EQ(drag["T_world_tool_path"].size(), 2u);
+  ASSERT_EQ(drag["joints"].size(), 2u);
+  EXPECT_EQ(drag["joints"][0].size(), 8u);
+  // Out of the corner: along the diagonal towards the bin's centre.
+  const auto direction = drag["direction"];
+  EXPECT_NEAR(direction[0].get<double>(), std::sqrt(0.5), 1e-6);
+  EXPECT_NEAR(direction[1].get<double>(), std::sqrt(0.5), 1e-6);
+  EXPECT_GT(drag["distance"].get<double>(), 0.02);
 }
 
 TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {

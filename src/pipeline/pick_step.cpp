@@ -122,10 +122,10 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
       d["object_id"] = drag->object_id;
       d["direction"] = {drag->direction.x(), drag->direction.y(), drag->direction.z()};
       d["distance"] = drag->distance;
-      Json path = Json::array(), joints = Json::array();
-      for (const auto& T : drag->T_world_tool_path) path.push_back(io::detail::pose_to_json(T));
+      Json poses = Json::array(), joints = Json::array();
+      for (const auto& T : drag->T_world_tool_path) poses.push_back(io::detail::pose_to_json(T));
       for (const auto& q : drag->q_path) joints.push_back(joints_json(q));
-      d["T_world_tool_path"] = path;
+      d["T_world_tool_path"] = poses;
       d["joints"] = joints;
     } else {
       d["reason"] = drag->reason;
