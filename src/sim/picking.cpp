@@ -26,7 +26,7 @@
 namespace binpick::sim {
 namespace {
 
-constexpr int kMaxDragsInARow = 3;  // drags without a pick between them, before "nothing pickable"
+constexpr double kDragMoved = 0.01;  // [m] a drag that moved its object less did not free it
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -283,7 +283,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     };
     run.stop.clear();
     std::vector<Vec3> last_seen;  // where the last step's detections lay
-    int drags_in_a_row = 0;
+    std::vector<Vec3> stuck;  // where drags since the last pick left their object (nearly) in place
     const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
     for (int step = 0; step < max_steps; ++step) {
       if (physics.objects().empty()) {
@@ -370,10 +370,15 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
         for (const auto& [a, b] : c.collision_pairs) ++s.collisions[a + " / " + b];
       }
-      if (!choice.found() && drags_in_a_row < kMaxDragsInARow) {
-        // Still nothing: a part against the walls is dragged off them, to be seen again.
+      if (!choice.found()) {
+        // Still nothing: a part against the walls is dragged off them, to be seen again; not
+        // one that a drag since the last pick did not move.
         std::vector<planning::DetectedObject> detected;
-        for (const auto& o : recognition.objects) detected.emplace_back(o.id, o.detection.T_world_object);
+        for (const auto& o : recognition.objects) {
+          const Vec3 p = o.detection.T_world_object.translation();
+          if (std::none_of(stuck.begin(), stuck.end(), [&](const Vec3& q) { return (q - p).norm() < same_object; }))
+            detected.emplace_back(o.id, o.detection.T_world_object);
+        }
         t0 = Clock::now();
         const auto drag = selector.plan_drag(detected, model_points, recognition.memory.points_world);
         s.selection_seconds += seconds_since(t0);
@@ -384,7 +389,10 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
           s.dragged = physics.push(s.true_id, drag.T_world_tool_path).moved;
           s.trial_seconds = seconds_since(t0);
           s.fallbacks.push_back("drag off the wall");
-          ++drags_in_a_row;
+          if (s.dragged < kDragMoved) {
+            const auto o = std::find_if(detected.begin(), detected.end(), [&](const auto& d) { return d.id == drag.object_id; });
+            stuck.push_back(o->T_world_object.translation());
+          }
           if (params.progress) {
             char line[200];
             std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, nothing pickable: object %d dragged %.0f mm off the wall",
@@ -412,7 +420,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       s.true_id = object_nearest(physics, model_points, best.T_world_tool * Vec3(0, 0, -std::min(0.012, cell.gripper.geometry.finger_length / 2)));
       t0 = Clock::now();
       const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
-      drags_in_a_row = 0;
+      stuck.clear();
       s.trial_seconds = seconds_since(t0);
       s.held = result.held;
       s.touched = result.touched;

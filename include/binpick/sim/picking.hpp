@@ -119,7 +119,8 @@ struct PickingRunResult {
 /// a wall also get their wall grasps. When nothing is pickable, one more capture from the first
 /// trial's view is recognized in full; when still nothing is, a part against the walls is
 /// dragged off them (GraspSelector::plan_drag) and the next step looks again. The pile stops
-/// with "nothing pickable" when no drag is feasible either, or after 3 drags without a pick.
+/// with "nothing pickable" when no drag is feasible either; an object a drag moved less than
+/// 1 cm is not dragged again before the next pick.
 /// @throws InputError for a cell without a robot, a model of another feature size, bad parameters
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params);
