@@ -69,24 +69,31 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
   const Vec3 inward[4] = {-Vec3::UnitX(), Vec3::UnitX(), -Vec3::UnitY(), Vec3::UnitY()};  // of the +x, -x, +y, -y walls
   const double half[4] = {bin_.inner_size.x() / 2, bin_.inner_size.x() / 2, bin_.inner_size.y() / 2, bin_.inner_size.y() / 2};
   const auto wall_gap = [&](const Vec3& q, int w) { return half[w] + q.dot(inward[w]); };  // bin frame
+  const auto nearest_wall_gap = [&](const Vec3& q) {
+    double g = 1e18;
+    for (int w = 0; w < 4; ++w) g = std::min(g, wall_gap(q, w));
+    return g;
+  };
 
-  // The objects against a wall, nearest first, each with its points in the bin frame.
+  // The objects against a wall, nearest first, each with its points in the bin frame and its
+  // gap to each wall.
   struct Option {
     std::size_t object;
-    double gap;
+    double gap[4];
     std::vector<Vec3> points;
+    double nearest() const { return *std::min_element(gap, gap + 4); }
   };
   std::vector<Option> options;
   for (std::size_t o = 0; o < objects.size(); ++o) {
-    Option option{o, 1e18, {}};
+    Option option{o, {1e18, 1e18, 1e18, 1e18}, {}};
     const Pose T_bin_object = T_bin_world * objects[o].T_world_object;
     for (const auto& m : model_points) {
       option.points.push_back(T_bin_object * m.cast<double>());
-      for (int w = 0; w < 4; ++w) option.gap = std::min(option.gap, wall_gap(option.points.back(), w));
+      for (int w = 0; w < 4; ++w) option.gap[w] = std::min(option.gap[w], wall_gap(option.points.back(), w));
     }
-    if (option.gap < near) options.push_back(std::move(option));
+    if (option.nearest() < near) options.push_back(std::move(option));
   }
-  std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.gap < b.gap; });
+  std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.nearest() < b.nearest(); });
   std::vector<Vec3> scene_bin;
   for (const auto& q : scene_world) scene_bin.push_back(T_bin_world * q.cast<double>());
   const double pad_radius = std::hypot(gripper.finger_thickness, gripper.finger_width / 2);  // of the closed fingers
@@ -95,9 +102,7 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
   plan.reason = options.empty() ? "no object lies against a wall" : "";
   for (const auto& option : options) {
     const auto& points = option.points;
-    double gap[4] = {1e18, 1e18, 1e18, 1e18};
-    for (const auto& q : points)
-      for (int w = 0; w < 4; ++w) gap[w] = std::min(gap[w], wall_gap(q, w));
+    const double* gap = option.gap;
     // Away from the walls that hold it, far enough to clear each of them.
     Vec3 d = Vec3::Zero();
     for (int w = 0; w < 4; ++w)
@@ -108,11 +113,7 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
     for (int w = 0; w < 4; ++w)
       if (gap[w] < near) distance = std::max(distance, (near + p.clearance - gap[w]) / d.dot(inward[w]));
     distance = std::min(distance, p.max_distance);
-    const auto presses = press_points(points, pad_radius, p.flat_band, p.press_points, [&](const Vec3& q) {
-      double g = 1e18;
-      for (int w = 0; w < 4; ++w) g = std::min(g, wall_gap(q, w));
-      return g;
-    });
+    const auto presses = press_points(points, pad_radius, p.flat_band, p.press_points, nearest_wall_gap);
     std::string why = "covered by another object";
     for (const Vec3& press : presses) {
       // Covered: a scene point over the pads that the object itself does not explain.
@@ -123,28 +124,29 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
       if (covered) continue;
       // Tilted, the tool leans away from the walls: its z (the approach) goes down and towards them.
       const Vec3 lean_axis = Vec3::UnitZ().cross(d);  // turning about it by +t tips z towards -d
-      for (double tilt_deg : p.tilts_deg)
-      for (int k = 0; k < p.yaws; ++k) {
-        Pose T_bin_start = Pose::Identity();
-        T_bin_start.linear() = (Eigen::AngleAxisd(tilt_deg * M_PI / 180, lean_axis) * Eigen::AngleAxisd(2 * M_PI * k / p.yaws, Vec3::UnitZ()) *
-                                Eigen::AngleAxisd(M_PI, Vec3::UnitX())).toRotationMatrix();
-        T_bin_start.translation() = press - p.press_depth * Vec3::UnitZ();
-        Pose T_bin_end = T_bin_start;
-        T_bin_end.translation() += distance * d;
-        const Pose start = bin_.T_world_bin * T_bin_start, end = bin_.T_world_bin * T_bin_end;
-        const auto at_start = reach(start, kClosed, robot_.q_current, nullptr);
-        const auto at_end = at_start.rejection == GraspRejection::None ? reach(end, kClosed, at_start.q, nullptr) : at_start;
-        if (at_end.rejection != GraspRejection::None) {
-          why = "every wrist turn is unreachable or collides (" + at_end.reason + ")";
-          continue;
+      for (double tilt_deg : p.tilts_deg) {
+        for (int k = 0; k < p.yaws; ++k) {
+          Pose T_bin_start = Pose::Identity();
+          T_bin_start.linear() = (Eigen::AngleAxisd(tilt_deg * M_PI / 180, lean_axis) * Eigen::AngleAxisd(2 * M_PI * k / p.yaws, Vec3::UnitZ()) *
+                                  Eigen::AngleAxisd(M_PI, Vec3::UnitX())).toRotationMatrix();
+          T_bin_start.translation() = press - p.press_depth * Vec3::UnitZ();
+          Pose T_bin_end = T_bin_start;
+          T_bin_end.translation() += distance * d;
+          const Pose start = bin_.T_world_bin * T_bin_start, end = bin_.T_world_bin * T_bin_end;
+          const auto at_start = reach(start, kClosed, robot_.q_current, nullptr);
+          const auto at_end = at_start.rejection == GraspRejection::None ? reach(end, kClosed, at_start.q, nullptr) : at_start;
+          if (at_end.rejection != GraspRejection::None) {
+            why = "every wrist turn is unreachable or collides (" + at_end.reason + ")";
+            continue;
+          }
+          plan.object_id = objects[option.object].id;
+          plan.T_world_tool_path = {start, end};
+          plan.q_path = {at_start.q, at_end.q};
+          plan.direction = bin_.T_world_bin.linear() * d;
+          plan.distance = distance;
+          plan.reason.clear();
+          return plan;
         }
-        plan.object_id = objects[option.object].id;
-        plan.T_world_tool_path = {start, end};
-        plan.q_path = {at_start.q, at_end.q};
-        plan.direction = bin_.T_world_bin.linear() * d;
-        plan.distance = distance;
-        plan.reason.clear();
-        return plan;
       }
     }
     plan.reason += (plan.reason.empty() ? "" : "; ") + ("object " + std::to_string(objects[option.object].id) + ": " + why);
