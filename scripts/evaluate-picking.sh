@@ -22,6 +22,15 @@ mkdir -p "$out"
 # shellcheck source=zoo-cells.sh
 source "$root/scripts/zoo-cells.sh"
 
+# The YCB meshes' large bin (60 x 45 cm) has no robot: the default cell's arm, standing as far
+# beyond its long side's outer wall (0.24 m) as it stands beside the default bin.
+with_robot() {  # cell
+  grep -q '^robot:' "$1" && return 0
+  printf '\n' >>"$1"
+  sed -n '/^robot:/,/^$/p' "$root/data/cells/default.yaml" |
+    sed -e "s#\.\./#$root/data/#" -e 's/xyz: \[0, -0.40, 0\]/xyz: [0, -0.475, 0]/' >>"$1"
+}
+
 printf '| part | policy | bins emptied | held / picks | picks per object | objects left | fallbacks | vision + planning s/pick |\n'
 printf '|---|---|---|---|---|---|---|---|\n'
 for part in ${PARTS:-$zoo $ycb_parts}; do
@@ -30,6 +39,7 @@ for part in ${PARTS:-$zoo $ycb_parts}; do
     runs=()
     for seed in ${SEEDS:-101 102 103 104 105}; do
       cell_for "$part" "$seed" "$out"
+      with_robot "$cell"
       run="$out/${part}_${policy}_$seed.json"
       "$bin" run --cell "$cell" --count "${COUNT:-20}" --seed "$seed" "${args[@]}" --threads "${THREADS:-2}" \
         --out "$run" >"${run%.json}.log" 2>&1 || { cat "${run%.json}.log" >&2; exit 1; }
