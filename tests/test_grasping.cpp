@@ -796,6 +796,48 @@ TEST(Grasp, WallGraspsCloseAlongTheWallsTheObjectLiesAgainst) {
   EXPECT_THROW(bpl::wall_grasps(mesh, gripper, cell.bin, T_wall, bad), binpick::InputError);
 }
 
+TEST(GraspSelection, AFlatPartOnTheBottomIsTakenByTheLowestMillimetresOfThePads) {
+  // A 4 x 8 cm sheet lying on the bottom, a top-down grasp across its 4 cm closing 12 mm behind
+  // the fingertips at `contact` over the bottom: backed off until the tips are bottom_clearance
+  // above it, when the closing line stays behind the tips and the sheet reaches
+  // min_pad_overlap behind them; else it is left in the bottom (and collides there).
+  const auto cell = default_cell();
+  const bg::GripperGeometry gripper;
+  const bpl::SweptVolume volume(gripper, cell.bin);
+  const bpl::GraspSelectionParams params;
+  const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume, params);
+  const auto sheet = [](double thickness) {
+    std::vector<Eigen::Vector3f> points;
+    for (double x = -0.02; x <= 0.02 + 1e-9; x += 0.002)
+      for (double y = -0.04; y <= 0.04 + 1e-9; y += 0.002)
+        for (double z : {0.0, thickness / 2, thickness}) points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+    return points;
+  };
+  const double depth = 0.012;
+  struct Case {
+    double thickness, contact;
+    bool backed_off;
+  };
+  // 4 mm, contact at 2 mm: 1 mm behind the tips, the sheet 3 mm behind them (the earlier rule,
+  // contacts 2 mm behind the tips, refused it). 1.8 mm, contact at 1.5 mm: the sheet reaches
+  // only 0.8 mm behind the tips. 1.5 mm, contact at 0.75 mm: the contact would lie beyond them.
+  for (const Case& c : {Case{0.004, 0.002, true}, Case{0.0018, 0.0015, false}, Case{0.0015, 0.00075, false}}) {
+    const std::vector<bpl::Grasp> grasps{{bpl::tool_pose(Vec3(0, 0, c.contact - depth), Vec3(0, 0, -1), Vec3(1, 0, 0), "test"), 0.06, depth}};
+    const auto all = selector.candidates({{0, at(cell.bin, 0.0, 0.0, 0.0)}}, grasps, sheet(c.thickness), {});
+    ASSERT_FALSE(all.empty());
+    const auto& straight = all.front();
+    ASSERT_EQ(straight.turn_deg, 0.0);
+    const double tips = (cell.bin.T_world_bin.inverse() * straight.T_world_tool).translation().z();
+    if (c.backed_off) {
+      EXPECT_NEAR(straight.backoff, depth - c.contact + params.bottom_clearance, 1e-9) << c.thickness;
+      EXPECT_NEAR(tips, params.bottom_clearance, 1e-9) << c.thickness;
+    } else {
+      EXPECT_EQ(straight.backoff, 0.0) << c.thickness;
+      EXPECT_NEAR(tips, c.contact - depth, 1e-9) << c.thickness;
+    }
+  }
+}
+
 TEST(GraspSelection, APartAgainstAWallIsDraggedAwayFromIt) {
   // The 3 x 6 x 2 cm block 2 mm from the +x wall, its long side along it.
   const auto cell = default_cell();

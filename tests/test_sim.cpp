@@ -220,6 +220,30 @@ TEST(BinPhysics, AHexNutLyingFlatIsHeldAcrossItsFlats) {
   }
 }
 
+TEST(BinPhysics, APlateLyingFlatIsHeldByTheLowestMillimetresOfThePads) {
+  // A 4 mm plate, taken across its 4 cm width with the fingertips 1.5 mm above the bottom: the
+  // pads close on its edges' upper 2.5 mm. With fingers closing at 1.25 m/s, a 2 ms step took a
+  // finger further into the plate than the plate is thick, and it was pushed out over the top.
+  const auto bin = default_bin();
+  const bg::PlateWithHolesParams plate;
+  const auto model = part_model("plate_with_holes");
+  const auto box = model.mesh.bounds();
+  ASSERT_NEAR(box.sizes().z(), plate.thickness, 1e-9);
+  ASSERT_NEAR(box.sizes().y(), plate.width, 1e-9);
+  bs::PhysicsParams params;
+  ASSERT_NEAR(params.gripper.closing_speed, 0.1, 1e-12);
+  const binpick::Pose T_world_plate(Eigen::Translation3d(bin.T_world_bin * binpick::Vec3(0, 0, -box.min().z() + 1e-4)));
+  for (double speed : {0.1, 1.25}) {
+    params.gripper.closing_speed = speed;
+    bs::BinPhysics physics(bin, bg::Table{}, model, params);
+    ASSERT_TRUE(physics.place({T_world_plate}).at_rest);
+    binpick::Pose T = top_down_tool_at(bin, 0.0);
+    T.linear() = T.linear() * Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitZ());  // closing across the width (y)
+    T.translation() = bin.T_world_bin * binpick::Vec3(0, 0, 0.0015);
+    EXPECT_EQ(physics.grasp(0, T, plate.width + 0.02).held, speed < 1) << speed << " m/s";
+  }
+}
+
 TEST(BinPhysics, GraspWithAFingerOnTheWallFailsAndLeavesTheBlock) {
   // The block 5 mm from the +x wall: the +x finger of a 5 cm opening comes down on the wall.
   const auto bin = default_bin();
@@ -465,3 +489,4 @@ TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
   EXPECT_GT(first.dragged, 0.01);
   EXPECT_TRUE(run.steps.back().held);
 }
+

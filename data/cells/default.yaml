@@ -41,6 +41,7 @@ gripper:                     # optional block; the values shown are the defaults
   finger_width: 0.02
   finger_thickness: 0.008
   grip_force: 25             # [N] per finger (simulated trials)
+  closing_speed: 0.1         # [m/s] per finger, unloaded (simulated trials)
   finger_joints: [left_finger_joint, right_finger_joint]   # the URDF's prismatic fingers (default: none)
 
 grasp_selection:             # optional block; the values shown are the defaults

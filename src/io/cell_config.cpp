@@ -153,6 +153,7 @@ GripperConfig read_gripper(const YamlMap& m) {
   geo.finger_width = m.positive("finger_width", geo.finger_width);
   geo.finger_thickness = m.positive("finger_thickness", geo.finger_thickness);
   g.grip_force = m.positive("grip_force", g.grip_force);
+  g.closing_speed = m.positive("closing_speed", g.closing_speed);
   if (m.has("finger_joints")) g.finger_joints = m.strings("finger_joints");
   return g;
 }
@@ -256,7 +257,7 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
   cell.sensor = read_sensor(root.map("sensor", {"intrinsics", "min_range", "max_range", "pose", "noise"}));
   if (root.has("gripper"))
     cell.gripper = read_gripper(
-        root.map("gripper", {"max_opening", "finger_length", "finger_width", "finger_thickness", "grip_force", "finger_joints"}));
+        root.map("gripper", {"max_opening", "finger_length", "finger_width", "finger_thickness", "grip_force", "closing_speed", "finger_joints"}));
   const YamlMap object = root.map(
       "object", {"part", "seed", "mesh", "collision_mesh", "scale", "symmetric", "symmetries", "density", "grasps"});
   cell.object = read_object(object, std::filesystem::absolute(path).parent_path());
@@ -379,6 +380,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
       << gr.geometry.max_opening << YAML::Key << "finger_length" << YAML::Value << gr.geometry.finger_length << YAML::Key
       << "finger_width" << YAML::Value << gr.geometry.finger_width << YAML::Key << "finger_thickness" << YAML::Value
       << gr.geometry.finger_thickness << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key
+      << "closing_speed" << YAML::Value << gr.closing_speed << YAML::Key
       << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
   const auto& gs = cell.grasp_selection;
   out << YAML::Key << "grasp_selection" << YAML::Value << YAML::BeginMap << YAML::Key << "min_probability" << YAML::Value

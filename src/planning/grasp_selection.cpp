@@ -128,6 +128,19 @@ Pose turned(const Pose& T, double angle, double contact_depth) {
   return Pose(Eigen::Translation3d(line)) * Eigen::AngleAxisd(angle, Vec3(T.linear().col(0))) * Pose(Eigen::Translation3d(-line)) * T;
 }
 
+// How far behind the fingertips the object reaches between the closing fingers (up to the
+// finger length): what of the pads a grasp near the bottom closes on.
+double pad_overlap(const Pose& T_world_tool, const geometry::GripperGeometry& gripper, double opening, const std::vector<Eigen::Vector3f>& object) {
+  const Pose T_tool_world = T_world_tool.inverse();
+  double deepest = 0;
+  for (const auto& q : object) {
+    const Vec3 p = T_tool_world * q.cast<double>();
+    if (std::abs(p.x()) <= opening / 2 && std::abs(p.y()) <= gripper.finger_width / 2 && p.z() <= 0)
+      deepest = std::max(deepest, std::min(-p.z(), gripper.finger_length));
+  }
+  return deepest;
+}
+
 bool clear_of(const Pose& T_world_tool, const geometry::GripperGeometry& gripper, double opening, const std::vector<Eigen::Vector3f>& object) {
   const Pose T_tool_world = T_world_tool.inverse();
   return std::none_of(object.begin(), object.end(),
@@ -216,7 +229,8 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
       }
     }
     // Fingertips below the bottom: back the grasp off along its approach (the contacts move
-    // towards the tips), as far as max_backoff allows.
+    // towards the tips), while the contacts stay on the pads and the pads on the object (a
+    // plate or a washer lying flat is taken by the lowest millimetres of the pads).
     double lowest = 1e18;
     for (double x : {c.opening / 2, c.opening / 2 + gripper.finger_thickness})
       for (double sx : {-1.0, 1.0})
@@ -225,10 +239,12 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     const double up = -(T_bin_world.linear() * c.T_world_tool.linear().col(2)).z();  // of the way back
     if (lowest < p.bottom_clearance && up > 1e-6) {
       const double backoff = (p.bottom_clearance - lowest) / up;
-      const double limit = grasp.contact_depth > 0 ? grasp.contact_depth - p.min_contact_depth : p.max_backoff;
-      if (backoff <= limit) {
+      Pose backed = c.T_world_tool;
+      backed.translation() -= backoff * c.T_world_tool.linear().col(2);
+      if (backoff <= (grasp.contact_depth > 0 ? grasp.contact_depth : p.max_backoff) &&
+          pad_overlap(backed, gripper, c.opening, targets_posed[o]) >= p.min_pad_overlap) {
         c.backoff = backoff;
-        c.T_world_tool.translation() -= backoff * c.T_world_tool.linear().col(2);
+        c.T_world_tool = backed;
       }
     }
     c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size});

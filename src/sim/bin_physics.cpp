@@ -559,6 +559,17 @@ struct BinPhysics::Impl {
     data->ctrl[0] = data->ctrl[1] = q;
   }
 
+  // Closes the fingers from `opening` as a gripper's speed control does: the position targets
+  // move at closing_speed (each finger's force limited by the actuators), then squeeze 0.2 s.
+  void close_fingers(double opening, std::vector<int>& touched) {
+    const double travel = 0.5 * opening, from = data->ctrl[0], speed = params.gripper.closing_speed;
+    for (double t = 0; t < travel / speed + 0.2; t += params.timestep) {
+      data->ctrl[0] = data->ctrl[1] = std::min(from + speed * t, from + travel);
+      step();
+      finger_contacts(touched);
+    }
+  }
+
   void run(double seconds, std::vector<int>* touched = nullptr) {
     for (double t = 0; t < seconds; t += params.timestep) {
       step();
@@ -595,8 +606,7 @@ struct BinPhysics::Impl {
     move_gripper(approach, T_world_tool, result.touched, 200.0);
     result.T_world_tool = T_world_tool;
     result.T_world_tool.translation() = Vec3(data->mocap_pos[0], data->mocap_pos[1], data->mocap_pos[2]);
-    set_fingers(0.0);
-    run(0.4, &result.touched);
+    close_fingers(opening, result.touched);
     const double z_before = data->xpos[3 * body + 2];
     Pose lifted = result.T_world_tool;
     lifted.translation().z() += gp.lift_height;
@@ -670,6 +680,7 @@ BinPhysics::BinPhysics(geometry::Bin bin, geometry::Table table, geometry::Objec
   require_positive(params.gripper.finger_thickness, "gripper.finger_thickness");
   require_positive(params.gripper.grip_force, "gripper.grip_force");
   require_positive(params.gripper.speed, "gripper.speed");
+  require_positive(params.gripper.closing_speed, "gripper.closing_speed");
   if (!(params.friction >= 0.0) || !(params.rolling_friction >= 0.0))
     throw InputError("parameter", "physics.friction", "friction coefficients must be >= 0");
   if (object.collision.empty()) throw InputError("parameter", "object.collision", "the object has no collision geometry");

@@ -22,6 +22,7 @@ inline PhysicsParams physics_params(const io::CellConfig& cell) {
   PhysicsParams p;
   static_cast<geometry::GripperGeometry&>(p.gripper) = cell.gripper.geometry;
   p.gripper.grip_force = cell.gripper.grip_force;
+  p.gripper.closing_speed = cell.gripper.closing_speed;
   return p;
 }
 

@@ -34,7 +34,8 @@ struct GraspConfig {
 /// The parallel gripper (all optional in the file; these are the defaults).
 struct GripperConfig {
   geometry::GripperGeometry geometry;
-  double grip_force = 25.0;  ///< [N] per finger (simulated trials)
+  double grip_force = 25.0;     ///< [N] per finger (simulated trials)
+  double closing_speed = 0.1;   ///< [m/s] per finger, unloaded (simulated trials)
   /// The URDF's prismatic finger joints, set to (max_opening - opening) / 2 each when the
   /// robot is checked for collisions at a grasp; empty when the URDF's fingers are fixed.
   std::vector<std::string> finger_joints;

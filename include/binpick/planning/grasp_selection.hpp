@@ -46,8 +46,9 @@ struct GraspSelectionParams {
   /// vertical turn (away from a wall, say), where the fingers stay clear of the object.
   std::vector<double> turns_deg{0, 30, -30};
   double bottom_clearance = 0.001;  ///< [m] fingertips stay this far above the bin bottom by backing
-                                    ///< the grasp off along its approach, ...
-  double min_contact_depth = 0.002; ///< [m] ... as long as the contacts stay this far behind the tips
+                                    ///< the grasp off along its approach, as long as its contacts
+                                    ///< stay behind the tips and ...
+  double min_pad_overlap = 0.001;   ///< [m] ... the object between the fingers reaches this far behind them
   double max_backoff = 0.01;        ///< [m] the limit for grasps without a contact depth (from the cell)
   robot::IkParams ik{8, 1, 2, 100, 1e-5, 1e-5};  ///< fewer restarts than view planning: many grasps are out of reach
   int check_batch = 4;              ///< IK and collision run on this many ranked grasps at a time

@@ -24,6 +24,11 @@ struct ObjectState {
 struct GripperParams : geometry::GripperGeometry {
   double grip_force = 25.0;       ///< [N] force limit of each finger
   double speed = 0.15;            ///< [m/s] approach and lift
+  /// [m/s] how fast each finger's position target closes (a gripper's speed control). Real
+  /// parallel grippers close at 0.02-0.15 m/s; a finger driven by its force limit alone reached
+  /// 1.25 m/s and tunnelled over a thin edge (one 2 ms step took it further into a 4 mm plate
+  /// than the plate is thick, and MuJoCo's box-box contact pushed it out over the top).
+  double closing_speed = 0.1;
   double lift_height = 0.10;      ///< [m] lifted above the grasp
   double pad_friction = 1.2;      ///< sliding friction of the fingertips' rubber pads (drags)
 };
