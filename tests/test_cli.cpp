@@ -466,6 +466,13 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
     EXPECT_EQ(r.code, 0) << r.output;
     EXPECT_NE(r.output.find(failed == 3 ? "3 folds instead of 5" : "no cross-validation"), std::string::npos) << r.output;
     EXPECT_TRUE(std::filesystem::exists(saved));
+    if (failed == 3) {  // trials without their part: leave-one-part-out names the file and trial
+      const CliRun lopo = run("train --cell " + kCell + " --no-simulation --leave-one-part-out --trials-file " + few.string() +
+                              " --out " + (dir.path() / "lopo.json").string());
+      EXPECT_EQ(lopo.code, 2) << lopo.output;
+      EXPECT_NE(lopo.output.find(few.string() + ": trial 1 (t0): part"), std::string::npos) << lopo.output;
+      EXPECT_FALSE(std::filesystem::exists(dir.path() / "lopo.json"));
+    }
   }
   // Collecting again with a seed whose trials the file holds would append duplicates: refused
   // before any simulation.

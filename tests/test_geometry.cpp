@@ -313,3 +313,16 @@ TEST(MeshIo, RealColladaRobotMeshLoadsInMetres) {
   EXPECT_GT(mesh.bounds().sizes().maxCoeff(), 0.02);
   EXPECT_LT(mesh.bounds().sizes().maxCoeff(), 0.5);
 }
+
+TEST(Bin, WallGapsAndInwardNormalsOfEachInnerWall) {
+  bg::Bin bin;  // 40 x 30 cm inside
+  const auto gaps = bin.wall_gaps(binpick::Vec3(0.15, -0.1, 0.02));
+  const std::array<double, 4> expected{0.05, 0.35, 0.25, 0.05};  // +x, -x, +y, -y
+  for (int w = 0; w < 4; ++w) {
+    EXPECT_NEAR(gaps[w], expected[w], 1e-12) << w;
+    // A step along the inward normal widens that wall's gap by the step.
+    const auto further = bin.wall_gaps(binpick::Vec3(0.15, -0.1, 0.02) + 0.01 * bg::Bin::wall_inward(w));
+    EXPECT_NEAR(further[w], expected[w] + 0.01, 1e-12) << w;
+  }
+  EXPECT_LT(bin.wall_gaps(binpick::Vec3(0.21, 0, 0))[0], 0) << "beyond the +x wall";
+}

@@ -37,6 +37,16 @@ bool Bin::contains(const Vec3& p_world, double margin) const {
          p.z() >= -margin && p.z() <= inner_size.z() + margin;
 }
 
+std::array<double, 4> Bin::wall_gaps(const Vec3& p) const {
+  const double hx = inner_size.x() / 2, hy = inner_size.y() / 2;
+  return {hx - p.x(), hx + p.x(), hy - p.y(), hy + p.y()};
+}
+
+Vec3 Bin::wall_inward(int w) {
+  static const Vec3 inward[4] = {-Vec3::UnitX(), Vec3::UnitX(), -Vec3::UnitY(), Vec3::UnitY()};
+  return inward[w];
+}
+
 Primitive Table::box() const {
   return Primitive::box(size / 2, T_world_table * Pose(Eigen::Translation3d(0, 0, -size.z() / 2)));
 }

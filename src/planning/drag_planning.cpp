@@ -66,22 +66,18 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
   const auto& gripper = volume_.gripper();
   const double near = p.near_distance > 0 ? p.near_distance : gripper.max_opening / 2 + gripper.finger_thickness;
   const Pose T_bin_world = bin_.T_world_bin.inverse();
-  const Vec3 inward[4] = {-Vec3::UnitX(), Vec3::UnitX(), -Vec3::UnitY(), Vec3::UnitY()};  // of the +x, -x, +y, -y walls
-  const double half[4] = {bin_.inner_size.x() / 2, bin_.inner_size.x() / 2, bin_.inner_size.y() / 2, bin_.inner_size.y() / 2};
-  const auto wall_gap = [&](const Vec3& q, int w) { return half[w] + q.dot(inward[w]); };  // bin frame
-  const auto nearest_wall_gap = [&](const Vec3& q) {
-    double g = 1e18;
-    for (int w = 0; w < 4; ++w) g = std::min(g, wall_gap(q, w));
-    return g;
+  const auto nearest_wall_gap = [&](const Vec3& q) {  // bin frame
+    const auto g = bin_.wall_gaps(q);
+    return *std::min_element(g.begin(), g.end());
   };
 
   // The objects against a wall, nearest first, each with its points in the bin frame and its
   // gap to each wall.
   struct Option {
     std::size_t object;
-    double gap[4];
+    std::array<double, 4> gap;
     std::vector<Vec3> points;
-    double nearest() const { return *std::min_element(gap, gap + 4); }
+    double nearest() const { return *std::min_element(gap.begin(), gap.end()); }
   };
   std::vector<Option> options;
   for (std::size_t o = 0; o < objects.size(); ++o) {
@@ -89,7 +85,8 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
     const Pose T_bin_object = T_bin_world * objects[o].T_world_object;
     for (const auto& m : model_points) {
       option.points.push_back(T_bin_object * m.cast<double>());
-      for (int w = 0; w < 4; ++w) option.gap[w] = std::min(option.gap[w], wall_gap(option.points.back(), w));
+      const auto g = bin_.wall_gaps(option.points.back());
+      for (int w = 0; w < 4; ++w) option.gap[w] = std::min(option.gap[w], g[w]);
     }
     if (option.nearest() < near) options.push_back(std::move(option));
   }
@@ -102,16 +99,16 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
   plan.reason = options.empty() ? "no object lies against a wall" : "";
   for (const auto& option : options) {
     const auto& points = option.points;
-    const double* gap = option.gap;
+    const auto& gap = option.gap;
     // Away from the walls that hold it, far enough to clear each of them.
     Vec3 d = Vec3::Zero();
     for (int w = 0; w < 4; ++w)
-      if (gap[w] < near) d += inward[w];
+      if (gap[w] < near) d += geometry::Bin::wall_inward(w);
     if (d.norm() < 1e-9) continue;  // between two opposite walls
     d.normalize();
     double distance = p.min_distance;
     for (int w = 0; w < 4; ++w)
-      if (gap[w] < near) distance = std::max(distance, (near + p.clearance - gap[w]) / d.dot(inward[w]));
+      if (gap[w] < near) distance = std::max(distance, (near + p.clearance - gap[w]) / d.dot(geometry::Bin::wall_inward(w)));
     distance = std::min(distance, p.max_distance);
     const auto presses = press_points(points, pad_radius, p.flat_band, p.press_points, nearest_wall_gap);
     std::string why = "covered by another object";

@@ -212,20 +212,17 @@ std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometr
     throw InputError("parameter", "wall_grasps", "near_distance must be >= 0 and grasps_per_wall >= 1");
   const double near = params.near_distance > 0 ? params.near_distance : gripper.max_opening / 2 + gripper.finger_thickness;
   const Pose T_bin_object = bin.T_world_bin.inverse() * T_world_object;
-  // The object's reach towards each wall (+x, -x, +y, -y of the bin frame), from its vertices.
-  double reach[4] = {-1e18, -1e18, -1e18, -1e18};
+  // The object's gap to each wall, from its vertices.
+  std::array<double, 4> gap{1e18, 1e18, 1e18, 1e18};
   for (const auto& v : mesh.vertices) {
-    const Vec3 q = T_bin_object * v;
-    reach[0] = std::max(reach[0], q.x()), reach[1] = std::max(reach[1], -q.x());
-    reach[2] = std::max(reach[2], q.y()), reach[3] = std::max(reach[3], -q.y());
+    const auto g = bin.wall_gaps(T_bin_object * v);
+    for (int w = 0; w < 4; ++w) gap[w] = std::min(gap[w], g[w]);
   }
-  const Vec3 normals[4] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY()};  // outward, bin frame
-  const double half[4] = {bin.inner_size.x() / 2, bin.inner_size.x() / 2, bin.inner_size.y() / 2, bin.inner_size.y() / 2};
   std::vector<Grasp> out;
   for (int w = 0; w < 4; ++w) {
-    if (half[w] - reach[w] > near) continue;
+    if (gap[w] > near) continue;
     AntipodalParams p = params.antipodal;
-    p.wall_normal = T_bin_object.linear().transpose() * normals[w];
+    p.wall_normal = T_bin_object.linear().transpose() * -geometry::Bin::wall_inward(w);
     p.max_grasps = params.grasps_per_wall;
     const auto along = antipodal_grasps(mesh, gripper, p);
     out.insert(out.end(), along.begin(), along.end());

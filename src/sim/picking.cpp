@@ -94,8 +94,8 @@ double wall_distance(const geometry::Bin& bin, const std::vector<Eigen::Vector3f
   const Pose T_bin_object = bin.T_world_bin.inverse() * T_world_object;
   double d = 1e18;
   for (const auto& p : model_points) {
-    const Vec3 q = T_bin_object * p.cast<double>();
-    d = std::min({d, bin.inner_size.x() / 2 - std::abs(q.x()), bin.inner_size.y() / 2 - std::abs(q.y())});
+    const auto gaps = bin.wall_gaps(T_bin_object * p.cast<double>());
+    d = std::min(d, *std::min_element(gaps.begin(), gaps.end()));
   }
   return d;
 }

@@ -80,6 +80,11 @@ int run_train(const TrainOptions& o) {
     return 0;
   }
   const auto samples = planning::load_training_set(file);
+  if (o.leave_one_part_out)  // before minutes of cross-validation
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (samples[i].part.empty())
+        throw InputError(file.string(), "trial " + std::to_string(i + 1) + " (" + samples[i].provenance + "): part",
+                         "is unknown; --leave-one-part-out needs the part of every trial (trials collected by binpick train have it)");
   int successes = 0;
   for (const auto& s : samples) successes += s.success;
   std::printf("%zu trials in %s: %d held, %zu failed\n", samples.size(), file.string().c_str(), successes, samples.size() - successes);

@@ -2,6 +2,7 @@
 /// @file
 /// Static geometry of the bin cell: an open box (bin) standing on a table.
 
+#include <array>
 #include <vector>
 
 #include "binpick/geometry/primitive.hpp"
@@ -22,6 +23,10 @@ struct Bin {
   TriangleMesh mesh() const;
   /// True when a world point lies inside the bin's inner volume (up to the rim), with margin.
   bool contains(const Vec3& p_world, double margin = 0.0) const;
+  /// From a point (bin frame) to each inner wall, +x, -x, +y, -y in turn; negative beyond it.
+  std::array<double, 4> wall_gaps(const Vec3& p_bin) const;
+  /// The inward unit normal (bin frame) of inner wall `w` (0..3: +x, -x, +y, -y).
+  static Vec3 wall_inward(int w);
 };
 
 /// A table top: a box whose upper face is at the frame origin, z up.
