@@ -92,6 +92,27 @@ TEST(Grasp, AntipodalGraspsOfABoxCloseAcrossParallelFacesAndClearIt) {
   EXPECT_TRUE(bpl::antipodal_grasps(mesh, tiny, params).empty());
 }
 
+TEST(Grasp, AThinPlateIsGraspedAcrossItsWidthAndLevelNotOnlyPinchedAcrossItsThickness) {
+  // A 9 x 3.3 cm plate 2 mm thick: its two large faces draw 94 % of the samples. Each closing
+  // direction takes its turn, so the set also closes across the 3.3 cm width, and some of
+  // those exactly along the faces' normal: level when the plate lies flat.
+  const Vec3 half(0.045, 0.0165, 0.001);
+  const auto grasps = bpl::antipodal_grasps(bg::box_mesh(half), bg::GripperGeometry{}, {});
+  int thickness = 0, width = 0, level = 0;
+  for (const auto& g : grasps) {
+    const Vec3 x = g.T_object_tool.linear().col(0);
+    thickness += std::abs(x.z()) > std::cos(10 * M_PI / 180);
+    if (std::abs(x.y()) > std::cos(10 * M_PI / 180)) {
+      ++width;
+      level += std::abs(x.z()) < 1e-9;
+      EXPECT_NEAR(g.opening, 2 * half.y() + 0.02, 1e-6) << "across the whole width, with the margin";
+    }
+  }
+  EXPECT_GE(thickness, 4);
+  EXPECT_GE(width, 8);
+  EXPECT_GE(level, 4);
+}
+
 TEST(Grasp, TheOpenGripperIsBlockedByWhatLiesInAFingerItsPathOrBehindThePalm) {
   const bg::GripperGeometry gripper;  // 7 cm fingers, 8 mm thick, 2 cm wide
   const double opening = 0.04;        // the fingers' inner faces at x = +-2 cm

@@ -489,4 +489,3 @@ TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
   EXPECT_GT(first.dragged, 0.01);
   EXPECT_TRUE(run.steps.back().held);
 }
-

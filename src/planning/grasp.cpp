@@ -137,8 +137,11 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
   const double extent = mesh.bounds().diagonal().norm();
 
   std::vector<ContactPair> pairs;
-  for (const auto& s : surface) {
-    const Vec3 axis = tilted(-s.n, p.max_tilt_deg * M_PI / 180, rng);
+  for (std::size_t i = 0; i < surface.size(); ++i) {
+    const auto& s = surface[i];
+    // Every other line along the inward normal itself: levelled across the faces of a part
+    // lying flat (a slant of a few degrees puts one fingertip millimetres below the other).
+    const Vec3 axis = i % 2 ? tilted(-s.n, p.max_tilt_deg * M_PI / 180, rng) : Vec3(-s.n);
     if (along_wall && std::abs(axis.dot(p.wall_normal)) > max_across_wall) continue;
     const double near_angle = std::acos(std::clamp(axis.dot(-s.n), -1.0, 1.0));
     const auto line = crossings(caster, s.p, axis, extent);
@@ -161,6 +164,26 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
     }
   }
   std::stable_sort(pairs.begin(), pairs.end(), [](const ContactPair& a, const ContactPair& b) { return a.quality > b.quality; });
+  // Each closing direction in turn: the pairs grouped by direction (within 20 degrees either
+  // way), then the best of every group, the second best of every group, and so on. Else a part
+  // with two large parallel faces (a plate) fills the set with pinches across its thickness,
+  // none of which a part lying flat can be taken by.
+  {
+    const double same = std::cos(20 * M_PI / 180);
+    std::vector<Vec3> directions;
+    std::vector<int> taken_of;  // per direction
+    std::vector<std::pair<int, std::size_t>> order;  // (rank within its direction, quality order)
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      std::size_t d = 0;
+      while (d < directions.size() && std::abs(directions[d].dot(pairs[i].axis)) < same) ++d;
+      if (d == directions.size()) directions.push_back(pairs[i].axis), taken_of.push_back(0);
+      order.emplace_back(taken_of[d]++, i);
+    }
+    std::sort(order.begin(), order.end());
+    std::vector<ContactPair> interleaved;
+    for (const auto& o : order) interleaved.push_back(pairs[o.second]);
+    pairs = std::move(interleaved);
+  }
 
   const auto samples = mesh.surface_points(0.002);
   std::vector<Grasp> out;

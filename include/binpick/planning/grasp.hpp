@@ -57,13 +57,14 @@ struct AntipodalParams {
 };
 
 /// Antipodal grasps of a closed mesh (object frame). From a sampled surface point, a closing
-/// line into the object (its inward normal, tilted by up to max_tilt_deg) and two far
+/// line into the object (its inward normal; every other one tilted by up to max_tilt_deg) and two far
 /// contacts on it: where it first leaves the object (a pinch across one wall, rim or flange,
 /// with a finger in the cavity behind it) and where it leaves it for the last time (across
 /// the whole part). A contact pair is kept when both contact normals lie in the friction cone
 /// and the width fits the gripper; around the line, approaches whose open fingers and palm
-/// stay clear of the object. Contact pairs best quality first, nearly equal ones dropped, up
-/// to approaches_kept approaches each, at most max_grasps. Same seed, same grasps.
+/// stay clear of the object. Contact pairs best quality first within each closing direction
+/// (20 degrees), the directions in turn, nearly equal pairs dropped, up to approaches_kept
+/// approaches each, at most max_grasps. Same seed, same grasps.
 /// @throws InputError for an empty mesh or bad parameters
 std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
                                     const AntipodalParams& params = {});
