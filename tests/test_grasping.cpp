@@ -494,6 +494,17 @@ bpl::SweptVolumeDiscriminator clutter_discriminator(int size) {
 
 Pose at(const bg::Bin& bin, double x, double y, double z) { return Pose(Eigen::Translation3d(bin.T_world_bin * Vec3(x, y, z))); }
 
+// The lowest corner of the closed fingertips (the frame of T_bin_tool): what presses in a drag.
+Vec3 lowest_fingertip_corner(const Pose& T_bin_tool, const bg::GripperGeometry& gripper) {
+  Vec3 lowest(0, 0, 1e18);
+  for (double sx : {-1.0, 1.0})
+    for (double sy : {-1.0, 1.0}) {
+      const Vec3 corner = T_bin_tool * Vec3(sx * gripper.finger_thickness, sy * gripper.finger_width / 2, 0);
+      if (corner.z() < lowest.z()) lowest = corner;
+    }
+  return lowest;
+}
+
 }  // namespace
 
 TEST(GraspSelection, ClutterInAFingersPathMakesTheOtherGraspWinAndTheRobotReachesIt) {
@@ -876,9 +887,10 @@ TEST(GraspSelection, APartAgainstAWallIsDraggedAwayFromIt) {
   EXPECT_NEAR(plan.distance, near + params.clearance - gap, 1e-6) << "until a palm half-width and the clearance from the wall";
   ASSERT_EQ(plan.T_world_tool_path.size(), 2u);
   const Pose T_bin_start = cell.bin.T_world_bin.inverse() * plan.T_world_tool_path[0];
-  EXPECT_NEAR(T_bin_start.translation().z(), 0.02 - params.press_depth, 1e-6) << "the pads pressed into the top";
-  EXPECT_LE(std::abs(T_bin_start.translation().x() - x), 0.015 + 1e-6) << "on the block";
-  EXPECT_LE(std::abs(T_bin_start.translation().y()), 0.03 + 1e-6);
+  const Vec3 press = lowest_fingertip_corner(T_bin_start, gripper);
+  EXPECT_NEAR(press.z(), 0.02 - params.press_depth, 1e-6) << "the pads pressed into the top";
+  EXPECT_LE(std::abs(press.x() - x), 0.015 + 1e-6) << "on the block";
+  EXPECT_LE(std::abs(press.y()), 0.03 + 1e-6);
   EXPECT_LT(T_bin_start.linear().col(2).z(), -std::cos(50 * M_PI / 180)) << "the tool points down";
   EXPECT_LT((plan.T_world_tool_path[1].translation() - plan.T_world_tool_path[0].translation() - plan.distance * plan.direction).norm(), 1e-9);
   for (std::size_t i = 0; i < 2; ++i) {
@@ -895,4 +907,28 @@ TEST(GraspSelection, APartAgainstAWallIsDraggedAwayFromIt) {
   const auto covered = selector.plan_drag({{7, at(cell.bin, x, 0.0, 0.01)}}, block_points(), over);
   EXPECT_FALSE(covered.found());
   EXPECT_NE(covered.reason.find("covered"), std::string::npos) << covered.reason;
+}
+
+TEST(GraspSelection, AThinSheetAgainstAWallIsPressedOnlyDownToTheBottomClearance) {
+  // A 3 x 6 cm sheet 2.5 mm thick (a washer's thickness) 2 mm from the -y wall, next to the
+  // robot: the pads cannot press 6 mm into it. The closed fingertips' lowest corner presses its
+  // top down to the bottom clearance, over the sheet.
+  const auto cell = default_cell();
+  const bg::GripperGeometry gripper;
+  const bpl::SweptVolume volume(gripper, cell.bin);
+  const bpl::GraspSelectionParams selection;
+  const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume, selection);
+  const double thickness = 0.0025, y = -cell.bin.inner_size.y() / 2 + 0.015 + 0.002;
+  std::vector<Eigen::Vector3f> sheet;
+  for (double z : {0.0, thickness})
+    for (double dx = -0.03; dx <= 0.03 + 1e-9; dx += 0.002)
+      for (double dy = -0.015; dy <= 0.015 + 1e-9; dy += 0.002) sheet.emplace_back(static_cast<float>(dx), static_cast<float>(dy), static_cast<float>(z));
+  const auto plan = selector.plan_drag({{2, at(cell.bin, 0.05, y, 0.0)}}, sheet, {});
+  ASSERT_TRUE(plan.found()) << plan.reason;
+  const Vec3 press = lowest_fingertip_corner(cell.bin.T_world_bin.inverse() * plan.T_world_tool_path[0], gripper);
+  EXPECT_NEAR(press.z(), selection.bottom_clearance, 1e-9) << "2.5 mm less the clearance into the sheet, not 6 mm";
+  EXPECT_LE(std::abs(press.x() - 0.05), 0.03 + 1e-6) << "over the sheet";
+  EXPECT_LE(std::abs(press.y() - y), 0.015 + 1e-6);
+  const Vec3 inward = cell.bin.T_world_bin.linear() * Vec3::UnitY();
+  EXPECT_LT((plan.direction - inward).norm(), 1e-9);
 }

@@ -119,6 +119,8 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
                std::none_of(points.begin(), points.end(), [&](const Vec3& m) { return (m - q).norm() < kExplained; });
       });
       if (covered) continue;
+      const double depth = std::min(p.press_depth, press.z() - params_.bottom_clearance);
+      if (depth <= 0) continue;  // the pads would meet the bottom first
       // Tilted, the tool leans away from the walls: its z (the approach) goes down and towards them.
       const Vec3 lean_axis = Vec3::UnitZ().cross(d);  // turning about it by +t tips z towards -d
       for (double tilt_deg : p.tilts_deg) {
@@ -126,7 +128,15 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
           Pose T_bin_start = Pose::Identity();
           T_bin_start.linear() = (Eigen::AngleAxisd(tilt_deg * M_PI / 180, lean_axis) * Eigen::AngleAxisd(2 * M_PI * k / p.yaws, Vec3::UnitZ()) *
                                   Eigen::AngleAxisd(M_PI, Vec3::UnitX())).toRotationMatrix();
-          T_bin_start.translation() = press - p.press_depth * Vec3::UnitZ();
+          // Tilted, the lowest corner of the closed fingertips presses (level, their faces).
+          Vec3 lowest = Vec3::Zero();
+          if (tilt_deg != 0)
+            for (double sx : {-1.0, 1.0})
+              for (double sy : {-1.0, 1.0}) {
+                const Vec3 corner = T_bin_start.linear() * Vec3(sx * gripper.finger_thickness, sy * gripper.finger_width / 2, 0);
+                if (corner.z() < lowest.z()) lowest = corner;
+              }
+          T_bin_start.translation() = press - depth * Vec3::UnitZ() - lowest;
           Pose T_bin_end = T_bin_start;
           T_bin_end.translation() += distance * d;
           const Pose start = bin_.T_world_bin * T_bin_start, end = bin_.T_world_bin * T_bin_end;
