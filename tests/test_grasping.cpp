@@ -494,6 +494,16 @@ bpl::SweptVolumeDiscriminator clutter_discriminator(int size) {
 
 Pose at(const bg::Bin& bin, double x, double y, double z) { return Pose(Eigen::Translation3d(bin.T_world_bin * Vec3(x, y, z))); }
 
+// A sheet of half extents hx x hy lying on z = 0, its faces and mid-plane every 2 mm, one
+// layer after another.
+std::vector<Eigen::Vector3f> sheet_points(double hx, double hy, double thickness) {
+  std::vector<Eigen::Vector3f> points;
+  for (double z : {0.0, thickness / 2, thickness})
+    for (double x = -hx; x <= hx + 1e-9; x += 0.002)
+      for (double y = -hy; y <= hy + 1e-9; y += 0.002) points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+  return points;
+}
+
 // The lowest corner of the closed fingertips (the frame of T_bin_tool): what presses in a drag.
 Vec3 lowest_fingertip_corner(const Pose& T_bin_tool, const bg::GripperGeometry& gripper) {
   Vec3 lowest(0, 0, 1e18);
@@ -838,13 +848,6 @@ TEST(GraspSelection, AFlatPartOnTheBottomIsTakenByTheLowestMillimetresOfThePads)
   const bpl::SweptVolume volume(gripper, cell.bin);
   const bpl::GraspSelectionParams params;
   const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume, params);
-  const auto sheet = [](double thickness) {
-    std::vector<Eigen::Vector3f> points;
-    for (double x = -0.02; x <= 0.02 + 1e-9; x += 0.002)
-      for (double y = -0.04; y <= 0.04 + 1e-9; y += 0.002)
-        for (double z : {0.0, thickness / 2, thickness}) points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
-    return points;
-  };
   const double depth = 0.012;
   struct Case {
     double thickness, contact;
@@ -855,7 +858,7 @@ TEST(GraspSelection, AFlatPartOnTheBottomIsTakenByTheLowestMillimetresOfThePads)
   // only 0.8 mm behind the tips. 1.5 mm, contact at 0.75 mm: the contact would lie beyond them.
   for (const Case& c : {Case{0.004, 0.002, true}, Case{0.0018, 0.0015, false}, Case{0.0015, 0.00075, false}}) {
     const std::vector<bpl::Grasp> grasps{{bpl::tool_pose(Vec3(0, 0, c.contact - depth), Vec3(0, 0, -1), Vec3(1, 0, 0), "test"), 0.06, depth}};
-    const auto all = selector.candidates({{0, at(cell.bin, 0.0, 0.0, 0.0)}}, grasps, sheet(c.thickness), {});
+    const auto all = selector.candidates({{0, at(cell.bin, 0.0, 0.0, 0.0)}}, grasps, sheet_points(0.02, 0.04, c.thickness), {});
     ASSERT_FALSE(all.empty());
     const auto& straight = all.front();
     ASSERT_EQ(straight.turn_deg, 0.0);
@@ -919,11 +922,7 @@ TEST(GraspSelection, AThinSheetAgainstAWallIsPressedOnlyDownToTheBottomClearance
   const bpl::GraspSelectionParams selection;
   const bpl::GraspSelector selector(cell.robot, cell.bin, cell.table, volume, selection);
   const double thickness = 0.0025, y = -cell.bin.inner_size.y() / 2 + 0.015 + 0.002;
-  std::vector<Eigen::Vector3f> sheet;
-  for (double z : {0.0, thickness})
-    for (double dx = -0.03; dx <= 0.03 + 1e-9; dx += 0.002)
-      for (double dy = -0.015; dy <= 0.015 + 1e-9; dy += 0.002) sheet.emplace_back(static_cast<float>(dx), static_cast<float>(dy), static_cast<float>(z));
-  const auto plan = selector.plan_drag({{2, at(cell.bin, 0.05, y, 0.0)}}, sheet, {});
+  const auto plan = selector.plan_drag({{2, at(cell.bin, 0.05, y, 0.0)}}, sheet_points(0.03, 0.015, thickness), {});
   ASSERT_TRUE(plan.found()) << plan.reason;
   const Vec3 press = lowest_fingertip_corner(cell.bin.T_world_bin.inverse() * plan.T_world_tool_path[0], gripper);
   EXPECT_NEAR(press.z(), selection.bottom_clearance, 1e-9) << "2.5 mm less the clearance into the sheet, not 6 mm";
