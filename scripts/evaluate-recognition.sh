@@ -9,10 +9,11 @@
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default "1 2 3"),
 # SCENES (default "spread pile"), SEGMENTER (default: the cell's), THREADS (default 2),
 # PIPELINE (binpick, or pcl: the PCL reference pipeline on the same sequences, eval[_SEGMENTER]_pcl.json).
+# BIN (default: build/binpick).
 # Needs jq (Debian package).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="$root/build/binpick"
+bin="${BIN:-$root/build/binpick}"
 out="${1:-$root/build/recognition-eval}"
 ycb="$(dirname "$root")/shared/data/objects/ycb"
 [[ -x "$bin" ]] || { echo "evaluate-recognition: build first (bash scripts/setup.sh)" >&2; exit 1; }

@@ -134,6 +134,44 @@ TEST(Algorithm1, PointsThePreviousCaptureDidNotMeasureAreNotCounted) {
   EXPECT_TRUE(bp::ViewCoverage::of_capture({}, Pose::Identity()).empty());
 }
 
+TEST(Algorithm1, ASegmentTheCurrentCaptureSeesThroughWasTakenAway) {
+  // Two 4 x 4 cm tops 2 cm above the bottom (z = 0), side by side 1 mm apart, seen from 0.5 m
+  // above; then segment 0's object is taken away. The current capture measures the bottom
+  // where it lay, which is no object point: its only current point is a stray one of its
+  // neighbour's edge, near it and nothing far, so Algorithm 1 alone would merge it back.
+  std::vector<Eigen::Vector3f> previous, capture_world;
+  std::vector<int> labels;
+  for (int i = 0; i < 81; ++i)
+    for (int j = 0; j < 40; ++j) {
+      const float x = -0.0405f + 0.001f * static_cast<float>(i), y = -0.02f + 0.001f * static_cast<float>(j);
+      previous.emplace_back(x, y, 0.02f);
+      labels.push_back(x < 0 ? 0 : 1);
+      capture_world.emplace_back(x, y, x < 0 ? 0.0f : 0.02f);
+    }
+  std::vector<Eigen::Vector3f> current;  // object points: the neighbour, and one stray point
+  for (const auto& p : capture_world)
+    if (p.z() > 0.01f) current.push_back(p);
+  current.emplace_back(-0.0012f, 0.0f, 0.02f);
+  Pose T_world_camera(Eigen::Translation3d(0, 0, 0.5));
+  T_world_camera.rotate(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));  // looking down
+  std::vector<Eigen::Vector3f> capture;
+  for (const auto& p : capture_world) capture.push_back(T_world_camera.inverse().cast<float>() * p);
+  const auto coverage = bp::ViewCoverage::of_capture(capture, T_world_camera);
+  EXPECT_TRUE(coverage.seen_through({-0.02f, 0, 0.02f}, 0.006f));   // the bottom 2 cm beyond
+  EXPECT_FALSE(coverage.seen_through({-0.02f, 0, 0.02f}, 0.03f));   // within the tolerance
+  EXPECT_FALSE(coverage.seen_through({0.02f, 0, 0.02f}, 0.006f));   // still there
+  EXPECT_FALSE(coverage.seen_through({0.2f, 0, 0.02f}, 0.006f));    // not measured
+  const Eigen::Vector3f sensor = T_world_camera.translation().cast<float>();
+  const auto blind = bp::merge_unchanged_segments(previous, labels, current, {}, sensor);
+  EXPECT_TRUE(blind.segments[0].merged) << "near " << blind.segments[0].near << ", far " << blind.segments[0].far;
+  const auto aware = bp::merge_unchanged_segments(previous, labels, current, {}, sensor, nullptr, &coverage);
+  EXPECT_FALSE(aware.segments[0].merged);
+  EXPECT_GE(aware.segments[0].far, 0.75 * 41 * 40);  // all but the cells next to its neighbour and the capture's edge
+  EXPECT_TRUE(aware.segments[1].merged);
+  EXPECT_EQ(aware.segments[1].far, 0);
+  EXPECT_EQ(aware.points.size(), current.size()) << "nothing of the taken object comes back";
+}
+
 TEST(Algorithm1, NearZeroIsNotMergedAndBadLabelsAreErrors) {
   const std::vector<Eigen::Vector3f> previous{{0, 0, 0}, {1, 0, 0}};
   const auto result = bp::merge_unchanged_segments(previous, {0, 1}, {{0.004f, 0, 0}}, {});

@@ -1,6 +1,8 @@
 // Segmentation against the renderer's ground-truth instance ids.
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <random>
 #include <set>
 
@@ -292,6 +294,73 @@ TEST(Segmentation, FlatPartsThinnerThanTheBottomsNoiseBandAreKept) {
     EXPECT_EQ(objects_found(scene, kept, 0.6).size(), 6u);
     params.keep_flat_parts = false;
     EXPECT_LE(objects_found(scene, bp::segment_cloud(scene.points_world, default_bin(), params), 0.6).size(), 2u);
+  }
+}
+
+TEST(Segmentation, FlatPartsSideBySideAreSplitIntoPiecesOfTheObjectsSize) {
+  // Three bolt flanges lying flat in a row, each touching the next: one cluster, one smooth
+  // region, and no concave edge for LCCP. Without the split the size filter drops it whole;
+  // with it every flange is one piece holding most of its pixels and little of its neighbour.
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto mesh = bg::make_part("bolt_flange").mesh;
+  const double radius = 0.5 * mesh.bounds().sizes().x();
+  binpick::render::RayCaster scene;
+  scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
+  for (int i = 0; i < 3; ++i)
+    scene.add(mesh, cell.bin.T_world_bin * Pose(Eigen::Translation3d((i - 1) * 2 * radius, 0, -mesh.bounds().min().z() + 1e-4)), i);
+  scene.commit();
+  const auto frame = binpick::render::DepthCamera(cell.sensor.camera).render(scene, cell.sensor.T_world_camera, 3);
+  std::vector<Eigen::Vector3f> points_world;
+  for (const auto& p : frame.points) points_world.push_back(cell.sensor.T_world_camera.cast<float>() * p);
+  auto params = scaled_to(mesh);
+  params.type = bp::SegmenterType::RegionGrowing;
+  params.split_oversized = false;
+  const auto whole = bp::segment_cloud(points_world, cell.bin, params);
+  EXPECT_EQ(whole.segments.size(), 0u);
+  EXPECT_EQ(whole.rejected_by_size, 1);
+  params.split_oversized = true;
+  const auto split = bp::segment_cloud(points_world, cell.bin, params);
+  ASSERT_EQ(split.segments.size(), 3u);
+  for (const auto& s : split.segments) EXPECT_LE(s.diameter, params.max_size_ratio * mesh.diameter() + 2 * params.voxel_size);
+  const auto agreement = bp::compare_with_truth(split.labels, frame.ids, {0, 1, 2}, 3);
+  for (const auto& o : agreement.objects) {
+    EXPECT_GE(o.share, 0.85) << "flange " << o.id;
+    EXPECT_GE(o.purity, 0.9) << "flange " << o.id;
+  }
+}
+
+TEST(Segmentation, ThePileIsSegmentedTheSameOnEveryRun) {
+  // Twelve plates with holes heaped over 15 x 15 cm (they may pass through each other: only
+  // their surfaces are rendered): one cluster that region growing and LCCP cut up. PCL's LCCP
+  // grouping depends on where its graph's vertices lie in memory; binpick's must not.
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto mesh = bg::make_part("plate_with_holes").mesh;
+  binpick::render::RayCaster scene;
+  scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 12; ++i) {
+    Pose T(Eigen::Translation3d(0.075 * u(rng), 0.075 * u(rng), 0.02 + 0.015 * u(rng)));
+    T.rotate(Eigen::AngleAxisd(M_PI * u(rng), Vec3(u(rng), u(rng), 3).normalized()));
+    scene.add(mesh, cell.bin.T_world_bin * T, i);
+  }
+  scene.commit();
+  const auto frame = binpick::render::DepthCamera(cell.sensor.camera).render(scene, cell.sensor.T_world_camera, 9);
+  std::vector<Eigen::Vector3f> points_world;
+  for (const auto& p : frame.points) points_world.push_back(cell.sensor.T_world_camera.cast<float>() * p);
+  for (const auto type : {bp::SegmenterType::RegionGrowing, bp::SegmenterType::Lccp}) {
+    auto params = scaled_to(mesh);
+    params.type = type;
+    const auto first = bp::segment_cloud(points_world, cell.bin, params);
+    EXPECT_GE(first.segments.size(), 4u) << bp::to_string(type);
+    for (int run = 0; run < 4; ++run) {
+      // A heap with holes in shuffled order, as a long-running process has.
+      std::vector<std::unique_ptr<char[]>> blocks;
+      for (int i = 0; i < 20000; ++i) blocks.emplace_back(new char[static_cast<std::size_t>(16 + 16 * (i % 8))]);
+      std::shuffle(blocks.begin(), blocks.end(), rng);
+      blocks.resize(blocks.size() / 2);
+      EXPECT_EQ(bp::segment_cloud(points_world, cell.bin, params).labels, first.labels) << bp::to_string(type) << ", run " << run;
+    }
   }
 }
 

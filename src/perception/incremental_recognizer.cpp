@@ -90,7 +90,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
                                      const std::vector<int>& previous_labels,
                                      const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params,
                                      const std::optional<Eigen::Vector3f>& sensor_world,
-                                     const ViewCoverage* previous_view) {
+                                     const ViewCoverage* previous_view, const ViewCoverage* current_view) {
   if (previous_points.size() != previous_labels.size())
     throw InputError("parameter", "previous_labels", "has " + std::to_string(previous_labels.size()) + " labels for " +
                                                          std::to_string(previous_points.size()) + " points");
@@ -132,6 +132,22 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
       if (near) result.source[j] = t;
     }
   });
+  // Beyond the paper: previous points the current capture sees through are far too.
+  if (current_view) {
+    const std::size_t previous_chunks = (previous_points.size() + kChunk - 1) / kChunk;
+    counts.resize(chunks + previous_chunks, std::vector<SegmentChange>(result.segments.size()));
+    detail::parallel_for(static_cast<int>(previous_chunks), params.num_threads, [&](int c) {
+      const std::size_t end = std::min(previous_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
+      auto& count = counts[chunks + static_cast<std::size_t>(c)];
+      for (std::size_t i = static_cast<std::size_t>(c) * kChunk; i < end; ++i) {
+        const auto& p = previous_points[i];
+        if (previous_labels[i] < 0) continue;
+        const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
+        const auto tolerance = static_cast<float>(params.min_distance + params.range_coefficient * range2);
+        if (current_view->seen_through(p, tolerance)) ++count[static_cast<std::size_t>(previous_labels[i])].far;
+      }
+    });
+  }
   for (const auto& count : counts)
     for (std::size_t t = 0; t < count.size(); ++t) {
       result.segments[t].near += count[t].near;
@@ -229,9 +245,10 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   }
   const Eigen::Vector3d n = result.correction.linear() * objects.floor_world.head<3>();
   result.floor_world << n, objects.floor_world.w() - n.dot(result.correction.translation());
+  auto coverage = ViewCoverage::of_capture(points_camera, result.T_world_camera, params_.coverage_cell);
   result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge,
                                            result.T_world_camera.translation().cast<float>(),
-                                           previous.coverage.empty() ? nullptr : &previous.coverage);
+                                           previous.coverage.empty() ? nullptr : &previous.coverage, &coverage);
   std::vector<int> labels;
   result.segments = cluster_object_points(result.merged.points, params_.segmentation, nullptr, &labels);
   result.segmentation_seconds = seconds_since(t0);
@@ -324,7 +341,7 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   // P̄ for the next step: the merged cloud with its segment labels.
   result.memory.points_world = result.merged.points;
   result.memory.labels = std::move(labels);
-  result.memory.coverage = ViewCoverage::of_capture(points_camera, result.T_world_camera, params_.coverage_cell);
+  result.memory.coverage = std::move(coverage);
   result.memory.objects = result.objects;
   result.memory.next_object_id = next_id;
   result.total_seconds = seconds_since(start);

@@ -126,20 +126,61 @@ std::vector<std::vector<int>> lccp_split(const Cloud& all, const std::vector<int
   std::multimap<std::uint32_t, std::uint32_t> adjacency;
   supervoxels.getSupervoxelAdjacency(adjacency);
   auto labeled = supervoxels.getLabeledCloud();
+  // PCL's own grouping walks a graph whose vertices are ordered by their addresses, so its
+  // segments change from run to run; here the convex (valid) edges PCL found are joined into
+  // components, each named by its lowest supervoxel label, and components of fewer than 3
+  // supervoxels join their largest neighbour (ties: the lowest label), smallest label first.
+  std::map<std::uint32_t, std::uint32_t> parent;
+  for (const auto& [label, supervoxel] : clusters) parent[label] = label;
+  const auto root = [&](std::uint32_t l) {
+    while (parent[l] != l) l = parent[l] = parent[parent[l]];
+    return l;
+  };
+  const auto join = [&](std::uint32_t a, std::uint32_t b) {
+    a = root(a), b = root(b);
+    parent[std::max(a, b)] = std::min(a, b);
+  };
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
   if (clusters.size() > 1) {
     pcl::LCCPSegmentation<pcl::PointXYZ> lccp;
     lccp.setConcavityToleranceThreshold(static_cast<float>(p.concavity_deg));
     lccp.setSanityCheck(true);
     lccp.setSmoothnessCheck(true, voxel, seed);
     lccp.setKFactor(0);
-    lccp.setMinSegmentSize(3);  // supervoxels; smaller segments join their largest neighbour
+    lccp.setMinSegmentSize(0);
     lccp.setInputSupervoxels(clusters, adjacency);
     lccp.segment();
-    lccp.relabelCloud(*labeled);
+    pcl::LCCPSegmentation<pcl::PointXYZ>::SupervoxelAdjacencyList graph;
+    lccp.getSVAdjacencyList(graph);
+    for (auto [e, end] = boost::edges(graph); e != end; ++e) {
+      const std::uint32_t a = graph[boost::source(*e, graph)], b = graph[boost::target(*e, graph)];
+      edges.emplace_back(std::min(a, b), std::max(a, b));
+      if (graph[*e].is_valid) join(a, b);
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  for (bool merged = true; merged;) {
+    merged = false;
+    std::map<std::uint32_t, int> size;
+    for (const auto& [label, supervoxel] : clusters) ++size[root(label)];
+    for (const auto& [group, n] : size) {
+      if (n >= 3) continue;
+      std::uint32_t best = 0;
+      for (const auto& [a, b] : edges) {
+        const std::uint32_t ra = root(a), rb = root(b);
+        if (ra == rb || (ra != group && rb != group)) continue;
+        const std::uint32_t other = ra == group ? rb : ra;
+        if (best == 0 || size[other] > size[best] || (size[other] == size[best] && other < best)) best = other;
+      }
+      if (best == 0) continue;
+      join(group, best);
+      merged = true;
+      break;
+    }
   }
   std::map<std::uint32_t, std::vector<int>> by_label;  // ordered: the same fragments on every run
   for (std::size_t k = 0; k < labeled->size(); ++k)
-    if ((*labeled)[k].label != 0) by_label[(*labeled)[k].label].push_back(cluster[k]);
+    if (parent.count((*labeled)[k].label)) by_label[root((*labeled)[k].label)].push_back(cluster[k]);
   std::vector<std::vector<int>> fragments;
   for (auto& [label, indices] : by_label)
     if (indices.size() >= static_cast<std::size_t>(p.min_points)) fragments.push_back(std::move(indices));
@@ -170,6 +211,76 @@ std::vector<std::vector<int>> lccp_oversized(const Cloud& all, std::vector<std::
       continue;
     }
     for (auto& piece : lccp_split(all, fragment, p)) out.push_back(std::move(piece));
+  }
+  return out;
+}
+
+// k-means (Lloyd, at most 20 rounds) of points into k clusters, seeded by the point farthest
+// from the centroid, then each next farthest from the seeds chosen: a label per point.
+std::vector<std::size_t> kmeans(const std::vector<Eigen::Vector3f>& q, std::size_t k) {
+  Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+  for (const auto& x : q) mean += x;
+  mean /= static_cast<float>(q.size());
+  const auto farthest = [&](const std::vector<float>& d) {
+    return q[static_cast<std::size_t>(std::max_element(d.begin(), d.end()) - d.begin())];
+  };
+  std::vector<float> nearest(q.size());
+  for (std::size_t i = 0; i < q.size(); ++i) nearest[i] = (q[i] - mean).squaredNorm();
+  std::vector<Eigen::Vector3f> centres{farthest(nearest)};
+  for (std::size_t i = 0; i < q.size(); ++i) nearest[i] = (q[i] - centres[0]).squaredNorm();
+  while (centres.size() < k) {
+    centres.push_back(farthest(nearest));
+    for (std::size_t i = 0; i < q.size(); ++i) nearest[i] = std::min(nearest[i], (q[i] - centres.back()).squaredNorm());
+  }
+  std::vector<std::size_t> label(q.size(), 0);
+  for (int round = 0; round < 20; ++round) {
+    bool changed = false;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      std::size_t best = 0;
+      for (std::size_t c = 1; c < k; ++c)
+        if ((q[i] - centres[c]).squaredNorm() < (q[i] - centres[best]).squaredNorm()) best = c;
+      changed |= best != label[i];
+      label[i] = best;
+    }
+    if (!changed && round > 0) break;
+    std::vector<Eigen::Vector3f> sum(k, Eigen::Vector3f::Zero());
+    std::vector<int> count(k, 0);
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      sum[label[i]] += q[i];
+      ++count[label[i]];
+    }
+    for (std::size_t c = 0; c < k; ++c)
+      if (count[c] > 0) centres[c] = sum[c] / static_cast<float>(count[c]);
+  }
+  return label;
+}
+
+// Beyond the paper: a piece no segmenter could cut to one object's size (flat parts side by
+// side or on one another, touching profiles) is partitioned by k-means into k = diameter /
+// largest fitting diameter pieces, rounded up; pieces still too large are partitioned again.
+// Which pieces hold an object is the estimator's acceptance to tell. Indices into `points`;
+// pieces under min_points are dropped, and so is a piece k-means leaves whole.
+std::vector<std::vector<int>> split_oversized(const std::vector<Eigen::Vector3f>& points, std::vector<int> piece,
+                                              const SegmentationParams& p) {
+  const double largest = p.max_size_ratio * p.object_diameter + 2 * p.voxel_size;
+  std::vector<std::vector<int>> out, todo{std::move(piece)};
+  while (!todo.empty()) {
+    auto indices = std::move(todo.back());
+    todo.pop_back();
+    if (indices.size() < static_cast<std::size_t>(p.min_points)) continue;
+    std::vector<Eigen::Vector3f> q;
+    for (int i : indices) q.push_back(points[static_cast<std::size_t>(i)]);
+    const double diameter = point_set_diameter(q);
+    if (diameter <= largest) {
+      out.push_back(std::move(indices));
+      continue;
+    }
+    const auto k = static_cast<std::size_t>(std::ceil(diameter / largest));
+    const auto label = kmeans(q, k);
+    std::vector<std::vector<int>> parts(k);
+    for (std::size_t i = 0; i < q.size(); ++i) parts[label[i]].push_back(indices[i]);
+    for (auto& part : parts)
+      if (part.size() < indices.size()) todo.push_back(std::move(part));
   }
   return out;
 }
@@ -502,6 +613,20 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
   }
   // 5. Fragments of one object merged, 6. the size filter.
   if (p.merge_fragments && size_known) merge_fragments(pieces, piece_indices, p);
+  if (p.split_oversized && size_known && p.type != SegmenterType::Euclidean) {
+    std::vector<std::vector<Eigen::Vector3f>> split;
+    std::vector<std::vector<int>> split_indices;
+    for (std::size_t k = 0; k < pieces.size(); ++k) {
+      for (auto& part : fits_object(pieces[k], p) ? std::vector<std::vector<int>>{piece_indices[k]}
+                                                  : split_oversized(points_world, piece_indices[k], p)) {
+        split.emplace_back();
+        for (int i : part) split.back().push_back(points_world[static_cast<std::size_t>(i)]);
+        split_indices.push_back(std::move(part));
+      }
+    }
+    pieces = std::move(split);
+    piece_indices = std::move(split_indices);
+  }
   for (std::size_t k = 0; k < pieces.size(); ++k) {
     Segment s;
     s.points = std::move(pieces[k]);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Geometry>
 
@@ -35,28 +36,49 @@ ViewCoverage ViewCoverage::of_capture(const std::vector<Eigen::Vector3f>& points
   c.origin = low;
   c.width = static_cast<int>((high.x() - low.x()) / cell) + 1;
   c.height = static_cast<int>((high.y() - low.y()) / cell) + 1;
-  c.measured.assign(static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height), 0);
+  const std::size_t cells = static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height);
+  c.measured.assign(cells, 0);
+  c.nearest.assign(cells, std::numeric_limits<float>::infinity());
   for (const auto& p : points_camera)
     if (in_view(p)) {
       const Eigen::Vector2f t = (p.head<2>() / p.z() - low) / cell;
       const int u = std::min(c.width - 1, static_cast<int>(t.x())), v = std::min(c.height - 1, static_cast<int>(t.y()));
-      c.measured[static_cast<std::size_t>(v) * static_cast<std::size_t>(c.width) + static_cast<std::size_t>(u)] = 1;
+      const std::size_t k = static_cast<std::size_t>(v) * static_cast<std::size_t>(c.width) + static_cast<std::size_t>(u);
+      c.measured[k] = 1;
+      c.nearest[k] = std::min(c.nearest[k], p.z());
     }
   return c;
 }
 
-bool ViewCoverage::observed(const Eigen::Vector3f& p_world) const {
-  if (empty()) return false;
-  const Eigen::Vector3f p = T_world_camera.inverse().cast<float>() * p_world;
+namespace {
+
+// Whether `test` (cell index, p's depth) holds for the cell of p (world) and its 4 neighbours,
+// all measured.
+template <class Test>
+bool all_five(const ViewCoverage& c, const Eigen::Vector3f& p_world, Test test) {
+  if (c.empty()) return false;
+  const Eigen::Vector3f p = c.T_world_camera.inverse().cast<float>() * p_world;
   if (!in_view(p)) return false;
-  const Eigen::Vector2f t = (p.head<2>() / p.z() - origin) / cell;
+  const Eigen::Vector2f t = (p.head<2>() / p.z() - c.origin) / c.cell;
   const int u = static_cast<int>(std::floor(t.x())), v = static_cast<int>(std::floor(t.y()));
   const auto at = [&](int du, int dv) {
     const int x = u + du, y = v + dv;
-    return x >= 0 && y >= 0 && x < width && y < height &&
-           measured[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)] != 0;
+    if (x < 0 || y < 0 || x >= c.width || y >= c.height) return false;
+    const std::size_t k = static_cast<std::size_t>(y) * static_cast<std::size_t>(c.width) + static_cast<std::size_t>(x);
+    return c.measured[k] != 0 && test(k, p.z());
   };
   return at(0, 0) && at(-1, 0) && at(1, 0) && at(0, -1) && at(0, 1);
+}
+
+}  // namespace
+
+bool ViewCoverage::observed(const Eigen::Vector3f& p_world) const {
+  return all_five(*this, p_world, [](std::size_t, float) { return true; });
+}
+
+bool ViewCoverage::seen_through(const Eigen::Vector3f& p_world, float tolerance) const {
+  if (nearest.size() != measured.size()) return false;
+  return all_five(*this, p_world, [&](std::size_t k, float depth) { return nearest[k] > depth + tolerance; });
 }
 
 }  // namespace binpick::perception

@@ -37,7 +37,7 @@ struct MergeParams {
 struct SegmentChange {
   int segment = 0;  ///< previous segment id (label)
   int near = 0;     ///< current points whose nearest previous point is in it and within min_distance
-  int far = 0;      ///< ... and farther
+  int far = 0;      ///< ... and farther, plus its points the current capture sees through
   bool merged = false;
 };
 
@@ -57,11 +57,16 @@ struct MergeResult {
 /// @param sensor_world the current capture's sensor origin (world), for range_coefficient
 /// @param previous_view what the previous capture measured: current points in directions it
 ///        did not measure are not counted (beyond the paper, see ViewCoverage)
+/// @param current_view what the current capture measured (with its nearest depths): a previous
+///        point it sees through, by more than the near distance, counts as far (beyond the
+///        paper: an object taken off the bottom leaves bin bottom there, which is no object
+///        point, so its segment would have no far points and be merged as unchanged)
 MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previous_points,
                                      const std::vector<int>& previous_labels,
                                      const std::vector<Eigen::Vector3f>& current_points, const MergeParams& params,
                                      const std::optional<Eigen::Vector3f>& sensor_world = std::nullopt,
-                                     const ViewCoverage* previous_view = nullptr);
+                                     const ViewCoverage* previous_view = nullptr,
+                                     const ViewCoverage* current_view = nullptr);
 
 /// Sensor pose correction (beyond the paper): a capture whose T_world_camera is off (a
 /// hand-held sensor, robot calibration, the real grabber frames move ~7 mm and 0.5 degrees

@@ -66,6 +66,10 @@ struct SegmentationParams {
   /// merge_distance whose union still fits the object are merged.
   bool merge_fragments = true;
   double merge_distance = 0.02;         ///< [m]
+  /// Beyond the paper, region growing and LCCP: a segment still larger than the object (flat
+  /// parts side by side or on one another, touching profiles) is partitioned by k-means into
+  /// pieces that fit it, for the estimator to accept or not; off: it is dropped by size.
+  bool split_oversized = true;
 };
 
 /// The segmentation's distances and sizes scaled to the object (defaults suit objects of 6 cm

@@ -5,7 +5,8 @@
 /// point where the previous capture had no depth (the ragged border of a real depth image,
 /// shadows, dark or shiny surfaces) is new information, not a change: on the real grabber
 /// frames in ../shared/data every far point of the one interior segment Algorithm 1 kept as
-/// changed lay where the previous frame had no depth.
+/// changed lay where the previous frame had no depth. The current capture's coverage tells the
+/// opposite case: a previous point it sees through (it measured farther along the ray) is gone.
 
 #include <cstdint>
 #include <vector>
@@ -22,6 +23,9 @@ struct ViewCoverage {
   Eigen::Vector2f origin = Eigen::Vector2f::Zero();  ///< tangents of cell (0, 0)'s corner
   int width = 0, height = 0;
   std::vector<std::uint8_t> measured;  ///< width x height, row-major: 1 where the capture has a point
+  /// Per cell as `measured`: the nearest depth (camera z) [m] measured in it. Optional: a
+  /// coverage read back from a step state has none (seen_through() is then false).
+  std::vector<float> nearest;
 
   /// The coverage of a capture (camera frame, NaN allowed) taken from T_world_camera; directions
   /// more than 76 degrees off the optical axis are left out.
@@ -32,6 +36,9 @@ struct ViewCoverage {
   bool empty() const { return measured.empty(); }
   /// True when the capture measured the direction of p (world) and the 4 directions next to it.
   bool observed(const Eigen::Vector3f& p_world) const;
+  /// True when the capture measured the direction of p (world) and the 4 next to it, each more
+  /// than `tolerance` [m] deeper than p: the ray passed where p was.
+  bool seen_through(const Eigen::Vector3f& p_world, float tolerance) const;
 };
 
 }  // namespace binpick::perception
