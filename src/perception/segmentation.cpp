@@ -194,8 +194,13 @@ double gap_between(const NearestNeighbors& a, const std::vector<Eigen::Vector3f>
   return std::sqrt(static_cast<double>(best));
 }
 
+// The largest diameter of a segment that fits the object (two voxels for noise).
+double largest_fitting_diameter(const SegmentationParams& p) {
+  return p.max_size_ratio * p.object_diameter + 2 * p.voxel_size;
+}
+
 bool fits_object(const std::vector<Eigen::Vector3f>& points, const SegmentationParams& p) {
-  return point_set_diameter(points) <= p.max_size_ratio * p.object_diameter + 2 * p.voxel_size;
+  return point_set_diameter(points) <= largest_fitting_diameter(p);
 }
 
 // Region growing's fragments that still do not fit one object (coplanar parts side by side:
@@ -262,7 +267,7 @@ std::vector<std::size_t> kmeans(const std::vector<Eigen::Vector3f>& q, std::size
 // pieces under min_points are dropped, and so is a piece k-means leaves whole.
 std::vector<std::vector<int>> split_oversized(const std::vector<Eigen::Vector3f>& points, std::vector<int> piece,
                                               const SegmentationParams& p) {
-  const double largest = p.max_size_ratio * p.object_diameter + 2 * p.voxel_size;
+  const double largest = largest_fitting_diameter(p);
   std::vector<std::vector<int>> out, todo{std::move(piece)};
   while (!todo.empty()) {
     auto indices = std::move(todo.back());
@@ -633,7 +638,7 @@ std::vector<Segment> cluster_object_points(const std::vector<Eigen::Vector3f>& p
     s.extents = oriented_extents(s.points);
     s.diameter = point_set_diameter(s.points);
     if (size_known && (s.diameter < p.min_size_ratio * p.object_diameter ||
-                       s.diameter > p.max_size_ratio * p.object_diameter + 2 * p.voxel_size)) {
+                       s.diameter > largest_fitting_diameter(p))) {
       if (rejected_by_size) ++*rejected_by_size;
       continue;
     }
