@@ -11,6 +11,8 @@
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/perception/view_database.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
+#include "binpick/planning/grasp_selection.hpp"
 #include "binpick/sim/bin_physics.hpp"
 #include "binpick/sim/picking.hpp"
 #include "test_paths.hpp"
@@ -282,6 +284,86 @@ TEST(BinPhysics, ADragOnItsTopPullsABlockOffTheWall) {
   EXPECT_LT(rotation_angle(T_after, T_before), 10 * M_PI / 180);
   EXPECT_THROW(physics.push(7, {from, to}), binpick::InputError);
   EXPECT_THROW(physics.push(0, {from}), binpick::InputError);
+}
+
+TEST(BinPhysics, ADragLeaningAwayFromTheWallPullsAFlatPlateOffIt) {
+  // A plate 6 x 6 x 0.8 cm touches the +x wall. The tool leans 35 degrees away from the wall
+  // (its approach down and towards it), as the drag planner's tilted drags do: the lowest
+  // corner of the closed fingertips presses (at most 3 mm into the plate's top) and drags it
+  // 6 cm towards the centre: the plate follows, less the pads' compliance, and lies flat.
+  const auto bin = default_bin();
+  bg::ObjectModel plate = block_model();
+  const binpick::Vec3 half(0.03, 0.03, 0.004);
+  plate.mesh = bg::box_mesh(half);
+  plate.collision = {bg::Primitive::box(half)};
+  bs::BinPhysics physics(bin, bg::Table{}, plate);
+  const double x = bin.inner_size.x() / 2 - half.x() - 0.0005;
+  ASSERT_TRUE(physics.place({binpick::Pose(Eigen::Translation3d(bin.T_world_bin * binpick::Vec3(x, 0, half.z() + 0.0001)))}).at_rest);
+  const binpick::Pose T_before = physics.objects()[0].T_world_object;
+  binpick::Pose from = top_down_tool_at(bin, 0);
+  from.linear() = Eigen::AngleAxisd(-35 * M_PI / 180, binpick::Vec3::UnitY()) * from.linear();
+  ASSERT_GT(from.linear().col(2).x(), 0.5) << "the approach leans towards the wall";
+  binpick::Vec3 lowest = binpick::Vec3::Zero();  // of the fingertips' corners, from the tool origin
+  const bs::GripperParams g;
+  for (double sx : {-1.0, 1.0})
+    for (double sy : {-1.0, 1.0}) {
+      const binpick::Vec3 corner = from.linear() * binpick::Vec3(sx * g.finger_thickness, sy * g.finger_width / 2, 0);
+      if (corner.z() < lowest.z()) lowest = corner;
+    }
+  from.translation() = bin.T_world_bin * binpick::Vec3(x - 0.01, 0, 2 * half.z() - 0.003) - lowest;
+  binpick::Pose to = from;
+  to.translation().x() -= 0.06;
+  const auto result = physics.push(0, {from, to});
+  EXPECT_FALSE(result.blocked);
+  ASSERT_EQ(physics.objects().size(), 1u);
+  const binpick::Pose T_after = physics.objects()[0].T_world_object;
+  EXPECT_NEAR(T_after.translation().x() - T_before.translation().x(), -0.06, 0.015);
+  EXPECT_NEAR(T_after.translation().y(), T_before.translation().y(), 0.01);
+  EXPECT_LT(rotation_angle(T_after, T_before), 15 * M_PI / 180);
+}
+
+TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWall) {
+  // Flat zoo parts lying where they settled, moved to touch the +x wall halfway along it (the
+  // other walls further than a palm's half-width): the drag planned on
+  // their true pose pulls them at least 1 cm further from it (the simulator's truth; the
+  // picking loop counts a drag that moved its part less as stuck). With the soft grip of
+  // grasps and no force control the washer moved 2.9 mm. In a corner this does not hold yet
+  // (the gear and the bolt flange move 0.5 and 3 mm, no drag reaches the washer).
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto selector = binpick::pipeline::grasp_selector(cell, std::nullopt, 1);
+  const binpick::Pose T_bin_world = cell.bin.T_world_bin.inverse();
+  int wall = 0;  // the +x wall
+  while (binpick::geometry::Bin::wall_inward(wall).x() > -0.5) ++wall;
+  const binpick::Vec3 inward = cell.bin.T_world_bin.linear() * binpick::geometry::Bin::wall_inward(wall);
+  for (const std::string part : {"spur_gear", "washer", "plate_with_holes", "bolt_flange"}) {
+    binpick::io::ObjectConfig config;
+    config.part = part;
+    config.seed = 7;
+    config.density = 2700;
+    const auto object = binpick::io::load_object_model(config);
+    const auto model_points = binpick::pipeline::grasp_model_points(object);
+    const auto gap = [&](const binpick::Pose& T_world_object) {  // to the wall: the least over the mesh
+      double g = 1e9;
+      for (const auto& v : object.mesh.vertices) g = std::min(g, cell.bin.wall_gaps(T_bin_world * T_world_object * v)[wall]);
+      return g;
+    };
+    bs::BinPhysics physics(cell.bin, cell.table, object);
+    physics.drop(1, 3);
+    binpick::Pose T = physics.objects()[0].T_world_object;
+    T.translation() -= (gap(T) - 0.001) * inward;  // against the wall, halfway along it
+    T.translation() += (cell.bin.T_world_bin.translation() - T.translation()).dot(inward.unitOrthogonal()) * inward.unitOrthogonal();
+    ASSERT_TRUE(physics.place({T}).at_rest) << part;
+    const binpick::Pose T_before = physics.objects()[0].T_world_object;
+    const double before = gap(T_before);
+    ASSERT_LT(before, 0.003) << part << " lies against the wall";
+    std::vector<Eigen::Vector3f> scene;
+    for (const auto& m : model_points) scene.push_back((T_before * m.cast<double>()).cast<float>());
+    const auto plan = selector.plan_drag({{0, T_before}}, model_points, scene);
+    ASSERT_TRUE(plan.found()) << part << ": " << plan.reason;
+    const auto result = physics.push(0, plan.T_world_tool_path);
+    ASSERT_EQ(physics.objects().size(), 1u) << part;
+    EXPECT_GT(gap(physics.objects()[0].T_world_object) - before, 0.01) << part << ": moved " << result.moved * 1000 << " mm";
+  }
 }
 
 TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {

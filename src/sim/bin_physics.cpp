@@ -519,16 +519,27 @@ struct BinPhysics::Impl {
   }
 
   // Moves the gripper in a straight line at the gripper speed, stepping the physics, and
-  // records the objects its fingers touch. Returns false when a finger is blocked.
-  bool move_gripper(const Pose& from, const Pose& to, std::vector<int>& touched, double block_force) {
+  // records the objects its fingers touch. Returns false when a finger is blocked. A `press`
+  // makes the move force-controlled along the vertical, as a robot pressing a part down does:
+  // the target rises while the fingers press harder than press->force and sinks back towards
+  // the line while they press less; press->lift carries the rise from one move to the next.
+  struct Press {
+    double force;     // [N]
+    double lift = 0;  // [m] above the commanded line
+  };
+  bool move_gripper(const Pose& from, const Pose& to, std::vector<int>& touched, double block_force, Press* press = nullptr) {
     const double length = (to.translation() - from.translation()).norm();
-    const int steps = std::max(1, static_cast<int>(length / (params.gripper.speed * params.timestep)));
+    const double step_length = params.gripper.speed * params.timestep;
+    const int steps = std::max(1, static_cast<int>(length / step_length));
     for (int s = 1; s <= steps; ++s) {
       Pose T = to;
       T.translation() = from.translation() + (to.translation() - from.translation()) * (double(s) / steps);
+      if (press) T.translation().z() += press->lift;
       set_gripper(T);
       step();
-      if (finger_contacts(touched) > block_force) return false;
+      const double force = finger_contacts(touched);
+      if (force > block_force) return false;
+      if (press) press->lift = std::max(0.0, press->lift + std::clamp(force / press->force - 1, -1.0, 1.0) * step_length);
     }
     return true;
   }
@@ -633,6 +644,9 @@ PushResult BinPhysics::push(int id, const std::vector<Pose>& T_world_tool_path) 
   for (std::size_t i = 0; i < T_world_tool_path.size(); ++i)
     if (!T_world_tool_path[i].matrix().allFinite()) throw InputError("parameter", "path[" + std::to_string(i) + "]", "must be finite");
   constexpr double kBlockForce = 100.0;  // [N]
+  // [N] the pads' downward force (a force-controlled drag): through pads of friction 1.2 on a
+  // part lying on friction 0.7, it pulls a part of up to about 1 kg
+  constexpr double kPressForce = 15.0;
   PushResult result;
   result.target_id = id;
   const Vec3 before = im.states[static_cast<std::size_t>(body - 1)].T_world_object.translation();
@@ -643,15 +657,22 @@ PushResult BinPhysics::push(int id, const std::vector<Pose>& T_world_tool_path) 
     return up;
   };
   im.open_fingers(0.0);
+  // A robot dragging under force control is stiff but along the pressing direction: the weld
+  // that stands for the arm's compliance in grasps is made stiff (its time constant two
+  // steps, MuJoCo's least) so that the fingers do not swing back and ride over the part.
+  const double weld_time = im.model->eq_solref[0];
+  im.model->eq_solref[0] = 2 * im.params.timestep;
   const Pose& first = T_world_tool_path.front();
   const Pose start = above(first);
   im.teleport_gripper(start);
   const Pose approach = im.free_space_end(start, first);
   im.teleport_gripper(approach);
-  bool clear = im.move_gripper(approach, first, result.touched, kBlockForce);
+  Impl::Press press{kPressForce};
+  bool clear = im.move_gripper(approach, first, result.touched, kBlockForce, &press);
   for (std::size_t i = 1; clear && i < T_world_tool_path.size(); ++i)
-    clear = im.move_gripper(T_world_tool_path[i - 1], T_world_tool_path[i], result.touched, kBlockForce);
+    clear = im.move_gripper(T_world_tool_path[i - 1], T_world_tool_path[i], result.touched, kBlockForce, &press);
   result.blocked = !clear;
+  im.model->eq_solref[0] = weld_time;
   Pose here = T_world_tool_path.back();
   here.translation() = Vec3(im.data->mocap_pos[0], im.data->mocap_pos[1], im.data->mocap_pos[2]);
   im.move_gripper(here, above(here), result.touched, 1e9);

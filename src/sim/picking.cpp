@@ -382,6 +382,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         t0 = Clock::now();
         const auto drag = selector.plan_drag(detected, model_points, recognition.memory.points_world);
         s.selection_seconds += seconds_since(t0);
+        s.no_drag = drag.reason;
         if (drag.found()) {
           s.dragged_id = drag.object_id;
           s.true_id = object_nearest(physics, model_points, drag.T_world_tool_path.front().translation());
@@ -537,7 +538,7 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
     steps.push_back({{"detections", s.detections}, {"object_id", s.object_id}, {"true_id", s.true_id}, {"grasp", s.grasp},
                      {"probability", s.probability}, {"held", s.held}, {"touched", s.touched}, {"rejected", s.rejected},
                      {"collisions", s.collisions},
-                     {"dragged_id", s.dragged_id}, {"dragged_mm", s.dragged * 1000},
+                     {"dragged_id", s.dragged_id}, {"dragged_mm", s.dragged * 1000}, {"no_drag", s.no_drag},
                      {"fallbacks", s.fallbacks}, {"given_up", s.given_up},
                      {"seconds", {{"view", s.view_seconds}, {"recognition", s.recognition_seconds},
                                   {"selection", s.selection_seconds}, {"trial", s.trial_seconds}}},

@@ -20,8 +20,9 @@ struct DragParams {
   double clearance = 0.015;     ///< [m] the drag ends when the part is this much further from every such wall
   double min_distance = 0.02;   ///< [m] shortest drag
   double max_distance = 0.10;   ///< [m] longest drag
-  /// [m] the pads pressed into the part's top, at most down to the selector's bottom
-  /// clearance above the bin bottom (a washer lying flat is pressed 1.5 mm)
+  /// [m] the deepest the pads press into the part's top (force control may stop them higher),
+  /// at most down to the selector's bottom clearance above the bin bottom (a washer lying
+  /// flat: 1.5 mm)
   double press_depth = 0.006;
   double flat_band = 0.002;     ///< [m] the part's points under the pads this far below the pressed one support them
   int press_points = 3;         ///< best supported places tried for the pads

@@ -111,9 +111,10 @@ class BinPhysics {
   /// A push or drag (a fallback for a part no grasp reaches, e.g. against a wall): the gripper,
   /// fingers closed, comes along the first pose's z axis from above the rim to it, follows the
   /// path in straight lines at the gripper speed (stopping where a finger meets more than
-  /// 100 N) and rises straight up out of the bin. A drag presses the fingertips' pads a few
-  /// millimetres into the part's top. The pile then settles; `moved` tells how far object `id`
-  /// went.
+  /// 100 N) and rises straight up out of the bin. A drag presses the fingertips' pads into the
+  /// part's top under force control, as a cell does: stiff but along the vertical, the pads
+  /// press down with 15 N, and the path is the deepest they go (a few millimetres into the
+  /// part). The pile then settles; `moved` tells how far object `id` went.
   /// @throws InputError for an id that is not in the cell, a path of fewer than two poses or
   ///         a non-finite pose
   PushResult push(int id, const std::vector<Pose>& T_world_tool_path);
