@@ -300,7 +300,15 @@ TEST(Faults, KilledTrainKeepsWholeTrialsAndTheOldOrTheNewModel) {
         }
       },
       [&](int k) {
-        EXPECT_EQ(run_to_completion(args).code, 0) << "the run after kill " << k;
+        // The run after a kill: refused (exit 2) when the killed one had appended trials of its
+        // seed (collected again, they would be duplicates), and training on the file then works.
+        const bool kept = binpick::planning::load_training_set(trials).size() > samples.size();
+        auto train_only = args;
+        train_only.insert(train_only.begin() + 1, "--no-simulation");
+        EXPECT_EQ(run_to_completion(args).code, kept ? 2 : 0) << "the run after kill " << k;
+        if (kept) {
+          EXPECT_EQ(run_to_completion(train_only).code, 0) << "training after kill " << k;
+        }
         expect_whole_trials(12, k);
         EXPECT_NO_THROW(binpick::planning::SweptVolumeDiscriminator::load(model));
         EXPECT_EQ(temporaries(dir.path()), std::vector<std::string>{}) << "the temporaries of killed runs are removed";

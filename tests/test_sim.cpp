@@ -322,19 +322,23 @@ TEST(BinPhysics, ADragLeaningAwayFromTheWallPullsAFlatPlateOffIt) {
   EXPECT_LT(rotation_angle(T_after, T_before), 15 * M_PI / 180);
 }
 
-TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWall) {
+TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWallAndOutOfACorner) {
   // Flat zoo parts lying where they settled, moved to touch the +x wall halfway along it (the
-  // other walls further than a palm's half-width): the drag planned on
-  // their true pose pulls them at least 1 cm further from it (the simulator's truth; the
-  // picking loop counts a drag that moved its part less as stuck). With the soft grip of
-  // grasps and no force control the washer moved 2.9 mm. In a corner this does not hold yet
-  // (the gear and the bolt flange move 0.5 and 3 mm, no drag reaches the washer).
+  // other walls further than a palm's half-width), or the +x and +y walls in their corner: the
+  // drag planned on their true pose pulls them at least 1 cm further from those walls (the
+  // simulator's truth; the picking loop counts a drag that moved its part less as stuck).
+  // Before the drags were force-controlled, the washer at the wall moved 2.7 mm; before the
+  // pads pressed nearest the part's centre (they pressed furthest from the walls), the gear
+  // and the flange in the corner tipped up against the walls and moved 0.5 and 3 mm.
   const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto selector = binpick::pipeline::grasp_selector(cell, std::nullopt, 1);
   const binpick::Pose T_bin_world = cell.bin.T_world_bin.inverse();
-  int wall = 0;  // the +x wall
-  while (binpick::geometry::Bin::wall_inward(wall).x() > -0.5) ++wall;
-  const binpick::Vec3 inward = cell.bin.T_world_bin.linear() * binpick::geometry::Bin::wall_inward(wall);
+  std::vector<int> walls;  // +x, then +y
+  const binpick::Vec3 axes[] = {binpick::Vec3::UnitX(), binpick::Vec3::UnitY()};
+  for (const auto& along : axes)
+    for (int w = 0; w < 4; ++w)
+      if (binpick::geometry::Bin::wall_inward(w).dot(along) < -0.5) walls.push_back(w);
+  const auto inward = [&](int w) -> binpick::Vec3 { return cell.bin.T_world_bin.linear() * binpick::geometry::Bin::wall_inward(w); };
   for (const std::string part : {"spur_gear", "washer", "plate_with_holes", "bolt_flange"}) {
     binpick::io::ObjectConfig config;
     config.part = part;
@@ -342,27 +346,37 @@ TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWall) {
     config.density = 2700;
     const auto object = binpick::io::load_object_model(config);
     const auto model_points = binpick::pipeline::grasp_model_points(object);
-    const auto gap = [&](const binpick::Pose& T_world_object) {  // to the wall: the least over the mesh
+    const auto gap = [&](const binpick::Pose& T_world_object, int w) {  // to wall w: the least over the mesh
       double g = 1e9;
-      for (const auto& v : object.mesh.vertices) g = std::min(g, cell.bin.wall_gaps(T_bin_world * T_world_object * v)[wall]);
+      for (const auto& v : object.mesh.vertices) g = std::min(g, cell.bin.wall_gaps(T_bin_world * T_world_object * v)[w]);
       return g;
     };
-    bs::BinPhysics physics(cell.bin, cell.table, object);
-    physics.drop(1, 3);
-    binpick::Pose T = physics.objects()[0].T_world_object;
-    T.translation() -= (gap(T) - 0.001) * inward;  // against the wall, halfway along it
-    T.translation() += (cell.bin.T_world_bin.translation() - T.translation()).dot(inward.unitOrthogonal()) * inward.unitOrthogonal();
-    ASSERT_TRUE(physics.place({T}).at_rest) << part;
-    const binpick::Pose T_before = physics.objects()[0].T_world_object;
-    const double before = gap(T_before);
-    ASSERT_LT(before, 0.003) << part << " lies against the wall";
-    std::vector<Eigen::Vector3f> scene;
-    for (const auto& m : model_points) scene.push_back((T_before * m.cast<double>()).cast<float>());
-    const auto plan = selector.plan_drag({{0, T_before}}, model_points, scene);
-    ASSERT_TRUE(plan.found()) << part << ": " << plan.reason;
-    const auto result = physics.push(0, plan.T_world_tool_path);
-    ASSERT_EQ(physics.objects().size(), 1u) << part;
-    EXPECT_GT(gap(physics.objects()[0].T_world_object) - before, 0.01) << part << ": moved " << result.moved * 1000 << " mm";
+    for (const bool corner : {false, true}) {
+      // A washer in the corner: no drag is feasible (the palm, the wrist or the arm meets a
+      // wall at every lean and turn).
+      if (corner && part == "washer") continue;
+      const std::string where = part + (corner ? " in the corner" : " at the wall");
+      bs::BinPhysics physics(cell.bin, cell.table, object);
+      physics.drop(1, 3);
+      binpick::Pose T = physics.objects()[0].T_world_object;
+      T.translation() -= (gap(T, walls[0]) - 0.001) * inward(walls[0]);
+      if (corner) T.translation() -= (gap(T, walls[1]) - 0.001) * inward(walls[1]);
+      else T.translation() -= (T.translation() - cell.bin.T_world_bin.translation()).dot(inward(walls[1])) * inward(walls[1]);
+      ASSERT_TRUE(physics.place({T}).at_rest) << where;
+      const binpick::Pose T_before = physics.objects()[0].T_world_object;
+      std::vector<Eigen::Vector3f> scene;
+      for (const auto& m : model_points) scene.push_back((T_before * m.cast<double>()).cast<float>());
+      const auto plan = selector.plan_drag({{0, T_before}}, model_points, scene);
+      ASSERT_TRUE(plan.found()) << where << ": " << plan.reason;
+      const auto result = physics.push(0, plan.T_world_tool_path);
+      ASSERT_EQ(physics.objects().size(), 1u) << where;
+      for (std::size_t k = 0; k < (corner ? 2u : 1u); ++k) {
+        const double before = gap(T_before, walls[k]);
+        EXPECT_LT(before, 0.003) << where << " lies against wall " << walls[k];
+        EXPECT_GT(gap(physics.objects()[0].T_world_object, walls[k]) - before, 0.01)
+            << where << ", wall " << walls[k] << ": moved " << result.moved * 1000 << " mm";
+      }
+    }
   }
 }
 

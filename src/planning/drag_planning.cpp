@@ -1,7 +1,6 @@
 // GraspSelector::plan_drag: the fallback for parts against the bin's walls.
 #include <algorithm>
 #include <cmath>
-#include <functional>
 
 #include "binpick/error.hpp"
 #include "binpick/planning/grasp_selection.hpp"
@@ -15,11 +14,12 @@ constexpr double kExplained = 0.005;  // [m] a scene point this close to the obj
 Vec3 flat(const Vec3& v) { return Vec3(v.x(), v.y(), 0); }
 
 // Where the pads may press on an object (its surface points, z up): the points with nothing
-// of the object over them within the pads' radius, best supported first (the most points
-// under the pads within flat_band below: a flat, upward face), each a pad's radius from those
-// before, at most `count`. `wall_gap`: a point's distance to the nearest wall.
-std::vector<Vec3> press_points(const std::vector<Vec3>& points, double pad_radius, double flat_band, int count,
-                               const std::function<double(const Vec3&)>& wall_gap) {
+// of the object over them within the pads' radius; of the well supported ones (the points
+// under the pads within flat_band below: a flat, upward face), the nearest to the object's
+// centre first, so that the pads' push holds the part down (pressed at its edge furthest
+// from the walls, a flat part in a corner tipped up against them); each a pad's radius from
+// those before, at most `count`.
+std::vector<Vec3> press_points(const std::vector<Vec3>& points, double pad_radius, double flat_band, int count) {
   struct Scored {
     Vec3 point;
     int support;
@@ -40,13 +40,15 @@ std::vector<Vec3> press_points(const std::vector<Vec3>& points, double pad_radiu
     }
     if (!covered) scored.push_back({c, support});
   }
-  // Well supported (at least half the best), furthest from the walls first: the less the tool
-  // must lean.
+  // Well supported (at least half the best), nearest the object's centre first.
   int best = 0;
   for (const auto& s : scored) best = std::max(best, s.support);
+  Vec3 centre = Vec3::Zero();
+  for (const auto& q : points) centre += q;
+  centre /= static_cast<double>(points.size());
   std::stable_sort(scored.begin(), scored.end(), [&](const Scored& a, const Scored& b) {
     const bool good_a = 2 * a.support >= best, good_b = 2 * b.support >= best;
-    return good_a != good_b ? good_a : wall_gap(a.point) > wall_gap(b.point);
+    return good_a != good_b ? good_a : flat(a.point - centre).norm() < flat(b.point - centre).norm();
   });
   std::vector<Vec3> out;
   for (const auto& s : scored) {
@@ -66,10 +68,6 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
   const auto& gripper = volume_.gripper();
   const double near = p.near_distance > 0 ? p.near_distance : gripper.max_opening / 2 + gripper.finger_thickness;
   const Pose T_bin_world = bin_.T_world_bin.inverse();
-  const auto nearest_wall_gap = [&](const Vec3& q) {  // bin frame
-    const auto g = bin_.wall_gaps(q);
-    return *std::min_element(g.begin(), g.end());
-  };
 
   // The objects against a wall, nearest first, each with its points in the bin frame and its
   // gap to each wall.
@@ -110,7 +108,7 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
     for (int w = 0; w < 4; ++w)
       if (gap[w] < near) distance = std::max(distance, (near + p.clearance - gap[w]) / d.dot(geometry::Bin::wall_inward(w)));
     distance = std::min(distance, p.max_distance);
-    const auto presses = press_points(points, pad_radius, p.flat_band, p.press_points, nearest_wall_gap);
+    const auto presses = press_points(points, pad_radius, p.flat_band, p.press_points);
     std::string why = "covered by another object";
     for (const Vec3& press : presses) {
       // Covered: a scene point over the pads that the object itself does not explain.
