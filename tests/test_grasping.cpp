@@ -894,7 +894,8 @@ TEST(GraspSelection, APartAgainstAWallIsDraggedAwayFromIt) {
   EXPECT_NEAR(press.z(), 0.02 - params.press_depth, 1e-6) << "the pads pressed into the top";
   EXPECT_LE(std::abs(press.x() - x), 0.015 + 1e-6) << "on the block";
   EXPECT_LE(std::abs(press.y()), 0.03 + 1e-6);
-  EXPECT_LT(T_bin_start.linear().col(2).z(), -std::cos(50 * M_PI / 180)) << "the tool points down";
+  EXPECT_LT(T_bin_start.linear().col(2).z(), -std::cos(bpl::GraspSelectionParams{}.max_approach_deg * M_PI / 180) + 1e-9)
+      << "the tool points down, within the approach limit";
   EXPECT_LT((plan.T_world_tool_path[1].translation() - plan.T_world_tool_path[0].translation() - plan.distance * plan.direction).norm(), 1e-9);
   for (std::size_t i = 0; i < 2; ++i) {
     const Pose reached = cell.robot.T_world_base * cell.robot.robot.forward("tool_link", plan.q_path[i]);

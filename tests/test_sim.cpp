@@ -352,8 +352,8 @@ TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWallAndOutOfACorner) {
       return g;
     };
     for (const bool corner : {false, true}) {
-      // A washer in the corner: no drag is feasible (the palm, the wrist or the arm meets a
-      // wall at every lean and turn).
+      // A washer in the corner is not freed yet: its one feasible drag, at a 70 degree lean,
+      // moves it 2 mm.
       if (corner && part == "washer") continue;
       const std::string where = part + (corner ? " in the corner" : " at the wall");
       bs::BinPhysics physics(cell.bin, cell.table, object);

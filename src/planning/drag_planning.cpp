@@ -63,8 +63,12 @@ std::vector<Vec3> press_points(const std::vector<Vec3>& points, double pad_radiu
 DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, const std::vector<Eigen::Vector3f>& model_points,
                                   const std::vector<Eigen::Vector3f>& scene_world, const DragParams& p) const {
   if (!(p.near_distance >= 0) || !(p.clearance >= 0) || !(p.min_distance > 0) || !(p.max_distance >= p.min_distance) ||
-      !(p.press_depth >= 0) || !(p.flat_band >= 0) || p.yaws < 1 || p.press_points < 1)
-    throw InputError("parameter", "drag", "needs distances >= 0, 0 < min_distance <= max_distance, yaws and press_points >= 1");
+      !(p.press_depth >= 0) || !(p.flat_band >= 0) || p.yaws < 1 || p.press_points < 1 || !(p.tilt_step_deg > 0))
+    throw InputError("parameter", "drag",
+                     "needs distances >= 0, 0 < min_distance <= max_distance, yaws and press_points >= 1, tilt_step_deg > 0");
+  std::vector<double> tilts_deg;
+  for (double t = 0; t < params_.max_approach_deg; t += p.tilt_step_deg) tilts_deg.push_back(t);
+  tilts_deg.push_back(params_.max_approach_deg);
   const auto& gripper = volume_.gripper();
   const double near = p.near_distance > 0 ? p.near_distance : gripper.max_opening / 2 + gripper.finger_thickness;
   const Pose T_bin_world = bin_.T_world_bin.inverse();
@@ -121,7 +125,7 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
       if (depth <= 0) continue;  // the pads would meet the bottom first
       // Tilted, the tool leans away from the walls: its z (the approach) goes down and towards them.
       const Vec3 lean_axis = Vec3::UnitZ().cross(d);  // turning about it by +t tips z towards -d
-      for (double tilt_deg : p.tilts_deg) {
+      for (double tilt_deg : tilts_deg) {
         for (int k = 0; k < p.yaws; ++k) {
           Pose T_bin_start = Pose::Identity();
           T_bin_start.linear() = (Eigen::AngleAxisd(tilt_deg * M_PI / 180, lean_axis) * Eigen::AngleAxisd(2 * M_PI * k / p.yaws, Vec3::UnitZ()) *

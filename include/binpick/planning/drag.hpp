@@ -27,7 +27,9 @@ struct DragParams {
   double flat_band = 0.002;     ///< [m] the part's points under the pads this far below the pressed one support them
   int press_points = 3;         ///< best supported places tried for the pads
   int yaws = 12;                ///< wrist turns about the vertical tried (evenly over a turn) ...
-  std::vector<double> tilts_deg{0, 20, 35, 50};  ///< ... at each of these tilts [deg] of the tool leaning away from the walls
+  /// [deg] ... at each tilt of the tool leaning away from the walls, from 0 up to the
+  /// selector's max_approach_deg in these steps, and at that limit (the least lean first)
+  double tilt_step_deg = 10;
 };
 
 struct DragPlan {
