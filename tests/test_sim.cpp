@@ -491,6 +491,8 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
   for (const auto& s : run.steps) vision_planning += s.view_seconds + s.recognition_seconds + s.selection_seconds;
   EXPECT_NEAR(j["vision_planning_seconds_per_pick"].get<double>(), vision_planning / run.picks, 1e-9);
   EXPECT_TRUE(j["fallbacks"].is_object());
+  ASSERT_EQ(j["steps"].size(), run.steps.size());
+  for (std::size_t i = 0; i < run.steps.size(); ++i) EXPECT_EQ(j["steps"][i]["no_drag"], run.steps[i].no_drag) << i;
 }
 
 TEST(Picking, AnObjectThatKeepsFailingIsSeenAgainThenLeftAlone) {
