@@ -209,3 +209,20 @@ TEST(Sequence, BundledDemoSequenceIsComplete) {
     EXPECT_EQ(bio::load_labels(dir / truth.labels).size(), capture.cloud.size());
   }
 }
+
+TEST(Sequence, AGraspThatBlowsUpAtTheCellsStepIsRunAgainWithASmallerOne) {
+  // Seed 2's spur gears, 20 in a pile: the highest one, held between the pads, made MuJoCo's
+  // accelerations blow up at the cell's 2 ms step, and simulate stopped with an error. The
+  // grasp now runs again from its start at 1 ms, and the sequence is complete.
+  const binpick::test::TempDir dir;
+  auto cell = bio::load_cell_config(kDefaultCell);
+  cell.object.part = "spur_gear";
+  cell.object.seed = 2;
+  bs::SequenceParams p;
+  p.count = 20;
+  p.picks = 1;
+  p.seed = 2;
+  const auto result = bs::simulate_sequence(cell, p, dir.path() / "seq");
+  EXPECT_EQ(result.frames, 2);
+  EXPECT_EQ(bio::load_sequence_info(dir.path() / "seq" / "sequence.json").frames.size(), 2u);
+}

@@ -604,7 +604,34 @@ struct BinPhysics::Impl {
   // force limit, lift straight up, hold. Held: the target rose by more than half the lift and
   // both fingers still touch it. A held target (or any, with take_out_anyway) leaves the
   // cell; the rest settles.
+  // A grasp that makes the contacts blow up (a gear's teeth squeezed between the pads while it
+  // is held) is run again from its start with half the step, up to twice, as MuJoCo advises.
   PickResult trial(int id, const Pose& start, const Pose& T_world_tool, double opening, bool take_out_anyway) {
+    const double timestep = params.timestep;
+    mjData* before = mj_copyData(nullptr, model, data);
+    PickResult result;
+    for (int attempt = 0;; ++attempt) {
+      result = grasp_and_lift(id, start, T_world_tool, opening);
+      if (data->warning[mjWARN_BADQACC].number == 0 || attempt == 2) break;
+      mj_copyData(data, model, before);
+      data->warning[mjWARN_BADQACC].number = 0;
+      params.timestep /= 2;
+      model->opt.timestep = params.timestep;
+    }
+    mj_deleteData(before);
+    params.timestep = model->opt.timestep = timestep;
+    check_stable();
+
+    // Take the target out (when held, or anyway), keep everything else where the trial left
+    // it, park the gripper, and let the rest settle.
+    if (result.held || take_out_anyway) park(static_cast<std::size_t>(body_of(id) - 1));
+    park_gripper();
+    result.settle = settle();
+    return result;
+  }
+
+  // The gripper's approach, closing, lift and hold; held: the part rose with the fingers on it.
+  PickResult grasp_and_lift(int id, const Pose& start, const Pose& T_world_tool, double opening) {
     const auto& gp = params.gripper;
     const int body = body_of(id);
     PickResult result;
@@ -623,16 +650,9 @@ struct BinPhysics::Impl {
     lifted.translation().z() += gp.lift_height;
     move_gripper(result.T_world_tool, lifted, result.touched, 1e9);
     run(0.3, &result.touched);  // hold
-    check_stable();
     result.held = data->xpos[3 * body + 2] - z_before > 0.5 * gp.lift_height && fingers_on(body) == 2;
     result.touched.erase(std::remove(result.touched.begin(), result.touched.end(), id), result.touched.end());
     std::sort(result.touched.begin(), result.touched.end());
-
-    // Take the target out (when held, or anyway), keep everything else where the trial left
-    // it, park the gripper, and let the rest settle.
-    if (result.held || take_out_anyway) park(static_cast<std::size_t>(body - 1));
-    park_gripper();
-    result.settle = settle();
     return result;
   }
 };
