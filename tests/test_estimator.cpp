@@ -47,25 +47,30 @@ bp::ViewDatabase database(const std::string& part) {
   return bp::ViewDatabase::from_mesh(bg::make_part(part).mesh, params);
 }
 
-// One object rendered by the cell's sensor; its segment is cut by the ground-truth ids (the
+// Objects rendered by the cell's sensor, all in one segment cut by the ground-truth ids (the
 // estimator is tested here, not the segmentation), downsampled like the segmenter does.
 // `capture_camera`, when given, receives the whole capture in the camera frame.
-std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, const Pose& T_world_object, bool noise,
-                                                std::vector<Eigen::Vector3f>* capture_camera = nullptr) {
+std::vector<bp::Segment> one_segment_of(const bg::TriangleMesh& mesh, const std::vector<Pose>& T_world_objects, bool noise,
+                                        std::vector<Eigen::Vector3f>* capture_camera = nullptr) {
   binpick::render::RayCaster scene;
   scene.add(cell().bin.mesh(), Pose::Identity(), binpick::kBackground);
-  scene.add(mesh, T_world_object, 0);
+  for (std::size_t k = 0; k < T_world_objects.size(); ++k) scene.add(mesh, T_world_objects[k], static_cast<int>(k));
   scene.commit();
   auto params = cell().sensor.camera;
   params.noise.enabled = noise;
   const auto frame = binpick::render::DepthCamera(params).render(scene, cell().sensor.T_world_camera, 11);
   std::vector<Eigen::Vector3f> points;
   for (std::size_t i = 0; i < frame.points.size(); ++i)
-    if (frame.ids[i] == 0) points.push_back(cell().sensor.T_world_camera.cast<float>() * frame.points[i]);
+    if (frame.ids[i] >= 0) points.push_back(cell().sensor.T_world_camera.cast<float>() * frame.points[i]);
   if (capture_camera) *capture_camera = frame.points;
   bp::Segment segment;
   segment.points = bp::voxel_downsample(points, bp::SegmentationParams{}.voxel_size);
   return {segment};
+}
+
+std::vector<bp::Segment> single_object_segments(const bg::TriangleMesh& mesh, const Pose& T_world_object, bool noise,
+                                                std::vector<Eigen::Vector3f>* capture_camera = nullptr) {
+  return one_segment_of(mesh, {T_world_object}, noise, capture_camera);
 }
 
 Pose resting_pose(const bg::TriangleMesh& mesh, const Eigen::AngleAxisd& rotation, const Vec3& xy) {
@@ -205,6 +210,37 @@ TEST(Estimator, SameResultForOneAndTwoThreads) {
     EXPECT_EQ(one.detections[i].segment_id, two.detections[i].segment_id);
     EXPECT_TRUE(one.detections[i].T_world_object.isApprox(two.detections[i].T_world_object, 1e-12));
     EXPECT_EQ(one.detections[i].score, two.detections[i].score);
+  }
+}
+
+TEST(Estimator, ASegmentOfTouchingObjectsIsSplitByThePoseOfOne) {
+  // Two drawn U-channels side by side, 1 mm apart, in one segment as when no segmenter cuts
+  // them apart. No pose explains 0.7 of the segment, so without splitting nothing is found;
+  // split into the best pose's inliers and the rest, both channels are found (ADD under the
+  // part's symmetries < 10 % of its diameter; alone, each is found within about 3 %).
+  const auto part = bg::make_part("u_channel", 3);
+  bp::ViewDatabaseParams vp;
+  vp.intrinsics = cell().sensor.camera.intrinsics;
+  const auto db = bp::ViewDatabase::from_mesh(part.mesh, vp);
+  bp::EstimatorParams never;
+  never.split_rounds = 0;
+  const bp::CvfhCrhIcpEstimator splitting(db), whole(db, never);
+  std::vector<Pose> symmetries{Pose::Identity()};
+  for (const auto& S : bg::detect_symmetries(part.mesh).transformations()) symmetries.push_back(S);
+  const auto box = [&](const Pose& T) { return part.mesh.transformed(T).bounds(); };
+  const Pose a = resting_pose(part.mesh, Eigen::AngleAxisd(0.3, Vec3::UnitZ()), Vec3(-0.03, -0.01, 0));
+  Pose b = resting_pose(part.mesh, Eigen::AngleAxisd(0.3, Vec3::UnitZ()), Vec3::Zero());
+  b.pretranslate(Vec3(box(a).max().x() - box(b).min().x() + 0.001, box(a).center().y() - box(b).center().y(), 0));
+  bp::Scene scene;
+  const auto segments = one_segment_of(part.mesh, {a, b}, true, &scene.points_camera);
+  scene.floor_world = Eigen::Vector4d(0, 0, 1, -cell().bin.T_world_bin.translation().z());
+  EXPECT_TRUE(whole.estimate(segments, cell().sensor.T_world_camera, scene).detections.empty());
+  const auto found = splitting.estimate(segments, cell().sensor.T_world_camera, scene).detections;
+  ASSERT_EQ(found.size(), 2u);
+  for (const Pose& truth : {a, b}) {
+    double best = 1e9;
+    for (const auto& d : found) best = std::min(best, bp::add_symmetric_error(db.model_points(), d.T_world_object, truth, symmetries).error);
+    EXPECT_LT(best, 0.1 * db.object_diameter());
   }
 }
 

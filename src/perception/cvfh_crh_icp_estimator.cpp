@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include <Eigen/Eigenvalues>
 #include <flann/flann.hpp>
@@ -234,8 +235,10 @@ struct CvfhCrhIcpEstimator::Impl {
     s.free_space_violation = static_cast<double>(violated) / visible;
   }
 
-  bool acceptable(const Scored& s) const {
-    return s.inlier_ratio >= params.min_inlier_ratio && s.coverage >= params.min_coverage &&
+  // A piece of a split segment needs the coverage that let it be split.
+  bool acceptable(const Scored& s, bool piece = false) const {
+    return s.inlier_ratio >= params.min_inlier_ratio &&
+           s.coverage >= (piece ? std::max(params.min_coverage, params.split_min_coverage) : params.min_coverage) &&
            s.free_space_violation <= params.max_free_space_violation;
   }
 
@@ -293,6 +296,223 @@ struct CvfhCrhIcpEstimator::Impl {
       s.inlier_ratio = s.coverage = 0.0;
     return s;
   }
+
+  // Beyond the paper: a segment that no pose explains whole (inlier ratio below
+  // min_inlier_ratio) while its best pose shows split_min_coverage of the surface it should
+  // show (and no free-space violation) is taken for touching objects, as in a pile of
+  // profiles that no segmenter cuts apart: it is split into that pose's inliers and the rest,
+  // each estimated again. Both pieces keep the segment's id and hold split_min_share of its points.
+  void split(const Segment& segment, const std::vector<Eigen::Vector3f>& points_camera, const Scored& best,
+             std::vector<Segment>& pieces) const {
+    if (best.coverage < params.split_min_coverage || best.free_space_violation > params.max_free_space_violation) return;
+    const Eigen::Matrix4f T_object_camera = best.T_camera_object.inverse();
+    const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
+    Segment explained, rest;
+    explained.id = rest.id = segment.id;
+    for (std::size_t i = 0; i < points_camera.size(); ++i) {
+      const Eigen::Vector3f p = (T_object_camera * points_camera[i].homogeneous()).head<3>();
+      (model_icp->nearest_squared_distance(p, static_cast<float>(params.inlier_distance)) <= limit2 ? explained : rest)
+          .points.push_back(segment.points[i]);
+    }
+    const double least = params.split_min_share * static_cast<double>(segment.points.size());
+    if (static_cast<double>(explained.points.size()) < least || static_cast<double>(rest.points.size()) < least) return;
+    pieces.push_back(std::move(explained));
+    pieces.push_back(std::move(rest));
+  }
+
+  // The objects found in the pieces of one split segment, refined together: each point goes to
+  // the posed model nearest to it (within refine_max_distance), and each pose is refined on its
+  // own points, as in the final refinement; a refined pose that is no longer acceptable is
+  // left as it was. The pieces' boundary, cut along a first pose fit to several objects, gave
+  // points of one object to the other.
+  void share_out(const Segment& segment, const Pose& T_world_camera, const CameraScene& camera_scene,
+                 std::vector<Detection>& detections) const {
+    std::vector<std::size_t> found;
+    for (std::size_t i = 0; i < detections.size(); ++i)
+      if (detections[i].segment_id == segment.id) found.push_back(i);
+    if (found.size() < 2) return;
+    const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
+    std::vector<Eigen::Matrix4f> T_object_camera;
+    for (std::size_t i : found)
+      T_object_camera.push_back((detections[i].T_world_object.inverse() * T_world_camera).matrix().cast<float>());
+    std::vector<std::vector<Eigen::Vector3f>> own(found.size());
+    const float reach = static_cast<float>(params.refine_max_distance);
+    for (const auto& q : segment.points) {
+      const Eigen::Vector3f p = T_camera_world * q;
+      std::size_t nearest = found.size();
+      float best = reach * reach;
+      for (std::size_t k = 0; k < found.size(); ++k) {
+        const float d2 = model_icp->nearest_squared_distance((T_object_camera[k] * p.homogeneous()).head<3>(), reach);
+        if (d2 <= best) best = d2, nearest = k;
+      }
+      if (nearest < found.size()) own[nearest].push_back(p);
+    }
+    detail::parallel_for(static_cast<int>(found.size()), params.num_threads, [&](int j) {
+      const auto k = static_cast<std::size_t>(j);
+      if (own[k].size() < 3) return;
+      const PointToPointIcp index(own[k]);
+      std::vector<Eigen::Vector3f> fine;
+      const std::size_t step = (own[k].size() + static_cast<std::size_t>(params.refine_points) - 1) / static_cast<std::size_t>(params.refine_points);
+      for (std::size_t i = 0; i < own[k].size(); i += std::max<std::size_t>(1, step)) fine.push_back(own[k][i]);
+      const Scored s = refine(T_object_camera[k].inverse(), fine, own[k], index, camera_scene.floor_camera, camera_scene.grid(),
+                              full_surface, params.refine_iterations, params.refine_max_distance);
+      if (!acceptable(s, true)) return;
+      Detection& d = detections[found[k]];
+      const int view = d.view;
+      d = to_detection(s, segment.id, T_world_camera);
+      d.view = view;
+    });
+  }
+
+  // One round of estimation (stages 1-3); the segments that several touching objects may
+  // fill go to `pieces` (split()).
+  EstimationResult estimate_round(const std::vector<Segment>& segments, const Pose& T_world_camera,
+                                  const CameraScene& camera_scene, bool split_pieces, std::vector<Segment>* pieces) const {
+    EstimationResult result;
+    if (segments.empty()) return result;
+    const auto& im = *this;
+    const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
+    const auto& floor_camera = camera_scene.floor_camera;
+    const DepthGrid* capture_grid = camera_scene.grid();
+    const int n = static_cast<int>(segments.size());
+
+    // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
+    auto t0 = Clock::now();
+    std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size()), fine(segments.size());
+    std::vector<std::unique_ptr<PointToPointIcp>> segment_index(segments.size());
+    std::vector<std::vector<Hypothesis>> per_segment(segments.size());
+    detail::parallel_for(n, im.params.num_threads, [&](int s) {
+      const auto k = static_cast<std::size_t>(s);
+      for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
+      const std::size_t step = std::max<std::size_t>(1, clouds[k].size() / static_cast<std::size_t>(im.params.icp_points));
+      for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
+      const auto limit = static_cast<std::size_t>(im.params.refine_points);
+      const std::size_t fine_step = (clouds[k].size() + limit - 1) / limit;
+      for (std::size_t i = 0; i < clouds[k].size(); i += std::max<std::size_t>(1, fine_step)) fine[k].push_back(clouds[k][i]);
+      segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
+      per_segment[k] = im.hypotheses_for(s, clouds[k]);
+    });
+    std::vector<Hypothesis> hypotheses;
+    for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
+    result.descriptor_seconds = seconds_since(t0);
+
+    // Stage 2, per hypothesis in parallel: coarse ICP and scoring; results stored by index.
+    // The budget: every hypothesis first gets screen_iterations of ICP and its score;
+    // per segment only the screen_keep best go on to the rest of the iterations and the scoring.
+    t0 = Clock::now();
+    const int H = static_cast<int>(hypotheses.size());
+    std::vector<bool> kept(hypotheses.size(), true);
+    std::vector<Scored> scored(hypotheses.size());  // hypotheses not kept score 0
+    // One round: `iterations` more of ICP for the kept hypotheses and their scores; then, per
+    // segment, only the `keep` best stay kept (0: all).
+    const auto round = [&](int iterations, int keep) {
+      detail::parallel_for(H, im.params.num_threads, [&](int i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (!kept[k]) return;
+        Hypothesis& h = hypotheses[k];
+        const auto g = static_cast<std::size_t>(h.segment);
+        scored[k] = im.refine(h.T_camera_object, coarse[g], coarse[g], *segment_index[g], floor_camera, capture_grid,
+                              im.coarse_surface, iterations, im.params.icp_max_distance);
+        h.T_camera_object = scored[k].T_camera_object;
+      });
+      if (keep <= 0) return;
+      std::vector<std::vector<int>> of_segment(segments.size());
+      for (int i = 0; i < H; ++i)
+        if (kept[static_cast<std::size_t>(i)]) of_segment[static_cast<std::size_t>(hypotheses[static_cast<std::size_t>(i)].segment)].push_back(i);
+      for (auto& c : of_segment) {
+        std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
+          return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
+        });
+        for (std::size_t j = static_cast<std::size_t>(keep); j < c.size(); ++j) {
+          kept[static_cast<std::size_t>(c[j])] = false;
+          scored[static_cast<std::size_t>(c[j])] = Scored{};
+        }
+      }
+    };
+    int iterations = im.params.icp_iterations;
+    if (im.params.screen_keep > 0 && im.params.screen_iterations < iterations) {
+      round(im.params.screen_iterations, im.params.screen_keep);
+      iterations -= im.params.screen_iterations;
+    }
+    round(iterations, 0);
+    result.hypotheses = static_cast<int>(hypotheses.size());
+
+    // The candidates per segment: highest score (most of the segment explained, most of the
+    // surface the model should show seen: most inliers, fewest outliers), ties by index.
+    const auto best_candidates = [&] {
+      std::vector<std::vector<int>> candidates(segments.size());
+      for (std::size_t i = 0; i < hypotheses.size(); ++i)
+        candidates[static_cast<std::size_t>(hypotheses[i].segment)].push_back(static_cast<int>(i));
+      for (auto& c : candidates) {
+        std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
+          return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
+        });
+        if (c.size() > static_cast<std::size_t>(im.params.refine_candidates)) c.resize(static_cast<std::size_t>(im.params.refine_candidates));
+      }
+      return candidates;
+    };
+    std::vector<std::vector<int>> candidates = best_candidates();
+    // Stage 2b: the near-symmetric flips of the best candidates (half turns about the model's
+    // principal axes), which a partial view of a box-like part hardly tells apart, compete as
+    // hypotheses of their own.
+    if (im.params.flip_candidates) {
+      const std::size_t first = hypotheses.size();
+      for (const auto& c : candidates)
+        for (int i : c)
+          for (const Eigen::Matrix4f& flip : im.flips) {
+            const Hypothesis h = hypotheses[static_cast<std::size_t>(i)];  // a copy: push_back may reallocate
+            hypotheses.push_back({h.segment, h.view, scored[static_cast<std::size_t>(i)].T_camera_object * flip});
+          }
+      scored.resize(hypotheses.size());
+      detail::parallel_for(static_cast<int>(hypotheses.size() - first), im.params.num_threads, [&](int j) {
+        const std::size_t i = first + static_cast<std::size_t>(j);
+        const auto k = static_cast<std::size_t>(hypotheses[i].segment);
+        scored[i] = im.refine(hypotheses[i].T_camera_object, coarse[k], coarse[k], *segment_index[k], floor_camera, capture_grid,
+                              im.coarse_surface, im.params.icp_iterations, im.params.icp_max_distance);
+      });
+      result.hypotheses = static_cast<int>(hypotheses.size());
+      candidates = best_candidates();
+    }
+    // Stage 3, per segment in parallel: a finer ICP of the best candidates on all points; the
+    // best score wins, and candidates within score_tie of it are ties, broken by the lower RMSE
+    // (usually the same pose basin: the more exact fit).
+    std::vector<Scored> final(segments.size());
+    std::vector<int> best(segments.size(), -1);
+    detail::parallel_for(n, im.params.num_threads, [&](int s) {
+      const auto k = static_cast<std::size_t>(s);
+      std::vector<Scored> refined;
+      for (int c : candidates[k])
+        refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, fine[k], clouds[k], *segment_index[k],
+                                    floor_camera, capture_grid, im.full_surface, im.params.refine_iterations,
+                                    im.params.refine_max_distance));
+      // Among the acceptable candidates (all of them when none is).
+      std::vector<bool> eligible(refined.size());
+      for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = im.acceptable(refined[c], split_pieces);
+      if (std::none_of(eligible.begin(), eligible.end(), [](bool e) { return e; })) eligible.assign(refined.size(), true);
+      double top = 0.0;
+      for (std::size_t c = 0; c < refined.size(); ++c)
+        if (eligible[c]) top = std::max(top, refined[c].score());
+      for (std::size_t c = 0; c < refined.size(); ++c) {
+        if (!eligible[c] || refined[c].score() < top - im.params.score_tie) continue;
+        if (best[k] < 0 || refined[c].rmse < final[k].rmse) {
+          final[k] = refined[c];
+          best[k] = candidates[k][c];
+        }
+      }
+    });
+    result.icp_seconds = seconds_since(t0);
+    for (std::size_t s = 0; s < segments.size(); ++s) {
+      if (best[s] < 0) continue;
+      if (acceptable(final[s], split_pieces)) {
+        Detection d = to_detection(final[s], segments[s].id, T_world_camera);
+        d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
+        result.detections.push_back(d);
+      } else if (pieces) {
+        split(segments[s], clouds[s], final[s], *pieces);
+      }
+    }
+    return result;
+  }
 };
 
 CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
@@ -302,9 +522,10 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
       params.refine_candidates < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
       !(params.free_space_cell > 0) || params.free_space_margin < 0 || !(params.max_free_space_violation >= 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
-      params.min_coverage < 0 || params.min_coverage > 1)
+      params.min_coverage < 0 || params.min_coverage > 1 || params.split_rounds < 0 || !(params.split_min_coverage >= 0) ||
+      params.split_min_coverage > 1 || !(params.split_min_share > 0) || params.split_min_share > 0.5)
     throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, distances must be > 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
-                                               "min_inlier_ratio and min_coverage in [0, 1]");
+                                               "min_inlier_ratio and min_coverage in [0, 1], split_rounds >= 0, split_min_coverage in [0, 1], split_min_share in (0, 0.5]");
   impl_->db = std::move(database);
   impl_->params = params;
   for (std::size_t v = 0; v < impl_->db.views().size(); ++v) {
@@ -356,147 +577,24 @@ const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->param
 
 EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
                                                const Scene& scene) const {
-  EstimationResult result;
-  if (segments.empty()) return result;
-  const auto& im = *impl_;
-  const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
-  const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);
-  const auto& floor_camera = camera_scene.floor_camera;
-  const DepthGrid* capture_grid = camera_scene.grid();
-  const int n = static_cast<int>(segments.size());
-
-  // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
-  auto t0 = Clock::now();
-  std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size()), fine(segments.size());
-  std::vector<std::unique_ptr<PointToPointIcp>> segment_index(segments.size());
-  std::vector<std::vector<Hypothesis>> per_segment(segments.size());
-  detail::parallel_for(n, im.params.num_threads, [&](int s) {
-    const auto k = static_cast<std::size_t>(s);
-    for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
-    const std::size_t step = std::max<std::size_t>(1, clouds[k].size() / static_cast<std::size_t>(im.params.icp_points));
-    for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
-    const auto limit = static_cast<std::size_t>(im.params.refine_points);
-    const std::size_t fine_step = (clouds[k].size() + limit - 1) / limit;
-    for (std::size_t i = 0; i < clouds[k].size(); i += std::max<std::size_t>(1, fine_step)) fine[k].push_back(clouds[k][i]);
-    segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
-    per_segment[k] = im.hypotheses_for(s, clouds[k]);
-  });
-  std::vector<Hypothesis> hypotheses;
-  for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
-  result.descriptor_seconds = seconds_since(t0);
-
-  // Stage 2, per hypothesis in parallel: coarse ICP and scoring; results stored by index.
-  // The budget: every hypothesis first gets screen_iterations of ICP and its score;
-  // per segment only the screen_keep best go on to the rest of the iterations and the scoring.
-  t0 = Clock::now();
-  const int H = static_cast<int>(hypotheses.size());
-  std::vector<bool> kept(hypotheses.size(), true);
-  std::vector<Scored> scored(hypotheses.size());  // hypotheses not kept score 0
-  // One round: `iterations` more of ICP for the kept hypotheses and their scores; then, per
-  // segment, only the `keep` best stay kept (0: all).
-  const auto round = [&](int iterations, int keep) {
-    detail::parallel_for(H, im.params.num_threads, [&](int i) {
-      const auto k = static_cast<std::size_t>(i);
-      if (!kept[k]) return;
-      Hypothesis& h = hypotheses[k];
-      const auto g = static_cast<std::size_t>(h.segment);
-      scored[k] = im.refine(h.T_camera_object, coarse[g], coarse[g], *segment_index[g], floor_camera, capture_grid,
-                            im.coarse_surface, iterations, im.params.icp_max_distance);
-      h.T_camera_object = scored[k].T_camera_object;
-    });
-    if (keep <= 0) return;
-    std::vector<std::vector<int>> of_segment(segments.size());
-    for (int i = 0; i < H; ++i)
-      if (kept[static_cast<std::size_t>(i)]) of_segment[static_cast<std::size_t>(hypotheses[static_cast<std::size_t>(i)].segment)].push_back(i);
-    for (auto& c : of_segment) {
-      std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
-        return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
-      });
-      for (std::size_t j = static_cast<std::size_t>(keep); j < c.size(); ++j) {
-        kept[static_cast<std::size_t>(c[j])] = false;
-        scored[static_cast<std::size_t>(c[j])] = Scored{};
-      }
-    }
-  };
-  int iterations = im.params.icp_iterations;
-  if (im.params.screen_keep > 0 && im.params.screen_iterations < iterations) {
-    round(im.params.screen_iterations, im.params.screen_keep);
-    iterations -= im.params.screen_iterations;
+  const Impl::CameraScene camera_scene(scene, T_world_camera, impl_->params);
+  std::vector<Segment> pieces;
+  EstimationResult result = impl_->estimate_round(segments, T_world_camera, camera_scene, false, impl_->params.split_rounds > 0 ? &pieces : nullptr);
+  for (int round = 1; round <= impl_->params.split_rounds && !pieces.empty(); ++round) {
+    std::vector<Segment> next;
+    const auto more = impl_->estimate_round(pieces, T_world_camera, camera_scene, true, round < impl_->params.split_rounds ? &next : nullptr);
+    result.detections.insert(result.detections.end(), more.detections.begin(), more.detections.end());
+    result.hypotheses += more.hypotheses;
+    result.descriptor_seconds += more.descriptor_seconds;
+    result.icp_seconds += more.icp_seconds;
+    pieces = std::move(next);
   }
-  round(iterations, 0);
-  result.hypotheses = static_cast<int>(hypotheses.size());
-
-  // The candidates per segment: highest score (most of the segment explained, most of the
-  // surface the model should show seen: most inliers, fewest outliers), ties by index.
-  const auto best_candidates = [&] {
-    std::vector<std::vector<int>> candidates(segments.size());
-    for (std::size_t i = 0; i < hypotheses.size(); ++i)
-      candidates[static_cast<std::size_t>(hypotheses[i].segment)].push_back(static_cast<int>(i));
-    for (auto& c : candidates) {
-      std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
-        return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
-      });
-      if (c.size() > static_cast<std::size_t>(im.params.refine_candidates)) c.resize(static_cast<std::size_t>(im.params.refine_candidates));
-    }
-    return candidates;
-  };
-  std::vector<std::vector<int>> candidates = best_candidates();
-  // Stage 2b: the near-symmetric flips of the best candidates (half turns about the model's
-  // principal axes), which a partial view of a box-like part hardly tells apart, compete as
-  // hypotheses of their own.
-  if (im.params.flip_candidates) {
-    const std::size_t first = hypotheses.size();
-    for (const auto& c : candidates)
-      for (int i : c)
-        for (const Eigen::Matrix4f& flip : im.flips) {
-          const Hypothesis h = hypotheses[static_cast<std::size_t>(i)];  // a copy: push_back may reallocate
-          hypotheses.push_back({h.segment, h.view, scored[static_cast<std::size_t>(i)].T_camera_object * flip});
-        }
-    scored.resize(hypotheses.size());
-    detail::parallel_for(static_cast<int>(hypotheses.size() - first), im.params.num_threads, [&](int j) {
-      const std::size_t i = first + static_cast<std::size_t>(j);
-      const auto k = static_cast<std::size_t>(hypotheses[i].segment);
-      scored[i] = im.refine(hypotheses[i].T_camera_object, coarse[k], coarse[k], *segment_index[k], floor_camera, capture_grid,
-                            im.coarse_surface, im.params.icp_iterations, im.params.icp_max_distance);
-    });
-    result.hypotheses = static_cast<int>(hypotheses.size());
-    candidates = best_candidates();
-  }
-  // Stage 3, per segment in parallel: a finer ICP of the best candidates on all points; the
-  // best score wins, and candidates within score_tie of it are ties, broken by the lower RMSE
-  // (usually the same pose basin: the more exact fit).
-  std::vector<Scored> final(segments.size());
-  std::vector<int> best(segments.size(), -1);
-  detail::parallel_for(n, im.params.num_threads, [&](int s) {
-    const auto k = static_cast<std::size_t>(s);
-    std::vector<Scored> refined;
-    for (int c : candidates[k])
-      refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, fine[k], clouds[k], *segment_index[k],
-                                  floor_camera, capture_grid, im.full_surface, im.params.refine_iterations,
-                                  im.params.refine_max_distance));
-    // Among the acceptable candidates (all of them when none is).
-    std::vector<bool> eligible(refined.size());
-    for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = im.acceptable(refined[c]);
-    if (std::none_of(eligible.begin(), eligible.end(), [](bool e) { return e; })) eligible.assign(refined.size(), true);
-    double top = 0.0;
-    for (std::size_t c = 0; c < refined.size(); ++c)
-      if (eligible[c]) top = std::max(top, refined[c].score());
-    for (std::size_t c = 0; c < refined.size(); ++c) {
-      if (!eligible[c] || refined[c].score() < top - im.params.score_tie) continue;
-      if (best[k] < 0 || refined[c].rmse < final[k].rmse) {
-        final[k] = refined[c];
-        best[k] = candidates[k][c];
-      }
-    }
-  });
-  result.icp_seconds = seconds_since(t0);
-  for (std::size_t s = 0; s < segments.size(); ++s) {
-    if (best[s] < 0) continue;
-    Detection d = to_detection(final[s], segments[s].id, T_world_camera);
-    if (!accepted(d)) continue;
-    d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
-    result.detections.push_back(d);
-  }
+  for (const auto& segment : segments) impl_->share_out(segment, T_world_camera, camera_scene, result.detections);
+  // In segment order; the pieces of one segment in the order found.
+  std::map<int, std::size_t> order;
+  for (std::size_t s = 0; s < segments.size(); ++s) order.emplace(segments[s].id, s);
+  std::stable_sort(result.detections.begin(), result.detections.end(),
+                   [&](const Detection& a, const Detection& b) { return order[a.segment_id] < order[b.segment_id]; });
   return result;
 }
 

@@ -69,6 +69,13 @@ struct EstimatorParams {
   double max_free_space_violation = 0.15;
   double free_space_cell = 0.002;      ///< angular cell (tangent) of the capture's depth grid
   int free_space_margin = 2;           ///< [cells] silhouette margin: the nearest depth this close counts
+  /// Beyond the paper: a segment whose best pose shows split_min_coverage of its visible
+  /// surface but explains less than min_inlier_ratio of the segment holds touching objects;
+  /// it is split into the pose's inliers and the rest (each at least split_min_share of the
+  /// segment), and both are estimated again, up to split_rounds times (0: never split).
+  int split_rounds = 2;
+  double split_min_coverage = 0.6;
+  double split_min_share = 0.2;
   int num_threads = 2;                 ///< 0: all cores
 };
 
@@ -90,7 +97,7 @@ struct Scene {
 };
 
 struct EstimationResult {
-  std::vector<Detection> detections;  ///< accepted, in segment order
+  std::vector<Detection> detections;  ///< accepted, in segment order (a split segment may hold several)
   int hypotheses = 0;                 ///< ICP runs
   double descriptor_seconds = 0.0;    ///< wall time of descriptors + matching + CRH
   double icp_seconds = 0.0;           ///< wall time of ICP and scoring
