@@ -374,15 +374,20 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         // Still nothing: a part against the walls is dragged off them, to be seen again; not
         // one that a drag since the last pick did not move.
         std::vector<planning::DetectedObject> detected;
+        int unmoved = 0;
         for (const auto& o : recognition.objects) {
           const Vec3 p = o.detection.T_world_object.translation();
           if (std::none_of(stuck.begin(), stuck.end(), [&](const Vec3& q) { return (q - p).norm() < same_object; }))
             detected.emplace_back(o.id, o.detection.T_world_object);
+          else
+            ++unmoved;
         }
         t0 = Clock::now();
         const auto drag = selector.plan_drag(detected, model_points, recognition.memory.points_world);
         s.selection_seconds += seconds_since(t0);
         s.no_drag = drag.reason;
+        if (!drag.found() && unmoved > 0)
+          s.no_drag += (s.no_drag.empty() ? "" : "; ") + std::to_string(unmoved) + " object(s) not tried: a drag since the last pick left them in place";
         if (drag.found()) {
           s.dragged_id = drag.object_id;
           s.true_id = object_nearest(physics, model_points, drag.T_world_tool_path.front().translation());
@@ -431,7 +436,11 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       const Vec3 where = it->detection.T_world_object.translation();
       if (result.held) {
         map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
-        if (const auto f = site_of(where); f != sites.end()) sites.erase(f);
+        // Failures on it and on its neighbours (a finger that met it) start over: what held
+        // them may have left with it.
+        sites.erase(std::remove_if(sites.begin(), sites.end(),
+                                   [&](const FailureSite& f) { return (f.position - where).norm() < views.object_diameter(); }),
+                    sites.end());
       } else {
         failed.emplace_back(best.object_id, best.grasp);
         if (const auto f = site_of(where); f != sites.end()) ++f->picks, f->position = where;
