@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <optional>
@@ -600,26 +601,29 @@ struct BinPhysics::Impl {
     return left + right;
   }
 
-  // One grasp trial: the open gripper from `start` straight to T_world_tool, close with the
-  // force limit, lift straight up, hold. Held: the target rose by more than half the lift and
-  // both fingers still touch it. A held target (or any, with take_out_anyway) leaves the
-  // cell; the rest settles.
-  // A grasp that makes the contacts blow up (a gear's teeth squeezed between the pads while it
-  // is held) is run again from its start with half the step, up to twice, as MuJoCo advises.
+  // One grasp trial (grasp_and_lift()); a held target (or any, with take_out_anyway) leaves
+  // the cell, the rest settles. A grasp that makes the contacts blow up (a gear's teeth
+  // squeezed between the pads while it is held) runs again from its start with half the
+  // step, up to twice, as MuJoCo advises.
   PickResult trial(int id, const Pose& start, const Pose& T_world_tool, double opening, bool take_out_anyway) {
     const double timestep = params.timestep;
-    mjData* before = mj_copyData(nullptr, model, data);
+    const std::unique_ptr<mjData, void (*)(mjData*)> before(mj_copyData(nullptr, model, data), mj_deleteData);
+    const auto restore_step = [&] { params.timestep = model->opt.timestep = timestep; };
     PickResult result;
-    for (int attempt = 0;; ++attempt) {
-      result = grasp_and_lift(id, start, T_world_tool, opening);
-      if (data->warning[mjWARN_BADQACC].number == 0 || attempt == 2) break;
-      mj_copyData(data, model, before);
-      data->warning[mjWARN_BADQACC].number = 0;
-      params.timestep /= 2;
-      model->opt.timestep = params.timestep;
+    try {
+      for (int attempt = 0;; ++attempt) {
+        result = grasp_and_lift(id, start, T_world_tool, opening);
+        if (data->warning[mjWARN_BADQACC].number == 0 || attempt == 2) break;
+        mj_copyData(data, model, before.get());
+        data->warning[mjWARN_BADQACC].number = 0;
+        params.timestep /= 2;
+        model->opt.timestep = params.timestep;
+      }
+    } catch (...) {
+      restore_step();
+      throw;
     }
-    mj_deleteData(before);
-    params.timestep = model->opt.timestep = timestep;
+    restore_step();
     check_stable();
 
     // Take the target out (when held, or anyway), keep everything else where the trial left
@@ -630,7 +634,9 @@ struct BinPhysics::Impl {
     return result;
   }
 
-  // The gripper's approach, closing, lift and hold; held: the part rose with the fingers on it.
+  // The open gripper from `start` straight to T_world_tool, close with the force limit, lift
+  // straight up, hold. Held: the target rose by more than half the lift and both fingers
+  // still touch it.
   PickResult grasp_and_lift(int id, const Pose& start, const Pose& T_world_tool, double opening) {
     const auto& gp = params.gripper;
     const int body = body_of(id);
