@@ -15,6 +15,7 @@
 #include "binpick/planning/grasp_selection.hpp"
 #include "binpick/sim/bin_physics.hpp"
 #include "binpick/sim/picking.hpp"
+#include "../src/sim/failure_sites.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -378,6 +379,28 @@ TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWallAndOutOfACorner) {
       }
     }
   }
+}
+
+TEST(Picking, FailedPicksAreCountedPerObjectAndClearedByAHeldNeighbour) {
+  // Objects of 10 cm: failures within 5 cm of each other are one object's; after its second
+  // it is reviewed once; a held pick clears the failures within 10 cm of it, and no others.
+  bs::detail::FailureSites sites(0.10);
+  const binpick::Vec3 a(0, 0, 0), pushed(0.03, 0, 0), b(0.30, 0, 0);
+  sites.failed(a);
+  EXPECT_FALSE(sites.review(a));
+  sites.failed(pushed);  // the same object, pushed 3 cm by the failed pick
+  sites.failed(b);
+  EXPECT_EQ(sites.picks(a + binpick::Vec3(0.06, 0, 0)), 2);  // the site follows the object
+  EXPECT_EQ(sites.picks(b), 1);
+  EXPECT_TRUE(sites.review(pushed));
+  EXPECT_FALSE(sites.review(pushed));  // once
+  sites.failed(pushed);
+  EXPECT_EQ(sites.picks(pushed), 3);
+  sites.held(binpick::Vec3(0.03, 0.095, 0));  // a neighbour 9.5 cm away held: a tried afresh
+  EXPECT_EQ(sites.picks(pushed), 0);
+  EXPECT_EQ(sites.picks(b), 1);
+  sites.held(binpick::Vec3(0.30, 0.11, 0));  // 11 cm from b: b's failure stays
+  EXPECT_EQ(sites.picks(b), 1);
 }
 
 TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {

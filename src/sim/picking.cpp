@@ -22,6 +22,7 @@
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/sim/bin_physics.hpp"
 #include "cell_scene.hpp"
+#include "failure_sites.hpp"
 
 namespace binpick::sim {
 namespace {
@@ -271,16 +272,8 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     run.objects += static_cast<int>(physics.objects().size());
     perception::RecognitionMemory memory;
     std::vector<std::pair<int, int>> failed;
-    struct FailureSite {
-      Vec3 position;  // where the object lay
-      int picks;      // failed picks there
-      bool reviewed;  // seen again from another view after its second
-    };
-    std::vector<FailureSite> sites;
+    detail::FailureSites sites(views.object_diameter());
     const double same_object = 0.5 * views.object_diameter();
-    const auto site_of = [&](const Vec3& p) {
-      return std::find_if(sites.begin(), sites.end(), [&](const FailureSite& f) { return (f.position - p).norm() < same_object; });
-    };
     run.stop.clear();
     std::vector<Vec3> last_seen;  // where the last step's detections lay
     std::vector<Vec3> stuck;  // where drags since the last pick left their object (nearly) in place
@@ -318,9 +311,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       // An object where two picks failed: seen again from another view before its last try.
       const Pose T_other_view = T_world_camera.isApprox(T_look_again) ? cell.sensor.T_world_camera : T_look_again;
       for (const auto& o : recognition.objects) {
-        const auto f = site_of(o.detection.T_world_object.translation());
-        if (f == sites.end() || f->picks != 2 || f->reviewed) continue;
-        f->reviewed = true;
+        if (!sites.review(o.detection.T_world_object.translation())) continue;
         look_from(T_other_view, 2);
         s.fallbacks.push_back("re-view failing object");
         break;
@@ -332,8 +323,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         std::vector<planning::DetectedObject> detected;
         s.given_up = 0;
         for (const auto& o : recognition.objects) {
-          const auto f = site_of(o.detection.T_world_object.translation());
-          if (f != sites.end() && f->picks >= 3) {
+          if (sites.picks(o.detection.T_world_object.translation()) >= 3) {
             ++s.given_up;
             continue;
           }
@@ -436,15 +426,10 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       const Vec3 where = it->detection.T_world_object.translation();
       if (result.held) {
         map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
-        // Failures on it and on its neighbours (a finger that met it) start over: what held
-        // them may have left with it.
-        sites.erase(std::remove_if(sites.begin(), sites.end(),
-                                   [&](const FailureSite& f) { return (f.position - where).norm() < views.object_diameter(); }),
-                    sites.end());
+        sites.held(where);
       } else {
         failed.emplace_back(best.object_id, best.grasp);
-        if (const auto f = site_of(where); f != sites.end()) ++f->picks, f->position = where;
-        else sites.push_back({where, 1, false});
+        sites.failed(where);
       }
       if (params.progress) {
         char line[200];
