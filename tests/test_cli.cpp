@@ -438,10 +438,10 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
   {
     std::ofstream out(trials);
     std::string zeros = "[0";
-    for (int i = 1; i < 53; ++i) zeros += ",0";
+    for (int i = 1; i < 55; ++i) zeros += ",0";
     zeros += "]";
     for (int i = 0; i < 6; ++i)
-      out << "{\"format_version\": 2, \"feature\": " << zeros << ", \"success\": true, \"provenance\": \"t" << i << "\"}\n";
+      out << "{\"format_version\": 3, \"feature\": " << zeros << ", \"success\": true, \"provenance\": \"t" << i << "\"}\n";
   }
   const auto model = (dir.path() / "model.json").string();
   const CliRun one_class = run("train --cell " + kCell + " --no-simulation --trials-file " + trials.string() + " --out " + model);
@@ -456,8 +456,8 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
       std::ofstream out(few);
       for (int i = 0; i < 12; ++i) {
         std::string feature = "[" + std::to_string(i % 4);
-        for (int k = 1; k < 53; ++k) feature += "," + std::to_string((i * k) % 7);
-        out << "{\"format_version\": 2, \"feature\": " << feature << "], \"success\": " << (i < failed ? "false" : "true")
+        for (int k = 1; k < 55; ++k) feature += "," + std::to_string((i * k) % 7);
+        out << "{\"format_version\": 3, \"feature\": " << feature << "], \"success\": " << (i < failed ? "false" : "true")
             << ", \"provenance\": \"t" << i << "\"}\n";
       }
     }
@@ -477,7 +477,7 @@ TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {
   // Collecting again with a seed whose trials the file holds would append duplicates: refused
   // before any simulation.
   const auto seeded = dir.path() / "seeded.jsonl";
-  std::ofstream(seeded) << "{\"format_version\": 2, \"feature\": [0, 1], \"success\": true, \"provenance\": \"sim seed 7 pile 0 trial 0 "
+  std::ofstream(seeded) << "{\"format_version\": 3, \"feature\": [0, 1], \"success\": true, \"provenance\": \"sim seed 7 pile 0 trial 0 "
                            "object 1 grasp 2\"}\n";
   const CliRun rerun = run("train --cell " + kCell + " --seed 7 --trials-file " + seeded.string() + " --out " + model);
   EXPECT_EQ(rerun.code, 2) << rerun.output;

@@ -249,6 +249,30 @@ TEST(Estimator, NoSegmentsNoDetections) {
   EXPECT_TRUE(estimator.estimate({}, cell().sensor.T_world_camera).detections.empty());
   EXPECT_THROW(bp::CvfhCrhIcpEstimator(bp::ViewDatabase{}), binpick::InputError);
 }
+TEST(Estimator, OutOfRangeSplitParametersAreErrors) {
+  // The parameters are checked before the database: an empty one names "views" only when
+  // they pass.
+  const auto field_of = [](const bp::EstimatorParams& params) -> std::string {
+    try {
+      bp::CvfhCrhIcpEstimator(bp::ViewDatabase{}, params);
+    } catch (const binpick::InputError& e) {
+      return e.field();
+    }
+    return "no error";
+  };
+  EXPECT_EQ(field_of({}), "views");
+  const auto with = [](auto set) {
+    bp::EstimatorParams p;
+    set(p);
+    return p;
+  };
+  EXPECT_EQ(field_of(with([](auto& p) { p.split_rounds = 0; })), "views") << "0: never split";
+  EXPECT_EQ(field_of(with([](auto& p) { p.split_min_share = 0.5; })), "views");
+  EXPECT_EQ(field_of(with([](auto& p) { p.split_rounds = -1; })), "estimator");
+  for (double coverage : {-0.1, 1.5, double(NAN)}) EXPECT_EQ(field_of(with([&](auto& p) { p.split_min_coverage = coverage; })), "estimator") << coverage;
+  for (double share : {0.0, 0.6, double(NAN)}) EXPECT_EQ(field_of(with([&](auto& p) { p.split_min_share = share; })), "estimator") << share;
+}
+
 TEST(RollAlignment, RecoversAKnownCameraRoll) {
   // A database view rolled about the optical axis: the roll is among the peaks, within a bin.
   const auto db = database("l_bracket");

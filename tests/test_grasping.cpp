@@ -150,7 +150,7 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   const bpl::SweptVolume volume(gripper, bin);
   const auto& p = volume.params();
   ASSERT_EQ(volume.cell_count(), 2 * 3 * 2 * 4);
-  ASSERT_EQ(volume.feature_size(), volume.cell_count() + 5);
+  ASSERT_EQ(volume.feature_size(), volume.cell_count() + 7);
   // The tool straight down at the bin's centre, 5 cm up, opened to 6 cm: the +x finger sweeps
   // x in [0, 0.038], y in [-0.01, 0.01], z in [-0.07, 0] of the tool frame.
   Pose T_world_tool = Pose::Identity();
@@ -170,7 +170,7 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   add(Vec3(-0.01, 0.0, -0.01), 3);      // -x finger, but the target's own points
   const binpick::perception::NearestNeighbors scene(points);
   const binpick::perception::NearestNeighbors target({(T_world_tool * Vec3(-0.01, 0.001, -0.01)).cast<float>()});
-  const auto f = volume.feature(scene, target, T_world_tool, opening, {0.7, 0.05});
+  const auto f = volume.feature(scene, target, T_world_tool, opening, {0.7, 0.05, {}});
   ASSERT_EQ(static_cast<int>(f.values.size()), volume.feature_size());
   EXPECT_EQ(f.points_in_volume, 35);
   const int cells = p.cells_closing * p.cells_width * p.cells_length;
@@ -186,14 +186,60 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 2)], 0.7f) << "contact quality";
   EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 3)], 0.6f) << "opening over the gripper's 10 cm";
   EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 4)], 0.25f) << "a 5 cm object over the 20 cm scale";
-  EXPECT_FLOAT_EQ(volume.feature(scene, target, T_world_tool, opening, {1.5, 0.5}).values.back(), 1.0f) << "clamped";
+  EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 5)], 0.0f) << "no grip given";
+  EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 6)], 0.0f);
+  EXPECT_FLOAT_EQ(volume.feature(scene, target, T_world_tool, opening, {1.5, 0.5, {}}).values[static_cast<std::size_t>(2 * cells + 4)], 1.0f)
+      << "clamped";
   // The box itself.
   const auto box = bpl::finger_swept_box(gripper, opening, +1);
   EXPECT_TRUE(box.size.isApprox(Vec3(0.019, 0.01, 0.035)));
   EXPECT_TRUE(box.T_parent_primitive.translation().isApprox(Vec3(0.019, 0, -0.035)));
 }
 
+TEST(SweptVolume, TheGripIsThePadDepthAndGravitysLeverAboutTheClosingLine) {
+  // A 60 x 40 x 4 mm plate lying flat (points every 1 mm through its volume, centroid at
+  // z = 2 mm), taken across its width 2 cm from its centre, the tips 1 mm above its underside.
+  std::vector<Eigen::Vector3f> plate;
+  for (int i = -30; i <= 30; ++i)
+    for (int j = -20; j <= 20; ++j)
+      for (int k = 0; k <= 4; ++k) plate.emplace_back(0.001f * static_cast<float>(i), 0.001f * static_cast<float>(j), 0.001f * static_cast<float>(k));
+  const bg::GripperGeometry gripper;
+  const Vec3 down = -Vec3::UnitZ();
+  const auto tool = [](const Vec3& position, const Vec3& closing) {
+    Pose T = Pose::Identity();
+    T.linear().col(0) = closing;
+    T.linear().col(2) = -Vec3::UnitZ();
+    T.linear().col(1) = T.linear().col(2).cross(closing);
+    T.translation() = position;
+    return T;
+  };
+  const Pose across = tool(Vec3(0.02, 0, 0.001), Vec3::UnitY());
+  const auto grip = bpl::grip_of(plate, across, 0.06, gripper, down);
+  EXPECT_NEAR(grip.pad_depth, 0.003, 1e-6) << "the plate's top, 3 mm behind the tips";
+  EXPECT_NEAR(grip.gravity_arm, 0.02, 1e-6) << "the closing line 2 cm from the centroid";
+  // Along the plate's length, 1 cm off its centre line; and through the centroid.
+  EXPECT_NEAR(bpl::grip_of(plate, tool(Vec3(0, 0.01, 0.001), Vec3::UnitX()), 0.08, gripper, down).gravity_arm, 0.01, 1e-6);
+  EXPECT_NEAR(bpl::grip_of(plate, tool(Vec3(0, 0, 0.001), Vec3::UnitX()), 0.08, gripper, down).gravity_arm, 0.0, 1e-6);
+  // Tips below the plate's underside: the pads hold its whole thickness.
+  EXPECT_NEAR(bpl::grip_of(plate, tool(Vec3(0.02, 0, -0.002), Vec3::UnitY()), 0.06, gripper, down).pad_depth, 0.006, 1e-6);
+  // Nothing between the fingers (closed too narrow for the plate's 4 cm width, yet offset so no
+  // point is inside): no pad depth.
+  EXPECT_EQ(bpl::grip_of(plate, tool(Vec3(0.2, 0, 0.001), Vec3::UnitY()), 0.06, gripper, down).pad_depth, 0.0);
+  // In the feature: pad depth over the finger length, the arm over arm_scale (5 cm).
+  const bg::Bin bin;
+  const bpl::SweptVolume volume(gripper, bin);
+  const binpick::perception::NearestNeighbors scene(plate), target(plate);
+  const auto f = volume.feature(scene, target, across, 0.06, {1.0, 0.07, grip});
+  ASSERT_EQ(static_cast<int>(f.values.size()), volume.feature_size());
+  EXPECT_NEAR(f.values[f.values.size() - 2], 0.003 / gripper.finger_length, 1e-6);
+  EXPECT_NEAR(f.values.back(), 0.02 / 0.05, 1e-6);
+}
+
 namespace {
+
+// The values of a feature after the fingers' cells (approach, wall, contact quality, opening,
+// size, pad depth, gravity arm).
+constexpr int kGraspValues = 7;
 
 // Synthetic trials: success when the fingers' cells hold little (mean below 0.3), with 5 %
 // of the labels flipped.
@@ -208,12 +254,12 @@ std::vector<bpl::TrainingSample> synthetic(int n, std::uint64_t seed, int size) 
     bpl::TrainingSample t;
     const double clutter = uniform() * 0.6;
     double mean = 0;
-    for (int k = 0; k < size - 5; ++k) {
+    for (int k = 0; k < size - kGraspValues; ++k) {
       t.feature.push_back(static_cast<float>(std::clamp(clutter + 0.3 * (uniform() - 0.5), 0.0, 1.0)));
       mean += t.feature.back();
     }
-    for (int k = 0; k < 5; ++k) t.feature.push_back(static_cast<float>(uniform()));
-    t.success = (mean / (size - 5) < 0.3) != (uniform() < 0.05);
+    for (int k = 0; k < kGraspValues; ++k) t.feature.push_back(static_cast<float>(uniform()));
+    t.success = (mean / (size - kGraspValues) < 0.3) != (uniform() < 0.05);
     t.provenance = "synthetic " + std::to_string(i);
     out.push_back(t);
   }
@@ -224,7 +270,7 @@ std::vector<bpl::TrainingSample> synthetic(int n, std::uint64_t seed, int size) 
 
 TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
   const bpl::SweptVolumeParams grid;
-  const int size = 2 * 3 * 2 * 4 + 5;
+  const int size = 2 * 3 * 2 * 4 + kGraspValues;
   const auto train = synthetic(300, 1, size), test = synthetic(200, 2, size);
   binpick::test::TempDir dir;
   for (auto kind : {bpl::ClassifierKind::LinearSvm, bpl::ClassifierKind::RandomForest}) {
@@ -243,7 +289,7 @@ TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
       labels.push_back(t.success);
     }
     int bayes = 0;  // the rule itself, scored against the flipped labels
-    for (const auto& t : test) bayes += (std::accumulate(t.feature.begin(), t.feature.end() - 5, 0.0) / (size - 5) < 0.3) == t.success;
+    for (const auto& t : test) bayes += (std::accumulate(t.feature.begin(), t.feature.end() - kGraspValues, 0.0) / (size - kGraspValues) < 0.3) == t.success;
     EXPECT_GE(correct, bayes - 10) << bpl::to_string(kind) << ": held-out accuracy " << correct << " / 200, the rule's " << bayes;
     EXPECT_GE(bpl::roc_auc(scores, labels), 0.9) << bpl::to_string(kind);
     const auto path = dir.path() / (bpl::to_string(kind) + ".json");
@@ -278,7 +324,7 @@ TEST(Discriminator, RocAucMatchesPairCounting) {
 
 TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
   const bpl::SweptVolumeParams grid;
-  const int size = 2 * 3 * 2 * 4 + 5;
+  const int size = 2 * 3 * 2 * 4 + kGraspValues;
   EXPECT_THROW(bpl::SweptVolumeDiscriminator::train({}, {}, grid), binpick::InputError);
   auto one_class = synthetic(20, 1, size);
   for (auto& t : one_class) t.success = true;
@@ -314,8 +360,8 @@ TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message(edited("\"format_version\": 3", "\"format_version\": 2")).find("format_version"), std::string::npos);
-  EXPECT_NE(message(edited("\"feature_size\": 53", "\"feature_size\": 52")).find("feature_size"), std::string::npos);
+  EXPECT_NE(message(edited("\"format_version\": 4", "\"format_version\": 3")).find("format_version"), std::string::npos);
+  EXPECT_NE(message(edited("\"feature_size\": 55", "\"feature_size\": 54")).find("feature_size"), std::string::npos);
   EXPECT_NE(message(edited("\"cells_length\": 4", "\"cells_length\": 5")).find("feature_size"), std::string::npos);
   // A grid whose feature size overflows an int (the fuzzer's cells_length 1111111114).
   EXPECT_NE(message(edited("\"cells_length\": 4", "\"cells_length\": 1111111114")).find("swept_volume.cells"), std::string::npos);
@@ -343,7 +389,7 @@ TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
 // binpick evaluates the exported model; OpenCV's own prediction with the same training is the
 // reference: the fraction of trees voting held, and the SVM's raw decision value.
 TEST(Discriminator, ExportedModelsPredictAsOpenCv) {
-  const int size = 2 * 3 * 2 * 4 + 5;
+  const int size = 2 * 3 * 2 * 4 + kGraspValues;
   const auto train = synthetic(120, 3, size), test = synthetic(60, 4, size);
   cv::Mat x(static_cast<int>(train.size()), size, CV_32F), y(static_cast<int>(train.size()), 1, CV_32S);
   for (std::size_t i = 0; i < train.size(); ++i) {
@@ -482,7 +528,7 @@ bpl::SweptVolumeDiscriminator clutter_discriminator(int size) {
     t.feature.assign(static_cast<std::size_t>(size), 0.0f);
     if (i % 2)
       for (int m = 0; m <= i % 8; ++m)
-        t.feature[static_cast<std::size_t>((i * 7 + 5 * m) % (size - 5))] = 0.2f + 0.8f * static_cast<float>((i + m) % 5) / 4;
+        t.feature[static_cast<std::size_t>((i * 7 + 5 * m) % (size - kGraspValues))] = 0.2f + 0.8f * static_cast<float>((i + m) % 5) / 4;
     t.feature[static_cast<std::size_t>(size - 1)] = static_cast<float>(i % 10) / 10;
     t.success = i % 2 == 0;
     trials.push_back(t);
@@ -602,7 +648,7 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   };
   // An interrupted append (a process killed mid-write): the unfinished line is dropped when
   // read, and cut off before the next append, which then reads back whole.
-  std::ofstream(path, std::ios::app) << "{\"format_version\": 2, \"feature\": [0.5";
+  std::ofstream(path, std::ios::app) << "{\"format_version\": 3, \"feature\": [0.5";
   EXPECT_EQ(bpl::load_training_set(path).size(), 5u);
   const auto c = synthetic(2, 3, 50);
   bpl::append_training_set(path, c);
@@ -617,7 +663,7 @@ TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   EXPECT_NE(message(twice).find("repeats the trial of line 2"), std::string::npos) << message(twice);
   // An unreadable line before the last is an error naming it.
   const auto broken = dir.path() / "broken.jsonl";
-  std::ofstream(broken) << "{\"format_version\": 2, \"feature\": [0.5\n";
+  std::ofstream(broken) << "{\"format_version\": 3, \"feature\": [0.5\n";
   bpl::append_training_set(broken, a);
   EXPECT_NE(message(broken).find("broken.jsonl:1"), std::string::npos) << message(broken);
   EXPECT_NE(message(broken).find("malformed"), std::string::npos) << message(broken);
@@ -664,8 +710,8 @@ TEST(SweptVolume, HalfATurnAboutTheApproachSwapsTheFingers) {
     points.push_back((T_world_tool * Vec3(0.1 * (uniform() - 0.5), 0.03 * (uniform() - 0.5), -0.08 * uniform())).cast<float>());
   const binpick::perception::NearestNeighbors scene(points);
   const binpick::perception::NearestNeighbors target({Eigen::Vector3f::Constant(1.0f)});
-  const auto f = volume.feature(scene, target, T_world_tool, 0.07, {0.8, 0.06});
-  const auto turned = volume.feature(scene, target, T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ()), 0.07, {0.8, 0.06});
+  const auto f = volume.feature(scene, target, T_world_tool, 0.07, {0.8, 0.06, {}});
+  const auto turned = volume.feature(scene, target, T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ()), 0.07, {0.8, 0.06, {}});
   ASSERT_GT(f.points_in_volume, 500);
   EXPECT_EQ(turned.points_in_volume, f.points_in_volume);
   const auto predicted = volume.half_turned(f);
@@ -703,7 +749,7 @@ TEST(GraspSelection, TheSameGraspHalfATurnAboutItsApproachKeepsTheWristCameraOff
 TEST(Discriminator, LeaveOnePartOutScoresEachPartWithAModelThatNeverSawIt) {
   // Three parts whose trials follow one rule (held when the fingers' cells are nearly empty):
   // a model of the other two parts predicts the third.
-  const int size = 2 * 3 * 2 * 4 + 5;
+  const int size = 2 * 3 * 2 * 4 + kGraspValues;
   auto trials = synthetic(360, 7, size);
   const std::vector<std::string> parts{"washer", "cup", "l_bracket"};
   for (std::size_t i = 0; i < trials.size(); ++i) trials[i].part = parts[i % 3];
@@ -777,7 +823,7 @@ TEST(Discriminator, CrossValidationByPileDoesNotLearnThePiles) {
   };
   for (int pile = 0; pile < 40; ++pile) {
     const bool held = uniform() < 0.5;
-    std::vector<float> signature(53);
+    std::vector<float> signature(2 * 3 * 2 * 4 + kGraspValues);
     for (auto& v : signature) v = static_cast<float>(uniform());
     for (int t = 0; t < 10; ++t) {
       bpl::TrainingSample sample;

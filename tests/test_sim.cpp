@@ -417,7 +417,7 @@ TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
   ASSERT_EQ(trials.size(), 5u);
   EXPECT_EQ(seen, 5);
   for (const auto& t : trials) {
-    EXPECT_EQ(t.feature.size(), 2u * 3 * 2 * 4 + 5) << "the default grid's cells, then 5 values";
+    EXPECT_EQ(t.feature.size(), 2u * 3 * 2 * 4 + 7) << "the default grid's cells, then 7 values";
     EXPECT_NE(t.provenance.find("sim seed 3"), std::string::npos) << t.provenance;
     EXPECT_EQ(t.group.rfind("sim seed 3 pile ", 0), 0u) << t.group;
     EXPECT_EQ(t.part, cell.object.part) << "the cell's part, for a part-agnostic training set";
@@ -554,7 +554,7 @@ TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {
   std::vector<binpick::planning::TrainingSample> trials;
   for (int i = 0; i < 6; ++i) {
     binpick::planning::TrainingSample t;
-    t.feature.assign(2 * 3 * 2 * 4 + 5, 0.0f);
+    t.feature.assign(2 * 3 * 2 * 4 + 7, 0.0f);
     t.feature[static_cast<std::size_t>(i)] = 0.5f;
     t.success = i < 2 || i % 2 == 0;
     trials.push_back(t);

@@ -22,6 +22,15 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+// At most `limit` of the points, every k-th from the first.
+std::vector<Eigen::Vector3f> evenly_thinned(const std::vector<Eigen::Vector3f>& points, int limit) {
+  const auto n = static_cast<std::size_t>(limit);
+  const std::size_t step = std::max<std::size_t>(1, (points.size() + n - 1) / n);
+  std::vector<Eigen::Vector3f> out;
+  for (std::size_t i = 0; i < points.size(); i += step) out.push_back(points[i]);
+  return out;
+}
+
 // A pose hypothesis for one segment: T_camera_object from a view match and a CRH roll.
 struct Hypothesis {
   int segment = 0;
@@ -350,12 +359,10 @@ struct CvfhCrhIcpEstimator::Impl {
     detail::parallel_for(static_cast<int>(found.size()), params.num_threads, [&](int j) {
       const auto k = static_cast<std::size_t>(j);
       if (own[k].size() < 3) return;
-      const PointToPointIcp index(own[k]);
-      std::vector<Eigen::Vector3f> fine;
-      const std::size_t step = (own[k].size() + static_cast<std::size_t>(params.refine_points) - 1) / static_cast<std::size_t>(params.refine_points);
-      for (std::size_t i = 0; i < own[k].size(); i += std::max<std::size_t>(1, step)) fine.push_back(own[k][i]);
-      const Scored s = refine(T_object_camera[k].inverse(), fine, own[k], index, camera_scene.floor_camera, camera_scene.grid(),
-                              full_surface, params.refine_iterations, params.refine_max_distance);
+      const PointToPointIcp own_index(own[k]);
+      const Scored s = refine(T_object_camera[k].inverse(), evenly_thinned(own[k], params.refine_points), own[k], own_index,
+                              camera_scene.floor_camera, camera_scene.grid(), full_surface, params.refine_iterations,
+                              params.refine_max_distance);
       if (!acceptable(s, true)) return;
       Detection& d = detections[found[k]];
       const int view = d.view;
@@ -386,9 +393,7 @@ struct CvfhCrhIcpEstimator::Impl {
       for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
       const std::size_t step = std::max<std::size_t>(1, clouds[k].size() / static_cast<std::size_t>(im.params.icp_points));
       for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
-      const auto limit = static_cast<std::size_t>(im.params.refine_points);
-      const std::size_t fine_step = (clouds[k].size() + limit - 1) / limit;
-      for (std::size_t i = 0; i < clouds[k].size(); i += std::max<std::size_t>(1, fine_step)) fine[k].push_back(clouds[k][i]);
+      fine[k] = evenly_thinned(clouds[k], im.params.refine_points);
       segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
       per_segment[k] = im.hypotheses_for(s, clouds[k]);
     });

@@ -128,19 +128,6 @@ Pose turned(const Pose& T, double angle, double contact_depth) {
   return Pose(Eigen::Translation3d(line)) * Eigen::AngleAxisd(angle, Vec3(T.linear().col(0))) * Pose(Eigen::Translation3d(-line)) * T;
 }
 
-// How far behind the fingertips the object reaches between the closing fingers (up to the
-// finger length): what of the pads a grasp near the bottom closes on.
-double pad_overlap(const Pose& T_world_tool, const geometry::GripperGeometry& gripper, double opening, const std::vector<Eigen::Vector3f>& object) {
-  const Pose T_tool_world = T_world_tool.inverse();
-  double deepest = 0;
-  for (const auto& q : object) {
-    const Vec3 p = T_tool_world * q.cast<double>();
-    if (std::abs(p.x()) <= opening / 2 && std::abs(p.y()) <= gripper.finger_width / 2 && p.z() <= 0)
-      deepest = std::max(deepest, std::min(-p.z(), gripper.finger_length));
-  }
-  return deepest;
-}
-
 bool clear_of(const Pose& T_world_tool, const geometry::GripperGeometry& gripper, double opening, const std::vector<Eigen::Vector3f>& object) {
   const Pose T_tool_world = T_world_tool.inverse();
   return std::none_of(object.begin(), object.end(),
@@ -212,6 +199,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
         object_of.push_back(o);
       }
   const double max_approach = params_.max_approach_deg * M_PI / 180;
+  const Vec3 gravity = -Vec3::UnitZ();  // world z is up
   const auto& p = params_;
   const auto& gripper = volume_.gripper();
   detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
@@ -242,12 +230,13 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
       Pose backed = c.T_world_tool;
       backed.translation() -= backoff * c.T_world_tool.linear().col(2);
       if (backoff <= (grasp.contact_depth > 0 ? grasp.contact_depth : p.max_backoff) &&
-          pad_overlap(backed, gripper, c.opening, targets_posed[o]) >= p.min_pad_overlap) {
+          grip_of(targets_posed[o], backed, c.opening, gripper, gravity).pad_depth >= p.min_pad_overlap) {
         c.backoff = backoff;
         c.T_world_tool = backed;
       }
     }
-    c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size});
+    c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening,
+                                {grasp.contact_quality, object_size, grip_of(targets_posed[o], c.T_world_tool, c.opening, gripper, gravity)});
     const int cells = volume_.cell_count();
     c.clearance = 1.0 - static_cast<double>(std::count_if(c.feature.values.begin(), c.feature.values.begin() + cells,
                                                           [](float v) { return v > 0; })) / cells;

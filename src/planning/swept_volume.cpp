@@ -13,18 +13,45 @@ geometry::Primitive finger_swept_box(const geometry::GripperGeometry& gripper, d
                                   Pose(Eigen::Translation3d(side * outer / 2, 0, -gripper.finger_length / 2)));
 }
 
+Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_world_tool, double opening,
+             const geometry::GripperGeometry& gripper, const Vec3& down) {
+  Grip g;
+  if (target_world.empty()) return g;
+  const Pose T_tool_world = T_world_tool.inverse();
+  Vec3 centroid = Vec3::Zero();
+  double depth_sum = 0;
+  int between = 0;
+  for (const auto& q : target_world) {
+    centroid += q.cast<double>();
+    const Vec3 p = T_tool_world * q.cast<double>();
+    if (std::abs(p.x()) > opening / 2 || std::abs(p.y()) > gripper.finger_width / 2 || p.z() > 0) continue;
+    g.pad_depth = std::max(g.pad_depth, std::min(-p.z(), gripper.finger_length));
+    if (-p.z() > gripper.finger_length) continue;  // beyond the pads
+    depth_sum += -p.z();
+    ++between;
+  }
+  centroid /= static_cast<double>(target_world.size());
+  // The closing line: the tool's x axis at the mean depth of the target between the fingers
+  // (at the tips when nothing is between them).
+  const Vec3 on_line = T_world_tool * Vec3(0, 0, between > 0 ? -depth_sum / between : 0.0);
+  const Vec3 closing = T_world_tool.linear().col(0);
+  g.gravity_arm = std::abs((centroid - on_line).cross(down.normalized()).dot(closing));
+  return g;
+}
+
 SweptVolume::SweptVolume(geometry::GripperGeometry gripper, geometry::Bin bin, SweptVolumeParams params)
     : gripper_(gripper), bin_(std::move(bin)), params_(params) {
   constexpr int kMaxCells = 64;  // per axis (the default grid: 3 x 2 x 4)
   for (int n : {params_.cells_closing, params_.cells_width, params_.cells_length})
     if (n < 1 || n > kMaxCells) throw InputError("parameter", "swept_volume.cells", "grid sizes must be in [1, 64]");
-  if (!(params_.saturation > 0) || !(params_.target_clearance >= 0) || !(params_.wall_scale > 0) || !(params_.size_scale > 0))
-    throw InputError("parameter", "swept_volume", "saturation, wall_scale and size_scale must be > 0, target_clearance >= 0");
+  if (!(params_.saturation > 0) || !(params_.target_clearance >= 0) || !(params_.wall_scale > 0) || !(params_.size_scale > 0) ||
+      !(params_.arm_scale > 0))
+    throw InputError("parameter", "swept_volume", "saturation, wall_scale, size_scale and arm_scale must be > 0, target_clearance >= 0");
 }
 
 int SweptVolume::cell_count() const { return 2 * params_.cells_closing * params_.cells_width * params_.cells_length; }
 
-int SweptVolume::feature_size() const { return cell_count() + 5; }
+int SweptVolume::feature_size() const { return cell_count() + 7; }
 
 GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
                                   const Pose& T_world_tool, double opening, const GraspTraits& traits) const {
@@ -62,6 +89,8 @@ GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, con
   f.values.push_back(static_cast<float>(std::clamp(traits.contact_quality, 0.0, 1.0)));
   f.values.push_back(static_cast<float>(std::clamp(opening / gripper_.max_opening, 0.0, 1.0)));
   f.values.push_back(static_cast<float>(std::clamp(traits.object_size / params_.size_scale, 0.0, 1.0)));
+  f.values.push_back(static_cast<float>(std::clamp(traits.grip.pad_depth / gripper_.finger_length, 0.0, 1.0)));
+  f.values.push_back(static_cast<float>(std::clamp(traits.grip.gravity_arm / params_.arm_scale, 0.0, 1.0)));
   return f;
 }
 

@@ -256,7 +256,7 @@ void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
   j["training_samples"] = impl_->training_samples;
   j["swept_volume"] = {{"cells_closing", g.cells_closing}, {"cells_width", g.cells_width}, {"cells_length", g.cells_length},
                        {"saturation", g.saturation},       {"target_clearance", g.target_clearance}, {"wall_scale", g.wall_scale},
-                       {"size_scale", g.size_scale}};
+                       {"size_scale", g.size_scale},       {"arm_scale", g.arm_scale}};
   if (impl_->kind == ClassifierKind::LinearSvm) {
     j["linear"] = {{"weights", impl_->weights}, {"bias", impl_->bias}, {"platt", {impl_->platt_a, impl_->platt_b}}};
   } else {
@@ -290,6 +290,7 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
   g.target_clearance = field<double>(sv, "target_clearance", src, "swept_volume");
   g.wall_scale = field<double>(sv, "wall_scale", src, "swept_volume");
   g.size_scale = field<double>(sv, "size_scale", src, "swept_volume");
+  g.arm_scale = field<double>(sv, "arm_scale", src, "swept_volume");
   impl->feature_size = field<int>(j, "feature_size", src);
   if (impl->feature_size != expected_size(g))
     throw InputError(src, "feature_size", std::to_string(impl->feature_size) + " does not match the swept-volume grid (" +

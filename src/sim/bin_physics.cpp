@@ -601,19 +601,22 @@ struct BinPhysics::Impl {
     return left + right;
   }
 
-  // One grasp trial (grasp_and_lift()); a held target (or any, with take_out_anyway) leaves
-  // the cell, the rest settles. A grasp that makes the contacts blow up (a gear's teeth
-  // squeezed between the pads while it is held) runs again from its start with half the
-  // step, up to twice, as MuJoCo advises.
-  PickResult trial(int id, const Pose& start, const Pose& T_world_tool, double opening, bool take_out_anyway) {
+  // Runs `phase` (a grasp or a drag: it steps from the state as it is and returns its
+  // result) and, when MuJoCo's accelerations blew up in it (a gear's teeth squeezed between
+  // the pads while it is held), runs it again from its start with half the step, up to twice,
+  // as MuJoCo advises. The step is restored after, also when the phase throws.
+  template <class Phase>
+  auto with_smaller_steps_if_unstable(Phase phase) {
     const double timestep = params.timestep;
     const std::unique_ptr<mjData, void (*)(mjData*)> before(mj_copyData(nullptr, model, data), mj_deleteData);
     const auto restore_step = [&] { params.timestep = model->opt.timestep = timestep; };
-    PickResult result;
     try {
       for (int attempt = 0;; ++attempt) {
-        result = grasp_and_lift(id, start, T_world_tool, opening);
-        if (data->warning[mjWARN_BADQACC].number == 0 || attempt == 2) break;
+        auto result = phase();
+        if (data->warning[mjWARN_BADQACC].number == 0 || attempt == 2) {
+          restore_step();
+          return result;
+        }
         mj_copyData(data, model, before.get());
         data->warning[mjWARN_BADQACC].number = 0;
         params.timestep /= 2;
@@ -623,7 +626,12 @@ struct BinPhysics::Impl {
       restore_step();
       throw;
     }
-    restore_step();
+  }
+
+  // One grasp trial (grasp_and_lift(), with smaller steps if unstable); a held target (or any,
+  // with take_out_anyway) leaves the cell, the rest settles.
+  PickResult trial(int id, const Pose& start, const Pose& T_world_tool, double opening, bool take_out_anyway) {
+    PickResult result = with_smaller_steps_if_unstable([&] { return grasp_and_lift(id, start, T_world_tool, opening); });
     check_stable();
 
     // Take the target out (when held, or anyway), keep everything else where the trial left
@@ -682,26 +690,30 @@ PushResult BinPhysics::push(int id, const std::vector<Pose>& T_world_tool_path) 
     up.translation().z() = std::max(T.translation().z(), rim);
     return up;
   };
-  im.open_fingers(0.0);
-  // A robot dragging under force control is stiff but along the pressing direction: the weld
-  // that stands for the arm's compliance in grasps is made stiff (its time constant two
-  // steps, MuJoCo's least) so that the fingers do not swing back and ride over the part.
-  const double weld_time = im.model->eq_solref[0];
-  im.model->eq_solref[0] = 2 * im.params.timestep;
-  const Pose& first = T_world_tool_path.front();
-  const Pose start = above(first);
-  im.teleport_gripper(start);
-  const Pose approach = im.free_space_end(start, first);
-  im.teleport_gripper(approach);
-  Impl::Press press{kPressForce};
-  bool clear = im.move_gripper(approach, first, result.touched, kBlockForce, &press);
-  for (std::size_t i = 1; clear && i < T_world_tool_path.size(); ++i)
-    clear = im.move_gripper(T_world_tool_path[i - 1], T_world_tool_path[i], result.touched, kBlockForce, &press);
-  result.blocked = !clear;
-  im.model->eq_solref[0] = weld_time;
-  Pose here = T_world_tool_path.back();
-  here.translation() = Vec3(im.data->mocap_pos[0], im.data->mocap_pos[1], im.data->mocap_pos[2]);
-  im.move_gripper(here, above(here), result.touched, 1e9);
+  result = im.with_smaller_steps_if_unstable([&] {
+    PushResult r = result;
+    im.open_fingers(0.0);
+    // A robot dragging under force control is stiff but along the pressing direction: the
+    // weld that stands for the arm's compliance in grasps is made stiff (its time constant two
+    // steps, MuJoCo's least) so that the fingers do not swing back and ride over the part.
+    const double weld_time = im.model->eq_solref[0];
+    im.model->eq_solref[0] = 2 * im.params.timestep;
+    const Pose& first = T_world_tool_path.front();
+    const Pose start = above(first);
+    im.teleport_gripper(start);
+    const Pose approach = im.free_space_end(start, first);
+    im.teleport_gripper(approach);
+    Impl::Press press{kPressForce};
+    bool clear = im.move_gripper(approach, first, r.touched, kBlockForce, &press);
+    for (std::size_t i = 1; clear && i < T_world_tool_path.size(); ++i)
+      clear = im.move_gripper(T_world_tool_path[i - 1], T_world_tool_path[i], r.touched, kBlockForce, &press);
+    r.blocked = !clear;
+    im.model->eq_solref[0] = weld_time;
+    Pose here = T_world_tool_path.back();
+    here.translation() = Vec3(im.data->mocap_pos[0], im.data->mocap_pos[1], im.data->mocap_pos[2]);
+    im.move_gripper(here, above(here), r.touched, 1e9);
+    return r;
+  });
   im.check_stable();
   im.park_gripper();
   result.settle = im.settle();

@@ -62,7 +62,7 @@ void BM_FeatureAndPrediction(benchmark::State& state) {
   const Pose T_world_tool = f.objects[7].T_world_object * f.grasps[0].T_object_tool;
   planning::SweptVolumeDiscriminator model = Fixture::model(50);
   for (auto _ : state) {
-    const auto feature = volume.feature(scene, target, T_world_tool, f.grasps[0].opening, {f.grasps[0].contact_quality, 0.06});
+    const auto feature = volume.feature(scene, target, T_world_tool, f.grasps[0].opening, {f.grasps[0].contact_quality, 0.06, {}});
     benchmark::DoNotOptimize(model.probability(feature.values));
   }
 }

@@ -3,7 +3,9 @@
 /// The discriminator's input (paper Sec. 4.3): the points inside the volume each finger sweeps
 /// while it closes, counted on a fixed grid per finger, plus what does not depend on which part
 /// it is: the grasp's approach angle to the vertical, its distance to the nearest bin wall, its
-/// contact quality, its opening and the object's size. The fingers may touch neighbouring
+/// contact quality, its opening, the object's size, and how the closed fingers take it (how
+/// much of the pads it fills, how far the closing line passes from its centroid). The fingers
+/// may touch neighbouring
 /// objects and still succeed; the learned model tells which distributions of points do. A
 /// model trained on trials of many parts applies to a part it never saw.
 
@@ -27,12 +29,30 @@ struct SweptVolumeParams {
   double target_clearance = 0.004; ///< [m] points this close to the target's model are its own
   double wall_scale = 0.10;        ///< [m] wall distances at or beyond this give 1
   double size_scale = 0.20;        ///< [m] object sizes at or beyond this give 1
+  double arm_scale = 0.05;         ///< [m] gravity arms at or beyond this give 1
 };
+
+/// How the closing fingers take the target. A part gripped on a sliver of the pads, or far
+/// from its centre of mass (it turns between the pads about the closing line as it is lifted),
+/// slips out where the swept volume is empty.
+struct Grip {
+  double pad_depth = 0;    ///< [m] how far behind the fingertips the target reaches between the fingers (<= finger length)
+  /// [m] the lever of gravity about the closing line: from the line (through the target's
+  /// points between the fingers) to the centroid of the target's points, across the vertical.
+  double gravity_arm = 0;
+};
+
+/// The grip of a grasp at T_world_tool opened to `opening` on the target's model points placed
+/// at its pose (world frame, e.g. its surface every 3 mm; their centroid stands for the centre
+/// of mass); `down`: the direction of gravity.
+Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_world_tool, double opening,
+             const geometry::GripperGeometry& gripper, const Vec3& down);
 
 /// What the feature takes from the grasp set and the model besides the points.
 struct GraspTraits {
   double contact_quality = 1.0;  ///< Grasp::contact_quality
   double object_size = 0.0;      ///< [m] the model's bounding-box diagonal
+  Grip grip;                     ///< grip_of() the grasp
 };
 
 /// The box (tool frame) that the finger on `side` (-1: the -x finger, +1: the +x one) sweeps
@@ -41,7 +61,8 @@ geometry::Primitive finger_swept_box(const geometry::GripperGeometry& gripper, d
 
 struct GraspFeature {
   /// [0, 1] each: the two fingers' cells, then approach angle / pi, wall distance / wall_scale,
-  /// contact quality, opening / max_opening, object size / size_scale
+  /// contact quality, opening / max_opening, object size / size_scale, pad depth / finger
+  /// length, gravity arm / arm_scale
   std::vector<float> values;
   int points_in_volume = 0;   ///< points counted (both fingers), before saturation
   double approach_angle = 0;  ///< [rad] of the approach from straight down
@@ -56,7 +77,7 @@ class SweptVolume {
 
   /// The grid cells of both fingers: the first values of a feature.
   int cell_count() const;
-  /// cell_count() + 5.
+  /// cell_count() + 7.
   int feature_size() const;
 
   /// The feature of a grasp at T_world_tool opened to `opening`. `scene`: the merged cloud
@@ -68,7 +89,7 @@ class SweptVolume {
                        const Pose& T_world_tool, double opening, const GraspTraits& traits) const;
 
   /// The feature of the same grasp turned half a turn about its approach: the fingers swap
-  /// and their width axes reverse (exact up to points on cell boundaries).
+  /// and their width axes reverse (exact up to points on cell boundaries); the grip is the same.
   GraspFeature half_turned(const GraspFeature& f) const;
 
   const SweptVolumeParams& params() const { return params_; }

@@ -81,9 +81,10 @@ class SweptVolumeDiscriminator {
 
 /// 2: the classifier as binpick evaluates it (weights, or trees), no longer OpenCV's model text.
 /// 3: features with contact quality, opening and object size (GraspFeature::values).
-constexpr int kDiscriminatorFormatVersion = 3;
-/// 2: features with contact quality, opening and object size.
-constexpr int kTrainingSetFormatVersion = 2;
+/// 4: features with the grip (pad depth, gravity arm) and the swept volume's arm_scale.
+constexpr int kDiscriminatorFormatVersion = 4;
+/// 2: features with contact quality, opening and object size. 3: with the grip.
+constexpr int kTrainingSetFormatVersion = 3;
 
 struct CrossValidation {
   int folds = 0;
