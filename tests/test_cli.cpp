@@ -1,4 +1,5 @@
 // The binpick executable: exit codes and messages for good and bad input.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -306,6 +307,30 @@ TEST(Cli, StepKeepsItsStateAndReusesPoses) {
   for (const auto& d : report["detections"]) reused += d["reused"].get<bool>();
   EXPECT_GE(reused, 3) << report.dump();
   EXPECT_GT(std::filesystem::file_size(dir.path() / "step1.png"), 100u);
+  // An object the robot took is forgotten: the next step does not reuse its pose (the
+  // recorded frame still shows it, so it is found again under a new id).
+  const int taken = report["detections"][0]["id"].get<int>();
+  const auto ids_of = [](const nlohmann::json& r) {
+    std::vector<int> ids;
+    for (const auto& d : r["detections"]) ids.push_back(d["id"].get<int>());
+    return ids;
+  };
+  const auto before = dir.path() / "before";
+  std::filesystem::copy(dir.path() / "state", before, std::filesystem::copy_options::recursive);
+  const CliRun unknown = run(base + frame(2) + " --picked 999");
+  EXPECT_EQ(unknown.code, 2) << unknown.output;
+  EXPECT_NE(unknown.output.find("picked: holds no object 999"), std::string::npos) << unknown.output;
+  const CliRun picked = run(base + frame(2) + " --picked " + std::to_string(taken) + " --out " + (dir.path() / "step2.json").string());
+  ASSERT_EQ(picked.code, 0) << picked.output;
+  std::ifstream in2(dir.path() / "step2.json");
+  const auto ids = ids_of(nlohmann::json::parse(in2));
+  EXPECT_EQ(std::count(ids.begin(), ids.end(), taken), 0);
+  std::filesystem::remove_all(dir.path() / "state");
+  std::filesystem::rename(before, dir.path() / "state");
+  ASSERT_EQ(run(base + frame(2) + " --out " + (dir.path() / "step2.json").string()).code, 0);
+  std::ifstream in3(dir.path() / "step2.json");
+  const auto kept = ids_of(nlohmann::json::parse(in3));
+  EXPECT_EQ(std::count(kept.begin(), kept.end(), taken), 1) << "not picked: reused";
   std::ofstream(dir.path() / "state" / "state.bin") << "garbage";
   const CliRun corrupt = run(base + frame(2));
   EXPECT_EQ(corrupt.code, 2) << corrupt.output;

@@ -1,5 +1,6 @@
 // IncrementalRecognizer: Algorithm 1 against brute force, pose reuse on rendered scenes against
 // their true poses, the step state, sensor pose correction, Algorithm 1 on a real static scene.
+#include <algorithm>
 #include <fstream>
 #include <random>
 
@@ -217,6 +218,65 @@ TEST(IncrementalRecognizer, ReusesUnmovedPosesAndReestimatesMovedOnes) {
   EXPECT_EQ(third.gone.size(), 2u);
   EXPECT_NE(std::find(third.gone.begin(), third.gone.end(), moved_id), third.gone.end());
   EXPECT_NE(std::find(third.gone.begin(), third.gone.end(), removed_id), third.gone.end());
+}
+
+TEST(IncrementalRecognizer, AThinPartThatWasPickedIsForgottenNotMergedBack) {
+  // Washers 3.9 mm thick (the zoo's seed 102) lying flat: taking one away leaves the bottom
+  // 3.9 mm below where it was, nearer than Algorithm 1's near distance (6 mm).
+  const auto washer = bg::make_part("washer", 102).mesh;
+  bp::ViewDatabaseParams views;
+  views.intrinsics = cell().sensor.camera.intrinsics;
+  const bp::CvfhCrhIcpEstimator washers(bp::ViewDatabase::from_mesh(washer, views));
+  const bp::IncrementalRecognizer recognizer(washers, cell().bin);
+  std::vector<Pose> truth;
+  for (const auto& xy : {Vec3(-0.1, -0.06, 0), Vec3(0.1, -0.06, 0), Vec3(-0.1, 0.06, 0), Vec3(0.1, 0.06, 0)}) {
+    Pose T = Pose::Identity();
+    T.pretranslate(xy + Vec3(0, 0, -washer.bounds().min().z() + 0.0005));
+    truth.push_back(cell().bin.T_world_bin * T);
+  }
+  const auto rendered = [&](const std::vector<Pose>& objects, std::uint64_t seed) {
+    binpick::render::RayCaster scene;
+    scene.add(cell().bin.mesh(), Pose::Identity(), binpick::kBackground);
+    for (std::size_t i = 0; i < objects.size(); ++i) scene.add(washer, objects[i], static_cast<int>(i));
+    scene.commit();
+    return binpick::render::DepthCamera(cell().sensor.camera).render(scene, cell().sensor.T_world_camera, seed).points;
+  };
+  const auto first = recognizer.recognize(rendered(truth, 1), cell().sensor.T_world_camera, {});
+  ASSERT_EQ(first.objects.size(), 4u);
+  const Pose taken = truth.back();
+  const int taken_id = nearest(first.objects, taken)->id;
+  truth.pop_back();
+  const auto after = rendered(truth, 2);
+  const auto near_taken = [&](const std::vector<bp::TrackedObject>& objects) {
+    return std::count_if(objects.begin(), objects.end(), [&](const auto& o) {
+      return (o.detection.T_world_object.translation() - taken.translation()).norm() < 0.01;
+    });
+  };
+  // Without forgetting: its points are merged back as unchanged and its pose reused.
+  EXPECT_EQ(near_taken(recognizer.recognize(after, cell().sensor.T_world_camera, first.memory).objects), 1);
+
+  auto memory = first.memory;
+  EXPECT_FALSE(recognizer.forget(memory, 1000)) << "an unknown id";
+  EXPECT_EQ(memory.points_world.size(), first.memory.points_world.size());
+  ASSERT_TRUE(recognizer.forget(memory, taken_id));
+  EXPECT_EQ(memory.objects.size(), 3u);
+  EXPECT_EQ(memory.points_world.size(), memory.labels.size());
+  // Brute force: the points kept are exactly those farther than the near distance from the
+  // taken washer's posed model.
+  const auto& model = washers.database().model_points();
+  const Pose T_taken = nearest(first.objects, taken)->detection.T_world_object;
+  std::size_t expected = 0;
+  for (const auto& p : first.memory.points_world)
+    expected += std::none_of(model.begin(), model.end(), [&](const Eigen::Vector3f& q) {
+      return (p.cast<double>() - T_taken * q.cast<double>()).norm() <= recognizer.params().merge.min_distance;
+    });
+  EXPECT_EQ(memory.points_world.size(), expected);
+  EXPECT_LT(memory.points_world.size(), first.memory.points_world.size());
+
+  const auto next = recognizer.recognize(after, cell().sensor.T_world_camera, memory);
+  EXPECT_EQ(near_taken(next.objects), 0);
+  EXPECT_EQ(next.objects.size(), 3u);
+  for (const auto& T : truth) EXPECT_TRUE(nearest(next.objects, T)->reused);
 }
 
 TEST(StepState, RoundTripAndBadStatesAreErrors) {

@@ -348,4 +348,26 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
   return result;
 }
 
+bool IncrementalRecognizer::forget(RecognitionMemory& memory, int object_id) const {
+  const auto it = std::find_if(memory.objects.begin(), memory.objects.end(), [&](const TrackedObject& o) { return o.id == object_id; });
+  if (it == memory.objects.end()) return false;
+  std::vector<Eigen::Vector3f> posed;
+  for (const auto& p : estimator_.database().model_points())
+    posed.push_back((it->detection.T_world_object * p.cast<double>()).cast<float>());
+  memory.objects.erase(it);
+  const NearestNeighbors model(posed);  // the estimator's database has model points
+  const auto near = static_cast<float>(params_.merge.min_distance);
+  const bool labelled = memory.labels.size() == memory.points_world.size();
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < memory.points_world.size(); ++i) {
+    if (model.any_within(memory.points_world[i], near)) continue;
+    memory.points_world[kept] = memory.points_world[i];
+    if (labelled) memory.labels[kept] = memory.labels[i];
+    ++kept;
+  }
+  memory.points_world.resize(kept);
+  if (labelled) memory.labels.resize(kept);
+  return true;
+}
+
 }  // namespace binpick::perception

@@ -10,7 +10,7 @@ namespace binpick::pipeline {
 PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer,
                              const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                              const std::filesystem::path& state_dir, bool reset,
-                             const planning::OccupancyMapParams& occupancy) {
+                             const planning::OccupancyMapParams& occupancy, const std::vector<int>& picked) {
   const auto& db = recognizer.estimator().database();
   StepState state;
   if (!reset) {
@@ -26,6 +26,9 @@ PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer
       state = std::move(*loaded);
     }
   }
+  for (int id : picked)
+    if (!recognizer.forget(state.memory, id))
+      throw InputError(step_state_path(state_dir).string(), "picked", "holds no object " + std::to_string(id) + " (the ids of the last step's report)");
   PickStepResult result;
   result.step = state.steps;
   result.incremental = state.steps > 0;

@@ -426,6 +426,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       const Vec3 where = it->detection.T_world_object.translation();
       if (result.held) {
         map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
+        recognizer.forget(memory, best.object_id);
         sites.held(where);
       } else {
         failed.emplace_back(best.object_id, best.grasp);

@@ -24,6 +24,7 @@ struct StepOptions {
   std::optional<std::string> segmenter;
   std::optional<fs::path> model;
   bool reset = false;
+  std::vector<int> picked;
   int threads = 2;
 };
 
@@ -52,7 +53,7 @@ int run_step(const StepOptions& o) {
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, estimator.database(), o.segmenter));
   planning::OccupancyMapParams occupancy;
   occupancy.resolution = cell.view_planning.occupancy_resolution;
-  const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset, occupancy);
+  const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset, occupancy, o.picked);
   // With a robot in the cell: the grasp (paper Sec. 4.3), then the next sensor pose from the
   // occupancy map without the object to be picked (paper Sec. 3).
   std::optional<pipeline::NextView> next;
@@ -124,6 +125,9 @@ Command add_step(CLI::App& app) {
   cmd->add_option("--camera-pose", o->camera_pose, "JSON file with T_world_camera, instead of VIEWPOINT");
   cmd->add_option("--model", o->model, "grasp discriminator (binpick train); default: the baseline choice (highest object)");
   cmd->add_flag("--reset", o->reset, "start over: ignore the state in the folder");
+  cmd->add_option("--picked", o->picked,
+                  "ids (from the last step's report) of the objects the robot took since: forgotten, so that a thin part's "
+                  "points are not taken for unchanged");
   add_segmenter_option(cmd, o->segmenter);
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_step(*o); }};

@@ -159,6 +159,13 @@ class IncrementalRecognizer {
   IncrementalResult recognize(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                               const RecognitionMemory& previous) const;
 
+  /// After a pick that held: object `object_id` left the bin. Drops it from `memory` with the
+  /// points of the merged cloud within the near distance (merge.min_distance) of its posed
+  /// model. Beyond the paper: Algorithm 1 cannot tell a part thinner than the near distance
+  /// from the bottom that it leaves in view (a 4 mm washer), and would merge its points back as
+  /// unchanged and reuse its pose. Returns false (and changes nothing) for an unknown id.
+  bool forget(RecognitionMemory& memory, int object_id) const;
+
   const IncrementalParams& params() const { return params_; }
   const CvfhCrhIcpEstimator& estimator() const { return estimator_; }
   const geometry::Bin& bin() const { return bin_; }

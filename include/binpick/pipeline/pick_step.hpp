@@ -28,12 +28,14 @@ struct PickStepResult {
 /// save_step_state(), once it has written what it reports, so that a process killed in between
 /// leaves the old state, and running the step again gives the same outputs.
 /// @param reset ignore (and replace) the state already there
-/// @throws InputError for a corrupt or foreign state, or one made with another view database
-///         or occupancy resolution
+/// @param picked ids (from the last step's report) of the objects the robot took since: they
+///        are forgotten before the recognition (IncrementalRecognizer::forget)
+/// @throws InputError for a corrupt or foreign state, one made with another view database
+///         or occupancy resolution, or a picked id that the state does not hold
 PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer,
                              const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                              const std::filesystem::path& state_dir, bool reset = false,
-                             const planning::OccupancyMapParams& occupancy = {});
+                             const planning::OccupancyMapParams& occupancy = {}, const std::vector<int>& picked = {});
 
 /// The occupancy map a state holds (empty when it holds none).
 planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin& bin);
