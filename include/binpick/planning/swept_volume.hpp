@@ -5,9 +5,9 @@
 /// it is: the grasp's approach angle to the vertical, its distance to the nearest bin wall, its
 /// contact quality, its opening, the object's size, and how the closed fingers take it (how
 /// much of the pads it fills, how far the closing line passes from its centroid). The fingers
-/// may touch neighbouring
-/// objects and still succeed; the learned model tells which distributions of points do. A
-/// model trained on trials of many parts applies to a part it never saw.
+/// may touch neighbouring objects and still succeed; the learned model tells which
+/// distributions of points do. A model trained on trials of many parts applies to a part it
+/// never saw.
 
 #include <array>
 #include <vector>
