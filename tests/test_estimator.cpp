@@ -418,6 +418,42 @@ TEST(NearestNeighbors, AgreesWithBruteForceAndFlann) {
   EXPECT_THROW(bp::NearestNeighbors({Eigen::Vector3f(NAN, 0, 0)}), binpick::InputError);
 }
 
+TEST(NearestNeighbors, BoxQueriesOfferEveryPointInsideAsABruteForce) {
+  // Oriented boxes, some unbounded (a column, a half space), over a noisy surface: the points
+  // offered within the box are exactly the brute force's; `any` stops at the first accepted.
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 5000; ++i) {
+    const float x = u(rng), y = u(rng);
+    points.emplace_back(x, y, 0.02f * std::sin(30.0f * x) + 0.01f * u(rng));
+  }
+  const bp::NearestNeighbors tree(points);
+  const float inf = std::numeric_limits<float>::infinity();
+  int nonempty = 0, empty = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    Eigen::Affine3f T_box_world(Eigen::AngleAxisf(10 * u(rng), Eigen::Vector3f(u(rng), u(rng), u(rng) + 0.05f).normalized()));
+    T_box_world.translation() = Eigen::Vector3f(u(rng), u(rng), u(rng));
+    const Eigen::Vector3f low(u(rng) - 0.02f, u(rng) - 0.02f, trial % 3 == 0 ? -inf : u(rng) - 0.05f);
+    const Eigen::AlignedBox3f box(low, low + Eigen::Vector3f(0.04f, 0.02f, 0.1f) * (1 + trial % 4));
+    std::set<const Eigen::Vector3f*> inside;
+    for (const auto& p : points)
+      if (box.contains(T_box_world * p)) inside.insert(&p);
+    std::size_t offered_inside = 0;
+    EXPECT_FALSE(tree.any_in_box(T_box_world, box, [&](const Eigen::Vector3f& p) {
+      const Eigen::Vector3f q = T_box_world * p;
+      EXPECT_LE((q - q.cwiseMax(box.min()).cwiseMin(box.max())).norm(), 1.1e-5f) << "offered, but outside the box and its slack";
+      offered_inside += box.contains(q);
+      return false;
+    }));
+    EXPECT_EQ(offered_inside, inside.size()) << "trial " << trial;
+    EXPECT_EQ(tree.any_in_box(T_box_world, box, [&](const Eigen::Vector3f& p) { return box.contains(T_box_world * p); }), !inside.empty());
+    (inside.empty() ? empty : nonempty) += 1;
+  }
+  EXPECT_GT(nonempty, 10);
+  EXPECT_GT(empty, 3);
+}
+
 TEST(NeighborSearch, PclAlgorithmsGiveWhatTheyGiveWithTheirKdTree) {
   // Three noisy blobs and a plane: Euclidean clusters identical, normals within 1e-4.
   std::mt19937 rng(5);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -144,6 +145,34 @@ TEST(Grasp, ToolPoseAndValidation) {
   EXPECT_THROW(bpl::validate_grasps({{T, 0.2}}, gripper, "cell.yaml"), binpick::InputError);
 }
 
+TEST(Grasp, TheGripperIsClearWhereNoPointBlocksIt) {
+  // gripper_clear() against blocks_gripper() on every point, for tool poses all around a
+  // bumpy 12 x 8 cm patch (fingers across it, beside it, tilted, far off).
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 3000; ++i) {
+    const double x = 0.06 * u(rng), y = 0.04 * u(rng);
+    points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(0.01 * std::sin(40 * x) * std::cos(30 * y)));
+  }
+  const binpick::perception::NearestNeighbors tree(points);
+  const bg::GripperGeometry gripper;
+  int clear = 0, blocked = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Pose T_world_tool(Eigen::AngleAxisd(M_PI * u(rng), Vec3(u(rng), u(rng), u(rng)).normalized()));
+    T_world_tool.translation() = Vec3(0.08 * u(rng), 0.06 * u(rng), 0.05 * u(rng));
+    const double opening = 0.01 + 0.045 * (u(rng) + 1), margin = trial % 2 ? 0.001 : 0.0;
+    const Pose T_tool_world = T_world_tool.inverse();
+    const bool expected = std::none_of(points.begin(), points.end(), [&](const Eigen::Vector3f& q) {
+      return bpl::blocks_gripper(T_tool_world * q.cast<double>(), gripper, opening, margin);
+    });
+    ASSERT_EQ(bpl::gripper_clear(T_world_tool, gripper, opening, tree, margin), expected) << "trial " << trial;
+    (expected ? clear : blocked) += 1;
+  }
+  EXPECT_GT(clear, 30);
+  EXPECT_GT(blocked, 30);
+}
+
 TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   bg::Bin bin;  // 40 x 30 cm, its bottom centre at the origin
   const bg::GripperGeometry gripper;
@@ -169,7 +198,9 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   add(Vec3(0.02, 0, -0.075), 7);        // behind the palm side of the box
   add(Vec3(-0.01, 0.0, -0.01), 3);      // -x finger, but the target's own points
   const binpick::perception::NearestNeighbors scene(points);
-  const binpick::perception::NearestNeighbors target({(T_world_tool * Vec3(-0.01, 0.001, -0.01)).cast<float>()});
+  const auto target = volume.target_points(scene, binpick::perception::NearestNeighbors({(T_world_tool * Vec3(-0.01, 0.001, -0.01)).cast<float>()}));
+  EXPECT_EQ(std::count(target.begin(), target.end(), true), 3) << "the 3 points 1 mm from the target's one, within its 4 mm";
+  for (std::size_t i = 0; i < points.size(); ++i) EXPECT_EQ(target[i], i >= points.size() - 3) << "point " << i;
   const auto f = volume.feature(scene, target, T_world_tool, opening, {0.7, 0.05, {}});
   ASSERT_EQ(static_cast<int>(f.values.size()), volume.feature_size());
   EXPECT_EQ(f.points_in_volume, 35);
@@ -190,6 +221,8 @@ TEST(SweptVolume, PointsInsideTheFingerBoxesLandInTheirCells) {
   EXPECT_FLOAT_EQ(f.values[static_cast<std::size_t>(2 * cells + 6)], 0.0f);
   EXPECT_FLOAT_EQ(volume.feature(scene, target, T_world_tool, opening, {1.5, 0.5, {}}).values[static_cast<std::size_t>(2 * cells + 4)], 1.0f)
       << "clamped";
+  EXPECT_THROW(volume.feature(scene, std::vector<bool>(points.size() - 1), T_world_tool, opening, {}), binpick::InputError)
+      << "one target flag per scene point";
   // The box itself.
   const auto box = bpl::finger_swept_box(gripper, opening, +1);
   EXPECT_TRUE(box.size.isApprox(Vec3(0.019, 0.01, 0.035)));
@@ -228,8 +261,9 @@ TEST(SweptVolume, TheGripIsThePadDepthAndGravitysLeverAboutTheClosingLine) {
   // In the feature: pad depth over the finger length, the arm over arm_scale (5 cm).
   const bg::Bin bin;
   const bpl::SweptVolume volume(gripper, bin);
-  const binpick::perception::NearestNeighbors scene(plate), target(plate);
-  const auto f = volume.feature(scene, target, across, 0.06, {1.0, 0.07, grip});
+  const binpick::perception::NearestNeighbors scene(plate);
+  const auto f = volume.feature(scene, volume.target_points(scene, scene), across, 0.06, {1.0, 0.07, grip});
+  EXPECT_EQ(f.points_in_volume, 0) << "the plate's own points";
   ASSERT_EQ(static_cast<int>(f.values.size()), volume.feature_size());
   EXPECT_NEAR(f.values[f.values.size() - 2], 0.003 / gripper.finger_length, 1e-6);
   EXPECT_NEAR(f.values.back(), 0.02 / 0.05, 1e-6);
@@ -709,7 +743,7 @@ TEST(SweptVolume, HalfATurnAboutTheApproachSwapsTheFingers) {
   for (int i = 0; i < 3000; ++i)
     points.push_back((T_world_tool * Vec3(0.1 * (uniform() - 0.5), 0.03 * (uniform() - 0.5), -0.08 * uniform())).cast<float>());
   const binpick::perception::NearestNeighbors scene(points);
-  const binpick::perception::NearestNeighbors target({Eigen::Vector3f::Constant(1.0f)});
+  const auto target = volume.target_points(scene, binpick::perception::NearestNeighbors({Eigen::Vector3f::Constant(1.0f)}));
   const auto f = volume.feature(scene, target, T_world_tool, 0.07, {0.8, 0.06, {}});
   const auto turned = volume.feature(scene, target, T_world_tool * Eigen::AngleAxisd(M_PI, Vec3::UnitZ()), 0.07, {0.8, 0.06, {}});
   ASSERT_GT(f.points_in_volume, 500);

@@ -133,6 +133,27 @@ bool NearestNeighbors::any(std::uint32_t node, const Eigen::Vector3f& p, float r
 
 bool NearestNeighbors::any_within(const Eigen::Vector3f& p, float radius) const { return any(0, p, radius * radius); }
 
+bool NearestNeighbors::any_in_box(std::uint32_t node, const Eigen::Affine3f& T_box_world, const Eigen::Matrix3f& abs_rotation,
+                                  const Eigen::AlignedBox3f& box, const std::function<bool(const Eigen::Vector3f&)>& accept) const {
+  const Node& n = nodes_[node];
+  // The node's box in the box frame, as the box around it there: kept when it overlaps.
+  const Eigen::Vector3f centre = T_box_world * (0.5f * (n.low + n.high)), half = abs_rotation * (0.5f * (n.high - n.low));
+  if (((centre - half).array() > box.max().array()).any() || ((centre + half).array() < box.min().array()).any()) return false;
+  if (n.right == 0) {
+    for (std::uint32_t e = n.begin; e < n.end; ++e)
+      if (box.contains(T_box_world * entries_[e].p) && accept(entries_[e].p)) return true;
+    return false;
+  }
+  return any_in_box(node + 1, T_box_world, abs_rotation, box, accept) || any_in_box(n.right, T_box_world, abs_rotation, box, accept);
+}
+
+bool NearestNeighbors::any_in_box(const Eigen::Affine3f& T_box_world, const Eigen::AlignedBox3f& box,
+                                  const std::function<bool(const Eigen::Vector3f&)>& accept) const {
+  constexpr float slack = 1e-5f;  // [m] beyond float rounding at a few metres
+  const Eigen::AlignedBox3f widened(box.min().array() - slack, box.max().array() + slack);
+  return any_in_box(0, T_box_world, T_box_world.linear().cwiseAbs(), widened, accept);
+}
+
 std::vector<NearestNeighbors::Hit> NearestNeighbors::k_nearest(const Eigen::Vector3f& p, std::size_t k) const {
   std::vector<Hit> best;
   if (k == 0) return best;

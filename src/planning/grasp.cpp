@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <limits>
 
 #include <Eigen/Geometry>
 
@@ -45,6 +47,22 @@ bool blocks_gripper(const Vec3& p, const geometry::GripperGeometry& gripper, dou
   const double x = std::abs(p.x()), inner = opening / 2 - margin, outer = opening / 2 + gripper.finger_thickness + margin;
   if (x >= inner && x <= outer && p.z() <= margin) return true;  // a finger, or the path it came along
   return x <= outer && p.z() <= -gripper.finger_length + margin;  // the palm and behind it
+}
+
+bool gripper_clear(const Pose& T_frame_tool, const geometry::GripperGeometry& gripper, double opening,
+                   const perception::NearestNeighbors& points, double margin) {
+  const Pose T_tool_frame = T_frame_tool.inverse();
+  const auto blocks = [&](const Eigen::Vector3f& q) { return blocks_gripper(T_tool_frame * q.cast<double>(), gripper, opening, margin); };
+  // blocks_gripper's regions (tool frame): the two fingers with the columns they came down,
+  // and the palm with what lies behind it.
+  const auto inner = static_cast<float>(opening / 2 - margin), outer = static_cast<float>(opening / 2 + gripper.finger_thickness + margin),
+             side = static_cast<float>(gripper.finger_width / 2 + margin), tips = static_cast<float>(margin),
+             palm = static_cast<float>(-gripper.finger_length + margin), below = -std::numeric_limits<float>::infinity();
+  const Eigen::AlignedBox3f regions[] = {{Eigen::Vector3f(inner, -side, below), Eigen::Vector3f(outer, side, tips)},
+                                         {Eigen::Vector3f(-outer, -side, below), Eigen::Vector3f(-inner, side, tips)},
+                                         {Eigen::Vector3f(-outer, -side, below), Eigen::Vector3f(outer, side, palm)}};
+  const Eigen::Affine3f T(T_tool_frame.matrix().cast<float>());
+  return std::none_of(std::begin(regions), std::end(regions), [&](const Eigen::AlignedBox3f& box) { return points.any_in_box(T, box, blocks); });
 }
 
 namespace {
@@ -185,7 +203,9 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
     pairs = std::move(interleaved);
   }
 
-  const auto samples = mesh.surface_points(0.002);
+  std::vector<Eigen::Vector3f> samples;
+  for (const auto& q : mesh.surface_points(0.002)) samples.push_back(q.cast<float>());
+  const perception::NearestNeighbors sample_tree(samples);
   std::vector<Grasp> out;
   std::vector<std::pair<Vec3, Vec3>> kept;  // centre and axis of the contact pairs taken
   for (const auto& c : pairs) {
@@ -204,10 +224,7 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
       const double theta = phase + 2 * M_PI * k / p.approaches;
       const Vec3 approach = std::cos(theta) * u + std::sin(theta) * v;
       Grasp g{tool_pose(centre + p.depth * approach, approach, c.axis, "antipodal"), opening, p.depth, c.quality};
-      const Pose T_tool_object = g.T_object_tool.inverse();
-      if (std::none_of(samples.begin(), samples.end(),
-                       [&](const Vec3& q) { return blocks_gripper(T_tool_object * q, gripper, opening, 0.001); }))
-        clear.push_back(g);
+      if (gripper_clear(g.T_object_tool, gripper, opening, sample_tree, 0.001)) clear.push_back(g);
     }
     if (clear.empty()) continue;
     kept.emplace_back(centre, c.axis);

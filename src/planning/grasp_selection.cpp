@@ -1,8 +1,12 @@
 #include "binpick/planning/grasp_selection.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "../parallel.hpp"
 #include "binpick/error.hpp"
@@ -128,15 +132,9 @@ Pose turned(const Pose& T, double angle, double contact_depth) {
   return Pose(Eigen::Translation3d(line)) * Eigen::AngleAxisd(angle, Vec3(T.linear().col(0))) * Pose(Eigen::Translation3d(-line)) * T;
 }
 
-bool clear_of(const Pose& T_world_tool, const geometry::GripperGeometry& gripper, double opening, const std::vector<Eigen::Vector3f>& object) {
-  const Pose T_tool_world = T_world_tool.inverse();
-  return std::none_of(object.begin(), object.end(),
-                      [&](const Eigen::Vector3f& q) { return blocks_gripper(T_tool_world * q.cast<double>(), gripper, opening, 0.001); });
-}
-
 }  // namespace
 
-void GraspSelector::turn_towards_down(GraspCandidate& c, const Grasp& grasp, const std::vector<Eigen::Vector3f>& object_world) const {
+void GraspSelector::turn_towards_down(GraspCandidate& c, const Grasp& grasp, const perception::NearestNeighbors& object_world) const {
   const Vec3 x = c.T_world_tool.linear().col(0), z = c.T_world_tool.linear().col(2);
   const Vec3 down = -bin_.T_world_bin.linear().col(2);
   const Vec3 target = down - down.dot(x) * x;  // straight down, as far as turning about x allows
@@ -146,7 +144,7 @@ void GraspSelector::turn_towards_down(GraspCandidate& c, const Grasp& grasp, con
   // palm clear of the object.
   for (int step = static_cast<int>(std::ceil(std::abs(angle) / (10 * M_PI / 180))); step > 0; --step) {
     const Pose T = turned(c.T_world_tool, std::copysign(std::min(std::abs(angle), step * 10 * M_PI / 180), angle), grasp.contact_depth);
-    if (clear_of(T, volume_.gripper(), c.opening, object_world)) {
+    if (gripper_clear(T, volume_.gripper(), c.opening, object_world, 0.001)) {
       c.T_world_tool = T;
       return;
     }
@@ -163,23 +161,26 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   const perception::NearestNeighbors scene(scene_world.empty() ? std::vector<Eigen::Vector3f>{Eigen::Vector3f::Constant(1e3f)} : scene_world,
                                            params_.num_threads);
   const Pose T_bin_world = bin_.T_world_bin.inverse();
-  std::vector<perception::NearestNeighbors> targets;
-  std::vector<std::vector<Eigen::Vector3f>> targets_posed;
-  std::vector<double> heights;
   Eigen::AlignedBox3f model_box;
   for (const auto& p : model_points) model_box.extend(p);
   const double object_size = model_box.diagonal().norm();
-  for (const auto& o : objects) {
-    std::vector<Eigen::Vector3f> posed;
+  // Per object: its model points at its pose (and their kd-tree), its top over the bin depth,
+  // its own scene points.
+  std::vector<std::vector<Eigen::Vector3f>> targets_posed(objects.size());
+  std::vector<std::optional<perception::NearestNeighbors>> targets(objects.size());
+  std::vector<std::vector<bool>> is_target(objects.size());
+  std::vector<double> heights(objects.size());
+  detail::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
+    const auto o = static_cast<std::size_t>(k);
     double top = -1e18;
     for (const auto& p : model_points) {
-      posed.push_back((o.T_world_object * p.cast<double>()).cast<float>());
-      top = std::max(top, (T_bin_world * posed.back().cast<double>()).z());
+      targets_posed[o].push_back((objects[o].T_world_object * p.cast<double>()).cast<float>());
+      top = std::max(top, (T_bin_world * targets_posed[o].back().cast<double>()).z());
     }
-    targets.emplace_back(posed);
-    targets_posed.push_back(std::move(posed));
-    heights.push_back(std::clamp(top / bin_.inner_size.z(), 0.0, 1.0));
-  }
+    heights[o] = std::clamp(top / bin_.inner_size.z(), 0.0, 1.0);
+    targets[o].emplace(targets_posed[o]);
+    is_target[o] = volume_.target_points(scene, *targets[o]);
+  });
   const std::vector<double> turns = params_.turn_towards_down ? params_.turns_deg : std::vector<double>{0.0};
   const auto grasp_of = [&](std::size_t o, std::size_t g) -> const Grasp& {
     return g < grasps.size() ? grasps[g] : objects[o].own_grasps[g - grasps.size()];
@@ -207,10 +208,10 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     const std::size_t o = object_of[static_cast<std::size_t>(k)];
     const auto& grasp = grasp_of(o, static_cast<std::size_t>(c.grasp));
     if (p.turn_towards_down) {
-      turn_towards_down(c, grasp, targets_posed[o]);
+      turn_towards_down(c, grasp, *targets[o]);
       if (c.turn_deg != 0) {
         c.T_world_tool = turned(c.T_world_tool, c.turn_deg * M_PI / 180, grasp.contact_depth);
-        if (!clear_of(c.T_world_tool, gripper, c.opening, targets_posed[o])) {
+        if (!gripper_clear(c.T_world_tool, gripper, c.opening, *targets[o], 0.001)) {
           c.rejection = GraspRejection::Collision;
           c.reason = "the open gripper would hit the object itself";
         }
@@ -225,18 +226,22 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
         for (double sy : {-1.0, 1.0})
           lowest = std::min(lowest, (T_bin_world * (c.T_world_tool * Vec3(sx * x, sy * gripper.finger_width / 2, 0))).z());
     const double up = -(T_bin_world.linear() * c.T_world_tool.linear().col(2)).z();  // of the way back
+    std::optional<Grip> grip;
     if (lowest < p.bottom_clearance && up > 1e-6) {
       const double backoff = (p.bottom_clearance - lowest) / up;
       Pose backed = c.T_world_tool;
       backed.translation() -= backoff * c.T_world_tool.linear().col(2);
-      if (backoff <= (grasp.contact_depth > 0 ? grasp.contact_depth : p.max_backoff) &&
-          grip_of(targets_posed[o], backed, c.opening, gripper, gravity).pad_depth >= p.min_pad_overlap) {
-        c.backoff = backoff;
-        c.T_world_tool = backed;
+      if (backoff <= (grasp.contact_depth > 0 ? grasp.contact_depth : p.max_backoff)) {
+        const Grip backed_grip = grip_of(targets_posed[o], backed, c.opening, gripper, gravity);
+        if (backed_grip.pad_depth >= p.min_pad_overlap) {
+          c.backoff = backoff;
+          c.T_world_tool = backed;
+          grip = backed_grip;
+        }
       }
     }
-    c.feature = volume_.feature(scene, targets[o], c.T_world_tool, c.opening,
-                                {grasp.contact_quality, object_size, grip_of(targets_posed[o], c.T_world_tool, c.opening, gripper, gravity)});
+    if (!grip) grip = grip_of(targets_posed[o], c.T_world_tool, c.opening, gripper, gravity);
+    c.feature = volume_.feature(scene, is_target[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size, *grip});
     const int cells = volume_.cell_count();
     c.clearance = 1.0 - static_cast<double>(std::count_if(c.feature.values.begin(), c.feature.values.begin() + cells,
                                                           [](float v) { return v > 0; })) / cells;
@@ -261,7 +266,9 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
                                   const std::vector<Eigen::Vector3f>& scene_world,
                                   const std::vector<std::pair<int, int>>& failed) const {
   GraspChoice choice;
+  const auto dbg0 = std::chrono::steady_clock::now();
   auto all = candidates(objects, grasps, model_points, scene_world);
+  const double dbg_cand = std::chrono::duration<double>(std::chrono::steady_clock::now() - dbg0).count();
   for (auto& c : all)
     if (c.rejection == GraspRejection::None && std::find(failed.begin(), failed.end(), std::make_pair(c.object_id, c.grasp)) != failed.end()) {
       c.rejection = GraspRejection::FailedBefore;
@@ -287,6 +294,9 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
     for (std::size_t i = next; i < end; ++i) found |= all[open[i]].rejection == GraspRejection::None;
     next = end;
   }
+  if (std::getenv("BP_DEBUG"))
+    std::fprintf(stderr, "DBG choose: candidates %zu in %.3f s, checked %zu, total %.3f s\n", all.size(), dbg_cand, next,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - dbg0).count());
   for (std::size_t i = next; i < open.size(); ++i) {
     all[open[i]].rejection = GraspRejection::NotChecked;
     all[open[i]].reason = "a higher-ranked grasp is feasible";

@@ -18,11 +18,15 @@ Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_wor
   Grip g;
   if (target_world.empty()) return g;
   const Pose T_tool_world = T_world_tool.inverse();
+  // Points beside the fingers (by the tool's y alone, computed first) are not between them.
+  const Eigen::RowVector3d y_row = T_tool_world.linear().row(1);
+  const double y0 = T_tool_world.translation().y(), beside = gripper.finger_width / 2 + 1e-9;
   Vec3 centroid = Vec3::Zero();
   double depth_sum = 0;
   int between = 0;
   for (const auto& q : target_world) {
     centroid += q.cast<double>();
+    if (std::abs(y_row.dot(q.cast<double>()) + y0) > beside) continue;
     const Vec3 p = T_tool_world * q.cast<double>();
     if (std::abs(p.x()) > opening / 2 || std::abs(p.y()) > gripper.finger_width / 2 || p.z() > 0) continue;
     g.pad_depth = std::max(g.pad_depth, std::min(-p.z(), gripper.finger_length));
@@ -53,12 +57,23 @@ int SweptVolume::cell_count() const { return 2 * params_.cells_closing * params_
 
 int SweptVolume::feature_size() const { return cell_count() + 7; }
 
-GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
+std::vector<bool> SweptVolume::target_points(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target) const {
+  std::vector<bool> own(scene.size(), false);
+  const Eigen::AlignedBox3f box = target.bounds();
+  const auto clearance = static_cast<float>(params_.target_clearance);
+  for (const auto& hit : scene.within(box.center(), box.diagonal().norm() / 2 + clearance, false))
+    if (target.nearest(hit.point, clearance).squared_distance < clearance * clearance) own[hit.index] = true;
+  return own;
+}
+
+GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, const std::vector<bool>& is_target,
                                   const Pose& T_world_tool, double opening, const GraspTraits& traits) const {
+  if (is_target.size() != scene.size())
+    throw InputError("parameter", "is_target", "has " + std::to_string(is_target.size()) + " values for " + std::to_string(scene.size()) +
+                                                   " scene points");
   const int nc = params_.cells_closing, nw = params_.cells_width, nl = params_.cells_length, cells = nc * nw * nl;
   std::vector<int> counts(static_cast<std::size_t>(2 * cells), 0);
   const Pose T_tool_world = T_world_tool.inverse();
-  const float clearance2 = static_cast<float>(params_.target_clearance * params_.target_clearance);
   GraspFeature f;
   for (int s = 0; s < 2; ++s) {
     const int side = s == 0 ? -1 : 1;
@@ -70,7 +85,7 @@ GraspFeature SweptVolume::feature(const perception::NearestNeighbors& scene, con
       // Box coordinates in [0, 1): closing from the open finger inwards, width, length from the tip.
       const double c = 1.0 - side * p.x() / (2 * half.x()), w = (p.y() + half.y()) / (2 * half.y()), l = -p.z() / (2 * half.z());
       if (c < 0 || c >= 1 || w < 0 || w >= 1 || l < 0 || l >= 1) continue;
-      if (target.nearest(hit.point, static_cast<float>(params_.target_clearance)).squared_distance < clearance2) continue;
+      if (is_target[hit.index]) continue;
       const int cell = (static_cast<int>(c * nc) * nw + static_cast<int>(w * nw)) * nl + static_cast<int>(l * nl);
       ++counts[static_cast<std::size_t>(s * cells + cell)];
       ++f.points_in_volume;

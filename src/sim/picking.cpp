@@ -296,17 +296,21 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         }
       }
       s.view_seconds = seconds_since(t0);
-      t0 = Clock::now();
+      // The simulated capture stands for the sensor: its rendering is not timed as vision.
       const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_world_camera,
                                        binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next());
+      t0 = Clock::now();
       auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
       map.insert(to_world(depth.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+      s.recognition_seconds = seconds_since(t0);
 
       const auto look_from = [&](const Pose& T_view, int stream) {
         const auto again = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
                                          binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream);
+        const auto t_look = Clock::now();
         recognition = recognizer.recognize(again.points, T_view, {});
         map.insert(to_world(again.points, recognition.T_world_camera), recognition.T_world_camera.translation());
+        s.recognition_seconds += seconds_since(t_look);
       };
       // An object where two picks failed: seen again from another view before its last try.
       const Pose T_other_view = T_world_camera.isApprox(T_look_again) ? cell.sensor.T_world_camera : T_look_again;
@@ -316,7 +320,6 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         s.fallbacks.push_back("re-view failing object");
         break;
       }
-      s.recognition_seconds = seconds_since(t0);
 
       t0 = Clock::now();
       const auto choose = [&] {
@@ -344,10 +347,8 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       if (!choice.found()) {
         // Nothing pickable among the objects recognized (or remembered) from this view: one more
         // look from the first trial's view, recognized in full, before giving up.
-        t0 = Clock::now();
         look_from(T_look_again, 1);
         s.fallbacks.push_back("look again");
-        s.recognition_seconds += seconds_since(t0);
         t0 = Clock::now();
         choice = choose();
         s.selection_seconds += seconds_since(t0);

@@ -57,7 +57,7 @@ void BM_FeatureAndPrediction(benchmark::State& state) {
   const perception::NearestNeighbors scene(f.scene);
   std::vector<Eigen::Vector3f> posed;
   for (const auto& p : f.model_points) posed.push_back((f.objects[7].T_world_object * p.cast<double>()).cast<float>());
-  const perception::NearestNeighbors target(posed);
+  const auto target = selector.volume().target_points(scene, perception::NearestNeighbors(posed));
   const auto& volume = selector.volume();
   const Pose T_world_tool = f.objects[7].T_world_object * f.grasps[0].T_object_tool;
   planning::SweptVolumeDiscriminator model = Fixture::model(50);

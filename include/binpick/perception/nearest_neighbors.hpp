@@ -13,10 +13,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace binpick::perception {
 
@@ -39,6 +41,15 @@ class NearestNeighbors {
   Hit nearest(const Eigen::Vector3f& p, float max_distance = std::numeric_limits<float>::infinity()) const;
   /// Whether any point lies within `radius` [m] of p (stops at the first one found).
   bool any_within(const Eigen::Vector3f& p, float radius) const;
+  /// Whether `accept` holds for any point inside `box`, given in the frame whose pose
+  /// T_box_world maps world points into (bounds may be infinite: a column, a half space). Only
+  /// the kd-tree's nodes that overlap the box are visited, so a query for a small region of a
+  /// large set is fast. Points up to 10 um outside the box may be offered too (float rounding):
+  /// `accept` makes the exact decision. Stops at the first accepted point.
+  bool any_in_box(const Eigen::Affine3f& T_box_world, const Eigen::AlignedBox3f& box,
+                  const std::function<bool(const Eigen::Vector3f&)>& accept) const;
+  /// The bounding box of the points.
+  Eigen::AlignedBox3f bounds() const { return {nodes_[0].low, nodes_[0].high}; }
   /// The k nearest points (fewer if there are fewer), nearest first, ties by index.
   std::vector<Hit> k_nearest(const Eigen::Vector3f& p, std::size_t k) const;
   /// The points within `radius` [m] of p: nearest first, ties by index, if `sorted`; else in
@@ -65,6 +76,8 @@ class NearestNeighbors {
   void search(std::uint32_t node, const Eigen::Vector3f& p, std::size_t k, std::vector<Hit>& best) const;
   void search(std::uint32_t node, const Eigen::Vector3f& p, float radius2, std::vector<Hit>& found) const;
   bool any(std::uint32_t node, const Eigen::Vector3f& p, float radius2) const;
+  bool any_in_box(std::uint32_t node, const Eigen::Affine3f& T_box_world, const Eigen::Matrix3f& abs_rotation,
+                  const Eigen::AlignedBox3f& box, const std::function<bool(const Eigen::Vector3f&)>& accept) const;
 
   std::vector<Entry> entries_;  ///< the points in tree order
   std::vector<Node> nodes_;     ///< pre-order; [0]: the root

@@ -10,6 +10,7 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/gripper.hpp"
 #include "binpick/geometry/triangle_mesh.hpp"
+#include "binpick/perception/nearest_neighbors.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::planning {
@@ -93,5 +94,11 @@ std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometr
 /// the approach (behind its tip), or behind the fingers within the palm's footprint. What lies
 /// in front of the fingertips is never reached: a finger may end above a cup's bottom.
 bool blocks_gripper(const Vec3& p_tool, const geometry::GripperGeometry& gripper, double opening, double margin = 0.0);
+
+/// True when no point of `points` blocks the gripper opened to `opening` at T_frame_tool
+/// (blocks_gripper with `margin`; the points and the pose in one frame). Only the kd-tree's
+/// nodes near the fingers, their columns and the palm are visited.
+bool gripper_clear(const Pose& T_frame_tool, const geometry::GripperGeometry& gripper, double opening,
+                   const perception::NearestNeighbors& points, double margin = 0.0);
 
 }  // namespace binpick::planning

@@ -141,7 +141,7 @@ class GraspSelector {
   /// q with the wrist's last joint half a turn on, when that reaches T_world_tool.
   std::optional<Eigen::VectorXd> wrist_half_turn(const Eigen::VectorXd& q, const Pose& T_world_tool) const;
   /// Turns the candidate about its closing line towards straight down (turn_towards_down).
-  void turn_towards_down(GraspCandidate& c, const Grasp& grasp, const std::vector<Eigen::Vector3f>& object_world) const;
+  void turn_towards_down(GraspCandidate& c, const Grasp& grasp, const perception::NearestNeighbors& object_world) const;
 
   RobotPlacement robot_;
   geometry::Bin bin_;

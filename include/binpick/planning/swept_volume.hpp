@@ -80,13 +80,18 @@ class SweptVolume {
   /// cell_count() + 7.
   int feature_size() const;
 
-  /// The feature of a grasp at T_world_tool opened to `opening`. `scene`: the merged cloud
-  /// (world frame); `target`: the grasped object's model points placed at its pose, whose
-  /// neighbourhood is left out (the fingers are meant to touch the target).
+  /// Which points of `scene` (the merged cloud, world frame) are the target's own: within
+  /// target_clearance of its model points placed at its pose (`target`). The fingers are meant
+  /// to touch them, so feature() leaves them out. Computed once per object, not per grasp.
+  std::vector<bool> target_points(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target) const;
+
+  /// The feature of a grasp at T_world_tool opened to `opening`: the points of `scene` in the
+  /// fingers' boxes, but for those `is_target` marks (from target_points(), one per scene point).
   /// Cell order: finger -x then +x; per finger closing (outer to inner) slowest, then width
   /// (-y to +y), then length (fingertip to palm).
-  GraspFeature feature(const perception::NearestNeighbors& scene, const perception::NearestNeighbors& target,
-                       const Pose& T_world_tool, double opening, const GraspTraits& traits) const;
+  /// @throws InputError when is_target does not have one value per scene point
+  GraspFeature feature(const perception::NearestNeighbors& scene, const std::vector<bool>& is_target, const Pose& T_world_tool,
+                       double opening, const GraspTraits& traits) const;
 
   /// The feature of the same grasp turned half a turn about its approach: the fingers swap
   /// and their width axes reverse (exact up to points on cell boundaries); the grip is the same.

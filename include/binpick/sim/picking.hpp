@@ -81,6 +81,8 @@ struct PickingStep {
   int dragged_id = -1;       ///< the recognizer's id of the object dragged off the wall instead of a pick; -1: none
   double dragged = 0;        ///< [m] how far the drag moved it
   std::string no_drag;       ///< nothing picked and no drag planned: why (planning::DragPlan::reason)
+  /// Wall time of the step's parts: view planning, recognition (with the occupancy map update;
+  /// not the simulated capture's rendering, which stands for the sensor), grasp choice, the trial.
   double view_seconds = 0, recognition_seconds = 0, selection_seconds = 0, trial_seconds = 0;
   int pile = 0;                     ///< 0 for the first, then one per refill
   std::uint64_t resident_bytes = 0; ///< the process's resident memory after the step (Linux)
