@@ -164,21 +164,23 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   Eigen::AlignedBox3f model_box;
   for (const auto& p : model_points) model_box.extend(p);
   const double object_size = model_box.diagonal().norm();
-  // Per object: its model points at its pose (and their kd-tree), its top over the bin depth,
-  // its own scene points.
-  std::vector<std::vector<Eigen::Vector3f>> targets_posed(objects.size());
+  // Per object: its model points at its pose (as a kd-tree, and their centroid), its top over
+  // the bin depth, its own scene points.
   std::vector<std::optional<perception::NearestNeighbors>> targets(objects.size());
+  std::vector<Vec3> centroids(objects.size());
   std::vector<std::vector<bool>> is_target(objects.size());
   std::vector<double> heights(objects.size());
   detail::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
     const auto o = static_cast<std::size_t>(k);
+    std::vector<Eigen::Vector3f> posed;
     double top = -1e18;
     for (const auto& p : model_points) {
-      targets_posed[o].push_back((objects[o].T_world_object * p.cast<double>()).cast<float>());
-      top = std::max(top, (T_bin_world * targets_posed[o].back().cast<double>()).z());
+      posed.push_back((objects[o].T_world_object * p.cast<double>()).cast<float>());
+      top = std::max(top, (T_bin_world * posed.back().cast<double>()).z());
     }
     heights[o] = std::clamp(top / bin_.inner_size.z(), 0.0, 1.0);
-    targets[o].emplace(targets_posed[o]);
+    targets[o].emplace(posed);
+    centroids[o] = centroid_of(posed);
     is_target[o] = volume_.target_points(scene, *targets[o]);
   });
   const std::vector<double> turns = params_.turn_towards_down ? params_.turns_deg : std::vector<double>{0.0};
@@ -232,7 +234,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
       Pose backed = c.T_world_tool;
       backed.translation() -= backoff * c.T_world_tool.linear().col(2);
       if (backoff <= (grasp.contact_depth > 0 ? grasp.contact_depth : p.max_backoff)) {
-        const Grip backed_grip = grip_of(targets_posed[o], backed, c.opening, gripper, gravity);
+        const Grip backed_grip = grip_of(*targets[o], centroids[o], backed, c.opening, gripper, gravity);
         if (backed_grip.pad_depth >= p.min_pad_overlap) {
           c.backoff = backoff;
           c.T_world_tool = backed;
@@ -240,7 +242,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
         }
       }
     }
-    if (!grip) grip = grip_of(targets_posed[o], c.T_world_tool, c.opening, gripper, gravity);
+    if (!grip) grip = grip_of(*targets[o], centroids[o], c.T_world_tool, c.opening, gripper, gravity);
     c.feature = volume_.feature(scene, is_target[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size, *grip});
     const int cells = volume_.cell_count();
     c.clearance = 1.0 - static_cast<double>(std::count_if(c.feature.values.begin(), c.feature.values.begin() + cells,

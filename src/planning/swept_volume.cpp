@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "binpick/error.hpp"
 
@@ -13,34 +14,43 @@ geometry::Primitive finger_swept_box(const geometry::GripperGeometry& gripper, d
                                   Pose(Eigen::Translation3d(side * outer / 2, 0, -gripper.finger_length / 2)));
 }
 
-Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_world_tool, double opening,
+Grip grip_of(const perception::NearestNeighbors& target, const Vec3& centroid, const Pose& T_world_tool, double opening,
              const geometry::GripperGeometry& gripper, const Vec3& down) {
   Grip g;
-  if (target_world.empty()) return g;
   const Pose T_tool_world = T_world_tool.inverse();
-  // Points beside the fingers (by the tool's y alone, computed first) are not between them.
-  const Eigen::RowVector3d y_row = T_tool_world.linear().row(1);
-  const double y0 = T_tool_world.translation().y(), beside = gripper.finger_width / 2 + 1e-9;
-  Vec3 centroid = Vec3::Zero();
   double depth_sum = 0;
   int between = 0;
-  for (const auto& q : target_world) {
-    centroid += q.cast<double>();
-    if (std::abs(y_row.dot(q.cast<double>()) + y0) > beside) continue;
+  const auto half_opening = static_cast<float>(opening / 2), half_width = static_cast<float>(gripper.finger_width / 2);
+  const Eigen::AlignedBox3f between_fingers(Eigen::Vector3f(-half_opening, -half_width, -std::numeric_limits<float>::infinity()),
+                                            Eigen::Vector3f(half_opening, half_width, 0.0f));
+  target.any_in_box(Eigen::Affine3f(T_tool_world.matrix().cast<float>()), between_fingers, [&](const Eigen::Vector3f& q) {
     const Vec3 p = T_tool_world * q.cast<double>();
-    if (std::abs(p.x()) > opening / 2 || std::abs(p.y()) > gripper.finger_width / 2 || p.z() > 0) continue;
+    if (std::abs(p.x()) > opening / 2 || std::abs(p.y()) > gripper.finger_width / 2 || p.z() > 0) return false;
     g.pad_depth = std::max(g.pad_depth, std::min(-p.z(), gripper.finger_length));
-    if (-p.z() > gripper.finger_length) continue;  // beyond the pads
-    depth_sum += -p.z();
-    ++between;
-  }
-  centroid /= static_cast<double>(target_world.size());
+    if (-p.z() <= gripper.finger_length) {  // not beyond the pads
+      depth_sum += -p.z();
+      ++between;
+    }
+    return false;  // every point between the fingers
+  });
   // The closing line: the tool's x axis at the mean depth of the target between the fingers
   // (at the tips when nothing is between them).
   const Vec3 on_line = T_world_tool * Vec3(0, 0, between > 0 ? -depth_sum / between : 0.0);
   const Vec3 closing = T_world_tool.linear().col(0);
   g.gravity_arm = std::abs((centroid - on_line).cross(down.normalized()).dot(closing));
   return g;
+}
+
+Vec3 centroid_of(const std::vector<Eigen::Vector3f>& points) {
+  Vec3 sum = Vec3::Zero();
+  for (const auto& q : points) sum += q.cast<double>();
+  return points.empty() ? sum : Vec3(sum / static_cast<double>(points.size()));
+}
+
+Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_world_tool, double opening,
+             const geometry::GripperGeometry& gripper, const Vec3& down) {
+  if (target_world.empty()) return {};
+  return grip_of(perception::NearestNeighbors(target_world), centroid_of(target_world), T_world_tool, opening, gripper, down);
 }
 
 SweptVolume::SweptVolume(geometry::GripperGeometry gripper, geometry::Bin bin, SweptVolumeParams params)

@@ -48,6 +48,7 @@ ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Tabl
   if (robot_.q_current.size() == 0) robot_.q_current = robot_.robot.home();
   robot_.robot.forward(robot_.sensor_link, robot_.q_current);  // throws for a configuration of the wrong size
   obstacles_ = cell_obstacles(bin_, table_, robot_.T_world_base);
+  filtered_ = filtered();
 }
 
 std::vector<robot::Obstacle> cell_obstacles(const geometry::Bin& bin, const geometry::Table& table, const Pose& T_world_base) {
@@ -122,14 +123,12 @@ ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map) const {
   return plan;
 }
 
-ViewPlan ViewPlanner::filter_and_score(const std::function<double(const ViewCandidate&)>& score) const {
-  ViewPlan plan;
-  plan.candidates = candidates();
-  plan.bottom_area = bin_.inner_size.x() * bin_.inner_size.y();
+std::vector<ViewCandidate> ViewPlanner::filtered() const {
+  auto candidates = this->candidates();
   const Pose T_base_world = robot_.T_world_base.inverse();
   const Pose T_bin_world = bin_.T_world_bin.inverse();
-  detail::parallel_for(static_cast<int>(plan.candidates.size()), params_.num_threads, [&](int k) {
-    ViewCandidate& c = plan.candidates[static_cast<std::size_t>(k)];
+  detail::parallel_for(static_cast<int>(candidates.size()), params_.num_threads, [&](int k) {
+    ViewCandidate& c = candidates[static_cast<std::size_t>(k)];
     if ((T_bin_world * c.T_world_camera.translation()).z() < params_.min_height) {
       c.rejection = Rejection::BelowBottom;
       c.reason = "less than " + std::to_string(params_.min_height) + " m above the bin bottom";
@@ -149,7 +148,17 @@ ViewPlan ViewPlanner::filter_and_score(const std::function<double(const ViewCand
       return;
     }
     c.visible_bottom = visible_bottom_area(c.T_world_camera);
-    c.score = score(c);
+  });
+  return candidates;
+}
+
+ViewPlan ViewPlanner::filter_and_score(const std::function<double(const ViewCandidate&)>& score) const {
+  ViewPlan plan;
+  plan.candidates = filtered_;
+  plan.bottom_area = bin_.inner_size.x() * bin_.inner_size.y();
+  detail::parallel_for(static_cast<int>(plan.candidates.size()), params_.num_threads, [&](int k) {
+    ViewCandidate& c = plan.candidates[static_cast<std::size_t>(k)];
+    if (c.rejection == Rejection::None) c.score = score(c);
   });
   const auto better = [](const ViewCandidate& a, const ViewCandidate& b) {
     return a.score > b.score || (a.score == b.score && a.visible_bottom > b.visible_bottom);

@@ -241,6 +241,13 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
   return samples;
 }
 
+double PickingRunResult::vision_planning_seconds_per_pick() const {
+  double sum = 0;
+  for (const auto& s : steps)
+    if (s.object_id >= 0) sum += s.view_seconds + s.recognition_seconds + s.selection_seconds;
+  return picks > 0 ? sum / picks : 0.0;
+}
+
 PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
   if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0 || params.refills < 0)
@@ -521,13 +528,10 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   j["piles"] = r.piles;
   j["picks_per_object"] = r.objects > 0 ? static_cast<double>(r.picks) / r.objects : 0.0;
   std::map<std::string, int> fallbacks;
-  double vision_planning = 0;
-  for (const auto& s : r.steps) {
+  for (const auto& s : r.steps)
     for (const auto& f : s.fallbacks) ++fallbacks[f];
-    if (s.object_id >= 0) vision_planning += s.view_seconds + s.recognition_seconds + s.selection_seconds;
-  }
   j["fallbacks"] = fallbacks;
-  j["vision_planning_seconds_per_pick"] = r.picks > 0 ? vision_planning / r.picks : 0.0;
+  j["vision_planning_seconds_per_pick"] = r.vision_planning_seconds_per_pick();
   j["peak_resident_mb"] = static_cast<double>(r.peak_resident_bytes) / (1 << 20);
   Json steps = Json::array();
   for (const auto& s : r.steps)

@@ -2,18 +2,21 @@
 // simulated pile of 20 parts in the default cell, 640x480, noise on, with the cell's settings
 // as `binpick eval` uses them. Parts of three sizes from the zoo (nominal dimensions); the
 // piles are simulated once (seed 1) into the build folder.
-// Run: build/tests/bench/bench_pile --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+// Run: build/tests/bench/bench_pile --benchmark_filter=BM_RecognizePile --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+// and build/tests/bench/bench_pile --benchmark_filter=BM_PickingLoop (the closed loop, below).
 // Args: part (0 hex_nut, 1 l_bracket, 2 cup), threads, budget (1: the estimator's defaults;
 // 0: without its budgets, every hypothesis through all ICP iterations and scored against every
 // model point, as before they were introduced).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <limits>
 #include <map>
 
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
+#include "binpick/sim/picking.hpp"
 #include "binpick/sim/sequence.hpp"
 #include "test_paths.hpp"
 
@@ -85,6 +88,34 @@ BENCHMARK(BM_RecognizePile)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(2);
+
+// The closed loop on the same pile (dropped anew, seed 101) until the bin is empty, with the
+// shipped part-agnostic model and planned views: the vision and planning time per pick (view
+// planning, incremental recognition with the occupancy map update, grasp choice), not the
+// simulated trials. Args: part, threads.
+void BM_PickingLoop(benchmark::State& state) {
+  const Pile& p = pile(static_cast<int>(state.range(0)));
+  sim::PickingRunParams params;
+  params.count = 20;
+  params.seed = 101;
+  params.num_threads = static_cast<int>(state.range(1));
+  sim::PickingRunResult run;
+  for (auto _ : state)
+    run = sim::run_picking(p.cell, p.views, planning::SweptVolumeDiscriminator::load(test::kDataDir / "models" / "part_agnostic.json"), params);
+  double view = 0, recognition = 0, selection = 0;
+  for (const auto& s : run.steps)
+    if (s.object_id >= 0) view += s.view_seconds, recognition += s.recognition_seconds, selection += s.selection_seconds;
+  const double picks = std::max(1, run.picks);
+  state.SetLabel(kParts[state.range(0)]);
+  state.counters["vision_planning_s_per_pick"] = run.vision_planning_seconds_per_pick();
+  state.counters["view_s"] = view / picks;
+  state.counters["recognition_s"] = recognition / picks;
+  state.counters["selection_s"] = selection / picks;
+  state.counters["picks"] = run.picks;
+  state.counters["held"] = run.successes;
+  state.counters["left"] = run.remaining;
+}
+BENCHMARK(BM_PickingLoop)->ArgsProduct({{0, 1, 2}, {2}})->ArgNames({"part", "threads"})->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 

@@ -48,6 +48,14 @@ struct Grip {
 Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_world_tool, double opening,
              const geometry::GripperGeometry& gripper, const Vec3& down);
 
+/// The same with the target's kd-tree and centroid_of() its points given (built once per
+/// object for its many grasps): only the points between the fingers are visited.
+Grip grip_of(const perception::NearestNeighbors& target, const Vec3& centroid, const Pose& T_world_tool, double opening,
+             const geometry::GripperGeometry& gripper, const Vec3& down);
+
+/// The mean of the points (zero for none).
+Vec3 centroid_of(const std::vector<Eigen::Vector3f>& points);
+
 /// What the feature takes from the grasp set and the model besides the points.
 struct GraspTraits {
   double contact_quality = 1.0;  ///< Grasp::contact_quality

@@ -83,6 +83,7 @@ Mat3 look_rotation(const Vec3& view, const geometry::Bin& bin, double roll_deg =
 
 class ViewPlanner {
  public:
+  /// Runs the filters (IK and collision of every candidate).
   /// @throws InputError for bad parameters, an unknown sensor link or a configuration of the wrong size
   ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, render::DepthCameraParams camera,
               ViewPlannerParams params = {});
@@ -104,7 +105,9 @@ class ViewPlanner {
   const RobotPlacement& robot() const { return robot_; }
 
  private:
-  /// The filters, then `score` of each kept candidate (its visible_bottom already set).
+  /// candidates() with the filters applied and visible_bottom set.
+  std::vector<ViewCandidate> filtered() const;
+  /// The filtered candidates, then `score` of each kept one.
   ViewPlan filter_and_score(const std::function<double(const ViewCandidate&)>& score) const;
 
   RobotPlacement robot_;
@@ -113,6 +116,9 @@ class ViewPlanner {
   render::DepthCameraParams camera_;
   ViewPlannerParams params_;
   std::vector<robot::Obstacle> obstacles_;  ///< cell_obstacles()
+  /// filtered(): the filters depend on the cell and the robot's configuration alone, not on
+  /// the map, so they run once, at construction, for every plan after it.
+  std::vector<ViewCandidate> filtered_;
 };
 
 }  // namespace binpick::planning

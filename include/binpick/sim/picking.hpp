@@ -112,6 +112,8 @@ struct PickingRunResult {
   std::string stop;   ///< "bin empty", "nothing pickable", "step limit" (the last pile)
   std::uint64_t peak_resident_bytes = 0;  ///< the process's peak resident memory at the end (Linux)
   double success_rate() const { return picks > 0 ? static_cast<double>(successes) / picks : 0.0; }
+  /// View planning, recognition and grasp choice of the steps that picked, over the picks [s].
+  double vision_planning_seconds_per_pick() const;
 };
 
 /// The closed loop in simulation. Without a model: the baseline (highest object, first
