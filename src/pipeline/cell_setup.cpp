@@ -1,5 +1,6 @@
 #include "binpick/pipeline/cell_setup.hpp"
 
+#include "../parallel.hpp"
 #include "binpick/error.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/pipeline/view_planning.hpp"
@@ -61,8 +62,12 @@ std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometr
   return grasps;
 }
 
-void add_wall_grasps(const io::CellConfig& cell, const geometry::ObjectModel& object, std::vector<planning::DetectedObject>& objects) {
-  for (auto& o : objects) o.own_grasps = planning::wall_grasps(object.mesh, cell.gripper.geometry, cell.bin, o.T_world_object);
+void add_wall_grasps(const io::CellConfig& cell, const planning::GraspSampler& object, std::vector<planning::DetectedObject>& objects,
+                     int threads) {
+  detail::parallel_for(static_cast<int>(objects.size()), threads, [&](int k) {
+    auto& o = objects[static_cast<std::size_t>(k)];
+    o.own_grasps = object.wall_grasps(cell.gripper.geometry, cell.bin, o.T_world_object);
+  });
 }
 
 std::vector<Eigen::Vector3f> grasp_model_points(const geometry::ObjectModel& object) {

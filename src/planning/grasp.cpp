@@ -134,9 +134,26 @@ Vec3 tilted(const Vec3& d, double max_angle, detail::Rng& rng) {
 
 }  // namespace
 
-std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
-                                    const AntipodalParams& p) {
+namespace {
+
+std::vector<Eigen::Vector3f> clearance_points(const geometry::TriangleMesh& mesh) {
   if (mesh.empty()) throw InputError("parameter", "mesh", "has no triangles");
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& q : mesh.surface_points(0.002)) points.push_back(q.cast<float>());
+  return points;
+}
+
+}  // namespace
+
+GraspSampler::GraspSampler(geometry::TriangleMesh mesh) : mesh_(std::move(mesh)), surface_(clearance_points(mesh_)) {}
+
+std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
+                                    const AntipodalParams& params) {
+  return GraspSampler(mesh).antipodal(gripper, params);
+}
+
+std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& gripper, const AntipodalParams& p) const {
+  const geometry::TriangleMesh& mesh = mesh_;
   if (p.samples < 1 || p.approaches < 1 || p.approaches_kept < 1 || p.max_grasps < 1 || !(p.friction_cone_deg > 0) ||
       !(p.depth >= 0) || !(p.opening_margin >= 0) || !(p.min_margin >= 0) || !(p.min_width > 0))
     throw InputError("parameter", "antipodal", "samples, approaches, max_grasps, friction cone and min_width must be > 0");
@@ -203,9 +220,6 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
     pairs = std::move(interleaved);
   }
 
-  std::vector<Eigen::Vector3f> samples;
-  for (const auto& q : mesh.surface_points(0.002)) samples.push_back(q.cast<float>());
-  const perception::NearestNeighbors sample_tree(samples);
   std::vector<Grasp> out;
   std::vector<std::pair<Vec3, Vec3>> kept;  // centre and axis of the contact pairs taken
   for (const auto& c : pairs) {
@@ -224,7 +238,7 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
       const double theta = phase + 2 * M_PI * k / p.approaches;
       const Vec3 approach = std::cos(theta) * u + std::sin(theta) * v;
       Grasp g{tool_pose(centre + p.depth * approach, approach, c.axis, "antipodal"), opening, p.depth, c.quality};
-      if (gripper_clear(g.T_object_tool, gripper, opening, sample_tree, 0.001)) clear.push_back(g);
+      if (gripper_clear(g.T_object_tool, gripper, opening, surface_, 0.001)) clear.push_back(g);
     }
     if (clear.empty()) continue;
     kept.emplace_back(centre, c.axis);
@@ -248,6 +262,12 @@ std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const ge
 
 std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper, const geometry::Bin& bin,
                                const Pose& T_world_object, const WallGraspParams& params) {
+  return GraspSampler(mesh).wall_grasps(gripper, bin, T_world_object, params);
+}
+
+std::vector<Grasp> GraspSampler::wall_grasps(const geometry::GripperGeometry& gripper, const geometry::Bin& bin, const Pose& T_world_object,
+                                             const WallGraspParams& params) const {
+  const geometry::TriangleMesh& mesh = mesh_;
   if (!(params.near_distance >= 0) || params.grasps_per_wall < 1)
     throw InputError("parameter", "wall_grasps", "near_distance must be >= 0 and grasps_per_wall >= 1");
   const double near = params.near_distance > 0 ? params.near_distance : gripper.max_opening / 2 + gripper.finger_thickness;
@@ -264,7 +284,7 @@ std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometr
     AntipodalParams p = params.antipodal;
     p.wall_normal = T_bin_object.linear().transpose() * -geometry::Bin::wall_inward(w);
     p.max_grasps = params.grasps_per_wall;
-    const auto along = antipodal_grasps(mesh, gripper, p);
+    const auto along = antipodal(gripper, p);
     out.insert(out.end(), along.begin(), along.end());
   }
   return out;

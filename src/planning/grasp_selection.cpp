@@ -1,9 +1,6 @@
 #include "binpick/planning/grasp_selection.hpp"
 
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <numeric>
 #include <optional>
@@ -268,9 +265,7 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
                                   const std::vector<Eigen::Vector3f>& scene_world,
                                   const std::vector<std::pair<int, int>>& failed) const {
   GraspChoice choice;
-  const auto dbg0 = std::chrono::steady_clock::now();
   auto all = candidates(objects, grasps, model_points, scene_world);
-  const double dbg_cand = std::chrono::duration<double>(std::chrono::steady_clock::now() - dbg0).count();
   for (auto& c : all)
     if (c.rejection == GraspRejection::None && std::find(failed.begin(), failed.end(), std::make_pair(c.object_id, c.grasp)) != failed.end()) {
       c.rejection = GraspRejection::FailedBefore;
@@ -296,9 +291,6 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
     for (std::size_t i = next; i < end; ++i) found |= all[open[i]].rejection == GraspRejection::None;
     next = end;
   }
-  if (std::getenv("BP_DEBUG"))
-    std::fprintf(stderr, "DBG choose: candidates %zu in %.3f s, checked %zu, total %.3f s\n", all.size(), dbg_cand, next,
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - dbg0).count());
   for (std::size_t i = next; i < open.size(); ++i) {
     all[open[i]].rejection = GraspRejection::NotChecked;
     all[open[i]].reason = "a higher-ranked grasp is feasible";

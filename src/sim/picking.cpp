@@ -124,7 +124,7 @@ struct PileTrials {
 // The trials of pile `pile` (at most `limit`): its drop, noise and grasp draws come from its
 // own seed, so they are the same whichever thread runs it and whatever ran before.
 PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& params, const geometry::ObjectModel& object,
-                       const std::vector<planning::Grasp>& grasps, const std::vector<Eigen::Vector3f>& model_points,
+                       const planning::GraspSampler& sampler, const std::vector<planning::Grasp>& grasps, const std::vector<Eigen::Vector3f>& model_points,
                        TrialCell& own, int pile, int limit) {
   const std::uint64_t pile_seed = binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(pile) + 1).next();
   BinPhysics& physics = own.physics;
@@ -139,7 +139,7 @@ PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& param
   std::vector<Failure> failed;
   for (int trial = 0; trial < limit && !physics.objects().empty(); ++trial) {
     auto objects = true_objects(physics);
-    pipeline::add_wall_grasps(cell, object, objects);
+    pipeline::add_wall_grasps(cell, sampler, objects);
     const auto failed_before = [&](const planning::GraspCandidate& c) {
       return std::any_of(failed.begin(), failed.end(), [&](const Failure& f) {
         if (f.object_id != c.object_id || f.grasp != c.grasp) return false;
@@ -202,6 +202,7 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
   const auto object = io::load_object_model(cell.object, cell.limits);
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
+  const planning::GraspSampler sampler(object.mesh);
   const int per_pile = params.max_trials_per_pile > 0 ? params.max_trials_per_pile : 2 * params.count;
   // Piles run in parallel, one per thread, each in a cell of its own; they are taken in pile
   // order, and the last batch's surplus is dropped, so the trials are the same for any thread count.
@@ -214,7 +215,7 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
       if (all_of_piles && done(first + w, 0)) return;
       auto& own = cells[static_cast<std::size_t>(w)];
       if (!own) own = std::make_unique<TrialCell>(cell, object, params.noise);
-      batch[static_cast<std::size_t>(w)] = pile_trials(cell, params, object, grasps, model_points, *own, pile_of(first + w), per_pile);
+      batch[static_cast<std::size_t>(w)] = pile_trials(cell, params, object, sampler, grasps, model_points, *own, pile_of(first + w), per_pile);
     });
     for (int w = 0; w < workers && !done(first + w, samples.size()); ++w) {
       const int pile = pile_of(first + w);
@@ -255,6 +256,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   const auto object = io::load_object_model(cell.object, cell.limits);
   const auto grasps = pipeline::grasp_set(cell, object);
   const auto model_points = pipeline::grasp_model_points(object);
+  const planning::GraspSampler sampler(object.mesh);
   const perception::CvfhCrhIcpEstimator estimator(views, pipeline::estimator_params(cell, views.object_diameter(), params.num_threads));
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, views, params.segmenter));
   std::optional<planning::ViewPlanner> planner;
@@ -339,7 +341,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
           }
           detected.push_back({o.id, o.detection.T_world_object});
         }
-        pipeline::add_wall_grasps(cell, object, detected);
+        pipeline::add_wall_grasps(cell, sampler, detected, params.num_threads);
         // A failed grasp is not retried on an object that kept its id (its pose was reused).
         failed.erase(std::remove_if(failed.begin(), failed.end(),
                                     [&](const auto& f) {

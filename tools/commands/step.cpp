@@ -67,7 +67,7 @@ int run_step(const StepOptions& o) {
     const auto selector = pipeline::grasp_selector(cell, std::move(model), o.threads, &planner.robot());
     std::vector<planning::DetectedObject> detected;
     for (const auto& t : result.recognition.objects) detected.push_back({t.id, t.detection.T_world_object});
-    pipeline::add_wall_grasps(cell, object, detected);
+    pipeline::add_wall_grasps(cell, planning::GraspSampler(object.mesh), detected, o.threads);
     const auto model_points = pipeline::grasp_model_points(object);
     grasp = selector.choose(detected, pipeline::grasp_set(cell, object), model_points, result.recognition.memory.points_world);
     // No grasp: a part against the walls is dragged off them (then the next step looks again).

@@ -90,6 +90,25 @@ struct WallGraspParams {
 std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper, const geometry::Bin& bin,
                                const Pose& T_world_object, const WallGraspParams& params = {});
 
+/// A closed mesh prepared for grasp sampling: its surface every 2 mm as a kd-tree, for the
+/// gripper's clearance test, built once (16 ms for a 14 cm cup here) for the wall grasps of
+/// every object at every step. Thread-safe.
+class GraspSampler {
+ public:
+  /// @throws InputError for an empty mesh
+  explicit GraspSampler(geometry::TriangleMesh mesh);
+  /// antipodal_grasps() of the mesh.
+  std::vector<Grasp> antipodal(const geometry::GripperGeometry& gripper, const AntipodalParams& params = {}) const;
+  /// wall_grasps() of the mesh.
+  std::vector<Grasp> wall_grasps(const geometry::GripperGeometry& gripper, const geometry::Bin& bin, const Pose& T_world_object,
+                                 const WallGraspParams& params = {}) const;
+  const geometry::TriangleMesh& mesh() const { return mesh_; }
+
+ private:
+  geometry::TriangleMesh mesh_;
+  perception::NearestNeighbors surface_;  ///< mesh_.surface_points(0.002)
+};
+
 /// True when a point (tool frame) lies in an open finger or in the column it came down along
 /// the approach (behind its tip), or behind the fingers within the palm's footprint. What lies
 /// in front of the fingertips is never reached: a finger may end above a cup's bottom.
