@@ -38,7 +38,9 @@ struct Fixture {
     }
   }
 
-  static planning::SweptVolumeDiscriminator model(int size) {
+  // Trained on synthetic trials of this version's feature layout.
+  planning::SweptVolumeDiscriminator model() const {
+    const int size = planning::SweptVolume(cell.gripper.geometry, cell.bin).feature_size();
     std::vector<planning::TrainingSample> trials;
     for (int i = 0; i < 300; ++i) {
       planning::TrainingSample t;
@@ -53,14 +55,14 @@ struct Fixture {
 
 void BM_FeatureAndPrediction(benchmark::State& state) {
   const Fixture f;
-  const auto selector = pipeline::grasp_selector(f.cell, Fixture::model(50), 1);
+  const auto selector = pipeline::grasp_selector(f.cell, f.model(), 1);
   const perception::NearestNeighbors scene(f.scene);
   std::vector<Eigen::Vector3f> posed;
   for (const auto& p : f.model_points) posed.push_back((f.objects[7].T_world_object * p.cast<double>()).cast<float>());
   const auto target = selector.volume().target_points(scene, perception::NearestNeighbors(posed));
   const auto& volume = selector.volume();
   const Pose T_world_tool = f.objects[7].T_world_object * f.grasps[0].T_object_tool;
-  planning::SweptVolumeDiscriminator model = Fixture::model(50);
+  planning::SweptVolumeDiscriminator model = f.model();
   for (auto _ : state) {
     const auto feature = volume.feature(scene, target, T_world_tool, f.grasps[0].opening, {f.grasps[0].contact_quality, 0.06, {}});
     benchmark::DoNotOptimize(model.probability(feature.values));
@@ -70,7 +72,7 @@ BENCHMARK(BM_FeatureAndPrediction)->Unit(benchmark::kMicrosecond);
 
 void BM_GraspChoice(benchmark::State& state) {
   const Fixture f;
-  const auto selector = pipeline::grasp_selector(f.cell, Fixture::model(50), static_cast<int>(state.range(0)));
+  const auto selector = pipeline::grasp_selector(f.cell, f.model(), static_cast<int>(state.range(0)));
   std::size_t candidates = 0;
   for (auto _ : state) {
     const auto choice = selector.choose(f.objects, f.grasps, f.model_points, f.scene);

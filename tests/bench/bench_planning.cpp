@@ -1,6 +1,9 @@
 // Benchmark of view planning (paper Sec. 3) in the default cell (the project arm beside the
 // bin): 20 faces x 5 distances = 100 candidates with IK, collision checks and scoring, for the
 // first trial (visible bin bottom) and a later one (occupancy map of the demo's first capture).
+// The filters (IK, collision) run when the planner is built: the first trial's time includes
+// them (a planner built for one plan, as binpick plan-view does), a later trial's only with
+// its second argument 1 (else the planner is built once, as in the closed loop).
 // Run: build/tests/bench/bench_planning --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -28,9 +31,8 @@ void count_kept(benchmark::State& state, const planning::ViewPlan& plan) {
 
 void BM_PlanFirstTrial(benchmark::State& state) {
   const auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");
-  const auto view_planner = planner(cell, static_cast<int>(state.range(0)));
   planning::ViewPlan plan;
-  for (auto _ : state) benchmark::DoNotOptimize(plan = view_planner.plan_first_trial());
+  for (auto _ : state) benchmark::DoNotOptimize(plan = planner(cell, static_cast<int>(state.range(0))).plan_first_trial());
   count_kept(state, plan);
 }
 BENCHMARK(BM_PlanFirstTrial)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -42,13 +44,15 @@ void BM_PlanLaterTrial(benchmark::State& state) {
   std::vector<Eigen::Vector3f> points;
   for (const auto& p : capture.cloud) points.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
   map.insert(points, capture.T_world_camera.translation());
-  const auto view_planner = planner(cell, static_cast<int>(state.range(0)));
+  const int threads = static_cast<int>(state.range(0));
+  const bool fresh = state.range(1) != 0;
+  const auto built = planner(cell, threads);
   planning::ViewPlan plan;
-  for (auto _ : state) benchmark::DoNotOptimize(plan = view_planner.plan_later_trial(map));
+  for (auto _ : state) benchmark::DoNotOptimize(plan = fresh ? planner(cell, threads).plan_later_trial(map) : built.plan_later_trial(map));
   count_kept(state, plan);
   state.counters["occluded"] = plan.occluded_cells;
 }
-BENCHMARK(BM_PlanLaterTrial)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlanLaterTrial)->ArgsProduct({{1, 2}, {0, 1}})->ArgNames({"threads", "fresh"})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
