@@ -62,11 +62,11 @@ std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometr
   return grasps;
 }
 
-void add_wall_grasps(const io::CellConfig& cell, const planning::GraspSampler& object, std::vector<planning::DetectedObject>& objects,
+void add_wall_grasps(const io::CellConfig& cell, const planning::GraspSampler& sampler, std::vector<planning::DetectedObject>& objects,
                      int threads) {
   detail::parallel_for(static_cast<int>(objects.size()), threads, [&](int k) {
     auto& o = objects[static_cast<std::size_t>(k)];
-    o.own_grasps = object.wall_grasps(cell.gripper.geometry, cell.bin, o.T_world_object);
+    o.own_grasps = sampler.wall_grasps(cell.gripper.geometry, cell.bin, o.T_world_object);
   });
 }
 

@@ -132,10 +132,7 @@ Vec3 tilted(const Vec3& d, double max_angle, detail::Rng& rng) {
   return (cos_t * d + sin_t * (std::cos(phi) * u + std::sin(phi) * v)).normalized();
 }
 
-}  // namespace
-
-namespace {
-
+// The surface every 2 mm, for the clearance of the open gripper.
 std::vector<Eigen::Vector3f> clearance_points(const geometry::TriangleMesh& mesh) {
   if (mesh.empty()) throw InputError("parameter", "mesh", "has no triangles");
   std::vector<Eigen::Vector3f> points;

@@ -30,10 +30,10 @@ perception::EstimatorParams estimator_params(const io::CellConfig& cell, double 
 /// @throws InputError when the mesh gives none for this gripper
 std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometry::ObjectModel& object);
 
-/// Gives each object lying near a bin wall its wall grasps (planning::wall_grasps, with the
-/// cell's gripper) as its own grasps; objects on `threads` threads (0: all cores), the same
+/// Gives each object lying near a bin wall its wall grasps (GraspSampler::wall_grasps of the
+/// part, with the cell's gripper) as its own grasps; objects on `threads` threads (0: all cores), the same
 /// grasps for any count.
-void add_wall_grasps(const io::CellConfig& cell, const planning::GraspSampler& object, std::vector<planning::DetectedObject>& objects,
+void add_wall_grasps(const io::CellConfig& cell, const planning::GraspSampler& sampler, std::vector<planning::DetectedObject>& objects,
                      int threads = 1);
 
 /// The object's surface every 3 mm (object frame): the points the swept volume leaves out

@@ -65,7 +65,8 @@ struct AntipodalParams {
 /// and the width fits the gripper; around the line, approaches whose open fingers and palm
 /// stay clear of the object. Contact pairs best quality first within each closing direction
 /// (20 degrees), the directions in turn, nearly equal pairs dropped, up to approaches_kept
-/// approaches each, at most max_grasps. Same seed, same grasps.
+/// approaches each, at most max_grasps. Same seed, same grasps. (GraspSampler::antipodal for
+/// many calls on one mesh.)
 /// @throws InputError for an empty mesh or bad parameters
 std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
                                     const AntipodalParams& params = {});
@@ -85,7 +86,7 @@ struct WallGraspParams {
 /// T_world_object), antipodal grasps whose closing lines run along that wall (within
 /// max_wall_angle_deg); the grasp selection then tilts their approach away from the wall
 /// (GraspSelectionParams::turns_deg turn about the closing line). Empty far from the walls.
-/// Same pose and seed, same grasps.
+/// Same pose and seed, same grasps. (GraspSampler::wall_grasps for many objects of one part.)
 /// @throws InputError as antipodal_grasps()
 std::vector<Grasp> wall_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper, const geometry::Bin& bin,
                                const Pose& T_world_object, const WallGraspParams& params = {});
