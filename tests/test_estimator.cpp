@@ -372,6 +372,7 @@ TEST(NearestNeighbors, AgreesWithBruteForceAndFlann) {
     pcl::KdTreeFLANN<pcl::PointXYZ> flann;
     flann.setInputCloud(cloud);
     const bp::NearestNeighbors one_thread(*points, 1), three_threads(*points, 3);
+    const float inf = std::numeric_limits<float>::infinity();
     for (const auto& q : queries) {
       std::size_t best = 0;
       for (std::size_t i = 1; i < points->size(); ++i)
@@ -381,6 +382,15 @@ TEST(NearestNeighbors, AgreesWithBruteForceAndFlann) {
       EXPECT_EQ(hit.squared_distance, (points->at(best) - q).squaredNorm());
       EXPECT_EQ(hit.point, points->at(best));
       EXPECT_EQ(three_threads.nearest(q).index, best);
+      // From a guess (a nearby query's nearest, as ICP's previous correspondence, or any point
+      // at all): the same point, also for duplicates and grid ties.
+      const auto nearby = one_thread.nearest(q + Eigen::Vector3f(0.002f, -0.001f, 0.001f));
+      EXPECT_EQ(one_thread.nearest(q, nearby, inf).index, best);
+      const std::size_t any = static_cast<std::size_t>(rng() % points->size());
+      EXPECT_EQ(one_thread.nearest(q, {any, 0.0f, points->at(any)}, inf).index, best);
+      EXPECT_EQ(one_thread.nearest(q, {points->size(), 0.0f, q}, inf).index, best);
+      const auto bounded = one_thread.nearest(q, 0.01f);
+      EXPECT_EQ(one_thread.nearest(q, nearby, 0.01f).index, bounded.index) << "a guess beyond the bound is no hit";
       std::vector<int> index(1);
       std::vector<float> distance2(1);
       flann.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance2);

@@ -332,7 +332,8 @@ TEST(Segmentation, FlatPartsSideBySideAreSplitIntoPiecesOfTheObjectsSize) {
 TEST(Segmentation, ThePileIsSegmentedTheSameOnEveryRun) {
   // Twelve plates with holes heaped over 15 x 15 cm (they may pass through each other: only
   // their surfaces are rendered): one cluster that region growing and LCCP cut up. PCL's LCCP
-  // grouping depends on where its graph's vertices lie in memory; binpick's must not.
+  // grouping depends on where its graph's vertices lie in memory; binpick's must not, nor on
+  // the threads finding region growing's normals and neighbours.
   const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto mesh = bg::make_part("plate_with_holes").mesh;
   binpick::render::RayCaster scene;
@@ -359,6 +360,7 @@ TEST(Segmentation, ThePileIsSegmentedTheSameOnEveryRun) {
       for (int i = 0; i < 20000; ++i) blocks.emplace_back(new char[static_cast<std::size_t>(16 + 16 * (i % 8))]);
       std::shuffle(blocks.begin(), blocks.end(), rng);
       blocks.resize(blocks.size() / 2);
+      params.num_threads = 1 + run;
       EXPECT_EQ(bp::segment_cloud(points_world, cell.bin, params).labels, first.labels) << bp::to_string(type) << ", run " << run;
     }
   }

@@ -221,7 +221,7 @@ IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimato
                      "reuse_fraction and unexplained_share must be in [0, 1], reuse_icp_iterations >= 0, coverage_cell > 0");
   params_.segmentation.object_diameter = estimator_.database().object_diameter();
   params_.segmentation.up_world = bin_.T_world_bin.linear().col(2);
-  params_.merge.num_threads = estimator_.params().num_threads;
+  params_.merge.num_threads = params_.segmentation.num_threads = estimator_.params().num_threads;
 }
 
 IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vector3f>& points_camera,

@@ -178,4 +178,14 @@ NearestNeighbors::Hit NearestNeighbors::nearest(const Eigen::Vector3f& p, float 
   return best;
 }
 
+NearestNeighbors::Hit NearestNeighbors::nearest(const Eigen::Vector3f& p, const Hit& guess, float max_distance) const {
+  // The guess, when within the bound, as the best so far: search() then finds a nearer point
+  // or an equally near one with a lower index, as from the bound alone.
+  const float d2 = (guess.point - p).squaredNorm();
+  if (guess.index >= entries_.size() || !(d2 <= max_distance * max_distance)) return nearest(p, max_distance);
+  Hit best{guess.index, d2, guess.point};
+  search(0, p, best);
+  return best;
+}
+
 }  // namespace binpick::perception

@@ -31,13 +31,15 @@ IcpResult PointToPointIcp::align(const std::vector<Eigen::Vector3f>& source, con
   Eigen::Matrix4d T = guess.cast<double>();
   const auto max_distance = static_cast<float>(params.max_distance);
   Eigen::Matrix3Xd from(3, source.size()), to(3, source.size());
+  // Each point's correspondence of the previous iteration: the next search starts from it.
+  std::vector<NearestNeighbors::Hit> previous(source.size(), {impl_->target.size(), 0.0f, Eigen::Vector3f::Zero()});
   for (result.iterations = 0; result.iterations < params.max_iterations;) {
     ++result.iterations;
     // Correspondences: each source point, moved by T, to its nearest target point.
     int n = 0;
-    for (const auto& p : source) {
-      const Eigen::Vector3d moved = T.topLeftCorner<3, 3>() * p.cast<double>() + T.topRightCorner<3, 1>();
-      const auto hit = impl_->target.nearest(moved.cast<float>(), max_distance);
+    for (std::size_t i = 0; i < source.size(); ++i) {
+      const Eigen::Vector3d moved = T.topLeftCorner<3, 3>() * source[i].cast<double>() + T.topRightCorner<3, 1>();
+      const auto hit = previous[i] = impl_->target.nearest(moved.cast<float>(), previous[i], max_distance);
       if (hit.index == impl_->target.size()) continue;
       from.col(n) = moved;
       to.col(n) = hit.point.cast<double>();

@@ -23,6 +23,7 @@
 #include "binpick/error.hpp"
 #include "binpick/types.hpp"
 #include "neighbor_search.hpp"
+#include "../parallel.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -70,19 +71,68 @@ std::vector<pcl::PointIndices> euclidean_clusters(const CloudPtr& cloud, const S
   return clusters;
 }
 
+// The points of [0, n) in chunks of 256, in parallel: each index is processed once.
+template <typename Fn>
+void for_each_point(std::size_t n, int threads, Fn&& fn) {
+  constexpr std::size_t kChunk = 256;
+  binpick::detail::parallel_for(static_cast<int>((n + kChunk - 1) / kChunk), threads, [&](int c) {
+    const std::size_t begin = static_cast<std::size_t>(c) * kChunk;
+    for (std::size_t i = begin; i < std::min(n, begin + kChunk); ++i) fn(i);
+  });
+}
+
+// pcl::NormalEstimation's result (pcl::computePointNormal over the neighbours within `radius`,
+// turned towards the origin; NaN without neighbours), its points in parallel.
+pcl::PointCloud<pcl::Normal>::Ptr estimate_normals(const Cloud& cloud, const detail::NeighborSearch& tree, double radius,
+                                                   int threads) {
+  auto normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
+  normals->resize(cloud.size());
+  for_each_point(cloud.size(), threads, [&](std::size_t i) {
+    pcl::Indices neighbours;
+    std::vector<float> distances;
+    Eigen::Vector4f plane;
+    auto& n = (*normals)[i];
+    if (tree.radiusSearch(cloud[i], radius, neighbours, distances) == 0 ||
+        !pcl::computePointNormal(cloud, neighbours, plane, n.curvature)) {
+      n.normal_x = n.normal_y = n.normal_z = n.curvature = std::numeric_limits<float>::quiet_NaN();
+      return;
+    }
+    pcl::flipNormalTowardsViewpoint(cloud[i], 0.0f, 0.0f, 0.0f, plane[0], plane[1], plane[2]);
+    n.normal_x = plane[0], n.normal_y = plane[1], n.normal_z = plane[2];
+  });
+  normals->is_dense = std::all_of(normals->begin(), normals->end(), [](const pcl::Normal& n) { return std::isfinite(n.curvature); });
+  return normals;
+}
+
+// pcl::RegionGrowing with its k-nearest-neighbour lists found in parallel (the regions are
+// PCL's: the lists are the same).
+class ParallelRegionGrowing final : public pcl::RegionGrowing<pcl::PointXYZ, pcl::Normal> {
+ public:
+  explicit ParallelRegionGrowing(int threads) : threads_(threads) {}
+
+ protected:
+  void findPointNeighbours() override {
+    point_neighbours_.assign(input_->size(), {});
+    for_each_point(indices_->size(), threads_, [&](std::size_t i) {
+      std::vector<float> distances;
+      search_->nearestKSearch(static_cast<pcl::index_t>(i), neighbour_number_, point_neighbours_[static_cast<std::size_t>((*indices_)[i])],
+                              distances);
+    });
+  }
+
+ private:
+  int threads_;
+};
+
 // Region growing on one cluster's points (indices into `all`); fragments as indices into `all`.
 std::vector<std::vector<int>> region_growing_split(const Cloud& all, const std::vector<int>& cluster,
                                                    const SegmentationParams& p) {
   auto cloud = std::make_shared<Cloud>();
   for (int i : cluster) cloud->push_back(all[static_cast<std::size_t>(i)]);
   auto tree = std::make_shared<detail::NeighborSearch>();
-  auto normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-  ne.setInputCloud(cloud);
-  ne.setSearchMethod(tree);
-  ne.setRadiusSearch(p.normal_radius);
-  ne.compute(*normals);
-  pcl::RegionGrowing<pcl::PointXYZ, pcl::Normal> rg;
+  tree->setInputCloud(cloud);
+  const auto normals = estimate_normals(*cloud, *tree, p.normal_radius, p.num_threads);
+  ParallelRegionGrowing rg(p.num_threads);
   rg.setMinClusterSize(p.min_points);
   rg.setMaxClusterSize(p.max_points);
   rg.setSearchMethod(tree);

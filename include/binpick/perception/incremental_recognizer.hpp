@@ -109,7 +109,7 @@ struct RecognitionMemory {
 };
 
 struct IncrementalParams {
-  SegmentationParams segmentation;  ///< object_diameter is taken from the estimator's database
+  SegmentationParams segmentation;  ///< object_diameter from the estimator's database, num_threads from its params
   RegistrationParams registration;
   MergeParams merge;  ///< num_threads is taken from the estimator's
   /// A segment reuses the pose of a previous object when at least reuse_fraction of its

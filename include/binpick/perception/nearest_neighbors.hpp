@@ -39,6 +39,9 @@ class NearestNeighbors {
   /// Only points within max_distance [m] are searched (much faster for a small bound): when
   /// there is none, the Hit has index size() and an infinite squared_distance.
   Hit nearest(const Eigen::Vector3f& p, float max_distance = std::numeric_limits<float>::infinity()) const;
+  /// The same Hit, found faster from a guess near p (a Hit of this tree, e.g. the nearest
+  /// point to a nearby query: ICP's previous correspondence); a guess with index size() is none.
+  Hit nearest(const Eigen::Vector3f& p, const Hit& guess, float max_distance) const;
   /// Whether any point lies within `radius` [m] of p (stops at the first one found).
   bool any_within(const Eigen::Vector3f& p, float radius) const;
   /// Whether `accept` holds for any point inside `box`, given in the frame whose pose

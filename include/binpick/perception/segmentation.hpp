@@ -70,6 +70,7 @@ struct SegmentationParams {
   /// parts side by side or on one another, touching profiles) is partitioned by k-means into
   /// pieces that fit it, for the estimator to accept or not; off: it is dropped by size.
   bool split_oversized = true;
+  int num_threads = 0;  ///< region growing's normals and neighbours; 0: all cores. Results do not depend on it.
 };
 
 /// The segmentation's distances and sizes scaled to the object (defaults suit objects of 6 cm
