@@ -40,6 +40,7 @@ add_library(binpick
   pipeline/cell_setup.cpp
   pipeline/learning_curve.cpp
   pipeline/pick_step.cpp
+  pipeline/picker.cpp
   pipeline/sequence_evaluation.cpp
   pipeline/step_picture.cpp
   pipeline/step_state.cpp

@@ -11,7 +11,7 @@
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
-#include "binpick/pipeline/pick_step.hpp"
+#include "binpick/pipeline/picker.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/render/ray_caster.hpp"
 #include "real_scan.hpp"
@@ -279,16 +279,24 @@ TEST(IncrementalRecognizer, AThinPartThatWasPickedIsForgottenNotMergedBack) {
   for (const auto& T : truth) EXPECT_TRUE(nearest(next.objects, T)->reused);
 }
 
+// The cell without its robot: recognition and state alone.
+binpick::io::CellConfig cell_without_robot() {
+  auto c = cell();
+  c.robot.reset();
+  return c;
+}
+
 TEST(StepState, RoundTripAndBadStatesAreErrors) {
   binpick::test::TempDir dir;
   EXPECT_FALSE(binpick::pipeline::load_step_state(dir.path()).has_value());
-  const bp::IncrementalRecognizer recognizer(estimator(), cell().bin);
+  binpick::pipeline::Picker picker(cell_without_robot(), estimator().database());
   const auto truth = flat_brackets({{-0.12, -0.07, 0.3}, {0.1, -0.08, 1.2}});
   const auto points = render(truth, 1);
-  const auto first = binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path());
+  const auto first = picker.step(points, cell().sensor.T_world_camera);
   EXPECT_EQ(first.step, 0);
+  EXPECT_FALSE(first.grasp || first.next_view) << "no robot, no grasp or view";
   EXPECT_FALSE(binpick::pipeline::load_step_state(dir.path()).has_value());  // the caller saves it
-  binpick::pipeline::save_step_state(first.state, dir.path());
+  picker.save(dir.path());
   const auto loaded = binpick::pipeline::load_step_state(dir.path());
   ASSERT_TRUE(loaded.has_value());
   EXPECT_EQ(loaded->steps, 1);
@@ -296,26 +304,35 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   EXPECT_EQ(loaded->memory.labels, first.recognition.memory.labels);
   EXPECT_EQ(loaded->memory.coverage.measured, first.recognition.memory.coverage.measured);
   EXPECT_GT(std::count(loaded->memory.coverage.measured.begin(), loaded->memory.coverage.measured.end(), 1), 10000);
+  EXPECT_EQ(loaded->occupancy, picker.occupancy().to_bytes());
   ASSERT_EQ(loaded->memory.objects.size(), first.recognition.objects.size());
   for (std::size_t i = 0; i < loaded->memory.objects.size(); ++i)
     EXPECT_TRUE(loaded->memory.objects[i].detection.T_world_object.isApprox(first.recognition.objects[i].detection.T_world_object, 1e-12));
-  const auto second = binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path());
+  binpick::pipeline::Picker again(cell_without_robot(), estimator().database());
+  again.load(dir.path());
+  const auto second = again.step(points, cell().sensor.T_world_camera);
   EXPECT_EQ(second.step, 1);
   EXPECT_TRUE(second.incremental);
-  EXPECT_EQ(second.state.steps, 2);
-  EXPECT_EQ(binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, dir.path(), true).step, 0);
+  EXPECT_EQ(again.steps(), 2);
+  again.reset();
+  EXPECT_EQ(again.step(points, cell().sensor.T_world_camera).step, 0);
+  EXPECT_THROW(again.step(points, cell().sensor.T_world_camera, {999}), binpick::InputError);
+  EXPECT_EQ(again.steps(), 1) << "a bad picked id leaves the state as it was";
   // The sensor pose history keeps the latest kSensorPoseHistory poses, however many steps.
   {
     binpick::test::TempDir long_run;
-    auto state = first.state;
+    auto state = picker.state();
     state.steps = static_cast<int>(binpick::pipeline::kSensorPoseHistory);
     state.sensor_poses.assign(binpick::pipeline::kSensorPoseHistory, binpick::Pose::Identity());
     binpick::pipeline::save_step_state(state, long_run.path());
-    const auto next = binpick::pipeline::run_pick_step(recognizer, points, cell().sensor.T_world_camera, long_run.path());
-    EXPECT_EQ(next.state.steps, static_cast<int>(binpick::pipeline::kSensorPoseHistory) + 1);
-    ASSERT_EQ(next.state.sensor_poses.size(), binpick::pipeline::kSensorPoseHistory);
-    EXPECT_TRUE(next.state.sensor_poses.back().isApprox(next.T_world_camera, 1e-12));
-    EXPECT_TRUE(next.state.sensor_poses.front().isApprox(binpick::Pose::Identity(), 1e-12));
+    binpick::pipeline::Picker resumed(cell_without_robot(), estimator().database());
+    resumed.load(long_run.path());
+    const auto next = resumed.step(points, cell().sensor.T_world_camera);
+    const auto after = resumed.state();
+    EXPECT_EQ(after.steps, static_cast<int>(binpick::pipeline::kSensorPoseHistory) + 1);
+    ASSERT_EQ(after.sensor_poses.size(), binpick::pipeline::kSensorPoseHistory);
+    EXPECT_TRUE(after.sensor_poses.back().isApprox(next.T_world_camera, 1e-12));
+    EXPECT_TRUE(after.sensor_poses.front().isApprox(binpick::Pose::Identity(), 1e-12));
   }
 
   // A flipped byte (checksum), a truncated file, another file, another version.
@@ -342,9 +359,59 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   write(bytes);
   bp::ViewDatabaseParams params;
   params.intrinsics = cell().sensor.camera.intrinsics;
-  const bp::CvfhCrhIcpEstimator bolts(bp::ViewDatabase::from_mesh(bg::make_part("hex_bolt").mesh, params));
-  const bp::IncrementalRecognizer other(bolts, cell().bin);
-  EXPECT_THROW(binpick::pipeline::run_pick_step(other, points, cell().sensor.T_world_camera, dir.path()), binpick::InputError);
+  binpick::pipeline::Picker bolts(cell_without_robot(), bp::ViewDatabase::from_mesh(bg::make_part("hex_bolt").mesh, params));
+  EXPECT_THROW(bolts.load(dir.path()), binpick::InputError);
+  // ... or another occupancy resolution.
+  auto coarse = cell_without_robot();
+  coarse.view_planning.occupancy_resolution *= 2;
+  binpick::pipeline::Picker other_map(coarse, estimator().database());
+  EXPECT_THROW(other_map.load(dir.path()), binpick::InputError);
+  EXPECT_EQ(other_map.steps(), 0) << "a state not loaded leaves the Picker as it was";
+}
+
+TEST(Picker, AStepGraspsARecognizedObjectAndResumesTheSameFromAStateFolder) {
+  // Three flat L-brackets: the first step finds them (simulator's poses), chooses a grasp on
+  // one and a next view; the second step, after that object is taken, is the same whether the
+  // Picker kept its state in memory or a new Picker loaded it from a folder.
+  const auto truth = flat_brackets({{-0.12, -0.07, 0.3}, {0.1, -0.08, 1.2}, {0.02, 0.09, 2.4}});
+  binpick::pipeline::Picker kept(cell(), estimator().database());
+  const auto first = kept.step(render(truth, 1), cell().sensor.T_world_camera);
+  ASSERT_EQ(first.recognition.objects.size(), truth.size());
+  for (const auto& T : truth)
+    EXPECT_LT((nearest(first.recognition.objects, T)->detection.T_world_object.translation() - T.translation()).norm(), 0.005);
+  ASSERT_TRUE(first.grasp && first.grasp->found());
+  ASSERT_TRUE(first.next_view && first.next_view->plan.found());
+  const auto& view = first.next_view->plan.candidates[static_cast<std::size_t>(first.next_view->plan.best)];
+  EXPECT_EQ(first.next_view->joint_names.size(), static_cast<std::size_t>(view.q.size()));
+  const int taken = first.grasp->candidates.front().object_id;
+  std::vector<Pose> left;
+  for (const auto& o : first.recognition.objects)
+    if (o.id != taken)
+      left.push_back(*std::min_element(truth.begin(), truth.end(), [&](const Pose& a, const Pose& b) {
+        return (a.translation() - o.detection.T_world_object.translation()).norm() <
+               (b.translation() - o.detection.T_world_object.translation()).norm();
+      }));
+  ASSERT_EQ(left.size(), 2u);
+  binpick::test::TempDir dir;
+  kept.save(dir.path());
+  binpick::pipeline::Picker resumed(cell(), estimator().database());
+  resumed.load(dir.path());
+  const auto after = render(left, 2);
+  const auto a = kept.step(after, cell().sensor.T_world_camera, {taken});
+  const auto b = resumed.step(after, cell().sensor.T_world_camera, {taken});
+  ASSERT_EQ(a.recognition.objects.size(), 2u);
+  ASSERT_EQ(b.recognition.objects.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(a.recognition.objects[i].id, b.recognition.objects[i].id);
+    EXPECT_TRUE(a.recognition.objects[i].reused) << "the objects that stayed keep their poses";
+    EXPECT_TRUE(a.recognition.objects[i].detection.T_world_object.isApprox(b.recognition.objects[i].detection.T_world_object, 1e-12));
+  }
+  ASSERT_TRUE(a.grasp->found() && b.grasp->found());
+  EXPECT_EQ(a.grasp->candidates.front().object_id, b.grasp->candidates.front().object_id);
+  EXPECT_TRUE(a.grasp->candidates.front().T_world_tool.isApprox(b.grasp->candidates.front().T_world_tool, 1e-12));
+  ASSERT_TRUE(a.next_view->plan.found() && b.next_view->plan.found());
+  EXPECT_EQ(a.next_view->plan.best, b.next_view->plan.best);
+  EXPECT_EQ(kept.state().occupancy, resumed.state().occupancy);
 }
 
 // The second capture is taken from a camera whose given pose is 6 mm and 0.6 degrees off: the

@@ -244,21 +244,29 @@ TEST(OccupancyMap, BytesRoundTripAndMalformedTreesAreErrors) {
     for (double y = -0.14; y <= 0.14; y += 0.005) bottom.emplace_back(x, y, 0.012);
   map.insert(bottom, Vec3(0, 0, 0.8));
   const std::string bytes = map.to_bytes();
-  const auto loaded = bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, bytes);
+  auto loaded = bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, bytes);
   EXPECT_EQ(loaded.occupied_cells(), map.occupied_cells());
   EXPECT_EQ(loaded.occluded_cells(), map.occluded_cells());
+  // Every cell's log-odds come back: the same capture again updates both maps alike.
+  map.insert(bottom, Vec3(0.05, 0, 0.8));
+  loaded.insert(bottom, Vec3(0.05, 0, 0.8));
+  EXPECT_EQ(loaded.to_bytes(), map.to_bytes());
   EXPECT_THROW(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, bytes.substr(0, bytes.size() - 1)), binpick::InputError);
   EXPECT_THROW(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, bytes + '\0'), binpick::InputError);
-  // A chain of inner nodes (child 0 of each, bits 11) ending in an occupied leaf (01): 16
-  // levels of inner nodes fit OctoMap's 16-level tree, 17 do not. (OctoMap's reader would read
-  // on past the end of the data, and to any depth.)
-  const auto chain = [](int inner_levels) {
+  // A chain of nodes (a log-odds, then child 0 only): 17 nodes fit OctoMap's 16-level tree
+  // below its root, 18 do not; a NaN log-odds is no map either. (OctoMap's reader would read
+  // on past the end of the data, to any depth.)
+  const auto chain = [](int nodes, float log_odds = 0.5f) {
     std::string s;
-    for (int i = 0; i < inner_levels - 1; ++i) s += std::string("\x03\x00", 2);
-    return s + std::string("\x02\x00", 2);
+    for (int i = 0; i < nodes; ++i) {
+      s.append(reinterpret_cast<const char*>(&log_odds), sizeof(log_odds));
+      s += i + 1 < nodes ? '\x01' : '\x00';
+    }
+    return s;
   };
-  EXPECT_EQ(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, chain(16)).resolution(), 0.02);
-  EXPECT_THROW(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, chain(17)), binpick::InputError);
+  EXPECT_EQ(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, chain(17)).resolution(), 0.02);
+  EXPECT_THROW(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, chain(18)), binpick::InputError);
+  EXPECT_THROW(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, chain(3, NAN)), binpick::InputError);
   EXPECT_THROW(bpl::OccupancyMap::from_bytes(b, {0.02, 2.0}, std::string(40, '\xff')), binpick::InputError);
 }
 

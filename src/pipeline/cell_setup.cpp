@@ -49,13 +49,13 @@ perception::EstimatorParams estimator_params(const io::CellConfig& cell, double 
   return perception::scaled_to_object(p, object_diameter, bin_depth_sigma(cell));
 }
 
-std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometry::ObjectModel& object) {
+std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const planning::GraspSampler& sampler) {
   std::vector<planning::Grasp> grasps;
   for (std::size_t i = 0; i < cell.object.grasps.size(); ++i) {
     const auto& g = cell.object.grasps[i];
     grasps.push_back({planning::tool_pose(g.position, g.approach, g.closing, cell.source.string()), g.opening});
   }
-  if (grasps.empty()) grasps = planning::antipodal_grasps(object.mesh, cell.gripper.geometry);
+  if (grasps.empty()) grasps = sampler.antipodal(cell.gripper.geometry);
   if (grasps.empty())
     throw InputError(cell.source.string(), "object.grasps", "none given, and the mesh has no antipodal grasp for this gripper");
   planning::validate_grasps(grasps, cell.gripper.geometry, cell.source.string());

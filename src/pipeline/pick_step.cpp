@@ -7,55 +7,6 @@
 
 namespace binpick::pipeline {
 
-PickStepResult run_pick_step(const perception::IncrementalRecognizer& recognizer,
-                             const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
-                             const std::filesystem::path& state_dir, bool reset,
-                             const planning::OccupancyMapParams& occupancy, const std::vector<int>& picked) {
-  const auto& db = recognizer.estimator().database();
-  StepState state;
-  if (!reset) {
-    if (auto loaded = load_step_state(state_dir)) {
-      if (std::abs(loaded->object_diameter - db.object_diameter()) > 1e-9 || loaded->model_points != db.model_points().size())
-        throw InputError(step_state_path(state_dir).string(), "object",
-                         "the state was made with another view database (object diameter " +
-                             std::to_string(loaded->object_diameter) + " m); start over with --reset");
-      if (loaded->occupancy_resolution > 0 && std::abs(loaded->occupancy_resolution - occupancy.resolution) > 1e-9)
-        throw InputError(step_state_path(state_dir).string(), "occupancy",
-                         "the state's occupancy map has " + std::to_string(loaded->occupancy_resolution) +
-                             " m cells, the cell asks for " + std::to_string(occupancy.resolution) + "; start over with --reset");
-      state = std::move(*loaded);
-    }
-  }
-  for (int id : picked)
-    if (!recognizer.forget(state.memory, id))
-      throw InputError(step_state_path(state_dir).string(), "picked", "holds no object " + std::to_string(id) + " (the ids of the last step's report)");
-  PickStepResult result;
-  result.step = state.steps;
-  result.incremental = state.steps > 0;
-  result.recognition = recognizer.recognize(points_camera, T_world_camera, state.memory);
-  result.T_world_camera = result.recognition.T_world_camera;
-  state.steps += 1;
-  state.object_diameter = db.object_diameter();
-  state.model_points = db.model_points().size();
-  state.sensor_poses.push_back(result.T_world_camera);
-  if (state.sensor_poses.size() > kSensorPoseHistory)
-    state.sensor_poses.erase(state.sensor_poses.begin(), state.sensor_poses.end() - kSensorPoseHistory);
-  state.memory = result.recognition.memory;
-  // The capture, in the world from its corrected pose, into the occupancy map.
-  planning::OccupancyMap map = state.occupancy.empty()
-                                   ? planning::OccupancyMap(recognizer.bin(), occupancy)
-                                   : planning::OccupancyMap::from_bytes(recognizer.bin(), occupancy, state.occupancy);
-  std::vector<Eigen::Vector3f> points_world;
-  points_world.reserve(points_camera.size());
-  const Eigen::Isometry3f T = result.T_world_camera.cast<float>();
-  for (const auto& p : points_camera) points_world.push_back(T * p);
-  map.insert(points_world, result.T_world_camera.translation());
-  state.occupancy = map.to_bytes();
-  state.occupancy_resolution = occupancy.resolution;
-  result.state = std::move(state);
-  return result;
-}
-
 planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin& bin) {
   if (state.occupancy.empty()) return planning::OccupancyMap(bin);
   planning::OccupancyMapParams params;
@@ -63,9 +14,11 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
   return planning::OccupancyMap::from_bytes(bin, params, state.occupancy);
 }
 
-void save_step_report(const PickStepResult& r, const std::filesystem::path& path, const NextView* next_view,
-                      const planning::GraspChoice* grasp, const planning::DragPlan* drag) {
+void save_step_report(const PickStepResult& r, const std::filesystem::path& path) {
   using io::detail::Json;
+  const NextView* next_view = r.next_view ? &*r.next_view : nullptr;
+  const planning::GraspChoice* grasp = r.grasp ? &*r.grasp : nullptr;
+  const planning::DragPlan* drag = r.drag ? &*r.drag : nullptr;
   const auto& rec = r.recognition;
   Json j;
   j["format_version"] = 1;
@@ -92,7 +45,7 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
   j["merged_cloud"] = {{"points", rec.merged.points.size()}, {"current_points", rec.merged.current_points}};
   j["timings_s"] = {{"segmentation", rec.segmentation_seconds}, {"reuse", rec.reuse_seconds},
                     {"descriptors", rec.descriptor_seconds},    {"icp", rec.icp_seconds},
-                    {"total", rec.total_seconds}};
+                    {"total", rec.total_seconds}, {"grasp_choice", r.selection_seconds}, {"next_view", r.view_seconds}};
   const auto joints_json = [&](const Eigen::VectorXd& q) {
     Json joints = Json::object();
     if (next_view)

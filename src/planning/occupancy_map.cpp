@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 #include <octomap/OcTree.h>
@@ -49,6 +50,11 @@ OccupancyMap::OccupancyMap(geometry::Bin bin, OccupancyMapParams params) {
 }
 
 OccupancyMap::~OccupancyMap() = default;
+OccupancyMap::OccupancyMap(const OccupancyMap& other) : impl_(std::make_unique<Impl>(*other.impl_)) {}
+OccupancyMap& OccupancyMap::operator=(const OccupancyMap& other) {
+  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  return *this;
+}
 OccupancyMap::OccupancyMap(OccupancyMap&&) noexcept = default;
 OccupancyMap& OccupancyMap::operator=(OccupancyMap&&) noexcept = default;
 
@@ -83,22 +89,25 @@ void OccupancyMap::insert(const std::vector<Eigen::Vector3f>& points_world, cons
 // resolution is the caller's to keep.
 std::string OccupancyMap::to_bytes() const {
   std::ostringstream out;
-  impl_->tree.writeBinaryData(out);
+  impl_->tree.writeData(out);
   return out.str();
 }
 
 namespace {
 
-// Walks OctoMap's binary tree data (per inner node 2 bytes, 2 bits per child, 11 = an inner
-// child whose bytes follow depth-first) from `pos`; false when it ends early or nests deeper
-// than the tree. OctoMap's own reader checks neither: past the end it recurses on
-// indeterminate bytes, without a depth bound.
+// Walks OctoMap's full tree data (per node its log-odds, a float, then a byte with a bit per
+// child present, the children following depth-first) from `pos`; false when it ends early,
+// holds a non-finite value or nests deeper than the tree. OctoMap's own reader checks none
+// of this: past the end it recurses on indeterminate bytes, without a depth bound.
 bool skip_octree_node(const std::string& bytes, std::size_t& pos, unsigned depth, unsigned tree_depth) {
-  if (depth >= tree_depth || pos + 2 > bytes.size()) return false;
-  const unsigned bits = static_cast<unsigned char>(bytes[pos]) | static_cast<unsigned char>(bytes[pos + 1]) << 8;
-  pos += 2;
+  float log_odds = 0;
+  if (depth > tree_depth || pos + sizeof(log_odds) + 1 > bytes.size()) return false;
+  std::memcpy(&log_odds, bytes.data() + pos, sizeof(log_odds));
+  const auto children = static_cast<unsigned char>(bytes[pos + sizeof(log_odds)]);
+  pos += sizeof(log_odds) + 1;
+  if (!std::isfinite(log_odds)) return false;
   for (unsigned child = 0; child < 8; ++child)
-    if (((bits >> (2 * child)) & 3u) == 3u && !skip_octree_node(bytes, pos, depth + 1, tree_depth)) return false;
+    if (((children >> child) & 1u) && !skip_octree_node(bytes, pos, depth + 1, tree_depth)) return false;
   return true;
 }
 
@@ -109,9 +118,9 @@ OccupancyMap OccupancyMap::from_bytes(geometry::Bin bin, OccupancyMapParams para
   if (bytes.empty()) return map;
   std::size_t end = 0;
   if (!skip_octree_node(bytes, end, 0, map.impl_->tree.getTreeDepth()) || end != bytes.size())
-    throw InputError("parameter", "occupancy", "is not an OctoMap's data (truncated, too deep or trailing bytes)");
+    throw InputError("parameter", "occupancy", "is not an OctoMap's data (truncated, too deep, not finite or trailing bytes)");
   std::istringstream in(bytes);
-  map.impl_->tree.readBinaryData(in);
+  map.impl_->tree.readData(in);
   if (in.fail() || in.peek() != std::char_traits<char>::eof())
     throw InputError("parameter", "occupancy", "is not an OctoMap's data");
   return map;

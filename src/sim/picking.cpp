@@ -200,9 +200,9 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
     return all_of_piles ? pile_of(k) >= params.piles : static_cast<int>(collected) >= params.trials;
   };
   const auto object = io::load_object_model(cell.object, cell.limits);
-  const auto grasps = pipeline::grasp_set(cell, object);
-  const auto model_points = pipeline::grasp_model_points(object);
   const planning::GraspSampler sampler(object.mesh);
+  const auto grasps = pipeline::grasp_set(cell, sampler);
+  const auto model_points = pipeline::grasp_model_points(object);
   const int per_pile = params.max_trials_per_pile > 0 ? params.max_trials_per_pile : 2 * params.count;
   // Piles run in parallel, one per thread, each in a cell of its own; they are taken in pile
   // order, and the last batch's surplus is dropped, so the trials are the same for any thread count.
@@ -254,9 +254,9 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0 || params.refills < 0)
     throw InputError("parameter", "count", "count must be >= 1, max_steps and refills >= 0");
   const auto object = io::load_object_model(cell.object, cell.limits);
-  const auto grasps = pipeline::grasp_set(cell, object);
-  const auto model_points = pipeline::grasp_model_points(object);
   const planning::GraspSampler sampler(object.mesh);
+  const auto grasps = pipeline::grasp_set(cell, sampler);
+  const auto model_points = pipeline::grasp_model_points(object);
   const perception::CvfhCrhIcpEstimator estimator(views, pipeline::estimator_params(cell, views.object_diameter(), params.num_threads));
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, views, params.segmenter));
   std::optional<planning::ViewPlanner> planner;

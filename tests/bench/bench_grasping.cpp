@@ -23,7 +23,7 @@ struct Fixture {
   std::vector<planning::DetectedObject> objects;
 
   Fixture() {
-    grasps = pipeline::grasp_set(cell, object);
+    grasps = pipeline::grasp_set(cell, planning::GraspSampler(object.mesh));
     grasps.resize(8);
     const auto capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
     std::vector<Eigen::Vector3f> world;

@@ -16,6 +16,7 @@
 #include "binpick/perception/view_database.hpp"
 #include "binpick/pipeline/step_state.hpp"
 #include "binpick/planning/occupancy_map.hpp"
+#include "binpick/planning/swept_volume.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 
 namespace fs = std::filesystem;
@@ -108,12 +109,13 @@ int main(int argc, char** argv) {
   write_seed(corpus / "step_state" / "two_steps_file", st, 1);
 
   // Discriminator models: both classifiers, small, on a separable synthetic rule.
+  const binpick::planning::SweptVolume volume(binpick::geometry::GripperGeometry{}, binpick::geometry::Bin{});
   std::vector<binpick::planning::TrainingSample> trials;
   for (int i = 0; i < 40; ++i) {
     binpick::planning::TrainingSample t;
-    t.feature.assign(53, 0.0f);  // the default grid's 48 cells, then 5 values
-    t.feature[static_cast<std::size_t>(i % 48)] = i % 2 ? 0.9f : 0.0f;
-    t.feature[52] = 0.1f * static_cast<float>(i % 10);
+    t.feature.assign(static_cast<std::size_t>(volume.feature_size()), 0.0f);  // the grid's cells, then 7 values
+    t.feature[static_cast<std::size_t>(i % volume.cell_count())] = i % 2 ? 0.9f : 0.0f;
+    t.feature.back() = 0.1f * static_cast<float>(i % 10);
     t.success = i % 2 == 0;
     trials.push_back(t);
   }

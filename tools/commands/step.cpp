@@ -6,8 +6,7 @@
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/pipeline/pick_step.hpp"
-#include "binpick/pipeline/view_planning.hpp"
+#include "binpick/pipeline/picker.hpp"
 #include "commands.hpp"
 
 namespace binpick::cli {
@@ -47,43 +46,20 @@ int run_step(const StepOptions& o) {
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto points = capture_points(capture, o.cloud);
   if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
-  auto views = step_views(o, cell);
-  const double diameter = views.object_diameter();
-  const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
-  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, recognition_params(cell, estimator.database(), o.segmenter));
-  planning::OccupancyMapParams occupancy;
-  occupancy.resolution = cell.view_planning.occupancy_resolution;
-  const auto result = pipeline::run_pick_step(recognizer, points, capture.T_world_camera, o.state, o.reset, occupancy, o.picked);
-  // With a robot in the cell: the grasp (paper Sec. 4.3), then the next sensor pose from the
-  // occupancy map without the object to be picked (paper Sec. 3).
-  std::optional<pipeline::NextView> next;
-  std::optional<planning::GraspChoice> grasp;
-  std::optional<planning::DragPlan> drag;
-  if (cell.robot) {
-    std::optional<planning::SweptVolumeDiscriminator> model;
-    if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
-    const auto object = io::load_object_model(cell.object, cell.limits);
-    const auto planner = pipeline::view_planner(cell, o.threads);
-    const auto selector = pipeline::grasp_selector(cell, std::move(model), o.threads, &planner.robot());
-    std::vector<planning::DetectedObject> detected;
-    for (const auto& t : result.recognition.objects) detected.push_back({t.id, t.detection.T_world_object});
-    pipeline::add_wall_grasps(cell, planning::GraspSampler(object.mesh), detected, o.threads);
-    const auto model_points = pipeline::grasp_model_points(object);
-    grasp = selector.choose(detected, pipeline::grasp_set(cell, object), model_points, result.recognition.memory.points_world);
-    // No grasp: a part against the walls is dragged off them (then the next step looks again).
-    if (!grasp->found()) drag = selector.plan_drag(detected, model_points, result.recognition.memory.points_world);
-    auto map = pipeline::occupancy_map(result.state, cell.bin);
-    if (grasp->found()) {
-      const int id = grasp->candidates.front().object_id;
-      for (const auto& t : result.recognition.objects)
-        if (t.id == id) map.clear(object.mesh.transformed(t.detection.T_world_object));
-    }
-    next = pipeline::NextView{planner.plan_later_trial(map), {}};
-    for (const auto& j : planner.robot().robot.joints()) next->joint_names.push_back(j.name);
-  }
-  if (o.out) pipeline::save_step_report(result, *o.out, next ? &*next : nullptr, grasp ? &*grasp : nullptr, drag ? &*drag : nullptr);
-  if (o.picture) pipeline::save_step_picture(result, cell.bin, estimator.database().model_points(), *o.picture);
-  pipeline::save_step_state(result.state, o.state);  // last: killed before this, the step reruns the same
+  std::optional<planning::SweptVolumeDiscriminator> model;
+  if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
+  pipeline::PickerParams params;
+  params.num_threads = o.threads;
+  params.segmenter = o.segmenter;
+  pipeline::Picker picker(cell, step_views(o, cell), std::move(model), params);
+  if (!o.reset) picker.load(o.state);
+  const auto result = picker.step(points, capture.T_world_camera, o.picked);
+  if (o.out) pipeline::save_step_report(result, *o.out);
+  if (o.picture) picker.save_picture(result, *o.picture);
+  picker.save(o.state);  // last: killed before this, the step reruns the same
+  const auto& grasp = result.grasp;
+  const auto& drag = result.drag;
+  const auto& next = result.next_view;
   const auto& r = result.recognition;
   int reused = 0, merged = 0;
   for (const auto& t : r.objects) reused += t.reused;

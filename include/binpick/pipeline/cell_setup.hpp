@@ -26,9 +26,10 @@ perception::IncrementalParams recognition_params(const io::CellConfig& cell, con
 /// bin bottom (perception::scaled_to_object).
 perception::EstimatorParams estimator_params(const io::CellConfig& cell, double object_diameter, int threads);
 
-/// The cell's grasps of its object (object.grasps), or 8 antipodal grasps of the mesh (seed 1).
+/// The cell's grasps of its object (object.grasps), or 8 antipodal grasps of the part's mesh
+/// (seed 1; `sampler` holds the mesh).
 /// @throws InputError when the mesh gives none for this gripper
-std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const geometry::ObjectModel& object);
+std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const planning::GraspSampler& sampler);
 
 /// Gives each object lying near a bin wall its wall grasps (GraspSampler::wall_grasps of the
 /// part, with the cell's gripper) as its own grasps; objects on `threads` threads (0: all cores), the same

@@ -15,7 +15,7 @@
 
 namespace binpick::pipeline {
 
-constexpr std::uint32_t kStepStateVersion = 3;  // 2: the last capture's ViewCoverage; 3: the occupancy map
+constexpr std::uint32_t kStepStateVersion = 4;  // 2: the last capture's ViewCoverage; 3: the occupancy map; 4: its log-odds
 constexpr std::size_t kSensorPoseHistory = 100;  // sensor poses kept: the state stays bounded however many steps
 
 struct StepState {

@@ -30,6 +30,8 @@ class OccupancyMap {
   /// @throws InputError for a resolution that is not positive
   OccupancyMap(geometry::Bin bin, OccupancyMapParams params = {});
   ~OccupancyMap();
+  OccupancyMap(const OccupancyMap& other);  ///< a deep copy
+  OccupancyMap& operator=(const OccupancyMap& other);
   OccupancyMap(OccupancyMap&&) noexcept;
   OccupancyMap& operator=(OccupancyMap&&) noexcept;
 
@@ -48,7 +50,8 @@ class OccupancyMap {
   int visible_cells(const std::vector<Vec3>& cells, const Pose& T_world_camera,
                     const render::DepthCameraParams& camera) const;
 
-  /// OctoMap's binary form (occupied / free per cell) and back, for the step state.
+  /// OctoMap's full form (every cell's log-odds: a map read back updates as the original) and
+  /// back, for the step state.
   std::string to_bytes() const;
   /// @throws InputError for bytes that are not an OctoMap of this resolution
   static OccupancyMap from_bytes(geometry::Bin bin, OccupancyMapParams params, const std::string& bytes);

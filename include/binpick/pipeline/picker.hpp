@@ -1,0 +1,74 @@
+#pragma once
+/// @file
+/// Picker: one picking step after another in memory, the entry point for robot software. It
+/// holds the recognizer, the view planner, the grasp selector and the state between steps
+/// (the merged cloud, the tracked objects, the occupancy map of every capture). `binpick step`
+/// is a Picker loaded from and saved to a state folder around one step().
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "binpick/io/cell_config.hpp"
+#include "binpick/perception/view_database.hpp"
+#include "binpick/pipeline/pick_step.hpp"
+#include "binpick/planning/swept_volume_discriminator.hpp"
+
+namespace binpick::pipeline {
+
+struct PickerParams {
+  int num_threads = 2;                   ///< 0: all cores; results do not depend on it
+  std::optional<std::string> segmenter;  ///< overrides the cell's recognition.segmenter
+};
+
+class Picker {
+ public:
+  /// The cell's recognizer (views: the object's view database), and with a robot in the cell
+  /// its view planner and grasp selector (model: the discriminator; none: the baseline choice,
+  /// the highest object's first feasible grasp).
+  /// @throws InputError for a view database or model that does not suit the cell, or a bad
+  ///         robot block
+  Picker(io::CellConfig cell, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model = {},
+         PickerParams params = {});
+  ~Picker();
+  Picker(Picker&&) noexcept;
+  Picker& operator=(Picker&&) noexcept;
+
+  /// One step on a capture (camera-frame points, NaN allowed) taken from T_world_camera: the
+  /// recognition (in full at the first step, then incrementally, paper Sec. 4.2), added to the
+  /// occupancy map; with a robot, the grasp (paper Sec. 4.3) or, when none is feasible, a drag
+  /// of a part off the walls, and the sensor pose for the next capture (paper Sec. 3) from the
+  /// map without the object to be picked.
+  /// @param picked ids (from the last step's detections) of the objects the robot took since:
+  ///        forgotten before the recognition, so that a thin part's points are not taken for unchanged
+  /// @throws InputError for a picked id the state does not hold (the state is left as it was)
+  PickStepResult step(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
+                      const std::vector<int>& picked = {});
+
+  /// The state in `dir`/state.bin (StepState's versioned, checksummed format), written atomically.
+  void save(const std::filesystem::path& dir) const;
+  /// The state saved in `dir`; a folder without one is a fresh start.
+  /// @throws InputError for a corrupt or foreign state, one made with another view database
+  ///         or another occupancy resolution (the Picker keeps its state then)
+  void load(const std::filesystem::path& dir);
+  /// Forgets every step: the next one recognizes in full.
+  void reset();
+
+  /// A step's top view like the paper's Fig. 7 (save_step_picture with this cell's bin and model).
+  void save_picture(const PickStepResult& result, const std::filesystem::path& path) const;
+
+  int steps() const;
+  /// A copy of the state as save() writes it.
+  StepState state() const;
+  const planning::OccupancyMap& occupancy() const;
+  const io::CellConfig& cell() const;
+  const perception::IncrementalRecognizer& recognizer() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace binpick::pipeline
