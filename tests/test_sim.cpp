@@ -15,7 +15,7 @@
 #include "binpick/planning/grasp_selection.hpp"
 #include "binpick/sim/bin_physics.hpp"
 #include "binpick/sim/picking.hpp"
-#include "../src/sim/failure_sites.hpp"
+#include "../src/pipeline/failure_sites.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -384,7 +384,7 @@ TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWallAndOutOfACorner) {
 TEST(Picking, FailedPicksAreCountedPerObjectAndClearedByAHeldNeighbour) {
   // Objects of 10 cm: failures within 5 cm of each other are one object's; after its second
   // it is reviewed once; a held pick clears the failures within 10 cm of it, and no others.
-  bs::detail::FailureSites sites(0.10);
+  binpick::pipeline::detail::FailureSites sites(0.10);
   const binpick::Vec3 a(0, 0, 0), pushed(0.03, 0, 0), b(0.30, 0, 0);
   sites.failed(a);
   EXPECT_FALSE(sites.review(a));

@@ -1,17 +1,21 @@
 #include "binpick/pipeline/picker.hpp"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "binpick/error.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/view_planning.hpp"
+#include "failure_sites.hpp"
 
 namespace binpick::pipeline {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+constexpr double kDragMoved = 0.01;  // [m] a drag that moved its object less did not free it
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -57,13 +61,19 @@ struct Picker::Impl {
   StepState state;                               // its occupancy bytes only in save()
   planning::OccupancyMap map;
   std::optional<RobotSide> robot;
+  // What report_pick() and report_drag() told (not saved): failed picks where objects lie,
+  // the (object id, grasp) pairs that failed, where drags left their part in place.
+  detail::FailureSites sites;
+  std::vector<std::pair<int, int>> failed;
+  std::vector<Vec3> stuck;
 
   Impl(io::CellConfig c, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model, PickerParams p)
       : cell(std::move(c)),
         params(std::move(p)),
         estimator(estimator_for(cell, std::move(views), params.num_threads)),
         recognizer(estimator, cell.bin, recognition_params(cell, estimator.database(), params.segmenter)),
-        map(cell.bin, occupancy_params(cell)) {
+        map(cell.bin, occupancy_params(cell)),
+        sites(estimator.database().object_diameter()) {
     if (cell.robot) robot.emplace(cell, std::move(model), params.num_threads);
     reset();
   }
@@ -74,29 +84,26 @@ struct Picker::Impl {
     state.model_points = estimator.database().model_points().size();
     state.occupancy_resolution = occupancy_params(cell).resolution;
     map = planning::OccupancyMap(cell.bin, occupancy_params(cell));
+    forget_failures();
   }
 
-  // Paper Sec. 4.3, then Sec. 3: the grasp (or a drag when there is none), then the next view
-  // from the map without the object to be picked.
-  void plan(PickStepResult& r) const {
-    const auto& rec = r.recognition;
-    auto t0 = Clock::now();
-    std::vector<planning::DetectedObject> detected;
-    for (const auto& t : rec.objects) detected.push_back({t.id, t.detection.T_world_object});
-    add_wall_grasps(cell, robot->sampler, detected, params.num_threads);
-    r.grasp = robot->selector.choose(detected, robot->grasps, robot->model_points, rec.memory.points_world);
-    if (!r.grasp->found()) r.drag = robot->selector.plan_drag(detected, robot->model_points, rec.memory.points_world);
-    r.selection_seconds = seconds_since(t0);
-    t0 = Clock::now();
-    planning::OccupancyMap without = map;
-    if (r.grasp->found()) {
-      const int id = r.grasp->candidates.front().object_id;
-      for (const auto& t : rec.objects)
-        if (t.id == id) without.clear(robot->object.mesh.transformed(t.detection.T_world_object));
-    }
-    r.next_view = NextView{robot->planner.plan_later_trial(without), robot->joint_names};
-    r.view_seconds = seconds_since(t0);
+  void forget_failures() {
+    sites = detail::FailureSites(estimator.database().object_diameter());
+    failed.clear();
+    stuck.clear();
   }
+
+  const RobotSide& robot_side() const {
+    if (!robot) throw InputError(cell.source.string(), "robot", "the cell has no robot block: no grasp or view to plan");
+    return *robot;
+  }
+
+  const perception::TrackedObject& detected(const PickStepResult& r, int id) const {
+    for (const auto& o : r.recognition.objects)
+      if (o.id == id) return o;
+    throw InputError("parameter", "object_id", "the step detected no object " + std::to_string(id));
+  }
+
 };
 
 Picker::Picker(io::CellConfig cell, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model,
@@ -109,15 +116,33 @@ Picker& Picker::operator=(Picker&&) noexcept = default;
 
 PickStepResult Picker::step(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                             const std::vector<int>& picked) {
+  PickStepResult r;
+  recognize(r, points_camera, T_world_camera, picked);
+  const auto& im = *impl_;
+  if (!im.robot) return r;
+  // Paper Sec. 4.3, then Sec. 3: the grasp (or a drag when there is none), then the next view
+  // from the map without the object to be picked.
+  choose_grasp(r);
+  if (!r.grasp->found()) plan_drag(r);
+  const auto t0 = Clock::now();
+  planning::OccupancyMap without = im.map;
+  if (r.grasp->found())
+    without.clear(im.robot->object.mesh.transformed(im.detected(r, r.grasp->candidates.front().object_id).detection.T_world_object));
+  r.next_view = NextView{im.robot->planner.plan_later_trial(without), im.robot->joint_names};
+  r.view_seconds += seconds_since(t0);
+  return r;
+}
+
+void Picker::recognize(PickStepResult& r, const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
+                       const std::vector<int>& picked, bool fresh) {
   auto& im = *impl_;
-  auto memory = im.state.memory;
+  auto memory = fresh ? perception::RecognitionMemory{} : im.state.memory;
   for (int id : picked)
     if (!im.recognizer.forget(memory, id))
       throw InputError("parameter", "picked", "holds no object " + std::to_string(id) + " (the ids of the last step's detections)");
-  PickStepResult r;
   const auto t0 = Clock::now();
   r.step = im.state.steps;
-  r.incremental = im.state.steps > 0;
+  r.incremental = !fresh && im.state.steps > 0;
   r.recognition = im.recognizer.recognize(points_camera, T_world_camera, memory);
   r.T_world_camera = r.recognition.T_world_camera;
   // The capture, in the world from its corrected pose, into the occupancy map.
@@ -126,15 +151,93 @@ PickStepResult Picker::step(const std::vector<Eigen::Vector3f>& points_camera, c
   const Eigen::Isometry3f T = r.T_world_camera.cast<float>();
   for (const auto& p : points_camera) points_world.push_back(T * p);
   im.map.insert(points_world, r.T_world_camera.translation());
-  r.recognition_seconds = seconds_since(t0);
+  r.recognition_seconds += seconds_since(t0);
   auto& state = im.state;
-  state.steps += 1;
+  if (!fresh) state.steps += 1;
   state.sensor_poses.push_back(r.T_world_camera);
   if (state.sensor_poses.size() > kSensorPoseHistory)
     state.sensor_poses.erase(state.sensor_poses.begin(), state.sensor_poses.end() - kSensorPoseHistory);
   state.memory = r.recognition.memory;
-  if (im.robot) im.plan(r);
-  return r;
+}
+
+void Picker::choose_grasp(PickStepResult& r) {
+  auto& im = *impl_;
+  const auto& robot = im.robot_side();
+  const auto t0 = Clock::now();
+  const auto& objects = r.recognition.objects;
+  std::vector<planning::DetectedObject> detected;
+  r.given_up = 0;
+  for (const auto& o : objects) {
+    if (im.sites.picks(o.detection.T_world_object.translation()) >= 3) {
+      ++r.given_up;
+      continue;
+    }
+    detected.push_back({o.id, o.detection.T_world_object});
+  }
+  add_wall_grasps(im.cell, robot.sampler, detected, im.params.num_threads);
+  // A failed grasp is not retried on an object that kept its id (its pose was reused).
+  im.failed.erase(std::remove_if(im.failed.begin(), im.failed.end(),
+                                 [&](const auto& f) {
+                                   return std::none_of(objects.begin(), objects.end(),
+                                                       [&](const auto& o) { return o.id == f.first && o.reused; });
+                                 }),
+                  im.failed.end());
+  r.grasp = robot.selector.choose(detected, robot.grasps, robot.model_points, r.recognition.memory.points_world, im.failed);
+  r.selection_seconds += seconds_since(t0);
+}
+
+void Picker::plan_drag(PickStepResult& r) {
+  const auto& im = *impl_;
+  const auto& robot = im.robot_side();
+  const auto t0 = Clock::now();
+  const double same_object = 0.5 * im.estimator.database().object_diameter();
+  std::vector<planning::DetectedObject> detected;
+  int unmoved = 0;
+  for (const auto& o : r.recognition.objects) {
+    const Vec3 p = o.detection.T_world_object.translation();
+    if (std::none_of(im.stuck.begin(), im.stuck.end(), [&](const Vec3& q) { return (q - p).norm() < same_object; }))
+      detected.emplace_back(o.id, o.detection.T_world_object);
+    else
+      ++unmoved;
+  }
+  r.drag = robot.selector.plan_drag(detected, robot.model_points, r.recognition.memory.points_world);
+  if (!r.drag->found() && unmoved > 0)
+    r.drag->reason += (r.drag->reason.empty() ? "" : "; ") + std::to_string(unmoved) +
+                      " object(s) not tried: a drag since the last pick left them in place";
+  r.selection_seconds += seconds_since(t0);
+}
+
+bool Picker::review_due(const PickStepResult& r) {
+  for (const auto& o : r.recognition.objects)
+    if (impl_->sites.review(o.detection.T_world_object.translation())) return true;
+  return false;
+}
+
+planning::ViewPlan Picker::plan_first_view() const { return impl_->robot_side().planner.plan_first_trial(); }
+
+planning::ViewPlan Picker::plan_later_view() const { return impl_->robot_side().planner.plan_later_trial(impl_->map); }
+
+void Picker::report_pick(const PickStepResult& r, bool held) {
+  auto& im = *impl_;
+  if (!r.grasp || !r.grasp->found()) throw InputError("parameter", "grasp", "the step chose no grasp to report on");
+  const auto& best = r.grasp->candidates.front();
+  const auto& object = im.detected(r, best.object_id);
+  const Vec3 where = object.detection.T_world_object.translation();
+  im.stuck.clear();
+  if (held) {
+    im.map.clear(im.robot_side().object.mesh.transformed(object.detection.T_world_object));  // the next plan looks where it was
+    im.recognizer.forget(im.state.memory, best.object_id);
+    im.sites.held(where);
+  } else {
+    im.failed.emplace_back(best.object_id, best.grasp);
+    im.sites.failed(where);
+  }
+}
+
+void Picker::report_drag(const PickStepResult& r, double moved) {
+  auto& im = *impl_;
+  if (!r.drag || !r.drag->found()) throw InputError("parameter", "drag", "the step planned no drag to report on");
+  if (moved < kDragMoved) im.stuck.push_back(im.detected(r, r.drag->object_id).detection.T_world_object.translation());
 }
 
 StepState Picker::state() const {
@@ -168,6 +271,7 @@ void Picker::load(const std::filesystem::path& dir) {
   loaded->occupancy_resolution = resolution;
   impl_->state = std::move(*loaded);
   impl_->map = std::move(map);
+  impl_->forget_failures();
 }
 
 void Picker::reset() { impl_->reset(); }

@@ -18,16 +18,14 @@
 #include "binpick/error.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/pipeline/view_planning.hpp"
+#include "binpick/pipeline/picker.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/sim/bin_physics.hpp"
 #include "cell_scene.hpp"
-#include "failure_sites.hpp"
 
 namespace binpick::sim {
 namespace {
 
-constexpr double kDragMoved = 0.01;  // [m] a drag that moved its object less did not free it
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -253,39 +251,33 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
   if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0 || params.refills < 0)
     throw InputError("parameter", "count", "count must be >= 1, max_steps and refills >= 0");
+  if (!cell.robot) throw InputError(cell.source.string(), "robot", "the closed loop needs a robot block");
   const auto object = io::load_object_model(cell.object, cell.limits);
-  const planning::GraspSampler sampler(object.mesh);
-  const auto grasps = pipeline::grasp_set(cell, sampler);
   const auto model_points = pipeline::grasp_model_points(object);
-  const perception::CvfhCrhIcpEstimator estimator(views, pipeline::estimator_params(cell, views.object_diameter(), params.num_threads));
-  const perception::IncrementalRecognizer recognizer(estimator, cell.bin, pipeline::recognition_params(cell, views, params.segmenter));
-  std::optional<planning::ViewPlanner> planner;
-  if (params.planned_views) planner = pipeline::view_planner(cell, params.num_threads);
-  const auto selector = pipeline::grasp_selector(cell, std::move(model), params.num_threads, planner ? &planner->robot() : nullptr);
+  pipeline::PickerParams picker_params;
+  picker_params.num_threads = params.num_threads;
+  picker_params.segmenter = params.segmenter;
+  pipeline::Picker picker(cell, views, std::move(model), picker_params);
   Pose T_look_again = cell.sensor.T_world_camera;  // when nothing is pickable: the first trial's view
-  if (planner) {
-    const auto first = planner->plan_first_trial();
+  if (params.planned_views) {
+    const auto first = picker.plan_first_view();
     if (!first.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
     T_look_again = first.candidates[static_cast<std::size_t>(first.best)].T_world_camera;
   }
   const auto camera = make_camera(cell, params.noise, params.num_threads);
+  const double same_object = 0.5 * views.object_diameter();
   PickingRunResult run;
   for (int pile = 0; pile <= params.refills; ++pile) {
     const std::uint64_t seed = params.seed + static_cast<std::uint64_t>(pile);
-    planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
+    picker.reset();
     BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
     if (params.placed.empty())
       physics.drop(params.count, seed);
     else
       physics.place(params.placed);
     run.objects += static_cast<int>(physics.objects().size());
-    perception::RecognitionMemory memory;
-    std::vector<std::pair<int, int>> failed;
-    detail::FailureSites sites(views.object_diameter());
-    const double same_object = 0.5 * views.object_diameter();
     run.stop.clear();
     std::vector<Vec3> last_seen;  // where the last step's detections lay
-    std::vector<Vec3> stuck;  // where drags since the last pick left their object (nearly) in place
     const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
     for (int step = 0; step < max_steps; ++step) {
       if (physics.objects().empty()) {
@@ -296,98 +288,51 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       s.pile = pile;
       auto t0 = Clock::now();
       Pose T_world_camera = cell.sensor.T_world_camera;
-      if (planner) {
+      if (params.planned_views) {
         if (step == 0) {
           T_world_camera = T_look_again;
         } else {
-          const auto plan = planner->plan_later_trial(map);
+          const auto plan = picker.plan_later_view();
           T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
         }
       }
       s.view_seconds = seconds_since(t0);
       // The simulated capture stands for the sensor: its rendering is not timed as vision.
-      const auto depth = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_world_camera,
-                                       binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next());
-      t0 = Clock::now();
-      auto recognition = recognizer.recognize(depth.points, T_world_camera, memory);
-      map.insert(to_world(depth.points, recognition.T_world_camera), recognition.T_world_camera.translation());
-      s.recognition_seconds = seconds_since(t0);
-
-      const auto look_from = [&](const Pose& T_view, int stream) {
-        const auto again = camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
-                                         binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream);
-        const auto t_look = Clock::now();
-        recognition = recognizer.recognize(again.points, T_view, {});
-        map.insert(to_world(again.points, recognition.T_world_camera), recognition.T_world_camera.translation());
-        s.recognition_seconds += seconds_since(t_look);
+      const auto capture = [&](const Pose& T_view, std::uint64_t stream) {
+        return camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
+                             binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream).points;
       };
+      pipeline::PickStepResult r;
+      picker.recognize(r, capture(T_world_camera, 0), T_world_camera);
       // An object where two picks failed: seen again from another view before its last try.
       const Pose T_other_view = T_world_camera.isApprox(T_look_again) ? cell.sensor.T_world_camera : T_look_again;
-      for (const auto& o : recognition.objects) {
-        if (!sites.review(o.detection.T_world_object.translation())) continue;
-        look_from(T_other_view, 2);
+      if (picker.review_due(r)) {
+        picker.recognize(r, capture(T_other_view, 2), T_other_view, {}, true);
         s.fallbacks.push_back("re-view failing object");
-        break;
       }
-
-      t0 = Clock::now();
-      const auto choose = [&] {
-        std::vector<planning::DetectedObject> detected;
-        s.given_up = 0;
-        for (const auto& o : recognition.objects) {
-          if (sites.picks(o.detection.T_world_object.translation()) >= 3) {
-            ++s.given_up;
-            continue;
-          }
-          detected.push_back({o.id, o.detection.T_world_object});
-        }
-        pipeline::add_wall_grasps(cell, sampler, detected, params.num_threads);
-        // A failed grasp is not retried on an object that kept its id (its pose was reused).
-        failed.erase(std::remove_if(failed.begin(), failed.end(),
-                                    [&](const auto& f) {
-                                      return std::none_of(recognition.objects.begin(), recognition.objects.end(),
-                                                          [&](const auto& o) { return o.id == f.first && o.reused; });
-                                    }),
-                     failed.end());
-        return selector.choose(detected, grasps, model_points, recognition.memory.points_world, failed);
-      };
-      auto choice = choose();
-      s.selection_seconds = seconds_since(t0);
-      if (!choice.found()) {
+      picker.choose_grasp(r);
+      if (!r.grasp->found()) {
         // Nothing pickable among the objects recognized (or remembered) from this view: one more
         // look from the first trial's view, recognized in full, before giving up.
-        look_from(T_look_again, 1);
+        picker.recognize(r, capture(T_look_again, 1), T_look_again, {}, true);
         s.fallbacks.push_back("look again");
-        t0 = Clock::now();
-        choice = choose();
-        s.selection_seconds += seconds_since(t0);
+        picker.choose_grasp(r);
       }
-      memory = recognition.memory;
-      s.detections = static_cast<int>(recognition.objects.size());
+      s.recognition_seconds = r.recognition_seconds;
+      s.given_up = r.given_up;
+      s.detections = static_cast<int>(r.recognition.objects.size());
       last_seen.clear();
-      for (const auto& o : recognition.objects) last_seen.push_back(o.detection.T_world_object.translation());
-      for (const auto& c : choice.candidates) {
+      for (const auto& o : r.recognition.objects) last_seen.push_back(o.detection.T_world_object.translation());
+      for (const auto& c : r.grasp->candidates) {
         if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
         for (const auto& [a, b] : c.collision_pairs) ++s.collisions[a + " / " + b];
       }
-      if (!choice.found()) {
-        // Still nothing: a part against the walls is dragged off them, to be seen again; not
-        // one that a drag since the last pick did not move.
-        std::vector<planning::DetectedObject> detected;
-        int unmoved = 0;
-        for (const auto& o : recognition.objects) {
-          const Vec3 p = o.detection.T_world_object.translation();
-          if (std::none_of(stuck.begin(), stuck.end(), [&](const Vec3& q) { return (q - p).norm() < same_object; }))
-            detected.emplace_back(o.id, o.detection.T_world_object);
-          else
-            ++unmoved;
-        }
-        t0 = Clock::now();
-        const auto drag = selector.plan_drag(detected, model_points, recognition.memory.points_world);
-        s.selection_seconds += seconds_since(t0);
+      if (!r.grasp->found()) {
+        // Still nothing: a part against the walls is dragged off them, to be seen again.
+        picker.plan_drag(r);
+        s.selection_seconds = r.selection_seconds;
+        const auto& drag = *r.drag;
         s.no_drag = drag.reason;
-        if (!drag.found() && unmoved > 0)
-          s.no_drag += (s.no_drag.empty() ? "" : "; ") + std::to_string(unmoved) + " object(s) not tried: a drag since the last pick left them in place";
         if (drag.found()) {
           s.dragged_id = drag.object_id;
           s.true_id = object_nearest(physics, model_points, drag.T_world_tool_path.front().translation());
@@ -395,10 +340,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
           s.dragged = physics.push(s.true_id, drag.T_world_tool_path).moved;
           s.trial_seconds = seconds_since(t0);
           s.fallbacks.push_back("drag off the wall");
-          if (s.dragged < kDragMoved) {
-            const auto o = std::find_if(detected.begin(), detected.end(), [&](const auto& d) { return d.id == drag.object_id; });
-            stuck.push_back(o->T_world_object.translation());
-          }
+          picker.report_drag(r, s.dragged);
           if (params.progress) {
             char line[200];
             std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, nothing pickable: object %d dragged %.0f mm off the wall",
@@ -410,15 +352,14 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
           run.steps.push_back(s);
           continue;
         }
-      }
-      if (!choice.found()) {
         s.resident_bytes = resident_bytes();
         s.heap_bytes = heap_bytes();
         run.steps.push_back(s);
         run.stop = "nothing pickable";
         break;
       }
-      const auto& best = choice.candidates.front();
+      s.selection_seconds = r.selection_seconds;
+      const auto& best = r.grasp->candidates.front();
       s.object_id = best.object_id;
       s.grasp = best.grasp;
       s.probability = best.probability;
@@ -426,22 +367,12 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       s.true_id = object_nearest(physics, model_points, best.T_world_tool * Vec3(0, 0, -std::min(0.012, cell.gripper.geometry.finger_length / 2)));
       t0 = Clock::now();
       const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
-      stuck.clear();
       s.trial_seconds = seconds_since(t0);
       s.held = result.held;
       s.touched = result.touched;
       ++run.picks;
       run.successes += result.held;
-      const auto it = std::find_if(recognition.objects.begin(), recognition.objects.end(), [&](const auto& o) { return o.id == best.object_id; });
-      const Vec3 where = it->detection.T_world_object.translation();
-      if (result.held) {
-        map.clear(object.mesh.transformed(it->detection.T_world_object));  // the next plan looks where it was
-        recognizer.forget(memory, best.object_id);
-        sites.held(where);
-      } else {
-        failed.emplace_back(best.object_id, best.grasp);
-        sites.failed(where);
-      }
+      picker.report_pick(r, result.held);
       if (params.progress) {
         char line[200];
         std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, object %d grasp %d (p %.2f) %s; %zu left", pile, step,

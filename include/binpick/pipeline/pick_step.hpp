@@ -33,6 +33,7 @@ struct PickStepResult {
   std::optional<planning::GraspChoice> grasp;
   std::optional<planning::DragPlan> drag;  ///< ... a drag off the walls when no grasp was found ...
   std::optional<NextView> next_view;       ///< ... and the next view
+  int given_up = 0;  ///< detections left out of the grasp choice: three picks failed where they lie
   double recognition_seconds = 0.0;  ///< recognition and the occupancy map's update
   double selection_seconds = 0.0;    ///< grasp choice (and drag planning)
   double view_seconds = 0.0;         ///< next-view planning

@@ -47,6 +47,34 @@ class Picker {
   PickStepResult step(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                       const std::vector<int>& picked = {});
 
+  /// The phases of step(), for a caller with fallbacks of its own (sim::run_picking): each
+  /// fills its part of `r` and adds its time.
+  /// Recognition of a capture into the state and the occupancy map; `fresh`: in full, as at
+  /// a first step (a look from another view), the state's objects replaced.
+  void recognize(PickStepResult& r, const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
+                 const std::vector<int>& picked = {}, bool fresh = false);
+  /// The grasp for r's detections (a robot is needed), with what report_pick() told: objects
+  /// where three picks failed are left out (r.given_up), and a grasp that failed is not
+  /// tried again on an object whose pose was reused since.
+  /// @throws InputError for a cell without a robot
+  void choose_grasp(PickStepResult& r);
+  /// When r's grasp choice found none: a drag of a part off the walls (not of a part that a
+  /// drag since the last pick left in place).
+  void plan_drag(PickStepResult& r);
+  /// True once per object, after its second failed pick: time to see it from another view.
+  bool review_due(const PickStepResult& r);
+  /// The sensor pose for a first capture (the bin bottom least occluded) and for a later one
+  /// (the most occluded cells of the occupancy map seen), paper Sec. 3.
+  planning::ViewPlan plan_first_view() const;
+  planning::ViewPlan plan_later_view() const;
+  /// What the robot's try of r's chosen grasp did. Held: the object is forgotten (as `picked`)
+  /// and cleared from the occupancy map, and failures around it are cleared. Failed: counted
+  /// where the object lies. This memory of failures lives in the Picker, not in save().
+  void report_pick(const PickStepResult& r, bool held);
+  /// How far r's drag moved its part [m]: less than 1 cm, and it is not dragged again before
+  /// the next pick.
+  void report_drag(const PickStepResult& r, double moved);
+
   /// The state in `dir`/state.bin (StepState's versioned, checksummed format), written atomically.
   void save(const std::filesystem::path& dir) const;
   /// The state saved in `dir`; a folder without one is a fresh start.

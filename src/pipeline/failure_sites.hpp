@@ -1,12 +1,12 @@
 #pragma once
-// The closed loop's memory of failed picks (sim::run_picking), counted where the object lay:
+// The Picker's memory of failed picks, counted where the object lay:
 // within half its diameter, so that an object a failed pick pushed is still the same one.
 #include <algorithm>
 #include <vector>
 
 #include "binpick/types.hpp"
 
-namespace binpick::sim::detail {
+namespace binpick::pipeline::detail {
 
 class FailureSites {
  public:
@@ -59,4 +59,4 @@ class FailureSites {
   std::vector<Site> sites_;
 };
 
-}  // namespace binpick::sim::detail
+}  // namespace binpick::pipeline::detail
