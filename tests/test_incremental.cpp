@@ -414,6 +414,41 @@ TEST(Picker, AStepGraspsARecognizedObjectAndResumesTheSameFromAStateFolder) {
   EXPECT_EQ(kept.state().occupancy, resumed.state().occupancy);
 }
 
+TEST(Picker, AFailedGraspIsNotRetriedAndThreeFailuresGiveTheObjectUp) {
+  // One L-bracket, the same capture at every step: its pose is reused, so a grasp reported
+  // failed is not chosen again; after two failures it is due for another view (once), after
+  // three it is left out. A held pick forgets it and clears it from the occupancy map.
+  const auto truth = flat_brackets({{-0.12, -0.07, 0.3}});
+  const auto points = render(truth, 3);
+  binpick::pipeline::Picker picker(cell(), estimator().database());
+  std::vector<std::pair<int, int>> tried;
+  for (int failure = 0; failure < 3; ++failure) {
+    const auto r = picker.step(points, cell().sensor.T_world_camera);
+    ASSERT_EQ(r.recognition.objects.size(), 1u);
+    EXPECT_EQ(r.given_up, 0);
+    EXPECT_EQ(picker.review_due(r), failure == 2) << "after the second failure, once";
+    EXPECT_FALSE(picker.review_due(r));
+    ASSERT_TRUE(r.grasp->found()) << "failure " << failure;
+    const auto& chosen = r.grasp->candidates.front();
+    const std::pair<int, int> pick{chosen.object_id, chosen.grasp};
+    EXPECT_EQ(std::count(tried.begin(), tried.end(), pick), 0) << "a failed grasp chosen again";
+    tried.push_back(pick);
+    picker.report_pick(r, false);
+  }
+  const auto given_up = picker.step(points, cell().sensor.T_world_camera);
+  EXPECT_EQ(given_up.given_up, 1);
+  EXPECT_FALSE(given_up.grasp->found());
+  // A fresh Picker picks it, and a held pick forgets it.
+  binpick::pipeline::Picker other(cell(), estimator().database());
+  const auto r = other.step(points, cell().sensor.T_world_camera);
+  ASSERT_TRUE(r.grasp->found());
+  const auto occupied = other.occupancy().occupied_cells().size();
+  other.report_pick(r, true);
+  EXPECT_TRUE(other.state().memory.objects.empty());
+  EXPECT_LT(other.occupancy().occupied_cells().size(), occupied);
+  EXPECT_THROW(other.report_drag(r, 0.0), binpick::InputError) << "the step planned no drag";
+}
+
 // The second capture is taken from a camera whose given pose is 6 mm and 0.6 degrees off: the
 // registration recovers the error and every pose is reused where it was.
 TEST(IncrementalRecognizer, CorrectsAnOffSensorPose) {
