@@ -18,6 +18,7 @@
 #include "binpick/io/detections_io.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
+#include "binpick/pipeline/step_state.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/render/ray_caster.hpp"
 #include "test_paths.hpp"
@@ -338,6 +339,15 @@ TEST(Cli, StepKeepsItsStateAndReusesPoses) {
   const CliRun reset = run(base + frame(2) + " --reset");
   EXPECT_EQ(reset.code, 0) << reset.output;
   EXPECT_NE(reset.output.find("step 0 (full)"), std::string::npos) << reset.output;
+  // A report that cannot be written (its path is a folder) is a failure, not bad input: exit
+  // 1 naming it, and the state is not advanced (it is written last).
+  const auto folder = dir.path() / "a_folder";
+  std::filesystem::create_directories(folder / "inside");
+  const auto state_before = binpick::pipeline::load_step_state(dir.path() / "state")->steps;
+  const CliRun unwritable = run(base + frame(3) + " --out " + folder.string());
+  EXPECT_EQ(unwritable.code, 1) << unwritable.output;
+  EXPECT_NE(unwritable.output.find(folder.string() + ": "), std::string::npos) << unwritable.output;
+  EXPECT_EQ(binpick::pipeline::load_step_state(dir.path() / "state")->steps, state_before);
 }
 
 TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {

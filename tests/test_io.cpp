@@ -8,6 +8,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/io/atomic_file.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
 #include "binpick/io/mesh_io.hpp"
@@ -446,6 +447,28 @@ TEST(DetectionsIo, RoundTrip) {
   EXPECT_EQ(back.warnings, f.warnings);
   write_text(dir.path() / "bad.json", R"({"format_version": 1, "cloud": "x", "segments": 1, "detections": []})");
   EXPECT_THROW(bio::load_detections(dir.path() / "bad.json"), binpick::InputError);  // no T_world_camera
+}
+
+TEST(AtomicFile, FileSystemFailuresAreIoErrorsAndLeaveTheTargetAsItWas) {
+  // A target that is a folder holding a file: the rename fails (EISDIR), an IoError naming
+  // it, not bad input; the folder and its file stay, and no temporary is left beside it.
+  const binpick::test::TempDir dir;
+  const auto target = dir.path() / "report.json";
+  std::filesystem::create_directories(target);
+  write_text(target / "kept.txt", "kept");
+  bio::DetectionsFile f;
+  f.cloud = "frame_000.pcd";
+  try {
+    bio::save_detections(f, target);
+    ADD_FAILURE() << "no error";
+  } catch (const binpick::IoError& e) {
+    EXPECT_EQ(e.path(), target.string());
+  }
+  EXPECT_TRUE(std::filesystem::is_regular_file(target / "kept.txt"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1) << "a temporary left behind";
+  // A folder where a file should be created: an IoError too; a missing folder is bad input.
+  EXPECT_THROW(bio::create_folder(target / "kept.txt" / "below"), binpick::IoError);
+  EXPECT_THROW(bio::save_detections(f, dir.path() / "missing" / "d.json"), binpick::InputError);
 }
 
 TEST(CellConfig, BundledCellsLoad) {

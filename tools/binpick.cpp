@@ -1,6 +1,8 @@
 // binpick command line: parses arguments, builds Params, calls the library, prints results.
-// Exit codes: 0 success, 2 bad input (message names the file and field), 1 any other failure.
+// Exit codes: 0 success, 2 bad input (message names the file and field), 1 any other failure
+// (a file that cannot be written or read: IoError, naming the file).
 // One file per subcommand in tools/commands/.
+#include <filesystem>
 #include <iostream>
 
 #include "binpick/error.hpp"
@@ -32,6 +34,9 @@ int main(int argc, char** argv) {
   } catch (const binpick::InputError& e) {
     std::cerr << "binpick: error: " << e.what() << std::endl;
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {  // the commands' own folders
+    std::cerr << "binpick: error: " << e.path1().string() << ": " << e.code().message() << std::endl;
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "binpick: error: " << e.what() << std::endl;
     return 1;

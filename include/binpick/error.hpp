@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Exceptions thrown by binpick. Library functions throw these for bad input; "nothing
-/// found" is not an error and is reported by an empty Result instead.
+/// Exceptions thrown by binpick. Library functions throw these for bad input and for files
+/// that cannot be written or read; "nothing found" is not an error and is reported by an
+/// empty Result instead. File system failures are IoError, never std::system_error.
 
 #include <stdexcept>
 #include <string>
@@ -32,6 +33,19 @@ class InputError : public Error {
   }
   std::string source_;
   std::string field_;
+};
+
+/// A file that exists (or is to be written) could not be read or written: a full disk, a
+/// missing permission, a path that is a folder. Not the input's fault: the CLI exits 1.
+/// The message reads `path: problem`.
+class IoError : public Error {
+ public:
+  IoError(std::string path, const std::string& problem) : Error(path + ": " + problem), path_(std::move(path)) {}
+
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
 };
 
 }  // namespace binpick

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <cstring>
 #include <string>
 #include <system_error>
 
@@ -38,7 +39,21 @@ void remove_stale_temporaries(const std::filesystem::path& target) {
   }
 }
 
+// Runs a file system operation, its failure as an IoError naming `path`.
+template <typename Op>
+void io_step(const std::filesystem::path& path, Op&& op) {
+  try {
+    op();
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw IoError(path.string(), e.code().message());
+  }
+}
+
 }  // namespace
+
+void create_folder(const std::filesystem::path& folder) {
+  io_step(folder, [&] { std::filesystem::create_directories(folder); });
+}
 
 std::filesystem::path temporary_sibling(const std::filesystem::path& target) {
   static std::atomic<unsigned> counter{0};
@@ -55,7 +70,7 @@ void write_atomically(const std::filesystem::path& target,
   const fs::path tmp = temporary_sibling(target);
   try {
     write(tmp);
-    fs::rename(tmp, target);
+    io_step(target, [&] { fs::rename(tmp, target); });
   } catch (...) {
     std::error_code ignored;
     fs::remove_all(tmp, ignored);
@@ -66,20 +81,22 @@ void write_atomically(const std::filesystem::path& target,
 void replace_folder(const std::filesystem::path& folder, const std::filesystem::path& target) {
   namespace fs = std::filesystem;
   if (!fs::exists(target)) {
-    fs::rename(folder, target);
+    io_step(target, [&] { fs::rename(folder, target); });
     return;
   }
   // One step: `folder` becomes `target`, the old target takes `folder`'s name.
   if (::renameat2(AT_FDCWD, folder.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
     if (errno != EINVAL && errno != ENOSYS)  // a file system without RENAME_EXCHANGE: two renames
-      throw std::system_error(errno, std::generic_category(), "cannot replace " + target.string());
+      throw IoError(target.string(), std::string("cannot be replaced: ") + std::strerror(errno));
     const fs::path old = temporary_sibling(target);
-    fs::rename(target, old);
-    fs::rename(folder, target);
-    fs::remove_all(old);
+    io_step(target, [&] {
+      fs::rename(target, old);
+      fs::rename(folder, target);
+      fs::remove_all(old);
+    });
     return;
   }
-  fs::remove_all(folder);
+  io_step(folder, [&] { fs::remove_all(folder); });
 }
 
 }  // namespace binpick::io

@@ -46,7 +46,7 @@ class BinaryWriter {
       out.write(reinterpret_cast<const char*>(&sum), sizeof(sum));
       out.write(bytes_.data(), static_cast<std::streamsize>(bytes_.size()));
       out.close();
-      if (!out) throw InputError(path.string(), "", "write failed");
+      if (!out) throw IoError(path.string(), "write failed");
     });
   }
 
@@ -62,6 +62,7 @@ class BinaryReader {
     if (!std::filesystem::is_regular_file(path)) throw InputError(source_, "", std::string(what) + " not found");
     check_file_size(path);
     std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(source_, "cannot be read");
     char head[8] = {};
     std::uint32_t file_version = 0;
     std::uint64_t size = 0, sum = 0;

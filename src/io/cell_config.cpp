@@ -427,7 +427,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
     std::ofstream file(tmp);
     file << out.c_str() << "\n";
     file.close();
-    if (!file) throw InputError(path.string(), "", "write failed");
+    if (!file) throw IoError(path.string(), "write failed");
   });
 }
 

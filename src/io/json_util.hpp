@@ -23,6 +23,7 @@ inline Json read_json_file(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) throw InputError(path.string(), "", "file not found");
   check_file_size(path);
   std::ifstream in(path);
+  if (!in) throw IoError(path.string(), "cannot be read");
   try {
     return Json::parse(in);
   } catch (const Json::exception& e) {  // parse errors, and number overflow (out_of_range)
@@ -35,7 +36,7 @@ inline void write_json_file(const Json& j, const std::filesystem::path& path) {
     std::ofstream out(tmp);
     out << j.dump(2) << "\n";
     out.close();
-    if (!out) throw InputError(path.string(), "", "write failed");
+    if (!out) throw IoError(path.string(), "write failed");
   });
 }
 

@@ -78,7 +78,7 @@ geometry::TriangleMesh load_mesh(const std::filesystem::path& path, double scale
 void save_stl(const geometry::TriangleMesh& mesh, const std::filesystem::path& path) {
   write_atomically(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path.string(), "", "cannot open for writing");
+    if (!out) throw IoError(path.string(), "cannot be opened for writing");
     char header[80] = "binary STL written by binpick, metres";
     out.write(header, sizeof(header));
     const auto count = static_cast<std::uint32_t>(mesh.triangles.size());
@@ -94,7 +94,7 @@ void save_stl(const geometry::TriangleMesh& mesh, const std::filesystem::path& p
       out.write(reinterpret_cast<const char*>(&attribute), sizeof(attribute));
     }
     out.close();
-    if (!out) throw InputError(path.string(), "", "write failed");
+    if (!out) throw IoError(path.string(), "write failed");
   });
 }
 

@@ -57,6 +57,7 @@ void check_pcd_layout(const std::filesystem::path& path, const InputLimits& limi
   check_file_size(path, limits);
   const std::uint64_t file_bytes = std::filesystem::file_size(path);
   std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(source, "cannot be read");
   std::uint64_t points = 0, width = 0, height = 1, fields = 0, point_step = 0, allocated_step = 0;
   bool has_points = false;
   std::vector<std::uint64_t> sizes, counts;
@@ -174,7 +175,7 @@ void save_capture(const CapturedCloud& capture, const std::filesystem::path& pat
   cloud.sensor_orientation_ = Eigen::Quaternionf(capture.T_world_camera.linear().cast<float>());
   write_atomically(path, [&](const std::filesystem::path& tmp) {
     if (pcl::PCDWriter().writeBinaryCompressed(tmp.string(), cloud) != 0)
-      throw InputError(path.string(), "", "cannot write PCD");
+      throw IoError(path.string(), "cannot write PCD");
   });
 }
 
@@ -205,7 +206,7 @@ void save_labels(const std::vector<int>& ids, int width, int height, const std::
   for (std::size_t i = 0; i < ids.size(); ++i) labels[i].label = static_cast<std::uint32_t>(ids[i]);
   write_atomically(path, [&](const std::filesystem::path& tmp) {
     if (pcl::PCDWriter().writeBinaryCompressed(tmp.string(), labels) != 0)
-      throw InputError(path.string(), "", "cannot write PCD");
+      throw IoError(path.string(), "cannot write PCD");
   });
 }
 

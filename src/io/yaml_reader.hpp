@@ -225,7 +225,8 @@ inline YamlMap load_yaml_file(const std::string& source, const std::set<std::str
   try {
     root = YAML::LoadFile(source);
   } catch (const YAML::BadFile&) {
-    throw InputError(source, "", "cannot open file");
+    if (std::filesystem::exists(source)) throw IoError(source, "cannot be read");
+    throw InputError(source, "", "file not found");
   } catch (const YAML::Exception& e) {
     throw InputError(source, "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "../io/binary_io.hpp"
+#include "binpick/io/atomic_file.hpp"
 
 namespace binpick::pipeline {
 namespace {
@@ -39,7 +40,7 @@ Pose get_pose(io::detail::BinaryReader& r, const char* field) {
 std::filesystem::path step_state_path(const std::filesystem::path& dir) { return dir / "state.bin"; }
 
 void save_step_state(const StepState& s, const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir);
+  io::create_folder(dir);
   io::detail::BinaryWriter w;
   w.put<std::int32_t>(s.steps);
   w.put(s.object_diameter);

@@ -14,11 +14,11 @@ namespace binpick::pipeline::detail {
 inline void write_png(const cv::Mat& image, const std::filesystem::path& path) {
   io::write_atomically(path, [&](const std::filesystem::path& tmp) {
     std::vector<unsigned char> png;
-    if (!cv::imencode(".png", image, png)) throw InputError(path.string(), "", "PNG encoding failed");
+    if (!cv::imencode(".png", image, png)) throw Error(path.string() + ": PNG encoding failed");
     std::ofstream out(tmp, std::ios::binary);
     out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
     out.close();
-    if (!out) throw InputError(path.string(), "", "write failed");
+    if (!out) throw IoError(path.string(), "write failed");
   });
 }
 

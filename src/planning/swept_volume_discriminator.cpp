@@ -364,7 +364,7 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
   std::ofstream out(path, std::ios::app | std::ios::binary);
   out.write(lines.data(), static_cast<std::streamsize>(lines.size()));  // one write: whole lines
   out.close();
-  if (!out) throw InputError(path.string(), "", "cannot append to the training set");
+  if (!out) throw IoError(path.string(), "cannot append to the training set");
 }
 
 std::vector<TrainingSample> load_training_set(const std::filesystem::path& path) {

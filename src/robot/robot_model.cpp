@@ -189,7 +189,8 @@ Geometry link_geometry(const urdf::Collision& c, const std::filesystem::path& ur
 RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelParams& params) {
   if (std::filesystem::exists(urdf)) io::check_file_size(urdf, params.limits);
   std::ifstream in(urdf);
-  if (!in) throw InputError(urdf.string(), "", "cannot be read");
+  if (!in && std::filesystem::exists(urdf)) throw IoError(urdf.string(), "cannot be read");
+  if (!in) throw InputError(urdf.string(), "", "file not found");
   std::stringstream xml;
   xml << in.rdbuf();
   const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml.str());

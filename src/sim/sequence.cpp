@@ -110,7 +110,7 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
   const render::DepthCamera ideal(ideal_params);
 
   const fs::path tmp = io::temporary_sibling(out_dir);
-  fs::create_directories(tmp);
+  io::create_folder(tmp);
   SequenceResult result;
   try {
     const auto t0 = std::chrono::steady_clock::now();

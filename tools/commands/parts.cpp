@@ -5,6 +5,7 @@
 
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/geometry/symmetry.hpp"
+#include "binpick/io/atomic_file.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "commands.hpp"
 
@@ -22,7 +23,7 @@ Command add_parts(CLI::App& app) {
   cmd->add_option("--name", o->names, "parts to write (default: all)")->check(CLI::IsMember(geometry::part_names()));
   cmd->add_option("--seed", o->seed, "draw each part's dimensions from this seed (default: the nominal part)");
   return {cmd, [o] {
-            fs::create_directories(o->out);
+            io::create_folder(o->out);
             for (const auto& name : o->names.empty() ? geometry::part_names() : o->names) {
               const auto part = geometry::make_part(name, o->seed);
               const auto symmetries = geometry::detect_symmetries(part.mesh);

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/io/atomic_file.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
@@ -35,7 +36,7 @@ perception::ViewDatabase step_views(const StepOptions& o, const io::CellConfig& 
   if (fs::exists(cached) && !o.reset) return perception::ViewDatabase::load(cached);
   progress("rendering the view database of the cell's object into " + cached.string());
   auto db = load_or_build_views(cell, std::nullopt, o.threads);
-  fs::create_directories(o.state);
+  io::create_folder(o.state);
   db.save(cached);
   return db;
 }

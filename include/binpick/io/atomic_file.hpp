@@ -7,6 +7,12 @@
 
 namespace binpick::io {
 
+/// Errors: IoError when the file system fails (the rename, a folder to create), InputError
+/// when the target's folder does not exist.
+
+/// Creates `folder` and its parents where missing.
+void create_folder(const std::filesystem::path& folder);
+
 /// Calls `write(tmp)` with a temporary path in the target's folder, then renames it to
 /// `target`. If `write` throws, the temporary is removed and `target` is left untouched.
 void write_atomically(const std::filesystem::path& target,
