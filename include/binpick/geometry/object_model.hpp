@@ -16,7 +16,7 @@ struct ObjectModel {
   std::string name;
   TriangleMesh mesh;                ///< visual surface (rendering, views, pose metrics)
   std::vector<Primitive> collision; ///< convex decomposition used by the physics
-  Symmetries symmetries;            ///< its symmetry group (DESIGN.md Sec. 6): poses equal under it are one
+  Symmetries symmetries;            ///< its symmetry group (docs/architecture.md, "Metrics"): poses equal under it are one
   double density = 1200.0;          ///< [kg/m^3] for the physics
   std::vector<std::string> warnings;///< what loading noticed (a mesh that is not watertight)
 

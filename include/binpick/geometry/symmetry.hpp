@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Symmetries of an object (DESIGN.md Sec. 6): the rigid transformations that map its surface
+/// Symmetries of an object (docs/architecture.md, "Metrics"): the rigid transformations that map its surface
 /// onto itself within a tolerance, as the BOP benchmark defines them: discrete ones, and
 /// continuous ones (any angle about an axis), discretized where a metric needs a finite set.
 

@@ -20,7 +20,7 @@ constexpr int kSequenceFormatVersion = 1;
 struct ObjectTruth {
   int id = 0;
   Pose T_world_object = Pose::Identity();
-  double visible_fraction = 0.0;  ///< pixels seen in the scene / pixels seen alone (DESIGN.md Sec. 6)
+  double visible_fraction = 0.0;  ///< pixels seen in the scene / pixels seen alone (docs/architecture.md, "Metrics")
   int visible_pixels = 0;         ///< pixels seen in the scene (noise-free)
 };
 

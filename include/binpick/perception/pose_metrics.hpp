@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Pose errors (DESIGN.md Sec. 6). Symmetry-aware ones take the object's symmetry group as
+/// Pose errors (docs/architecture.md, "Metrics"). Symmetry-aware ones take the object's symmetry group as
 /// the list of its transformations (geometry::Symmetries::transformations(), the identity
 /// among them) and score the estimate against the nearest symmetric copy of the truth: ADD
 /// under the group, and BOP's MSSD and MSPD. ADD-S (closest points) is kept for comparison:

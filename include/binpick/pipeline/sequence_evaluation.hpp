@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Evaluation of recognition on a recorded sequence against its ground truth (DESIGN.md
-/// Sec. 6), every pose error under the object's symmetry group: recall (ADD under the group
+/// Evaluation of recognition on a recorded sequence against its ground truth (docs/architecture.md,
+/// "Metrics"), every pose error under the object's symmetry group: recall (ADD under the group
 /// within 0.1 x the diameter) over objects with visible_fraction >= 0.5 and over all,
 /// precision, BOP's MSSD and MSPD recall over their thresholds and their average recall, pose
 /// errors and time per stage, per frame and in total; full recognition of every frame, or

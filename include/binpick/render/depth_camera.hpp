@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// A structured-light depth sensor simulated by ray casting (DESIGN.md Sec. 5).
+/// A structured-light depth sensor simulated by ray casting (docs/architecture.md, "The simulated cell").
 
 #include <cstdint>
 #include <vector>

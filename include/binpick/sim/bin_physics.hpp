@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// MuJoCo physics of the bin cell: dropping a pile, and picks by a two-finger gripper that
-/// disturb the neighbours they touch (DESIGN.md Sec. 5). MuJoCo types stay in src/.
+/// disturb the neighbours they touch (docs/architecture.md, "The simulated cell"). MuJoCo types stay in src/.
 
 #include <cstdint>
 #include <memory>
