@@ -1,7 +1,7 @@
 #include "binpick/pipeline/picker.hpp"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "binpick/error.hpp"
@@ -103,7 +103,6 @@ struct Picker::Impl {
       if (o.id == id) return o;
     throw InputError("parameter", "object_id", "the step detected no object " + std::to_string(id));
   }
-
 };
 
 Picker::Picker(io::CellConfig cell, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model,
