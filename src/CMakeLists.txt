@@ -41,6 +41,7 @@ add_library(binpick
   pipeline/learning_curve.cpp
   pipeline/pick_step.cpp
   pipeline/picker.cpp
+  pipeline/serve.cpp
   pipeline/sequence_evaluation.cpp
   pipeline/step_picture.cpp
   pipeline/step_state.cpp

@@ -350,6 +350,62 @@ TEST(Cli, StepKeepsItsStateAndReusesPoses) {
   EXPECT_EQ(binpick::pipeline::load_step_state(dir.path() / "state")->steps, state_before);
 }
 
+TEST(Cli, ServeAnswersAHundredStepsAndEveryMalformedRequest) {
+  // 100 steps over the demo's four frames (from files and inline), with malformed requests
+  // among them: an answer per request, in order, each with its id; errors do not stop the
+  // service or advance the state, and the state saved after each step holds all 100.
+  binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const auto frame = [&demo](int k) { return (demo / ("frame_00" + std::to_string(k) + ".pcd")).string(); };
+  const auto inline_frame = [&](int k) {
+    const auto capture = binpick::io::load_capture(frame(k));
+    nlohmann::json points = nlohmann::json::array(), pose = nlohmann::json::array();
+    for (const auto& p : capture.cloud)
+      points.push_back(std::isfinite(p.x) ? nlohmann::json{p.x, p.y, p.z} : nlohmann::json(nullptr));
+    for (int r = 0; r < 4; ++r) pose.push_back({capture.T_world_camera(r, 0), capture.T_world_camera(r, 1), capture.T_world_camera(r, 2), capture.T_world_camera(r, 3)});
+    return nlohmann::json{{"points", points}, {"T_world_camera", pose}};
+  };
+  const std::vector<std::string> malformed = {"{not json", R"({"cloud": "missing.pcd", "id": "m1"})",
+                                              R"({"cloud": 3, "points": [], "id": "m2"})", R"({"picked": [1], "id": "m3"})"};
+  std::ofstream requests(dir.path() / "requests.jsonl");
+  std::vector<std::string> ids;
+  for (int k = 0; k < 100; ++k) {
+    nlohmann::json request = k % 50 == 5 ? inline_frame(k % 4) : nlohmann::json{{"cloud", frame(k % 4)}};
+    request["id"] = k;
+    requests << request.dump() << "\n";
+    ids.push_back(std::to_string(k));
+    if (k % 30 == 10) {
+      requests << malformed[static_cast<std::size_t>(k / 30)] << "\n";
+      ids.push_back("error");
+    }
+  }
+  requests.close();
+  const auto state = dir.path() / "state";
+  const CliRun served = run("serve --cell " + (demo / "cell.yaml").string() + " --state " + state.string() + " < " +
+                            (dir.path() / "requests.jsonl").string() + " > " + (dir.path() / "answers.jsonl").string());
+  ASSERT_EQ(served.code, 0) << served.output;
+  std::ifstream in(dir.path() / "answers.jsonl");
+  std::vector<nlohmann::json> answers;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("binpick: ", 0) != 0) answers.push_back(nlohmann::json::parse(line));  // stderr's progress lines too
+  ASSERT_EQ(answers.size(), ids.size());
+  int steps = 0;
+  for (std::size_t i = 0; i < answers.size(); ++i) {
+    if (ids[i] == "error") {
+      EXPECT_EQ(answers[i]["kind"], "input") << answers[i].dump();
+      continue;
+    }
+    ASSERT_FALSE(answers[i].contains("error")) << answers[i].dump();
+    EXPECT_EQ(answers[i]["id"].dump(), ids[i]);
+    EXPECT_EQ(answers[i]["step"].get<int>(), steps++);
+    EXPECT_GE(answers[i]["detections"].size(), 3u) << "step " << steps;
+  }
+  EXPECT_EQ(answers[ids.size() - 1]["mode"], "incremental");
+  EXPECT_EQ(answers[11]["kind"], "input");
+  EXPECT_TRUE(answers[11]["id"].is_null()) << "the unparsable request has no id";
+  EXPECT_EQ(binpick::pipeline::load_step_state(state)->steps, 100);
+}
+
 TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   binpick::test::TempDir dir;
   const auto read = [](const std::filesystem::path& p) {

@@ -6,6 +6,7 @@ add_executable(binpick_cli
   commands/parts.cpp
   commands/plan_view.cpp
   commands/recognize.cpp
+  commands/serve.cpp
   commands/step.cpp
   commands/views.cpp
 )

@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<cli::Command> commands{cli::add_parts(app), cli::add_views(app), cli::add_recognize(app),
                                      cli::add_step(app),  cli::add_eval(app),  cli::add_bench(app),
-                                     cli::add_plan_view(app)};
+                                     cli::add_plan_view(app), cli::add_serve(app)};
 #ifdef BINPICK_WITH_SIM
   commands.push_back(cli::add_simulate(app));
   commands.push_back(cli::add_train(app));

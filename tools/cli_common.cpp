@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/io/atomic_file.hpp"
 #include "binpick/io/mesh_io.hpp"
 
 namespace binpick::cli {
@@ -18,6 +19,18 @@ perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const s
   params.num_threads = threads;
   const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
   return perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh));
+}
+
+perception::ViewDatabase state_views(const io::CellConfig& cell, const std::optional<fs::path>& views, const fs::path& state,
+                                     bool reset, int threads) {
+  if (views) return perception::ViewDatabase::load(*views);
+  const fs::path cached = state / "views.views";
+  if (fs::exists(cached) && !reset) return perception::ViewDatabase::load(cached);
+  progress("rendering the view database of the cell's object into " + cached.string());
+  auto db = load_or_build_views(cell, std::nullopt, threads);
+  io::create_folder(state);
+  db.save(cached);
+  return db;
 }
 
 std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, const fs::path& path) {

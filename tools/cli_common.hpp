@@ -30,6 +30,11 @@ void progress(const std::string& line);
 /// The view database from `views`, or rendered from the cell's object.
 perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads);
 
+/// The view database of a state folder (binpick step, binpick serve): `views`, else the one
+/// cached in the folder, else rendered from the cell's object and cached there.
+perception::ViewDatabase state_views(const io::CellConfig& cell, const std::optional<fs::path>& views, const fs::path& state,
+                                     bool reset, int threads);
+
 /// The capture's points (camera frame).
 /// @throws InputError when the coordinates look like millimetres
 std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, const fs::path& path);

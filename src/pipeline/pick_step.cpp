@@ -14,7 +14,9 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
   return planning::OccupancyMap::from_bytes(bin, params, state.occupancy);
 }
 
-void save_step_report(const PickStepResult& r, const std::filesystem::path& path) {
+namespace {
+
+io::detail::Json report_json(const PickStepResult& r) {
   using io::detail::Json;
   const NextView* next_view = r.next_view ? &*r.next_view : nullptr;
   const planning::GraspChoice* grasp = r.grasp ? &*r.grasp : nullptr;
@@ -99,7 +101,15 @@ void save_step_report(const PickStepResult& r, const std::filesystem::path& path
     }
     j["next_view"] = v;
   }
-  io::detail::write_json_file(j, path);
+  return j;
+}
+
+}  // namespace
+
+std::string step_report(const PickStepResult& result) { return report_json(result).dump(); }
+
+void save_step_report(const PickStepResult& result, const std::filesystem::path& path) {
+  io::detail::write_json_file(report_json(result), path);
 }
 
 }  // namespace binpick::pipeline

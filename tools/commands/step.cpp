@@ -3,7 +3,6 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
-#include "binpick/io/atomic_file.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
@@ -28,19 +27,6 @@ struct StepOptions {
   int threads = 2;
 };
 
-// The view database: --views, else the one cached in the state folder, else rendered from the
-// cell's object and cached there.
-perception::ViewDatabase step_views(const StepOptions& o, const io::CellConfig& cell) {
-  if (o.views) return perception::ViewDatabase::load(*o.views);
-  const fs::path cached = o.state / "views.views";
-  if (fs::exists(cached) && !o.reset) return perception::ViewDatabase::load(cached);
-  progress("rendering the view database of the cell's object into " + cached.string());
-  auto db = load_or_build_views(cell, std::nullopt, o.threads);
-  io::create_folder(o.state);
-  db.save(cached);
-  return db;
-}
-
 int run_step(const StepOptions& o) {
   const auto cell = io::load_cell_config(o.cell);
   auto capture = io::load_capture(o.cloud, cell.limits);
@@ -52,7 +38,7 @@ int run_step(const StepOptions& o) {
   pipeline::PickerParams params;
   params.num_threads = o.threads;
   params.segmenter = o.segmenter;
-  pipeline::Picker picker(cell, step_views(o, cell), std::move(model), params);
+  pipeline::Picker picker(cell, state_views(cell, o.views, o.state, o.reset, o.threads), std::move(model), params);
   if (!o.reset) picker.load(o.state);
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
   if (o.out) pipeline::save_step_report(result, *o.out);

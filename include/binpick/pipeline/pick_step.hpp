@@ -50,6 +50,8 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
 /// cells seen), and the drag when given (no grasp found: the object, the tool's path and the
 /// joints along it, the direction and distance; or why none). Written atomically.
 void save_step_report(const PickStepResult& result, const std::filesystem::path& path);
+/// The same document on one line (binpick serve's answer).
+std::string step_report(const PickStepResult& result);
 
 struct StepPictureParams {
   double cell_size = 0.005;  ///< [m] grid cell of the bin floor
