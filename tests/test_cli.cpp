@@ -3,13 +3,19 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -404,6 +410,56 @@ TEST(Cli, ServeAnswersAHundredStepsAndEveryMalformedRequest) {
   EXPECT_EQ(answers[11]["kind"], "input");
   EXPECT_TRUE(answers[11]["id"].is_null()) << "the unparsable request has no id";
   EXPECT_EQ(binpick::pipeline::load_step_state(state)->steps, 100);
+}
+
+TEST(Cli, ServeOnAUnixSocketAnswersClientsOneAfterAnother) {
+  // Two clients in turn on one service: each gets its answers in order, the second continues
+  // the first's state, and a stopped service has saved every step.
+  binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const auto socket_path = dir.path() / "binpick.sock", state = dir.path() / "state";
+  const std::string command = std::string(BINPICK_CLI) + " serve --cell " + (demo / "cell.yaml").string() + " --state " +
+                              state.string() + " --socket " + socket_path.string() + " 2>/dev/null";
+  const pid_t server = fork();
+  ASSERT_GE(server, 0);
+  if (server == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + command).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto request = [&](const std::vector<std::string>& lines) {
+    const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::strcpy(address.sun_path, socket_path.c_str());
+    for (int tries = 0; connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0 && tries < 600; ++tries)
+      usleep(100000);  // the service renders its view database first
+    std::string out;
+    for (const auto& l : lines) out += l + "\n";
+    EXPECT_EQ(write(fd, out.data(), out.size()), static_cast<ssize_t>(out.size()));
+    shutdown(fd, SHUT_WR);
+    std::string in;
+    char buffer[65536];
+    for (ssize_t n; (n = read(fd, buffer, sizeof(buffer))) > 0;) in.append(buffer, static_cast<std::size_t>(n));
+    close(fd);
+    std::vector<nlohmann::json> answers;
+    std::istringstream stream(in);
+    for (std::string line; std::getline(stream, line);) answers.push_back(nlohmann::json::parse(line));
+    return answers;
+  };
+  const auto frame = [&demo](int k) { return "{\"cloud\": \"" + (demo / ("frame_00" + std::to_string(k) + ".pcd")).string() + "\"}"; };
+  const auto first = request({frame(0), "[1, 2]", frame(1)});
+  const auto second = request({frame(2)});
+  kill(server, SIGTERM);
+  int status = 0;
+  waitpid(server, &status, 0);
+  ASSERT_EQ(first.size(), 3u);
+  EXPECT_EQ(first[0]["step"], 0);
+  EXPECT_EQ(first[1]["kind"], "input");
+  EXPECT_EQ(first[2]["step"], 1);
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0]["step"], 2);
+  EXPECT_EQ(second[0]["mode"], "incremental");
+  EXPECT_EQ(binpick::pipeline::load_step_state(state)->steps, 3);
 }
 
 TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {

@@ -1,5 +1,14 @@
-// binpick serve: picking steps for a robot controller, one JSON request per line on stdin,
-// one JSON answer per line on stdout (pipeline/serve.hpp), the state in memory.
+// binpick serve: picking steps for a robot controller, one JSON request per line on stdin
+// (or on each connection to a Unix socket), one JSON answer per line back
+// (pipeline/serve.hpp), the state in memory.
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <functional>
 #include <iostream>
 
 #include "binpick/error.hpp"
@@ -17,9 +26,66 @@ struct ServeOptions {
   std::optional<fs::path> views;
   std::optional<fs::path> model;
   std::optional<std::string> segmenter;
+  std::optional<fs::path> socket;
   bool reset = false;
   int threads = 2;
 };
+
+bool send_all(int fd, const std::string& bytes) {
+  for (std::size_t sent = 0; sent < bytes.size();) {
+    const ssize_t m = ::send(fd, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+    if (m < 0 && errno == EINTR) continue;
+    if (m <= 0) return false;
+    sent += static_cast<std::size_t>(m);
+  }
+  return true;
+}
+
+// Serves the clients of a Unix stream socket at `path`, one connection after another, until
+// the process is stopped: each connection's lines answered in order.
+void serve_socket(const fs::path& path, const std::function<std::string(const std::string&)>& answer) {
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (path.string().size() >= sizeof(address.sun_path)) throw InputError(path.string(), "--socket", "path too long for a Unix socket");
+  std::strcpy(address.sun_path, path.c_str());
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0) {
+    if (!S_ISSOCK(st.st_mode)) throw InputError(path.string(), "--socket", "exists and is not a socket");
+    ::unlink(path.c_str());  // a socket left by a process that stopped
+  }
+  const int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (listener < 0 || ::bind(listener, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0 || ::listen(listener, 4) != 0)
+    throw IoError(path.string(), std::string("cannot listen: ") + std::strerror(errno));
+  progress("serving on " + path.string());
+  for (;;) {
+    const int client = ::accept4(listener, nullptr, nullptr, SOCK_CLOEXEC);
+    if (client < 0) {
+      if (errno == EINTR) continue;
+      throw IoError(path.string(), std::string("accept failed: ") + std::strerror(errno));
+    }
+    std::string pending;
+    char buffer[65536];
+    for (bool open = true; open;) {
+      const ssize_t n = ::read(client, buffer, sizeof(buffer));
+      if (n < 0 && errno == EINTR) continue;
+      open = n > 0;
+      if (open)
+        pending.append(buffer, static_cast<std::size_t>(n));
+      else if (!pending.empty())
+        pending += '\n';  // the last line, without its newline
+      for (std::size_t end; (end = pending.find('\n')) != std::string::npos;) {
+        const std::string line = pending.substr(0, end);
+        pending.erase(0, end + 1);
+        if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+        if (!send_all(client, answer(line) + "\n")) {  // the client went away
+          open = false;
+          break;
+        }
+      }
+    }
+    ::close(client);
+  }
+}
 
 int run_serve(const ServeOptions& o) {
   const auto cell = io::load_cell_config(o.cell);
@@ -31,13 +97,10 @@ int run_serve(const ServeOptions& o) {
   params.segmenter = o.segmenter;
   pipeline::Picker picker(cell, state_views(cell, o.views, o.state, o.reset, o.threads), std::move(model), params);
   if (!o.reset) picker.load(o.state);
-  progress("serving: one JSON request per line on stdin (state in " + o.state.string() + ")");
-  std::string line;
-  for (int number = 1; std::getline(std::cin, line); ++number) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::string answer;
+  int number = 0;
+  const auto answer = [&](const std::string& line) {
     try {
-      const auto request = pipeline::parse_step_request(line, "request " + std::to_string(number), cell.limits);
+      const auto request = pipeline::parse_step_request(line, "request " + std::to_string(++number), cell.limits);
       std::vector<Eigen::Vector3f> points = request.points_camera;
       Pose T_world_camera = request.T_world_camera.value_or(Pose::Identity());
       if (request.cloud) {
@@ -47,16 +110,22 @@ int run_serve(const ServeOptions& o) {
       }
       const auto result = picker.step(points, T_world_camera, request.picked);
       picker.save(o.state);  // before the answer: an answered step is never lost
-      answer = pipeline::step_answer(result, request);
+      return pipeline::step_answer(result, request);
     } catch (const InputError& e) {
-      answer = pipeline::error_answer(e.what(), "input", line);
+      return pipeline::error_answer(e.what(), "input", line);
     } catch (const IoError& e) {
-      answer = pipeline::error_answer(e.what(), "io", line);
+      return pipeline::error_answer(e.what(), "io", line);
     } catch (const std::exception& e) {
-      answer = pipeline::error_answer(e.what(), "failure", line);
+      return pipeline::error_answer(e.what(), "failure", line);
     }
-    std::cout << answer << std::endl;
+  };
+  if (o.socket) {
+    serve_socket(*o.socket, answer);
+    return 0;
   }
+  progress("serving: one JSON request per line on stdin (state in " + o.state.string() + ")");
+  for (std::string line; std::getline(std::cin, line);)
+    if (line.find_first_not_of(" \t\r") != std::string::npos) std::cout << answer(line) << std::endl;
   return 0;
 }
 
@@ -69,6 +138,7 @@ Command add_serve(CLI::App& app) {
   cmd->add_option("--state", o->state, "state folder: loaded at the start, saved after every step")->required();
   cmd->add_option("--views", o->views, "view database; default: rendered from the cell's object, cached in the state folder");
   cmd->add_option("--model", o->model, "grasp discriminator (binpick train); default: the baseline choice (highest object)");
+  cmd->add_option("--socket", o->socket, "listen on this Unix socket instead of stdin (clients one after another)");
   cmd->add_flag("--reset", o->reset, "start over: ignore the state in the folder");
   add_segmenter_option(cmd, o->segmenter);
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
