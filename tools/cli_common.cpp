@@ -33,6 +33,28 @@ perception::ViewDatabase state_views(const io::CellConfig& cell, const std::opti
   return db;
 }
 
+void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::string& state_help) {
+  cmd->add_option("--cell", o.cell, "cell configuration (YAML)")->required();
+  cmd->add_option("--state", o.state, state_help)->required();
+  cmd->add_option("--views", o.views, "view database; default: rendered from the cell's object, cached in the state folder");
+  cmd->add_option("--model", o.model, "grasp discriminator (binpick train); default: the baseline choice (highest object)");
+  cmd->add_flag("--reset", o.reset, "start over: ignore the state in the folder");
+  add_segmenter_option(cmd, o.segmenter);
+  cmd->add_option("--threads", o.threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+}
+
+pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFolderOptions& o) {
+  if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
+  std::optional<planning::SweptVolumeDiscriminator> model;
+  if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
+  pipeline::PickerParams params;
+  params.num_threads = o.threads;
+  params.segmenter = o.segmenter;
+  pipeline::Picker picker(cell, state_views(cell, o.views, o.state, o.reset, o.threads), std::move(model), params);
+  if (!o.reset) picker.load(o.state);
+  return picker;
+}
+
 std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, const fs::path& path) {
   // Units: a depth sensor sees at most a few metres; larger coordinates mean millimetres.
   float extent = 0.0f;

@@ -12,6 +12,7 @@
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
+#include "binpick/pipeline/picker.hpp"
 
 namespace binpick::cli {
 
@@ -34,6 +35,24 @@ perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const s
 /// cached in the folder, else rendered from the cell's object and cached there.
 perception::ViewDatabase state_views(const io::CellConfig& cell, const std::optional<fs::path>& views, const fs::path& state,
                                      bool reset, int threads);
+
+/// The options of a command that keeps a Picker's state in a folder (step, serve).
+struct StateFolderOptions {
+  fs::path cell;
+  fs::path state;
+  std::optional<fs::path> views;
+  std::optional<fs::path> model;
+  std::optional<std::string> segmenter;
+  bool reset = false;
+  int threads = 2;
+};
+
+/// Adds --cell, --state (with `state_help`), --views, --model, --reset, --segmenter, --threads.
+void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::string& state_help);
+
+/// The cell's Picker with the state in the folder (none with --reset, or at the first step).
+/// @throws InputError when --state is a file, or for a bad model, view database or state
+pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFolderOptions& o);
 
 /// The capture's points (camera frame).
 /// @throws InputError when the coordinates look like millimetres

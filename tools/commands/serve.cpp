@@ -20,15 +20,8 @@
 namespace binpick::cli {
 namespace {
 
-struct ServeOptions {
-  fs::path cell;
-  fs::path state;
-  std::optional<fs::path> views;
-  std::optional<fs::path> model;
-  std::optional<std::string> segmenter;
+struct ServeOptions : StateFolderOptions {
   std::optional<fs::path> socket;
-  bool reset = false;
-  int threads = 2;
 };
 
 bool send_all(int fd, const std::string& bytes) {
@@ -89,14 +82,7 @@ void serve_socket(const fs::path& path, const std::function<std::string(const st
 
 int run_serve(const ServeOptions& o) {
   const auto cell = io::load_cell_config(o.cell);
-  if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
-  std::optional<planning::SweptVolumeDiscriminator> model;
-  if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
-  pipeline::PickerParams params;
-  params.num_threads = o.threads;
-  params.segmenter = o.segmenter;
-  pipeline::Picker picker(cell, state_views(cell, o.views, o.state, o.reset, o.threads), std::move(model), params);
-  if (!o.reset) picker.load(o.state);
+  auto picker = state_folder_picker(cell, o);
   int number = 0;
   const auto answer = [&](const std::string& line) {
     try {
@@ -134,14 +120,8 @@ int run_serve(const ServeOptions& o) {
 Command add_serve(CLI::App& app) {
   auto o = std::make_shared<ServeOptions>();
   CLI::App* cmd = app.add_subcommand("serve", "Picking steps for a robot controller: JSON requests on stdin, answers on stdout");
-  cmd->add_option("--cell", o->cell, "cell configuration (YAML)")->required();
-  cmd->add_option("--state", o->state, "state folder: loaded at the start, saved after every step")->required();
-  cmd->add_option("--views", o->views, "view database; default: rendered from the cell's object, cached in the state folder");
-  cmd->add_option("--model", o->model, "grasp discriminator (binpick train); default: the baseline choice (highest object)");
+  add_state_folder_options(cmd, *o, "state folder: loaded at the start, saved after every step");
   cmd->add_option("--socket", o->socket, "listen on this Unix socket instead of stdin (clients one after another)");
-  cmd->add_flag("--reset", o->reset, "start over: ignore the state in the folder");
-  add_segmenter_option(cmd, o->segmenter);
-  cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_serve(*o); }};
 }
 

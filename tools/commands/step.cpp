@@ -12,19 +12,12 @@
 namespace binpick::cli {
 namespace {
 
-struct StepOptions {
-  fs::path cell;
+struct StepOptions : StateFolderOptions {
   fs::path cloud;
-  fs::path state;
-  std::optional<fs::path> views;
   std::optional<fs::path> out;
   std::optional<fs::path> picture;
   std::optional<fs::path> camera_pose;
-  std::optional<std::string> segmenter;
-  std::optional<fs::path> model;
-  bool reset = false;
   std::vector<int> picked;
-  int threads = 2;
 };
 
 int run_step(const StepOptions& o) {
@@ -32,14 +25,7 @@ int run_step(const StepOptions& o) {
   auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto points = capture_points(capture, o.cloud);
-  if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
-  std::optional<planning::SweptVolumeDiscriminator> model;
-  if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
-  pipeline::PickerParams params;
-  params.num_threads = o.threads;
-  params.segmenter = o.segmenter;
-  pipeline::Picker picker(cell, state_views(cell, o.views, o.state, o.reset, o.threads), std::move(model), params);
-  if (!o.reset) picker.load(o.state);
+  auto picker = state_folder_picker(cell, o);
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
   if (o.out) pipeline::save_step_report(result, *o.out);
   if (o.picture) picker.save_picture(result, *o.picture);
@@ -79,20 +65,14 @@ int run_step(const StepOptions& o) {
 Command add_step(CLI::App& app) {
   auto o = std::make_shared<StepOptions>();
   CLI::App* cmd = app.add_subcommand("step", "One picking step: recognition (incremental after the first step), the grasp, the next sensor pose");
-  cmd->add_option("--cell", o->cell, "cell configuration (YAML)")->required();
+  add_state_folder_options(cmd, *o, "state folder (created at the first step)");
   cmd->add_option("--cloud", o->cloud, "capture (PCD, camera frame, T_world_camera in VIEWPOINT)")->required();
-  cmd->add_option("--state", o->state, "state folder (created at the first step)")->required();
-  cmd->add_option("--views", o->views, "view database; default: rendered from the cell's object, cached in the state folder");
   cmd->add_option("--out", o->out, "step report (JSON)");
   cmd->add_option("--picture", o->picture, "top view of the bin (PNG): new points red, merged points green, objects outlined");
   cmd->add_option("--camera-pose", o->camera_pose, "JSON file with T_world_camera, instead of VIEWPOINT");
-  cmd->add_option("--model", o->model, "grasp discriminator (binpick train); default: the baseline choice (highest object)");
-  cmd->add_flag("--reset", o->reset, "start over: ignore the state in the folder");
   cmd->add_option("--picked", o->picked,
                   "ids (from the last step's report) of the objects the robot took since: forgotten, so that a thin part's "
                   "points are not taken for unchanged");
-  add_segmenter_option(cmd, o->segmenter);
-  cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_step(*o); }};
 }
 
