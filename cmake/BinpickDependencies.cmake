@@ -2,7 +2,7 @@
 # PCL: Debian 12's PCL config loads VTK, whose VTK::mpi target names MPI::MPI_C in its link
 # interface without finding MPI; CMake then refuses to generate. binpick uses no MPI, so an
 # empty stand-in target (defined in binpick-mpi-workaround.cmake, also installed for
-# consumers) satisfies it. Link PCL's component targets (pcl_common, pcl_io), not
+# consumers) satisfies it. Link PCL's component targets (pcl_common, ...), not
 # ${PCL_LIBRARIES}, which would drag all of VTK into every link.
 include(${CMAKE_CURRENT_LIST_DIR}/binpick-mpi-workaround.cmake)
 find_package(Threads REQUIRED)
@@ -16,8 +16,10 @@ find_package(assimp 5 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-# OpenCV: PNG pictures (imgcodecs, imgproc) and the grasp discriminator's classifiers (ml).
+# OpenCV: drawing the pictures (imgproc; binpick writes the PNG itself, with zlib) and the
+# grasp discriminator's classifiers (ml). imgcodecs: the tests read the pictures back.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs ml)
+find_package(ZLIB REQUIRED)
 # Robot model (urdfdom -> KDL chains, FCL collision) and the view planner's occupancy map.
 find_package(urdfdom REQUIRED)
 find_package(orocos_kdl 1.4 REQUIRED)

@@ -14,7 +14,9 @@ add_library(binpick
   io/cell_config.cpp
   io/detections_io.cpp
   io/input_limits.cpp
+  io/lzf.cpp
   io/mesh_io.cpp
+  io/pcd_format.cpp
   io/pcd_io.cpp
   io/scan_list.cpp
   io/sequence_io.cpp
@@ -46,6 +48,7 @@ add_library(binpick
   pipeline/step_picture.cpp
   pipeline/step_state.cpp
   pipeline/view_planning.cpp
+  pipeline/write_png.cpp
   render/depth_camera.cpp
   render/ray_caster.cpp
   robot/robot_model.cpp
@@ -62,9 +65,9 @@ target_compile_features(binpick PUBLIC cxx_std_17)
 # in pcl::PapazovHV). PCL 1.14's own CMake config sets this for its C++17 users (PCL PR 5793).
 target_compile_definitions(binpick PUBLIC EIGEN_HAS_CXX17_OVERALIGN=0)
 target_link_libraries(binpick
-  PUBLIC Eigen3::Eigen pcl_common pcl_io
+  PUBLIC Eigen3::Eigen pcl_common
   PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition
-          flann::flann_cpp opencv_core opencv_imgproc opencv_imgcodecs opencv_ml PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json
+          flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json
           ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
 configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
 target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)

@@ -16,7 +16,8 @@ endfunction()
 binpick_add_test(test_geometry assimp::assimp)
 binpick_add_test(test_symmetry)
 binpick_add_test(test_render)
-binpick_add_test(test_io)
+binpick_add_test(test_io opencv_imgcodecs)  # OpenCV's PNG decoder as the reference
+binpick_add_test(test_pcd pcl_io)  # PCL's PCD reader and writer as the reference
 binpick_add_test(test_perception pcl_features)  # PCL's CRH as the reference
 binpick_add_test(test_zoo)
 binpick_add_test(test_segmentation pcl_segmentation pcl_sample_consensus)  # real_scan.hpp: the table by PCL RANSAC

@@ -165,7 +165,7 @@ TEST(Cli, ViewsBuildsADatabaseFromTheCellObject) {
 }
 
 TEST(Cli, ViewsFromRecordedScans) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/milk.pcd");
+  BINPICK_REQUIRE_REAL_DATA("pcl/milk.pcd");
   const binpick::test::TempDir dir;
   std::ofstream(dir.path() / "scans.json")
       << R"({"format_version": 1, "views": [{"cloud": ")" << external_path.string()

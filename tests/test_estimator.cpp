@@ -320,7 +320,7 @@ TEST(PoseMetrics, AgainstAnalyticValues) {
 TEST(RealScan, MilkCartonFoundAndNothingElse) {
   // The real Kinect scene with a view database from milk.pcd, cropped exactly out of it: the
   // carton's true pose in the scene is the identity (camera frame = world frame here).
-  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/milk_cartoon_all_small_clorox.pcd");
+  BINPICK_REQUIRE_REAL_DATA("pcl/milk_cartoon_all_small_clorox.pcd");
   const auto scene = binpick::io::load_capture(external_path);
   const auto milk = binpick::io::load_capture(external_path.parent_path() / "milk.pcd");
   bp::RecordedView view;

@@ -274,7 +274,7 @@ TEST(MeshIo, PlyAndDaeLoad) {
 }
 
 TEST(MeshIo, YcbConvexDecompositionHasSeveralParts) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("objects/ycb/YcbMustardBottle/collision_vhacd.obj");
+  BINPICK_REQUIRE_REAL_DATA("objects/ycb/YcbMustardBottle/collision_vhacd.obj");
   const auto parts = binpick::io::load_mesh_parts(external_path);
   EXPECT_GT(parts.size(), 1u);
   const auto visual = binpick::io::load_mesh(external_path.parent_path() / "textured_simple_reoriented.obj");
@@ -306,7 +306,7 @@ TEST(MeshIo, BundledPartFilesMatchTheGenerator) {
 }
 
 TEST(MeshIo, RealColladaRobotMeshLoadsInMetres) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("robots/nextage_description/urdf/meshes/LARM_JOINT1_Link_mesh.dae");
+  BINPICK_REQUIRE_REAL_DATA("robots/nextage_description/urdf/meshes/LARM_JOINT1_Link_mesh.dae");
   const auto mesh = binpick::io::load_mesh(external_path);
   EXPECT_GT(mesh.triangles.size(), 100u);
   // A Nextage upper-arm link is centimetres to decimetres long, whatever the DAE's unit tag.

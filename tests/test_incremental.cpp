@@ -481,7 +481,7 @@ TEST(IncrementalRecognizer, CorrectsAnOffSensorPose) {
 // from the image border are classified unchanged by Algorithm 1 with the default parameters
 // against both later frames (measured 18 and 19 of 20; without registration 12 and 5).
 TEST(RealScan, StaticSceneSegmentsAreMerged) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/grabber_sequences");
+  BINPICK_REQUIRE_REAL_DATA("pcl/grabber_sequences");
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(external_path)) files.push_back(e.path());
   std::sort(files.begin(), files.end());

@@ -5,7 +5,9 @@
 #include <limits>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
+#include "../src/pipeline/write_png.hpp"
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/atomic_file.hpp"
@@ -193,7 +195,7 @@ TEST(CellConfig, ScaledPartScalesMeshAndPrimitives) {
 }
 
 TEST(CellConfig, MeshObjectWithConvexDecomposition) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("objects/ycb/YcbPowerDrill/collision_vhacd.obj");
+  BINPICK_REQUIRE_REAL_DATA("objects/ycb/YcbPowerDrill/collision_vhacd.obj");
   const binpick::test::TempDir dir;
   const auto path = edited_cell(dir, "part: l_bracket",
                                 "mesh: " + (external_path.parent_path() / "textured_simple_reoriented.obj").string() +
@@ -229,144 +231,22 @@ TEST(CellConfig, BadInputsNameFileAndField) {
                     "recognition.min_inlier_ratio");
 }
 
-TEST(PcdIo, CaptureRoundTripKeepsOrganizationNaNAndViewpoint) {
+// binpick's PNG encoder against OpenCV's decoder (the reference): every pixel, every channel.
+TEST(Png, WhatBinpickWritesOpenCvReadsBack) {
   const binpick::test::TempDir dir;
-  bio::CapturedCloud capture;
-  capture.cloud = binpick::Cloud(4, 3);
-  for (std::size_t i = 0; i < capture.cloud.size(); ++i)
-    capture.cloud[i] = pcl::PointXYZ(0.01f * static_cast<float>(i), -0.02f * static_cast<float>(i), 0.5f + 0.1f * static_cast<float>(i));
-  capture.cloud[5].x = capture.cloud[5].y = capture.cloud[5].z = std::numeric_limits<float>::quiet_NaN();
-  capture.T_world_camera = some_pose();
-  bio::save_capture(capture, dir.path() / "c.pcd");
-  const auto back = bio::load_capture(dir.path() / "c.pcd");
-  EXPECT_EQ(back.cloud.width, 4u);
-  EXPECT_EQ(back.cloud.height, 3u);
-  EXPECT_TRUE(std::isnan(back.cloud[5].z));
-  EXPECT_FLOAT_EQ(back.cloud[7].z, capture.cloud[7].z);
-  EXPECT_TRUE(back.T_world_camera.isApprox(capture.T_world_camera, 1e-6));
-}
-
-TEST(PcdIo, LabelsRoundTrip) {
-  const binpick::test::TempDir dir;
-  const std::vector<int> ids{0, 1, binpick::kNoReturn, binpick::kBackground, 17, 3};
-  bio::save_labels(ids, 3, 2, dir.path() / "l.pcd");
-  int w = 0, h = 0;
-  EXPECT_EQ(bio::load_labels(dir.path() / "l.pcd", &w, &h), ids);
-  EXPECT_EQ(w, 3);
-  EXPECT_EQ(h, 2);
-  EXPECT_THROW(bio::save_labels(ids, 4, 2, dir.path() / "bad.pcd"), binpick::InputError);
-}
-
-TEST(PcdIo, RealKinectSceneLoads) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/milk_cartoon_all_small_clorox.pcd");
-  const auto capture = bio::load_capture(external_path);
-  EXPECT_EQ(capture.cloud.width, 640u);
-  EXPECT_EQ(capture.cloud.height, 480u);
-  std::size_t finite = 0;
-  for (const auto& p : capture.cloud) finite += std::isfinite(p.z);
-  EXPECT_EQ(finite, 241407u);  // the count data/README.md gives
-}
-
-TEST(PcdIo, BadFilesNameFileAndFieldAllNanLoads) {
-  const binpick::test::TempDir dir;
-  auto expect_error = [&](const std::string& name, const std::string& text, const std::string& field) {
-    const auto path = dir.path() / name;
-    if (!text.empty()) write_text(path, text);
-    try {
-      bio::load_capture(path);
-      ADD_FAILURE() << name;
-    } catch (const binpick::InputError& e) {
-      EXPECT_EQ(e.field(), field) << e.what();
-      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
-    }
-  };
-  const std::string header = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n";
-  expect_error("missing.pcd", "", "");
-  expect_error("garbage.pcd", "this is not a point cloud\n", "");
-  expect_error("noz.pcd", "VERSION .7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2\n", "z");
-  expect_error("empty.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA ascii\n", "POINTS");
-  // Every point NaN: a valid capture in which nothing was seen.
-  write_text(dir.path() / "nan.pcd", header + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\nnan nan nan\nnan nan nan\n");
-  const auto nan = binpick::io::load_capture(dir.path() / "nan.pcd");
-  ASSERT_EQ(nan.cloud.size(), 2u);
-  EXPECT_TRUE(std::isnan(nan.cloud[0].z) && std::isnan(nan.cloud[1].z));
-  expect_error("inf.pcd", header + "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 inf\n1 2 3\n", "x/y/z");
-  expect_error("viewpoint.pcd", header + "VIEWPOINT 0 0 0 2 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n1 2 3\n", "VIEWPOINT");
-}
-
-// PCL's reader allocates what a header claims: the claims are checked against the file and
-// the limits before it runs (the fuzzer's 2.85 GB allocation from a 1 KB file).
-TEST(PcdIo, HeadersClaimingMoreThanTheFileOrTheLimitsAreRefused) {
-  const binpick::test::TempDir dir;
-  auto expect_error = [&](const std::filesystem::path& path, const bio::InputLimits& limits, const std::string& field,
-                          const std::string& message) {
-    try {
-      bio::load_capture(path, limits);
-      ADD_FAILURE() << path;
-    } catch (const binpick::InputError& e) {
-      EXPECT_EQ(e.field(), field) << e.what();
-      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
-    }
-  };
-  bio::CapturedCloud capture;
-  capture.cloud = binpick::Cloud(4, 3);
-  for (auto& p : capture.cloud) p = pcl::PointXYZ(0.1f, 0.2f, 0.5f);
-  const auto path = dir.path() / "c.pcd";
-  bio::save_capture(capture, path);
-  bio::InputLimits limits;
-  limits.max_points = 12;
-  EXPECT_EQ(bio::load_capture(path, limits).cloud.size(), 12u);
-  limits.max_points = 11;
-  expect_error(path, limits, "POINTS", "limits.max_points");
-  limits = {};
-  limits.max_file_bytes = std::filesystem::file_size(path) - 1;
-  expect_error(path, limits, "", "limits.max_file_bytes");
-
-  // binary_compressed: the two sizes after the DATA line (compressed, uncompressed).
-  const std::string bytes = read_text(path);
-  const auto block = bytes.find("DATA binary_compressed\n") + 23;
-  auto patched = [&](std::size_t at, std::uint32_t value) {
-    std::string b = bytes;
-    b.replace(at, 4, reinterpret_cast<const char*>(&value), 4);
-    const auto out = dir.path() / ("patched" + std::to_string(at) + ".pcd");
-    std::ofstream(out, std::ios::binary) << b;
-    return out;
-  };
-  expect_error(patched(block + 4, 0xaa010240u), {}, "DATA", "decodes to 2852192832 bytes");
-  expect_error(patched(block, 1u << 30), {}, "DATA", "larger than the file");
-
-  // binary: 3 points promised, 2 there; ascii: 1000 points promised, 2 there.
-  const std::string header = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
-  std::ofstream(dir.path() / "short.pcd", std::ios::binary)
-      << header << "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary\n" << std::string(24, '\0');
-  expect_error(dir.path() / "short.pcd", {}, "DATA", "36 bytes, the file holds 24");
-  // PCL reads a type by its prefix ("binary_c" is binary: the fuzzer's 3 GB from 243 bytes).
-  std::ofstream(dir.path() / "prefix.pcd", std::ios::binary)
-      << header << "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary_c\n" << std::string(24, '\0');
-  expect_error(dir.path() / "prefix.pcd", {}, "DATA", "36 bytes, the file holds 24");
-  write_text(dir.path() / "short_ascii.pcd", header + "WIDTH 1000\nHEIGHT 1\nPOINTS 1000\nDATA ascii\n1 2 3\n4 5 6\n");
-  expect_error(dir.path() / "short_ascii.pcd", {}, "DATA", "fewer values");
-  // PCL allocates at the POINTS line, from the field sizes before it, even when no DATA line
-  // follows (the fuzzer's 66 TB: two COLUMNS fields and POINTS 5555555555555).
-  write_text(dir.path() / "no_data.pcd", "FIELDS x y\nPOINTS 5555555555555\n");
-  expect_error(dir.path() / "no_data.pcd", {}, "POINTS", "limits.max_points");
-  write_text(dir.path() / "no_data2.pcd", "FIELDS x y z\nSIZE 8 8 8\nPOINTS 100000\n");
-  limits = {};
-  limits.max_file_bytes = 1 << 20;  // 2.4 MB of points
-  expect_error(dir.path() / "no_data2.pcd", limits, "POINTS", "limits.max_file_bytes");
-  // A SIZE PCL cannot parse reads as 0: z would be copied from past the end of each point
-  // (the fuzzer's heap overflow in pcl::fromPCLPointCloud2).
-  write_text(dir.path() / "bad_size.pcd", "FIELDS x y z\nSIZE 4 4 x\nTYPE F F F\nWIDTH 2\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n");
-  expect_error(dir.path() / "bad_size.pcd", {}, "SIZE", "field 'z' does not fit the point");
-  // PCL sizes the data at POINTS (here 2 x 4 bytes) and writes it with the final point size
-  // (2 x 12): the fuzzer's heap corruption in PCL's ASCII reader, without a DATA line.
-  write_text(dir.path() / "late_fields.pcd", "FIELDS x\nPOINTS 2\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n1 2 3\n4 5 6\n");
-  expect_error(dir.path() / "late_fields.pcd", {}, "POINTS", "changes the point size");
-  // Without SIZE and DATA lines PCL reads ASCII floats, one per field: 30 bytes would have PCL
-  // allocate 240 MB.
-  write_text(dir.path() / "bare.pcd", "FIELDS x y z\nPOINTS 20000000\n1 2 3\n");
-  expect_error(dir.path() / "bare.pcd", {}, "DATA", "fewer values");
+  cv::Mat image(37, 53, CV_8UC3);
+  cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(256));
+  image(cv::Rect(5, 5, 20, 10)).setTo(cv::Scalar(40, 180, 220));  // a flat patch deflate shrinks
+  const auto path = dir.path() / "p.png";
+  binpick::pipeline::detail::write_png(image, path);
+  const cv::Mat back = cv::imread(path.string(), cv::IMREAD_COLOR);
+  ASSERT_EQ(back.rows, image.rows);
+  ASSERT_EQ(back.cols, image.cols);
+  ASSERT_EQ(back.type(), CV_8UC3);
+  EXPECT_EQ(cv::norm(back, image, cv::NORM_INF), 0.0);
+  // A folder where the file should go: IoError naming it, nothing left behind.
+  std::filesystem::create_directory(dir.path() / "taken.png");
+  EXPECT_THROW(binpick::pipeline::detail::write_png(image, dir.path() / "taken.png"), binpick::IoError);
 }
 
 TEST(MeshIo, TriangleAndFileLimits) {

@@ -191,7 +191,7 @@ TEST(ViewDatabase, SmallPartsGetParametersScaledToThem) {
 }
 
 TEST(ViewDatabase, FromARecordedRealScan) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/milk.pcd");
+  BINPICK_REQUIRE_REAL_DATA("pcl/milk.pcd");
   // milk.pcd is cropped out of the Kinect scene, so its pose in that camera is the identity.
   const auto capture = binpick::io::load_capture(external_path);
   bp::RecordedView view;

@@ -179,7 +179,7 @@ TEST(RobotModel, BadUrdfsAreErrorsNamingTheProblem) {
 }
 
 TEST(RealRobots, Ur5IkRoundTripsAndMeshCollisions) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("robots/example-robot-data");
+  BINPICK_REQUIRE_REAL_DATA("robots/example-robot-data");
   br::RobotModelParams params;
   params.packages["example-robot-data"] = external_path;
   const auto robot = br::RobotModel::load(external_path / "robots/ur_description/urdf/ur5_robot.urdf", params);
@@ -192,7 +192,7 @@ TEST(RealRobots, Ur5IkRoundTripsAndMeshCollisions) {
 
 TEST(RealRobots, NextageBothArmsIkRoundTrips) {
   // The paper's robot: the sensor on one wrist, the hand on the other, one chest joint shared.
-  BINPICK_REQUIRE_EXTERNAL_DATA("robots/nextage_description");
+  BINPICK_REQUIRE_REAL_DATA("robots/nextage_description");
   br::RobotModelParams params;
   params.packages["nextage_description"] = external_path;
   const auto robot = br::RobotModel::load(external_path / "urdf/NextageOpen.urdf", params);

@@ -197,7 +197,7 @@ struct MosdScore {
 };
 
 MosdScore segment_mosd(bp::SegmenterType type, std::vector<std::string>* rows) {
-  const auto dir = binpick::test::external_data_dir() / "pcl" / "mOSD";
+  const auto dir = binpick::test::real_data("pcl/mOSD");
   MosdScore score;
   for (const char* name : {"test16", "test20", "test24", "test28", "test43", "test50", "test55", "test60"}) {
     const auto path = dir / (std::string(name) + ".pcd");
@@ -231,7 +231,7 @@ MosdScore segment_mosd(bp::SegmenterType type, std::vector<std::string>* rows) {
 }  // namespace
 
 TEST(RealScan, MosdTouchingObjectsAreSplit) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("pcl/mOSD/test16.pcd");
+  BINPICK_REQUIRE_REAL_DATA("pcl/mOSD/test16.pcd");
   std::map<bp::SegmenterType, double> share;
   for (const auto type : {bp::SegmenterType::Euclidean, bp::SegmenterType::RegionGrowing, bp::SegmenterType::Lccp}) {
     std::vector<std::string> rows;

@@ -153,7 +153,7 @@ TEST(BinPhysics, RejectsCountsThatDoNotFit) {
 }
 
 TEST(BinPhysics, YcbMeshWithConvexDecompositionSettlesInTheBin) {
-  BINPICK_REQUIRE_EXTERNAL_DATA("objects/ycb/YcbTomatoSoupCan/collision_vhacd.obj");
+  BINPICK_REQUIRE_REAL_DATA("objects/ycb/YcbTomatoSoupCan/collision_vhacd.obj");
   binpick::io::ObjectConfig config;
   config.mesh = external_path.parent_path() / "textured_simple_reoriented.obj";
   config.collision_mesh = external_path;

@@ -1,23 +1,33 @@
-add_executable(binpick_cli
-  binpick.cpp
-  cli_common.cpp
-  commands/bench.cpp
-  commands/eval.cpp
-  commands/parts.cpp
-  commands/plan_view.cpp
-  commands/recognize.cpp
-  commands/serve.cpp
-  commands/step.cpp
-  commands/views.cpp
-)
-if(BINPICK_WITH_SIM)
-  target_sources(binpick_cli PRIVATE commands/run.cpp commands/simulate.cpp commands/train.cpp)
-endif()
+# The command line: `binpick` (the entry point, linked with nothing) executes the program that
+# holds the command (command_table.hpp). Each program links only the libraries its commands
+# use (--as-needed drops the others), so binpick-vision loads neither VTK nor MuJoCo.
+add_executable(binpick_cli binpick.cpp)
 set_target_properties(binpick_cli PROPERTIES OUTPUT_NAME binpick RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_link_libraries(binpick_cli PRIVATE binpick::binpick CLI11::CLI11)
-if(BINPICK_WITH_SIM)
-  target_link_libraries(binpick_cli PRIVATE binpick::sim)
-  target_compile_definitions(binpick_cli PRIVATE BINPICK_WITH_SIM)
-endif()
+target_include_directories(binpick_cli PRIVATE ${PROJECT_BINARY_DIR}/include)
 binpick_set_warnings(binpick_cli)
 install(TARGETS binpick_cli EXPORT binpickTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_library(binpick_cli_common STATIC cli_common.cpp program.cpp)
+target_link_libraries(binpick_cli_common PUBLIC binpick::binpick CLI11::CLI11)
+binpick_set_warnings(binpick_cli_common)
+
+# binpick_program(NAME SOURCES...): binpick-NAME (target binpick_program_NAME), beside `binpick` in the build tree and in
+# libexec/binpick when installed.
+function(binpick_program name)
+  add_executable(binpick_program_${name} programs/${name}.cpp ${ARGN})
+  set_target_properties(binpick_program_${name} PROPERTIES OUTPUT_NAME binpick-${name} RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  target_link_libraries(binpick_program_${name} PRIVATE binpick_cli_common)
+  target_link_options(binpick_program_${name} PRIVATE -Wl,--as-needed)
+  binpick_set_warnings(binpick_program_${name})
+  add_dependencies(binpick_cli binpick_program_${name})
+  install(TARGETS binpick_program_${name} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/binpick)
+endfunction()
+
+binpick_program(vision commands/bench.cpp commands/parts.cpp commands/plan_view.cpp commands/recognize.cpp
+                commands/serve.cpp commands/step.cpp commands/views.cpp)
+binpick_program(eval commands/eval.cpp)
+if(BINPICK_WITH_SIM)
+  binpick_program(sim commands/run.cpp commands/simulate.cpp commands/train.cpp)
+  target_link_libraries(binpick_program_sim PRIVATE binpick::sim)
+  target_compile_definitions(binpick_program_sim PRIVATE BINPICK_WITH_SIM)
+endif()

@@ -1,45 +1,65 @@
-// binpick command line: parses arguments, builds Params, calls the library, prints results.
-// Exit codes: 0 success, 2 bad input (message names the file and field), 1 any other failure
-// (a file that cannot be written or read: IoError, naming the file).
-// One file per subcommand in tools/commands/.
-#include <filesystem>
-#include <iostream>
+// binpick: the command line's entry point. It runs no command itself: it executes the program
+// that holds the command (command_table.hpp), found beside it or in ../libexec/binpick, with
+// the same arguments. So `binpick --version` and `--help` load no library, and each command
+// loads only the libraries its program needs. Exit codes are the command's; 2 for a command
+// that does not exist, 1 for a program that cannot be found or started.
+#include <unistd.h>
 
-#include "binpick/error.hpp"
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+
 #include "binpick/version.hpp"
-#include "commands/commands.hpp"
+#include "command_table.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using binpick::cli::kCommands;
+
+void print_usage(std::FILE* out) {
+  std::fprintf(out,
+               "binpick: iterative visual recognition for learning-based randomized bin-picking\n"
+               "Usage: binpick [--help] [--version] COMMAND [OPTIONS]\n\nCommands:\n");
+  for (const auto& c : kCommands) std::fprintf(out, "  %-10s  %s\n", c.name, c.summary);
+  std::fprintf(out, "\n`binpick COMMAND --help` lists a command's options.\n");
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  namespace cli = binpick::cli;
-  CLI::App app{"binpick: iterative visual recognition for learning-based randomized bin-picking"};
-  app.set_version_flag("--version", std::string("binpick ") + binpick::kVersion);
-  app.require_subcommand(1);
-  std::vector<cli::Command> commands{cli::add_parts(app), cli::add_views(app), cli::add_recognize(app),
-                                     cli::add_step(app),  cli::add_eval(app),  cli::add_bench(app),
-                                     cli::add_plan_view(app), cli::add_serve(app)};
-#ifdef BINPICK_WITH_SIM
-  commands.push_back(cli::add_simulate(app));
-  commands.push_back(cli::add_train(app));
-  commands.push_back(cli::add_run(app));
-#endif
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
-  try {
-    for (const auto& c : commands)
-      if (c.app->parsed()) return c.run();
-  } catch (const binpick::InputError& e) {
-    std::cerr << "binpick: error: " << e.what() << std::endl;
+  if (argc < 2) {
+    print_usage(stderr);
     return 2;
-  } catch (const std::filesystem::filesystem_error& e) {  // the commands' own folders
-    std::cerr << "binpick: error: " << e.path1().string() << ": " << e.code().message() << std::endl;
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "binpick: error: " << e.what() << std::endl;
+  }
+  const std::string first = argv[1];
+  if (first == "--version") {
+    std::printf("binpick %s\n", binpick::kVersion);
+    return 0;
+  }
+  if (first == "--help" || first == "-h") {
+    print_usage(stdout);
+    return 0;
+  }
+  const auto* command = binpick::cli::find_command(argv[1]);
+  if (!command) {
+    std::fprintf(stderr, "binpick: error: '%s' is not a binpick command\n\n", argv[1]);
+    print_usage(stderr);
+    return 2;
+  }
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  const fs::path here = error ? fs::path(argv[0]).parent_path() : self.parent_path();
+  for (const fs::path& dir : {here, here / ".." / "libexec" / "binpick"}) {
+    const fs::path program = dir / command->program;
+    if (!fs::exists(program)) continue;
+    execv(program.c_str(), argv);
+    std::fprintf(stderr, "binpick: error: %s: cannot be started: %s\n", program.c_str(), std::strerror(errno));
     return 1;
   }
+  std::fprintf(stderr, "binpick: error: the command '%s' needs the program %s, found neither in %s nor in %s\n", argv[1],
+               command->program, here.c_str(), (here / ".." / "libexec" / "binpick").c_str());
   return 1;
 }

@@ -1,25 +1,14 @@
 #pragma once
-// Internal: an OpenCV image written as PNG, atomically (temporary file, then rename).
+// Internal: an 8-bit BGR OpenCV image written as PNG (RGB, zlib-deflated rows), atomically.
+// binpick's own encoder: OpenCV's imgcodecs would load some 130 libraries (GDAL among them)
+// into every process that draws a picture.
 #include <filesystem>
-#include <fstream>
-#include <vector>
 
-#include <opencv2/imgcodecs.hpp>
-
-#include "binpick/error.hpp"
-#include "binpick/io/atomic_file.hpp"
+#include <opencv2/core/mat.hpp>
 
 namespace binpick::pipeline::detail {
 
-inline void write_png(const cv::Mat& image, const std::filesystem::path& path) {
-  io::write_atomically(path, [&](const std::filesystem::path& tmp) {
-    std::vector<unsigned char> png;
-    if (!cv::imencode(".png", image, png)) throw Error(path.string() + ": PNG encoding failed");
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-    out.close();
-    if (!out) throw IoError(path.string(), "write failed");
-  });
-}
+/// @throws IoError when the file cannot be written
+void write_png(const cv::Mat& image_bgr8, const std::filesystem::path& path);
 
 }  // namespace binpick::pipeline::detail

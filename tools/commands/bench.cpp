@@ -61,7 +61,7 @@ int run_bench(const BenchOptions& o) {
 
 Command add_bench(CLI::App& app) {
   auto o = std::make_shared<BenchOptions>();
-  CLI::App* cmd = app.add_subcommand("bench", "Time full against incremental recognition of a sequence's frames (medians, ratio)");
+  CLI::App* cmd = app.add_subcommand("bench", summary_of("bench"));
   cmd->add_option("--sequence", o->sequence, "sequence folder (from binpick simulate)")->required();
   cmd->add_option("--views", o->views, "view database; default: built from the sequence's object");
   cmd->add_option("--repeat", o->repeat, "repetitions of every frame")->check(CLI::Range(1, 1000));

@@ -1,6 +1,7 @@
 #pragma once
 // The binpick subcommands; each adds itself to the app and returns what runs it.
 #include "../cli_common.hpp"
+#include "../command_table.hpp"
 
 namespace binpick::cli {
 

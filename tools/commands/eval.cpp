@@ -66,7 +66,7 @@ int run_eval(const EvalOptions& o) {
 
 Command add_eval(CLI::App& app) {
   auto o = std::make_shared<EvalOptions>();
-  CLI::App* cmd = app.add_subcommand("eval", "Recognize the frames of a recorded sequence and compare with its ground truth");
+  CLI::App* cmd = app.add_subcommand("eval", summary_of("eval"));
   cmd->add_option("--sequence", o->sequence, "sequence folder (from binpick simulate)")->required();
   cmd->add_option("--views", o->views, "view database; default: built from the sequence's object");
   cmd->add_option("--out", o->out, "evaluation (JSON)");

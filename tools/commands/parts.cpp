@@ -18,7 +18,7 @@ Command add_parts(CLI::App& app) {
     std::optional<std::uint64_t> seed;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("parts", "Write the parts zoo as binary STL files (metres)");
+  CLI::App* cmd = app.add_subcommand("parts", summary_of("parts"));
   cmd->add_option("--out", o->out, "output folder (created if missing)")->required();
   cmd->add_option("--name", o->names, "parts to write (default: all)")->check(CLI::IsMember(geometry::part_names()));
   cmd->add_option("--seed", o->seed, "draw each part's dimensions from this seed (default: the nominal part)");

@@ -64,7 +64,7 @@ int run_plan_view(const PlanViewOptions& o) {
 
 Command add_plan_view(CLI::App& app) {
   auto o = std::make_shared<PlanViewOptions>();
-  CLI::App* cmd = app.add_subcommand("plan-view", "The sensor pose that sees the most of the bin (first trial) or of its occluded cells");
+  CLI::App* cmd = app.add_subcommand("plan-view", summary_of("plan-view"));
   cmd->add_option("--cell", o->cell, "cell configuration (YAML) with a robot block")->required();
   cmd->add_option("--state", o->state, "step state folder: plan from its occupancy map (later trials)");
   cmd->add_option("--out", o->out, "the plan (JSON): chosen pose, joints, score, every candidate");

@@ -65,7 +65,7 @@ int run_recognize(const RecognizeOptions& o) {
 
 Command add_recognize(CLI::App& app) {
   auto o = std::make_shared<RecognizeOptions>();
-  CLI::App* cmd = app.add_subcommand("recognize", "First-trial recognition of one capture: segmentation, CVFH + CRH, ICP");
+  CLI::App* cmd = app.add_subcommand("recognize", summary_of("recognize"));
   cmd->add_option("--cell", o->cell, "cell configuration (YAML): the bin")->required();
   cmd->add_option("--views", o->views, "view database (from binpick views)")->required();
   cmd->add_option("--cloud", o->cloud, "capture (PCD, camera frame, T_world_camera in VIEWPOINT)")->required();

@@ -58,7 +58,7 @@ int run_run(const RunOptions& o) {
 
 Command add_run(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
-  CLI::App* cmd = app.add_subcommand("run", "The closed picking loop in simulation: view, capture, recognition, grasp, trial, until empty");
+  CLI::App* cmd = app.add_subcommand("run", summary_of("run"));
   cmd->add_option("--cell", o->cell, "cell configuration (YAML, with a robot block)")->required();
   cmd->add_option("--model", o->model, "grasp discriminator (from binpick train)");
   cmd->add_flag("--no-model", o->no_model, "the baseline: the highest object's first feasible grasp");

@@ -119,7 +119,7 @@ int run_serve(const ServeOptions& o) {
 
 Command add_serve(CLI::App& app) {
   auto o = std::make_shared<ServeOptions>();
-  CLI::App* cmd = app.add_subcommand("serve", "Picking steps for a robot controller: JSON requests on stdin, answers on stdout");
+  CLI::App* cmd = app.add_subcommand("serve", summary_of("serve"));
   add_state_folder_options(cmd, *o, "state folder: loaded at the start, saved after every step");
   cmd->add_option("--socket", o->socket, "listen on this Unix socket instead of stdin (clients one after another)");
   return {cmd, [o] { return run_serve(*o); }};

@@ -51,7 +51,7 @@ int run_simulate(const SimulateOptions& o) {
 
 Command add_simulate(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
-  CLI::App* cmd = app.add_subcommand("simulate", "Drop a pile in the simulated cell, then capture and pick, recording a sequence");
+  CLI::App* cmd = app.add_subcommand("simulate", summary_of("simulate"));
   cmd->add_option("--cell", o->cell, "cell configuration (YAML)")->required();
   cmd->add_option("--object", o->object, "object mesh file (STL, OBJ, PLY, DAE); replaces the cell's object");
   cmd->add_option("--object-scale", o->object_scale, "unit scale of --object (0.001 for millimetres)")->check(CLI::PositiveNumber);

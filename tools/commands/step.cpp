@@ -64,7 +64,7 @@ int run_step(const StepOptions& o) {
 
 Command add_step(CLI::App& app) {
   auto o = std::make_shared<StepOptions>();
-  CLI::App* cmd = app.add_subcommand("step", "One picking step: recognition (incremental after the first step), the grasp, the next sensor pose");
+  CLI::App* cmd = app.add_subcommand("step", summary_of("step"));
   add_state_folder_options(cmd, *o, "state folder (created at the first step)");
   cmd->add_option("--cloud", o->cloud, "capture (PCD, camera frame, T_world_camera in VIEWPOINT)")->required();
   cmd->add_option("--out", o->out, "step report (JSON)");

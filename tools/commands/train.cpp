@@ -165,7 +165,7 @@ int run_train(const TrainOptions& o) {
 
 Command add_train(CLI::App& app) {
   auto o = std::make_shared<TrainOptions>();
-  CLI::App* cmd = app.add_subcommand("train", "Collect labelled grasp trials in simulation and train the grasp discriminator");
+  CLI::App* cmd = app.add_subcommand("train", summary_of("train"));
   cmd->add_option("--cell", o->cell, "cell configuration (YAML, with a robot block)")->required();
   cmd->add_option("--trials", o->trials, "trials to collect")->check(CLI::Range(1, 1000000));
   cmd->add_option("--piles", o->piles, "instead of --trials: every trial of this many piles")->check(CLI::Range(1, 1000000));

@@ -65,7 +65,7 @@ int run_views(const ViewsOptions& o) {
 
 Command add_views(CLI::App& app) {
   auto o = std::make_shared<ViewsOptions>();
-  CLI::App* cmd = app.add_subcommand("views", "Build the ViewDatabase: partial views of the object with CVFH and CRH descriptors");
+  CLI::App* cmd = app.add_subcommand("views", summary_of("views"));
   cmd->add_option("--cell", o->cell, "cell configuration (YAML): object, sensor intrinsics and noise")->required();
   cmd->add_option("--out", o->out, "output file (.views)")->required();
   cmd->add_option("--object", o->object, "object mesh file instead of the cell's object");
