@@ -27,6 +27,7 @@
 #include "binpick/pipeline/step_state.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/render/ray_caster.hpp"
+#include "../tools/command_table.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -37,8 +38,9 @@ struct CliRun {
   std::string output;  // stdout and stderr
 };
 
-CliRun run(const std::string& args) {
-  const std::string command = std::string(BINPICK_CLI) + " " + args + " 2>&1";
+// `program args`, as a shell runs it.
+CliRun run_program(const std::string& program, const std::string& args) {
+  const std::string command = program + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   std::string output;
   std::array<char, 4096> buffer{};
@@ -46,6 +48,8 @@ CliRun run(const std::string& args) {
   const int status = pipe ? pclose(pipe) : -1;
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
+
+CliRun run(const std::string& args) { return run_program(BINPICK_CLI, args); }
 
 const std::string kCell = (binpick::test::kDataDir / "cells" / "default.yaml").string();
 
@@ -79,7 +83,28 @@ TEST(Cli, VersionAndHelp) {
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.output.find("--count"), std::string::npos);
   EXPECT_EQ(run("").code, 2);
-  EXPECT_EQ(run("frobnicate").code, 2);
+  const CliRun unknown = run("frobnicate");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.output.find("'frobnicate' is not a binpick command"), std::string::npos) << unknown.output;
+}
+
+// The entry point lists every command of the table, and the program the table names runs it.
+TEST(Cli, EveryCommandRunsInItsProgram) {
+  const CliRun help = run("--help");
+  EXPECT_EQ(help.code, 0);
+  for (const auto& c : binpick::cli::kCommands) {
+    EXPECT_NE(help.output.find(std::string("  ") + c.name), std::string::npos) << c.name;
+    const CliRun command_help = run(std::string(c.name) + " --help");
+    EXPECT_EQ(command_help.code, 0) << c.name << ": " << command_help.output;
+    EXPECT_NE(command_help.output.find(std::string("binpick ") + c.name), std::string::npos) << command_help.output;
+    EXPECT_NE(command_help.output.find(c.summary), std::string::npos) << command_help.output;
+  }
+  // `binpick` copied without its programs: exit 1, naming the program it looked for.
+  const binpick::test::TempDir dir;
+  std::filesystem::copy_file(BINPICK_CLI, dir.path() / "binpick");
+  const CliRun alone = run_program((dir.path() / "binpick").string(), "step --help");
+  EXPECT_EQ(alone.code, 1) << alone.output;
+  EXPECT_NE(alone.output.find("binpick-vision"), std::string::npos) << alone.output;
 }
 
 TEST(Cli, SimulateFromPlannedViews) {
