@@ -86,7 +86,12 @@ std::optional<std::string> lzf_decompress(const char* block, std::size_t block_s
       if (ip >= block_size) return std::nullopt;
       const std::size_t distance = ((ctrl & 31) << 8 | in[ip++]) + 1;
       if (distance > op || length > size - op) return std::nullopt;
-      for (std::size_t k = 0; k < length; ++k, ++op) out[op] = out[op - distance];  // may overlap
+      if (distance >= length) {
+        std::memcpy(&out[op], &out[op - distance], length);
+      } else {  // the reference overlaps what it writes: a repeating pattern
+        for (std::size_t k = 0; k < length; ++k) out[op + k] = out[op + k - distance];
+      }
+      op += length;
     }
   }
   if (op != size) return std::nullopt;

@@ -173,12 +173,10 @@ PcdFile PcdFile::read(const std::filesystem::path& path, const InputLimits& limi
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "PCD file not found");
   check_file_size(path, limits);
-  std::string bytes;
+  std::string bytes(std::filesystem::file_size(path), '\0');
   {
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(source, "cannot be read");
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-    if (in.bad()) throw IoError(source, "cannot be read");
+    if (!in || !in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) throw IoError(source, "cannot be read");
   }
   const HeaderParser parser(source);
   PcdFile file;
@@ -188,18 +186,33 @@ PcdFile PcdFile::read(const std::filesystem::path& path, const InputLimits& limi
   check_count(path, "POINTS", points, "points", limits.max_points, "max_points");
   const std::uint64_t decoded = saturating_product(points, step);
   check_count(path, "POINTS", decoded, "bytes of point data", limits.max_file_bytes, "max_file_bytes");
+  // Within a point (binary, ascii) and within the data (field after field).
+  std::vector<std::uint64_t> point_offsets;
   std::uint64_t offset = 0;
-  for (const auto& f : header.fields) file.offsets_.push_back(offset), offset += f.size * f.count;
+  for (const auto& f : header.fields) {
+    point_offsets.push_back(offset);
+    file.column_starts_.push_back(offset * points);
+    offset += f.size * f.count;
+  }
 
   const char* data = bytes.data() + data_offset;
   const std::size_t remaining = bytes.size() - data_offset;
   const auto short_data = [&](const std::string& what) {
     parser.fail("DATA", "the header claims " + std::to_string(points) + " points, " + what);
   };
+  // Point after point (binary, and ascii once parsed) to field after field.
+  const auto transpose = [&](const char* points_data) {
+    file.data_.resize(decoded);
+    for (std::size_t f = 0; f < header.fields.size(); ++f) {
+      const std::uint64_t width = header.fields[f].size * header.fields[f].count;
+      char* column = &file.data_[file.column_starts_[f]];
+      for (std::uint64_t p = 0; p < points; ++p) std::memcpy(column + p * width, points_data + p * step + point_offsets[f], width);
+    }
+  };
   switch (header.encoding) {
     case PcdEncoding::kBinary:
       if (decoded > remaining) short_data(std::to_string(decoded) + " bytes, the file holds " + std::to_string(remaining));
-      file.data_.assign(data, decoded);
+      transpose(data);
       break;
     case PcdEncoding::kBinaryCompressed: {
       std::uint32_t sizes[2] = {0, 0};  // compressed, uncompressed
@@ -207,17 +220,9 @@ PcdFile PcdFile::read(const std::filesystem::path& path, const InputLimits& limi
       std::memcpy(sizes, data, sizeof(sizes));
       if (sizes[0] > remaining - sizeof(sizes)) short_data("its compressed block is larger than the file");
       if (sizes[1] != decoded) short_data("its compressed block decodes to " + std::to_string(sizes[1]) + " bytes");
-      const auto columns = lzf_decompress(data + sizeof(sizes), sizes[0], decoded);
+      auto columns = lzf_decompress(data + sizeof(sizes), sizes[0], decoded);
       if (!columns) parser.fail("DATA", "the compressed block is corrupt");
-      // Field after field, each for all points: back to point after point.
-      file.data_.resize(decoded);
-      std::uint64_t column_start = 0;
-      for (std::size_t f = 0; f < header.fields.size(); ++f) {
-        const std::uint64_t width = header.fields[f].size * header.fields[f].count;
-        for (std::uint64_t p = 0; p < points; ++p)
-          std::memcpy(&file.data_[p * step + file.offsets_[f]], columns->data() + column_start + p * width, width);
-        column_start += points * width;
-      }
+      file.data_ = std::move(*columns);
       break;
     }
     case PcdEncoding::kAscii: {
@@ -226,7 +231,7 @@ PcdFile PcdFile::read(const std::filesystem::path& path, const InputLimits& limi
       for (const auto& f : header.fields) values += f.count;
       // At least 2 characters a value: checked before the data is allocated.
       if (saturating_product(points, 2 * values) > remaining + 1) short_data("the file holds fewer values");
-      file.data_.assign(decoded, '\0');
+      std::string parsed(decoded, '\0');
       char* cursor = text.data();
       const auto next_word = [&](char*& end) {
         while (*cursor == ' ' || *cursor == '\t' || *cursor == '\r' || *cursor == '\n') ++cursor;
@@ -241,7 +246,7 @@ PcdFile PcdFile::read(const std::filesystem::path& path, const InputLimits& limi
             if (!next_word(end)) short_data("the file holds fewer values");
             const char saved = *end;
             *end = '\0';
-            char* slot = &file.data_[p * step + file.offsets_[f] + k * header.fields[f].size];
+            char* slot = &parsed[p * step + point_offsets[f] + k * header.fields[f].size];
             if (!parse_value(cursor, end, header.fields[f], slot))
               parser.fail("DATA", "point " + std::to_string(p) + ", field '" + header.fields[f].name + "': '" +
                                       std::string(cursor).substr(0, 32) + "' is not a value of its TYPE");
@@ -250,6 +255,7 @@ PcdFile PcdFile::read(const std::filesystem::path& path, const InputLimits& limi
           }
       char* end = nullptr;
       if (next_word(end)) parser.fail("DATA", "holds more values than the header's " + std::to_string(points) + " points");
+      transpose(parsed.data());
       break;
     }
   }
@@ -262,28 +268,43 @@ int PcdFile::field_index(const std::string& name) const {
   return -1;
 }
 
-double PcdFile::value(std::uint64_t point, int field) const {
-  const PcdField& f = header_.fields[static_cast<std::size_t>(field)];
-  const char* p = &data_[point * header_.point_step() + offsets_[static_cast<std::size_t>(field)]];
-  const auto as = [p](auto value) {
-    std::memcpy(&value, p, sizeof(value));
-    return static_cast<double>(value);
-  };
-  if (f.type == 'F') return f.size == 4 ? as(float{}) : as(double{});
-  if (f.type == 'I') {
-    switch (f.size) {
-      case 1: return as(std::int8_t{});
-      case 2: return as(std::int16_t{});
-      case 4: return as(std::int32_t{});
-      default: return as(std::int64_t{});
+namespace {
+
+template <typename Out>
+void convert_column(const PcdField& f, const char* values, std::uint64_t points, Out* out, std::size_t stride) {
+  const auto convert = [&](auto type) {
+    const std::size_t step = sizeof(type) * f.count;
+    for (std::uint64_t p = 0; p < points; ++p) {
+      std::memcpy(&type, values + p * step, sizeof(type));
+      out[p * stride] = static_cast<Out>(type);
     }
+  };
+  if (f.type == 'F') {
+    if (f.size == 4) convert(float{});
+    else convert(double{});
+  } else if (f.type == 'I') {
+    if (f.size == 1) convert(std::int8_t{});
+    else if (f.size == 2) convert(std::int16_t{});
+    else if (f.size == 4) convert(std::int32_t{});
+    else convert(std::int64_t{});
+  } else {
+    if (f.size == 1) convert(std::uint8_t{});
+    else if (f.size == 2) convert(std::uint16_t{});
+    else if (f.size == 4) convert(std::uint32_t{});
+    else convert(std::uint64_t{});
   }
-  switch (f.size) {
-    case 1: return as(std::uint8_t{});
-    case 2: return as(std::uint16_t{});
-    case 4: return as(std::uint32_t{});
-    default: return as(std::uint64_t{});
-  }
+}
+
+}  // namespace
+
+void PcdFile::column(int field, float* out, std::size_t stride) const {
+  const auto i = static_cast<std::size_t>(field);
+  convert_column(header_.fields[i], data_.data() + column_starts_[i], header_.points(), out, stride);
+}
+
+void PcdFile::column(int field, double* out, std::size_t stride) const {
+  const auto i = static_cast<std::size_t>(field);
+  convert_column(header_.fields[i], data_.data() + column_starts_[i], header_.points(), out, stride);
 }
 
 void write_pcd_compressed(const std::filesystem::path& path, const PcdHeader& header, const std::string& columns) {

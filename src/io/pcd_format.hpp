@@ -33,8 +33,7 @@ struct PcdHeader {
   std::uint64_t point_step() const;  ///< bytes per point
 };
 
-/// A PCD file read: its header and the points' bytes, point after point (as `binary` stores
-/// them), whatever the file's encoding.
+/// A PCD file read: its header and each field's values, whatever the file's encoding.
 class PcdFile {
  public:
   /// @throws InputError naming the file and header line for a missing, malformed or
@@ -44,14 +43,15 @@ class PcdFile {
   const PcdHeader& header() const { return header_; }
   /// Index of the field, -1 when the file has none of that name.
   int field_index(const std::string& name) const;
-  /// The first value of field `field` at point `point`, as a double (exact for every type
-  /// but 64-bit integers beyond 2^53).
-  double value(std::uint64_t point, int field) const;
+  /// The first value of field `field` at every point p, converted, into out[p * stride]
+  /// (doubles are exact for every type but 64-bit integers beyond 2^53).
+  void column(int field, float* out, std::size_t stride = 1) const;
+  void column(int field, double* out, std::size_t stride = 1) const;
 
  private:
   PcdHeader header_;
-  std::vector<std::uint64_t> offsets_;  ///< of each field within a point
-  std::string data_;
+  std::vector<std::uint64_t> column_starts_;  ///< where each field's values begin in data_
+  std::string data_;                          ///< field after field, each for all points (binary_compressed's layout)
 };
 
 /// Writes a binary_compressed PCD, atomically. `columns` holds each field's values for all

@@ -64,11 +64,9 @@ CapturedCloud load_capture(const std::filesystem::path& path, const InputLimits&
   cloud.width = static_cast<std::uint32_t>(header.width);
   cloud.height = static_cast<std::uint32_t>(header.height);
   cloud.is_dense = true;
-  for (std::uint64_t i = 0; i < header.points(); ++i) {
-    auto& p = cloud[i];
-    p.x = static_cast<float>(file.value(i, xyz[0]));
-    p.y = static_cast<float>(file.value(i, xyz[1]));
-    p.z = static_cast<float>(file.value(i, xyz[2]));
+  static_assert(sizeof(Point) == 4 * sizeof(float), "pcl::PointXYZ: x, y, z and padding");
+  for (int k = 0; k < 3; ++k) file.column(xyz[static_cast<std::size_t>(k)], cloud.data()->data + k, 4);
+  for (const auto& p : cloud) {
     // An empty or all-NaN cloud is a valid capture (nothing seen): recognition finds nothing.
     if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z))
       throw InputError(source, "x/y/z", "holds an infinite coordinate");
@@ -99,9 +97,11 @@ void save_labels(const std::vector<int>& ids, int width, int height, const std::
 std::vector<int> load_labels(const std::filesystem::path& path, int* width, int* height, const InputLimits& limits) {
   std::vector<int> field;
   const auto file = read_with(path, {"label"}, limits, field);
-  std::vector<int> ids(file.header().points());
+  std::vector<double> labels(file.header().points());
+  file.column(field[0], labels.data());
+  std::vector<int> ids(labels.size());
   for (std::size_t i = 0; i < ids.size(); ++i)
-    ids[i] = static_cast<int>(static_cast<std::uint32_t>(static_cast<std::int64_t>(file.value(i, field[0]))));
+    ids[i] = static_cast<int>(static_cast<std::uint32_t>(static_cast<std::int64_t>(labels[i])));
   if (width) *width = static_cast<int>(file.header().width);
   if (height) *height = static_cast<int>(file.header().height);
   return ids;
