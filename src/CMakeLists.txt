@@ -32,12 +32,14 @@ add_library(binpick
   perception/segmentation_agreement.cpp
   perception/view_coverage.cpp
   perception/view_database.cpp
+  planning/discriminator_evaluation.cpp
   planning/grasp.cpp
   planning/drag_planning.cpp
   planning/grasp_selection.cpp
   planning/occupancy_map.cpp
   planning/swept_volume.cpp
   planning/swept_volume_discriminator.cpp
+  planning/training_set.cpp
   planning/view_planner.cpp
   pipeline/cell_setup.cpp
   pipeline/learning_curve.cpp
