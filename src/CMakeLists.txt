@@ -73,6 +73,9 @@ target_link_libraries(binpick
           ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
 configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
 target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
+# internal/: helpers shared by the modules (JSON, checksummed binary files, threads, seeded
+# random numbers), included as "internal/...".
+target_include_directories(binpick PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)
 binpick_set_warnings(binpick)
 
@@ -91,6 +94,7 @@ if(BINPICK_WITH_SIM)
   add_library(binpick::sim ALIAS binpick_sim)
   set_target_properties(binpick_sim PROPERTIES EXPORT_NAME sim)
   target_link_libraries(binpick_sim PUBLIC binpick PRIVATE mujoco::mujoco)
+  target_include_directories(binpick_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   binpick_set_warnings(binpick_sim)
   install(TARGETS binpick_sim EXPORT binpickTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,38 +1,38 @@
 #include "binpick/io/detections_io.hpp"
 
-#include "json_util.hpp"
+#include "internal/json.hpp"
 
 namespace binpick::io {
 
-using detail::field;
-using detail::Json;
+using internal::field;
+using internal::Json;
 
 void save_detections(const DetectionsFile& f, const std::filesystem::path& path) {
   Json j;
   j["format_version"] = kDetectionsFormatVersion;
   j["cloud"] = f.cloud;
-  j["T_world_camera"] = detail::pose_to_json(f.T_world_camera);
+  j["T_world_camera"] = internal::pose_to_json(f.T_world_camera);
   j["segments"] = f.segments;
   j["detections"] = Json::array();
   for (const auto& d : f.detections)
     j["detections"].push_back({{"segment", d.segment},
-                               {"T_world_object", detail::pose_to_json(d.T_world_object)},
+                               {"T_world_object", internal::pose_to_json(d.T_world_object)},
                                {"score", d.score},
                                {"inlier_ratio", d.inlier_ratio},
                                {"rmse", d.rmse},
                                {"view", d.view}});
   j["timings_s"] = {{"segmentation", f.segmentation_seconds}, {"descriptors", f.descriptor_seconds}, {"icp", f.icp_seconds}};
   j["warnings"] = f.warnings;
-  detail::write_json_file(j, path);
+  internal::write_json_file(j, path);
 }
 
 DetectionsFile load_detections(const std::filesystem::path& path) {
   const std::string s = path.string();
-  const Json j = detail::read_json_file(path);
-  detail::check_version(j, kDetectionsFormatVersion, s);
+  const Json j = internal::read_json_file(path);
+  internal::check_version(j, kDetectionsFormatVersion, s);
   DetectionsFile f;
   f.cloud = field<std::string>(j, "cloud", s);
-  f.T_world_camera = detail::pose_field(j, "T_world_camera", s);
+  f.T_world_camera = internal::pose_field(j, "T_world_camera", s);
   f.segments = field<int>(j, "segments", s);
   if (!j.contains("detections") || !j["detections"].is_array()) throw InputError(s, "detections", "expected a list");
   for (std::size_t i = 0; i < j["detections"].size(); ++i) {
@@ -40,7 +40,7 @@ DetectionsFile load_detections(const std::filesystem::path& path) {
     const std::string name = "detections[" + std::to_string(i) + "]";
     DetectionRecord r;
     r.segment = field<int>(d, "segment", s, name);
-    r.T_world_object = detail::pose_field(d, "T_world_object", s, name);
+    r.T_world_object = internal::pose_field(d, "T_world_object", s, name);
     r.score = field<double>(d, "score", s, name);
     r.inlier_ratio = field<double>(d, "inlier_ratio", s, name);
     r.rmse = field<double>(d, "rmse", s, name);
@@ -49,11 +49,11 @@ DetectionsFile load_detections(const std::filesystem::path& path) {
   }
   if (j.contains("timings_s")) {
     const Json& t = j["timings_s"];
-    f.segmentation_seconds = detail::optional_field(t, "segmentation", 0.0, s, "timings_s");
-    f.descriptor_seconds = detail::optional_field(t, "descriptors", 0.0, s, "timings_s");
-    f.icp_seconds = detail::optional_field(t, "icp", 0.0, s, "timings_s");
+    f.segmentation_seconds = internal::optional_field(t, "segmentation", 0.0, s, "timings_s");
+    f.descriptor_seconds = internal::optional_field(t, "descriptors", 0.0, s, "timings_s");
+    f.icp_seconds = internal::optional_field(t, "icp", 0.0, s, "timings_s");
   }
-  f.warnings = detail::optional_field(j, "warnings", std::vector<std::string>{}, s);
+  f.warnings = internal::optional_field(j, "warnings", std::vector<std::string>{}, s);
   return f;
 }
 

@@ -1,13 +1,13 @@
 #include "binpick/io/scan_list.hpp"
 
-#include "json_util.hpp"
+#include "internal/json.hpp"
 
 namespace binpick::io {
 
 std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path, const InputLimits& limits) {
   const std::string s = path.string();
-  const detail::Json j = detail::read_json_file(path);
-  detail::check_version(j, kScanListFormatVersion, s);
+  const internal::Json j = internal::read_json_file(path);
+  internal::check_version(j, kScanListFormatVersion, s);
   if (!j.contains("views") || !j["views"].is_array() || j["views"].empty())
     throw InputError(s, "views", "expected a non-empty list");
   std::vector<RecordedScan> scans;
@@ -15,8 +15,8 @@ std::vector<RecordedScan> load_scan_list(const std::filesystem::path& path, cons
     const auto& v = j["views"][i];
     const std::string name = "views[" + std::to_string(i) + "]";
     RecordedScan scan;
-    scan.cloud_path = path.parent_path() / detail::field<std::string>(v, "cloud", s, name);
-    scan.T_camera_object = detail::pose_field(v, "T_camera_object", s, name);
+    scan.cloud_path = path.parent_path() / internal::field<std::string>(v, "cloud", s, name);
+    scan.T_camera_object = internal::pose_field(v, "T_camera_object", s, name);
     scan.capture = load_capture(scan.cloud_path, limits);
     scans.push_back(std::move(scan));
   }

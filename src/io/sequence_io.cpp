@@ -2,12 +2,12 @@
 
 #include <cstdio>
 
-#include "json_util.hpp"
+#include "internal/json.hpp"
 
 namespace binpick::io {
 
-using detail::field;
-using detail::Json;
+using internal::field;
+using internal::Json;
 
 std::string frame_stem(int frame) {
   char name[32];
@@ -21,7 +21,7 @@ void save_frame_truth(const FrameTruth& t, const std::filesystem::path& path) {
   j["frame"] = t.frame;
   j["cloud"] = t.cloud;
   j["labels"] = t.labels;
-  j["T_world_camera"] = detail::pose_to_json(t.T_world_camera);
+  j["T_world_camera"] = internal::pose_to_json(t.T_world_camera);
   const auto& k = t.intrinsics;
   j["intrinsics"] = {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}};
   j["picked_before"] = t.picked_before ? Json(*t.picked_before) : Json(nullptr);
@@ -34,21 +34,21 @@ void save_frame_truth(const FrameTruth& t, const std::filesystem::path& path) {
   j["objects"] = Json::array();
   for (const auto& o : t.objects)
     j["objects"].push_back({{"id", o.id},
-                            {"T_world_object", detail::pose_to_json(o.T_world_object)},
+                            {"T_world_object", internal::pose_to_json(o.T_world_object)},
                             {"visible_fraction", o.visible_fraction},
                             {"visible_pixels", o.visible_pixels}});
-  detail::write_json_file(j, path);
+  internal::write_json_file(j, path);
 }
 
 FrameTruth load_frame_truth(const std::filesystem::path& path) {
   const std::string s = path.string();
-  const Json j = detail::read_json_file(path);
-  detail::check_version(j, kSequenceFormatVersion, s);
+  const Json j = internal::read_json_file(path);
+  internal::check_version(j, kSequenceFormatVersion, s);
   FrameTruth t;
   t.frame = field<int>(j, "frame", s);
   t.cloud = field<std::string>(j, "cloud", s);
   t.labels = field<std::string>(j, "labels", s);
-  t.T_world_camera = detail::pose_field(j, "T_world_camera", s);
+  t.T_world_camera = internal::pose_field(j, "T_world_camera", s);
   const Json& k = j.contains("intrinsics") ? j["intrinsics"] : Json();
   t.intrinsics.width = field<int>(k, "width", s, "intrinsics");
   t.intrinsics.height = field<int>(k, "height", s, "intrinsics");
@@ -76,7 +76,7 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
     const std::string name = "objects[" + std::to_string(i) + "]";
     ObjectTruth truth;
     truth.id = field<int>(o, "id", s, name);
-    truth.T_world_object = detail::pose_field(o, "T_world_object", s, name);
+    truth.T_world_object = internal::pose_field(o, "T_world_object", s, name);
     truth.visible_fraction = field<double>(o, "visible_fraction", s, name);
     truth.visible_pixels = field<int>(o, "visible_pixels", s, name);
     t.objects.push_back(truth);
@@ -85,8 +85,8 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
 }
 
 Pose load_camera_pose(const std::filesystem::path& path) {
-  const Json j = detail::read_json_file(path);
-  return detail::pose_field(j, "T_world_camera", path.string());
+  const Json j = internal::read_json_file(path);
+  return internal::pose_field(j, "T_world_camera", path.string());
 }
 
 void save_sequence_info(const SequenceInfo& info, const std::filesystem::path& path) {
@@ -103,13 +103,13 @@ void save_sequence_info(const SequenceInfo& info, const std::filesystem::path& p
   j["noise"] = info.noise;
   j["frames"] = info.frames;
   j["created_by"] = info.created_by;
-  detail::write_json_file(j, path);
+  internal::write_json_file(j, path);
 }
 
 SequenceInfo load_sequence_info(const std::filesystem::path& path) {
   const std::string s = path.string();
-  const Json j = detail::read_json_file(path);
-  detail::check_version(j, kSequenceFormatVersion, s);
+  const Json j = internal::read_json_file(path);
+  internal::check_version(j, kSequenceFormatVersion, s);
   SequenceInfo info;
   info.cell = field<std::string>(j, "cell", s);
   const Json& o = j.contains("object") ? j["object"] : Json();
@@ -122,7 +122,7 @@ SequenceInfo load_sequence_info(const std::filesystem::path& path) {
   info.picks = field<int>(j, "picks", s);
   info.noise = field<bool>(j, "noise", s);
   info.frames = field<std::vector<std::string>>(j, "frames", s);
-  info.created_by = detail::optional_field<std::string>(j, "created_by", "", s);
+  info.created_by = internal::optional_field<std::string>(j, "created_by", "", s);
   return info;
 }
 

@@ -9,7 +9,7 @@
 #include "binpick/perception/nearest_neighbors.hpp"
 #include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/types.hpp"
-#include "../parallel.hpp"
+#include "internal/parallel.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -116,7 +116,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   constexpr std::size_t kChunk = 4096;
   const std::size_t chunks = (current_points.size() + kChunk - 1) / kChunk;
   std::vector<std::vector<SegmentChange>> counts(chunks, std::vector<SegmentChange>(result.segments.size()));
-  detail::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
+  internal::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
     const std::size_t end = std::min(current_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
     auto& count = counts[static_cast<std::size_t>(c)];
     for (std::size_t j = static_cast<std::size_t>(c) * kChunk; j < end; ++j) {
@@ -136,7 +136,7 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   if (current_view) {
     const std::size_t previous_chunks = (previous_points.size() + kChunk - 1) / kChunk;
     counts.resize(chunks + previous_chunks, std::vector<SegmentChange>(result.segments.size()));
-    detail::parallel_for(static_cast<int>(previous_chunks), params.num_threads, [&](int c) {
+    internal::parallel_for(static_cast<int>(previous_chunks), params.num_threads, [&](int c) {
       const std::size_t end = std::min(previous_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
       auto& count = counts[chunks + static_cast<std::size_t>(c)];
       for (std::size_t i = static_cast<std::size_t>(c) * kChunk; i < end; ++i) {

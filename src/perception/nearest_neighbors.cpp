@@ -4,7 +4,7 @@
 #include <limits>
 #include <thread>
 
-#include "../parallel.hpp"
+#include "internal/parallel.hpp"
 #include "binpick/error.hpp"
 
 namespace binpick::perception {
@@ -34,7 +34,7 @@ NearestNeighbors::NearestNeighbors(const std::vector<Eigen::Vector3f>& points, i
   const auto n = static_cast<std::uint32_t>(points.size());
   nodes_.resize(count_nodes(n));
   int depth = 0;  // subtrees below this depth are built by threads of their own
-  while ((1 << depth) < std::min(detail::resolve_threads(num_threads), 64)) ++depth;
+  while ((1 << depth) < std::min(internal::resolve_threads(num_threads), 64)) ++depth;
   build(0, 0, n, depth);
 }
 

@@ -8,9 +8,9 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/perception/segmentation.hpp"
-#include "../io/binary_io.hpp"
-#include "../parallel.hpp"
-#include "../random.hpp"
+#include "internal/binary_file.hpp"
+#include "internal/parallel.hpp"
+#include "internal/random.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -123,9 +123,9 @@ ViewDatabase ViewDatabase::from_mesh(const geometry::TriangleMesh& mesh, const V
   ViewDatabase db;
   db.params_ = params;
   db.views_.resize(directions.size());
-  detail::parallel_for(static_cast<int>(directions.size()), params.num_threads, [&](int i) {
+  internal::parallel_for(static_cast<int>(directions.size()), params.num_threads, [&](int i) {
     const Pose T_object_camera = look_at(centre + params.distance * directions[static_cast<std::size_t>(i)], centre);
-    const std::uint64_t seed = detail::Rng(params.seed, static_cast<std::uint64_t>(i)).next();
+    const std::uint64_t seed = internal::Rng(params.seed, static_cast<std::uint64_t>(i)).next();
     const auto frame = camera.render(scene, T_object_camera, seed);
     std::vector<Eigen::Vector3f> points;
     for (std::size_t p = 0; p < frame.points.size(); ++p)
@@ -145,7 +145,7 @@ ViewDatabase ViewDatabase::from_recorded(const std::vector<RecordedView>& views,
   ViewDatabase db;
   db.params_ = params;
   db.views_.resize(views.size());
-  detail::parallel_for(static_cast<int>(views.size()), params.num_threads, [&](int i) {
+  internal::parallel_for(static_cast<int>(views.size()), params.num_threads, [&](int i) {
     ModelView& view = db.views_[static_cast<std::size_t>(i)];
     view.T_camera_object = views[static_cast<std::size_t>(i)].T_camera_object;
     view.points = voxel_downsample(views[static_cast<std::size_t>(i)].points, params.voxel_size);
@@ -169,7 +169,7 @@ void ViewDatabase::finish() {
 }
 
 void ViewDatabase::save(const std::filesystem::path& path) const {
-  io::detail::BinaryWriter w;
+  internal::BinaryWriter w;
   const auto& p = params_;
   w.put<std::int32_t>(p.icosphere_level);
   w.put(p.distance);
@@ -200,7 +200,7 @@ void ViewDatabase::save(const std::filesystem::path& path) const {
 }
 
 ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
-  io::detail::BinaryReader r(path, kMagic, kViewDatabaseVersion, "binpick view database");
+  internal::BinaryReader r(path, kMagic, kViewDatabaseVersion, "binpick view database");
   ViewDatabase db;
   auto& p = db.params_;
   p.icosphere_level = r.get<std::int32_t>("icosphere_level");

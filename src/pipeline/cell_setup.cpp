@@ -1,6 +1,6 @@
 #include "binpick/pipeline/cell_setup.hpp"
 
-#include "../parallel.hpp"
+#include "internal/parallel.hpp"
 #include "binpick/error.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/pipeline/view_planning.hpp"
@@ -64,7 +64,7 @@ std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const plannin
 
 void add_wall_grasps(const io::CellConfig& cell, const planning::GraspSampler& sampler, std::vector<planning::DetectedObject>& objects,
                      int threads) {
-  detail::parallel_for(static_cast<int>(objects.size()), threads, [&](int k) {
+  internal::parallel_for(static_cast<int>(objects.size()), threads, [&](int k) {
     auto& o = objects[static_cast<std::size_t>(k)];
     o.own_grasps = sampler.wall_grasps(cell.gripper.geometry, cell.bin, o.T_world_object);
   });

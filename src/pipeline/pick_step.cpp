@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "binpick/error.hpp"
-#include "../io/json_util.hpp"
+#include "internal/json.hpp"
 
 namespace binpick::pipeline {
 
@@ -16,8 +16,8 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
 
 namespace {
 
-io::detail::Json report_json(const PickStepResult& r) {
-  using io::detail::Json;
+internal::Json report_json(const PickStepResult& r) {
+  using internal::Json;
   const NextView* next_view = r.next_view ? &*r.next_view : nullptr;
   const planning::GraspChoice* grasp = r.grasp ? &*r.grasp : nullptr;
   const planning::DragPlan* drag = r.drag ? &*r.drag : nullptr;
@@ -26,13 +26,13 @@ io::detail::Json report_json(const PickStepResult& r) {
   j["format_version"] = 1;
   j["step"] = r.step;
   j["mode"] = r.incremental ? "incremental" : "full";
-  j["T_world_camera"] = io::detail::pose_to_json(r.T_world_camera);
-  j["sensor_correction"] = io::detail::pose_to_json(rec.correction);
+  j["T_world_camera"] = internal::pose_to_json(r.T_world_camera);
+  j["sensor_correction"] = internal::pose_to_json(rec.correction);
   j["detections"] = Json::array();
   for (const auto& o : rec.objects)
     j["detections"].push_back({{"id", o.id},
                                {"segment", o.detection.segment_id},
-                               {"T_world_object", io::detail::pose_to_json(o.detection.T_world_object)},
+                               {"T_world_object", internal::pose_to_json(o.detection.T_world_object)},
                                {"score", o.detection.score},
                                {"inlier_ratio", o.detection.inlier_ratio},
                                {"coverage", o.detection.coverage},
@@ -58,7 +58,7 @@ io::detail::Json report_json(const PickStepResult& r) {
   if (grasp) {
     // The chosen grasp, then the ranked alternatives with their reasons (at most 50).
     const auto candidate_json = [&](const planning::GraspCandidate& c) {
-      Json g = {{"object_id", c.object_id}, {"grasp", c.grasp}, {"turn_deg", c.turn_deg}, {"half_turned", c.half_turned}, {"T_world_tool", io::detail::pose_to_json(c.T_world_tool)},
+      Json g = {{"object_id", c.object_id}, {"grasp", c.grasp}, {"turn_deg", c.turn_deg}, {"half_turned", c.half_turned}, {"T_world_tool", internal::pose_to_json(c.T_world_tool)},
                 {"opening", c.opening}, {"height", c.height}, {"clearance", c.clearance}, {"points_in_swept_volume", c.feature.points_in_volume},
                 {"approach_deg", c.feature.approach_angle * 180 / M_PI}};
       if (c.probability >= 0) g["probability"] = c.probability, g["index"] = c.index;
@@ -81,7 +81,7 @@ io::detail::Json report_json(const PickStepResult& r) {
       d["direction"] = {drag->direction.x(), drag->direction.y(), drag->direction.z()};
       d["distance"] = drag->distance;
       Json poses = Json::array(), joints = Json::array();
-      for (const auto& T : drag->T_world_tool_path) poses.push_back(io::detail::pose_to_json(T));
+      for (const auto& T : drag->T_world_tool_path) poses.push_back(internal::pose_to_json(T));
       for (const auto& q : drag->q_path) joints.push_back(joints_json(q));
       d["T_world_tool_path"] = poses;
       d["joints"] = joints;
@@ -95,7 +95,7 @@ io::detail::Json report_json(const PickStepResult& r) {
     Json v = {{"found", plan.found()}, {"occluded_cells", plan.occluded_cells}};
     if (plan.found()) {
       const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
-      v["T_world_camera"] = io::detail::pose_to_json(best.T_world_camera);
+      v["T_world_camera"] = internal::pose_to_json(best.T_world_camera);
       v["score"] = best.score;
       v["joints"] = joints_json(best.q);
     }
@@ -109,7 +109,7 @@ io::detail::Json report_json(const PickStepResult& r) {
 std::string step_report(const PickStepResult& result) { return report_json(result).dump(); }
 
 void save_step_report(const PickStepResult& result, const std::filesystem::path& path) {
-  io::detail::write_json_file(report_json(result), path);
+  internal::write_json_file(report_json(result), path);
 }
 
 }  // namespace binpick::pipeline

@@ -12,7 +12,7 @@
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/perception/pose_metrics.hpp"
 #include "binpick/perception/segmentation_agreement.hpp"
-#include "../io/json_util.hpp"
+#include "internal/json.hpp"
 
 namespace binpick::pipeline {
 namespace {
@@ -289,7 +289,7 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
 }
 
 void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& path) {
-  using io::detail::Json;
+  using internal::Json;
   auto recalls = [](const std::array<int, kBopThresholds>& matched, int targets) {
     Json r = Json::array();
     for (int m : matched) r.push_back(ratio(m, targets, 1.0));
@@ -358,7 +358,7 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
   j["total"] = frame_json(e.total);
   j["frames"] = Json::array();
   for (const auto& f : e.frames) j["frames"].push_back(frame_json(f));
-  io::detail::write_json_file(j, path);
+  internal::write_json_file(j, path);
 }
 
 }  // namespace binpick::pipeline

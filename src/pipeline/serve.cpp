@@ -3,12 +3,12 @@
 #include <cmath>
 #include <limits>
 
-#include "../io/json_util.hpp"
+#include "internal/json.hpp"
 #include "binpick/error.hpp"
 
 namespace binpick::pipeline {
 
-using io::detail::Json;
+using internal::Json;
 
 StepRequest parse_step_request(const std::string& line, const std::string& source, const io::InputLimits& limits) {
   Json j;
@@ -47,11 +47,11 @@ StepRequest parse_step_request(const std::string& line, const std::string& sourc
     }
     if (!j.contains("T_world_camera")) throw InputError(source, "T_world_camera", "missing: inline points need their camera pose");
   }
-  if (j.contains("T_world_camera")) r.T_world_camera = io::detail::pose_from_json(j["T_world_camera"], source, "T_world_camera");
+  if (j.contains("T_world_camera")) r.T_world_camera = internal::pose_from_json(j["T_world_camera"], source, "T_world_camera");
   if (j.contains("picked")) {
     if (!j["picked"].is_array()) throw InputError(source, "picked", "expected an array of object ids");
     for (const auto& id : j["picked"]) {
-      if (!id.is_number_integer() || !io::detail::fits_integer<int>(id)) throw InputError(source, "picked", "expected integer ids");
+      if (!id.is_number_integer() || !internal::fits_integer<int>(id)) throw InputError(source, "picked", "expected integer ids");
       r.picked.push_back(id.get<int>());
     }
   }

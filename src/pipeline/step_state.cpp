@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "../io/binary_io.hpp"
+#include "internal/binary_file.hpp"
 #include "binpick/io/atomic_file.hpp"
 
 namespace binpick::pipeline {
@@ -18,12 +18,12 @@ struct StoredObject {
   double score, inlier_ratio, coverage, free_space_violation, rmse;
 };
 
-void put_pose(io::detail::BinaryWriter& w, const Pose& T) {
+void put_pose(internal::BinaryWriter& w, const Pose& T) {
   Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = T.matrix();
   w.put_array(m.data(), 16);
 }
 
-Pose get_pose(io::detail::BinaryReader& r, const char* field) {
+Pose get_pose(internal::BinaryReader& r, const char* field) {
   const auto v = r.get_array<double>(field, 16);
   Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m;
   if (v.size() != 16) throw InputError(r.source(), field, "is not a 4x4 matrix");
@@ -41,7 +41,7 @@ std::filesystem::path step_state_path(const std::filesystem::path& dir) { return
 
 void save_step_state(const StepState& s, const std::filesystem::path& dir) {
   io::create_folder(dir);
-  io::detail::BinaryWriter w;
+  internal::BinaryWriter w;
   w.put<std::int32_t>(s.steps);
   w.put(s.object_diameter);
   w.put(s.model_points);
@@ -73,7 +73,7 @@ void save_step_state(const StepState& s, const std::filesystem::path& dir) {
 std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
   const auto path = step_state_path(dir);
   if (!std::filesystem::exists(path)) return std::nullopt;
-  io::detail::BinaryReader r(path, kMagic, kStepStateVersion, "binpick step state");
+  internal::BinaryReader r(path, kMagic, kStepStateVersion, "binpick step state");
   StepState s;
   s.steps = r.get<std::int32_t>("steps");
   s.object_diameter = r.get<double>("object_diameter");

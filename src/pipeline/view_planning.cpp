@@ -5,7 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "../io/json_util.hpp"
+#include "internal/json.hpp"
 #include "binpick/error.hpp"
 #include "write_png.hpp"
 
@@ -58,7 +58,7 @@ planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads) 
 
 void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlacement& robot, bool first_trial,
                     const std::filesystem::path& path) {
-  using io::detail::Json;
+  using internal::Json;
   const auto joints = [&](const Eigen::VectorXd& q) {
     Json j = Json::object();
     for (std::size_t i = 0; i < robot.robot.joints().size() && static_cast<Eigen::Index>(i) < q.size(); ++i)
@@ -74,13 +74,13 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
   j["found"] = plan.found();
   if (plan.found()) {
     const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
-    j["chosen"] = {{"candidate", plan.best}, {"T_world_camera", io::detail::pose_to_json(best.T_world_camera)},
+    j["chosen"] = {{"candidate", plan.best}, {"T_world_camera", internal::pose_to_json(best.T_world_camera)},
                    {"joints", joints(best.q)}, {"score", best.score}};
   }
   j["candidates"] = Json::array();
   for (const auto& c : plan.candidates) {
     Json k = {{"face", c.face}, {"distance", c.distance}, {"roll_deg", c.roll_deg},
-              {"T_world_camera", io::detail::pose_to_json(c.T_world_camera)}, {"rejection", planning::to_string(c.rejection)}};
+              {"T_world_camera", internal::pose_to_json(c.T_world_camera)}, {"rejection", planning::to_string(c.rejection)}};
     if (c.rejection == planning::Rejection::None) {
       k["score"] = c.score;
       k["visible_bottom"] = c.visible_bottom;
@@ -90,7 +90,7 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
     }
     j["candidates"].push_back(k);
   }
-  io::detail::write_json_file(j, path);
+  internal::write_json_file(j, path);
 }
 
 void save_view_picture(const planning::ViewPlan& plan, const geometry::Bin& bin, const planning::OccupancyMap* map,

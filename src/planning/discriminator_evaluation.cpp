@@ -5,7 +5,7 @@
 #include <map>
 #include <numeric>
 
-#include "../random.hpp"
+#include "internal/random.hpp"
 #include "binpick/error.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 #include "training_samples.hpp"
@@ -121,7 +121,7 @@ CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const
   for (std::size_t i = 0; i < samples.size(); ++i) (samples[i].success ? pos : neg).push_back(i);
   if (folds < 2 || folds > static_cast<int>(std::min(pos.size(), neg.size())))
     throw InputError("parameter", "folds", "must be in [2, the smaller class's size " + std::to_string(std::min(pos.size(), neg.size())) + "]");
-  binpick::detail::Rng rng(seed);
+  internal::Rng rng(seed);
   const auto shuffle = [&](auto& v) {
     for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng.next() % i]);
   };

@@ -7,7 +7,7 @@
 
 #include <Eigen/Geometry>
 
-#include "../random.hpp"
+#include "internal/random.hpp"
 #include "binpick/error.hpp"
 #include "binpick/render/ray_caster.hpp"
 
@@ -72,7 +72,7 @@ struct SurfacePoint {
 };
 
 // Area-weighted random points of the mesh with their face normals.
-std::vector<SurfacePoint> sample_surface(const geometry::TriangleMesh& mesh, int count, detail::Rng& rng) {
+std::vector<SurfacePoint> sample_surface(const geometry::TriangleMesh& mesh, int count, internal::Rng& rng) {
   std::vector<double> cumulative;
   double total = 0;
   for (const auto& t : mesh.triangles) {
@@ -125,7 +125,7 @@ std::vector<Crossing> crossings(const render::RayCaster& caster, const Vec3& p, 
 }
 
 // A direction drawn uniformly within `max_angle` of `d` (unit).
-Vec3 tilted(const Vec3& d, double max_angle, detail::Rng& rng) {
+Vec3 tilted(const Vec3& d, double max_angle, internal::Rng& rng) {
   const double cos_t = 1.0 - rng.uniform() * (1.0 - std::cos(max_angle)), phi = 2 * M_PI * rng.uniform();
   const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
   const Vec3 u = d.unitOrthogonal(), v = d.cross(u);
@@ -163,7 +163,7 @@ std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& grip
   render::RayCaster caster;
   caster.add(mesh, Pose::Identity(), 0);
   caster.commit();
-  detail::Rng rng(p.seed);
+  internal::Rng rng(p.seed);
   const auto surface = sample_surface(mesh, p.samples, rng);
   const double cone = p.friction_cone_deg * M_PI / 180;
   const double extent = mesh.bounds().diagonal().norm();

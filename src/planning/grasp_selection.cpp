@@ -5,7 +5,7 @@
 #include <numeric>
 #include <optional>
 
-#include "../parallel.hpp"
+#include "internal/parallel.hpp"
 #include "binpick/error.hpp"
 
 namespace binpick::planning {
@@ -167,7 +167,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   std::vector<Vec3> centroids(objects.size());
   std::vector<std::vector<bool>> is_target(objects.size());
   std::vector<double> heights(objects.size());
-  detail::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
+  internal::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
     const auto o = static_cast<std::size_t>(k);
     std::vector<Eigen::Vector3f> posed;
     double top = -1e18;
@@ -202,7 +202,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   const Vec3 gravity = -Vec3::UnitZ();  // world z is up
   const auto& p = params_;
   const auto& gripper = volume_.gripper();
-  detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
+  internal::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
     auto& c = all[static_cast<std::size_t>(k)];
     const std::size_t o = object_of[static_cast<std::size_t>(k)];
     const auto& grasp = grasp_of(o, static_cast<std::size_t>(c.grasp));
@@ -286,7 +286,7 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
   std::size_t next = 0;
   while (!found && next < open.size()) {
     const std::size_t end = std::min(open.size(), next + static_cast<std::size_t>(p.check_batch));
-    detail::parallel_for(static_cast<int>(end - next), p.num_threads,
+    internal::parallel_for(static_cast<int>(end - next), p.num_threads,
                          [&](int k) { check_robot(all[open[next + static_cast<std::size_t>(k)]]); });
     for (std::size_t i = next; i < end; ++i) found |= all[open[i]].rejection == GraspRejection::None;
     next = end;

@@ -7,7 +7,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/ml.hpp>
 
-#include "../io/json_util.hpp"
+#include "internal/json.hpp"
 #include "binpick/error.hpp"
 #include "training_samples.hpp"
 
@@ -225,7 +225,7 @@ double SweptVolumeDiscriminator::probability(const std::vector<float>& feature) 
 
 void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
   const auto& g = impl_->feature_params;
-  io::detail::Json j;
+  internal::Json j;
   j["format"] = "binpick swept-volume discriminator";
   j["format_version"] = kDiscriminatorFormatVersion;
   j["classifier"] = to_string(impl_->kind);
@@ -237,18 +237,18 @@ void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
   if (impl_->kind == ClassifierKind::LinearSvm) {
     j["linear"] = {{"weights", impl_->weights}, {"bias", impl_->bias}, {"platt", {impl_->platt_a, impl_->platt_b}}};
   } else {
-    io::detail::Json trees = io::detail::Json::array();
+    internal::Json trees = internal::Json::array();
     for (const auto& t : impl_->trees)
       trees.push_back({{"var", t.var}, {"threshold", t.threshold}, {"left", t.left}, {"right", t.right}, {"label", t.label}});
     j["forest"] = {{"trees", trees}};
   }
-  io::detail::write_json_file(j, path);
+  internal::write_json_file(j, path);
 }
 
 SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::path& path) {
-  using io::detail::field;
+  using internal::field;
   const std::string src = path.string();
-  const auto j = io::detail::read_json_file(path);
+  const auto j = internal::read_json_file(path);
   if (field<std::string>(j, "format", src) != "binpick swept-volume discriminator")
     throw InputError(src, "format", "is not a binpick swept-volume discriminator");
   const int version = field<int>(j, "format_version", src);
@@ -259,7 +259,7 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
   auto impl = std::make_shared<Impl>();
   impl->kind = classifier_kind(field<std::string>(j, "classifier", src));
   auto& g = impl->feature_params;
-  const auto& sv = j.contains("swept_volume") ? j.at("swept_volume") : io::detail::Json();
+  const auto& sv = j.contains("swept_volume") ? j.at("swept_volume") : internal::Json();
   g.cells_closing = field<int>(sv, "cells_closing", src, "swept_volume");
   g.cells_width = field<int>(sv, "cells_width", src, "swept_volume");
   g.cells_length = field<int>(sv, "cells_length", src, "swept_volume");
@@ -274,7 +274,7 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
                                               std::to_string(detail::expected_size(g)) + ")");
   impl->training_samples = field<int>(j, "training_samples", src);
   if (impl->kind == ClassifierKind::LinearSvm) {
-    const auto& m = j.contains("linear") ? j.at("linear") : io::detail::Json();
+    const auto& m = j.contains("linear") ? j.at("linear") : internal::Json();
     impl->weights = field<std::vector<double>>(m, "weights", src, "linear");
     impl->bias = field<double>(m, "bias", src, "linear");
     const auto platt = field<std::vector<double>>(m, "platt", src, "linear");
@@ -287,7 +287,7 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
     impl->platt_a = platt[0];
     impl->platt_b = platt[1];
   } else {
-    const auto& m = j.contains("forest") ? j.at("forest") : io::detail::Json();
+    const auto& m = j.contains("forest") ? j.at("forest") : internal::Json();
     if (!m.is_object() || !m.contains("trees") || !m.at("trees").is_array() || m.at("trees").empty() ||
         m.at("trees").size() > 100'000)
       throw InputError(src, "forest.trees", "expected a list of 1 to 100000 trees");

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <map>
 
-#include "../io/json_util.hpp"
+#include "internal/json.hpp"
 #include "binpick/error.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 #include "training_samples.hpp"
@@ -37,7 +37,7 @@ void check_samples(const std::vector<TrainingSample>& samples, int size) {
 void append_training_set(const std::filesystem::path& path, const std::vector<TrainingSample>& samples) {
   std::string lines;
   for (const auto& t : samples) {
-    io::detail::Json j;
+    internal::Json j;
     j["format_version"] = kTrainingSetFormatVersion;
     j["feature"] = t.feature;
     j["success"] = t.success;
@@ -63,7 +63,7 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
 }
 
 std::vector<TrainingSample> load_training_set(const std::filesystem::path& path) {
-  using io::detail::field;
+  using internal::field;
   if (!std::filesystem::is_regular_file(path)) throw InputError(path.string(), "", "training set not found");
   std::ifstream in(path, std::ios::binary);
   std::vector<TrainingSample> samples;
@@ -72,10 +72,10 @@ std::vector<TrainingSample> load_training_set(const std::filesystem::path& path)
   for (int number = 1; std::getline(in, line); ++number) {
     if (line.empty()) continue;
     const std::string where = path.string() + ":" + std::to_string(number);
-    io::detail::Json j;
+    internal::Json j;
     try {
-      j = io::detail::Json::parse(line);
-    } catch (const io::detail::Json::exception&) {  // parse errors, and number overflow
+      j = internal::Json::parse(line);
+    } catch (const internal::Json::exception&) {  // parse errors, and number overflow
       if (in.eof()) break;  // a last line without its newline: an append that was interrupted
       throw InputError(where, "", "malformed JSON");
     }

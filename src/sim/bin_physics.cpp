@@ -16,7 +16,7 @@
 #include <mujoco/mujoco.h>
 
 #include "binpick/error.hpp"
-#include "../random.hpp"
+#include "internal/random.hpp"
 
 namespace binpick::sim {
 namespace {
@@ -775,7 +775,7 @@ DropResult BinPhysics::drop(int count, std::uint64_t seed) {
   const int layers = (count + nx * ny - 1) / (nx * ny);
   std::vector<int> slots(static_cast<std::size_t>(nx * ny * layers));
   std::iota(slots.begin(), slots.end(), 0);
-  detail::Rng rng(seed);
+  internal::Rng rng(seed);
   for (std::size_t i = slots.size(); i > 1; --i) std::swap(slots[i - 1], slots[rng.next() % i]);
   const double slack_x = std::max(0.0, inner.x() / nx - spacing) / 2, slack_y = std::max(0.0, inner.y() / ny - spacing) / 2;
   im.states.clear();

@@ -12,9 +12,9 @@
 #include <malloc.h>
 #endif
 
-#include "../io/json_util.hpp"
-#include "../parallel.hpp"
-#include "../random.hpp"
+#include "internal/json.hpp"
+#include "internal/parallel.hpp"
+#include "internal/random.hpp"
 #include "binpick/error.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
@@ -124,10 +124,10 @@ struct PileTrials {
 PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& params, const geometry::ObjectModel& object,
                        const planning::GraspSampler& sampler, const std::vector<planning::Grasp>& grasps, const std::vector<Eigen::Vector3f>& model_points,
                        TrialCell& own, int pile, int limit) {
-  const std::uint64_t pile_seed = binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(pile) + 1).next();
+  const std::uint64_t pile_seed = internal::Rng(params.seed, static_cast<std::uint64_t>(pile) + 1).next();
   BinPhysics& physics = own.physics;
   physics.drop(params.count, pile_seed);
-  binpick::detail::Rng rng(pile_seed, 7);
+  internal::Rng rng(pile_seed, 7);
   PileTrials out;
   // A failed grasp is not drawn again while its object has not moved (it would fail again).
   struct Failure {
@@ -147,7 +147,7 @@ PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& param
       });
     };
     const auto depth = own.camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), cell.sensor.T_world_camera,
-                                         binpick::detail::Rng(pile_seed, static_cast<std::uint64_t>(trial) + 1).next());
+                                         internal::Rng(pile_seed, static_cast<std::uint64_t>(trial) + 1).next());
     const auto scene = pipeline::grasp_scene(to_world(depth.points, cell.sensor.T_world_camera), cell);
     auto candidates = own.selector.candidates(objects, grasps, model_points, scene);
     std::vector<std::size_t> open;
@@ -204,12 +204,12 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
   const int per_pile = params.max_trials_per_pile > 0 ? params.max_trials_per_pile : 2 * params.count;
   // Piles run in parallel, one per thread, each in a cell of its own; they are taken in pile
   // order, and the last batch's surplus is dropped, so the trials are the same for any thread count.
-  const int workers = binpick::detail::resolve_threads(params.num_threads);
+  const int workers = internal::resolve_threads(params.num_threads);
   std::vector<std::unique_ptr<TrialCell>> cells(static_cast<std::size_t>(workers));
   std::vector<planning::TrainingSample> samples;
   for (int first = 0; !done(first, samples.size()); first += workers) {
     std::vector<PileTrials> batch(static_cast<std::size_t>(workers));
-    binpick::detail::parallel_for(workers, workers, [&](int w) {
+    internal::parallel_for(workers, workers, [&](int w) {
       if (all_of_piles && done(first + w, 0)) return;
       auto& own = cells[static_cast<std::size_t>(w)];
       if (!own) own = std::make_unique<TrialCell>(cell, object, params.noise);
@@ -300,7 +300,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       // The simulated capture stands for the sensor: its rendering is not timed as vision.
       const auto capture = [&](const Pose& T_view, std::uint64_t stream) {
         return camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
-                             binpick::detail::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream).points;
+                             internal::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream).points;
       };
       pipeline::PickStepResult r;
       picker.recognize(r, capture(T_world_camera, 0), T_world_camera);
@@ -447,7 +447,7 @@ LoopCurve closed_loop_learning_curve(const io::CellConfig& cell, const perceptio
 }
 
 void save_picking_run(const PickingRunResult& r, const std::string& policy, const std::filesystem::path& path) {
-  using io::detail::Json;
+  using internal::Json;
   Json j;
   j["format_version"] = 1;
   j["policy"] = policy;
@@ -485,7 +485,7 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
                     {"wall_distance", o.wall_distance}, {"recognized", o.recognized}});
   }
   j["left"] = left;
-  io::detail::write_json_file(j, path);
+  internal::write_json_file(j, path);
 }
 
 }  // namespace binpick::sim

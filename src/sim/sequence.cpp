@@ -13,7 +13,7 @@
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "binpick/version.hpp"
-#include "../random.hpp"
+#include "internal/random.hpp"
 #include "cell_scene.hpp"
 
 namespace binpick::sim {
@@ -146,7 +146,7 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
       }
       const auto objects = physics.objects();
       const auto scene = detail::cell_scene(cell, object.mesh, objects);
-      const std::uint64_t noise_seed = binpick::detail::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
+      const std::uint64_t noise_seed = internal::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
       Pose T_world_camera = cell.sensor.T_world_camera;
       std::vector<Vec3> occluded;
       if (planner) {

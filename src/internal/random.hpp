@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
-namespace binpick::detail {
+namespace binpick::internal {
 
 class Rng {
  public:
@@ -31,4 +31,4 @@ class Rng {
   std::uint64_t state_;
 };
 
-}  // namespace binpick::detail
+}  // namespace binpick::internal

@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-namespace binpick::detail {
+namespace binpick::internal {
 
 inline int resolve_threads(int num_threads) {
   if (num_threads > 0) return num_threads;
@@ -42,4 +42,4 @@ void parallel_for(int n, int num_threads, Fn&& fn) {
   if (error) std::rethrow_exception(error);
 }
 
-}  // namespace binpick::detail
+}  // namespace binpick::internal

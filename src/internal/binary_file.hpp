@@ -13,7 +13,7 @@
 #include "binpick/io/atomic_file.hpp"
 #include "binpick/io/input_limits.hpp"
 
-namespace binpick::io::detail {
+namespace binpick::internal {
 
 inline std::uint64_t fnv1a(const std::string& bytes) {
   std::uint64_t h = 0xcbf29ce484222325ull;
@@ -37,7 +37,7 @@ class BinaryWriter {
 
   /// Writes magic, version, size, checksum and the payload to `path`, atomically.
   void save(const std::filesystem::path& path, const char (&magic)[9], std::uint32_t version) const {
-    write_atomically(path, [&](const std::filesystem::path& tmp) {
+    io::write_atomically(path, [&](const std::filesystem::path& tmp) {
       std::ofstream out(tmp, std::ios::binary);
       out.write(magic, 8);
       const std::uint64_t size = bytes_.size(), sum = fnv1a(bytes_);
@@ -60,7 +60,7 @@ class BinaryReader {
   BinaryReader(const std::filesystem::path& path, const char (&magic)[9], std::uint32_t version, const char* what)
       : source_(path.string()) {
     if (!std::filesystem::is_regular_file(path)) throw InputError(source_, "", std::string(what) + " not found");
-    check_file_size(path);
+    io::check_file_size(path);
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(source_, "cannot be read");
     char head[8] = {};
@@ -117,4 +117,4 @@ class BinaryReader {
   std::size_t offset_ = 0;
 };
 
-}  // namespace binpick::io::detail
+}  // namespace binpick::internal

@@ -15,13 +15,13 @@
 #include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
 
-namespace binpick::io::detail {
+namespace binpick::internal {
 
 using Json = nlohmann::json;
 
 inline Json read_json_file(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) throw InputError(path.string(), "", "file not found");
-  check_file_size(path);
+  io::check_file_size(path);
   std::ifstream in(path);
   if (!in) throw IoError(path.string(), "cannot be read");
   try {
@@ -32,7 +32,7 @@ inline Json read_json_file(const std::filesystem::path& path) {
 }
 
 inline void write_json_file(const Json& j, const std::filesystem::path& path) {
-  write_atomically(path, [&](const std::filesystem::path& tmp) {
+  io::write_atomically(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp);
     out << j.dump(2) << "\n";
     out.close();
@@ -135,4 +135,4 @@ inline void check_version(const Json& j, int expected, const std::string& source
                      "is " + std::to_string(version) + ", this binpick reads " + std::to_string(expected));
 }
 
-}  // namespace binpick::io::detail
+}  // namespace binpick::internal
