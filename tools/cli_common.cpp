@@ -6,19 +6,13 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
-#include "binpick/io/mesh_io.hpp"
 
 namespace binpick::cli {
 
 void progress(const std::string& line) { std::cerr << "binpick: " << line << std::endl; }
 
 perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads) {
-  if (views) return perception::ViewDatabase::load(*views);
-  perception::ViewDatabaseParams params;
-  params.intrinsics = cell.sensor.camera.intrinsics;
-  params.num_threads = threads;
-  const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
-  return perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh));
+  return views ? perception::ViewDatabase::load(*views) : pipeline::cell_views(cell, threads);
 }
 
 perception::ViewDatabase state_views(const io::CellConfig& cell, const std::optional<fs::path>& views, const fs::path& state,

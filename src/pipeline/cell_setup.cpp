@@ -42,6 +42,14 @@ perception::IncrementalParams recognition_params(const io::CellConfig& cell, con
   return p;
 }
 
+perception::ViewDatabase cell_views(const io::CellConfig& cell, int threads) {
+  perception::ViewDatabaseParams params;
+  params.intrinsics = cell.sensor.camera.intrinsics;
+  params.num_threads = threads;
+  const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
+  return perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh));
+}
+
 perception::EstimatorParams estimator_params(const io::CellConfig& cell, double object_diameter, int threads) {
   perception::EstimatorParams p;
   p.num_threads = threads;

@@ -14,6 +14,12 @@
 
 namespace binpick::pipeline {
 
+/// The view database of the cell's object, rendered (ViewDatabase::from_mesh) with the cell's
+/// sensor intrinsics and the distances scaled to the object, on `threads` threads (0: all
+/// cores; the same database for any count).
+/// @throws InputError for an object mesh that cannot be read
+perception::ViewDatabase cell_views(const io::CellConfig& cell, int threads = 2);
+
 /// Segmentation, Algorithm 1 and reuse settings for the cell's object (its view database):
 /// segmentation scaled to the object's size and the sensor's noise and pixel at the bin bottom
 /// (perception::scaled_to_object), then what the cell's recognition block sets (a given
