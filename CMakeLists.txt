@@ -5,6 +5,7 @@ option(BINPICK_WITH_SIM "Build binpick::sim (MuJoCo bin cell) and the simulate c
 option(BINPICK_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BINPICK_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 set(BINPICK_SANITIZE "" CACHE STRING "Build everything with these sanitizers (-fsanitize=): address,undefined or thread")
+option(BINPICK_WITH_PYTHON "Build the Python package (pybind11; needs BINPICK_WITH_SIM)" ON)
 option(BINPICK_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; with BINPICK_SANITIZE=address,undefined)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -42,6 +43,12 @@ add_subdirectory(tools)
 if(BINPICK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(BINPICK_WITH_PYTHON)
+  if(NOT BINPICK_WITH_SIM)
+    message(FATAL_ERROR "BINPICK_WITH_PYTHON needs BINPICK_WITH_SIM (binpick.simulate)")
+  endif()
+  add_subdirectory(python)
 endif()
 
 # --- install and package export ------------------------------------------------------

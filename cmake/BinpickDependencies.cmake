@@ -29,3 +29,13 @@ find_package(CLI11 2 REQUIRED)
 if(BINPICK_WITH_SIM)
   find_package(mujoco 2.2 REQUIRED)
 endif()
+if(BINPICK_WITH_PYTHON)
+  # The system's Python, for which Debian's python3-numpy and python3-pytest are installed,
+  # rather than one found first on PATH (pyenv, a virtualenv); -DPython3_EXECUTABLE= chooses.
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)  # pybind11 finds Python with CMake's FindPython, as above
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+endif()

@@ -18,7 +18,7 @@ export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$root/t
 
 "$root/scripts/setup.sh" >/dev/null  # the packages (and the Release build, which test.sh has done)
 CXX=clang++ cmake -S "$root" -B "$asan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=address,undefined -DBINPICK_FUZZ=ON \
-  -DBINPICK_BUILD_BENCHMARKS=OFF
+  -DBINPICK_BUILD_BENCHMARKS=OFF -DBINPICK_WITH_PYTHON=OFF
 cmake --build "$asan" -j "$jobs"
 # (the consumer-project test builds a plain project against the instrumented install tree; the
 # fault tests kill the CLI at random moments, which tests the file handling, not the memory; the
@@ -27,6 +27,6 @@ cmake --build "$asan" -j "$jobs"
 ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E "consumer_project|Faults\.|Slurm\.|Cli\.ServeAnswersAHundredSteps"
 
 CXX=clang++ cmake -S "$root" -B "$tsan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=thread -DBINPICK_BUILD_BENCHMARKS=OFF \
-  -DBINPICK_WITH_SIM=OFF
+  -DBINPICK_WITH_SIM=OFF -DBINPICK_WITH_PYTHON=OFF
 cmake --build "$tsan" -j "$jobs" --target test_render test_perception test_estimator test_incremental test_planning test_grasping
 ctest --test-dir "$tsan" --output-on-failure -j "$jobs" -R "Estimator|IncrementalRecognizer|ViewPlanner|GraspSelection|AnyThreadCount"

@@ -149,6 +149,8 @@ double sigmoid_probability(double f, double a, double b) {
 }  // namespace
 
 SweptVolumeDiscriminator::SweptVolumeDiscriminator(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
+SweptVolumeDiscriminator::SweptVolumeDiscriminator(const SweptVolumeDiscriminator&) = default;
+SweptVolumeDiscriminator& SweptVolumeDiscriminator::operator=(const SweptVolumeDiscriminator&) = default;
 SweptVolumeDiscriminator::SweptVolumeDiscriminator(SweptVolumeDiscriminator&&) noexcept = default;
 SweptVolumeDiscriminator& SweptVolumeDiscriminator::operator=(SweptVolumeDiscriminator&&) noexcept = default;
 SweptVolumeDiscriminator::~SweptVolumeDiscriminator() = default;

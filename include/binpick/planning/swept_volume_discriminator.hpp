@@ -69,6 +69,9 @@ class SweptVolumeDiscriminator {
   const SweptVolumeParams& feature_params() const;
   int training_samples() const;
 
+  /// Copies share the trained model, which does not change.
+  SweptVolumeDiscriminator(const SweptVolumeDiscriminator&);
+  SweptVolumeDiscriminator& operator=(const SweptVolumeDiscriminator&);
   SweptVolumeDiscriminator(SweptVolumeDiscriminator&&) noexcept;
   SweptVolumeDiscriminator& operator=(SweptVolumeDiscriminator&&) noexcept;
   ~SweptVolumeDiscriminator();
