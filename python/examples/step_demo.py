@@ -32,7 +32,7 @@ flat = points.reshape(-1, 3)
 flat = flat[np.isfinite(flat).all(axis=1)]
 world = flat @ T_world_camera[:3, :3].T + T_world_camera[:3, 3]
 fig, ax = plt.subplots(figsize=(6, 5))
-ax.scatter(world[::3, 0], world[::3, 1], c=world[::3, 2], s=0.5, cmap="viridis")
+ax.scatter(world[::5, 0], world[::5, 1], c=world[::5, 2], s=1, cmap="viridis", rasterized=True)
 for d in result.detections:
     x, y = d["T_world_object"][:2, 3]
     ax.plot(x, y, "r+", markersize=12)
@@ -46,5 +46,5 @@ ax.set_xlabel("x [m]")
 ax.set_ylabel("y [m]")
 ax.set_title("binpick: detections over the capture (top view)")
 out = sys.argv[1] if len(sys.argv) > 1 else "detections.png"
-fig.savefig(out, dpi=120)
+fig.savefig(out, dpi=90)
 print(f"wrote {out}")
