@@ -4,8 +4,8 @@
 #include <limits>
 #include <thread>
 
-#include "internal/parallel.hpp"
 #include "binpick/error.hpp"
+#include "internal/parallel.hpp"
 
 namespace binpick::perception {
 namespace {

@@ -22,8 +22,8 @@
 
 #include "binpick/error.hpp"
 #include "binpick/types.hpp"
-#include "neighbor_search.hpp"
 #include "internal/parallel.hpp"
+#include "neighbor_search.hpp"
 
 namespace binpick::perception {
 namespace {

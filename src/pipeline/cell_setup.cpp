@@ -1,9 +1,9 @@
 #include "binpick/pipeline/cell_setup.hpp"
 
-#include "internal/parallel.hpp"
 #include "binpick/error.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/pipeline/view_planning.hpp"
+#include "internal/parallel.hpp"
 
 namespace binpick::pipeline {
 

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <limits>
 
-#include "internal/json.hpp"
 #include "binpick/error.hpp"
+#include "internal/json.hpp"
 
 namespace binpick::pipeline {
 

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "internal/binary_file.hpp"
 #include "binpick/io/atomic_file.hpp"
+#include "internal/binary_file.hpp"
 
 namespace binpick::pipeline {
 namespace {

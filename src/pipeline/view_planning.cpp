@@ -5,8 +5,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "internal/json.hpp"
 #include "binpick/error.hpp"
+#include "internal/json.hpp"
 #include "write_png.hpp"
 
 namespace binpick::pipeline {

@@ -5,9 +5,9 @@
 #include <map>
 #include <numeric>
 
-#include "internal/random.hpp"
 #include "binpick/error.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
+#include "internal/random.hpp"
 #include "training_samples.hpp"
 
 namespace binpick::planning {

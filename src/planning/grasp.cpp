@@ -7,9 +7,9 @@
 
 #include <Eigen/Geometry>
 
-#include "internal/random.hpp"
 #include "binpick/error.hpp"
 #include "binpick/render/ray_caster.hpp"
+#include "internal/random.hpp"
 
 namespace binpick::planning {
 

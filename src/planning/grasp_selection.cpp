@@ -5,8 +5,8 @@
 #include <numeric>
 #include <optional>
 
-#include "internal/parallel.hpp"
 #include "binpick/error.hpp"
+#include "internal/parallel.hpp"
 
 namespace binpick::planning {
 

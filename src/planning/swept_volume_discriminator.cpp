@@ -7,8 +7,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/ml.hpp>
 
-#include "internal/json.hpp"
 #include "binpick/error.hpp"
+#include "internal/json.hpp"
 #include "training_samples.hpp"
 
 namespace binpick::planning {

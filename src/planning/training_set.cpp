@@ -4,9 +4,9 @@
 #include <fstream>
 #include <map>
 
-#include "internal/json.hpp"
 #include "binpick/error.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
+#include "internal/json.hpp"
 #include "training_samples.hpp"
 
 namespace binpick::planning {

@@ -5,10 +5,10 @@
 
 #include <Eigen/Geometry>
 
-#include "internal/parallel.hpp"
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/planning/occupancy_map.hpp"
+#include "internal/parallel.hpp"
 
 namespace binpick::planning {
 

@@ -12,15 +12,15 @@
 #include <malloc.h>
 #endif
 
-#include "internal/json.hpp"
-#include "internal/parallel.hpp"
-#include "internal/random.hpp"
 #include "binpick/error.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/picker.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/sim/bin_physics.hpp"
+#include "internal/json.hpp"
+#include "internal/parallel.hpp"
+#include "internal/random.hpp"
 #include "cell_scene.hpp"
 
 namespace binpick::sim {
