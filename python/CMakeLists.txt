@@ -1,6 +1,6 @@
 # binpick's Python package: build/python/binpick holds the module (_binpick) beside the
 # package's __init__.py, so PYTHONPATH=build/python imports it from the build tree.
-pybind11_add_module(binpick_python MODULE binpick_module.cpp)
+pybind11_add_module(binpick_python MODULE NO_EXTRAS binpick_module.cpp)  # NO_EXTRAS: no LTO
 set_target_properties(binpick_python PROPERTIES OUTPUT_NAME _binpick LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/binpick)
 target_link_libraries(binpick_python PRIVATE binpick::binpick binpick::sim)
 binpick_set_warnings(binpick_python)

@@ -158,13 +158,10 @@ PYBIND11_MODULE(_binpick, m) {
       "load_capture",
       [](const fs::path& path) {
         const auto capture = io::load_capture(path);
-        const auto& cloud = capture.cloud;
-        const bool organized = cloud.height > 1;
-        FloatArray points = organized ? FloatArray({static_cast<py::ssize_t>(cloud.height), static_cast<py::ssize_t>(cloud.width), py::ssize_t{3}})
-                                      : FloatArray({static_cast<py::ssize_t>(cloud.size()), py::ssize_t{3}});
-        float* out = points.mutable_data();
-        for (std::size_t i = 0; i < cloud.size(); ++i)
-          out[3 * i] = cloud[i].x, out[3 * i + 1] = cloud[i].y, out[3 * i + 2] = cloud[i].z;
+        FloatArray points = capture.organized()
+                                ? FloatArray({static_cast<py::ssize_t>(capture.height), static_cast<py::ssize_t>(capture.width), py::ssize_t{3}})
+                                : FloatArray({static_cast<py::ssize_t>(capture.points.size()), py::ssize_t{3}});
+        std::memcpy(points.mutable_data(), capture.points.data()->data(), capture.points.size() * 3 * sizeof(float));
         return py::make_tuple(points, to_array(capture.T_world_camera));
       },
       py::arg("path"),

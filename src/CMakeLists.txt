@@ -67,7 +67,8 @@ target_compile_features(binpick PUBLIC cxx_std_17)
 # in pcl::PapazovHV). PCL 1.14's own CMake config sets this for its C++17 users (PCL PR 5793).
 target_compile_definitions(binpick PUBLIC EIGEN_HAS_CXX17_OVERALIGN=0)
 target_link_libraries(binpick
-  PUBLIC Eigen3::Eigen pcl_common
+  PUBLIC Eigen3::Eigen
+  PRIVATE pcl_common
   PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition
           flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json
           ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)

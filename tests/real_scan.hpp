@@ -9,6 +9,7 @@
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
+#include "../src/internal/pcl_cloud.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/types.hpp"
 

@@ -221,16 +221,16 @@ TEST(Cli, RecognizeTheDemoFrameAndHandleBadInput) {
 
   // A cloud of NaN only: no detection, exit 0.
   binpick::io::CapturedCloud nan;
-  nan.cloud = binpick::Cloud(4, 1);
-  for (auto& p : nan.cloud) p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
-  nan.cloud[0] = pcl::PointXYZ(5.f, 5.f, 5.f);  // one finite point, far outside the bin
+  nan.points.assign(4, Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+  nan.width = 4;
+  nan.points[0] = Eigen::Vector3f(5.f, 5.f, 5.f);  // one finite point, far outside the bin
   binpick::io::save_capture(nan, dir.path() / "empty.pcd");
   const CliRun empty = run("recognize --cell " + cell + " --views " + views + " --cloud " + (dir.path() / "empty.pcd").string());
   EXPECT_EQ(empty.code, 0) << empty.output;
   EXPECT_NE(empty.output.find("0 detections"), std::string::npos) << empty.output;
   EXPECT_NE(empty.output.find("no point of the cloud lies inside the bin"), std::string::npos) << empty.output;
   // Every point NaN (nothing seen): no detection, exit 0, also for a step.
-  nan.cloud[0].x = nan.cloud[0].y = nan.cloud[0].z = std::numeric_limits<float>::quiet_NaN();
+  nan.points[0].x() = nan.points[0].y() = nan.points[0].z() = std::numeric_limits<float>::quiet_NaN();
   binpick::io::save_capture(nan, dir.path() / "nan.pcd");
   const CliRun all_nan = run("recognize --cell " + cell + " --views " + views + " --cloud " + (dir.path() / "nan.pcd").string());
   EXPECT_EQ(all_nan.code, 0) << all_nan.output;
@@ -241,9 +241,8 @@ TEST(Cli, RecognizeTheDemoFrameAndHandleBadInput) {
   EXPECT_NE(nan_step.output.find("0 detections"), std::string::npos) << nan_step.output;
   // Millimetres instead of metres.
   binpick::io::CapturedCloud mm;
-  mm.cloud = binpick::Cloud(2, 1);
-  mm.cloud[0] = pcl::PointXYZ(10.f, 20.f, 700.f);
-  mm.cloud[1] = pcl::PointXYZ(11.f, 21.f, 690.f);
+  mm.points = {Eigen::Vector3f(10.f, 20.f, 700.f), Eigen::Vector3f(11.f, 21.f, 690.f)};
+  mm.width = 2;
   binpick::io::save_capture(mm, dir.path() / "mm.pcd");
   const CliRun millimetres = run("recognize --cell " + cell + " --views " + views + " --cloud " + (dir.path() / "mm.pcd").string());
   EXPECT_EQ(millimetres.code, 2);
@@ -391,8 +390,8 @@ TEST(Cli, ServeAnswersAHundredStepsAndEveryMalformedRequest) {
   const auto inline_frame = [&](int k) {
     const auto capture = binpick::io::load_capture(frame(k));
     nlohmann::json points = nlohmann::json::array(), pose = nlohmann::json::array();
-    for (const auto& p : capture.cloud)
-      points.push_back(std::isfinite(p.x) ? nlohmann::json{p.x, p.y, p.z} : nlohmann::json(nullptr));
+    for (const auto& p : capture.points)
+      points.push_back(std::isfinite(p.x()) ? nlohmann::json{p.x(), p.y(), p.z()} : nlohmann::json(nullptr));
     for (int r = 0; r < 4; ++r) pose.push_back({capture.T_world_camera(r, 0), capture.T_world_camera(r, 1), capture.T_world_camera(r, 2), capture.T_world_camera(r, 3)});
     return nlohmann::json{{"points", points}, {"T_world_camera", pose}};
   };
@@ -576,10 +575,9 @@ TEST(Cli, StepReportsADragWhenAPartInACornerHasNoGrasp) {
   const auto depth = binpick::render::DepthCamera(cell.sensor.camera).render(scene, cell.sensor.T_world_camera, 3);
   binpick::io::CapturedCloud capture;
   capture.T_world_camera = cell.sensor.T_world_camera;
-  for (const auto& p : depth.points) capture.cloud.push_back(binpick::Point(p.x(), p.y(), p.z()));
-  capture.cloud.width = static_cast<std::uint32_t>(depth.width);
-  capture.cloud.height = static_cast<std::uint32_t>(depth.height);
-  capture.cloud.is_dense = false;
+  capture.points = depth.points;
+  capture.width = static_cast<std::uint32_t>(depth.width);
+  capture.height = static_cast<std::uint32_t>(depth.height);
   const auto frame = dir.path() / "corner.pcd";
   binpick::io::save_capture(capture, frame);
   const CliRun step = run("step --cell " + kCell + " --cloud " + frame.string() + " --state " + (dir.path() / "state").string() +

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../src/internal/pcl_cloud.hpp"
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
@@ -325,14 +326,14 @@ TEST(RealScan, MilkCartonFoundAndNothingElse) {
   const auto milk = binpick::io::load_capture(external_path.parent_path() / "milk.pcd");
   bp::RecordedView view;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& p : milk.cloud)
-    if (std::isfinite(p.z)) {
-      view.points.push_back(p.getVector3fMap());
-      centroid += p.getVector3fMap().cast<double>();
+  for (const auto& p : milk.points)
+    if (std::isfinite(p.z())) {
+      view.points.push_back(p);
+      centroid += p.cast<double>();
     }
   centroid /= static_cast<double>(view.points.size());
   std::vector<Eigen::Vector3f> points;
-  for (const auto& p : scene.cloud) points.push_back(p.getVector3fMap());
+  for (const auto& p : scene.points) points.push_back(p);
   // The table as the "bin bottom": its plane by RANSAC (PCL), the bin frame's z its normal.
   const auto table = binpick::test::dominant_plane(points);
   ASSERT_TRUE(table.found);

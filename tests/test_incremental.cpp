@@ -488,8 +488,7 @@ TEST(RealScan, StaticSceneSegmentsAreMerged) {
   ASSERT_EQ(files.size(), 3u);
   std::vector<std::vector<Eigen::Vector3f>> frames;
   for (const auto& f : files) {
-    frames.emplace_back();
-    for (const auto& p : binpick::io::load_capture(f).cloud) frames.back().push_back(p.getVector3fMap());
+    frames.push_back(binpick::io::load_capture(f).points);
   }
   // The dominant plane (PCL RANSAC) of the first frame as the "bin bottom", a large region over it.
   const auto plane = binpick::test::dominant_plane(frames[0]);

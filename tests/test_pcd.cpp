@@ -48,13 +48,13 @@ void expect_same_as_pcl(const std::filesystem::path& path) {
   const auto ours = bio::load_capture(path);
   pcl::PointCloud<pcl::PointXYZ> theirs;
   ASSERT_EQ(pcl::io::loadPCDFile(path.string(), theirs), 0);
-  ASSERT_EQ(ours.cloud.width, theirs.width);
-  ASSERT_EQ(ours.cloud.height, theirs.height);
-  ASSERT_EQ(ours.cloud.size(), theirs.size());
+  ASSERT_EQ(ours.width, theirs.width);
+  ASSERT_EQ(ours.height, theirs.height);
+  ASSERT_EQ(ours.points.size(), theirs.size());
   std::size_t differing = 0;
   for (std::size_t i = 0; i < theirs.size(); ++i)
-    differing += !same_bits(ours.cloud[i].x, theirs[i].x) || !same_bits(ours.cloud[i].y, theirs[i].y) ||
-                 !same_bits(ours.cloud[i].z, theirs[i].z);
+    differing += !same_bits(ours.points[i].x(), theirs[i].x) || !same_bits(ours.points[i].y(), theirs[i].y) ||
+                 !same_bits(ours.points[i].z(), theirs[i].z);
   EXPECT_EQ(differing, 0u);
   EXPECT_TRUE((ours.T_world_camera.translation() - theirs.sensor_origin_.head<3>().cast<double>()).norm() < 1e-6);
   EXPECT_TRUE(ours.T_world_camera.linear().isApprox(theirs.sensor_orientation_.toRotationMatrix().cast<double>(), 1e-6));
@@ -142,10 +142,10 @@ TEST(PcdIo, ReadsWhatPclReadsFromTheRealScans) {
 TEST(PcdIo, RealKinectSceneLoads) {
   BINPICK_REQUIRE_REAL_DATA("pcl/milk_cartoon_all_small_clorox.pcd");
   const auto capture = bio::load_capture(external_path);
-  EXPECT_EQ(capture.cloud.width, 640u);
-  EXPECT_EQ(capture.cloud.height, 480u);
+  EXPECT_EQ(capture.width, 640u);
+  EXPECT_EQ(capture.height, 480u);
   std::size_t finite = 0;
-  for (const auto& p : capture.cloud) finite += std::isfinite(p.z);
+  for (const auto& p : capture.points) finite += std::isfinite(p.z());
   EXPECT_EQ(finite, 241407u);  // the count data/third_party/README.md's source gives
 }
 
@@ -178,15 +178,17 @@ TEST(PcdIo, ReadsEveryEncodingPclWrites) {
 TEST(PcdIo, PclReadsWhatBinpickWrites) {
   const binpick::test::TempDir dir;
   bio::CapturedCloud capture;
-  capture.cloud = random_cloud<pcl::PointXYZ>(64, 48, 4);
+  const auto cloud = random_cloud<pcl::PointXYZ>(64, 48, 4);
+  for (const auto& p : cloud) capture.points.push_back(p.getVector3fMap());
+  capture.width = 64, capture.height = 48;
   capture.T_world_camera = some_pose();
   const auto path = dir.path() / "c.pcd";
   bio::save_capture(capture, path);
   expect_same_as_pcl(path);
   const auto back = bio::load_capture(path);
-  EXPECT_EQ(back.cloud.width, 64u);
-  EXPECT_EQ(back.cloud.height, 48u);
-  for (std::size_t i = 0; i < back.cloud.size(); ++i) ASSERT_TRUE(same_bits(back.cloud[i].z, capture.cloud[i].z)) << i;
+  EXPECT_EQ(back.width, 64u);
+  EXPECT_EQ(back.height, 48u);
+  for (std::size_t i = 0; i < back.points.size(); ++i) ASSERT_TRUE(same_bits(back.points[i].z(), capture.points[i].z())) << i;
   EXPECT_TRUE(back.T_world_camera.isApprox(capture.T_world_camera, 1e-12));
   // Compressed: 64 x 48 random floats do not shrink, a depth image with few returns does.
   EXPECT_LT(std::filesystem::file_size(path), 64u * 48u * 12u * 33u / 32u + 400u);
@@ -229,8 +231,8 @@ TEST(PcdIo, BadFilesNameFileAndFieldAllNanLoads) {
   const std::string two = kXyzHeader + "WIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n";
   write_bytes(dir.path() / "nan.pcd", two + "nan nan nan\nnan nan nan\n");
   const auto nan = bio::load_capture(dir.path() / "nan.pcd");
-  ASSERT_EQ(nan.cloud.size(), 2u);
-  EXPECT_TRUE(std::isnan(nan.cloud[0].z) && std::isnan(nan.cloud[1].z));
+  ASSERT_EQ(nan.points.size(), 2u);
+  EXPECT_TRUE(std::isnan(nan.points[0].z()) && std::isnan(nan.points[1].z()));
   bad("inf.pcd", two + "1 2 inf\n1 2 3\n", "x/y/z", "infinite");
   bad("viewpoint.pcd", kXyzHeader + "WIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 2 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n1 2 3\n", "VIEWPOINT", "rigid");
   // Each header line checked, and named.
@@ -253,13 +255,13 @@ TEST(PcdIo, BadFilesNameFileAndFieldAllNanLoads) {
 TEST(PcdIo, HeadersClaimingMoreThanTheFileOrTheLimitsAreRefused) {
   const binpick::test::TempDir dir;
   bio::CapturedCloud capture;
-  capture.cloud = binpick::Cloud(4, 3);
-  for (auto& p : capture.cloud) p = pcl::PointXYZ(0.1f, 0.2f, 0.5f);
+  capture.points.assign(12, Eigen::Vector3f(0.1f, 0.2f, 0.5f));
+  capture.width = 4, capture.height = 3;
   const auto path = dir.path() / "c.pcd";
   bio::save_capture(capture, path);
   bio::InputLimits limits;
   limits.max_points = 12;
-  EXPECT_EQ(bio::load_capture(path, limits).cloud.size(), 12u);
+  EXPECT_EQ(bio::load_capture(path, limits).points.size(), 12u);
   limits.max_points = 11;
   expect_input_error(path, "POINTS", "limits.max_points", limits);
   limits = {};

@@ -195,7 +195,7 @@ TEST(ViewDatabase, FromARecordedRealScan) {
   // milk.pcd is cropped out of the Kinect scene, so its pose in that camera is the identity.
   const auto capture = binpick::io::load_capture(external_path);
   bp::RecordedView view;
-  for (const auto& p : capture.cloud) view.points.push_back(p.getVector3fMap());
+  for (const auto& p : capture.points) view.points.push_back(p);
   const auto db = bp::ViewDatabase::from_recorded({view}, {});
   ASSERT_EQ(db.views().size(), 1u);
   EXPECT_GE(db.views()[0].descriptors.size(), 1u);

@@ -204,7 +204,7 @@ MosdScore segment_mosd(bp::SegmenterType type, std::vector<std::string>* rows) {
     const auto capture = binpick::io::load_capture(path);
     const auto truth = binpick::io::load_labels(path);
     std::vector<Eigen::Vector3f> points;
-    for (const auto& p : capture.cloud) points.push_back(p.getVector3fMap());
+    for (const auto& p : capture.points) points.push_back(p);
     // Objects: labels of 20 and up (each disjoint part apart), at least 500 pixels.
     std::map<int, int> object_points;
     for (std::size_t i = 0; i < truth.size(); ++i)

@@ -93,7 +93,7 @@ TEST(Sequence, GroundTruthIsConsistentWithTheClouds) {
     EXPECT_TRUE(capture.T_world_camera.isApprox(truth.T_world_camera, 1e-6));
     int w = 0, h = 0;
     const auto labels = bio::load_labels(out / truth.labels, &w, &h);
-    ASSERT_EQ(labels.size(), capture.cloud.size());
+    ASSERT_EQ(labels.size(), capture.points.size());
     for (const auto& o : truth.objects) {
       const binpick::Pose T_object_camera = o.T_world_object.inverse() * truth.T_world_camera;
       int count = 0;
@@ -101,7 +101,7 @@ TEST(Sequence, GroundTruthIsConsistentWithTheClouds) {
       for (std::size_t i = 0; i < labels.size(); ++i) {
         if (labels[i] != o.id) continue;
         ++count;
-        worst = std::max(worst, mesh_distance(model.mesh, T_object_camera * capture.cloud[i].getVector3fMap().cast<double>()));
+        worst = std::max(worst, mesh_distance(model.mesh, T_object_camera * capture.points[i].cast<double>()));
       }
       EXPECT_EQ(count, o.visible_pixels) << "object " << o.id;
       EXPECT_LT(worst, 0.001) << "object " << o.id << " in frame " << k;
@@ -120,12 +120,12 @@ TEST(Sequence, SameSeedSameFramesForAnyThreadCount) {
   bs::simulate_sequence(cell, p, dir.path() / "b");
   for (const char* frame : {"frame_000.pcd", "frame_001.pcd"}) {
     const auto a = bio::load_capture(dir.path() / "a" / frame), b = bio::load_capture(dir.path() / "b" / frame);
-    ASSERT_EQ(a.cloud.size(), b.cloud.size());
-    for (std::size_t i = 0; i < a.cloud.size(); ++i) {
-      if (std::isnan(a.cloud[i].z)) {
-        ASSERT_TRUE(std::isnan(b.cloud[i].z));
+    ASSERT_EQ(a.points.size(), b.points.size());
+    for (std::size_t i = 0; i < a.points.size(); ++i) {
+      if (std::isnan(a.points[i].z())) {
+        ASSERT_TRUE(std::isnan(b.points[i].z()));
       } else {
-        ASSERT_EQ(a.cloud[i].getVector3fMap(), b.cloud[i].getVector3fMap());
+        ASSERT_EQ(a.points[i], b.points[i]);
       }
     }
   }
@@ -160,12 +160,12 @@ TEST(Sequence, RepeatedCapturesShowTheSamePileWithFreshNoise) {
   EXPECT_TRUE(truth[2].picked_before.has_value());
   // The same pile, another noise draw: depths differ, by the noise only.
   const auto a = bio::load_capture(out / "frame_000.pcd"), b = bio::load_capture(out / "frame_001.pcd");
-  ASSERT_EQ(a.cloud.size(), b.cloud.size());
+  ASSERT_EQ(a.points.size(), b.points.size());
   int both = 0, differ = 0, far = 0;
-  for (std::size_t i = 0; i < a.cloud.size(); ++i) {
-    if (std::isnan(a.cloud[i].z) || std::isnan(b.cloud[i].z)) continue;
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    if (std::isnan(a.points[i].z()) || std::isnan(b.points[i].z())) continue;
     ++both;
-    const float dz = std::abs(a.cloud[i].z - b.cloud[i].z);
+    const float dz = std::abs(a.points[i].z() - b.points[i].z());
     differ += dz > 0;
     far += dz > 0.02f;
   }
@@ -204,9 +204,9 @@ TEST(Sequence, BundledDemoSequenceIsComplete) {
     const auto truth = bio::load_frame_truth(dir / info.frames[k]);
     EXPECT_EQ(truth.objects.size(), static_cast<std::size_t>(info.count) - k);
     const auto capture = bio::load_capture(dir / truth.cloud);
-    EXPECT_EQ(capture.cloud.width, static_cast<std::uint32_t>(truth.intrinsics.width));
+    EXPECT_EQ(capture.width, static_cast<std::uint32_t>(truth.intrinsics.width));
     EXPECT_TRUE(capture.T_world_camera.isApprox(truth.T_world_camera, 1e-6));
-    EXPECT_EQ(bio::load_labels(dir / truth.labels).size(), capture.cloud.size());
+    EXPECT_EQ(bio::load_labels(dir / truth.labels).size(), capture.points.size());
   }
 }
 

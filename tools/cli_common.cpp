@@ -49,19 +49,15 @@ pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFold
   return picker;
 }
 
-std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, const fs::path& path) {
+const std::vector<Eigen::Vector3f>& capture_points(const io::CapturedCloud& capture, const fs::path& path) {
   // Units: a depth sensor sees at most a few metres; larger coordinates mean millimetres.
   float extent = 0.0f;
-  std::vector<Eigen::Vector3f> points;
-  points.reserve(capture.cloud.size());
-  for (const auto& p : capture.cloud) {
-    if (std::isfinite(p.z)) extent = std::max(extent, p.getVector3fMap().cwiseAbs().maxCoeff());
-    points.push_back(p.getVector3fMap());
-  }
+  for (const auto& p : capture.points)
+    if (std::isfinite(p.z())) extent = std::max(extent, p.cwiseAbs().maxCoeff());
   if (extent > 20.0f)
     throw InputError(path.string(), "x/y/z", "coordinates reach " + std::to_string(extent) +
                                                  ": the cloud looks like millimetres, binpick expects metres");
-  return points;
+  return capture.points;
 }
 
 void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter) {

@@ -54,9 +54,9 @@ void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::s
 /// @throws InputError when --state is a file, or for a bad model, view database or state
 pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFolderOptions& o);
 
-/// The capture's points (camera frame).
+/// The capture's points (camera frame), checked to be in metres.
 /// @throws InputError when the coordinates look like millimetres
-std::vector<Eigen::Vector3f> capture_points(const io::CapturedCloud& capture, const fs::path& path);
+const std::vector<Eigen::Vector3f>& capture_points(const io::CapturedCloud& capture, const fs::path& path);
 
 /// Adds --segmenter (euclidean or region_growing).
 void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter);

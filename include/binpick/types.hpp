@@ -8,20 +8,12 @@
 
 #include <Eigen/Geometry>
 
-namespace pcl {
-struct PointXYZ;
-template <typename PointT> class PointCloud;
-}  // namespace pcl
-
 namespace binpick {
 
 using Pose = Eigen::Isometry3d;  ///< rigid transform T_a_b
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using Mat4 = Eigen::Matrix4d;
-
-using Point = pcl::PointXYZ;        ///< point type of captured clouds
-using Cloud = pcl::PointCloud<Point>;
 
 /// Instance ids in rendered ground truth that are not objects.
 constexpr int kNoReturn = -1;    ///< pixel without a depth return

@@ -3,9 +3,6 @@
 #include <cmath>
 #include <cstring>
 
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
-
 #include "binpick/error.hpp"
 #include "pcd_format.hpp"
 
@@ -36,20 +33,17 @@ detail::PcdFile read_with(const std::filesystem::path& path, std::initializer_li
 }  // namespace
 
 void save_capture(const CapturedCloud& capture, const std::filesystem::path& path) {
-  const Cloud& cloud = capture.cloud;
-  if (cloud.empty()) throw InputError(path.string(), "points", "an empty cloud is not saved");
-  const bool organized = static_cast<std::size_t>(cloud.width) * cloud.height == cloud.size();
-  auto header = header_of({{"x"}, {"y"}, {"z"}}, organized ? cloud.width : cloud.size(), organized ? cloud.height : 1);
+  const auto& points = capture.points;
+  if (points.empty()) throw InputError(path.string(), "points", "an empty cloud is not saved");
+  const bool shaped = std::uint64_t{capture.width} * capture.height == points.size();
+  auto header = header_of({{"x"}, {"y"}, {"z"}}, shaped ? capture.width : points.size(), shaped ? capture.height : 1);
   const Eigen::Quaterniond q(capture.T_world_camera.linear());
   const Vec3 t = capture.T_world_camera.translation();
   header.viewpoint = {t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z()};
-  std::string columns(cloud.size() * 3 * sizeof(float), '\0');
+  std::string columns(points.size() * 3 * sizeof(float), '\0');
   float* values = reinterpret_cast<float*>(columns.data());
-  for (std::size_t i = 0, n = cloud.size(); i < n; ++i) {
-    values[i] = cloud[i].x;
-    values[n + i] = cloud[i].y;
-    values[2 * n + i] = cloud[i].z;
-  }
+  for (std::size_t i = 0, n = points.size(); i < n; ++i)
+    for (int k = 0; k < 3; ++k) values[static_cast<std::size_t>(k) * n + i] = points[i][k];
   detail::write_pcd_compressed(path, header, columns);
 }
 
@@ -59,19 +53,15 @@ CapturedCloud load_capture(const std::filesystem::path& path, const InputLimits&
   const auto file = read_with(path, {"x", "y", "z"}, limits, xyz);
   const auto& header = file.header();
   CapturedCloud capture;
-  Cloud& cloud = capture.cloud;
-  cloud.resize(header.points());
-  cloud.width = static_cast<std::uint32_t>(header.width);
-  cloud.height = static_cast<std::uint32_t>(header.height);
-  cloud.is_dense = true;
-  static_assert(sizeof(Point) == 4 * sizeof(float), "pcl::PointXYZ: x, y, z and padding");
-  for (int k = 0; k < 3; ++k) file.column(xyz[static_cast<std::size_t>(k)], cloud.data()->data + k, 4);
-  for (const auto& p : cloud) {
-    // An empty or all-NaN cloud is a valid capture (nothing seen): recognition finds nothing.
-    if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z))
+  capture.points.resize(header.points());
+  capture.width = static_cast<std::uint32_t>(header.width);
+  capture.height = static_cast<std::uint32_t>(header.height);
+  static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "Eigen::Vector3f: x, y, z");
+  for (int k = 0; k < 3; ++k) file.column(xyz[static_cast<std::size_t>(k)], capture.points.data()->data() + k, 3);
+  // An empty or all-NaN cloud is a valid capture (nothing seen): recognition finds nothing.
+  for (const auto& p : capture.points)
+    if (std::isinf(p.x()) || std::isinf(p.y()) || std::isinf(p.z()))
       throw InputError(source, "x/y/z", "holds an infinite coordinate");
-    if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z)) cloud.is_dense = false;
-  }
   const auto& v = header.viewpoint;
   const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
   if (std::abs(q.norm() - 1.0) > 1e-3)

@@ -1,4 +1,5 @@
 #include "binpick/perception/global_descriptors.hpp"
+#include "internal/pcl_cloud.hpp"
 
 #include <cmath>
 #include <complex>

@@ -1,4 +1,5 @@
 #include "binpick/perception/pose_metrics.hpp"
+#include "internal/pcl_cloud.hpp"
 
 #include <limits>
 

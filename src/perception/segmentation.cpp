@@ -22,6 +22,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/types.hpp"
+#include "internal/pcl_cloud.hpp"
 #include "internal/parallel.hpp"
 #include "neighbor_search.hpp"
 

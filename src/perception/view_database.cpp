@@ -8,6 +8,7 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/perception/segmentation.hpp"
+#include "internal/pcl_cloud.hpp"
 #include "internal/binary_file.hpp"
 #include "internal/parallel.hpp"
 #include "internal/random.hpp"

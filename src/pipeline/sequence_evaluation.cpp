@@ -161,11 +161,9 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
   for (const auto& name : info.frames) {
     const auto truth = io::load_frame_truth(dir / name);
     const auto capture = io::load_capture(dir / truth.cloud, cell.limits);
-    std::vector<Eigen::Vector3f> points_camera, points_world;
-    for (const auto& p : capture.cloud) {
-      points_camera.push_back(p.getVector3fMap());
-      points_world.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
-    }
+    const std::vector<Eigen::Vector3f>& points_camera = capture.points;
+    std::vector<Eigen::Vector3f> points_world;
+    for (const auto& p : capture.points) points_world.push_back(capture.T_world_camera.cast<float>() * p);
 
     FrameEvaluation f;
     f.frame = truth.frame;

@@ -174,9 +174,9 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
       }
 
       io::CapturedCloud capture;
-      capture.cloud = Cloud(static_cast<std::uint32_t>(depth.width), static_cast<std::uint32_t>(depth.height));
-      capture.cloud.is_dense = false;
-      for (std::size_t i = 0; i < depth.points.size(); ++i) capture.cloud[i].getVector3fMap() = depth.points[i];
+      capture.points = depth.points;
+      capture.width = static_cast<std::uint32_t>(depth.width);
+      capture.height = static_cast<std::uint32_t>(depth.height);
       capture.T_world_camera = T_world_camera;
       const std::string stem = io::frame_stem(frame);
       io::save_capture(capture, tmp / (stem + ".pcd"));

@@ -27,8 +27,8 @@ struct Fixture {
     grasps.resize(8);
     const auto capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
     std::vector<Eigen::Vector3f> world;
-    for (const auto& p : capture.cloud)
-      if (std::isfinite(p.z)) world.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
+    for (const auto& p : capture.points)
+      if (std::isfinite(p.z())) world.push_back(capture.T_world_camera.cast<float>() * p);
     scene = pipeline::grasp_scene(world, cell);
     // 20 objects on a 5 x 4 grid over the bin, turned by 0.3 rad each.
     for (int i = 0; i < 20; ++i) {

@@ -51,7 +51,7 @@ const Pile& pile(int part) {
   const auto info = io::load_sequence_info(dir / "sequence.json");
   const auto truth = io::load_frame_truth(dir / info.frames.front());
   const auto capture = io::load_capture(dir / truth.cloud);
-  for (const auto& q : capture.cloud) p.points_camera.push_back(q.getVector3fMap());
+  for (const auto& q : capture.points) p.points_camera.push_back(q);
   p.T_world_camera = capture.T_world_camera;
   perception::ViewDatabaseParams vp;
   vp.intrinsics = p.cell.sensor.camera.intrinsics;

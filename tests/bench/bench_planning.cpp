@@ -42,7 +42,7 @@ void BM_PlanLaterTrial(benchmark::State& state) {
   const auto capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
   planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
   std::vector<Eigen::Vector3f> points;
-  for (const auto& p : capture.cloud) points.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
+  for (const auto& p : capture.points) points.push_back(capture.T_world_camera.cast<float>() * p);
   map.insert(points, capture.T_world_camera.translation());
   const int threads = static_cast<int>(state.range(0));
   const bool fresh = state.range(1) != 0;

@@ -21,7 +21,7 @@ struct DemoFrame {
     perception::ViewDatabaseParams params;
     params.intrinsics = cell.sensor.camera.intrinsics;
     views = perception::ViewDatabase::from_mesh(io::load_object_model(cell.object).mesh, params);
-    for (const auto& p : capture.cloud) points_world.push_back(capture.T_world_camera.cast<float>() * p.getVector3fMap());
+    for (const auto& p : capture.points) points_world.push_back(capture.T_world_camera.cast<float>() * p);
   }
 };
 
@@ -52,7 +52,7 @@ void BM_RecognizeFrame(benchmark::State& state) {
   const perception::CvfhCrhIcpEstimator estimator(demo().views, params);
   double hypotheses = 0;
   perception::Scene scene;
-  for (const auto& p : demo().capture.cloud) scene.points_camera.push_back(p.getVector3fMap());
+  for (const auto& p : demo().capture.points) scene.points_camera.push_back(p);
   for (auto _ : state) {
     const auto segments = perception::segment_cloud(demo().points_world, demo().cell.bin,
                                                     segmentation(perception::SegmenterType::Euclidean));
@@ -73,7 +73,7 @@ void BM_PclReferenceFrame(benchmark::State& state) {
   const perception::PclReferenceEstimator reference(demo().views, demo().cell.sensor.camera.intrinsics,
                                                     perception::reference_params_like(params, demo().views));
   std::vector<Eigen::Vector3f> capture;
-  for (const auto& p : demo().capture.cloud) capture.push_back(p.getVector3fMap());
+  for (const auto& p : demo().capture.points) capture.push_back(p);
   double hypotheses = 0;
   for (auto _ : state) {
     const auto segments = perception::segment_cloud(demo().points_world, demo().cell.bin,

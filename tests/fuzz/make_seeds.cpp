@@ -60,10 +60,10 @@ int main(int argc, char** argv) {
   // PCD: an organized capture with NaN and a VIEWPOINT, and a label image.
   binpick::io::CapturedCloud capture;
   capture.T_world_camera = Pose(Eigen::Translation3d(0, 0, 0.7)) * Eigen::AngleAxisd(M_PI, Vec3::UnitX());
-  for (const auto& p : grid_points(8, 6, 0.6f)) capture.cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  capture.cloud.points[5].x = capture.cloud.points[5].y = capture.cloud.points[5].z = NAN;
-  capture.cloud.width = 8;
-  capture.cloud.height = 6;
+  capture.points = grid_points(8, 6, 0.6f);
+  capture.points[5].setConstant(NAN);
+  capture.width = 8;
+  capture.height = 6;
   binpick::io::save_capture(capture, tmp / "capture.pcd");
   write_seed(corpus / "pcd" / "capture", read(tmp / "capture.pcd"), 1);
   std::vector<int> ids(48, -1);

@@ -23,7 +23,7 @@ int run_recognize(const RecognizeOptions& o) {
   const auto cell = io::load_cell_config(o.cell);
   auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
-  const auto points_camera = capture_points(capture, o.cloud);
+  const auto& points_camera = capture_points(capture, o.cloud);
   auto views = perception::ViewDatabase::load(o.views);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
@@ -49,7 +49,7 @@ int run_recognize(const RecognizeOptions& o) {
     std::vector<Eigen::Vector3f> points_world;
     for (const auto& p : points_camera) points_world.push_back(capture.T_world_camera.cast<float>() * p);
     io::save_labels(perception::label_points(points_world, step.segments, 1.5 * params.segmentation.voxel_size),
-                    static_cast<int>(capture.cloud.width), static_cast<int>(capture.cloud.height), *o.labels);
+                    static_cast<int>(capture.width), static_cast<int>(capture.height), *o.labels);
   }
   if (o.out) {
     io::save_detections(result, *o.out);

@@ -24,7 +24,7 @@ int run_step(const StepOptions& o) {
   const auto cell = io::load_cell_config(o.cell);
   auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
-  const auto points = capture_points(capture, o.cloud);
+  const auto& points = capture_points(capture, o.cloud);
   auto picker = state_folder_picker(cell, o);
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
   if (o.out) pipeline::save_step_report(result, *o.out);

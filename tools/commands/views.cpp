@@ -37,7 +37,7 @@ int run_views(const ViewsOptions& o) {
     for (const auto& scan : io::load_scan_list(*o.scans, cell.limits)) {
       perception::RecordedView view;
       view.T_camera_object = scan.T_camera_object;
-      for (const auto& p : scan.capture.cloud) view.points.push_back(p.getVector3fMap());
+      view.points = scan.capture.points;
       views.push_back(std::move(view));
     }
     db = perception::ViewDatabase::from_recorded(views, params);

@@ -3,21 +3,25 @@
 /// Organized point clouds in PCD files. The VIEWPOINT field holds T_world_camera for a cloud
 /// stored in the camera frame, as recorded sequences do.
 
+#include <cstdint>
 #include <filesystem>
 #include <vector>
 
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
+#include <Eigen/Core>
 
 #include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::io {
 
-/// A cloud as captured: camera frame, organized when width * height = size, NaN for no return.
+/// A cloud as captured: camera frame, metres, NaN for no return; organized (row after row of
+/// `width` points) when width * height = points.size().
 struct CapturedCloud {
-  Cloud cloud;
+  std::vector<Eigen::Vector3f> points;
+  std::uint32_t width = 0, height = 1;
   Pose T_world_camera = Pose::Identity();  ///< from the file's VIEWPOINT
+
+  bool organized() const { return std::uint64_t{width} * height == points.size() && height > 1; }
 };
 
 /// Writes a cloud (binary_compressed) with T_world_camera as its VIEWPOINT, atomically.
