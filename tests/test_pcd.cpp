@@ -242,11 +242,22 @@ TEST(PcdIo, BadFilesNameFileAndFieldAllNanLoads) {
   bad("order.pcd", "SIZE 4 4 4\nFIELDS x y z\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n", "SIZE", "before FIELDS");
   bad("points.pcd", kXyzHeader + "WIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n1 2 3\n", "POINTS", "not WIDTH x HEIGHT");
   bad("no_width.pcd", kXyzHeader + "POINTS 1\nDATA ascii\n1 2 3\n", "WIDTH", "missing");
+  bad("vp_nan.pcd", kXyzHeader + "WIDTH 1\nVIEWPOINT 0 nan 0 1 0 0 0\nDATA ascii\n1 2 3\n", "VIEWPOINT", "rigid");
   bad("vp.pcd", kXyzHeader + "WIDTH 1\nVIEWPOINT 0 0 0 1 0 0\nDATA ascii\n1 2 3\n", "VIEWPOINT", "7 numbers");
   bad("encoding.pcd", kXyzHeader + "WIDTH 1\nDATA binary_c\n" + std::string(12, '\0'), "DATA", "'binary_c' is not");
   bad("no_data.pcd", "FIELDS x y\nSIZE 4 4\nTYPE F F\nWIDTH 5555555555555\n", "DATA", "no DATA line");
   bad("value.pcd", two + "1 2 3\n1 two 3\n", "DATA", "point 1, field 'y': 'two'");
   bad("extra.pcd", two + "1 2 3\n1 2 3 4\n", "DATA", "more values");
+  bad("huge.pcd", "FIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nWIDTH 1\nDATA ascii\n1e300 0 0\n", "x/y/z", "infinite");
+  for (const char* value : {"nan", "0.5", "1e12"}) {
+    write_bytes(dir.path() / "label.pcd", std::string("FIELDS label\nSIZE 8\nTYPE F\nWIDTH 1\nDATA ascii\n") + value + "\n");
+    try {
+      bio::load_labels(dir.path() / "label.pcd");
+      ADD_FAILURE() << value;
+    } catch (const binpick::InputError& e) {
+      EXPECT_EQ(e.field(), "label") << e.what();
+    }
+  }
   bad("unsigned.pcd", "FIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F U\nWIDTH 1\nDATA ascii\n1 2 3 -1\n", "DATA", "field 'label'");
 }
 

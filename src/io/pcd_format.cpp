@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
@@ -270,13 +271,23 @@ int PcdFile::field_index(const std::string& name) const {
 
 namespace {
 
+// A double beyond float's range becomes an infinity of its sign (a plain cast is undefined).
+template <typename Out, typename In>
+Out narrow(In value) {
+  if constexpr (std::is_same_v<Out, float> && std::is_same_v<In, double>) {
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    if (std::abs(value) > std::numeric_limits<float>::max()) return value > 0 ? kInf : -kInf;
+  }
+  return static_cast<Out>(value);
+}
+
 template <typename Out>
 void convert_column(const PcdField& f, const char* values, std::uint64_t points, Out* out, std::size_t stride) {
   const auto convert = [&](auto type) {
     const std::size_t step = sizeof(type) * f.count;
     for (std::uint64_t p = 0; p < points; ++p) {
       std::memcpy(&type, values + p * step, sizeof(type));
-      out[p * stride] = static_cast<Out>(type);
+      out[p * stride] = narrow<Out>(type);
     }
   };
   if (f.type == 'F') {

@@ -1,5 +1,6 @@
 #include "binpick/io/pcd_io.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -64,7 +65,7 @@ CapturedCloud load_capture(const std::filesystem::path& path, const InputLimits&
       throw InputError(source, "x/y/z", "holds an infinite coordinate");
   const auto& v = header.viewpoint;
   const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
-  if (std::abs(q.norm() - 1.0) > 1e-3)
+  if (!std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }) || std::abs(q.norm() - 1.0) > 1e-3)
     throw InputError(source, "VIEWPOINT", "is not a rigid transform (translation, unit quaternion)");
   capture.T_world_camera = Pose::Identity();
   capture.T_world_camera.translation() = Vec3(v[0], v[1], v[2]);
@@ -90,8 +91,12 @@ std::vector<int> load_labels(const std::filesystem::path& path, int* width, int*
   std::vector<double> labels(file.header().points());
   file.column(field[0], labels.data());
   std::vector<int> ids(labels.size());
-  for (std::size_t i = 0; i < ids.size(); ++i)
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    // uint32 as PCL stores labels (binpick's negative ids in two's complement), or int32.
+    if (!(labels[i] >= -2147483648.0 && labels[i] < 4294967296.0) || labels[i] != std::floor(labels[i]))
+      throw InputError(path.string(), "label", "point " + std::to_string(i) + " holds " + std::to_string(labels[i]) + ", not a 32-bit label");
     ids[i] = static_cast<int>(static_cast<std::uint32_t>(static_cast<std::int64_t>(labels[i])));
+  }
   if (width) *width = static_cast<int>(file.header().width);
   if (height) *height = static_cast<int>(file.header().height);
   return ids;
