@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <tuple>
 
 #include "binpick/error.hpp"
@@ -119,10 +120,12 @@ MergeResult merge_unchanged_segments(const std::vector<Eigen::Vector3f>& previou
   internal::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
     const std::size_t end = std::min(current_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
     auto& count = counts[static_cast<std::size_t>(c)];
+    // The previous query's hit starts each search: in scan order it is near (exact all the same).
+    NearestNeighbors::Hit hit{previous.size(), 0.0f, Eigen::Vector3f::Zero()};
     for (std::size_t j = static_cast<std::size_t>(c) * kChunk; j < end; ++j) {
       const auto& p = current_points[j];
       if (!p.allFinite() || (previous_view && !previous_view->observed(p))) continue;
-      const auto hit = previous.nearest(p);
+      hit = previous.nearest(p, hit, std::numeric_limits<float>::infinity());
       const int t = previous_labels[hit.index];
       if (t < 0) continue;
       const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;

@@ -10,7 +10,7 @@
 namespace binpick::perception {
 namespace {
 
-constexpr std::uint32_t kLeafSize = 16;
+constexpr std::uint32_t kLeafSize = 64;
 
 // Nodes of the tree over n points: it depends on n only, so subtrees can be built apart.
 bool closer(const NearestNeighbors::Hit& a, const NearestNeighbors::Hit& b) {
