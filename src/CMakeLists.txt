@@ -30,6 +30,7 @@ add_library(binpick
   perception/roll_alignment.cpp
   perception/segmentation.cpp
   perception/segmentation_agreement.cpp
+  perception/unchanged_segments.cpp
   perception/view_coverage.cpp
   perception/view_database.cpp
   planning/discriminator_evaluation.cpp

@@ -13,7 +13,7 @@
 #include "binpick/error.hpp"
 #include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/perception/roll_alignment.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -356,7 +356,7 @@ struct CvfhCrhIcpEstimator::Impl {
       }
       if (nearest < found.size()) own[nearest].push_back(p);
     }
-    internal::parallel_for(static_cast<int>(found.size()), params.num_threads, [&](int j) {
+    binpick::detail::parallel_for(static_cast<int>(found.size()), params.num_threads, [&](int j) {
       const auto k = static_cast<std::size_t>(j);
       if (own[k].size() < 3) return;
       const PointToPointIcp own_index(own[k]);
@@ -388,7 +388,7 @@ struct CvfhCrhIcpEstimator::Impl {
     std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size()), fine(segments.size());
     std::vector<std::unique_ptr<PointToPointIcp>> segment_index(segments.size());
     std::vector<std::vector<Hypothesis>> per_segment(segments.size());
-    internal::parallel_for(n, im.params.num_threads, [&](int s) {
+    binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
       const auto k = static_cast<std::size_t>(s);
       for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
       const std::size_t step = std::max<std::size_t>(1, clouds[k].size() / static_cast<std::size_t>(im.params.icp_points));
@@ -411,7 +411,7 @@ struct CvfhCrhIcpEstimator::Impl {
     // One round: `iterations` more of ICP for the kept hypotheses and their scores; then, per
     // segment, only the `keep` best stay kept (0: all).
     const auto round = [&](int iterations, int keep) {
-      internal::parallel_for(H, im.params.num_threads, [&](int i) {
+      binpick::detail::parallel_for(H, im.params.num_threads, [&](int i) {
         const auto k = static_cast<std::size_t>(i);
         if (!kept[k]) return;
         Hypothesis& h = hypotheses[k];
@@ -469,7 +469,7 @@ struct CvfhCrhIcpEstimator::Impl {
             hypotheses.push_back({h.segment, h.view, scored[static_cast<std::size_t>(i)].T_camera_object * flip});
           }
       scored.resize(hypotheses.size());
-      internal::parallel_for(static_cast<int>(hypotheses.size() - first), im.params.num_threads, [&](int j) {
+      binpick::detail::parallel_for(static_cast<int>(hypotheses.size() - first), im.params.num_threads, [&](int j) {
         const std::size_t i = first + static_cast<std::size_t>(j);
         const auto k = static_cast<std::size_t>(hypotheses[i].segment);
         scored[i] = im.refine(hypotheses[i].T_camera_object, coarse[k], coarse[k], *segment_index[k], floor_camera, capture_grid,
@@ -483,7 +483,7 @@ struct CvfhCrhIcpEstimator::Impl {
     // (usually the same pose basin: the more exact fit).
     std::vector<Scored> final(segments.size());
     std::vector<int> best(segments.size(), -1);
-    internal::parallel_for(n, im.params.num_threads, [&](int s) {
+    binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
       const auto k = static_cast<std::size_t>(s);
       std::vector<Scored> refined;
       for (int c : candidates[k])
@@ -628,14 +628,14 @@ std::vector<Detection> CvfhCrhIcpEstimator::score_poses(const std::vector<Segmen
   }
   std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size());
   std::vector<std::unique_ptr<PointToPointIcp>> indices(segments.size());
-  internal::parallel_for(static_cast<int>(segments.size()), im.params.num_threads, [&](int s) {
+  binpick::detail::parallel_for(static_cast<int>(segments.size()), im.params.num_threads, [&](int s) {
     const auto k = static_cast<std::size_t>(s);
     if (!used[k]) return;
     for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
     indices[k] = std::make_unique<PointToPointIcp>(clouds[k]);
   });
   std::vector<Detection> out(guesses.size());
-  internal::parallel_for(static_cast<int>(guesses.size()), im.params.num_threads, [&](int i) {
+  binpick::detail::parallel_for(static_cast<int>(guesses.size()), im.params.num_threads, [&](int i) {
     const PoseGuess& g = guesses[static_cast<std::size_t>(i)];
     const auto k = static_cast<std::size_t>(g.segment);
     const Eigen::Matrix4f T_camera_object = (T_world_camera.inverse() * g.T_world_object).matrix().cast<float>();

@@ -5,7 +5,7 @@
 #include <thread>
 
 #include "binpick/error.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -22,19 +22,16 @@ std::uint32_t count_nodes(std::uint32_t n) { return n <= kLeafSize ? 1 : 1 + cou
 }  // namespace
 
 
-NearestNeighbors::NearestNeighbors(const std::vector<Eigen::Vector3f>& points, int num_threads) {
-  if (points.empty()) throw InputError("parameter", "points", "a nearest-neighbour index needs points");
-  if (points.size() > std::numeric_limits<std::uint32_t>::max() / 2)
-    throw InputError("parameter", "points", "too many points for a nearest-neighbour index");
-  entries_.reserve(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (!points[i].allFinite()) throw InputError("parameter", "points", "a nearest-neighbour index needs finite points");
-    entries_.push_back({points[i], static_cast<std::uint32_t>(i)});
-  }
-  const auto n = static_cast<std::uint32_t>(points.size());
+template NearestNeighbors::NearestNeighbors(const std::vector<Eigen::Vector3f>&, int);
+
+void NearestNeighbors::build_tree(int num_threads) {
+  if (entries_.empty()) throw InputError("parameter", "points", "a nearest-neighbour index needs points");
+  for (const auto& e : entries_)
+    if (!e.p.allFinite()) throw InputError("parameter", "points", "a nearest-neighbour index needs finite points");
+  const auto n = static_cast<std::uint32_t>(entries_.size());
   nodes_.resize(count_nodes(n));
   int depth = 0;  // subtrees below this depth are built by threads of their own
-  while ((1 << depth) < std::min(internal::resolve_threads(num_threads), 64)) ++depth;
+  while ((1 << depth) < std::min(binpick::detail::resolve_threads(num_threads), 64)) ++depth;
   build(0, 0, n, depth);
 }
 

@@ -16,7 +16,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/perception/roll_alignment.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 
 namespace binpick::perception {
 namespace {
@@ -210,7 +210,7 @@ PclReferenceResult PclReferenceEstimator::estimate(const std::vector<Segment>& s
   auto t0 = Clock::now();
   const int n = static_cast<int>(segments.size());
   std::vector<std::vector<Hypothesis>> per_segment(segments.size());
-  internal::parallel_for(n, im.params.num_threads, [&](int s) {
+  binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
     im.hypotheses_for(s, segment_camera[static_cast<std::size_t>(s)], per_segment[static_cast<std::size_t>(s)]);
   });
   std::vector<Hypothesis> hypotheses;
@@ -223,7 +223,7 @@ PclReferenceResult PclReferenceEstimator::estimate(const std::vector<Segment>& s
   t0 = Clock::now();
   std::vector<XyzCloud::Ptr> segment_clouds;
   for (const auto& points : segment_camera) segment_clouds.push_back(to_cloud(points));
-  internal::parallel_for(result.hypotheses, im.params.num_threads, [&](int h) {
+  binpick::detail::parallel_for(result.hypotheses, im.params.num_threads, [&](int h) {
     auto& hyp = hypotheses[static_cast<std::size_t>(h)];
     hyp.T_camera_object = im.refine(segment_clouds[static_cast<std::size_t>(hyp.segment)], hyp.T_camera_object);
   });
@@ -236,7 +236,7 @@ PclReferenceResult PclReferenceEstimator::estimate(const std::vector<Segment>& s
   for (const auto& points : segment_camera)
     for (const auto& p : points) scene->push_back({p.x(), p.y(), p.z()});
   std::vector<XyzCloud::ConstPtr> visible_models(hypotheses.size()), models(hypotheses.size());
-  internal::parallel_for(result.hypotheses, im.params.num_threads, [&](int h) {
+  binpick::detail::parallel_for(result.hypotheses, im.params.num_threads, [&](int h) {
     const auto& T = hypotheses[static_cast<std::size_t>(h)].T_camera_object;
     visible_models[static_cast<std::size_t>(h)] = im.visible(T, points_camera);
     models[static_cast<std::size_t>(h)] = to_cloud(im.model_for_verification, T);

@@ -23,7 +23,7 @@
 #include "binpick/error.hpp"
 #include "binpick/types.hpp"
 #include "internal/pcl_cloud.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 #include "neighbor_search.hpp"
 
 namespace binpick::perception {
@@ -76,7 +76,7 @@ std::vector<pcl::PointIndices> euclidean_clusters(const CloudPtr& cloud, const S
 template <typename Fn>
 void for_each_point(std::size_t n, int threads, Fn&& fn) {
   constexpr std::size_t kChunk = 256;
-  internal::parallel_for(static_cast<int>((n + kChunk - 1) / kChunk), threads, [&](int c) {
+  binpick::detail::parallel_for(static_cast<int>((n + kChunk - 1) / kChunk), threads, [&](int c) {
     const std::size_t begin = static_cast<std::size_t>(c) * kChunk;
     for (std::size_t i = begin; i < std::min(n, begin + kChunk); ++i) fn(i);
   });

@@ -1,54 +1,12 @@
 #include "binpick/perception/view_coverage.hpp"
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include <Eigen/Geometry>
 
-#include "binpick/error.hpp"
-
 namespace binpick::perception {
-namespace {
 
-constexpr float kMaxTangent = 4.0f;  // 76 degrees off axis: a point at the lens cannot stretch the grid
-
-bool in_view(const Eigen::Vector3f& p) {
-  return p.allFinite() && p.z() > 0 && std::abs(p.x()) <= kMaxTangent * p.z() && std::abs(p.y()) <= kMaxTangent * p.z();
-}
-
-}  // namespace
-
-ViewCoverage ViewCoverage::of_capture(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
-                                      float cell) {
-  if (!(cell > 0)) throw InputError("parameter", "coverage.cell", "must be > 0");
-  ViewCoverage c;
-  c.T_world_camera = T_world_camera;
-  c.cell = cell;
-  Eigen::Vector2f low = Eigen::Vector2f::Constant(kMaxTangent), high = -low;
-  for (const auto& p : points_camera)
-    if (in_view(p)) {
-      const Eigen::Vector2f t = p.head<2>() / p.z();
-      low = low.cwiseMin(t);
-      high = high.cwiseMax(t);
-    }
-  if (low.x() > high.x()) return c;  // nothing measured
-  c.origin = low;
-  c.width = static_cast<int>((high.x() - low.x()) / cell) + 1;
-  c.height = static_cast<int>((high.y() - low.y()) / cell) + 1;
-  const std::size_t cells = static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height);
-  c.measured.assign(cells, 0);
-  c.nearest.assign(cells, std::numeric_limits<float>::infinity());
-  for (const auto& p : points_camera)
-    if (in_view(p)) {
-      const Eigen::Vector2f t = (p.head<2>() / p.z() - low) / cell;
-      const int u = std::min(c.width - 1, static_cast<int>(t.x())), v = std::min(c.height - 1, static_cast<int>(t.y()));
-      const std::size_t k = static_cast<std::size_t>(v) * static_cast<std::size_t>(c.width) + static_cast<std::size_t>(u);
-      c.measured[k] = 1;
-      c.nearest[k] = std::min(c.nearest[k], p.z());
-    }
-  return c;
-}
+template ViewCoverage ViewCoverage::of_capture(const std::vector<Eigen::Vector3f>&, const Pose&, float);
 
 namespace {
 
@@ -58,7 +16,7 @@ template <class Test>
 bool all_five(const ViewCoverage& c, const Eigen::Vector3f& p_world, Test test) {
   if (c.empty()) return false;
   const Eigen::Vector3f p = c.T_world_camera.inverse().cast<float>() * p_world;
-  if (!in_view(p)) return false;
+  if (!ViewCoverage::in_view(p)) return false;
   const Eigen::Vector2f t = (p.head<2>() / p.z() - c.origin) / c.cell;
   const int u = static_cast<int>(std::floor(t.x())), v = static_cast<int>(std::floor(t.y()));
   const auto at = [&](int du, int dv) {

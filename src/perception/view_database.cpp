@@ -10,7 +10,7 @@
 #include "binpick/perception/segmentation.hpp"
 #include "internal/pcl_cloud.hpp"
 #include "internal/binary_file.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 #include "internal/random.hpp"
 
 namespace binpick::perception {
@@ -124,7 +124,7 @@ ViewDatabase ViewDatabase::from_mesh(const geometry::TriangleMesh& mesh, const V
   ViewDatabase db;
   db.params_ = params;
   db.views_.resize(directions.size());
-  internal::parallel_for(static_cast<int>(directions.size()), params.num_threads, [&](int i) {
+  binpick::detail::parallel_for(static_cast<int>(directions.size()), params.num_threads, [&](int i) {
     const Pose T_object_camera = look_at(centre + params.distance * directions[static_cast<std::size_t>(i)], centre);
     const std::uint64_t seed = internal::Rng(params.seed, static_cast<std::uint64_t>(i)).next();
     const auto frame = camera.render(scene, T_object_camera, seed);
@@ -146,7 +146,7 @@ ViewDatabase ViewDatabase::from_recorded(const std::vector<RecordedView>& views,
   ViewDatabase db;
   db.params_ = params;
   db.views_.resize(views.size());
-  internal::parallel_for(static_cast<int>(views.size()), params.num_threads, [&](int i) {
+  binpick::detail::parallel_for(static_cast<int>(views.size()), params.num_threads, [&](int i) {
     ModelView& view = db.views_[static_cast<std::size_t>(i)];
     view.T_camera_object = views[static_cast<std::size_t>(i)].T_camera_object;
     view.points = voxel_downsample(views[static_cast<std::size_t>(i)].points, params.voxel_size);

@@ -3,7 +3,7 @@
 #include "binpick/error.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/pipeline/view_planning.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 
 namespace binpick::pipeline {
 
@@ -72,7 +72,7 @@ std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const plannin
 
 void add_wall_grasps(const io::CellConfig& cell, const planning::GraspSampler& sampler, std::vector<planning::DetectedObject>& objects,
                      int threads) {
-  internal::parallel_for(static_cast<int>(objects.size()), threads, [&](int k) {
+  binpick::detail::parallel_for(static_cast<int>(objects.size()), threads, [&](int k) {
     auto& o = objects[static_cast<std::size_t>(k)];
     o.own_grasps = sampler.wall_grasps(cell.gripper.geometry, cell.bin, o.T_world_object);
   });

@@ -6,7 +6,7 @@
 #include <optional>
 
 #include "binpick/error.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 
 namespace binpick::planning {
 
@@ -108,7 +108,7 @@ bool GraspSelector::check_robot(GraspCandidate& c) const {
   other.reason.clear();
   if (discriminator_) {
     other.probability = discriminator_->probability(other.feature.values);
-    other.index += params_.weight_probability * (std::max(0.0, other.probability) - std::max(0.0, c.probability));
+    other.index = grasp_index(params_, other.probability, other.height, other.feature.approach_angle, other.clearance);
     if (other.probability < params_.min_probability) return false;
   }
   const auto q_turned = wrist_half_turn(c.q, other.T_world_tool);
@@ -167,7 +167,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   std::vector<Vec3> centroids(objects.size());
   std::vector<std::vector<bool>> is_target(objects.size());
   std::vector<double> heights(objects.size());
-  internal::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
+  binpick::detail::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
     const auto o = static_cast<std::size_t>(k);
     std::vector<Eigen::Vector3f> posed;
     double top = -1e18;
@@ -202,7 +202,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   const Vec3 gravity = -Vec3::UnitZ();  // world z is up
   const auto& p = params_;
   const auto& gripper = volume_.gripper();
-  internal::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
+  binpick::detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
     auto& c = all[static_cast<std::size_t>(k)];
     const std::size_t o = object_of[static_cast<std::size_t>(k)];
     const auto& grasp = grasp_of(o, static_cast<std::size_t>(c.grasp));
@@ -241,12 +241,9 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     }
     if (!grip) grip = grip_of(*targets[o], centroids[o], c.T_world_tool, c.opening, gripper, gravity);
     c.feature = volume_.feature(scene, is_target[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size, *grip});
-    const int cells = volume_.cell_count();
-    c.clearance = 1.0 - static_cast<double>(std::count_if(c.feature.values.begin(), c.feature.values.begin() + cells,
-                                                          [](float v) { return v > 0; })) / cells;
+    c.clearance = swept_clearance(c.feature, volume_.cell_count());
     if (discriminator_) c.probability = discriminator_->probability(c.feature.values);
-    c.index = p.weight_probability * std::max(0.0, c.probability) + p.weight_height * c.height +
-              p.weight_verticality * std::cos(c.feature.approach_angle) + p.weight_clearance * c.clearance;
+    c.index = grasp_index(p, c.probability, c.height, c.feature.approach_angle, c.clearance);
     if (c.rejection != GraspRejection::None) return;  // the turn hits the object itself
     if (c.feature.approach_angle > max_approach) {
       c.rejection = GraspRejection::Approach;
@@ -286,7 +283,7 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
   std::size_t next = 0;
   while (!found && next < open.size()) {
     const std::size_t end = std::min(open.size(), next + static_cast<std::size_t>(p.check_batch));
-    internal::parallel_for(static_cast<int>(end - next), p.num_threads,
+    binpick::detail::parallel_for(static_cast<int>(end - next), p.num_threads,
                          [&](int k) { check_robot(all[open[next + static_cast<std::size_t>(k)]]); });
     for (std::size_t i = next; i < end; ++i) found |= all[open[i]].rejection == GraspRejection::None;
     next = end;

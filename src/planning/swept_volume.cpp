@@ -41,18 +41,6 @@ Grip grip_of(const perception::NearestNeighbors& target, const Vec3& centroid, c
   return g;
 }
 
-Vec3 centroid_of(const std::vector<Eigen::Vector3f>& points) {
-  Vec3 sum = Vec3::Zero();
-  for (const auto& q : points) sum += q.cast<double>();
-  return points.empty() ? sum : Vec3(sum / static_cast<double>(points.size()));
-}
-
-Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_world_tool, double opening,
-             const geometry::GripperGeometry& gripper, const Vec3& down) {
-  if (target_world.empty()) return {};
-  return grip_of(perception::NearestNeighbors(target_world), centroid_of(target_world), T_world_tool, opening, gripper, down);
-}
-
 SweptVolume::SweptVolume(geometry::GripperGeometry gripper, geometry::Bin bin, SweptVolumeParams params)
     : gripper_(gripper), bin_(std::move(bin)), params_(params) {
   constexpr int kMaxCells = 64;  // per axis (the default grid: 3 x 2 x 4)

@@ -8,7 +8,7 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/planning/occupancy_map.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 
 namespace binpick::planning {
 
@@ -127,7 +127,7 @@ std::vector<ViewCandidate> ViewPlanner::filtered() const {
   auto candidates = this->candidates();
   const Pose T_base_world = robot_.T_world_base.inverse();
   const Pose T_bin_world = bin_.T_world_bin.inverse();
-  internal::parallel_for(static_cast<int>(candidates.size()), params_.num_threads, [&](int k) {
+  binpick::detail::parallel_for(static_cast<int>(candidates.size()), params_.num_threads, [&](int k) {
     ViewCandidate& c = candidates[static_cast<std::size_t>(k)];
     if ((T_bin_world * c.T_world_camera.translation()).z() < params_.min_height) {
       c.rejection = Rejection::BelowBottom;
@@ -156,7 +156,7 @@ ViewPlan ViewPlanner::filter_and_score(const std::function<double(const ViewCand
   ViewPlan plan;
   plan.candidates = filtered_;
   plan.bottom_area = bin_.inner_size.x() * bin_.inner_size.y();
-  internal::parallel_for(static_cast<int>(plan.candidates.size()), params_.num_threads, [&](int k) {
+  binpick::detail::parallel_for(static_cast<int>(plan.candidates.size()), params_.num_threads, [&](int k) {
     ViewCandidate& c = plan.candidates[static_cast<std::size_t>(k)];
     if (c.rejection == Rejection::None) c.score = score(c);
   });

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "binpick/error.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 #include "internal/random.hpp"
 
 namespace binpick::render {
@@ -58,7 +58,7 @@ DepthFrame DepthCamera::render(const RayCaster& scene, const Pose& T_world_camer
   const double max_distance = params_.max_range * 4.0;  // z <= max_range is checked per pixel
 
   // One row per task, traced in packets: primary rays, then the projector's shadow rays.
-  internal::parallel_for(k.height, params_.num_threads, [&](int v) {
+  binpick::detail::parallel_for(k.height, params_.num_threads, [&](int v) {
     std::vector<internal::Rng> rngs;
     std::vector<RayCaster::Ray> rays;
     std::vector<Vec3> rays_camera;
@@ -122,7 +122,7 @@ std::vector<int> DepthCamera::render_ids(const RayCaster& scene, const Pose& T_w
   std::vector<int> ids(static_cast<std::size_t>(w) * h, kNoReturn);
   const Mat3 R = T_world_camera.linear();
   const Vec3 origin = T_world_camera.translation();
-  internal::parallel_for(h, params_.num_threads, [&](int row) {
+  binpick::detail::parallel_for(h, params_.num_threads, [&](int row) {
     std::vector<RayCaster::Ray> rays;
     std::vector<double> ray_norms;
     for (int col = 0; col < w; ++col) {

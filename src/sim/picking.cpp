@@ -19,7 +19,7 @@
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/sim/bin_physics.hpp"
 #include "internal/json.hpp"
-#include "internal/parallel.hpp"
+#include "binpick/detail/parallel.hpp"
 #include "internal/random.hpp"
 #include "cell_scene.hpp"
 
@@ -204,12 +204,12 @@ std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig&
   const int per_pile = params.max_trials_per_pile > 0 ? params.max_trials_per_pile : 2 * params.count;
   // Piles run in parallel, one per thread, each in a cell of its own; they are taken in pile
   // order, and the last batch's surplus is dropped, so the trials are the same for any thread count.
-  const int workers = internal::resolve_threads(params.num_threads);
+  const int workers = binpick::detail::resolve_threads(params.num_threads);
   std::vector<std::unique_ptr<TrialCell>> cells(static_cast<std::size_t>(workers));
   std::vector<planning::TrainingSample> samples;
   for (int first = 0; !done(first, samples.size()); first += workers) {
     std::vector<PileTrials> batch(static_cast<std::size_t>(workers));
-    internal::parallel_for(workers, workers, [&](int w) {
+    binpick::detail::parallel_for(workers, workers, [&](int w) {
       if (all_of_piles && done(first + w, 0)) return;
       auto& own = cells[static_cast<std::size_t>(w)];
       if (!own) own = std::make_unique<TrialCell>(cell, object, params.noise);

@@ -1,8 +1,11 @@
 // A downstream project: built against the installed binpick with Eigen's headers only (no
 // PCL or OpenCV on its include path), it runs a whole picking step on the
-// installed demo capture and exits 0 when the step recognizes objects.
+// installed demo capture and exits 0 when the step recognizes objects and the header
+// templates work on the controller's own point type.
 // Usage: consumer DATA_DIR (the installed share/binpick)
+#include <cstdint>
 #include <iostream>
+#include <vector>
 
 // PCL's and OpenCV's headers are outside the compiler's default paths on Debian (pcl-1.13/,
 // opencv4/): only a dependency that leaked into binpick's interface would put them on it.
@@ -15,11 +18,33 @@
 #include <binpick/io/cell_config.hpp>
 #include <binpick/io/pcd_io.hpp>
 #include <binpick/pipeline/cell_setup.hpp>
+#include <binpick/perception/nearest_neighbors.hpp>
 #include <binpick/pipeline/picker.hpp>
 #include <binpick/version.hpp>
 #ifdef WITH_SIM
 #include <binpick/sim/bin_physics.hpp>
 #endif
+
+namespace {
+
+struct ControllerPoint {  // a robot controller's own point type
+  float x, y, z;
+  std::uint8_t r, g, b;
+};
+
+// The kd-tree built from the controller's points (instantiated here, from the installed
+// headers) finds each point itself.
+bool kd_tree_on_own_points(const std::vector<Eigen::Vector3f>& capture) {
+  std::vector<ControllerPoint> points;
+  for (const auto& p : capture)
+    if (p.allFinite()) points.push_back({p.x(), p.y(), p.z(), 0, 0, 0});
+  const binpick::perception::NearestNeighbors tree(points);
+  for (std::size_t i = 0; i < points.size(); i += 97)
+    if (tree.nearest(binpick::position_of(points[i])).squared_distance != 0) return false;
+  return !points.empty() && tree.size() == points.size();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -45,5 +70,10 @@ int main(int argc, char** argv) {
   const auto step = picker.step(capture.points, capture.T_world_camera);
   std::cout << "binpick " << binpick::kVersion << ": " << sphere.vertices.size() << " view directions, capacity "
             << capacity << ", " << step.recognition.objects.size() << " objects recognized in the demo capture\n";
-  return sphere.vertices.size() == 42 && bolt.mesh.is_watertight() && capacity > 0 && step.recognition.objects.size() >= 5 ? 0 : 1;
+  const bool templates = kd_tree_on_own_points(capture.points);
+  std::cout << "kd-tree on the controller's own points: " << (templates ? "ok" : "FAILED") << "\n";
+  return sphere.vertices.size() == 42 && bolt.mesh.is_watertight() && capacity > 0 && step.recognition.objects.size() >= 5 &&
+                 templates
+             ? 0
+             : 1;
 }

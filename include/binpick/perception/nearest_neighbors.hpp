@@ -20,6 +20,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "binpick/error.hpp"
+#include "binpick/point_access.hpp"
+
 namespace binpick::perception {
 
 /// Thread-safe after construction.
@@ -31,9 +34,12 @@ class NearestNeighbors {
     Eigen::Vector3f point = Eigen::Vector3f::Zero();
   };
 
+  /// @param points any container of points PointAccess reads (binpick/point_access.hpp);
+  ///        Hit::index is an index into it
   /// @param num_threads for the build (the tree is the same for any count); 0: all cores
   /// @throws InputError for an empty point set or a non-finite point
-  explicit NearestNeighbors(const std::vector<Eigen::Vector3f>& points, int num_threads = 1);
+  template <class Points = std::vector<Eigen::Vector3f>, EnableIfPoints<Points> = 0>
+  explicit NearestNeighbors(const Points& points, int num_threads = 1);
 
   /// The nearest point to p; of equally near points, the lowest index (as a brute force).
   /// Only points within max_distance [m] are searched (much faster for a small bound): when
@@ -71,6 +77,7 @@ class NearestNeighbors {
     std::uint32_t begin = 0, end = 0;
     std::uint32_t right = 0;           ///< the right child (the left one follows the node); 0: a leaf
   };
+  void build_tree(int num_threads);  ///< checks entries_ and builds the tree over them
   void build(std::uint32_t node, std::uint32_t begin, std::uint32_t end, int parallel_depth);
   static float box_squared_distance(const Node& node, const Eigen::Vector3f& p) {
     return (node.low - p).cwiseMax(p - node.high).cwiseMax(0.0f).squaredNorm();
@@ -85,5 +92,16 @@ class NearestNeighbors {
   std::vector<Entry> entries_;  ///< the points in tree order
   std::vector<Node> nodes_;     ///< pre-order; [0]: the root
 };
+
+template <class Points, EnableIfPoints<Points>>
+NearestNeighbors::NearestNeighbors(const Points& points, int num_threads) {
+  if (points.size() > std::numeric_limits<std::uint32_t>::max() / 2)
+    throw InputError("parameter", "points", "too many points for a nearest-neighbour index");
+  entries_.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) entries_.push_back({position_of(points[i]), static_cast<std::uint32_t>(i)});
+  build_tree(num_threads);
+}
+
+extern template NearestNeighbors::NearestNeighbors(const std::vector<Eigen::Vector3f>&, int);
 
 }  // namespace binpick::perception

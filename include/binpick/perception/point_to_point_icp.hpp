@@ -7,10 +7,11 @@
 /// PCL's ICP, which remains the reference (tests/test_estimator.cpp, bench_recognition).
 
 #include <limits>
-#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "binpick/perception/nearest_neighbors.hpp"
 
 namespace binpick::perception {
 
@@ -27,28 +28,33 @@ struct IcpResult {
   bool converged = false;
 };
 
-/// Thread-safe after construction.
+/// Thread-safe after construction. Source and target may be any containers of points
+/// PointAccess reads (binpick/point_access.hpp).
 class PointToPointIcp {
  public:
-  explicit PointToPointIcp(const std::vector<Eigen::Vector3f>& target);
-  ~PointToPointIcp();
-  PointToPointIcp(PointToPointIcp&&) noexcept;
-  PointToPointIcp& operator=(PointToPointIcp&&) noexcept;
+  template <class Points = std::vector<Eigen::Vector3f>, EnableIfPoints<Points> = 0>
+  explicit PointToPointIcp(const Points& target) : target_(target) {}
 
   /// Aligns `source` onto the target starting from `T_target_source_guess`.
-  IcpResult align(const std::vector<Eigen::Vector3f>& source, const Eigen::Matrix4f& T_target_source_guess,
-                  const IcpParams& params) const;
+  template <class Points = std::vector<Eigen::Vector3f>, EnableIfPoints<Points> = 0>
+  IcpResult align(const Points& source, const Eigen::Matrix4f& T_target_source_guess, const IcpParams& params) const;
 
   /// Squared distance from p to the nearest target point within max_distance [m] (infinite
   /// when there is none).
-  float nearest_squared_distance(const Eigen::Vector3f& p,
-                                 float max_distance = std::numeric_limits<float>::infinity()) const;
+  float nearest_squared_distance(const Eigen::Vector3f& p, float max_distance = std::numeric_limits<float>::infinity()) const {
+    return target_.nearest(p, max_distance).squared_distance;
+  }
   /// Whether a target point lies within `distance` [m] of p.
-  bool any_within(const Eigen::Vector3f& p, float distance) const;
+  bool any_within(const Eigen::Vector3f& p, float distance) const { return target_.any_within(p, distance); }
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  NearestNeighbors target_;
 };
 
+extern template PointToPointIcp::PointToPointIcp(const std::vector<Eigen::Vector3f>&);
+extern template IcpResult PointToPointIcp::align(const std::vector<Eigen::Vector3f>&, const Eigen::Matrix4f&,
+                                                 const IcpParams&) const;
+
 }  // namespace binpick::perception
+
+#include "binpick/perception/point_to_point_icp-inl.hpp"

@@ -7,6 +7,9 @@
 /// index (a documented weighted sum). Without a discriminator, the baseline: the highest
 /// object's first feasible grasp.
 
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <utility>
@@ -54,6 +57,22 @@ struct GraspSelectionParams {
   int check_batch = 4;              ///< IK and collision run on this many ranked grasps at a time
   int num_threads = 2;              ///< 0: all cores; the choice does not depend on it
 };
+
+/// The index function that ranks the grasps predicted to succeed (paper Sec. 4.3: the
+/// discriminator's probability p weighed against the picking order): w_p max(0, p) +
+/// w_h height + w_v cos(approach angle) + w_c clearance, all terms in [0, 1].
+inline double grasp_index(const GraspSelectionParams& params, double probability, double height, double approach_angle,
+                          double clearance) {
+  return params.weight_probability * std::max(0.0, probability) + params.weight_height * height +
+         params.weight_verticality * std::cos(approach_angle) + params.weight_clearance * clearance;
+}
+
+/// The index's clearance of a grasp: 1 - the fraction of its swept-volume cells (the first
+/// `cells` values of its feature, SweptVolume::cell_count()) holding any point.
+inline double swept_clearance(const GraspFeature& feature, int cells) {
+  const auto end = feature.values.begin() + std::min<std::ptrdiff_t>(cells, static_cast<std::ptrdiff_t>(feature.values.size()));
+  return cells <= 0 ? 1.0 : 1.0 - static_cast<double>(std::count_if(feature.values.begin(), end, [](float v) { return v > 0; })) / cells;
+}
 
 enum class GraspRejection { None, Approach, PredictedFailure, FailedBefore, Unreachable, Collision, NotChecked };
 std::string to_string(GraspRejection r);

@@ -45,16 +45,30 @@ struct Grip {
 /// The grip of a grasp at T_world_tool opened to `opening` on the target's model points placed
 /// at its pose (world frame, e.g. its surface every 3 mm; their centroid stands for the centre
 /// of mass); `down`: the direction of gravity.
-Grip grip_of(const std::vector<Eigen::Vector3f>& target_world, const Pose& T_world_tool, double opening,
-             const geometry::GripperGeometry& gripper, const Vec3& down);
+/// `target_world`: any container of points PointAccess reads (binpick/point_access.hpp).
+template <class Points, EnableIfPoints<Points> = 0>
+Grip grip_of(const Points& target_world, const Pose& T_world_tool, double opening, const geometry::GripperGeometry& gripper,
+             const Vec3& down);
 
 /// The same with the target's kd-tree and centroid_of() its points given (built once per
 /// object for its many grasps): only the points between the fingers are visited.
 Grip grip_of(const perception::NearestNeighbors& target, const Vec3& centroid, const Pose& T_world_tool, double opening,
              const geometry::GripperGeometry& gripper, const Vec3& down);
 
-/// The mean of the points (zero for none).
-Vec3 centroid_of(const std::vector<Eigen::Vector3f>& points);
+/// The mean of the points (zero for none), any container of points PointAccess reads.
+template <class Points, EnableIfPoints<Points> = 0>
+Vec3 centroid_of(const Points& points) {
+  Vec3 sum = Vec3::Zero();
+  for (const auto& q : points) sum += position_of(q).template cast<double>();
+  return points.size() == 0 ? sum : Vec3(sum / static_cast<double>(points.size()));
+}
+
+template <class Points, EnableIfPoints<Points>>
+Grip grip_of(const Points& target_world, const Pose& T_world_tool, double opening, const geometry::GripperGeometry& gripper,
+             const Vec3& down) {
+  if (target_world.size() == 0) return {};
+  return grip_of(perception::NearestNeighbors(target_world), centroid_of(target_world), T_world_tool, opening, gripper, down);
+}
 
 /// What the feature takes from the grasp set and the model besides the points.
 struct GraspTraits {

@@ -1,6 +1,8 @@
 #pragma once
-// Internal: a deterministic parallel loop over [0, n). Each index is processed exactly once;
-// callers write results by index, so the output does not depend on the thread count.
+/// @file
+/// Not part of the API (the templated algorithms' headers use it): a deterministic parallel
+/// loop over [0, n). Each index is processed exactly once; callers write results by index, so
+/// the output does not depend on the thread count.
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -8,7 +10,7 @@
 #include <thread>
 #include <vector>
 
-namespace binpick::internal {
+namespace binpick::detail {
 
 inline int resolve_threads(int num_threads) {
   if (num_threads > 0) return num_threads;
@@ -42,4 +44,4 @@ void parallel_for(int n, int num_threads, Fn&& fn) {
   if (error) std::rethrow_exception(error);
 }
 
-}  // namespace binpick::internal
+}  // namespace binpick::detail
