@@ -54,7 +54,13 @@ endif()
 # --- install and package export ------------------------------------------------------
 include(CMakePackageConfigHelpers)
 install(DIRECTORY include/binpick DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
-install(EXPORT binpickTargets NAMESPACE binpick:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+# One export file per component (binpick-io-targets.cmake, ...): the package config loads
+# only those asked for, and finds only their dependencies.
+install(EXPORT binpickIoTargets NAMESPACE binpick:: FILE binpick-io-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+install(EXPORT binpickCoreTargets NAMESPACE binpick:: FILE binpick-core-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+if(BINPICK_WITH_SIM)
+  install(EXPORT binpickSimTargets NAMESPACE binpick:: FILE binpick-sim-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+endif()
 configure_package_config_file(cmake/binpickConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/binpickConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)

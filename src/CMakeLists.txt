@@ -1,5 +1,24 @@
-# binpick::binpick — the core library: geometry, io, render.
-add_library(binpick
+# Three libraries, each a component of the installed package (find_package(binpick
+# COMPONENTS io core sim)), each finding only its own dependencies there:
+#   binpick::io    geometry and files: meshes, cell YAML, PCD, sequences, detections
+#                  (assimp, yaml-cpp, nlohmann-json)
+#   binpick::core  rendering, recognition, robot model, planning, the Picker (PCL, FLANN,
+#                  OpenCV, Embree, urdfdom, KDL, FCL, OctoMap, zlib); needs binpick::io
+#   binpick::sim   the simulated cell (MuJoCo); needs binpick::core
+# binpick::binpick is binpick::core (the name earlier releases had). Every public header
+# needs Eigen and the standard library only.
+
+# Shared by the three: the include paths, and src/ for the internal helpers (internal/:
+# JSON, checksummed binary files, seeded random numbers, included as "internal/...").
+function(binpick_library target export_name)
+  add_library(${target} ${ARGN})
+  add_library(binpick::${export_name} ALIAS ${target})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  binpick_set_warnings(${target})
+endfunction()
+
+binpick_library(binpick_io io
   geometry/cell_geometry.cpp
   geometry/gripper.cpp
   geometry/industrial_parts.cpp
@@ -20,6 +39,25 @@ add_library(binpick
   io/pcd_io.cpp
   io/scan_list.cpp
   io/sequence_io.cpp
+)
+target_include_directories(binpick_io PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(binpick_io PUBLIC cxx_std_17)
+# Debian's PCL 1.13 is built as C++14, where its classes carry Eigen's own aligned operator
+# new; in C++17 Eigen drops that operator, so a PCL object made inside PCL and deleted here (or
+# the other way round) went through two allocators (AddressSanitizer: alloc-dealloc-mismatch
+# in pcl::PapazovHV). PCL 1.14's own CMake config sets this for its C++17 users (PCL PR 5793).
+# On the lowest library, so that every binpick target and user agrees on it.
+target_compile_definitions(binpick_io PUBLIC EIGEN_HAS_CXX17_OVERALIGN=0)
+target_link_libraries(binpick_io
+  PUBLIC Eigen3::Eigen
+  PRIVATE assimp::assimp yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)
+
+binpick_library(binpick_core core
   perception/cvfh_crh_icp_estimator.cpp
   perception/global_descriptors.cpp
   perception/incremental_recognizer.cpp
@@ -56,49 +94,23 @@ add_library(binpick
   render/ray_caster.cpp
   robot/robot_model.cpp
 )
-add_library(binpick::binpick ALIAS binpick)
-set_target_properties(binpick PROPERTIES EXPORT_NAME binpick)
-target_include_directories(binpick PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_features(binpick PUBLIC cxx_std_17)
-# Debian's PCL 1.13 is built as C++14, where its classes carry Eigen's own aligned operator
-# new; in C++17 Eigen drops that operator, so a PCL object made inside PCL and deleted here (or
-# the other way round) went through two allocators (AddressSanitizer: alloc-dealloc-mismatch
-# in pcl::PapazovHV). PCL 1.14's own CMake config sets this for its C++17 users (PCL PR 5793).
-target_compile_definitions(binpick PUBLIC EIGEN_HAS_CXX17_OVERALIGN=0)
-target_link_libraries(binpick
-  PUBLIC Eigen3::Eigen
-  PRIVATE pcl_common
-  PRIVATE pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration pcl_recognition
-          flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 assimp::assimp embree yaml-cpp nlohmann_json::nlohmann_json
-          ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
-configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BINARY_DIR}/include/binpick/version.hpp @ONLY)
-target_include_directories(binpick PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
-# internal/: helpers shared by the modules (JSON, checksummed binary files, threads, seeded
-# random numbers), included as "internal/...".
-target_include_directories(binpick PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)
-binpick_set_warnings(binpick)
+target_link_libraries(binpick_core
+  PUBLIC binpick_io
+  PRIVATE pcl_common pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration
+          pcl_recognition flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 embree
+          nlohmann_json::nlohmann_json ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
+add_library(binpick::binpick ALIAS binpick_core)
 
-install(TARGETS binpick EXPORT binpickTargets
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS binpick_io EXPORT binpickIoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS binpick_core EXPORT binpickCoreTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
-# binpick::sim — the simulated bin cell (MuJoCo): piles, picks, recorded sequences.
+# binpick::sim: the simulated bin cell (MuJoCo): piles, picks, recorded sequences.
 if(BINPICK_WITH_SIM)
-  add_library(binpick_sim
+  binpick_library(binpick_sim sim
     sim/bin_physics.cpp
     sim/picking.cpp
     sim/sequence.cpp
   )
-  add_library(binpick::sim ALIAS binpick_sim)
-  set_target_properties(binpick_sim PROPERTIES EXPORT_NAME sim)
-  target_link_libraries(binpick_sim PUBLIC binpick PRIVATE mujoco::mujoco)
-  target_include_directories(binpick_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  binpick_set_warnings(binpick_sim)
-  install(TARGETS binpick_sim EXPORT binpickTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  target_link_libraries(binpick_sim PUBLIC binpick_core PRIVATE mujoco::mujoco nlohmann_json::nlohmann_json)
+  install(TARGETS binpick_sim EXPORT binpickSimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
