@@ -10,7 +10,7 @@
 namespace binpick::perception {
 namespace {
 
-constexpr std::uint32_t kLeafSize = 64;
+constexpr std::uint32_t kLeafSize = 128;
 
 // Nodes of the tree over n points: it depends on n only, so subtrees can be built apart.
 bool closer(const NearestNeighbors::Hit& a, const NearestNeighbors::Hit& b) {
@@ -33,6 +33,10 @@ void NearestNeighbors::build_tree(int num_threads) {
   int depth = 0;  // subtrees below this depth are built by threads of their own
   while ((1 << depth) < std::min(binpick::detail::resolve_threads(num_threads), 64)) ++depth;
   build(0, 0, n, depth);
+  const std::size_t stride = static_cast<std::size_t>(n) + 3;
+  coordinates_.assign(3 * stride, 0.0f);
+  for (std::uint32_t k = 0; k < n; ++k)
+    for (int c = 0; c < 3; ++c) coordinates_[static_cast<std::size_t>(c) * stride + k] = entries_[k].p[c];
 }
 
 void NearestNeighbors::build(std::uint32_t node, std::uint32_t begin, std::uint32_t end, int parallel_depth) {
@@ -64,10 +68,28 @@ void NearestNeighbors::build(std::uint32_t node, std::uint32_t begin, std::uint3
 void NearestNeighbors::search(std::uint32_t node, const Eigen::Vector3f& p, Hit& best) const {
   const Node& n = nodes_[node];
   if (n.right == 0) {
-    for (std::uint32_t k = n.begin; k < n.end; ++k) {
-      const float d2 = (entries_[k].p - p).squaredNorm();
-      if (d2 < best.squared_distance || (d2 == best.squared_distance && entries_[k].index < best.index))
-        best = {entries_[k].index, d2, entries_[k].p};
+    // The leaf's squared distances first, four at a time from its coordinates column by
+    // column (Eigen's packets; the sum in squaredNorm()'s order, dx^2 + (dy^2 + dz^2), so the
+    // distances are the same), then the scan for a nearer point only where there is one.
+    const std::size_t stride = entries_.size() + 3;  // each column padded for the last chunk
+    const float* x = coordinates_.data() + n.begin;
+    const std::uint32_t count = n.end - n.begin;
+    alignas(16) float d2[kLeafSize + 3];
+    Eigen::Array4f nearest4 = Eigen::Array4f::Constant(std::numeric_limits<float>::infinity());
+    for (std::uint32_t k = 0; k < count; k += 4) {
+      const Eigen::Array4f dx = Eigen::Map<const Eigen::Array4f>(x + k) - p.x();
+      const Eigen::Array4f dy = Eigen::Map<const Eigen::Array4f>(x + stride + k) - p.y();
+      const Eigen::Array4f dz = Eigen::Map<const Eigen::Array4f>(x + 2 * stride + k) - p.z();
+      Eigen::Array4f d = dx.square() + (dy.square() + dz.square());
+      if (k + 4 > count) d.tail(k + 4 - count).setConstant(std::numeric_limits<float>::infinity());
+      Eigen::Map<Eigen::Array4f, Eigen::Aligned16>(d2 + k) = d;
+      nearest4 = nearest4.min(d);
+    }
+    const float nearest = nearest4.minCoeff();
+    if (nearest > best.squared_distance) return;
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const Entry& e = entries_[n.begin + k];
+      if (d2[k] < best.squared_distance || (d2[k] == best.squared_distance && e.index < best.index)) best = {e.index, d2[k], e.p};
     }
     return;
   }

@@ -1,11 +1,11 @@
 #pragma once
 /// @file
 /// Exact nearest-neighbour queries on a fixed 3D point set: a balanced kd-tree (median splits
-/// along the widest extent, leaves of up to 64 points, the points stored in tree order) whose
+/// along the widest extent, leaves of up to 128 points, the points stored in tree order) whose
 /// nodes keep their points' bounding boxes, so a query far above a surface visits only the
 /// leaves below it; built once, by several threads if asked. binpick has its own because
 /// FLANN's single kd-tree builds on one thread (~75 ms over a 300k-point capture here):
-/// Algorithm 1 on 300k x 300k points took 189 ms with FLANN and takes 97 ms with this tree
+/// Algorithm 1 on 300k x 300k points took 189 ms with FLANN and takes 88 ms with this tree
 /// (2 threads, bench_incremental, which also compares the two on one thread). PCL's
 /// algorithms use it through src/perception/neighbor_search.hpp, which also avoids the OpenMP
 /// region FLANN's Index opens per query. Tested against FLANN and brute force
@@ -91,6 +91,7 @@ class NearestNeighbors {
 
   std::vector<Entry> entries_;  ///< the points in tree order
   std::vector<Node> nodes_;     ///< pre-order; [0]: the root
+  std::vector<float> coordinates_;  ///< entries_' x, then y, then z (size() + 3 each): nearest()'s leaf scans
 };
 
 template <class Points, EnableIfPoints<Points>>
