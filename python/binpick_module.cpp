@@ -265,6 +265,8 @@ PYBIND11_MODULE(_binpick, m) {
       .def(
           "report_pick", [](pipeline::Picker& p, const StepResult& s, bool held) { p.report_pick(s.result, held); },
           py::arg("result"), py::arg("held"), "What the robot's try of the result's chosen grasp did.")
+      .def("report_last_pick", &pipeline::Picker::report_last_pick, py::arg("held"),
+           "The same for the last step's chosen grasp as the state holds it (a Picker loaded from a saved state).")
       .def(
           "report_drag", [](pipeline::Picker& p, const StepResult& s, double moved) { p.report_drag(s.result, moved); },
           py::arg("result"), py::arg("moved"), "How far [m] the result's drag moved its part.")

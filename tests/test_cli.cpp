@@ -22,6 +22,7 @@
 
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
+#include "binpick/pipeline/serve.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/pipeline/step_state.hpp"
@@ -436,6 +437,21 @@ TEST(Cli, ServeAnswersAHundredStepsAndEveryMalformedRequest) {
   EXPECT_EQ(binpick::pipeline::load_step_state(state)->steps, 100);
 }
 
+TEST(Serve, ARequestTellsWhatTheLastPickDid) {
+  using binpick::pipeline::parse_step_request;
+  EXPECT_FALSE(parse_step_request(R"({"cloud": "a.pcd"})", "request 1").last_pick_held);
+  EXPECT_EQ(parse_step_request(R"({"cloud": "a.pcd", "last_pick": "held"})", "request 1").last_pick_held, true);
+  EXPECT_EQ(parse_step_request(R"({"cloud": "a.pcd", "last_pick": "failed"})", "request 1").last_pick_held, false);
+  for (const char* bad : {R"({"cloud": "a.pcd", "last_pick": "maybe"})", R"({"cloud": "a.pcd", "last_pick": true})"}) {
+    try {
+      parse_step_request(bad, "request 2");
+      ADD_FAILURE() << bad;
+    } catch (const binpick::InputError& e) {
+      EXPECT_EQ(e.field(), "last_pick") << e.what();
+    }
+  }
+}
+
 TEST(Cli, ServeOnAUnixSocketAnswersClientsOneAfterAnother) {
   // Two clients in turn on one service: each gets its answers in order, the second continues
   // the first's state, and a stopped service has saved every step.
@@ -484,6 +500,32 @@ TEST(Cli, ServeOnAUnixSocketAnswersClientsOneAfterAnother) {
   EXPECT_EQ(second[0]["step"], 2);
   EXPECT_EQ(second[0]["mode"], "incremental");
   EXPECT_EQ(binpick::pipeline::load_step_state(state)->steps, 3);
+}
+
+TEST(Cli, StepToldThatTheLastPickFailedChoosesAnotherGrasp) {
+  // The same capture twice: told that the first step's grasp failed, the second step does not
+  // choose it again; the state remembers it (the report is for the last step's grasp only).
+  binpick::test::TempDir dir;
+  const auto frame = binpick::test::kDataDir / "sequences" / "demo" / "frame_000.pcd";
+  const std::string base = "step --cell " + kCell + " --cloud " + frame.string() + " --state " + (dir.path() / "state").string();
+  const auto chosen = [&](const std::string& name) {
+    std::ifstream in(dir.path() / name);
+    const auto g = nlohmann::json::parse(in)["grasp"]["chosen"];
+    return std::make_pair(g["object_id"].get<int>(), g["grasp"].get<int>());
+  };
+  const CliRun early = run(base + " --last-pick failed");
+  EXPECT_EQ(early.code, 2) << early.output;
+  EXPECT_NE(early.output.find("last_pick"), std::string::npos) << early.output;
+  ASSERT_EQ(run(base + " --out " + (dir.path() / "a.json").string()).code, 0);
+  const CliRun failed = run(base + " --last-pick failed --out " + (dir.path() / "b.json").string());
+  ASSERT_EQ(failed.code, 0) << failed.output;
+  EXPECT_NE(chosen("a.json"), chosen("b.json"));
+  EXPECT_NE(run(base + " --last-pick maybe").code, 0);
+  const CliRun held = run(base + " --last-pick held --out " + (dir.path() / "c.json").string());
+  ASSERT_EQ(held.code, 0) << held.output;
+  std::ifstream in(dir.path() / "c.json");
+  for (const auto& d : nlohmann::json::parse(in)["detections"])
+    EXPECT_NE(d["id"].get<int>(), chosen("b.json").first) << "the object held is forgotten, found again under a new id";
 }
 
 TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {

@@ -449,6 +449,47 @@ TEST(Picker, AFailedGraspIsNotRetriedAndThreeFailuresGiveTheObjectUp) {
   EXPECT_THROW(other.report_drag(r, 0.0), binpick::InputError) << "the step planned no drag";
 }
 
+TEST(Picker, WhatThePicksToldSurvivesTheStateFolder) {
+  // As above, but each step in a Picker of its own, loaded from the state folder the last one
+  // saved, and each failure told through report_last_pick() as `binpick step --last-pick`
+  // does: a failed grasp is still not chosen again, the review still comes once after the
+  // second failure, and the third still gives the object up.
+  const auto truth = flat_brackets({{-0.12, -0.07, 0.3}});
+  const auto points = render(truth, 3);
+  binpick::test::TempDir dir;
+  const auto picker_from_folder = [&] {
+    binpick::pipeline::Picker p(cell(), estimator().database());
+    p.load(dir.path());
+    return p;
+  };
+  std::vector<std::pair<int, int>> tried;
+  for (int failure = 0; failure < 3; ++failure) {
+    auto picker = picker_from_folder();
+    if (failure > 0) picker.report_last_pick(false);
+    EXPECT_THROW(picker.report_last_pick(false), binpick::InputError) << "reported twice";
+    const auto r = picker.step(points, cell().sensor.T_world_camera);
+    EXPECT_EQ(picker.review_due(r), failure == 2) << "after the second failure, once";
+    ASSERT_TRUE(r.grasp->found()) << "failure " << failure;
+    const auto& chosen = r.grasp->candidates.front();
+    const std::pair<int, int> pick{chosen.object_id, chosen.grasp};
+    EXPECT_EQ(std::count(tried.begin(), tried.end(), pick), 0) << "a failed grasp chosen again";
+    tried.push_back(pick);
+    EXPECT_EQ(picker.state().picks.last_grasp, chosen.grasp);
+    picker.save(dir.path());
+  }
+  auto picker = picker_from_folder();
+  picker.report_last_pick(false);
+  const auto saved = picker.state().picks;
+  ASSERT_EQ(saved.failure_sites.size(), 1u);
+  EXPECT_EQ(saved.failure_sites[0].picks, 3);
+  EXPECT_TRUE(saved.failure_sites[0].reviewed);
+  EXPECT_EQ(saved.failed, tried);
+  const auto given_up = picker.step(points, cell().sensor.T_world_camera);
+  EXPECT_EQ(given_up.given_up, 1);
+  EXPECT_FALSE(given_up.grasp->found());
+  EXPECT_THROW(picker.report_last_pick(true), binpick::InputError) << "the step chose no grasp";
+}
+
 // The second capture is taken from a camera whose given pose is 6 mm and 0.6 degrees off: the
 // registration recovers the error and every pose is reused where it was.
 TEST(IncrementalRecognizer, CorrectsAnOffSensorPose) {

@@ -112,6 +112,8 @@ def test_bad_input_raises_the_librarys_errors(cell, views, tmp_path):
         binpick.load_cell(tmp_path / "bad.yaml")
     with pytest.raises(ValueError):  # InputError is a ValueError
         picker.step(np.zeros((3,), np.float32), np.eye(4))
+    with pytest.raises(binpick.InputError, match="no grasp"):
+        picker.report_last_pick(False)
     assert issubclass(binpick.IoError, OSError)
     assert picker.steps == 0  # nothing was stepped
 

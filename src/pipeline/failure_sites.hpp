@@ -2,15 +2,18 @@
 // The Picker's memory of failed picks, counted where the object lay:
 // within half its diameter, so that an object a failed pick pushed is still the same one.
 #include <algorithm>
+#include <utility>
 #include <vector>
 
+#include "binpick/pipeline/step_state.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::pipeline::detail {
 
 class FailureSites {
  public:
-  explicit FailureSites(double object_diameter) : diameter_(object_diameter) {}
+  using Site = PickMemory::FailureSite;
+  explicit FailureSites(double object_diameter, std::vector<Site> sites = {}) : diameter_(object_diameter), sites_(std::move(sites)) {}
 
   /// One more failed pick of the object at `where` (its position follows the object).
   void failed(const Vec3& where) {
@@ -44,12 +47,9 @@ class FailureSites {
     return true;
   }
 
+  const std::vector<Site>& sites() const { return sites_; }
+
  private:
-  struct Site {
-    Vec3 position;
-    int picks;
-    bool reviewed;
-  };
   bool near(const Site& s, const Vec3& p) const { return (s.position - p).norm() < 0.5 * diameter_; }
   std::vector<Site>::iterator find(const Vec3& p) {
     return std::find_if(sites_.begin(), sites_.end(), [&](const Site& s) { return near(s, p); });

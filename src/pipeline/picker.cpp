@@ -61,11 +61,8 @@ struct Picker::Impl {
   StepState state;                               // its occupancy bytes only in save()
   planning::OccupancyMap map;
   std::optional<RobotSide> robot;
-  // What report_pick() and report_drag() told (not saved): failed picks where objects lie,
-  // the (object id, grasp) pairs that failed, where drags left their part in place.
+  // Failed picks where objects lie (state.picks.failure_sites while it is saved or loaded).
   detail::FailureSites sites;
-  std::vector<std::pair<int, int>> failed;
-  std::vector<Vec3> stuck;
 
   Impl(io::CellConfig c, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model, PickerParams p)
       : cell(std::move(c)),
@@ -89,8 +86,22 @@ struct Picker::Impl {
 
   void forget_failures() {
     sites = detail::FailureSites(estimator.database().object_diameter());
-    failed.clear();
-    stuck.clear();
+    state.picks = PickMemory{};
+  }
+
+  // report_pick() and report_last_pick(): what the try of a grasp on an object did.
+  void report(int object_id, int grasp, const Pose& T_world_object, bool held) {
+    const Vec3 where = T_world_object.translation();
+    state.picks.stuck.clear();
+    state.picks.last_grasp = -1;
+    if (held) {
+      map.clear(robot_side().object.mesh.transformed(T_world_object));  // the next plan looks where it was
+      recognizer.forget(state.memory, object_id);
+      sites.held(where);
+    } else {
+      state.picks.failed.emplace_back(object_id, grasp);
+      sites.failed(where);
+    }
   }
 
   const RobotSide& robot_side() const {
@@ -175,13 +186,22 @@ void Picker::choose_grasp(PickStepResult& r) {
   }
   add_wall_grasps(im.cell, robot.sampler, detected, im.params.num_threads);
   // A failed grasp is not retried on an object that kept its id (its pose was reused).
-  im.failed.erase(std::remove_if(im.failed.begin(), im.failed.end(),
+  auto& failed = im.state.picks.failed;
+  failed.erase(std::remove_if(failed.begin(), failed.end(),
                                  [&](const auto& f) {
                                    return std::none_of(objects.begin(), objects.end(),
                                                        [&](const auto& o) { return o.id == f.first && o.reused; });
                                  }),
-                  im.failed.end());
-  r.grasp = robot.selector.choose(detected, robot.grasps, robot.model_points, r.recognition.memory.points_world, im.failed);
+              failed.end());
+  r.grasp = robot.selector.choose(detected, robot.grasps, robot.model_points, r.recognition.memory.points_world, failed);
+  auto& picks = im.state.picks;
+  picks.last_grasp = -1;
+  if (r.grasp->found()) {
+    const auto& best = r.grasp->candidates.front();
+    picks.last_object = best.object_id;
+    picks.last_grasp = best.grasp;
+    picks.last_T_world_object = im.detected(r, best.object_id).detection.T_world_object;
+  }
   r.selection_seconds += seconds_since(t0);
 }
 
@@ -194,7 +214,7 @@ void Picker::plan_drag(PickStepResult& r) {
   int unmoved = 0;
   for (const auto& o : r.recognition.objects) {
     const Vec3 p = o.detection.T_world_object.translation();
-    if (std::none_of(im.stuck.begin(), im.stuck.end(), [&](const Vec3& q) { return (q - p).norm() < same_object; }))
+    if (std::none_of(im.state.picks.stuck.begin(), im.state.picks.stuck.end(), [&](const Vec3& q) { return (q - p).norm() < same_object; }))
       detected.emplace_back(o.id, o.detection.T_world_object);
     else
       ++unmoved;
@@ -220,28 +240,27 @@ void Picker::report_pick(const PickStepResult& r, bool held) {
   auto& im = *impl_;
   if (!r.grasp || !r.grasp->found()) throw InputError("parameter", "grasp", "the step chose no grasp to report on");
   const auto& best = r.grasp->candidates.front();
-  const auto& object = im.detected(r, best.object_id);
-  const Vec3 where = object.detection.T_world_object.translation();
-  im.stuck.clear();
-  if (held) {
-    im.map.clear(im.robot_side().object.mesh.transformed(object.detection.T_world_object));  // the next plan looks where it was
-    im.recognizer.forget(im.state.memory, best.object_id);
-    im.sites.held(where);
-  } else {
-    im.failed.emplace_back(best.object_id, best.grasp);
-    im.sites.failed(where);
-  }
+  im.report(best.object_id, best.grasp, im.detected(r, best.object_id).detection.T_world_object, held);
+}
+
+void Picker::report_last_pick(bool held) {
+  auto& im = *impl_;
+  const auto& picks = im.state.picks;
+  if (picks.last_grasp < 0)
+    throw InputError("parameter", "last_pick", "the last step chose no grasp (or its pick was reported already)");
+  im.report(picks.last_object, picks.last_grasp, picks.last_T_world_object, held);
 }
 
 void Picker::report_drag(const PickStepResult& r, double moved) {
   auto& im = *impl_;
   if (!r.drag || !r.drag->found()) throw InputError("parameter", "drag", "the step planned no drag to report on");
-  if (moved < kDragMoved) im.stuck.push_back(im.detected(r, r.drag->object_id).detection.T_world_object.translation());
+  if (moved < kDragMoved) im.state.picks.stuck.push_back(im.detected(r, r.drag->object_id).detection.T_world_object.translation());
 }
 
 StepState Picker::state() const {
   StepState s = impl_->state;
   s.occupancy = impl_->map.to_bytes();
+  s.picks.failure_sites = impl_->sites.sites();
   return s;
 }
 
@@ -268,9 +287,10 @@ void Picker::load(const std::filesystem::path& dir) {
                                        : planning::OccupancyMap::from_bytes(im.cell.bin, occupancy_params(im.cell), loaded->occupancy);
   loaded->occupancy.clear();
   loaded->occupancy_resolution = resolution;
+  impl_->sites = detail::FailureSites(db.object_diameter(), std::move(loaded->picks.failure_sites));
+  loaded->picks.failure_sites.clear();
   impl_->state = std::move(*loaded);
   impl_->map = std::move(map);
-  impl_->forget_failures();
 }
 
 void Picker::reset() { impl_->reset(); }

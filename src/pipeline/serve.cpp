@@ -19,8 +19,8 @@ StepRequest parse_step_request(const std::string& line, const std::string& sourc
   }
   if (!j.is_object()) throw InputError(source, "", "a request is a JSON object");
   for (const auto& [key, value] : j.items())
-    if (key != "cloud" && key != "points" && key != "T_world_camera" && key != "picked" && key != "id")
-      throw InputError(source, key, "unknown field (cloud, points, T_world_camera, picked, id)");
+    if (key != "cloud" && key != "points" && key != "T_world_camera" && key != "picked" && key != "last_pick" && key != "id")
+      throw InputError(source, key, "unknown field (cloud, points, T_world_camera, picked, last_pick, id)");
   StepRequest r;
   if (j.contains("id")) r.id = j["id"].dump();
   if (j.contains("cloud") == j.contains("points")) throw InputError(source, "cloud", "give either a cloud (PCD file) or points");
@@ -48,6 +48,11 @@ StepRequest parse_step_request(const std::string& line, const std::string& sourc
     if (!j.contains("T_world_camera")) throw InputError(source, "T_world_camera", "missing: inline points need their camera pose");
   }
   if (j.contains("T_world_camera")) r.T_world_camera = internal::pose_from_json(j["T_world_camera"], source, "T_world_camera");
+  if (j.contains("last_pick")) {
+    if (!j["last_pick"].is_string() || (j["last_pick"] != "held" && j["last_pick"] != "failed"))
+      throw InputError(source, "last_pick", "expected \"held\" or \"failed\"");
+    r.last_pick_held = j["last_pick"] == "held";
+  }
   if (j.contains("picked")) {
     if (!j["picked"].is_array()) throw InputError(source, "picked", "expected an array of object ids");
     for (const auto& id : j["picked"]) {

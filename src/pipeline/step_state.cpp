@@ -23,6 +23,15 @@ void put_pose(internal::BinaryWriter& w, const Pose& T) {
   w.put_array(m.data(), 16);
 }
 
+// PickMemory's entries, as stored.
+struct StoredSite {
+  double position[3];
+  std::int32_t picks, reviewed;
+};
+struct StoredFailure {
+  std::int32_t object_id, grasp;
+};
+
 Pose get_pose(internal::BinaryReader& r, const char* field) {
   const auto v = r.get_array<double>(field, 16);
   Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m;
@@ -67,6 +76,17 @@ void save_step_state(const StepState& s, const std::filesystem::path& dir) {
   w.put_array(c.measured.data(), c.measured.size());
   w.put(s.occupancy_resolution);
   w.put_array(s.occupancy.data(), s.occupancy.size());
+  std::vector<StoredSite> sites;
+  for (const auto& f : s.picks.failure_sites)
+    sites.push_back({{f.position.x(), f.position.y(), f.position.z()}, f.picks, f.reviewed ? 1 : 0});
+  w.put_array(sites.data(), sites.size());
+  std::vector<StoredFailure> failed;
+  for (const auto& [object_id, grasp] : s.picks.failed) failed.push_back({object_id, grasp});
+  w.put_array(failed.data(), failed.size());
+  w.put_array(s.picks.stuck.data(), s.picks.stuck.size());
+  w.put<std::int32_t>(s.picks.last_object);
+  w.put<std::int32_t>(s.picks.last_grasp);
+  put_pose(w, s.picks.last_T_world_object);
   w.save(step_state_path(dir), kMagic, kStepStateVersion);
 }
 
@@ -123,6 +143,20 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
   s.occupancy.assign(occupancy.begin(), occupancy.end());
   if (!(s.occupancy_resolution >= 0) || (s.occupancy.empty() != (s.occupancy_resolution == 0)))
     throw InputError(path.string(), "occupancy", "resolution and map do not match");
+  for (const auto& f : r.get_array<StoredSite>("picks.failure_sites", kMaxItems)) {
+    const Vec3 p(f.position[0], f.position[1], f.position[2]);
+    if (!p.allFinite() || f.picks < 1 || (f.reviewed != 0 && f.reviewed != 1))
+      throw InputError(path.string(), "picks.failure_sites", "holds a non-finite position or a count below 1");
+    s.picks.failure_sites.push_back({p, f.picks, f.reviewed != 0});
+  }
+  for (const auto& f : r.get_array<StoredFailure>("picks.failed", kMaxItems)) s.picks.failed.emplace_back(f.object_id, f.grasp);
+  s.picks.stuck = r.get_array<Vec3>("picks.stuck", kMaxItems);
+  for (const auto& p : s.picks.stuck)
+    if (!p.allFinite()) throw InputError(path.string(), "picks.stuck", "holds a non-finite position");
+  s.picks.last_object = r.get<std::int32_t>("picks.last_object");
+  s.picks.last_grasp = r.get<std::int32_t>("picks.last_grasp");
+  if (s.picks.last_grasp < -1) throw InputError(path.string(), "picks.last_grasp", "is below -1");
+  s.picks.last_T_world_object = get_pose(r, "picks.last_T_world_object");
   if (!r.done()) throw InputError(path.string(), "", "trailing bytes");
   return s;
 }

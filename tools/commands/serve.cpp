@@ -94,6 +94,7 @@ int run_serve(const ServeOptions& o) {
         points = capture_points(capture, *request.cloud);
         if (!request.T_world_camera) T_world_camera = capture.T_world_camera;
       }
+      if (request.last_pick_held) picker.report_last_pick(*request.last_pick_held);
       const auto result = picker.step(points, T_world_camera, request.picked);
       picker.save(o.state);  // before the answer: an answered step is never lost
       return pipeline::step_answer(result, request);

@@ -18,6 +18,7 @@ struct StepOptions : StateFolderOptions {
   std::optional<fs::path> picture;
   std::optional<fs::path> camera_pose;
   std::vector<int> picked;
+  std::optional<std::string> last_pick;  // held | failed
 };
 
 int run_step(const StepOptions& o) {
@@ -26,6 +27,7 @@ int run_step(const StepOptions& o) {
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto& points = capture_points(capture, o.cloud);
   auto picker = state_folder_picker(cell, o);
+  if (o.last_pick) picker.report_last_pick(*o.last_pick == "held");
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
   if (o.out) pipeline::save_step_report(result, *o.out);
   if (o.picture) picker.save_picture(result, *o.picture);
@@ -73,6 +75,10 @@ Command add_step(CLI::App& app) {
   cmd->add_option("--picked", o->picked,
                   "ids (from the last step's report) of the objects the robot took since: forgotten, so that a thin part's "
                   "points are not taken for unchanged");
+  cmd->add_option("--last-pick", o->last_pick,
+                  "what the robot's try of the last step's chosen grasp did: held (the object is forgotten, as --picked, "
+                  "and the failures around it) or failed (that grasp is not tried again on it; three failures give it up)")
+      ->check(CLI::IsMember({"held", "failed"}));
   return {cmd, [o] { return run_step(*o); }};
 }
 

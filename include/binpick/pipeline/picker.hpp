@@ -69,8 +69,13 @@ class Picker {
   planning::ViewPlan plan_later_view() const;
   /// What the robot's try of r's chosen grasp did. Held: the object is forgotten (as `picked`)
   /// and cleared from the occupancy map, and failures around it are cleared. Failed: counted
-  /// where the object lies. This memory of failures lives in the Picker, not in save().
+  /// where the object lies, and the grasp is not tried again on it while its pose is reused.
+  /// This memory is saved with the state (StepState::picks).
   void report_pick(const PickStepResult& r, bool held);
+  /// The same for the last step's chosen grasp, as the state holds it: for a caller that
+  /// keeps no step result (`binpick step --last-pick`, a Picker loaded from a saved state).
+  /// @throws InputError when the last step chose no grasp or its pick was reported already
+  void report_last_pick(bool held);
   /// How far r's drag moved its part [m]: less than 1 cm, and it is not dragged again before
   /// the next pick.
   void report_drag(const PickStepResult& r, double moved);

@@ -5,7 +5,9 @@
 /// A request: {"cloud": "FRAME.pcd"} (camera frame, T_world_camera in its VIEWPOINT), or
 /// {"points": [[x, y, z], ...], "T_world_camera": [[4 x 4]]} (camera frame [m]; null for a
 /// point without a return); optional "T_world_camera" (overrides the PCD's), "picked" (ids of
-/// the objects taken since the last step) and "id" (any JSON value, echoed in the answer).
+/// the objects taken since the last step), "last_pick" ("held" or "failed": what the robot's
+/// try of the last step's chosen grasp did, Picker::report_last_pick) and "id" (any JSON
+/// value, echoed in the answer).
 /// An answer: the step's report (STEP.json's document) with "id", or
 /// {"error": MESSAGE, "kind": "input" | "io" | "failure", "id": ...}.
 
@@ -24,6 +26,7 @@ struct StepRequest {
   std::vector<Eigen::Vector3f> points_camera;  ///< ... the points given inline
   std::optional<Pose> T_world_camera;          ///< required with inline points
   std::vector<int> picked;
+  std::optional<bool> last_pick_held;          ///< "last_pick": true for "held", false for "failed"
   std::string id = "null";                     ///< the request's "id" as JSON text
 };
 

@@ -2,7 +2,7 @@
 /// @file
 /// The state `binpick step` keeps between runs in a state folder: the merged cloud with its
 /// segment labels (P̄ of Algorithm 1), the objects with their poses, the sensor poses, the
-/// occupancy map of the captures (view planning), and the view database it was made with. One versioned, checksummed file (`state.bin`), written to a
+/// occupancy map of the captures (view planning), what the robot's picks told (PickMemory), and the view database it was made with. One versioned, checksummed file (`state.bin`), written to a
 /// temporary file and renamed, so a crash leaves the old state or the new one.
 
 #include <cstdint>
@@ -15,8 +15,27 @@
 
 namespace binpick::pipeline {
 
-constexpr std::uint32_t kStepStateVersion = 4;  // 2: the last capture's ViewCoverage; 3: the occupancy map; 4: its log-odds
+constexpr std::uint32_t kStepStateVersion = 5;  // 2: the last capture's ViewCoverage; 3: the occupancy map; 4: its log-odds; 5: PickMemory
 constexpr std::size_t kSensorPoseHistory = 100;  // sensor poses kept: the state stays bounded however many steps
+
+/// What the robot's tries told a Picker (Picker::report_pick(), report_last_pick(),
+/// report_drag()), kept with the state so that a Picker loaded from it, or the next `binpick
+/// step`, does not try again what failed.
+struct PickMemory {
+  struct FailureSite {
+    Vec3 position = Vec3::Zero();  ///< where the object lay at its last failed pick
+    int picks = 0;                 ///< failed picks counted there (3: given up)
+    bool reviewed = false;         ///< seen from another view after the second
+  };
+  std::vector<FailureSite> failure_sites;
+  std::vector<std::pair<int, int>> failed;  ///< (object id, grasp) pairs that failed: not retried while its pose is reused
+  std::vector<Vec3> stuck;                  ///< where drags since the last pick left their part in place
+  /// The last step's chosen grasp, for report_last_pick(): its object (its id and its pose
+  /// then) and grasp index; -1: the last step chose none (or it was reported).
+  int last_object = -1;
+  int last_grasp = -1;
+  Pose last_T_world_object = Pose::Identity();
+};
 
 struct StepState {
   int steps = 0;                            ///< steps done
@@ -26,6 +45,7 @@ struct StepState {
   perception::RecognitionMemory memory;
   double occupancy_resolution = 0.0;        ///< [m] cell of `occupancy`
   std::string occupancy;                    ///< OccupancyMap::to_bytes() of every capture so far
+  PickMemory picks;
 };
 
 /// `dir`/state.bin
