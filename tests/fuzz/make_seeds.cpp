@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
   write_seed(corpus / "view_database" / "two_views", db.substr(28), 0);  // payload (the target adds header and checksum)
   write_seed(corpus / "view_database" / "two_views_file", db, 1);
 
-  // Step state: two steps, a few merged points, one object, an occupancy map.
+  // Step state: two steps, a few merged points, one object, an occupancy map, a failed pick.
   binpick::pipeline::StepState state;
   state.steps = 2;
   state.object_diameter = 0.05;
@@ -103,6 +103,12 @@ int main(int argc, char** argv) {
   map.insert(state.memory.points_world, capture.T_world_camera.translation());
   state.occupancy_resolution = 0.02;
   state.occupancy = map.to_bytes();
+  state.picks.failure_sites.push_back({Vec3(0, 0, 0.03), 2, true});
+  state.picks.failed.emplace_back(0, 3);
+  state.picks.stuck.push_back(Vec3(0.1, 0, 0.02));
+  state.picks.last_object = 0;
+  state.picks.last_grasp = 3;
+  state.picks.last_T_world_object = object.detection.T_world_object;
   binpick::pipeline::save_step_state(state, tmp);
   const std::string st = read(binpick::pipeline::step_state_path(tmp));
   write_seed(corpus / "step_state" / "two_steps", st.substr(28), 0);
