@@ -2,12 +2,12 @@
 // classes with numpy arrays in and out. Points are float32, N x 3 or H x W x 3 (an organized
 // capture), camera frame, metres, NaN for no return; poses are 4 x 4 float64 arrays T_a_b.
 // The GIL is released while binpick computes, so other Python threads run meanwhile.
-#include <unistd.h>
+// binpick.evaluate lives in a module of its own (binpick_eval_module.cpp): the evaluation
+// links PCL's recognition module for the PCL reference, and with it PCL's io and VTK.
 
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -22,7 +22,6 @@
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/picker.hpp"
-#include "binpick/pipeline/sequence_evaluation.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 #include "binpick/sim/sequence.hpp"
 #include "binpick/version.hpp"
@@ -97,30 +96,6 @@ std::optional<DoubleArray> next_view(const StepResult& s) {
   if (!s.result.next_view || !s.result.next_view->plan.found()) return std::nullopt;
   const auto& plan = s.result.next_view->plan;
   return to_array(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera);
-}
-
-// The recognition evaluation of a recorded sequence against its ground truth (binpick eval).
-py::object evaluate(const fs::path& sequence, bool incremental, const std::optional<fs::path>& views_path, int threads) {
-  std::string report;
-  {
-    py::gil_scoped_release release;
-    const auto info = io::load_sequence_info(sequence / "sequence.json");
-    const auto cell = io::load_cell_config(sequence / info.cell);
-    auto views = views_path ? perception::ViewDatabase::load(*views_path) : pipeline::cell_views(cell, threads);
-    const double diameter = views.object_diameter();
-    const perception::CvfhCrhIcpEstimator estimator(std::move(views), pipeline::estimator_params(cell, diameter, threads));
-    pipeline::EvaluationParams params;
-    params.recognition = pipeline::recognition_params(cell, estimator.database());
-    params.incremental = incremental;
-    const auto evaluation = pipeline::evaluate_sequence(sequence, estimator, params);
-    // The same document `binpick eval --out` writes.
-    const fs::path tmp = fs::temp_directory_path() / ("binpick-eval-" + std::to_string(::getpid()) + ".json");
-    pipeline::save_evaluation(evaluation, tmp);
-    std::ifstream in(tmp);
-    report.assign(std::istreambuf_iterator<char>(in), {});
-    fs::remove(tmp);
-  }
-  return parse_json(report);
 }
 
 }  // namespace
@@ -294,8 +269,4 @@ PYBIND11_MODULE(_binpick, m) {
       py::arg("noise") = true, py::arg("planned_views") = false, py::arg("threads") = 2, py::arg("overwrite") = false,
       "Drops a pile into the simulated cell, then captures and picks, recording a sequence in `out` (as `binpick "
       "simulate`). Returns (frames, picks held).");
-
-  m.def("evaluate", &evaluate, py::arg("sequence"), py::arg("incremental") = false, py::arg("views") = py::none(),
-        py::arg("threads") = 2,
-        "Recognition of a recorded sequence against its ground truth (as `binpick eval --out`): the evaluation document.");
 }

@@ -25,11 +25,22 @@ from ._binpick import (
     StepResult,
     SweptVolumeDiscriminator,
     ViewDatabase,
-    evaluate,
     load_capture,
     load_cell,
     simulate,
 )
+
+
+
+def evaluate(sequence, incremental=False, views=None, threads=2):
+    """Recognition of a recorded sequence against its ground truth (as `binpick eval --out`):
+    the evaluation document. Its module is loaded at the first call: it brings PCL's
+    recognition module for the PCL reference, and with it PCL's io and VTK, which
+    `import binpick` does not load."""
+    from ._binpick_eval import evaluate as evaluate_sequence
+
+    return evaluate_sequence(sequence, incremental, views, threads)
+
 
 __all__ = [
     "Cell",

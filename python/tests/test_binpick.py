@@ -4,6 +4,7 @@ PCD files' own contents, and the errors of the C++ library."""
 import json
 import os
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -125,3 +126,20 @@ def test_simulate_and_evaluate_a_short_sequence(tmp_path):
     evaluation = binpick.evaluate(tmp_path / "seq")
     assert len(evaluation["frames"]) == 2
     assert 0.0 <= evaluation["total"]["recall_visible"] <= 1.0
+
+
+def test_import_loads_no_vtk_and_evaluate_raises_the_librarys_errors(tmp_path):
+    # In a fresh interpreter: the package itself maps none of VTK's libraries; evaluate()
+    # loads its module (PCL's recognition, io, VTK) at its first call, with binpick's errors.
+    probe = (
+        "import binpick\n"
+        "maps = lambda: [l for l in open('/proc/self/maps') if 'libvtk' in l]\n"
+        "print(len(maps()))\n"
+        "try:\n"
+        f"    binpick.evaluate({str(tmp_path / 'missing')!r})\n"
+        "except binpick.InputError as e:\n"
+        "    print('InputError', 'sequence.json' in str(e))\n"
+        "print(len(maps()) > 0)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert out[:3] == ["0", "InputError True", "True"], out
