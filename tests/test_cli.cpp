@@ -524,7 +524,8 @@ TEST(Cli, StepToldThatTheLastPickFailedChoosesAnotherGrasp) {
   const CliRun held = run(base + " --last-pick held --out " + (dir.path() / "c.json").string());
   ASSERT_EQ(held.code, 0) << held.output;
   std::ifstream in(dir.path() / "c.json");
-  for (const auto& d : nlohmann::json::parse(in)["detections"])
+  const auto report = nlohmann::json::parse(in);
+  for (const auto& d : report["detections"])
     EXPECT_NE(d["id"].get<int>(), chosen("b.json").first) << "the object held is forgotten, found again under a new id";
 }
 
