@@ -76,6 +76,7 @@ binpick_library(binpick_core core
   planning/drag_planning.cpp
   planning/grasp_selection.cpp
   planning/occupancy_map.cpp
+  planning/reveal_prediction.cpp
   planning/swept_volume.cpp
   planning/swept_volume_discriminator.cpp
   planning/training_set.cpp
@@ -109,6 +110,7 @@ if(BINPICK_WITH_SIM)
   binpick_library(binpick_sim sim
     sim/bin_physics.cpp
     sim/picking.cpp
+    sim/planned_views.cpp
     sim/sequence.cpp
   )
   target_link_libraries(binpick_sim PUBLIC binpick_core PRIVATE mujoco::mujoco nlohmann_json::nlohmann_json)

@@ -25,6 +25,7 @@ binpick_add_test(test_estimator pcl_segmentation pcl_sample_consensus pcl_regist
 binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus)
 binpick_add_test(test_robot)
 binpick_add_test(test_planning)
+binpick_add_test(test_reveal_prediction)
 binpick_add_test(test_point_access pcl_common)  # a PCL point type among the users' own
 binpick_add_test(test_grasping nlohmann_json::nlohmann_json opencv_ml)  # OpenCV: the reference predictions
 # GCC 12 reports a false -Warray-bounds inside PCL's SVD registration header (Eigen SSE loads).

@@ -226,13 +226,17 @@ TEST(OccupancyMap, ClearingARemovedObjectOpensTheViewUnderIt) {
   map.insert(capture, T_world_camera.translation());
   const auto occluded = map.occluded_cells();
   ASSERT_GE(occluded.size(), 10u * 10u * 4u);
-  const auto camera = kinect();
-  // Cells at the block's border may be seen past its edge; the inner 8 x 8 columns not.
-  EXPECT_LE(map.visible_cells(occluded, T_world_camera, camera), static_cast<int>(occluded.size()) - 8 * 8 * 4);
+  auto camera = kinect();
+  camera.noise.enabled = false;
   const binpick::geometry::TriangleMesh block =
       bg::box_mesh(Vec3(0.05, 0.05, 0.0225)).transformed(Pose(Eigen::Translation3d(0, 0, 0.0325)));
-  map.clear(block);
-  EXPECT_EQ(map.visible_cells(occluded, T_world_camera, camera), static_cast<int>(occluded.size()));
+  // With the block recognized, the view that took the capture reveals none of the cells under
+  // it; its rays reach the cells hidden at the block's border past its top edge.
+  EXPECT_LE(bpl::RevealPredictor(map, {block}, camera).revealed(T_world_camera), static_cast<int>(occluded.size()) - 8 * 8 * 4);
+  map.clear(block);  // picked: its surface's cells are free, the ones inside it still unknown
+  const bpl::RevealPredictor cleared(map, {}, camera, {0.25});
+  ASSERT_GE(cleared.occluded_cells(), 8 * 8 * 3);
+  EXPECT_EQ(cleared.revealed(T_world_camera), cleared.occluded_cells()) << "the view from above reveals them all";
   for (const auto& c : map.occupied_cells()) EXPECT_LT(c.z(), 0.02) << "the block's top is no longer occupied";
 }
 
@@ -287,7 +291,10 @@ TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
         if ((x < -0.07 || x > 0.0) && std::abs(x - 0.01) > 0.011) map.set_free(Vec3(x, y, z));
   const auto occluded = map.occluded_cells();
   ASSERT_GT(occluded.size(), 50u);
-  const auto camera = kinect();
+  auto camera = kinect();
+  camera.noise.enabled = false;
+  const bpl::RevealPredictor predictor(map, {}, camera);
+  EXPECT_EQ(predictor.occluded_cells(), static_cast<int>(occluded.size()));
   const auto view_from = [&](double side) {
     const Vec3 n = Vec3(side * std::sin(0.7), 0, std::cos(0.7));
     Pose T = Pose::Identity();
@@ -295,8 +302,8 @@ TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
     T.linear() = bpl::look_rotation(-n, b);
     return T;
   };
-  const int from_minus = map.visible_cells(occluded, view_from(-1), camera);
-  const int from_plus = map.visible_cells(occluded, view_from(+1), camera);
+  const int from_minus = predictor.revealed(view_from(-1));
+  const int from_plus = predictor.revealed(view_from(+1));
   EXPECT_GT(from_minus, 2 * from_plus) << from_minus << " vs " << from_plus;
   // The planner: of the icosahedron's kept candidates, one on the -x side wins.
   bpl::ViewPlannerParams p;
@@ -309,7 +316,7 @@ TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
   for (const auto& c : plan.candidates)
     if (c.rejection == bpl::Rejection::None) {
       const double side = c.T_world_camera.translation().x();
-      EXPECT_EQ(c.score, map.visible_cells(occluded, c.T_world_camera, camera));
+      EXPECT_EQ(c.score, predictor.revealed(c.T_world_camera));
       if (side > -0.01) {
         EXPECT_LT(c.score, from_minus / 2) << "face " << c.face;
       }

@@ -1,6 +1,8 @@
 #include "binpick/io/sequence_io.hpp"
 
+#include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "internal/json.hpp"
 
@@ -26,11 +28,14 @@ void save_frame_truth(const FrameTruth& t, const std::filesystem::path& path) {
   j["intrinsics"] = {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}};
   j["picked_before"] = t.picked_before ? Json(*t.picked_before) : Json(nullptr);
   if (t.pick_held) j["pick"] = {{"held", *t.pick_held}, {"touched", t.pick_touched}};
-  if (t.view)
-    j["view"] = {{"planned", t.view->planned},
-                 {"occluded_cells", t.view->occluded_cells},
-                 {"revealed", t.view->revealed},
-                 {"revealed_by_fixed", t.view->revealed_by_fixed}};
+  if (t.view) {
+    const auto& v = *t.view;
+    j["view"] = {{"planned", v.planned}, {"occluded_cells", v.occluded_cells}, {"revealed", v.revealed},
+                 {"revealed_by_fixed", v.revealed_by_fixed}, {"predicted", v.predicted}};
+    if (v.oracle) j["view"]["oracle"] = *v.oracle;
+    // NaN (constant predictions) is no JSON number: null
+    if (v.rank_correlation) j["view"]["rank_correlation"] = std::isfinite(*v.rank_correlation) ? Json(*v.rank_correlation) : Json(nullptr);
+  }
   j["objects"] = Json::array();
   for (const auto& o : t.objects)
     j["objects"].push_back({{"id", o.id},
@@ -68,6 +73,11 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
     v.occluded_cells = field<int>(j["view"], "occluded_cells", s, "view");
     v.revealed = field<int>(j["view"], "revealed", s, "view");
     v.revealed_by_fixed = field<int>(j["view"], "revealed_by_fixed", s, "view");
+    if (j["view"].contains("predicted")) v.predicted = field<int>(j["view"], "predicted", s, "view");
+    if (j["view"].contains("oracle")) v.oracle = field<int>(j["view"], "oracle", s, "view");
+    if (j["view"].contains("rank_correlation"))
+      v.rank_correlation = j["view"]["rank_correlation"].is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                                                   : field<double>(j["view"], "rank_correlation", s, "view");
     t.view = v;
   }
   if (!j.contains("objects") || !j["objects"].is_array()) throw InputError(s, "objects", "expected a list");

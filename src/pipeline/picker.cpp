@@ -109,6 +109,14 @@ struct Picker::Impl {
     return *robot;
   }
 
+  // The next view's scene model: the remembered objects' meshes, but the one `without`.
+  std::vector<geometry::TriangleMesh> object_meshes(int without = -1) const {
+    std::vector<geometry::TriangleMesh> meshes;
+    for (const auto& o : state.memory.objects)
+      if (o.id != without) meshes.push_back(robot_side().object.mesh.transformed(o.detection.T_world_object));
+    return meshes;
+  }
+
   const perception::TrackedObject& detected(const PickStepResult& r, int id) const {
     for (const auto& o : r.recognition.objects)
       if (o.id == id) return o;
@@ -136,9 +144,9 @@ PickStepResult Picker::step(const std::vector<Eigen::Vector3f>& points_camera, c
   if (!r.grasp->found()) plan_drag(r);
   const auto t0 = Clock::now();
   planning::OccupancyMap without = im.map;
-  if (r.grasp->found())
-    without.clear(im.robot->object.mesh.transformed(im.detected(r, r.grasp->candidates.front().object_id).detection.T_world_object));
-  r.next_view = NextView{im.robot->planner.plan_later_trial(without), im.robot->joint_names};
+  const int target = r.grasp->found() ? r.grasp->candidates.front().object_id : -1;
+  if (target >= 0) without.clear(im.robot->object.mesh.transformed(im.detected(r, target).detection.T_world_object));
+  r.next_view = NextView{im.robot->planner.plan_later_trial(without, im.object_meshes(target)), im.robot->joint_names};
   r.view_seconds += seconds_since(t0);
   return r;
 }
@@ -234,7 +242,9 @@ bool Picker::review_due(const PickStepResult& r) {
 
 planning::ViewPlan Picker::plan_first_view() const { return impl_->robot_side().planner.plan_first_trial(); }
 
-planning::ViewPlan Picker::plan_later_view() const { return impl_->robot_side().planner.plan_later_trial(impl_->map); }
+planning::ViewPlan Picker::plan_later_view() const {
+  return impl_->robot_side().planner.plan_later_trial(impl_->map, impl_->object_meshes());
+}
 
 void Picker::report_pick(const PickStepResult& r, bool held) {
   auto& im = *impl_;

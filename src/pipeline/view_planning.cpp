@@ -68,7 +68,7 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
   Json j;
   j["format_version"] = 1;
   j["trial"] = first_trial ? "first" : "later";
-  j["score_unit"] = first_trial ? "visible bin-bottom area [m^2]" : "occluded cells seen";
+  j["score_unit"] = first_trial ? "visible bin-bottom area [m^2]" : "occluded cells revealed (predicted by rendering the scene model)";
   j["bottom_area"] = plan.bottom_area;
   if (!first_trial) j["occluded_cells"] = plan.occluded_cells;
   j["found"] = plan.found();
@@ -109,6 +109,7 @@ void save_view_picture(const planning::ViewPlan& plan, const geometry::Bin& bin,
     for (const auto& c : map->occupied_cells())  // objects: above the bottom's layer of cells
       if ((T_bin_world * c).z() > map->resolution()) cv::circle(image, pixel(c), half, cv::Scalar(150, 150, 150), cv::FILLED);
     for (const auto& c : map->occluded_cells()) cv::circle(image, pixel(c), half, cv::Scalar(40, 40, 200), cv::FILLED);
+    for (const auto& c : plan.revealed_cells) cv::circle(image, pixel(c), half, cv::Scalar(60, 200, 60), cv::FILLED);
   }
   const Vec3 h = bin.inner_size / 2;
   std::vector<cv::Point> outline;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <sstream>
 
 #include <octomap/OcTree.h>
@@ -15,9 +16,8 @@ struct OccupancyMap::Impl {
   geometry::Bin bin;
   OccupancyMapParams params;
   octomap::OcTree tree;
-  std::vector<geometry::Primitive> walls;  // bottom and walls, world frame
 
-  Impl(geometry::Bin b, OccupancyMapParams p) : bin(std::move(b)), params(p), tree(p.resolution), walls(bin.boxes()) {}
+  Impl(geometry::Bin b, OccupancyMapParams p) : bin(std::move(b)), params(p), tree(p.resolution) {}
 
   // Centres of the cells whose centre lies inside the bin's inner volume.
   template <typename Visit>
@@ -61,24 +61,28 @@ OccupancyMap& OccupancyMap::operator=(OccupancyMap&&) noexcept = default;
 const geometry::Bin& OccupancyMap::bin() const { return impl_->bin; }
 double OccupancyMap::resolution() const { return impl_->params.resolution; }
 
-void OccupancyMap::insert(const std::vector<Eigen::Vector3f>& points_world, const Vec3& sensor_origin) {
-  if (!sensor_origin.allFinite()) throw InputError("parameter", "sensor_origin", "must be finite");
+std::optional<Vec3> OccupancyMap::kept_point(const Vec3& p_world) const {
   // Points on the bin's inner surfaces scatter to both sides of them (noise, rounding): those up
   // to kMargin behind the bottom or a wall are moved onto the inside, so that their rays still
   // mark free space. Points above the rim (objects sticking out) are kept up to 5 cm.
-  constexpr double kMargin = 0.01, kInside = 1e-4;
-  const Pose T_bin_world = impl_->bin.T_world_bin.inverse();
-  const Vec3 half = impl_->bin.inner_size / 2;
-  const double rim = impl_->bin.inner_size.z();
-  const Vec3 low(-half.x() + kInside, -half.y() + kInside, kInside), high(half.x() - kInside, half.y() - kInside, rim + 0.05);
+  constexpr double kMargin = 0.01, kInside = 1e-4, kAboveRim = 0.05;
+  const auto& bin = impl_->bin;
+  const Vec3 q = bin.T_world_bin.inverse() * p_world;
+  const Vec3 half = bin.inner_size / 2;
+  const double rim = bin.inner_size.z();
+  const double out_xy = std::max(std::abs(q.x()) - half.x(), std::abs(q.y()) - half.y());
+  if (!(q.z() >= -kMargin) || q.z() > rim + kAboveRim || out_xy > (q.z() < rim ? kMargin : 0.0)) return std::nullopt;
+  const Vec3 low(-half.x() + kInside, -half.y() + kInside, kInside), high(half.x() - kInside, half.y() - kInside, rim + kAboveRim);
+  return bin.T_world_bin * q.cwiseMax(low).cwiseMin(high);
+}
+
+void OccupancyMap::insert(const std::vector<Eigen::Vector3f>& points_world, const Vec3& sensor_origin) {
+  if (!sensor_origin.allFinite()) throw InputError("parameter", "sensor_origin", "must be finite");
   octomap::Pointcloud cloud;
   for (const auto& p : points_world) {
     if (!p.allFinite()) continue;
-    const Vec3 q = T_bin_world * p.cast<double>();
-    const double out_xy = std::max(std::abs(q.x()) - half.x(), std::abs(q.y()) - half.y());
-    if (q.z() < -kMargin || q.z() > high.z() || out_xy > (q.z() < rim ? kMargin : 0.0)) continue;
-    const Vec3 r = impl_->bin.T_world_bin * q.cwiseMax(low).cwiseMin(high);
-    cloud.push_back(static_cast<float>(r.x()), static_cast<float>(r.y()), static_cast<float>(r.z()));
+    if (const auto r = kept_point(p.cast<double>()))
+      cloud.push_back(static_cast<float>(r->x()), static_cast<float>(r->y()), static_cast<float>(r->z()));
   }
   impl_->tree.insertPointCloud(cloud, octomap::point3d(static_cast<float>(sensor_origin.x()), static_cast<float>(sensor_origin.y()),
                                                        static_cast<float>(sensor_origin.z())),
@@ -160,42 +164,6 @@ std::vector<Vec3> OccupancyMap::occluded_cells() const {
     if (!impl_->tree.search(key)) cells.push_back(p);
   });
   return cells;
-}
-
-int OccupancyMap::visible_cells(const std::vector<Vec3>& cells, const Pose& T_world_camera,
-                                const render::DepthCameraParams& camera) const {
-  const auto& tree = impl_->tree;
-  const Pose T_camera_world = T_world_camera.inverse();
-  const Vec3 eye = T_world_camera.translation();
-  const octomap::point3d origin(static_cast<float>(eye.x()), static_cast<float>(eye.y()), static_cast<float>(eye.z()));
-  const auto& K = camera.intrinsics;
-  octomap::KeyRay ray;
-  int visible = 0;
-  // A cell is seen if a ray reaches its centre or one of 8 points near its corners: a camera
-  // sees a cell when it sees part of it.
-  const double a = 0.35 * impl_->params.resolution;
-  const auto seen = [&](const Vec3& p) {
-    const Vec3 q = T_camera_world * p;
-    if (q.z() < camera.min_range || q.z() > camera.max_range) return false;
-    const double u = K.fx * q.x() / q.z() + K.cx, v = K.fy * q.y() / q.z() + K.cy;
-    if (u < -0.5 || v < -0.5 || u > K.width - 0.5 || v > K.height - 0.5) return false;
-    if (std::any_of(impl_->walls.begin(), impl_->walls.end(), [&](const auto& w) { return segment_hits_box(eye, p, w); }))
-      return false;
-    // The cells the ray crosses before this one (computeRayKeys leaves the end cell out).
-    if (!tree.computeRayKeys(origin, octomap::point3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())),
-                             ray))
-      return false;
-    return std::none_of(ray.begin(), ray.end(), [&](const octomap::OcTreeKey& key) {
-      const octomap::OcTreeNode* node = tree.search(key);
-      return node && tree.isNodeOccupied(node);
-    });
-  };
-  for (const Vec3& cell : cells) {
-    bool visible_cell = seen(cell);
-    for (int c = 0; c < 8 && !visible_cell; ++c) visible_cell = seen(cell + Vec3(c & 1 ? a : -a, c & 2 ? a : -a, c & 4 ? a : -a));
-    visible += visible_cell;
-  }
-  return visible;
 }
 
 bool segment_hits_box(const Vec3& a, const Vec3& b, const geometry::Primitive& box) {

@@ -116,10 +116,12 @@ ViewPlan ViewPlanner::plan_first_trial() const {
   return filter_and_score([](const ViewCandidate& c) { return c.visible_bottom; });
 }
 
-ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map) const {
-  const auto occluded = map.occluded_cells();
-  auto plan = filter_and_score([&](const ViewCandidate& c) { return map.visible_cells(occluded, c.T_world_camera, camera_); });
-  plan.occluded_cells = static_cast<int>(occluded.size());
+ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world,
+                                       const RevealPredictionParams& prediction) const {
+  const RevealPredictor predictor(map, objects_world, camera_, prediction);
+  auto plan = filter_and_score([&](const ViewCandidate& c) { return predictor.revealed(c.T_world_camera); });
+  plan.occluded_cells = predictor.occluded_cells();
+  if (plan.found()) plan.revealed_cells = predictor.revealed_cells(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera);
   return plan;
 }
 

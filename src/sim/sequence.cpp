@@ -11,10 +11,10 @@
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
-#include "binpick/pipeline/view_planning.hpp"
 #include "binpick/version.hpp"
 #include "internal/random.hpp"
 #include "cell_scene.hpp"
+#include "planned_views.hpp"
 
 namespace binpick::sim {
 namespace {
@@ -132,11 +132,10 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     info.created_by = std::string("binpick ") + kVersion;
 
     io::FrameTruth truth;
-    std::optional<planning::ViewPlanner> planner;
-    std::optional<planning::OccupancyMap> map;
+    std::optional<detail::PlannedViews> planned;
     if (params.planned_views) {
-      planner = pipeline::view_planner(cell, params.num_threads);
-      map = planning::OccupancyMap(cell.bin, {cell.view_planning.occupancy_resolution});
+      say("planned views: rendering the view database, loading the robot");
+      planned.emplace(cell, object, params.num_threads);
     }
     for (int frame = 0; frame < frames; ++frame) {
       if (frame % params.captures != 0) {  // the pile of the frame before, seen again: no pick since
@@ -147,30 +146,14 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
       const auto objects = physics.objects();
       const auto scene = detail::cell_scene(cell, object.mesh, objects);
       const std::uint64_t noise_seed = internal::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
-      Pose T_world_camera = cell.sensor.T_world_camera;
-      std::vector<Vec3> occluded;
-      if (planner) {
-        const auto plan = frame == 0 ? planner->plan_first_trial() : planner->plan_later_trial(*map);
-        if (!plan.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
-        T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
-        if (frame > 0) occluded = map->occluded_cells();
-      }
-      const auto depth = camera.render(scene, T_world_camera, noise_seed);
-      if (map) {
+      const auto capture_from = [&](const Pose& T) { return camera.render(scene, T, noise_seed); };
+      const Pose T_world_camera = planned ? planned->next_view() : cell.sensor.T_world_camera;
+      const auto depth = capture_from(T_world_camera);
+      truth.view.reset();
+      if (planned) {
         // What this capture reveals of the cells occluded so far, against the fixed view's.
-        const auto insert = [&](planning::OccupancyMap& m, const render::DepthFrame& d, const Pose& T) {
-          std::vector<Eigen::Vector3f> points;
-          for (const auto& p : d.points) points.push_back(T.cast<float>() * p);
-          m.insert(points, T.translation());
-        };
-        if (frame > 0) {
-          auto fixed = planning::OccupancyMap::from_bytes(cell.bin, {cell.view_planning.occupancy_resolution}, map->to_bytes());
-          insert(fixed, camera.render(scene, cell.sensor.T_world_camera, noise_seed), cell.sensor.T_world_camera);
-          insert(*map, depth, T_world_camera);
-          truth.view = io::ViewStats{true, static_cast<int>(occluded.size()), map->observed(occluded), fixed.observed(occluded)};
-        } else {
-          insert(*map, depth, T_world_camera);
-        }
+        if (frame > 0) truth.view = planned->measure(capture_from, depth, cell.sensor.T_world_camera, params.view_oracle);
+        planned->add(depth);
       }
 
       io::CapturedCloud capture;
@@ -194,18 +177,24 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
                     depth.valid_count());
       say(line);
       if (truth.view) {
-        std::snprintf(line, sizeof(line), "  planned view revealed %d of %d occluded cells (the fixed view: %d)",
-                      truth.view->revealed, truth.view->occluded_cells, truth.view->revealed_by_fixed);
-        say(line);
+        const auto& v = *truth.view;
+        std::snprintf(line, sizeof(line), "  planned view revealed %d of %d occluded cells (predicted %d; the fixed view: %d", v.revealed,
+                      v.occluded_cells, v.predicted, v.revealed_by_fixed);
+        std::string text = line;
+        if (v.oracle) {
+          std::snprintf(line, sizeof(line), "; the best candidate: %d, rank correlation %.2f", *v.oracle, v.rank_correlation.value_or(0));
+          text += line;
+        }
+        say(text + ")");
       }
 
       if ((frame + 1) % params.captures != 0) continue;  // the next frame sees the same pile
       if (frame == frames - 1) break;
       const int target = highest_object(objects, object.mesh);
       const auto pick = physics.pick(target);
-      if (map) {  // the robot knows what it took out: the next plan looks through where it was
+      if (planned) {  // the robot knows what it took out: the next plan looks through where it was
         const auto taken = std::find_if(objects.begin(), objects.end(), [&](const ObjectState& o) { return o.id == target; });
-        map->clear(object.mesh.transformed(taken->T_world_object));
+        planned->picked(taken->T_world_object);
       }
       result.picks_held += pick.held;
       truth.picked_before = target;

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/io/mesh_io.hpp"
 #include "binpick/pipeline/pick_step.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "commands.hpp"
@@ -30,8 +31,13 @@ int run_plan_view(const PlanViewOptions& o) {
   }
   const bool first = !state || state->occupancy.empty();
   std::optional<planning::OccupancyMap> map;
-  if (!first) map = pipeline::occupancy_map(*state, cell.bin);
-  const auto plan = first ? planner.plan_first_trial() : planner.plan_later_trial(*map);
+  std::vector<geometry::TriangleMesh> objects_world;  // what the last step recognized, in the scene model
+  if (!first) {
+    map = pipeline::occupancy_map(*state, cell.bin);
+    const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
+    for (const auto& o : state->memory.objects) objects_world.push_back(mesh.transformed(o.detection.T_world_object));
+  }
+  const auto plan = first ? planner.plan_first_trial() : planner.plan_later_trial(*map, objects_world);
   if (o.out) pipeline::save_view_plan(plan, planner.robot(), first, *o.out);
   if (o.picture) pipeline::save_view_picture(plan, cell.bin, map ? &*map : nullptr, *o.picture);
   if (!plan.found()) {
@@ -50,7 +56,7 @@ int run_plan_view(const PlanViewOptions& o) {
     std::snprintf(line, sizeof(line), "first trial: %d of %zu candidates kept; chosen face %d at %.2f m, score %.3f m^2 of %.3f m^2 bin bottom",
                   kept, plan.candidates.size(), best.face, best.distance, best.score, plan.bottom_area);
   else
-    std::snprintf(line, sizeof(line), "later trial: %d of %zu candidates kept; chosen face %d at %.2f m, score %.0f of %d occluded cells", kept,
+    std::snprintf(line, sizeof(line), "later trial: %d of %zu candidates kept; chosen face %d at %.2f m, predicted to reveal %.0f of %d occluded cells", kept,
                   plan.candidates.size(), best.face, best.distance, best.score, plan.occluded_cells);
   std::cout << line;
   std::snprintf(line, sizeof(line), "; camera at [%.3f %.3f %.3f]", eye.x(), eye.y(), eye.z());
@@ -68,7 +74,7 @@ Command add_plan_view(CLI::App& app) {
   cmd->add_option("--cell", o->cell, "cell configuration (YAML) with a robot block")->required();
   cmd->add_option("--state", o->state, "step state folder: plan from its occupancy map (later trials)");
   cmd->add_option("--out", o->out, "the plan (JSON): chosen pose, joints, score, every candidate");
-  cmd->add_option("--picture", o->picture, "top view (PNG): occupied and occluded cells, candidates by score");
+  cmd->add_option("--picture", o->picture, "top view (PNG): occupied and occluded cells, those the chosen view would reveal, candidates by score");
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_plan_view(*o); }};
 }

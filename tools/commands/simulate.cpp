@@ -20,6 +20,7 @@ struct SimulateOptions {
   bool no_noise = false;
   bool force = false;
   bool planned_views = false;
+  bool view_oracle = false;
   int threads = 2;
 };
 
@@ -38,7 +39,8 @@ int run_simulate(const SimulateOptions& o) {
   params.seed = o.seed;
   params.noise = !o.no_noise;
   params.overwrite = o.force;
-  params.planned_views = o.planned_views;
+  params.planned_views = o.planned_views || o.view_oracle;
+  params.view_oracle = o.view_oracle;
   params.num_threads = o.threads;
   params.progress = progress;
   const auto result = sim::simulate_sequence(cell, params, o.out);
@@ -64,6 +66,8 @@ Command add_simulate(CLI::App& app) {
   cmd->add_flag("--no-noise", o->no_noise, "ideal sensor: exact depths, no shadows");
   cmd->add_flag("--planned-views", o->planned_views,
                 "capture each frame from the view planner's pose (needs the cell's robot block)");
+  cmd->add_flag("--view-oracle", o->view_oracle,
+                "with planned views, also capture from every kept candidate: the best one's reveal and the ranking's correlation (slow)");
   cmd->add_flag("--force", o->force, "replace an existing output folder");
   cmd->add_option("--threads", o->threads, "rendering threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_simulate(*o); }};

@@ -31,6 +31,11 @@ struct ViewStats {
   int occluded_cells = 0;       ///< cells of the bin never observed before this frame
   int revealed = 0;             ///< of them, observed by this frame's capture
   int revealed_by_fixed = 0;    ///< ... and by a capture from the cell's fixed sensor pose
+  int predicted = 0;            ///< what the planner predicted the chosen view reveals
+  /// With the oracle (simulate --view-oracle): the most any kept candidate's capture revealed,
+  /// and the rank correlation of the candidates' predictions with their captures'.
+  std::optional<int> oracle;
+  std::optional<double> rank_correlation;
 };
 
 struct FrameTruth {

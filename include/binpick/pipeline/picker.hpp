@@ -64,7 +64,8 @@ class Picker {
   /// True once per object, after its second failed pick: time to see it from another view.
   bool review_due(const PickStepResult& r);
   /// The sensor pose for a first capture (the bin bottom least occluded) and for a later one
-  /// (the most occluded cells of the occupancy map seen), paper Sec. 3.
+  /// (the most occluded cells of the occupancy map revealed, predicted by rendering the
+  /// remembered objects and the cells they do not explain), paper Sec. 3.
   planning::ViewPlan plan_first_view() const;
   planning::ViewPlan plan_later_view() const;
   /// What the robot's try of r's chosen grasp did. Held: the object is forgotten (as `picked`)

@@ -26,7 +26,8 @@ planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads =
 void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlacement& robot, bool first_trial,
                     const std::filesystem::path& path);
 
-/// A top view of the bin: occupied cells above the bottom grey, occluded cells red (when a map is given), the
+/// A top view of the bin: occupied cells above the bottom grey, occluded cells red and those the
+/// chosen view is predicted to reveal green (when a map is given), the
 /// bin bottom's outline, and each candidate's position as a dot coloured from blue (low score)
 /// to yellow (the best, ringed); rejected candidates as small dark crosses. PNG, atomically.
 void save_view_picture(const planning::ViewPlan& plan, const geometry::Bin& bin, const planning::OccupancyMap* map,

@@ -4,9 +4,10 @@
 /// captures and their sensor origins. Cells holding captured points are occupied, cells their
 /// rays crossed are free, and the unknown cells inside the bin volume are the occluded ones,
 /// hidden behind occupied cells from every view so far. A candidate view is scored by the
-/// occluded cells it would see.
+/// occluded cells it would reveal (RevealPredictor).
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,7 +15,6 @@
 
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/triangle_mesh.hpp"
-#include "binpick/render/depth_camera.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::planning {
@@ -39,16 +39,13 @@ class OccupancyMap {
   /// up to 5 cm above its rim are kept) seen from sensor_origin.
   void insert(const std::vector<Eigen::Vector3f>& points_world, const Vec3& sensor_origin);
 
+  /// The point insert() stores for a world-frame point (moved just inside the bin when it lies
+  /// up to 1 cm behind a wall or the bottom), or none when it drops it.
+  std::optional<Vec3> kept_point(const Vec3& p_world) const;
+
   /// Centres of the cells inside the bin volume that are occupied / never observed (occluded).
   std::vector<Vec3> occupied_cells() const;
   std::vector<Vec3> occluded_cells() const;
-
-  /// How many of `cells` a camera at T_world_camera sees: part of the cell (its centre or a
-  /// point near one of its corners) inside the image and range, with a ray from the camera
-  /// that crosses no occupied cell and no bin wall or bottom (unknown cells on the way count
-  /// as transparent).
-  int visible_cells(const std::vector<Vec3>& cells, const Pose& T_world_camera,
-                    const render::DepthCameraParams& camera) const;
 
   /// OctoMap's full form (every cell's log-odds: a map read back updates as the original) and
   /// back, for the step state.

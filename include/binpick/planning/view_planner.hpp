@@ -5,7 +5,8 @@
 /// looking at the centre; they are kept if above the bin bottom, reachable (IK of the sensor
 /// link) and collision-free (the arm against itself, the bin and the table). The first trial
 /// maximizes the visible area of the bin bottom (walls occlude it; frustum and range limit
-/// it), later trials the number of an OccupancyMap's occluded cells the view would see.
+/// it), later trials the number of an OccupancyMap's occluded cells a capture from the view
+/// would observe, predicted by rendering the scene model (RevealPredictor).
 
 #include <functional>
 #include <string>
@@ -14,6 +15,7 @@
 #include <Eigen/Core>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/planning/reveal_prediction.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/robot/robot_model.hpp"
 #include "binpick/types.hpp"
@@ -57,7 +59,7 @@ struct ViewCandidate {
   Rejection rejection = Rejection::None;
   std::string reason;   ///< why rejected (e.g. the colliding links), empty if kept
   Eigen::VectorXd q;    ///< the arm configuration (kept candidates)
-  double score = 0;     ///< first trial: visible bin-bottom area [m^2]; later: occluded cells seen
+  double score = 0;     ///< first trial: visible bin-bottom area [m^2]; later: occluded cells revealed (predicted)
   double visible_bottom = 0;  ///< [m^2] visible bin-bottom area (kept candidates): breaks ties of later trials
 };
 
@@ -66,6 +68,7 @@ struct ViewPlan {
   int best = -1;                          ///< index of the chosen one; -1: none kept
   double bottom_area = 0;                 ///< [m^2] the whole bin bottom, for scale
   int occluded_cells = 0;                 ///< later trials: the map's occluded cells
+  std::vector<Vec3> revealed_cells;       ///< later trials: those the chosen view is predicted to reveal (world)
   bool found() const { return best >= 0; }
 };
 
@@ -94,9 +97,12 @@ class ViewPlanner {
   /// First trial: the kept candidate that sees the most bin-bottom area.
   ViewPlan plan_first_trial() const;
 
-  /// Later trials: the kept candidate that sees the most occluded cells of the map; of equal
-  /// ones (often none is visible: cells under objects), the one that sees the most bin bottom.
-  ViewPlan plan_later_trial(const OccupancyMap& map) const;
+  /// Later trials: the kept candidate predicted to reveal the most occluded cells of the map
+  /// (RevealPredictor over the map and `objects_world`, the recognized objects' meshes in the
+  /// world frame without the one about to be picked); of equal ones, the one that sees the
+  /// most bin bottom.
+  ViewPlan plan_later_trial(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world = {},
+                            const RevealPredictionParams& prediction = {}) const;
 
   /// Visible area [m^2] of the bin bottom from T_world_camera (walls, frustum, range).
   double visible_bottom_area(const Pose& T_world_camera) const;

@@ -22,11 +22,17 @@ struct SequenceParams {
   std::uint64_t seed = 1;   ///< drop poses, sensor noise
   bool noise = true;        ///< false: an ideal sensor, whatever the cell says
   bool overwrite = false;   ///< replace an existing output folder
-  /// Capture each frame from the ViewPlanner's pose (the cell needs a robot block): the first
-  /// frame's plan maximizes the visible bin bottom, later ones the occluded cells of the
-  /// occupancy map of the frames before; each frame's JSON then reports how many of those
-  /// cells the capture revealed, and how many a capture from the fixed sensor pose would have.
+  /// Capture each frame from the ViewPlanner's pose (the cell needs a robot block), as the
+  /// robot plans it: the first frame's plan maximizes the visible bin bottom, later ones the
+  /// occluded cells of the occupancy map of the frames before that a capture is predicted to
+  /// reveal, from the objects recognized in those frames (the cell's view database is rendered
+  /// for it). Each frame's JSON then reports how many of those cells the capture revealed, the
+  /// prediction, and how many a capture from the fixed sensor pose would have revealed.
   bool planned_views = false;
+  /// With planned views: also capture from every kept candidate, for the most any of them
+  /// reveals (the oracle) and the rank correlation of the predictions (slow: a capture and a
+  /// map update per candidate).
+  bool view_oracle = false;
   int num_threads = 2;      ///< rendering threads; the output does not depend on it
   /// Called with one line of progress per stage (for stderr); may be empty.
   std::function<void(const std::string&)> progress;
