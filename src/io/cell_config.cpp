@@ -206,6 +206,12 @@ ViewPlanningConfig read_view_planning(const YamlMap& m) {
     v.rolls_deg = m.numbers("rolls_deg");
     if (v.rolls_deg.empty()) m.fail("rolls_deg", "needs at least one roll");
   }
+  if (m.has("neighbours")) {
+    v.neighbours = m.integer("neighbours");
+    if (v.neighbours < 0 || v.neighbours > 12) m.fail("neighbours", "must be in [0, 12], got " + std::to_string(v.neighbours));
+  }
+  v.neighbour_deg = m.non_negative("neighbour_deg", v.neighbour_deg);
+  if (v.neighbour_deg > 45) m.fail("neighbour_deg", "must be in [0, 45] degrees");
   v.min_height = m.non_negative("min_height", v.min_height);
   v.occupancy_resolution = m.positive("occupancy_resolution", v.occupancy_resolution);
   if (v.occupancy_resolution < 0.002 || v.occupancy_resolution > 0.1)
@@ -290,7 +296,7 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
                             folder);
   if (root.has("view_planning"))
     cell.view_planning = read_view_planning(
-        root.map("view_planning", {"faces", "distances", "rolls_deg", "min_height", "occupancy_resolution"}));
+        root.map("view_planning", {"faces", "distances", "rolls_deg", "neighbours", "neighbour_deg", "min_height", "occupancy_resolution"}));
   return cell;
 }
 }  // namespace
@@ -415,7 +421,8 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   const auto& v = cell.view_planning;
   out << YAML::Key << "view_planning" << YAML::Value << YAML::BeginMap << YAML::Key << "faces" << YAML::Value << v.faces
       << YAML::Key << "distances" << YAML::Value << YAML::Flow << v.distances << YAML::Key << "rolls_deg" << YAML::Value
-      << YAML::Flow << v.rolls_deg << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
+      << YAML::Flow << v.rolls_deg << YAML::Key << "neighbours" << YAML::Value << v.neighbours << YAML::Key << "neighbour_deg"
+      << YAML::Value << v.neighbour_deg << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
       << "occupancy_resolution" << YAML::Value << v.occupancy_resolution << YAML::EndMap;
   const auto& l = cell.limits;
   out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap << YAML::Key << "max_file_bytes" << YAML::Value

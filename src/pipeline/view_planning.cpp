@@ -51,6 +51,8 @@ planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads) 
   p.faces = cell.view_planning.faces;
   p.distances = cell.view_planning.distances;
   p.rolls_deg = cell.view_planning.rolls_deg;
+  p.neighbours = cell.view_planning.neighbours;
+  p.neighbour_deg = cell.view_planning.neighbour_deg;
   p.min_height = cell.view_planning.min_height;
   p.num_threads = num_threads;
   return planning::ViewPlanner(robot_placement(cell), cell.bin, cell.table, cell.sensor.camera, p);
@@ -79,7 +81,7 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
   }
   j["candidates"] = Json::array();
   for (const auto& c : plan.candidates) {
-    Json k = {{"face", c.face}, {"distance", c.distance}, {"roll_deg", c.roll_deg},
+    Json k = {{"face", c.face}, {"neighbour", c.neighbour}, {"distance", c.distance}, {"roll_deg", c.roll_deg},
               {"T_world_camera", internal::pose_to_json(c.T_world_camera)}, {"rejection", planning::to_string(c.rejection)}};
     if (c.rejection == planning::Rejection::None) {
       k["score"] = c.score;

@@ -42,6 +42,8 @@ ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Tabl
   if (params_.distances.empty() || std::any_of(params_.distances.begin(), params_.distances.end(), [](double l) { return !(l > 0); }))
     throw InputError("parameter", "view_planning.distances", "needs at least one distance, all > 0");
   if (params_.rolls_deg.empty()) throw InputError("parameter", "view_planning.rolls_deg", "needs at least one roll");
+  if (params_.neighbours < 0 || !(params_.neighbour_deg >= 0 && params_.neighbour_deg <= 45))
+    throw InputError("parameter", "view_planning.neighbours", "needs neighbours >= 0 and neighbour_deg in [0, 45]");
   if (!(params_.bottom_cell > 0)) throw InputError("parameter", "view_planning.bottom_cell", "must be > 0");
   if (!robot_.robot.has_link(robot_.sensor_link))
     throw InputError("parameter", "robot.sensor_link", "robot " + robot_.robot.name() + " has no link '" + robot_.sensor_link + "'");
@@ -73,20 +75,30 @@ std::vector<Vec3> view_directions(int faces) {
 std::vector<ViewCandidate> ViewPlanner::candidates() const {
   const Pose& T_world_bin = bin_.T_world_bin;
   const Vec3 centre = T_world_bin.translation();
+  const double tilt = params_.neighbour_deg * M_PI / 180.0;
   std::vector<ViewCandidate> out;
   const auto normals = view_directions(params_.faces);
-  for (std::size_t f = 0; f < normals.size(); ++f)
-    for (double l : params_.distances)
-      for (double roll : params_.rolls_deg) {
-        ViewCandidate c;
-        c.face = static_cast<int>(f);
-        c.distance = l;
-        c.roll_deg = roll;
-        const Vec3 n = T_world_bin.linear() * normals[f];
-        c.T_world_camera.translation() = centre + l * n;
-        c.T_world_camera.linear() = look_rotation(-n, bin_, roll);
-        out.push_back(c);
-      }
+  for (std::size_t f = 0; f < normals.size(); ++f) {
+    // The face normal, then `neighbours` directions tilted around it at even azimuths.
+    const Vec3& n0 = normals[f];
+    const Vec3 a = (std::abs(n0.z()) > 0.9 ? Vec3::UnitX() : Vec3::UnitZ()).cross(n0).normalized(), b = n0.cross(a);
+    for (int k = 0; k <= params_.neighbours; ++k) {
+      const double azimuth = 2 * M_PI * (k - 1) / std::max(1, params_.neighbours);
+      const Vec3 n_bin = k == 0 ? n0 : Vec3(std::cos(tilt) * n0 + std::sin(tilt) * (std::cos(azimuth) * a + std::sin(azimuth) * b));
+      for (double l : params_.distances)
+        for (double roll : params_.rolls_deg) {
+          ViewCandidate c;
+          c.face = static_cast<int>(f);
+          c.neighbour = k;
+          c.distance = l;
+          c.roll_deg = roll;
+          const Vec3 n = T_world_bin.linear() * n_bin;
+          c.T_world_camera.translation() = centre + l * n;
+          c.T_world_camera.linear() = look_rotation(-n, bin_, roll);
+          out.push_back(c);
+        }
+    }
+  }
   return out;
 }
 

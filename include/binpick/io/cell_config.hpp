@@ -94,6 +94,8 @@ struct ViewPlanningConfig {
   int faces = 20;                                   ///< 4, 6, 8, 12 or 20
   std::vector<double> distances{0.55, 0.65, 0.75};  ///< [m] from the bin bottom's centre
   std::vector<double> rolls_deg{0.0};
+  int neighbours = 0;                               ///< extra directions around each face normal
+  double neighbour_deg = 12;                        ///< [deg] their tilt from it
   double min_height = 0.05;                         ///< [m] above the bin bottom
   double occupancy_resolution = 0.01;               ///< [m] OccupancyMap cell
 };

@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// ViewPlanner (paper Sec. 3): the wrist-mounted sensor's pose. Candidates lie on the face
-/// normals of a regular polyhedron centred on the bin bottom's centre, at distances l1..lm,
-/// looking at the centre; they are kept if above the bin bottom, reachable (IK of the sensor
+/// normals of a regular polyhedron centred on the bin bottom's centre (and, beyond the paper,
+/// a ring of directions tilted around each), at distances l1..lm, looking at the centre; they are kept if above the bin bottom, reachable (IK of the sensor
 /// link) and collision-free (the arm against itself, the bin and the table). The first trial
 /// maximizes the visible area of the bin bottom (walls occlude it; frustum and range limit
 /// it), later trials the number of an OccupancyMap's occluded cells a capture from the view
@@ -42,6 +42,8 @@ struct ViewPlannerParams {
   int faces = 20;                           ///< regular polyhedron: 4, 6, 8, 12 or 20 faces
   std::vector<double> distances{0.55, 0.65, 0.75};  ///< [m] l1..lm, from the bin bottom's centre
   std::vector<double> rolls_deg{0.0};       ///< [deg] extra rotations about the optical axis
+  int neighbours = 0;                       ///< extra directions per face, tilted neighbour_deg from its normal
+  double neighbour_deg = 12;                ///< [deg]
   double min_height = 0.05;                 ///< [m] above the bin bottom (filter a)
   double bottom_cell = 0.01;                ///< [m] sampling of the bin bottom (first trial)
   robot::IkParams ik;
@@ -53,6 +55,7 @@ std::string to_string(Rejection r);
 
 struct ViewCandidate {
   int face = 0;
+  int neighbour = 0;    ///< 0: the face normal; k >= 1: the k-th direction tilted around it
   double distance = 0;  ///< [m]
   double roll_deg = 0;
   Pose T_world_camera = Pose::Identity();
@@ -64,7 +67,7 @@ struct ViewCandidate {
 };
 
 struct ViewPlan {
-  std::vector<ViewCandidate> candidates;  ///< every candidate, in (face, distance, roll) order
+  std::vector<ViewCandidate> candidates;  ///< every candidate, in (face, neighbour, distance, roll) order
   int best = -1;                          ///< index of the chosen one; -1: none kept
   double bottom_area = 0;                 ///< [m^2] the whole bin bottom, for scale
   int occluded_cells = 0;                 ///< later trials: the map's occluded cells
