@@ -111,7 +111,7 @@ TEST(Cli, EveryCommandRunsInItsProgram) {
 TEST(Cli, SimulateFromPlannedViews) {
   const binpick::test::TempDir dir;
   const auto out = dir.path() / "seq";
-  const CliRun r = run("simulate --cell " + kCell + " --count 4 --picks 1 --seed 5 --planned-views --out " + out.string());
+  const CliRun r = run("simulate --cell " + kCell + " --count 4 --picks 1 --seed 5 --view-oracle --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in0(out / "frame_000.json"), in1(out / "frame_001.json");
   const auto first = nlohmann::json::parse(in0), second = nlohmann::json::parse(in1);
@@ -123,6 +123,11 @@ TEST(Cli, SimulateFromPlannedViews) {
   EXPECT_TRUE(second["view"]["planned"].get<bool>());
   EXPECT_GT(second["view"]["occluded_cells"].get<int>(), 0);
   EXPECT_LE(second["view"]["revealed"].get<int>(), second["view"]["occluded_cells"].get<int>());
+  // The oracle: the best of the kept candidates' captures, the chosen one's among them.
+  EXPECT_GE(second["view"]["oracle"].get<int>(), second["view"]["revealed"].get<int>());
+  EXPECT_LE(second["view"]["oracle"].get<int>(), second["view"]["occluded_cells"].get<int>());
+  EXPECT_GE(second["view"]["predicted"].get<int>(), 0);
+  EXPECT_TRUE(second["view"].contains("rank_correlation"));
   EXPECT_NE(r.output.find("planned view revealed"), std::string::npos) << r.output;
 }
 

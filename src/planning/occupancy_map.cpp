@@ -17,7 +17,9 @@ struct OccupancyMap::Impl {
   OccupancyMapParams params;
   octomap::OcTree tree;
 
-  Impl(geometry::Bin b, OccupancyMapParams p) : bin(std::move(b)), params(p), tree(p.resolution) {}
+  Pose T_bin_world;
+
+  Impl(geometry::Bin b, OccupancyMapParams p) : bin(std::move(b)), params(p), tree(p.resolution), T_bin_world(bin.T_world_bin.inverse()) {}
 
   // Centres of the cells whose centre lies inside the bin's inner volume.
   template <typename Visit>
@@ -29,7 +31,6 @@ struct OccupancyMap::Impl {
     const Eigen::AlignedBox3d inner(-half - eps, half + Vec3(0, 0, bin.inner_size.z()) + eps);
     Eigen::AlignedBox3d world;
     for (int c = 0; c < 8; ++c) world.extend(bin.T_world_bin * inner.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
-    const Pose T_bin_world = bin.T_world_bin.inverse();
     const octomap::OcTreeKey low = tree.coordToKey(world.min().x(), world.min().y(), world.min().z());
     const octomap::OcTreeKey high = tree.coordToKey(world.max().x(), world.max().y(), world.max().z());
     for (unsigned x = low[0]; x <= high[0]; ++x)
@@ -67,7 +68,7 @@ std::optional<Vec3> OccupancyMap::kept_point(const Vec3& p_world) const {
   // mark free space. Points above the rim (objects sticking out) are kept up to 5 cm.
   constexpr double kMargin = 0.01, kInside = 1e-4, kAboveRim = 0.05;
   const auto& bin = impl_->bin;
-  const Vec3 q = bin.T_world_bin.inverse() * p_world;
+  const Vec3 q = impl_->T_bin_world * p_world;
   const Vec3 half = bin.inner_size / 2;
   const double rim = bin.inner_size.z();
   const double out_xy = std::max(std::abs(q.x()) - half.x(), std::abs(q.y()) - half.y());

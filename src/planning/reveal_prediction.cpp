@@ -90,7 +90,7 @@ struct RevealPredictor::Impl {
   render::RayCaster scene;
   Vec3 bin_centre;
 
-  // The rays of one capture that return a point the map keeps, and the point.
+  // The points a capture would return that the map keeps (as it keeps them).
   template <typename Visit>
   void for_each_return(const Pose& T_world_camera, Visit&& visit) const;
 };
@@ -124,8 +124,8 @@ RevealPredictor::RevealPredictor(const OccupancyMap& map, const std::vector<geom
     }
   }
 
-  // The scene: bin, meshes, and the occupied cells above the bottom's layer that lie more than
-  // explained_cells from every mesh's surface, as cubes.
+  // The scene: bin, meshes, and the occupied cells off the bin's bottom and walls that lie more
+  // than explained_cells from every mesh's surface, as cubes.
   im.scene.add(bin.mesh(), Pose::Identity(), 0);
   std::vector<std::uint8_t> explained(im.grid.count(), 0);
   const int e = std::max(0, params.explained_cells);
@@ -146,7 +146,9 @@ RevealPredictor::RevealPredictor(const OccupancyMap& map, const std::vector<geom
   const Pose T_bin_world = bin.T_world_bin.inverse();
   for (const Vec3& c : map.occupied_cells()) {
     const Index3 i = im.grid.index_of(c);
-    if ((T_bin_world * c).z() < r || (im.grid.inside(i) && explained[im.grid.flat(i)])) continue;
+    const Vec3 q = T_bin_world * c;  // the bin explains the cells on its bottom and walls
+    const bool on_bin = q.z() < r || h.x() - std::abs(q.x()) < r || h.y() - std::abs(q.y()) < r;
+    if (on_bin || (im.grid.inside(i) && explained[im.grid.flat(i)])) continue;
     Pose T_world_cube = Pose::Identity();
     T_world_cube.translation() = c;
     cubes.append(cube.transformed(T_world_cube));
@@ -163,38 +165,111 @@ RevealPredictor& RevealPredictor::operator=(RevealPredictor&&) noexcept = defaul
 int RevealPredictor::occluded_cells() const { return impl_->occluded_count; }
 int RevealPredictor::unexplained_cells() const { return impl_->unexplained; }
 
+// A capture rendered at reduced resolution: one ray per block of stride x stride pixels. Inside
+// a surface (the 8 neighbouring blocks' rays hit the same mesh, their normals within 25
+// degrees) the block's pixels are splatted on the plane its ray hit; at a surface's edges,
+// where those pixels may see other surfaces, they are ray-cast (up to 4 x 4 per block).
 template <typename Visit>
 void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& visit) const {
   const auto& K = camera.intrinsics;
+  const auto& noise = camera.noise;
   const Vec3 eye = T_world_camera.translation();
   const Mat3 R = T_world_camera.linear();
-  // Sample every `stride` pixels: about ray_spacing cells apart at the bin's centre.
+  const Pose T_camera_world = T_world_camera.inverse();
   const double distance = std::max(camera.min_range, (bin_centre - eye).norm());
   const int stride = std::max(1, static_cast<int>(params.ray_spacing * grid.r * std::min(K.fx, K.fy) / distance));
-  std::vector<render::RayCaster::Ray> rays;
-  std::vector<double> z_per_metre;  // the ray's depth (camera z) per metre along it
-  for (int v = stride / 2; v < K.height; v += stride)
-    for (int u = stride / 2; u < K.width; u += stride) {
-      const Vec3 d_camera = K.ray(u, v).normalized();
-      rays.push_back({eye, R * d_camera, camera.max_range / d_camera.z()});
-      z_per_metre.push_back(d_camera.z());
-    }
-  const auto hits = scene.intersect(rays);
-  std::vector<Vec3> points(hits.size());
-  std::vector<std::uint8_t> returned(hits.size(), 0);
-  for (std::size_t k = 0; k < hits.size(); ++k) {
-    if (!hits[k] || hits[k]->distance * z_per_metre[k] < camera.min_range) continue;
-    points[k] = eye + hits[k]->distance * rays[k].direction;
-    returned[k] = 1;
+  const int m = std::min(stride, 4);  // sub-pixels per block side
+
+  // The window where the grid's box projects (the whole image when part of it is behind).
+  int u_low = 0, v_low = 0, u_high = K.width, v_high = K.height;
+  Eigen::AlignedBox2d window;
+  bool in_front = true;
+  for (int c = 0; c < 8 && in_front; ++c) {
+    const Index3 corner = grid.low + Index3(c & 1 ? grid.size.x() : 0, c & 2 ? grid.size.y() : 0, c & 4 ? grid.size.z() : 0);
+    const Vec3 q = T_camera_world * (corner.cast<double>() * grid.r);
+    in_front = q.z() > 1e-3;
+    if (in_front) window.extend(K.project(q));
   }
-  const auto& noise = camera.noise;
-  if (noise.enabled && noise.projector_shadow && noise.baseline > 0) {  // as DepthCamera::render
+  if (in_front) {
+    u_low = std::clamp(static_cast<int>(std::floor(window.min().x())), 0, K.width);
+    v_low = std::clamp(static_cast<int>(std::floor(window.min().y())), 0, K.height);
+    u_high = std::clamp(static_cast<int>(std::ceil(window.max().x())) + 1, 0, K.width);
+    v_high = std::clamp(static_cast<int>(std::ceil(window.max().y())) + 1, 0, K.height);
+  }
+  const int columns = (u_high - u_low + stride - 1) / stride, rows = (v_high - v_low + stride - 1) / stride;
+  const auto ray_through = [&](double u, double v) {
+    const Vec3 d = K.ray(u, v).normalized();
+    return render::RayCaster::Ray{eye, R * d, camera.max_range / d.z()};
+  };
+  const auto sub_pixel = [&](int block, int i, int j) {
+    return Eigen::Vector2d(u_low + (block % columns) * stride + (i + 0.5) * stride / m - 0.5,
+                           v_low + (block / columns) * stride + (j + 0.5) * stride / m - 0.5);
+  };
+  std::vector<render::RayCaster::Ray> rays;
+  rays.reserve(static_cast<std::size_t>(columns * rows));
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < columns; ++c) rays.push_back(ray_through(u_low + c * stride + 0.5 * (stride - 1), v_low + r * stride + 0.5 * (stride - 1)));
+  const auto hits = scene.intersect(rays);
+
+  const double cos_smooth = std::cos(25 * M_PI / 180);
+  const auto inside_surface = [&](int block) {
+    const auto& hit = hits[static_cast<std::size_t>(block)];
+    if (!hit) return false;
+    const int row = block / columns, column = block % columns;
+    for (int dr = -1; dr <= 1; ++dr)
+      for (int dc = -1; dc <= 1; ++dc) {
+        const int r = row + dr, c = column + dc;
+        if (r < 0 || c < 0 || r >= rows || c >= columns) return false;
+        const auto& other = hits[static_cast<std::size_t>(r * columns + c)];
+        if (!other || other->id != hit->id || other->normal.dot(hit->normal) < cos_smooth) return false;
+      }
+    return true;
+  };
+
+  // The points the capture returns: a block's own ray (splatted later), or an edge block's
+  // sub-pixel rays.
+  struct Return {
+    Vec3 point;
+    int splat_block;  // >= 0: splat this block's pixels on the plane at `point`
+  };
+  std::vector<Return> returns;
+  std::vector<render::RayCaster::Ray> edge_rays;
+  for (int block = 0; block < columns * rows; ++block) {
+    const auto& hit = hits[static_cast<std::size_t>(block)];
+    if (m > 1 && !inside_surface(block)) {
+      bool near_a_hit = static_cast<bool>(hit);  // no surface in or around the block: no return
+      for (int dr = -1; dr <= 1 && !near_a_hit; ++dr)
+        for (int dc = -1; dc <= 1 && !near_a_hit; ++dc) {
+          const int r = block / columns + dr, c = block % columns + dc;
+          near_a_hit = r >= 0 && c >= 0 && r < rows && c < columns && hits[static_cast<std::size_t>(r * columns + c)];
+        }
+      if (!near_a_hit) continue;
+      for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+          const Eigen::Vector2d uv = sub_pixel(block, i, j);
+          edge_rays.push_back(ray_through(uv.x(), uv.y()));
+        }
+      continue;
+    }
+    if (hit) returns.push_back({eye + hit->distance * rays[static_cast<std::size_t>(block)].direction, m > 1 ? block : -1});
+  }
+  const auto edge_hits = scene.intersect(edge_rays);
+  for (std::size_t k = 0; k < edge_hits.size(); ++k)
+    if (edge_hits[k]) returns.push_back({eye + edge_hits[k]->distance * edge_rays[k].direction, -1});
+
+  // Within range, and lit by the projector (as DepthCamera::render).
+  std::vector<std::uint8_t> returned(returns.size(), 1);
+  for (std::size_t k = 0; k < returns.size(); ++k) {
+    const double depth = (T_camera_world * returns[k].point).z();
+    returned[k] = depth >= camera.min_range && depth <= camera.max_range;
+  }
+  if (noise.enabled && noise.projector_shadow && noise.baseline > 0) {
     const Vec3 projector = T_world_camera * Vec3(noise.baseline, 0, 0);
     std::vector<render::RayCaster::Ray> shadow_rays;
     std::vector<std::size_t> which;
-    for (std::size_t k = 0; k < hits.size(); ++k) {
+    for (std::size_t k = 0; k < returns.size(); ++k) {
       if (!returned[k]) continue;
-      const Vec3 to_point = points[k] - projector;
+      const Vec3 to_point = returns[k].point - projector;
       const double d = to_point.norm();
       shadow_rays.push_back({projector, to_point / d, d - 1e-4 - 1e-4 * d});
       which.push_back(k);
@@ -203,24 +278,63 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
     for (std::size_t j = 0; j < which.size(); ++j)
       if (shadowed[j]) returned[which[j]] = 0;
   }
-  for (std::size_t k = 0; k < hits.size(); ++k)
-    if (returned[k])
-      if (const auto kept = map->kept_point(points[k])) visit(eye, *kept);
+
+  // With the sensor's depth noise, a point also returns one standard deviation nearer and
+  // farther along its ray: noisy points spread over the cells around the surface.
+  const auto keep = [&](const Vec3& p) {
+    if (const auto kept = map->kept_point(p)) visit(*kept);
+    if (!noise.enabled) return;
+    const Vec3 along = (p - eye).normalized() * render::axial_sigma(noise, (T_camera_world * p).z());
+    for (const Vec3& q : {Vec3(p - along), Vec3(p + along)})
+      if (const auto kept = map->kept_point(q)) visit(*kept);
+  };
+  for (std::size_t k = 0; k < returns.size(); ++k) {
+    if (!returned[k]) continue;
+    const Vec3& p = returns[k].point;
+    const int block = returns[k].splat_block;
+    if (block < 0) {
+      keep(p);
+      continue;
+    }
+    // The splat: the block's sub-pixels on the hit plane (not past a cell from the hit, where a
+    // plane seen at a grazing angle may have ended).
+    const Vec3& n = hits[static_cast<std::size_t>(block)]->normal;
+    const double offset = n.dot(p - eye);
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < m; ++i) {
+        const Eigen::Vector2d uv = sub_pixel(block, i, j);
+        const Vec3 d = R * K.ray(uv.x(), uv.y()).normalized();
+        const double facing = n.dot(d);
+        if (std::abs(facing) < 1e-9) continue;
+        const Vec3 q = eye + offset / facing * d;
+        if (offset / facing > 0 && (q - p).squaredNorm() <= grid.r * grid.r) keep(q);
+      }
+  }
 }
 
 std::vector<Vec3> RevealPredictor::revealed_cells(const Pose& T_world_camera) const {
   const auto& im = *impl_;
-  std::vector<std::uint8_t> seen(im.grid.count(), 0);
+  // As OctoMap's insertion (discretized): one ray per cell holding returned points, from the
+  // sensor to the cell's centre; the cells it crosses and that one are observed.
+  std::vector<std::uint8_t> ends(im.grid.count(), 0), seen(im.grid.count(), 0);
+  std::vector<Index3> end_cells;
+  im.for_each_return(T_world_camera, [&](const Vec3& point) {
+    const Index3 i = im.grid.index_of(point);
+    if (im.grid.inside(i) && !ends[im.grid.flat(i)]) {
+      ends[im.grid.flat(i)] = 1;
+      end_cells.push_back(i);
+    }
+  });
   std::vector<Vec3> cells;
-  im.for_each_return(T_world_camera, [&](const Vec3& eye, const Vec3& point) {
-    im.grid.traverse(eye, point, [&](const Index3& i) {
+  const Vec3 eye = T_world_camera.translation();
+  for (const Index3& end : end_cells)
+    im.grid.traverse(eye, im.grid.centre(end), [&](const Index3& i) {
       const std::size_t f = im.grid.flat(i);
       if (im.occluded[f] && !seen[f]) {
         seen[f] = 1;
         cells.push_back(im.grid.centre(i));
       }
     });
-  });
   return cells;
 }
 

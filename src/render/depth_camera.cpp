@@ -38,10 +38,9 @@ DepthCamera::DepthCamera(const DepthCameraParams& params) : params_(params) {
           "lateral_px, disparity_step_px, baseline must be >= 0");
 }
 
-double DepthCamera::axial_sigma(double z) const {
-  const auto& n = params_.noise;
-  return n.axial_a + n.axial_b * (z - n.axial_z0) * (z - n.axial_z0);
-}
+double axial_sigma(const NoiseParams& n, double z) { return n.axial_a + n.axial_b * (z - n.axial_z0) * (z - n.axial_z0); }
+
+double DepthCamera::axial_sigma(double z) const { return render::axial_sigma(params_.noise, z); }
 
 DepthFrame DepthCamera::render(const RayCaster& scene, const Pose& T_world_camera, std::uint64_t seed) const {
   const auto& k = params_.intrinsics;

@@ -1,6 +1,7 @@
 // Benchmark of view planning (paper Sec. 3) in the default cell (the project arm beside the
 // bin): 20 faces x 5 distances = 100 candidates with IK, collision checks and scoring, for the
-// first trial (visible bin bottom) and a later one (occupancy map of the demo's first capture).
+// first trial (visible bin bottom) and a later one (occupancy map of the demo's first capture,
+// its 9 objects' meshes in the scene model the candidates are rendered against).
 // The filters (IK, collision) run when the planner is built: the first trial's time includes
 // them (a planner built for one plan, as binpick plan-view does), a later trial's only with
 // its second argument 1 (else the planner is built once, as in the closed loop).
@@ -8,7 +9,9 @@
 #include <benchmark/benchmark.h>
 
 #include "binpick/io/cell_config.hpp"
+#include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
+#include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "test_paths.hpp"
 
@@ -44,11 +47,16 @@ void BM_PlanLaterTrial(benchmark::State& state) {
   std::vector<Eigen::Vector3f> points;
   for (const auto& p : capture.points) points.push_back(capture.T_world_camera.cast<float>() * p);
   map.insert(points, capture.T_world_camera.translation());
+  const auto mesh = io::load_mesh(test::kDataDir / "sequences" / "demo" / "object.stl");
+  std::vector<geometry::TriangleMesh> objects;
+  for (const auto& o : io::load_frame_truth(test::kDataDir / "sequences" / "demo" / "frame_000.json").objects)
+    objects.push_back(mesh.transformed(o.T_world_object));
   const int threads = static_cast<int>(state.range(0));
   const bool fresh = state.range(1) != 0;
   const auto built = planner(cell, threads);
   planning::ViewPlan plan;
-  for (auto _ : state) benchmark::DoNotOptimize(plan = fresh ? planner(cell, threads).plan_later_trial(map) : built.plan_later_trial(map));
+  for (auto _ : state) benchmark::DoNotOptimize(plan = fresh ? planner(cell, threads).plan_later_trial(map, objects)
+                                                                : built.plan_later_trial(map, objects));
   count_kept(state, plan);
   state.counters["occluded"] = plan.occluded_cells;
 }

@@ -35,7 +35,7 @@ int run_plan_view(const PlanViewOptions& o) {
   if (!first) {
     map = pipeline::occupancy_map(*state, cell.bin);
     const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
-    for (const auto& o : state->memory.objects) objects_world.push_back(mesh.transformed(o.detection.T_world_object));
+    for (const auto& object : state->memory.objects) objects_world.push_back(mesh.transformed(object.detection.T_world_object));
   }
   const auto plan = first ? planner.plan_first_trial() : planner.plan_later_trial(*map, objects_world);
   if (o.out) pipeline::save_view_plan(plan, planner.robot(), first, *o.out);

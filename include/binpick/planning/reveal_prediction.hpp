@@ -1,16 +1,19 @@
 #pragma once
 /// @file
 /// What a candidate view would reveal (paper Sec. 3, later trials), predicted by rendering
-/// what the robot believes lies in the bin: the bin, the recognized objects'
-/// meshes at their poses (the one about to be picked left out by the caller), and the
-/// occupancy map's occupied cells that no mesh explains, as cubes. Rays are cast (Embree) from
-/// the candidate's pose with the sensor's intrinsics, at reduced resolution; each ray that
-/// returns a point the map would keep observes the cells it crosses and ends in, as the map's
-/// own insertion does; with the camera's projector shadow on, rays whose point the projector
-/// does not light return nothing, as in DepthCamera. The score is the number of the map's occluded (never observed) cells
-/// observed that way. Unlike scoring each occluded cell by a line of sight through unknown
-/// space, the recognized meshes also stand where the map knows nothing (the objects' hidden
-/// sides), so the rays stop where the real ones will.
+/// what the robot believes lies in the bin: the bin, the recognized objects' meshes at their
+/// poses (the one about to be picked left out by the caller), and the occupancy map's occupied
+/// cells that no mesh explains, as cubes. Rays are cast (Embree) from the candidate's pose with
+/// the sensor's intrinsics at reduced resolution: one ray per block of pixels, whose pixels are
+/// splatted on the plane it hit inside a surface and ray-cast one by one (up to 4 x 4) at the
+/// surfaces' edges. As in the map's own (discretized) insertion, every cell holding a returned
+/// point the map keeps is observed, with the cells on the line from the sensor to its centre.
+/// The sensor model is the camera's: its range, its projector's shadow (points the projector
+/// does not light return nothing) and its depth noise (a point also returns one standard
+/// deviation nearer and farther). The score is the number of the map's occluded (never
+/// observed) cells observed that way. Unlike a line of sight to each occluded cell through
+/// unknown space, the recognized meshes also stand where the map knows nothing (the objects'
+/// hidden sides), so the rays stop where the real ones will.
 
 #include <memory>
 #include <vector>
@@ -24,9 +27,10 @@ namespace binpick::planning {
 class OccupancyMap;
 
 struct RevealPredictionParams {
-  /// Spacing of the rays where they meet the bin bottom, in map cells: the image is sampled
-  /// every max(1, spacing x resolution x f / distance) pixels.
-  double ray_spacing = 0.5;
+  /// Spacing of the blocks' rays where they meet the bin's centre, in map cells: a block is
+  /// max(1, spacing x resolution x f / distance) pixels wide. 0.25 predicts a noise-free capture
+  /// cell for cell (tests/test_reveal_prediction.cpp); 1 ranks the views as well, faster.
+  double ray_spacing = 1.0;
   /// Occupied cells this many cells (or fewer) from a mesh's cell are the mesh's, not cubes.
   int explained_cells = 1;
 };

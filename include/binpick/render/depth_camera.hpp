@@ -40,6 +40,9 @@ struct NoiseParams {
   bool projector_shadow = true;    ///< no return where the projector cannot see the surface
 };
 
+/// Axial noise standard deviation [m] at depth z [m].
+double axial_sigma(const NoiseParams& noise, double z);
+
 struct DepthCameraParams {
   Intrinsics intrinsics;
   double min_range = 0.3;  ///< [m] nearest valid depth (z)
