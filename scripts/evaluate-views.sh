@@ -48,7 +48,7 @@ for part in $parts; do
       fi
       [[ -f "$seq/eval.json" ]] || run "$seq.log" "$bin" eval --sequence "$seq" --mode incremental --threads "$threads" --out "$seq/eval.json"
     done
-    jq -n --arg part "$part" --argjson seed "$seed" \
+    jq -cn --arg part "$part" --argjson seed "$seed" \
       --slurpfile planned "${base}_planned/eval.json" --slurpfile fixed "${base}_fixed/eval.json" \
       --slurpfile views <(jq -s 'map(select(.view) | .view)' "${base}_planned"/frame_*.json) '
       def recall(e): (e.frames | map(select(.frame > 0))) as $f | (($f | map(.found) | add) / ($f | map(.objects) | add));

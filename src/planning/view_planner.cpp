@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <Eigen/Geometry>
 
@@ -141,27 +142,43 @@ std::vector<ViewCandidate> ViewPlanner::filtered() const {
   auto candidates = this->candidates();
   const Pose T_base_world = robot_.T_world_base.inverse();
   const Pose T_bin_world = bin_.T_world_bin.inverse();
-  binpick::detail::parallel_for(static_cast<int>(candidates.size()), params_.num_threads, [&](int k) {
-    ViewCandidate& c = candidates[static_cast<std::size_t>(k)];
-    if ((T_bin_world * c.T_world_camera.translation()).z() < params_.min_height) {
-      c.rejection = Rejection::BelowBottom;
-      c.reason = "less than " + std::to_string(params_.min_height) + " m above the bin bottom";
-      return;
+  // One face per task, its candidates in order: each IK starts from the last solution found on
+  // the face (a pose a few centimetres or degrees away), and takes it when that start converges;
+  // else it searches from the current configuration and random starts.
+  std::vector<std::size_t> face_begin{0};
+  for (std::size_t k = 1; k <= candidates.size(); ++k)
+    if (k == candidates.size() || candidates[k].face != candidates[k - 1].face) face_begin.push_back(k);
+  robot::IkParams warm = params_.ik;
+  warm.restarts = 0;
+  warm.solutions = 1;
+  binpick::detail::parallel_for(static_cast<int>(face_begin.size()) - 1, params_.num_threads, [&](int f) {
+    std::optional<Eigen::VectorXd> q_warm;
+    for (std::size_t k = face_begin[static_cast<std::size_t>(f)]; k < face_begin[static_cast<std::size_t>(f) + 1]; ++k) {
+      ViewCandidate& c = candidates[k];
+      if ((T_bin_world * c.T_world_camera.translation()).z() < params_.min_height) {
+        c.rejection = Rejection::BelowBottom;
+        c.reason = "less than " + std::to_string(params_.min_height) + " m above the bin bottom";
+        continue;
+      }
+      const Pose T_base_camera = T_base_world * c.T_world_camera;
+      robot::IkResult ik;
+      if (q_warm) ik = robot_.robot.inverse(robot_.sensor_link, T_base_camera, *q_warm, warm);
+      if (!ik.found) ik = robot_.robot.inverse(robot_.sensor_link, T_base_camera, robot_.q_current, params_.ik);
+      if (!ik.found) {
+        c.rejection = Rejection::Unreachable;
+        c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
+        continue;
+      }
+      c.q = ik.q;
+      q_warm = ik.q;
+      const auto collision = robot_.robot.check_collision(ik.q, obstacles_);
+      if (collision.colliding) {
+        c.rejection = Rejection::Collision;
+        for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
+        continue;
+      }
+      c.visible_bottom = visible_bottom_area(c.T_world_camera);
     }
-    const auto ik = robot_.robot.inverse(robot_.sensor_link, T_base_world * c.T_world_camera, robot_.q_current, params_.ik);
-    if (!ik.found) {
-      c.rejection = Rejection::Unreachable;
-      c.reason = "no IK solution within the joint limits (closest: " + std::to_string(ik.position_error * 1000) + " mm off)";
-      return;
-    }
-    c.q = ik.q;
-    const auto collision = robot_.robot.check_collision(ik.q, obstacles_);
-    if (collision.colliding) {
-      c.rejection = Rejection::Collision;
-      for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;
-      return;
-    }
-    c.visible_bottom = visible_bottom_area(c.T_world_camera);
   });
   return candidates;
 }

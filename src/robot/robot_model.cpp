@@ -321,7 +321,8 @@ IkResult RobotModel::inverse(const std::string& link, const Pose& T_root_link, c
   if (chain_index.empty()) return result;
   KDL::Chain chain;
   if (!impl_->tree.getChain(root_link(), link, chain)) throw InputError("parameter", "link", "no KDL chain to " + link);
-  KDL::ChainIkSolverPos_LMA solver(chain, 1e-12, params.max_iterations, 1e-15);
+  // A start that stalls (joint steps below 1e-10 rad) stops: further iterations would not move it.
+  KDL::ChainIkSolverPos_LMA solver(chain, 1e-12, params.max_iterations, 1e-10);
   const KDL::Frame target = to_kdl(T_root_link);
   const auto n = static_cast<unsigned>(chain_index.size());
   std::mt19937_64 rng(params.seed);
