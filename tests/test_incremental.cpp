@@ -173,6 +173,56 @@ TEST(Algorithm1, ASegmentTheCurrentCaptureSeesThroughWasTakenAway) {
   EXPECT_EQ(aware.points.size(), current.size()) << "nothing of the taken object comes back";
 }
 
+TEST(Algorithm1, ASegmentTheCurrentCaptureCouldNotSeeIsKept) {
+  // Two 4 x 4 cm tops 2 cm above the bottom, seen from above; then, from the current view, a
+  // plate 10 cm above the bottom that is no object (cropped from the object points, as a bin
+  // wall that hides the objects beside it from an oblique view) covers segment 0, and segment 1
+  // lies outside the image. Neither has a near or a far point: nothing tells they changed, and
+  // both are kept. A segment the capture sees through is not, as before.
+  std::vector<Eigen::Vector3f> previous;
+  std::vector<int> labels;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) {
+      const float x = -0.05f + 0.001f * static_cast<float>(i), y = -0.02f + 0.001f * static_cast<float>(j);
+      previous.emplace_back(x, y, 0.02f);  // segment 0 around x = -0.03
+      labels.push_back(0);
+      previous.emplace_back(x + 0.45f, y, 0.02f);  // segment 1 around x = 0.42: out of the view below
+      labels.push_back(1);
+    }
+  Pose T_world_camera(Eigen::Translation3d(0, 0, 0.4));
+  T_world_camera.rotate(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));  // looking down
+  std::vector<Eigen::Vector3f> capture_world;  // the plate over segment 0, the bottom elsewhere
+  for (float x = -0.2f; x <= 0.2f; x += 0.001f)
+    for (float y = -0.15f; y <= 0.15f; y += 0.001f) {
+      const bool plate = x > -0.06f && x < 0.0f && std::abs(y) < 0.03f;
+      capture_world.emplace_back(x, y, plate ? 0.1f : 0.0f);
+    }
+  const std::vector<Eigen::Vector3f> current;  // no object points
+  std::vector<Eigen::Vector3f> capture;
+  for (const auto& p : capture_world) capture.push_back(T_world_camera.inverse().cast<float>() * p);
+  const auto coverage = bp::ViewCoverage::of_capture(capture, T_world_camera);
+  // hidden() against the scene's geometry: behind the plate, outside the capture, or in view.
+  EXPECT_TRUE(coverage.hidden({-0.03f, 0, 0.02f}, 0.006f));
+  EXPECT_TRUE(coverage.hidden({0.42f, 0, 0.02f}, 0.006f));
+  EXPECT_FALSE(coverage.hidden({0.1f, 0, 0.02f}, 0.006f)) << "in view, nothing in front";
+  EXPECT_FALSE(coverage.hidden({-0.03f, 0, 0.098f}, 0.006f)) << "on the plate, within the tolerance";
+  const Eigen::Vector3f sensor = T_world_camera.translation().cast<float>();
+  const auto merge = bp::merge_unchanged_segments(previous, labels, current, {}, sensor, nullptr, &coverage);
+  for (int s = 0; s < 2; ++s) {
+    EXPECT_TRUE(merge.segments[static_cast<std::size_t>(s)].merged) << s;
+    EXPECT_EQ(merge.segments[static_cast<std::size_t>(s)].near, 0);
+    EXPECT_EQ(merge.segments[static_cast<std::size_t>(s)].points, 1600);
+    EXPECT_GE(merge.segments[static_cast<std::size_t>(s)].hidden, 1600 * 9 / 10);
+  }
+  // The same view without the plate sees the bottom through segment 0: taken away.
+  std::vector<Eigen::Vector3f> bare;
+  for (const auto& p : capture_world) bare.push_back(T_world_camera.inverse().cast<float>() * Eigen::Vector3f(p.x(), p.y(), 0.0f));
+  const auto bare_coverage = bp::ViewCoverage::of_capture(bare, T_world_camera);
+  const auto taken = bp::merge_unchanged_segments(previous, labels, {}, {}, sensor, nullptr, &bare_coverage);
+  EXPECT_FALSE(taken.segments[0].merged);
+  EXPECT_TRUE(taken.segments[1].merged) << "still out of the view";
+}
+
 TEST(Algorithm1, NearZeroIsNotMergedAndBadLabelsAreErrors) {
   const std::vector<Eigen::Vector3f> previous{{0, 0, 0}, {1, 0, 0}};
   const auto result = bp::merge_unchanged_segments(previous, {0, 1}, {{0.004f, 0, 0}}, {});

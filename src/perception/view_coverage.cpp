@@ -39,4 +39,15 @@ bool ViewCoverage::seen_through(const Eigen::Vector3f& p_world, float tolerance)
   return all_five(*this, p_world, [&](std::size_t k, float depth) { return nearest[k] > depth + tolerance; });
 }
 
+bool ViewCoverage::hidden(const Eigen::Vector3f& p_world, float tolerance) const {
+  if (empty() || nearest.size() != measured.size()) return false;
+  const Eigen::Vector3f p = T_world_camera.inverse().cast<float>() * p_world;
+  if (!in_view(p)) return true;
+  const Eigen::Vector2f t = (p.head<2>() / p.z() - origin) / cell;
+  const int u = static_cast<int>(std::floor(t.x())), v = static_cast<int>(std::floor(t.y()));
+  if (u < 0 || v < 0 || u >= width || v >= height) return true;
+  const std::size_t k = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
+  return measured[k] == 0 || nearest[k] < p.z() - tolerance;
+}
+
 }  // namespace binpick::perception

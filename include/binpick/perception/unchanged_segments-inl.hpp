@@ -107,6 +107,7 @@ BasicMergeResult<typename Points::value_type> merge_unchanged_segments(
   // The queries run in parallel chunks, each counting its own points.
   const NearestNeighbors previous(previous_points, params.num_threads);
   constexpr std::size_t kChunk = 4096;
+  constexpr double kHiddenShare = 0.9;  // of a segment's points hidden from the current capture: unseen, not changed
   const std::size_t chunks = (current_points.size() + kChunk - 1) / kChunk;
   std::vector<std::vector<SegmentChange>> counts(chunks, std::vector<SegmentChange>(result.segments.size()));
   binpick::detail::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
@@ -139,7 +140,12 @@ BasicMergeResult<typename Points::value_type> merge_unchanged_segments(
         if (previous_labels[i] < 0) continue;
         const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
         const auto tolerance = static_cast<float>(params.min_distance + params.range_coefficient * range2);
-        if (current_view->seen_through(p, tolerance)) ++count[static_cast<std::size_t>(previous_labels[i])].far;
+        auto& segment = count[static_cast<std::size_t>(previous_labels[i])];
+        ++segment.points;
+        if (current_view->seen_through(p, tolerance))
+          ++segment.far;
+        else if (current_view->hidden(p, tolerance))
+          ++segment.hidden;
       }
     });
   }
@@ -147,14 +153,18 @@ BasicMergeResult<typename Points::value_type> merge_unchanged_segments(
     for (std::size_t t = 0; t < count.size(); ++t) {
       result.segments[t].near += count[t].near;
       result.segments[t].far += count[t].far;
+      result.segments[t].points += count[t].points;
+      result.segments[t].hidden += count[t].hidden;
     }
 
-  // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged).
+  // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged,
+  // unless the current capture could not see it, see above).
   // A merged point is kept only where the current cloud has no point in its voxel or the 26
   // around it (what is seen now needs no old copy: merging fills what is not seen), and one
   // per voxel, so that repeated merging stays bounded.
   for (auto& t : result.segments)
-    t.merged = t.near > 0 && static_cast<double>(t.far) < params.threshold * static_cast<double>(t.near);
+    t.merged = t.near > 0 ? static_cast<double>(t.far) < params.threshold * static_cast<double>(t.near)
+                          : t.far == 0 && t.points > 0 && static_cast<double>(t.hidden) >= kHiddenShare * static_cast<double>(t.points);
   std::vector<std::size_t> candidates;
   candidates.reserve(previous_points.size());
   for (std::size_t i = 0; i < previous_points.size(); ++i)

@@ -37,6 +37,8 @@ struct SegmentChange {
   int segment = 0;  ///< previous segment id (label)
   int near = 0;     ///< current points whose nearest previous point is in it and within min_distance
   int far = 0;      ///< ... and farther, plus its points the current capture sees through
+  int points = 0;   ///< its previous points
+  int hidden = 0;   ///< of them, those the current capture could not see (ViewCoverage::hidden)
   bool merged = false;
 };
 
@@ -63,7 +65,11 @@ using MergeResult = BasicMergeResult<Eigen::Vector3f>;
 /// @param current_view what the current capture measured (with its nearest depths): a previous
 ///        point it sees through, by more than the near distance, counts as far (beyond the
 ///        paper: an object taken off the bottom leaves bin bottom there, which is no object
-///        point, so its segment would have no far points and be merged as unchanged)
+///        point, so its segment would have no far points and be merged as unchanged). And a
+///        previous segment with no near and no far point whose points it could not see (90 %
+///        of them hidden: out of its view, unmeasured, or behind something nearer) is merged
+///        as unchanged: nothing tells it changed (beyond the paper: from another view, the
+///        bin's walls hide the objects beside them, which would otherwise be forgotten)
 template <class Points = std::vector<Eigen::Vector3f>, EnableIfPoints<Points> = 0>
 BasicMergeResult<typename Points::value_type> merge_unchanged_segments(
     const Points& previous_points, const std::vector<int>& previous_labels, const Points& current_points,

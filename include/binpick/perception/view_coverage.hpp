@@ -45,6 +45,10 @@ struct ViewCoverage {
   /// True when the capture measured the direction of p (world) and the 4 next to it, each more
   /// than `tolerance` [m] deeper than p: the ray passed where p was.
   bool seen_through(const Eigen::Vector3f& p_world, float tolerance) const;
+  /// True when the capture could not have seen p (world): its direction is out of the view or
+  /// was not measured, or something more than `tolerance` [m] nearer stands in front of it.
+  /// False without nearest depths.
+  bool hidden(const Eigen::Vector3f& p_world, float tolerance) const;
 
   /// Directions more than 76 degrees off the optical axis are left out: a point at the lens
   /// cannot stretch the grid.
