@@ -7,9 +7,12 @@
 # of the planned frames before), the oracle's, the rank correlation of the predictions, and
 # recognition recall (`binpick eval --mode incremental`: objects found / objects in the bin)
 # from the planned and from the fixed captures. Then the totals.
+# With LOOP_SEEDS, then the closed loop (`binpick run`, the shipped part-agnostic model) on a
+# pile of COUNT per part and seed, planned and fixed views: steps and picks until the pile ends,
+# objects left, bin emptied.
 # Usage: scripts/evaluate-views.sh [OUT_DIR]   (default: build/view-eval)
 # Environment: PARTS (default: every zoo family), SEEDS (default "1 2 ... 10"), COUNT (20),
-# PICKS (4), THREADS (2), BIN (build/binpick). Needs jq.
+# PICKS (4), LOOP_SEEDS (default: none), THREADS (2), BIN (build/binpick). Needs jq.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${BIN:-$root/build/binpick}"
@@ -20,7 +23,7 @@ mkdir -p "$out"
 # shellcheck source=zoo-cells.sh
 source "$root/scripts/zoo-cells.sh"
 parts=${PARTS:-$zoo}
-seeds=${SEEDS:-1 2 3 4 5 6 7 8 9 10}
+seeds=${SEEDS-1 2 3 4 5 6 7 8 9 10}  # SEEDS="" with LOOP_SEEDS: the loops only
 count=${COUNT:-20}
 picks=${PICKS:-4}
 threads=${THREADS:-2}
@@ -65,7 +68,7 @@ for part in $parts; do
       "\(.recall_planned | r) / \(.recall_fixed | r) |"'
   done
 done
-jq -rs '
+[[ ! -s $rows ]] || jq -rs '
   def r: . * 100 | round / 100 | tostring;
   def median: sort | if length % 2 == 1 then .[length / 2 | floor] else (.[length / 2 - 1] + .[length / 2]) / 2 end;
   "\nPiles: \(length). Revealed, planned / fixed: \(map(.revealed) | add) / \(map(.fixed) | add) = " +
@@ -75,3 +78,27 @@ jq -rs '
   "\(map(.rank_correlation | select(. != null)) | median | r).\n" +
   "Recall, planned / fixed: median \(map(.recall_planned) | median | r) / \(map(.recall_fixed) | median | r); " +
   "piles where planned < fixed: \(map(select(.recall_planned < .recall_fixed)) | length)."' "$rows"
+
+[[ -n ${LOOP_SEEDS:-} ]] || exit 0
+loops="$out/loops.jsonl"
+: >"$loops"
+printf '\n| part | seed | steps planned / fixed | picks planned / fixed | left planned / fixed |\n|---|---|---|---|---|\n'
+for part in $parts; do
+  for seed in $LOOP_SEEDS; do
+    cell_for "$part" "$seed" "$out"
+    base="$out/loop_${part}_$seed"
+    for kind in planned fixed; do
+      flags=()
+      [[ $kind == fixed ]] && flags=(--fixed-view)
+      [[ -f "${base}_$kind.json" ]] || run "${base}_$kind.log" "$bin" run --cell "$cell" --model "$root/data/models/part_agnostic.json" \
+        --count "$count" --seed "$seed" --threads "$threads" --out "${base}_$kind.json" "${flags[@]}"
+    done
+    jq -cn --arg part "$part" --argjson seed "$seed" --slurpfile p "${base}_planned.json" --slurpfile f "${base}_fixed.json" \
+      '{part: $part, seed: $seed, steps: [$p[0].steps | length, $f[0].steps | length], picks: [$p[0].picks, $f[0].picks],
+        left: [$p[0].remaining, $f[0].remaining]}' >>"$loops"
+    tail -n 1 "$loops" | jq -r '"| \(.part) | \(.seed) | \(.steps | join(" / ")) | \(.picks | join(" / ")) | \(.left | join(" / ")) |"'
+  done
+done
+jq -rs '"\nLoops: \(length). Steps planned / fixed: \(map(.steps[0]) | add) / \(map(.steps[1]) | add); picks \(map(.picks[0]) | add) / " +
+  "\(map(.picks[1]) | add); objects left \(map(.left[0]) | add) / \(map(.left[1]) | add); bins emptied " +
+  "\(map(select(.left[0] == 0)) | length) / \(map(select(.left[1] == 0)) | length)."' "$loops"

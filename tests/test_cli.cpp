@@ -580,6 +580,8 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   ASSERT_EQ(later.code, 0) << later.output;
   const auto view2 = read(dir.path() / "view2.json");
   EXPECT_EQ(view2["trial"], "later");
+  EXPECT_NE(later.output.find("predicted to reveal"), std::string::npos) << later.output;
+  EXPECT_LE(view2["chosen"]["score"].get<double>(), view2["occluded_cells"].get<double>());
   // The step's plan has the object to be picked cleared from the map: fewer occluded cells.
   EXPECT_LE(report["next_view"]["occluded_cells"].get<int>(), view2["occluded_cells"].get<int>());
   EXPECT_GT(report["next_view"]["occluded_cells"].get<int>(), view2["occluded_cells"].get<int>() / 2);
@@ -603,6 +605,16 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   EXPECT_NE(unreachable.output.find("unreachable"), std::string::npos) << unreachable.output;
   std::filesystem::create_directories(dir.path() / "empty");
   EXPECT_EQ(run("plan-view --cell " + kCell + " --state " + (dir.path() / "empty").string()).code, 2);
+  // A state made with another occupancy resolution than the cell's; nothing written.
+  std::string coarse = far;
+  coarse.replace(coarse.find("xyz: [0, -5, 0]"), std::string("xyz: [0, -5, 0]").size(), "xyz: [0, -0.40, 0]");
+  coarse.replace(coarse.find("occupancy_resolution: 0.01"), std::string("occupancy_resolution: 0.01").size(), "occupancy_resolution: 0.02");
+  const auto coarse_cell = dir.path() / "coarse.yaml";
+  std::ofstream(coarse_cell) << coarse;
+  const CliRun other = run("plan-view --cell " + coarse_cell.string() + " --state " + state + " --out " + (dir.path() / "view3.json").string());
+  EXPECT_EQ(other.code, 2) << other.output;
+  EXPECT_NE(other.output.find("occupancy_resolution"), std::string::npos) << other.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "view3.json"));
 }
 
 TEST(Cli, StepReportsADragWhenAPartInACornerHasNoGrasp) {

@@ -75,5 +75,7 @@ view_planning:               # optional block; the values shown are the defaults
   faces: 20                  # regular polyhedron: 4, 6, 8, 12 or 20 faces
   distances: [0.55, 0.65, 0.75]   # sensor distances from the bin bottom's centre
   rolls_deg: [0]             # extra camera rolls about the optical axis
+  neighbours: 0              # extra directions tilted around each face normal
+  neighbour_deg: 12          # their tilt
   min_height: 0.05           # candidates must be this far above the bin bottom
   occupancy_resolution: 0.01 # OccupancyMap cell size

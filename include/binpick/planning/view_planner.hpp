@@ -46,9 +46,9 @@ struct ViewPlannerParams {
   double neighbour_deg = 12;                ///< [deg]
   double min_height = 0.05;                 ///< [m] above the bin bottom (filter a)
   double bottom_cell = 0.01;                ///< [m] sampling of the bin bottom (first trial)
-  /// Fewer random starts than a grasp's IK: of many candidates, one missed costs little (the
-  /// kept ones of the default cell were the same with 4 to 24 starts); each start after a kept
-  /// one on the same face is warm.
+  /// Fewer random starts than a grasp's IK: of many candidates, one missed costs little (as
+  /// many of the default cell's are kept with 4 to 24 starts); each candidate after a kept one
+  /// on its face starts warm from its solution.
   robot::IkParams ik{8};
   int num_threads = 2;                      ///< 0: all cores; the plan does not depend on it
 };
