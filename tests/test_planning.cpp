@@ -82,6 +82,34 @@ TEST(ViewPlanner, CandidatesLieOnTheFaceNormalsAndLookAtTheBinCentre) {
   EXPECT_LT((rolled.col(0) - side.col(1)).norm(), 1e-12);
 }
 
+TEST(ViewPlanner, NeighbouringDirectionsRingEachFaceNormal) {
+  bpl::ViewPlannerParams p;
+  p.faces = 12;
+  p.distances = {0.6};
+  p.neighbours = 5;
+  p.neighbour_deg = 10;
+  const auto candidates = bpl::ViewPlanner(project_arm(), bin(0.15), bg::Table{}, kinect(), p).candidates();
+  ASSERT_EQ(candidates.size(), 12u * 6u);
+  const auto normals = bpl::view_directions(12);
+  const Vec3 centre(0, 0, 0.01);
+  for (std::size_t f = 0; f < 12; ++f) {
+    std::vector<Vec3> ring;
+    for (const auto& c : candidates) {
+      if (c.face != static_cast<int>(f)) continue;
+      const Vec3 direction = (c.T_world_camera.translation() - centre).normalized();
+      const double tilt = std::acos(std::clamp(direction.dot(normals[f]), -1.0, 1.0)) * 180 / M_PI;
+      EXPECT_NEAR(tilt, c.neighbour == 0 ? 0.0 : 10.0, 1e-9) << "face " << f << " neighbour " << c.neighbour;
+      EXPECT_LT((c.T_world_camera.linear().col(2) + direction).norm(), 1e-12) << "looking at the centre";
+      if (c.neighbour > 0) ring.push_back(direction - direction.dot(normals[f]) * normals[f]);
+    }
+    ASSERT_EQ(ring.size(), 5u);
+    for (std::size_t k = 0; k < ring.size(); ++k) {  // even azimuths: 72 degrees apart
+      const Vec3 &a = ring[k], &b = ring[(k + 1) % ring.size()];
+      EXPECT_NEAR(std::acos(a.normalized().dot(b.normalized())) * 180 / M_PI, 72.0, 1e-6);
+    }
+  }
+}
+
 TEST(ViewPlanner, CandidatesBelowTheBottomAreRejected) {
   bpl::ViewPlannerParams p;
   p.faces = 6;  // the cube: one face up, four sideways at the bottom's height, one down
@@ -309,6 +337,12 @@ TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
   bpl::ViewPlannerParams p;
   p.distances = {0.7};
   const auto plan = bpl::ViewPlanner(project_arm(), b, bg::Table{}, camera, p).plan_later_trial(map);
+  p.num_threads = 1;
+  const auto alone = bpl::ViewPlanner(project_arm(), b, bg::Table{}, camera, p).plan_later_trial(map);
+  EXPECT_EQ(alone.best, plan.best);
+  EXPECT_EQ(alone.revealed_cells, plan.revealed_cells) << "the same plan on any number of threads";
+  ASSERT_EQ(alone.candidates.size(), plan.candidates.size());
+  for (std::size_t k = 0; k < plan.candidates.size(); ++k) EXPECT_EQ(alone.candidates[k].score, plan.candidates[k].score);
   EXPECT_EQ(plan.occluded_cells, static_cast<int>(occluded.size()));
   ASSERT_TRUE(plan.found());
   EXPECT_LT(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera.translation().x(), -0.1)
