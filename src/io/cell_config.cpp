@@ -212,6 +212,8 @@ ViewPlanningConfig read_view_planning(const YamlMap& m) {
   }
   v.neighbour_deg = m.non_negative("neighbour_deg", v.neighbour_deg);
   if (v.neighbour_deg > 45) m.fail("neighbour_deg", "must be in [0, 45] degrees");
+  v.min_object_share = m.non_negative("min_object_share", v.min_object_share);
+  if (v.min_object_share > 1) m.fail("min_object_share", "must be in [0, 1]");
   v.min_height = m.non_negative("min_height", v.min_height);
   v.occupancy_resolution = m.positive("occupancy_resolution", v.occupancy_resolution);
   if (v.occupancy_resolution < 0.002 || v.occupancy_resolution > 0.1)
@@ -296,7 +298,8 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
                             folder);
   if (root.has("view_planning"))
     cell.view_planning = read_view_planning(
-        root.map("view_planning", {"faces", "distances", "rolls_deg", "neighbours", "neighbour_deg", "min_height", "occupancy_resolution"}));
+        root.map("view_planning", {"faces", "distances", "rolls_deg", "neighbours", "neighbour_deg", "min_object_share", "min_height",
+                                    "occupancy_resolution"}));
   return cell;
 }
 }  // namespace
@@ -422,7 +425,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   out << YAML::Key << "view_planning" << YAML::Value << YAML::BeginMap << YAML::Key << "faces" << YAML::Value << v.faces
       << YAML::Key << "distances" << YAML::Value << YAML::Flow << v.distances << YAML::Key << "rolls_deg" << YAML::Value
       << YAML::Flow << v.rolls_deg << YAML::Key << "neighbours" << YAML::Value << v.neighbours << YAML::Key << "neighbour_deg"
-      << YAML::Value << v.neighbour_deg << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
+      << YAML::Value << v.neighbour_deg << YAML::Key << "min_object_share" << YAML::Value << v.min_object_share << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
       << "occupancy_resolution" << YAML::Value << v.occupancy_resolution << YAML::EndMap;
   const auto& l = cell.limits;
   out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap << YAML::Key << "max_file_bytes" << YAML::Value

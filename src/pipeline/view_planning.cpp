@@ -53,6 +53,7 @@ planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads) 
   p.rolls_deg = cell.view_planning.rolls_deg;
   p.neighbours = cell.view_planning.neighbours;
   p.neighbour_deg = cell.view_planning.neighbour_deg;
+  p.min_object_share = cell.view_planning.min_object_share;
   p.min_height = cell.view_planning.min_height;
   p.num_threads = num_threads;
   return planning::ViewPlanner(robot_placement(cell), cell.bin, cell.table, cell.sensor.camera, p);
@@ -86,6 +87,7 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
     if (c.rejection == planning::Rejection::None) {
       k["score"] = c.score;
       k["visible_bottom"] = c.visible_bottom;
+      if (!first_trial) k["object_cells"] = c.object_cells;
       k["joints"] = joints(c.q);
     } else {
       k["reason"] = c.reason;

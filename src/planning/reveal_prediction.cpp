@@ -230,6 +230,7 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
   // sub-pixel rays.
   struct Return {
     Vec3 point;
+    int id;           // the mesh hit
     int splat_block;  // >= 0: splat this block's pixels on the plane at `point`
   };
   std::vector<Return> returns;
@@ -251,11 +252,11 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
         }
       continue;
     }
-    if (hit) returns.push_back({eye + hit->distance * rays[static_cast<std::size_t>(block)].direction, m > 1 ? block : -1});
+    if (hit) returns.push_back({eye + hit->distance * rays[static_cast<std::size_t>(block)].direction, hit->id, m > 1 ? block : -1});
   }
   const auto edge_hits = scene.intersect(edge_rays);
   for (std::size_t k = 0; k < edge_hits.size(); ++k)
-    if (edge_hits[k]) returns.push_back({eye + edge_hits[k]->distance * edge_rays[k].direction, -1});
+    if (edge_hits[k]) returns.push_back({eye + edge_hits[k]->distance * edge_rays[k].direction, edge_hits[k]->id, -1});
 
   // Within range, and lit by the projector (as DepthCamera::render).
   std::vector<std::uint8_t> returned(returns.size(), 1);
@@ -281,19 +282,19 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
 
   // With the sensor's depth noise, a point also returns one standard deviation nearer and
   // farther along its ray: noisy points spread over the cells around the surface.
-  const auto keep = [&](const Vec3& p) {
-    if (const auto kept = map->kept_point(p)) visit(*kept);
+  const auto keep = [&](const Vec3& p, int id) {
+    if (const auto kept = map->kept_point(p)) visit(*kept, id);
     if (!noise.enabled) return;
     const Vec3 along = (p - eye).normalized() * render::axial_sigma(noise, (T_camera_world * p).z());
     for (const Vec3& q : {Vec3(p - along), Vec3(p + along)})
-      if (const auto kept = map->kept_point(q)) visit(*kept);
+      if (const auto kept = map->kept_point(q)) visit(*kept, id);
   };
   for (std::size_t k = 0; k < returns.size(); ++k) {
     if (!returned[k]) continue;
     const Vec3& p = returns[k].point;
     const int block = returns[k].splat_block;
     if (block < 0) {
-      keep(p);
+      keep(p, returns[k].id);
       continue;
     }
     // The splat: the block's sub-pixels on the hit plane (not past a cell from the hit, where a
@@ -307,38 +308,39 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
         const double facing = n.dot(d);
         if (std::abs(facing) < 1e-9) continue;
         const Vec3 q = eye + offset / facing * d;
-        if (offset / facing > 0 && (q - p).squaredNorm() <= grid.r * grid.r) keep(q);
+        if (offset / facing > 0 && (q - p).squaredNorm() <= grid.r * grid.r) keep(q, returns[k].id);
       }
   }
 }
 
-std::vector<Vec3> RevealPredictor::revealed_cells(const Pose& T_world_camera) const {
+RevealPrediction RevealPredictor::predict(const Pose& T_world_camera) const {
   const auto& im = *impl_;
   // As OctoMap's insertion (discretized): one ray per cell holding returned points, from the
   // sensor to the cell's centre; the cells it crosses and that one are observed.
   std::vector<std::uint8_t> ends(im.grid.count(), 0), seen(im.grid.count(), 0);
   std::vector<Index3> end_cells;
-  im.for_each_return(T_world_camera, [&](const Vec3& point) {
+  RevealPrediction prediction;
+  im.for_each_return(T_world_camera, [&](const Vec3& point, int id) {
     const Index3 i = im.grid.index_of(point);
-    if (im.grid.inside(i) && !ends[im.grid.flat(i)]) {
-      ends[im.grid.flat(i)] = 1;
-      end_cells.push_back(i);
-    }
+    if (!im.grid.inside(i)) return;
+    auto& end = ends[im.grid.flat(i)];
+    if (!end) end_cells.push_back(i);
+    if (id > 0 && end < 2) ++prediction.object_cells;  // the first return from a recognized object in the cell
+    end = std::max<std::uint8_t>(end, id > 0 ? 2 : 1);
   });
-  std::vector<Vec3> cells;
   const Vec3 eye = T_world_camera.translation();
   for (const Index3& end : end_cells)
     im.grid.traverse(eye, im.grid.centre(end), [&](const Index3& i) {
       const std::size_t f = im.grid.flat(i);
       if (im.occluded[f] && !seen[f]) {
         seen[f] = 1;
-        cells.push_back(im.grid.centre(i));
+        prediction.revealed_cells.push_back(im.grid.centre(i));
       }
     });
-  return cells;
+  return prediction;
 }
 
-int RevealPredictor::revealed(const Pose& T_world_camera) const { return static_cast<int>(revealed_cells(T_world_camera).size()); }
+int RevealPredictor::revealed(const Pose& T_world_camera) const { return static_cast<int>(predict(T_world_camera).revealed_cells.size()); }
 
 double rank_correlation(const std::vector<double>& a, const std::vector<double>& b) {
   if (a.size() != b.size() || a.size() < 2) return std::numeric_limits<double>::quiet_NaN();

@@ -43,6 +43,8 @@ ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Tabl
   if (params_.distances.empty() || std::any_of(params_.distances.begin(), params_.distances.end(), [](double l) { return !(l > 0); }))
     throw InputError("parameter", "view_planning.distances", "needs at least one distance, all > 0");
   if (params_.rolls_deg.empty()) throw InputError("parameter", "view_planning.rolls_deg", "needs at least one roll");
+  if (!(params_.min_object_share >= 0 && params_.min_object_share <= 1))
+    throw InputError("parameter", "view_planning.min_object_share", "must be in [0, 1]");
   if (params_.neighbours < 0 || !(params_.neighbour_deg >= 0 && params_.neighbour_deg <= 45))
     throw InputError("parameter", "view_planning.neighbours", "needs neighbours >= 0 and neighbour_deg in [0, 45]");
   if (!(params_.bottom_cell > 0)) throw InputError("parameter", "view_planning.bottom_cell", "must be > 0");
@@ -132,9 +134,31 @@ ViewPlan ViewPlanner::plan_first_trial() const {
 ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world,
                                        const RevealPredictionParams& prediction) const {
   const RevealPredictor predictor(map, objects_world, camera_, prediction);
-  auto plan = filter_and_score([&](const ViewCandidate& c) { return predictor.revealed(c.T_world_camera); });
+  ViewPlan plan;
+  plan.candidates = filtered_;
+  plan.bottom_area = bin_.inner_size.x() * bin_.inner_size.y();
   plan.occluded_cells = predictor.occluded_cells();
-  if (plan.found()) plan.revealed_cells = predictor.revealed_cells(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera);
+  std::vector<RevealPrediction> predicted(plan.candidates.size());
+  binpick::detail::parallel_for(static_cast<int>(plan.candidates.size()), params_.num_threads, [&](int k) {
+    ViewCandidate& c = plan.candidates[static_cast<std::size_t>(k)];
+    if (c.rejection != Rejection::None) return;
+    predicted[static_cast<std::size_t>(k)] = predictor.predict(c.T_world_camera);
+    c.score = static_cast<double>(predicted[static_cast<std::size_t>(k)].revealed_cells.size());
+    c.object_cells = predicted[static_cast<std::size_t>(k)].object_cells;
+  });
+  // Beyond the paper: of the candidates that keep most of the recognized objects in view, the
+  // one that reveals the most.
+  int most_object_cells = 0;
+  for (const auto& c : plan.candidates)
+    if (c.rejection == Rejection::None) most_object_cells = std::max(most_object_cells, c.object_cells);
+  const double needed = params_.min_object_share * most_object_cells;
+  for (std::size_t k = 0; k < plan.candidates.size(); ++k) {
+    const auto& c = plan.candidates[k];
+    if (c.rejection != Rejection::None || c.object_cells < needed) continue;
+    const auto* best = plan.best >= 0 ? &plan.candidates[static_cast<std::size_t>(plan.best)] : nullptr;
+    if (!best || c.score > best->score || (c.score == best->score && c.visible_bottom > best->visible_bottom)) plan.best = static_cast<int>(k);
+  }
+  if (plan.found()) plan.revealed_cells = std::move(predicted[static_cast<std::size_t>(plan.best)].revealed_cells);
   return plan;
 }
 

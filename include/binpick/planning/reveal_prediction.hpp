@@ -35,6 +35,11 @@ struct RevealPredictionParams {
   int explained_cells = 1;
 };
 
+struct RevealPrediction {
+  std::vector<Vec3> revealed_cells;  ///< centres (world) of the occluded cells observed
+  int object_cells = 0;              ///< cells in which it sees a recognized object's surface
+};
+
 class RevealPredictor {
  public:
   /// Builds the scene model. `objects_world`: the recognized objects' meshes, world frame.
@@ -44,11 +49,10 @@ class RevealPredictor {
   RevealPredictor(RevealPredictor&&) noexcept;
   RevealPredictor& operator=(RevealPredictor&&) noexcept;
 
-  /// How many of the map's occluded cells a capture from T_world_camera would observe.
-  /// Thread-safe.
+  /// What a capture from T_world_camera would observe. Thread-safe.
+  RevealPrediction predict(const Pose& T_world_camera) const;
+  /// How many of the map's occluded cells it would observe.
   int revealed(const Pose& T_world_camera) const;
-  /// Their centres (world frame).
-  std::vector<Vec3> revealed_cells(const Pose& T_world_camera) const;
 
   int occluded_cells() const;     ///< the map's occluded cells inside the bin
   int unexplained_cells() const;  ///< occupied cells no mesh explains, in the scene as cubes

@@ -46,6 +46,10 @@ struct ViewPlannerParams {
   double neighbour_deg = 12;                ///< [deg]
   double min_height = 0.05;                 ///< [m] above the bin bottom (filter a)
   double bottom_cell = 0.01;                ///< [m] sampling of the bin bottom (first trial)
+  /// Later trials: only candidates that would see at least this share of the recognized
+  /// objects' surface cells the best one for it sees compete (what was recognized stays in
+  /// view); 0: every kept candidate.
+  double min_object_share = 0.9;
   /// Fewer random starts than a grasp's IK: of many candidates, one missed costs little (as
   /// many of the default cell's are kept with 4 to 24 starts); each candidate after a kept one
   /// on its face starts warm from its solution.
@@ -67,6 +71,7 @@ struct ViewCandidate {
   Eigen::VectorXd q;    ///< the arm configuration (kept candidates)
   double score = 0;     ///< first trial: visible bin-bottom area [m^2]; later: occluded cells revealed (predicted)
   double visible_bottom = 0;  ///< [m^2] visible bin-bottom area (kept candidates): breaks ties of later trials
+  int object_cells = 0;       ///< later trials: map cells of the recognized objects' surface it would see (predicted)
 };
 
 struct ViewPlan {
@@ -105,8 +110,9 @@ class ViewPlanner {
 
   /// Later trials: the kept candidate predicted to reveal the most occluded cells of the map
   /// (RevealPredictor over the map and `objects_world`, the recognized objects' meshes in the
-  /// world frame without the one about to be picked); of equal ones, the one that sees the
-  /// most bin bottom.
+  /// world frame without the one about to be picked), among those that would see at least
+  /// min_object_share of the objects' surface the best one for it sees; of equal ones, the one
+  /// that sees the most bin bottom.
   ViewPlan plan_later_trial(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world = {},
                             const RevealPredictionParams& prediction = {}) const;
 
