@@ -77,6 +77,6 @@ view_planning:               # optional block; the values shown are the defaults
   rolls_deg: [0]             # extra camera rolls about the optical axis
   neighbours: 0              # extra directions tilted around each face normal
   neighbour_deg: 12          # their tilt
-  min_object_share: 0.9      # later views see at least this share of the recognized objects the best view for it sees
+  min_object_share: 0        # later views see at least this share of the recognized objects the best view for it sees
   min_height: 0.05           # candidates must be this far above the bin bottom
   occupancy_resolution: 0.01 # OccupancyMap cell size

@@ -96,7 +96,7 @@ struct ViewPlanningConfig {
   std::vector<double> rolls_deg{0.0};
   int neighbours = 0;                               ///< extra directions around each face normal
   double neighbour_deg = 12;                        ///< [deg] their tilt from it
-  double min_object_share = 0.9;                    ///< later views keep this share of the recognized objects in view
+  double min_object_share = 0;                      ///< later views keep this share of the recognized objects in view
   double min_height = 0.05;                         ///< [m] above the bin bottom
   double occupancy_resolution = 0.01;               ///< [m] OccupancyMap cell
 };

@@ -49,7 +49,7 @@ struct ViewPlannerParams {
   /// Later trials: only candidates that would see at least this share of the recognized
   /// objects' surface cells the best one for it sees compete (what was recognized stays in
   /// view); 0: every kept candidate.
-  double min_object_share = 0.9;
+  double min_object_share = 0;
   /// Fewer random starts than a grasp's IK: of many candidates, one missed costs little (as
   /// many of the default cell's are kept with 4 to 24 starts); each candidate after a kept one
   /// on its face starts warm from its solution.
