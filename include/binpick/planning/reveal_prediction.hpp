@@ -43,6 +43,7 @@ struct RevealPrediction {
 class RevealPredictor {
  public:
   /// Builds the scene model. `objects_world`: the recognized objects' meshes, world frame.
+  /// Refers to `map`, which must outlive it.
   RevealPredictor(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world,
                   const render::DepthCameraParams& camera, RevealPredictionParams params = {});
   ~RevealPredictor();
