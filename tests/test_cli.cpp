@@ -115,8 +115,9 @@ TEST(Cli, SimulateFromPlannedViews) {
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in0(out / "frame_000.json"), in1(out / "frame_001.json");
   const auto first = nlohmann::json::parse(in0), second = nlohmann::json::parse(in1);
-  // The first trial's plan: straight down from the nearest distance (0.55 m above the bottom).
-  EXPECT_NEAR(first["T_world_camera"][2][3].get<double>(), 0.56, 1e-9);
+  // The first trial's plan: the cell's sensor pose (straight down, 0.70 m above the table), of
+  // the candidates that see the whole bin bottom the first.
+  EXPECT_NEAR(first["T_world_camera"][2][3].get<double>(), 0.70, 1e-9);
   EXPECT_NEAR(first["T_world_camera"][2][2].get<double>(), -1.0, 1e-9);
   EXPECT_FALSE(first.contains("view"));
   ASSERT_TRUE(second.contains("view")) << second.dump();
@@ -546,7 +547,9 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   const auto view = read(dir.path() / "view.json");
   EXPECT_EQ(view["trial"], "first");
   ASSERT_TRUE(view["found"].get<bool>());
-  EXPECT_EQ(view["candidates"].size(), 60u);  // 20 faces x 3 distances
+  ASSERT_EQ(view["candidates"].size(), 61u);  // the cell's sensor pose, then 20 faces x 3 distances
+  EXPECT_EQ(view["candidates"][0]["face"], -1);
+  EXPECT_NEAR(view["candidates"][0]["distance"].get<double>(), 0.69, 1e-9);  // 0.70 m above the table, the bottom at 0.01
   for (const auto& c : view["candidates"]) EXPECT_TRUE(c.contains("score") != c.contains("reason")) << c.dump();
   EXPECT_GT(view["chosen"]["T_world_camera"][2][3].get<double>(), 0.4);
   EXPECT_EQ(view["chosen"]["joints"].size(), 8u);  // the arm and the two fingers

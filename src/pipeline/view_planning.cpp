@@ -55,6 +55,7 @@ planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads) 
   p.neighbour_deg = cell.view_planning.neighbour_deg;
   p.min_object_share = cell.view_planning.min_object_share;
   p.min_height = cell.view_planning.min_height;
+  p.extra_views = {cell.sensor.T_world_camera};
   p.num_threads = num_threads;
   return planning::ViewPlanner(robot_placement(cell), cell.bin, cell.table, cell.sensor.camera, p);
 }

@@ -80,6 +80,14 @@ std::vector<ViewCandidate> ViewPlanner::candidates() const {
   const Vec3 centre = T_world_bin.translation();
   const double tilt = params_.neighbour_deg * M_PI / 180.0;
   std::vector<ViewCandidate> out;
+  for (std::size_t k = 0; k < params_.extra_views.size(); ++k) {
+    ViewCandidate c;
+    c.face = -1;
+    c.neighbour = static_cast<int>(k);
+    c.T_world_camera = params_.extra_views[k];
+    c.distance = (c.T_world_camera.translation() - centre).norm();
+    out.push_back(c);
+  }
   const auto normals = view_directions(params_.faces);
   for (std::size_t f = 0; f < normals.size(); ++f) {
     // The face normal, then `neighbours` directions tilted around it at even azimuths.

@@ -44,10 +44,13 @@ int run_plan_view(const PlanViewOptions& o) {
   const auto plan = first ? planner.plan_first_trial() : planner.plan_later_trial(*map, objects_world);
   if (o.out) pipeline::save_view_plan(plan, planner.robot(), first, *o.out);
   if (o.picture) pipeline::save_view_picture(plan, cell.bin, map ? &*map : nullptr, *o.picture);
+  const auto name = [](const planning::ViewCandidate& c) {
+    return c.face < 0 ? std::string("the cell's sensor pose") : "face " + std::to_string(c.face);
+  };
   if (!plan.found()) {
     std::string reasons;
     for (const auto& c : plan.candidates)
-      reasons += "\n  face " + std::to_string(c.face) + " at " + std::to_string(c.distance) + " m: " +
+      reasons += "\n  " + name(c) + " at " + std::to_string(c.distance) + " m: " +
                  planning::to_string(c.rejection) + " (" + c.reason + ")";
     throw InputError(o.cell.string(), "robot", "no candidate view is reachable and collision-free:" + reasons);
   }
@@ -57,11 +60,11 @@ int run_plan_view(const PlanViewOptions& o) {
   const Vec3 eye = best.T_world_camera.translation();
   char line[320];
   if (first)
-    std::snprintf(line, sizeof(line), "first trial: %d of %zu candidates kept; chosen face %d at %.2f m, score %.3f m^2 of %.3f m^2 bin bottom",
-                  kept, plan.candidates.size(), best.face, best.distance, best.score, plan.bottom_area);
+    std::snprintf(line, sizeof(line), "first trial: %d of %zu candidates kept; chosen %s at %.2f m, score %.3f m^2 of %.3f m^2 bin bottom",
+                  kept, plan.candidates.size(), name(best).c_str(), best.distance, best.score, plan.bottom_area);
   else
-    std::snprintf(line, sizeof(line), "later trial: %d of %zu candidates kept; chosen face %d at %.2f m, predicted to reveal %.0f of %d occluded cells", kept,
-                  plan.candidates.size(), best.face, best.distance, best.score, plan.occluded_cells);
+    std::snprintf(line, sizeof(line), "later trial: %d of %zu candidates kept; chosen %s at %.2f m, predicted to reveal %.0f of %d occluded cells", kept,
+                  plan.candidates.size(), name(best).c_str(), best.distance, best.score, plan.occluded_cells);
   std::cout << line;
   std::snprintf(line, sizeof(line), "; camera at [%.3f %.3f %.3f]", eye.x(), eye.y(), eye.z());
   std::cout << line;

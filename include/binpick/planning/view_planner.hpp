@@ -44,6 +44,10 @@ struct ViewPlannerParams {
   std::vector<double> rolls_deg{0.0};       ///< [deg] extra rotations about the optical axis
   int neighbours = 0;                       ///< extra directions per face, tilted neighbour_deg from its normal
   double neighbour_deg = 12;                ///< [deg]
+  /// Beyond the paper: poses given as candidates too (face -1, before the polyhedron's), under
+  /// the same filters; the pipeline gives the cell's sensor pose, so that the view the cell was
+  /// set up with competes, and wins the first trial's ties.
+  std::vector<Pose> extra_views;            ///< T_world_camera each
   double min_height = 0.05;                 ///< [m] above the bin bottom (filter a)
   double bottom_cell = 0.01;                ///< [m] sampling of the bin bottom (first trial)
   /// Later trials: only candidates that would see at least this share of the recognized
@@ -61,9 +65,9 @@ enum class Rejection { None, BelowBottom, Unreachable, Collision };
 std::string to_string(Rejection r);
 
 struct ViewCandidate {
-  int face = 0;
-  int neighbour = 0;    ///< 0: the face normal; k >= 1: the k-th direction tilted around it
-  double distance = 0;  ///< [m]
+  int face = 0;         ///< -1: one of ViewPlannerParams::extra_views
+  int neighbour = 0;    ///< 0: the face normal; k >= 1: the k-th direction tilted around it (extra views: the index)
+  double distance = 0;  ///< [m] from the bin bottom's centre
   double roll_deg = 0;
   Pose T_world_camera = Pose::Identity();
   Rejection rejection = Rejection::None;
