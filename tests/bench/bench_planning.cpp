@@ -1,5 +1,6 @@
 // Benchmark of view planning (paper Sec. 3) in the default cell (the project arm beside the
-// bin): 20 faces x 5 distances = 100 candidates with IK, collision checks and scoring, for the
+// bin): the cell's sensor pose and 20 faces x 5 distances, 101 candidates with IK, collision
+// checks and scoring, for the
 // first trial (visible bin bottom) and a later one (occupancy map of the demo's first capture,
 // its 9 objects' meshes in the scene model the candidates are rendered against).
 // The filters (IK, collision) run when the planner is built: the first trial's time includes
