@@ -329,6 +329,40 @@ TEST(Segmentation, FlatPartsSideBySideAreSplitIntoPiecesOfTheObjectsSize) {
   }
 }
 
+TEST(Segmentation, FlatPartsCoveringTheBottomAreNotTakenForIt) {
+  // Twenty bolt flanges (6 mm thick) lying flat over the whole bottom: their tops hold more of
+  // the visible bottom than the bottom itself, and lie within the 15 mm a bottom fit may be off
+  // the bin's. Scaled to the part, a fit more than half its thickness off is not the bottom.
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto mesh = bg::make_part("bolt_flange").mesh;
+  binpick::render::RayCaster scene;
+  scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 4; ++j)
+      scene.add(mesh, cell.bin.T_world_bin * Pose(Eigen::Translation3d(-0.16 + 0.08 * i, -0.1125 + 0.075 * j, -mesh.bounds().min().z() + 1e-4)),
+                4 * i + j);
+  scene.commit();
+  const auto frame = binpick::render::DepthCamera(cell.sensor.camera).render(scene, cell.sensor.T_world_camera, 3);
+  std::vector<Eigen::Vector3f> points_world;
+  for (const auto& p : frame.points) points_world.push_back(cell.sensor.T_world_camera.cast<float>() * p);
+  auto params = scaled_to(mesh);
+  EXPECT_NEAR(params.max_bottom_offset, 0.003, 1e-4);  // half the thickness
+  const auto kept = bp::extract_object_points(points_world, cell.bin, params);
+  const double bottom_z = cell.bin.T_world_bin.translation().z();
+  EXPECT_NEAR(-kept.floor_world.w() / kept.floor_world.z(), bottom_z, 0.001);
+  // Every kept point on a flange's top (6 mm up, within the noise), and most of the tops kept:
+  // a 2 mm voxel each over the flanges' visible area, about 20 x 36 cm^2.
+  int on_top = 0;
+  for (const auto& p : kept.points) on_top += std::abs(p.z() - bottom_z - 0.006) < 0.004;
+  EXPECT_GE(on_top, 0.95 * static_cast<double>(kept.points.size()));
+  EXPECT_GE(static_cast<double>(kept.points.size()), 0.7 * 20 * 36e-4 / (params.voxel_size * params.voxel_size));
+  // The guard of a 15 mm calibration error alone takes the tops for the bottom.
+  params.max_bottom_offset = 0.015;
+  const auto swallowed = bp::extract_object_points(points_world, cell.bin, params);
+  EXPECT_NEAR(-swallowed.floor_world.w() / swallowed.floor_world.z(), bottom_z + 0.006, 0.002);
+  EXPECT_LT(swallowed.points.size(), kept.points.size() / 4);
+}
+
 TEST(Segmentation, ThePileIsSegmentedTheSameOnEveryRun) {
   // Twelve plates with holes heaped over 15 x 15 cm (they may pass through each other: only
   // their surfaces are rendered): one cluster that region growing and LCCP cut up. PCL's LCCP

@@ -53,7 +53,7 @@ Eigen::Vector4d fit_bottom(const CloudPtr& cloud, const SegmentationParams& p) {
   Eigen::Vector4d plane(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
   plane /= plane.head<3>().norm();
   if (plane.z() < 0) plane = -plane;
-  if (std::abs(plane.w()) > 0.015) return known;  // not the bottom (e.g. the top of a flat part)
+  if (std::abs(plane.w()) > p.max_bottom_offset) return known;  // not the bottom: the top of flat parts
   return plane;
 }
 
@@ -616,6 +616,9 @@ SegmentationParams scaled_to_object(SegmentationParams p, double diameter, const
   const double face = extents[0] * extents[1] / (p.voxel_size * p.voxel_size);
   p.min_points = std::clamp(static_cast<int>(std::lround(0.1 * face)), 10, d.min_points);
   if (sensor_sigma > 0) p.plane_distance = 3 * sensor_sigma;
+  // Flat parts lying side by side may hold more of the visible bottom than the bottom itself:
+  // their tops, one thickness up, are then the fit's best plane.
+  p.max_bottom_offset = std::min(d.max_bottom_offset, 0.5 * extents[2]);
   p.keep_flat_parts = true;
   return p;
 }

@@ -40,6 +40,9 @@ struct SegmentationParams {
   /// one or a real table stands out too); off: plane_distance alone decides.
   bool keep_flat_parts = false;
   double plane_max_tilt_deg = 10.0;     ///< [deg] the bottom plane's largest tilt from the bin's z
+  /// [m] A plane fitted further than this from the bin's bottom is not the bottom but the top of
+  /// flat parts covering it (the bin's own plane is used then).
+  double max_bottom_offset = 0.015;
   int plane_iterations = 200;
   double cluster_tolerance = 0.006;     ///< [m] Euclidean clustering distance
   int min_points = 40;                  ///< smallest segment (after downsampling)
@@ -78,7 +81,8 @@ struct SegmentationParams {
 /// than one pixel's footprint at the bin bottom, clustering, normal, supervoxel and merge
 /// distances with it; the smallest segment from the object's largest face (extents, largest
 /// first) at that voxel size; the bottom's band 3 sensor_sigma wide (the depth noise at the
-/// bin bottom, if known), and flat parts kept (keep_flat_parts).
+/// bin bottom, if known), a fitted bottom at most half the thinnest extent off the bin's, and
+/// flat parts kept (keep_flat_parts).
 SegmentationParams scaled_to_object(SegmentationParams base, double diameter, const Eigen::Vector3d& extents,
                                     double pixel_footprint, double sensor_sigma);
 
