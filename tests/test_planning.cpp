@@ -125,6 +125,35 @@ TEST(ViewPlanner, CandidatesBelowTheBottomAreRejected) {
   EXPECT_EQ(below, 5);
 }
 
+TEST(ViewPlanner, ExtraViewsComeFirstUnderTheSameFiltersAndWinTheFirstTrialsTies) {
+  // A pose below the bottom, then one straight down at 0.69 m: both before the cube's 6 faces
+  // at 0.6 m; the second, reachable, sees the whole bottom as the face up does, and wins.
+  bpl::ViewPlannerParams p;
+  p.faces = 6;
+  p.distances = {0.6};
+  Pose below = Pose::Identity(), above = Pose::Identity();
+  below.translation() = Vec3(0, 0, 0.03);
+  above.translation() = Vec3(0, 0, 0.70);
+  above.linear() = bpl::look_rotation(-Vec3::UnitZ(), bin(0.15));
+  p.extra_views = {below, above};
+  const auto plan = bpl::ViewPlanner(project_arm(), bin(0.15), bg::Table{}, kinect(), p).plan_first_trial();
+  ASSERT_EQ(plan.candidates.size(), 8u);
+  for (int k : {0, 1}) {
+    EXPECT_EQ(plan.candidates[static_cast<std::size_t>(k)].face, -1);
+    EXPECT_EQ(plan.candidates[static_cast<std::size_t>(k)].neighbour, k);
+  }
+  EXPECT_NEAR(plan.candidates[1].distance, 0.69, 1e-12);
+  EXPECT_EQ(plan.candidates[0].rejection, bpl::Rejection::BelowBottom);
+  ASSERT_EQ(plan.candidates[1].rejection, bpl::Rejection::None) << plan.candidates[1].reason;
+  const auto up = std::find_if(plan.candidates.begin() + 2, plan.candidates.end(),
+                               [](const auto& c) { return c.T_world_camera.translation().z() > 0.5; });
+  ASSERT_NE(up, plan.candidates.end());
+  ASSERT_EQ(up->rejection, bpl::Rejection::None) << up->reason;
+  EXPECT_NEAR(up->score, plan.candidates[1].score, 1e-12);
+  EXPECT_NEAR(plan.candidates[1].score, plan.bottom_area, 1e-9);
+  EXPECT_EQ(plan.best, 1);
+}
+
 TEST(ViewPlanner, FirstTrialAreaMatchesTheWallShadowAndPrefersStraightDown) {
   // A camera far away (nearly orthographic): the near wall of height h hides a strip of
   // width h tan(theta) along it.

@@ -1,8 +1,8 @@
 // Benchmark of view planning (paper Sec. 3) in the default cell (the project arm beside the
 // bin): the cell's sensor pose and 20 faces x 5 distances, 101 candidates with IK, collision
-// checks and scoring, for the
-// first trial (visible bin bottom) and a later one (occupancy map of the demo's first capture,
-// its 9 objects' meshes in the scene model the candidates are rendered against).
+// checks and scoring, for the first trial (visible bin bottom) and a later one (occupancy map
+// of the demo's first capture, its 9 objects' meshes in the scene model the candidates are
+// rendered against).
 // The filters (IK, collision) run when the planner is built: the first trial's time includes
 // them (a planner built for one plan, as binpick plan-view does), a later trial's only with
 // its second argument 1 (else the planner is built once, as in the closed loop).
