@@ -137,6 +137,8 @@ TEST(CellConfig, RobotAndViewPlanningBlocks) {
   EXPECT_EQ(cell.robot->home_deg.size(), 8u);
   EXPECT_EQ(cell.view_planning.rolls_deg, std::vector<double>{0.0});
   EXPECT_DOUBLE_EQ(cell.view_planning.occupancy_resolution, 0.01);
+  EXPECT_DOUBLE_EQ(cell.view_planning.switch_gain, 0.2);
+  EXPECT_EQ(cell.view_planning.switch_cells, 5);
   const binpick::test::TempDir dir;
   const std::string urdf = "urdf: " + (binpick::test::kDataDir / "robots" / "binpick_arm.urdf").string();
   expect_cell_error(edited_cell(dir, "urdf: ../robots/binpick_arm.urdf", "urdf: nowhere.urdf"), "robot.urdf");
@@ -147,6 +149,8 @@ TEST(CellConfig, RobotAndViewPlanningBlocks) {
   expect_cell_error(edited_cell(dir, "distances: [0.55, 0.65, 0.75]", "distances: []"), "view_planning.distances");
   expect_cell_error(edited_cell(dir, "occupancy_resolution: 0.01", "occupancy_resolution: 10"),
                     "view_planning.occupancy_resolution");
+  expect_cell_error(edited_cell(dir, "switch_gain: 0.2", "switch_gain: -0.2"), "view_planning.switch_gain");
+  expect_cell_error(edited_cell(dir, "switch_cells: 5", "switch_cells: -5"), "view_planning.switch_cells");
 }
 
 TEST(CellConfig, GripperGraspsAndGraspSelection) {

@@ -385,3 +385,54 @@ TEST(ViewPlanner, LaterTrialPrefersTheViewPastAnOccupiedWall) {
       }
     }
 }
+
+TEST(ViewPlanner, LaterTrialLeavesTheSensorPoseOnlyForMoreThanTheSwitchMargin) {
+  // The occluded block of the test above under a roof at x in [-0.06, 0], seen from the -x
+  // side; the cell's sensor pose, an extra view tilted less, reveals less. The planner
+  // leaves it for the best candidate only if that one's predicted cells exceed
+  // (1 + switch_gain) x the pose's + switch_cells.
+  const auto b = bin(0.15);
+  bpl::OccupancyMap map(b, {0.02, 2.0});
+  for (double x = -0.07; x <= 0.01; x += 0.01)
+    for (double y = -0.14; y <= 0.14; y += 0.01) map.set_occupied(Vec3(x, y, 0.15));
+  for (double x = -0.19; x <= 0.19; x += 0.02)
+    for (double y = -0.14; y <= 0.14; y += 0.02)
+      for (double z = 0.01; z <= 0.16; z += 0.02)
+        if (x < -0.07 || x > 0.0) map.set_free(Vec3(x, y, z));
+  auto camera = kinect();
+  camera.noise.enabled = false;
+  const Vec3 n = Vec3(-std::sin(0.25), 0, std::cos(0.25));
+  Pose sensor = Pose::Identity();
+  sensor.translation() = Vec3(0, 0, 0.01) + 0.7 * n;
+  sensor.linear() = bpl::look_rotation(-n, b);
+  bpl::ViewPlannerParams p;
+  p.distances = {0.7};
+  p.extra_views = {sensor};
+  p.switch_gain = 0;
+  p.switch_cells = 0;
+  const auto plan_with = [&](double gain, int cells) {
+    p.switch_gain = gain;
+    p.switch_cells = cells;
+    return bpl::ViewPlanner(project_arm(), b, bg::Table{}, camera, p).plan_later_trial(map);
+  };
+  const auto free = plan_with(0, 0);
+  ASSERT_TRUE(free.found());
+  ASSERT_EQ(free.candidates[0].rejection, bpl::Rejection::None) << free.candidates[0].reason;
+  ASSERT_NE(free.best, 0) << "without a margin, the most revealing candidate";
+  const double best = free.candidates[static_cast<std::size_t>(free.best)].score, pose = free.candidates[0].score;
+  ASSERT_GT(best, 1.5 * pose + 2) << best << " vs " << pose;
+  for (const auto& c : free.candidates) EXPECT_TRUE(c.rejection != bpl::Rejection::None || c.score <= best);
+  // The margin in cells: just below the gain, the best; at it, the sensor pose.
+  const int gap = static_cast<int>(best - pose);
+  EXPECT_EQ(plan_with(0, gap - 1).best, free.best);
+  EXPECT_EQ(plan_with(0, gap).best, 0);
+  // The relative margin: the same boundary.
+  const double ratio = best / pose - 1;
+  EXPECT_EQ(plan_with(ratio - 0.01, 0).best, free.best);
+  EXPECT_EQ(plan_with(ratio + 0.01, 0).best, 0);
+  // The revealed cells are the chosen view's.
+  const auto kept = plan_with(ratio + 0.01, 0);
+  EXPECT_EQ(static_cast<double>(kept.revealed_cells.size()), pose);
+  EXPECT_THROW(plan_with(-0.1, 0), binpick::InputError);
+  EXPECT_THROW(plan_with(0, -1), binpick::InputError);
+}

@@ -78,5 +78,7 @@ view_planning:               # optional block; the values shown are the defaults
   neighbours: 0              # extra directions tilted around each face normal
   neighbour_deg: 12          # their tilt
   min_object_share: 0        # later views see at least this share of the recognized objects the best view for it sees
+  switch_gain: 0.2           # a later view leaves the sensor pose only if predicted to reveal more than (1 + switch_gain) x
+  switch_cells: 5            #   its occluded cells + switch_cells
   min_height: 0.05           # candidates must be this far above the bin bottom
   occupancy_resolution: 0.01 # OccupancyMap cell size

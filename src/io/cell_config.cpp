@@ -214,6 +214,11 @@ ViewPlanningConfig read_view_planning(const YamlMap& m) {
   if (v.neighbour_deg > 45) m.fail("neighbour_deg", "must be in [0, 45] degrees");
   v.min_object_share = m.non_negative("min_object_share", v.min_object_share);
   if (v.min_object_share > 1) m.fail("min_object_share", "must be in [0, 1]");
+  v.switch_gain = m.non_negative("switch_gain", v.switch_gain);
+  if (m.has("switch_cells")) {
+    v.switch_cells = m.integer("switch_cells");
+    if (v.switch_cells < 0) m.fail("switch_cells", "must be >= 0, got " + std::to_string(v.switch_cells));
+  }
   v.min_height = m.non_negative("min_height", v.min_height);
   v.occupancy_resolution = m.positive("occupancy_resolution", v.occupancy_resolution);
   if (v.occupancy_resolution < 0.002 || v.occupancy_resolution > 0.1)
@@ -298,7 +303,7 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
                             folder);
   if (root.has("view_planning"))
     cell.view_planning = read_view_planning(
-        root.map("view_planning", {"faces", "distances", "rolls_deg", "neighbours", "neighbour_deg", "min_object_share", "min_height",
+        root.map("view_planning", {"faces", "distances", "rolls_deg", "neighbours", "neighbour_deg", "min_object_share", "switch_gain", "switch_cells", "min_height",
                                     "occupancy_resolution"}));
   return cell;
 }
@@ -425,7 +430,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   out << YAML::Key << "view_planning" << YAML::Value << YAML::BeginMap << YAML::Key << "faces" << YAML::Value << v.faces
       << YAML::Key << "distances" << YAML::Value << YAML::Flow << v.distances << YAML::Key << "rolls_deg" << YAML::Value
       << YAML::Flow << v.rolls_deg << YAML::Key << "neighbours" << YAML::Value << v.neighbours << YAML::Key << "neighbour_deg"
-      << YAML::Value << v.neighbour_deg << YAML::Key << "min_object_share" << YAML::Value << v.min_object_share << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
+      << YAML::Value << v.neighbour_deg << YAML::Key << "min_object_share" << YAML::Value << v.min_object_share << YAML::Key << "switch_gain" << YAML::Value << v.switch_gain << YAML::Key << "switch_cells" << YAML::Value << v.switch_cells << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
       << "occupancy_resolution" << YAML::Value << v.occupancy_resolution << YAML::EndMap;
   const auto& l = cell.limits;
   out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap << YAML::Key << "max_file_bytes" << YAML::Value

@@ -35,6 +35,9 @@ void save_frame_truth(const FrameTruth& t, const std::filesystem::path& path) {
     if (v.oracle) j["view"]["oracle"] = *v.oracle;
     // NaN (constant predictions) is no JSON number: null
     if (v.rank_correlation) j["view"]["rank_correlation"] = std::isfinite(*v.rank_correlation) ? Json(*v.rank_correlation) : Json(nullptr);
+    for (const auto& c : v.candidates)
+      j["view"]["candidates"].push_back(
+          {{"candidate", c.candidate}, {"predicted", c.predicted}, {"revealed", c.revealed}, {"object_cells", c.object_cells}});
   }
   j["objects"] = Json::array();
   for (const auto& o : t.objects)
@@ -78,6 +81,10 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
     if (j["view"].contains("rank_correlation"))
       v.rank_correlation = j["view"]["rank_correlation"].is_null() ? std::numeric_limits<double>::quiet_NaN()
                                                                    : field<double>(j["view"], "rank_correlation", s, "view");
+    if (j["view"].contains("candidates"))
+      for (const auto& c : j["view"]["candidates"])
+        v.candidates.push_back({field<int>(c, "candidate", s, "view.candidates"), field<int>(c, "predicted", s, "view.candidates"),
+                                field<int>(c, "revealed", s, "view.candidates"), field<int>(c, "object_cells", s, "view.candidates")});
     t.view = v;
   }
   if (!j.contains("objects") || !j["objects"].is_array()) throw InputError(s, "objects", "expected a list");

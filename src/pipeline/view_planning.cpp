@@ -54,6 +54,8 @@ planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads) 
   p.neighbours = cell.view_planning.neighbours;
   p.neighbour_deg = cell.view_planning.neighbour_deg;
   p.min_object_share = cell.view_planning.min_object_share;
+  p.switch_gain = cell.view_planning.switch_gain;
+  p.switch_cells = cell.view_planning.switch_cells;
   p.min_height = cell.view_planning.min_height;
   p.extra_views = {cell.sensor.T_world_camera};
   p.num_threads = num_threads;

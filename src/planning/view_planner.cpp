@@ -45,6 +45,8 @@ ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Tabl
   if (params_.rolls_deg.empty()) throw InputError("parameter", "view_planning.rolls_deg", "needs at least one roll");
   if (!(params_.min_object_share >= 0 && params_.min_object_share <= 1))
     throw InputError("parameter", "view_planning.min_object_share", "must be in [0, 1]");
+  if (!(params_.switch_gain >= 0)) throw InputError("parameter", "view_planning.switch_gain", "must be >= 0");
+  if (params_.switch_cells < 0) throw InputError("parameter", "view_planning.switch_cells", "must be >= 0");
   if (params_.neighbours < 0 || !(params_.neighbour_deg >= 0 && params_.neighbour_deg <= 45))
     throw InputError("parameter", "view_planning.neighbours", "needs neighbours >= 0 and neighbour_deg in [0, 45]");
   if (!(params_.bottom_cell > 0)) throw InputError("parameter", "view_planning.bottom_cell", "must be > 0");
@@ -166,6 +168,17 @@ ViewPlan ViewPlanner::plan_later_trial(const OccupancyMap& map, const std::vecto
     const auto* best = plan.best >= 0 ? &plan.candidates[static_cast<std::size_t>(plan.best)] : nullptr;
     if (!best || c.score > best->score || (c.score == best->score && c.visible_bottom > best->visible_bottom)) plan.best = static_cast<int>(k);
   }
+  // Beyond the paper: the arm leaves the cell's sensor pose only for a clear predicted gain.
+  int best_extra = -1;
+  for (std::size_t k = 0; k < params_.extra_views.size(); ++k) {
+    const auto& c = plan.candidates[k];
+    if (c.rejection == Rejection::None && c.object_cells >= needed &&
+        (best_extra < 0 || c.score > plan.candidates[static_cast<std::size_t>(best_extra)].score))
+      best_extra = static_cast<int>(k);
+  }
+  if (best_extra >= 0 && plan.candidates[static_cast<std::size_t>(plan.best)].score <=
+                             (1 + params_.switch_gain) * plan.candidates[static_cast<std::size_t>(best_extra)].score + params_.switch_cells)
+    plan.best = best_extra;
   if (plan.found()) plan.revealed_cells = std::move(predicted[static_cast<std::size_t>(plan.best)].revealed_cells);
   return plan;
 }

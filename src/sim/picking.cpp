@@ -259,11 +259,20 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   picker_params.segmenter = params.segmenter;
   pipeline::Picker picker(cell, views, std::move(model), picker_params);
   Pose T_look_again = cell.sensor.T_world_camera;  // when nothing is pickable: the first trial's view
+  planning::ViewPlan first;
   if (params.planned_views) {
-    const auto first = picker.plan_first_view();
+    first = picker.plan_first_view();
     if (!first.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
     T_look_again = first.candidates[static_cast<std::size_t>(first.best)].T_world_camera;
   }
+  // The view to see a failing object again from: with planned views, the kept candidate other
+  // than the current view that sees the most bin bottom; else the one view the cell has.
+  const auto other_view = [&](const Pose& T_current) {
+    const planning::ViewCandidate* other = nullptr;
+    for (const auto& c : first.candidates)
+      if (c.rejection == planning::Rejection::None && !c.T_world_camera.isApprox(T_current) && (!other || c.score > other->score)) other = &c;
+    return other ? other->T_world_camera : T_current;
+  };
   const auto camera = make_camera(cell, params.noise, params.num_threads);
   const double same_object = 0.5 * views.object_diameter();
   PickingRunResult run;
@@ -305,8 +314,8 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       pipeline::PickStepResult r;
       picker.recognize(r, capture(T_world_camera, 0), T_world_camera);
       // An object where two picks failed: seen again from another view before its last try.
-      const Pose T_other_view = T_world_camera.isApprox(T_look_again) ? cell.sensor.T_world_camera : T_look_again;
       if (picker.review_due(r)) {
+        const Pose T_other_view = other_view(T_world_camera);
         picker.recognize(r, capture(T_other_view, 2), T_other_view, {}, true);
         s.fallbacks.push_back("re-view failing object");
       }

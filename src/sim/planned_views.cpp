@@ -69,6 +69,7 @@ io::ViewStats PlannedViews::measure(const std::function<render::DepthFrame(const
       if (c.rejection != planning::Rejection::None) continue;
       predicted.push_back(c.score);
       actual.push_back(static_cast<int>(k) == plan_.best ? stats.revealed : revealed(capture(c.T_world_camera), c.T_world_camera));
+      stats.candidates.push_back({static_cast<int>(k), static_cast<int>(c.score), static_cast<int>(actual.back()), c.object_cells});
     }
     stats.oracle = static_cast<int>(*std::max_element(actual.begin(), actual.end()));
     stats.rank_correlation = planning::rank_correlation(predicted, actual);

@@ -97,6 +97,8 @@ struct ViewPlanningConfig {
   int neighbours = 0;                               ///< extra directions around each face normal
   double neighbour_deg = 12;                        ///< [deg] their tilt from it
   double min_object_share = 0;                      ///< later views keep this share of the recognized objects in view
+  double switch_gain = 0.2;                         ///< later views leave the sensor pose for more than (1 + this) x its reveal ...
+  int switch_cells = 5;                             ///< ... plus this many cells
   double min_height = 0.05;                         ///< [m] above the bin bottom
   double occupancy_resolution = 0.01;               ///< [m] OccupancyMap cell
 };

@@ -24,6 +24,14 @@ struct ObjectTruth {
   int visible_pixels = 0;         ///< pixels seen in the scene (noise-free)
 };
 
+/// One kept candidate of a planned frame, with the oracle: predicted against captured.
+struct CandidateReveal {
+  int candidate = 0;     ///< index in the plan's candidates (0: the cell's sensor pose when kept)
+  int predicted = 0;     ///< occluded cells the planner predicted it reveals
+  int revealed = 0;      ///< ... and a capture from it revealed
+  int object_cells = 0;  ///< recognized objects' surface cells the planner predicted it sees
+};
+
 /// How much of what earlier frames left occluded a frame's view revealed (sequences simulated
 /// with planned views; paper Sec. 3).
 struct ViewStats {
@@ -36,6 +44,7 @@ struct ViewStats {
   /// and the rank correlation of the candidates' predictions with their captures'.
   std::optional<int> oracle;
   std::optional<double> rank_correlation;
+  std::vector<CandidateReveal> candidates;  ///< with the oracle: every kept candidate
 };
 
 struct FrameTruth {

@@ -54,6 +54,13 @@ struct ViewPlannerParams {
   /// objects' surface cells the best one for it sees compete (what was recognized stays in
   /// view); 0: every kept candidate.
   double min_object_share = 0;
+  /// Later trials, beyond the paper: a candidate replaces the best extra view (the cell's
+  /// sensor pose) only if predicted to reveal more than (1 + switch_gain) times its occluded
+  /// cells plus switch_cells: a margin for the prediction's error (about 0.2 of the count with
+  /// the sensor's noise, tests/test_reveal_prediction.cpp) and a few cells not worth a move
+  /// off the pose the cell was set up with. 0 and 0: the most revealing candidate always.
+  double switch_gain = 0.2;
+  int switch_cells = 5;
   /// Fewer random starts than a grasp's IK: of many candidates, one missed costs little (as
   /// many of the default cell's are kept with 4 to 24 starts); each candidate after a kept one
   /// on its face starts warm from its solution.
@@ -116,7 +123,8 @@ class ViewPlanner {
   /// (RevealPredictor over the map and `objects_world`, the recognized objects' meshes in the
   /// world frame without the one about to be picked), among those that would see at least
   /// min_object_share of the objects' surface the best one for it sees; of equal ones, the one
-  /// that sees the most bin bottom.
+  /// that sees the most bin bottom; the best extra view unless that one beats it by the switch
+  /// margin.
   ViewPlan plan_later_trial(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world = {},
                             const RevealPredictionParams& prediction = {}) const;
 
