@@ -170,6 +170,8 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
   auto changed = cell;
   changed.gripper.geometry.max_opening = 0.08;
   changed.grasp_selection.min_probability = 0.7;
+  changed.view_planning.switch_gain = 0.35;
+  changed.view_planning.switch_cells = 7;
   bio::save_cell_config(changed, dir.path() / "copy.yaml");
   const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
   ASSERT_EQ(back.object.grasps.size(), 2u);
@@ -177,6 +179,8 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
   EXPECT_DOUBLE_EQ(back.gripper.geometry.max_opening, 0.08);
   EXPECT_EQ(back.gripper.finger_joints, cell.gripper.finger_joints);
   EXPECT_DOUBLE_EQ(back.grasp_selection.min_probability, 0.7);
+  EXPECT_DOUBLE_EQ(back.view_planning.switch_gain, 0.35);
+  EXPECT_EQ(back.view_planning.switch_cells, 7);
   // A zero width, a width the gripper cannot open to, a closing along the approach.
   const auto one = [](const std::string& g) { return "density: 2700\n  grasps:\n    - " + g; };
   expect_cell_error(edited_cell(dir, "density: 2700", one("{position: [0, 0, 0], approach: [0, 0, -1], closing: [1, 0, 0], opening: 0}")),

@@ -430,7 +430,9 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   out << YAML::Key << "view_planning" << YAML::Value << YAML::BeginMap << YAML::Key << "faces" << YAML::Value << v.faces
       << YAML::Key << "distances" << YAML::Value << YAML::Flow << v.distances << YAML::Key << "rolls_deg" << YAML::Value
       << YAML::Flow << v.rolls_deg << YAML::Key << "neighbours" << YAML::Value << v.neighbours << YAML::Key << "neighbour_deg"
-      << YAML::Value << v.neighbour_deg << YAML::Key << "min_object_share" << YAML::Value << v.min_object_share << YAML::Key << "switch_gain" << YAML::Value << v.switch_gain << YAML::Key << "switch_cells" << YAML::Value << v.switch_cells << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
+      << YAML::Value << v.neighbour_deg << YAML::Key << "min_object_share" << YAML::Value << v.min_object_share
+      << YAML::Key << "switch_gain" << YAML::Value << v.switch_gain << YAML::Key << "switch_cells" << YAML::Value
+      << v.switch_cells << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
       << "occupancy_resolution" << YAML::Value << v.occupancy_resolution << YAML::EndMap;
   const auto& l = cell.limits;
   out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap << YAML::Key << "max_file_bytes" << YAML::Value
