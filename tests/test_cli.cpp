@@ -585,6 +585,19 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   EXPECT_EQ(view2["trial"], "later");
   EXPECT_NE(later.output.find("predicted to reveal"), std::string::npos) << later.output;
   EXPECT_LE(view2["chosen"]["score"].get<double>(), view2["occluded_cells"].get<double>());
+  // The switch margin of the default cell (0.2, 5 cells) against the candidates' scores: the
+  // cell's sensor pose (candidate 0) unless the most revealing one beats it.
+  double most = 0;
+  for (const auto& c : view2["candidates"])
+    if (c["rejection"] == "none") most = std::max(most, c["score"].get<double>());
+  ASSERT_EQ(view2["candidates"][0]["rejection"], "none");
+  const double pose = view2["candidates"][0]["score"].get<double>();
+  if (most > 1.2 * pose + 5) {
+    EXPECT_EQ(view2["chosen"]["score"].get<double>(), most);
+  } else {
+    EXPECT_EQ(view2["chosen"]["candidate"], 0);
+    EXPECT_EQ(later.output.find("within the switch margin") != std::string::npos, most > pose) << later.output;
+  }
   // The step's plan has the object to be picked cleared from the map: fewer occluded cells.
   EXPECT_LE(report["next_view"]["occluded_cells"].get<int>(), view2["occluded_cells"].get<int>());
   EXPECT_GT(report["next_view"]["occluded_cells"].get<int>(), view2["occluded_cells"].get<int>() / 2);

@@ -66,6 +66,16 @@ int run_plan_view(const PlanViewOptions& o) {
     std::snprintf(line, sizeof(line), "later trial: %d of %zu candidates kept; chosen %s at %.2f m, predicted to reveal %.0f of %d occluded cells", kept,
                   plan.candidates.size(), name(best).c_str(), best.distance, best.score, plan.occluded_cells);
   std::cout << line;
+  if (!first && best.face < 0) {  // kept by the switch margin: say what it was kept over
+    const planning::ViewCandidate* most = &best;
+    for (const auto& c : plan.candidates)
+      if (c.rejection == planning::Rejection::None && c.score > most->score) most = &c;
+    if (most != &best) {
+      std::snprintf(line, sizeof(line), " (the most revealing, %s at %.2f m, predicts %.0f: within the switch margin)", name(*most).c_str(),
+                    most->distance, most->score);
+      std::cout << line;
+    }
+  }
   std::snprintf(line, sizeof(line), "; camera at [%.3f %.3f %.3f]", eye.x(), eye.y(), eye.z());
   std::cout << line;
   if (o.out) std::cout << "; wrote " << o.out->string();
