@@ -129,6 +129,15 @@ TEST(Cli, SimulateFromPlannedViews) {
   EXPECT_LE(second["view"]["oracle"].get<int>(), second["view"]["occluded_cells"].get<int>());
   EXPECT_GE(second["view"]["predicted"].get<int>(), 0);
   EXPECT_TRUE(second["view"].contains("rank_correlation"));
+  // Every kept candidate's capture: the oracle is their best, the chosen view's among them.
+  ASSERT_GT(second["view"]["candidates"].size(), 1u);
+  int best = 0, chosen = 0;
+  for (const auto& c : second["view"]["candidates"]) {
+    best = std::max(best, c["revealed"].get<int>());
+    chosen += c["predicted"] == second["view"]["predicted"] && c["revealed"] == second["view"]["revealed"];
+  }
+  EXPECT_EQ(best, second["view"]["oracle"].get<int>());
+  EXPECT_GE(chosen, 1);
   EXPECT_NE(r.output.find("planned view revealed"), std::string::npos) << r.output;
 }
 

@@ -284,8 +284,23 @@ TEST(SequenceIo, FrameTruthRoundTripAndErrors) {
   t.pick_held = true;
   t.pick_touched = {1, 2};
   t.objects.push_back({7, some_pose().inverse(), 0.75, 1234});
+  bio::ViewStats view;
+  view.planned = true;
+  view.occluded_cells = 40;
+  view.revealed = 12;
+  view.oracle = 15;
+  view.rank_correlation = 0.5;
+  view.candidates = {{0, 9, 8, 300}, {4, 14, 12, 250}};
+  t.view = view;
   bio::save_frame_truth(t, dir.path() / "f.json");
   const auto back = bio::load_frame_truth(dir.path() / "f.json");
+  ASSERT_TRUE(back.view.has_value());
+  EXPECT_EQ(back.view->oracle, 15);
+  ASSERT_EQ(back.view->candidates.size(), 2u);
+  EXPECT_EQ(back.view->candidates[1].candidate, 4);
+  EXPECT_EQ(back.view->candidates[1].predicted, 14);
+  EXPECT_EQ(back.view->candidates[1].revealed, 12);
+  EXPECT_EQ(back.view->candidates[1].object_cells, 250);
   EXPECT_EQ(back.frame, 3);
   EXPECT_EQ(back.picked_before, 5);
   EXPECT_EQ(back.pick_touched, t.pick_touched);
@@ -311,6 +326,7 @@ TEST(SequenceIo, FrameTruthRoundTripAndErrors) {
   expect_error("\"frame\": 3,", "", "frame");
   expect_error("\"frame\": 3", "\"frame\": \"three\"", "frame");
   expect_error("\"visible_fraction\": 0.75", "\"visible_fraction\": \"x\"", "objects[0].visible_fraction");
+  expect_error("\"object_cells\": 250", "\"object_cells\": \"many\"", "view.candidates[1].object_cells");
   expect_error("\"T_world_camera\": [", "\"T_world_camera\": [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], \"x\": [",
                "T_world_camera");
   write_text(dir.path() / "bad.json", "{ not json");

@@ -81,10 +81,15 @@ FrameTruth load_frame_truth(const std::filesystem::path& path) {
     if (j["view"].contains("rank_correlation"))
       v.rank_correlation = j["view"]["rank_correlation"].is_null() ? std::numeric_limits<double>::quiet_NaN()
                                                                    : field<double>(j["view"], "rank_correlation", s, "view");
-    if (j["view"].contains("candidates"))
-      for (const auto& c : j["view"]["candidates"])
-        v.candidates.push_back({field<int>(c, "candidate", s, "view.candidates"), field<int>(c, "predicted", s, "view.candidates"),
-                                field<int>(c, "revealed", s, "view.candidates"), field<int>(c, "object_cells", s, "view.candidates")});
+    if (j["view"].contains("candidates")) {
+      const Json& list = j["view"]["candidates"];
+      if (!list.is_array()) throw InputError(s, "view.candidates", "expected a list");
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string at = "view.candidates[" + std::to_string(i) + "]";
+        v.candidates.push_back({field<int>(list[i], "candidate", s, at), field<int>(list[i], "predicted", s, at),
+                                field<int>(list[i], "revealed", s, at), field<int>(list[i], "object_cells", s, at)});
+      }
+    }
     t.view = v;
   }
   if (!j.contains("objects") || !j["objects"].is_array()) throw InputError(s, "objects", "expected a list");
