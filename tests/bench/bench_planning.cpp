@@ -5,7 +5,8 @@
 // rendered against).
 // The filters (IK, collision) run when the planner is built: the first trial's time includes
 // them (a planner built for one plan, as binpick plan-view does), a later trial's only with
-// its second argument 1 (else the planner is built once, as in the closed loop).
+// its second argument 1 (else the planner is built once, as in the closed loop). Then the
+// shipped cell's 61 candidates against 181 with neighbouring directions.
 // Run: build/tests/bench/bench_planning --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -41,8 +42,13 @@ void BM_PlanFirstTrial(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanFirstTrial)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_PlanLaterTrial(benchmark::State& state) {
-  const auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");  // the demo's bin
+/// The demo's first capture in an occupancy map, and its objects' meshes.
+struct LaterTrialScene {
+  planning::OccupancyMap map;
+  std::vector<geometry::TriangleMesh> objects;
+};
+
+LaterTrialScene later_trial_scene(const io::CellConfig& cell) {
   const auto capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
   planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
   std::vector<Eigen::Vector3f> points;
@@ -52,6 +58,12 @@ void BM_PlanLaterTrial(benchmark::State& state) {
   std::vector<geometry::TriangleMesh> objects;
   for (const auto& o : io::load_frame_truth(test::kDataDir / "sequences" / "demo" / "frame_000.json").objects)
     objects.push_back(mesh.transformed(o.T_world_object));
+  return {std::move(map), std::move(objects)};
+}
+
+void BM_PlanLaterTrial(benchmark::State& state) {
+  const auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");  // the demo's bin
+  const auto [map, objects] = later_trial_scene(cell);
   const int threads = static_cast<int>(state.range(0));
   const bool fresh = state.range(1) != 0;
   const auto built = planner(cell, threads);
@@ -62,6 +74,19 @@ void BM_PlanLaterTrial(benchmark::State& state) {
   state.counters["occluded"] = plan.occluded_cells;
 }
 BENCHMARK(BM_PlanLaterTrial)->ArgsProduct({{1, 2}, {0, 1}})->ArgNames({"threads", "fresh"})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The default cell as shipped (61 candidates), and with 2 tilted directions around each face
+// normal (181): a fresh planner and a later trial on 2 threads, as one binpick step plans.
+void BM_PlanLaterTrialNeighbours(benchmark::State& state) {
+  auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");
+  cell.view_planning.neighbours = static_cast<int>(state.range(0));
+  const auto [map, objects] = later_trial_scene(cell);
+  planning::ViewPlan plan;
+  for (auto _ : state) benchmark::DoNotOptimize(plan = pipeline::view_planner(cell, 2).plan_later_trial(map, objects));
+  count_kept(state, plan);
+  state.counters["candidates"] = static_cast<double>(plan.candidates.size());
+}
+BENCHMARK(BM_PlanLaterTrialNeighbours)->Arg(0)->Arg(2)->ArgName("neighbours")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
