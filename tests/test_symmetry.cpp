@@ -1,6 +1,7 @@
 // Symmetry groups found from meshes, against the groups known by hand, and the
 // symmetry-aware pose errors (ADD under the group, BOP's MSSD and MSPD) of known pose errors.
 #include <cmath>
+#include <initializer_list>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -46,13 +47,13 @@ TEST(Symmetry, BoxHasTheHalfTurnsAboutItsAxes) {
   const auto s = bg::detect_symmetries(bg::box_mesh({0.03, 0.02, 0.01}));
   EXPECT_TRUE(s.continuous.empty());
   ASSERT_EQ(s.discrete.size(), 3u);
-  for (const Vec3& axis : {Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()}) EXPECT_TRUE(contains(s.discrete, turn(axis, kPi)));
+  for (const Vec3& axis : std::initializer_list<Vec3>{Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()}) EXPECT_TRUE(contains(s.discrete, turn(axis, kPi)));
 }
 
 TEST(Symmetry, CubeHasTheOctahedralGroup) {
   const auto s = bg::detect_symmetries(bg::box_mesh({0.02, 0.02, 0.02}));
   ASSERT_EQ(s.discrete.size(), 23u);  // 24 rotations
-  for (const Vec3& axis : {Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()}) EXPECT_TRUE(contains(s.discrete, turn(axis, kPi / 2)));
+  for (const Vec3& axis : std::initializer_list<Vec3>{Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()}) EXPECT_TRUE(contains(s.discrete, turn(axis, kPi / 2)));
   EXPECT_TRUE(contains(s.discrete, turn(Vec3(1, 1, 1), 2 * kPi / 3)));
   EXPECT_TRUE(contains(s.discrete, turn(Vec3(1, 1, 0), kPi)));
 }
