@@ -65,6 +65,7 @@ binpick_library(binpick_core core
   perception/pcl_reference_estimator.cpp
   perception/point_to_point_icp.cpp
   perception/pose_metrics.cpp
+  perception/ppf_matcher.cpp
   perception/roll_alignment.cpp
   perception/segmentation.cpp
   perception/segmentation_agreement.cpp

@@ -280,12 +280,15 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
         "grasp_selection", {"min_probability", "max_approach_deg", "weight_probability", "weight_height", "weight_verticality",
                             "weight_clearance"}));
   if (root.has("recognition")) {
-    const YamlMap r = root.map("recognition", {"segmenter", "voxel_size", "cluster_tolerance", "keep_flat_parts", "min_inlier_ratio",
+    const YamlMap r = root.map("recognition", {"segmenter", "hypotheses", "voxel_size", "cluster_tolerance", "keep_flat_parts", "min_inlier_ratio",
                                                       "merge_min_distance", "merge_threshold", "reuse_fraction"});
     auto& rc = cell.recognition;
     rc.segmenter = r.string("segmenter", rc.segmenter);
     if (rc.segmenter != "euclidean" && rc.segmenter != "region_growing" && rc.segmenter != "lccp")
       r.fail("segmenter", "unknown segmenter '" + rc.segmenter + "' (known: euclidean, region_growing, lccp)");
+    rc.hypotheses = r.string("hypotheses", rc.hypotheses);
+    if (rc.hypotheses != "cvfh" && rc.hypotheses != "ppf" && rc.hypotheses != "cvfh+ppf")
+      r.fail("hypotheses", "unknown source '" + rc.hypotheses + "' (known: cvfh, ppf, cvfh+ppf)");
     if (r.has("voxel_size")) rc.voxel_size = r.positive("voxel_size");
     if (r.has("cluster_tolerance")) rc.cluster_tolerance = r.positive("cluster_tolerance");
     rc.keep_flat_parts = r.boolean("keep_flat_parts", rc.keep_flat_parts);
@@ -404,7 +407,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
       << "weight_clearance" << YAML::Value << gs.weight_clearance << YAML::EndMap;
   const auto& rc = cell.recognition;
   out << YAML::Key << "recognition" << YAML::Value << YAML::BeginMap << YAML::Key << "segmenter" << YAML::Value
-      << rc.segmenter;
+      << rc.segmenter << YAML::Key << "hypotheses" << YAML::Value << rc.hypotheses;
   if (rc.voxel_size) out << YAML::Key << "voxel_size" << YAML::Value << *rc.voxel_size;
   if (rc.cluster_tolerance) out << YAML::Key << "cluster_tolerance" << YAML::Value << *rc.cluster_tolerance;
   out << YAML::Key << "keep_flat_parts" << YAML::Value << rc.keep_flat_parts << YAML::Key << "min_inlier_ratio"

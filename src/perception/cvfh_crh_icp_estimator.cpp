@@ -164,6 +164,62 @@ struct CvfhCrhIcpEstimator::Impl {
   SurfaceSample full_surface;    // all model points: final refinement, known poses
   SurfaceSample coarse_surface;  // at most score_points of them: every hypothesis
   std::array<Eigen::Matrix4f, 3> flips;        // T_object_flipped: half turns about the principal axes
+  std::optional<PpfMatcher> ppf;                // with a point-pair source
+  std::vector<Eigen::Vector3f> ppf_probe;       // model points that tell which segment a pose covers
+
+  bool uses_cvfh() const { return params.hypotheses != HypothesisSource::Ppf; }
+
+  // Point-pair poses over all the segments' points (camera frame), most votes first.
+  std::vector<PpfPose> ppf_poses(const std::vector<Segment>& segments, const Pose& T_world_camera) const {
+    if (!ppf) return {};
+    const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
+    std::vector<Eigen::Vector3f> points;
+    for (const auto& s : segments)
+      for (const auto& p : s.points) points.push_back(T_camera_world * p);
+    const auto scene = estimate_normals(points, params.ppf_normal_radius * db.object_diameter(), Eigen::Vector3f::Zero(),
+                                        params.num_threads);
+    return ppf->match(scene);
+  }
+
+  // Each point-pair pose becomes a hypothesis of the segment holding most of its posed probe
+  // points (within inlier_distance; at least a tenth of them); each segment keeps its
+  // ppf_poses_per_segment best-voted ones.
+  std::vector<std::vector<Hypothesis>> assign_ppf(const std::vector<PpfPose>& poses,
+                                                  const std::vector<std::vector<Eigen::Vector3f>>& clouds,
+                                                  const std::vector<std::unique_ptr<PointToPointIcp>>& segment_index) const {
+    std::vector<std::vector<Hypothesis>> out(clouds.size());
+    if (poses.empty()) return out;
+    std::vector<Eigen::Vector3f> centroids(clouds.size(), Eigen::Vector3f::Zero());
+    for (std::size_t k = 0; k < clouds.size(); ++k) {
+      for (const auto& p : clouds[k]) centroids[k] += p;
+      if (!clouds[k].empty()) centroids[k] /= static_cast<float>(clouds[k].size());
+    }
+    std::vector<int> owner(poses.size(), -1);
+    const auto reach = static_cast<float>(params.inlier_distance);
+    binpick::detail::parallel_for(static_cast<int>(poses.size()), params.num_threads, [&](int i) {
+      const Eigen::Matrix4f& T = poses[static_cast<std::size_t>(i)].T_scene_model;
+      std::vector<Eigen::Vector3f> posed;
+      Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+      for (const auto& q : ppf_probe) {
+        posed.push_back((T * q.homogeneous()).head<3>());
+        centre += posed.back();
+      }
+      centre /= static_cast<float>(posed.size());
+      int most = static_cast<int>(std::ceil(0.1 * static_cast<double>(posed.size())));
+      for (std::size_t k = 0; k < clouds.size(); ++k) {
+        if ((centroids[k] - centre).norm() > db.object_diameter() || clouds[k].empty()) continue;
+        int on = 0;
+        for (const auto& p : posed) on += segment_index[k]->any_within(p, reach);
+        if (on > most || (on == most && owner[static_cast<std::size_t>(i)] < 0 && on > 0)) most = on, owner[static_cast<std::size_t>(i)] = static_cast<int>(k);
+      }
+    });
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      if (owner[i] < 0) continue;
+      auto& mine = out[static_cast<std::size_t>(owner[i])];
+      if (static_cast<int>(mine.size()) < params.ppf_poses_per_segment) mine.push_back({owner[i], -1, poses[i].T_scene_model});
+    }
+    return out;
+  }
 
   std::vector<Hypothesis> hypotheses_for(int segment, const std::vector<Eigen::Vector3f>& points_camera) const {
     std::vector<Hypothesis> out;
@@ -374,7 +430,8 @@ struct CvfhCrhIcpEstimator::Impl {
   // One round of estimation (stages 1-3); the segments that several touching objects may
   // fill go to `pieces` (split()).
   EstimationResult estimate_round(const std::vector<Segment>& segments, const Pose& T_world_camera,
-                                  const CameraScene& camera_scene, bool split_pieces, std::vector<Segment>* pieces) const {
+                                  const CameraScene& camera_scene, const std::vector<PpfPose>& ppf_poses, bool split_pieces,
+                                  std::vector<Segment>* pieces) const {
     EstimationResult result;
     if (segments.empty()) return result;
     const auto& im = *this;
@@ -395,8 +452,10 @@ struct CvfhCrhIcpEstimator::Impl {
       for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
       fine[k] = evenly_thinned(clouds[k], im.params.refine_points);
       segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
-      per_segment[k] = im.hypotheses_for(s, clouds[k]);
+      if (im.uses_cvfh()) per_segment[k] = im.hypotheses_for(s, clouds[k]);
     });
+    const auto from_ppf = im.assign_ppf(ppf_poses, clouds, segment_index);
+    for (std::size_t k = 0; k < segments.size(); ++k) per_segment[k].insert(per_segment[k].end(), from_ppf[k].begin(), from_ppf[k].end());
     std::vector<Hypothesis> hypotheses;
     for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
     result.descriptor_seconds = seconds_since(t0);
@@ -524,12 +583,12 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     : impl_(std::make_unique<Impl>()) {
   if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.score_points < 100 || params.refine_points < 3 || params.screen_keep < 0 ||
       params.screen_iterations < 1 || params.extra_rolls < 0 ||
-      params.refine_candidates < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
+      params.refine_candidates < 1 || !(params.ppf_normal_radius > 0) || params.ppf_poses_per_segment < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
       !(params.free_space_cell > 0) || params.free_space_margin < 0 || !(params.max_free_space_violation >= 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
       params.min_coverage < 0 || params.min_coverage > 1 || params.split_rounds < 0 || !(params.split_min_coverage >= 0) ||
       params.split_min_coverage > 1 || !(params.split_min_share > 0) || params.split_min_share > 0.5)
-    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, distances must be > 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
+    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
                                                "min_inlier_ratio and min_coverage in [0, 1], split_rounds >= 0, split_min_coverage in [0, 1], split_min_share in (0, 0.5]");
   impl_->db = std::move(database);
   impl_->params = params;
@@ -571,6 +630,31 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     flip.translate(centroid).rotate(Eigen::AngleAxisd(M_PI, axes.eigenvectors().col(a))).translate(-centroid);
     impl_->flips[static_cast<std::size_t>(a)] = flip.matrix().cast<float>();
   }
+  if (params.hypotheses != HypothesisSource::Cvfh) {
+    if (impl_->db.oriented_surface().size() < 3) throw InputError("parameter", "views", "the view database has no oriented surface for point-pair features");
+    PpfParams ppf = params.ppf;
+    ppf.num_threads = params.num_threads;
+    impl_->ppf.emplace(impl_->db.oriented_surface(), impl_->db.object_diameter(), ppf);
+    const auto& model_points = impl_->ppf->model().points;
+    const std::size_t stride = std::max<std::size_t>(1, model_points.size() / 100);
+    for (std::size_t i = 0; i < model_points.size(); i += stride) impl_->ppf_probe.push_back(model_points[i]);
+  }
+}
+
+HypothesisSource hypothesis_source_from_string(const std::string& name) {
+  if (name == "cvfh") return HypothesisSource::Cvfh;
+  if (name == "ppf") return HypothesisSource::Ppf;
+  if (name == "cvfh+ppf") return HypothesisSource::CvfhAndPpf;
+  throw InputError("parameter", "recognition.hypotheses", "unknown source '" + name + "' (known: cvfh, ppf, cvfh+ppf)");
+}
+
+std::string to_string(HypothesisSource source) {
+  switch (source) {
+    case HypothesisSource::Cvfh: return "cvfh";
+    case HypothesisSource::Ppf: return "ppf";
+    case HypothesisSource::CvfhAndPpf: return "cvfh+ppf";
+  }
+  return "cvfh";
 }
 
 CvfhCrhIcpEstimator::~CvfhCrhIcpEstimator() = default;
@@ -583,11 +667,17 @@ const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->param
 EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
                                                const Scene& scene) const {
   const Impl::CameraScene camera_scene(scene, T_world_camera, impl_->params);
+  const auto t0 = Clock::now();
+  const std::vector<PpfPose> ppf_poses = impl_->ppf_poses(segments, T_world_camera);
+  const double ppf_seconds = seconds_since(t0);
   std::vector<Segment> pieces;
-  EstimationResult result = impl_->estimate_round(segments, T_world_camera, camera_scene, false, impl_->params.split_rounds > 0 ? &pieces : nullptr);
+  EstimationResult result = impl_->estimate_round(segments, T_world_camera, camera_scene, ppf_poses, false,
+                                                  impl_->params.split_rounds > 0 ? &pieces : nullptr);
+  result.descriptor_seconds += ppf_seconds;
   for (int round = 1; round <= impl_->params.split_rounds && !pieces.empty(); ++round) {
     std::vector<Segment> next;
-    const auto more = impl_->estimate_round(pieces, T_world_camera, camera_scene, true, round < impl_->params.split_rounds ? &next : nullptr);
+    const auto more = impl_->estimate_round(pieces, T_world_camera, camera_scene, ppf_poses, true,
+                                            round < impl_->params.split_rounds ? &next : nullptr);
     result.detections.insert(result.detections.end(), more.detections.begin(), more.detections.end());
     result.hypotheses += more.hypotheses;
     result.descriptor_seconds += more.descriptor_seconds;

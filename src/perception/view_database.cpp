@@ -40,6 +40,31 @@ void check_params(const ViewDatabaseParams& p, const std::string& source = "para
   require(d.min_region_points >= 1, "descriptors.min_region_points", "must be >= 1", source);
 }
 
+// Normal-aware subsample of what rays along each direction (a square grid of `spacing` over
+// the mesh's bounding sphere) hit first, with the normal turned against the ray.
+OrientedPoints ray_cast_surface(const render::RayCaster& scene, const std::vector<Vec3>& directions, const Vec3& centre,
+                                double radius, double spacing) {
+  const int side = static_cast<int>(std::ceil(2 * radius / spacing)) + 1;
+  OrientedPoints all;
+  for (const Vec3& direction : directions) {
+    const Vec3 d = -direction.normalized();  // from the view position towards the centre
+    const Vec3 u = d.unitOrthogonal(), v = d.cross(u);
+    std::vector<render::RayCaster::Ray> rays;
+    rays.reserve(static_cast<std::size_t>(side * side));
+    for (int i = 0; i < side; ++i)
+      for (int j = 0; j < side; ++j)
+        rays.push_back({centre - 2 * radius * d + (i * spacing - radius) * u + (j * spacing - radius) * v, d, 4 * radius});
+    const auto hits = scene.intersect(rays);
+    for (std::size_t k = 0; k < rays.size(); ++k) {
+      if (!hits[k]) continue;
+      const Vec3 n = hits[k]->normal.dot(d) > 0 ? Vec3(-hits[k]->normal) : hits[k]->normal;
+      all.points.push_back((rays[k].origin + hits[k]->distance * d).cast<float>());
+      all.normals.push_back(n.cast<float>());
+    }
+  }
+  return subsample_oriented(all, spacing, 30.0);
+}
+
 double diameter_of(const std::vector<Eigen::Vector3f>& points) {
   float best = 0.0f;
   for (std::size_t i = 0; i < points.size(); ++i)
@@ -138,6 +163,8 @@ ViewDatabase ViewDatabase::from_mesh(const geometry::TriangleMesh& mesh, const V
   });
   db.finish();
   db.object_diameter_ = mesh.diameter();
+  db.oriented_surface_ = ray_cast_surface(scene, directions, centre, 0.5 * db.object_diameter_ + params.model_voxel_size,
+                                          params.model_voxel_size);
   return db;
 }
 
@@ -157,6 +184,18 @@ ViewDatabase ViewDatabase::from_recorded(const std::vector<RecordedView>& views,
   if (described == 0) throw InputError("parameter", "views", "no recorded view has enough points for a descriptor");
   db.finish();
   db.object_diameter_ = diameter_of(db.model_points_);
+  // Each scan's normals (turned towards its camera), in the object frame.
+  OrientedPoints all;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const auto& v = db.views_[i];
+    const auto scan = estimate_normals(v.points, 2.5 * params.voxel_size, Eigen::Vector3f::Zero());
+    const Eigen::Isometry3f T_object_camera = v.T_camera_object.inverse().cast<float>();
+    for (std::size_t k = 0; k < scan.size(); ++k) {
+      all.points.push_back(T_object_camera * scan.points[k]);
+      all.normals.push_back(T_object_camera.linear() * scan.normals[k]);
+    }
+  }
+  db.oriented_surface_ = subsample_oriented(all, params.model_voxel_size, 30.0);
   return db;
 }
 
@@ -188,6 +227,8 @@ void ViewDatabase::save(const std::filesystem::path& path) const {
   w.put<std::uint8_t>(d.our_cvfh);
   w.put(object_diameter_);
   w.put_array(model_points_.data(), model_points_.size());
+  w.put_array(oriented_surface_.points.data(), oriented_surface_.points.size());
+  w.put_array(oriented_surface_.normals.data(), oriented_surface_.normals.size());
   w.put<std::uint64_t>(views_.size());
   for (const auto& v : views_) {
     const Mat4 T = v.T_camera_object.matrix();
@@ -228,6 +269,12 @@ ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
   db.object_diameter_ = r.get<double>("object_diameter");
   if (!positive(db.object_diameter_)) throw InputError(r.source(), "object_diameter", "must be > 0");
   db.model_points_ = r.get_array<Eigen::Vector3f>("model_points", kMaxCount);
+  db.oriented_surface_.points = r.get_array<Eigen::Vector3f>("surface_points", kMaxCount);
+  db.oriented_surface_.normals = r.get_array<Eigen::Vector3f>("surface_normals", kMaxCount);
+  if (db.oriented_surface_.normals.size() != db.oriented_surface_.points.size())
+    throw InputError(r.source(), "surface_normals", "the surface's points and normals differ in number");
+  for (const auto& n : db.oriented_surface_.normals)
+    if (!(std::abs(n.norm() - 1.0f) < 1e-3f)) throw InputError(r.source(), "surface_normals", "a normal is not of unit length");
   const auto count = r.get<std::uint64_t>("views");
   if (count > 10'000) throw InputError(r.source(), "views", "count " + std::to_string(count) + " is out of range");
   for (std::uint64_t i = 0; i < count; ++i) {

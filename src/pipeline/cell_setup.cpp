@@ -54,6 +54,7 @@ perception::EstimatorParams estimator_params(const io::CellConfig& cell, double 
   perception::EstimatorParams p;
   p.num_threads = threads;
   p.min_inlier_ratio = cell.recognition.min_inlier_ratio;
+  p.hypotheses = perception::hypothesis_source_from_string(cell.recognition.hypotheses);
   return perception::scaled_to_object(p, object_diameter, bin_depth_sigma(cell));
 }
 

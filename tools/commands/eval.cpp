@@ -14,7 +14,7 @@ struct EvalOptions {
   fs::path sequence;
   std::optional<fs::path> views;
   std::optional<fs::path> out;
-  std::optional<std::string> segmenter;
+  std::optional<std::string> segmenter, hypotheses;
   std::string mode = "full";
   std::string pipeline = "binpick";
   int threads = 2;
@@ -22,7 +22,8 @@ struct EvalOptions {
 
 int run_eval(const EvalOptions& o) {
   const auto info = io::load_sequence_info(o.sequence / "sequence.json");
-  const auto cell = io::load_cell_config(o.sequence / info.cell);
+  auto cell = io::load_cell_config(o.sequence / info.cell);
+  if (o.hypotheses) cell.recognition.hypotheses = *o.hypotheses;
   auto views = load_or_build_views(cell, o.views, o.threads);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
@@ -77,6 +78,8 @@ Command add_eval(CLI::App& app) {
                   "GlobalHypothesesVerification; Euclidean segments unless --segmenter)")
       ->check(CLI::IsMember({"binpick", "pcl"}));
   add_segmenter_option(cmd, o->segmenter);
+  cmd->add_option("--hypotheses", o->hypotheses, "cvfh (the paper's), ppf (point-pair features) or cvfh+ppf; default: the cell's")
+      ->check(CLI::IsMember({"cvfh", "ppf", "cvfh+ppf"}));
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_eval(*o); }};
 }

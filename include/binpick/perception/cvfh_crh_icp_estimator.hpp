@@ -7,8 +7,10 @@
 
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
+#include "binpick/perception/ppf_matcher.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/perception/view_database.hpp"
 
@@ -23,10 +25,23 @@ struct Detection {
   double coverage = 0.0;      ///< model surface visible under the pose (z-buffer) within inlier_distance of the segment
   double free_space_violation = 0.0;  ///< of that visible surface, where the camera saw through it (Scene)
   double rmse = 0.0;          ///< [m] of those inliers
-  int view = -1;              ///< database view the winning hypothesis came from
+  int view = -1;              ///< database view the winning hypothesis came from (-1: point-pair features)
 };
 
+/// Where pose hypotheses come from: CVFH + CRH per segment (the paper's), point-pair features
+/// over all segments together (PpfMatcher), or both.
+enum class HypothesisSource { Cvfh, Ppf, CvfhAndPpf };
+HypothesisSource hypothesis_source_from_string(const std::string& name);  ///< "cvfh", "ppf", "cvfh+ppf"; InputError else
+std::string to_string(HypothesisSource source);
+
 struct EstimatorParams {
+  HypothesisSource hypotheses = HypothesisSource::Cvfh;
+  /// Point-pair features over the segments' points (their normals from neighbours within
+  /// ppf_normal_radius x the diameter); each pose goes to the segment holding most of its
+  /// posed model, and each segment takes its ppf_poses_per_segment best-voted poses.
+  PpfParams ppf;
+  double ppf_normal_radius = 0.1;
+  int ppf_poses_per_segment = 10;
   int nearest_views = 5;               ///< database descriptors matched per segment descriptor
   /// Extra rolls tried for the `extra_roll_views` best-matching views, evenly spaced from
   /// their best CRH roll: a flat face seen head-on has no roll information in its normals.
@@ -99,7 +114,7 @@ struct Scene {
 struct EstimationResult {
   std::vector<Detection> detections;  ///< accepted, in segment order (a split segment may hold several)
   int hypotheses = 0;                 ///< ICP runs
-  double descriptor_seconds = 0.0;    ///< wall time of descriptors + matching + CRH
+  double descriptor_seconds = 0.0;    ///< wall time of descriptors + matching + CRH, and point-pair voting
   double icp_seconds = 0.0;           ///< wall time of ICP and scoring
 };
 

@@ -11,6 +11,7 @@
 
 #include "binpick/geometry/triangle_mesh.hpp"
 #include "binpick/perception/global_descriptors.hpp"
+#include "binpick/perception/ppf_matcher.hpp"
 #include "binpick/render/depth_camera.hpp"
 
 namespace binpick::perception {
@@ -50,19 +51,22 @@ struct ViewDatabaseParams {
 /// defaults. Everything else is `base`'s.
 ViewDatabaseParams scaled_to_object(ViewDatabaseParams base, const geometry::TriangleMesh& mesh);
 
-/// Current version of the .views file format.
-constexpr std::uint32_t kViewDatabaseVersion = 1;
+/// Current version of the .views file format (2: with the oriented surface).
+constexpr std::uint32_t kViewDatabaseVersion = 2;
 
 class ViewDatabase {
  public:
   ViewDatabase() = default;
 
   /// Renders the mesh (object frame = mesh frame, centred on its bounding box) from every
-  /// icosphere vertex and computes each view's descriptors.
+  /// icosphere vertex and computes each view's descriptors. The oriented surface is what rays
+  /// from those directions hit, with the hit triangle's normal turned towards the ray (so the
+  /// mesh's winding and its hidden inner faces do not matter).
   /// @throws InputError for an empty mesh or bad parameters
   static ViewDatabase from_mesh(const geometry::TriangleMesh& mesh, const ViewDatabaseParams& params);
 
   /// From scans of the object alone with known poses (objects that come as scans, not CAD).
+  /// The oriented surface comes from each scan's normals, turned towards its camera.
   /// @throws InputError when no view has enough points
   static ViewDatabase from_recorded(const std::vector<RecordedView>& views, const ViewDatabaseParams& params);
 
@@ -74,6 +78,9 @@ class ViewDatabase {
   const std::vector<ModelView>& views() const { return views_; }
   /// The object's surface as the views saw it, object frame, voxel-downsampled (ICP target).
   const std::vector<Eigen::Vector3f>& model_points() const { return model_points_; }
+  /// The object's outer surface with its normals, object frame, normal-aware voxel subsample
+  /// at model_voxel_size: the model side of point-pair features (PpfMatcher).
+  const OrientedPoints& oriented_surface() const { return oriented_surface_; }
   double object_diameter() const { return object_diameter_; }  ///< [m]
   const ViewDatabaseParams& params() const { return params_; }
 
@@ -83,6 +90,7 @@ class ViewDatabase {
   ViewDatabaseParams params_;
   std::vector<ModelView> views_;
   std::vector<Eigen::Vector3f> model_points_;
+  OrientedPoints oriented_surface_;
   double object_diameter_ = 0.0;
 };
 
