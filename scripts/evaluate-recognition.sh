@@ -7,7 +7,8 @@
 # and one table row per part and scene: the means over the seeds.
 # Usage: scripts/evaluate-recognition.sh [OUT_DIR]   (default: build/recognition-eval)
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default "1 2 3"),
-# SCENES (default "spread pile"), SEGMENTER (default: the cell's), THREADS (default 2),
+# SCENES (default "spread pile"), SEGMENTER (default: the cell's), HYPOTHESES (cvfh, ppf or
+# cvfh+ppf; default: the cell's; eval_..._HYPOTHESES.json), THREADS (default 2),
 # PIPELINE (binpick, or pcl: the PCL reference pipeline on the same sequences, eval[_SEGMENTER]_pcl.json).
 # BIN (default: build/binpick).
 # Needs jq (Debian package).
@@ -29,6 +30,7 @@ seeds=${SEEDS:-1 2 3}
 scenes=${SCENES:-spread pile}
 segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
 pipeline=${PIPELINE:+--pipeline $PIPELINE}
+hypotheses=${HYPOTHESES:+--hypotheses $HYPOTHESES}
 
 printf '| part | scene | AR | MSSD | MSPD | recall | precision | s/frame |\n|---|---|---|---|---|---|---|---|\n'
 for part in $parts; do
@@ -43,8 +45,8 @@ for part in $parts; do
           --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
       fi
       # shellcheck disable=SC2086
-      result="$seq/eval${SEGMENTER:+_$SEGMENTER}${PIPELINE:+_$PIPELINE}.json"
-      "$bin" eval --sequence "$seq" $segmenter $pipeline --threads "${THREADS:-2}" --out "$result" >>"$seq.log" 2>&1 ||
+      result="$seq/eval${SEGMENTER:+_$SEGMENTER}${PIPELINE:+_$PIPELINE}${HYPOTHESES:+_$HYPOTHESES}.json"
+      "$bin" eval --sequence "$seq" $segmenter $pipeline $hypotheses --threads "${THREADS:-2}" --out "$result" >>"$seq.log" 2>&1 ||
         { cat "$seq.log" >&2; exit 1; }
       evals+=("$result")
     done

@@ -21,6 +21,7 @@ binpick_add_test(test_pcd pcl_io)  # PCL's PCD reader and writer as the referenc
 binpick_add_test(test_perception pcl_features)  # PCL's CRH as the reference
 binpick_add_test(test_zoo)
 binpick_add_test(test_segmentation pcl_segmentation pcl_sample_consensus)  # real_scan.hpp: the table by PCL RANSAC
+binpick_add_test(test_ppf)
 binpick_add_test(test_estimator pcl_segmentation pcl_sample_consensus pcl_registration)
 binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus)
 binpick_add_test(test_robot)

@@ -120,14 +120,18 @@ class DepthGrid {
   std::vector<float> depth_;
 };
 
+// T_world_object of a float camera-frame pose, its rotation re-orthonormalized.
+Pose world_pose(const Eigen::Matrix4f& T_camera_object_f, const Pose& T_world_camera) {
+  Pose T_camera_object = Pose::Identity();
+  T_camera_object.matrix() = T_camera_object_f.cast<double>();
+  T_camera_object.linear() = Eigen::Quaterniond(T_camera_object.linear()).normalized().toRotationMatrix();
+  return T_world_camera * T_camera_object;
+}
+
 Detection to_detection(const Scored& w, int segment_id, const Pose& T_world_camera) {
   Detection d;
   d.segment_id = segment_id;
-  Pose T_camera_object = Pose::Identity();
-  T_camera_object.matrix() = w.T_camera_object.cast<double>();
-  // Re-orthonormalize the float rotation.
-  T_camera_object.linear() = Eigen::Quaterniond(T_camera_object.linear()).normalized().toRotationMatrix();
-  d.T_world_object = T_world_camera * T_camera_object;
+  d.T_world_object = world_pose(w.T_camera_object, T_world_camera);
   d.score = w.score();
   d.inlier_ratio = w.inlier_ratio;
   d.coverage = w.coverage;
@@ -167,7 +171,17 @@ struct CvfhCrhIcpEstimator::Impl {
   std::optional<PpfMatcher> ppf;                // with a point-pair source
   std::vector<Eigen::Vector3f> ppf_probe;       // model points that tell which segment a pose covers
 
-  bool uses_cvfh() const { return params.hypotheses != HypothesisSource::Ppf; }
+  // Whether the model under the two poses is apart: some probe point posed by one lies more
+  // than ambiguity_distance x the diameter from the surface posed by the other (either way).
+  // Poses related by a symmetry of the part put the same surface in the same place.
+  bool apart(const Eigen::Matrix4f& a, const Eigen::Matrix4f& b) const {
+    const float limit = static_cast<float>(params.ambiguity_distance * db.object_diameter());
+    const Eigen::Matrix4f a_to_b = b.inverse() * a, b_to_a = a.inverse() * b;
+    for (const auto& q : coarse_surface.points)
+      for (const Eigen::Matrix4f* T : {&a_to_b, &b_to_a})
+        if (model_icp->nearest_squared_distance((*T * q.homogeneous()).head<3>(), limit) > limit * limit) return true;
+    return false;
+  }
 
   // Point-pair poses over all the segments' points (camera frame), most votes first.
   std::vector<PpfPose> ppf_poses(const std::vector<Segment>& segments, const Pose& T_world_camera) const {
@@ -421,17 +435,66 @@ struct CvfhCrhIcpEstimator::Impl {
                               params.refine_max_distance);
       if (!acceptable(s, true)) return;
       Detection& d = detections[found[k]];
-      const int view = d.view;
-      d = to_detection(s, segment.id, T_world_camera);
-      d.view = view;
+      Detection shared = to_detection(s, segment.id, T_world_camera);
+      shared.view = d.view;
+      shared.alternatives = std::move(d.alternatives);
+      d = std::move(shared);
     });
+  }
+
+  // Estimation with its split rounds: the pieces of segments that hold touching objects are
+  // estimated again, up to split_rounds times.
+  EstimationResult estimate_rounds(const std::vector<Segment>& segments, const Pose& T_world_camera,
+                                   const CameraScene& camera_scene, bool cvfh, const std::vector<PpfPose>& ppf_poses) const {
+    std::vector<Segment> pieces;
+    EstimationResult result = estimate_round(segments, T_world_camera, camera_scene, cvfh, ppf_poses, false,
+                                             params.split_rounds > 0 ? &pieces : nullptr);
+    for (int round = 1; round <= params.split_rounds && !pieces.empty(); ++round) {
+      std::vector<Segment> next;
+      const auto more = estimate_round(pieces, T_world_camera, camera_scene, cvfh, ppf_poses, true,
+                                       round < params.split_rounds ? &next : nullptr);
+      result.detections.insert(result.detections.end(), more.detections.begin(), more.detections.end());
+      result.hypotheses += more.hypotheses;
+      result.descriptor_seconds += more.descriptor_seconds;
+      result.icp_seconds += more.icp_seconds;
+      pieces = std::move(next);
+    }
+    return result;
+  }
+
+  // The points of each segment that no detection explains (within inlier_distance of its
+  // posed model), as segments with the same ids; those holding less than split_min_share of
+  // their segment are left out.
+  std::vector<Segment> unexplained(const std::vector<Segment>& segments, const Pose& T_world_camera,
+                                   const std::vector<Detection>& detections) const {
+    std::vector<Segment> out(segments.size());
+    const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
+    binpick::detail::parallel_for(static_cast<int>(segments.size()), params.num_threads, [&](int s) {
+      const Segment& segment = segments[static_cast<std::size_t>(s)];
+      std::vector<Eigen::Isometry3f> T_object_world;
+      for (const auto& d : detections)
+        if (d.segment_id == segment.id) T_object_world.push_back(d.T_world_object.inverse().cast<float>());
+      Segment& rest = out[static_cast<std::size_t>(s)];
+      rest.id = segment.id;
+      for (const auto& p : segment.points) {
+        const bool explained = std::any_of(T_object_world.begin(), T_object_world.end(), [&](const Eigen::Isometry3f& T) {
+          return model_icp->nearest_squared_distance(T * p, static_cast<float>(params.inlier_distance)) <= limit2;
+        });
+        if (!explained) rest.points.push_back(p);
+      }
+      if (static_cast<double>(rest.points.size()) < params.split_min_share * static_cast<double>(segment.points.size()))
+        rest.points.clear();
+    });
+    out.erase(std::remove_if(out.begin(), out.end(), [](const Segment& s) { return s.points.empty(); }), out.end());
+    (void)T_world_camera;
+    return out;
   }
 
   // One round of estimation (stages 1-3); the segments that several touching objects may
   // fill go to `pieces` (split()).
   EstimationResult estimate_round(const std::vector<Segment>& segments, const Pose& T_world_camera,
-                                  const CameraScene& camera_scene, const std::vector<PpfPose>& ppf_poses, bool split_pieces,
-                                  std::vector<Segment>* pieces) const {
+                                  const CameraScene& camera_scene, bool cvfh, const std::vector<PpfPose>& ppf_poses,
+                                  bool split_pieces, std::vector<Segment>* pieces) const {
     EstimationResult result;
     if (segments.empty()) return result;
     const auto& im = *this;
@@ -452,7 +515,7 @@ struct CvfhCrhIcpEstimator::Impl {
       for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
       fine[k] = evenly_thinned(clouds[k], im.params.refine_points);
       segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
-      if (im.uses_cvfh()) per_segment[k] = im.hypotheses_for(s, clouds[k]);
+      if (cvfh) per_segment[k] = im.hypotheses_for(s, clouds[k]);
     });
     const auto from_ppf = im.assign_ppf(ppf_poses, clouds, segment_index);
     for (std::size_t k = 0; k < segments.size(); ++k) per_segment[k].insert(per_segment[k].end(), from_ppf[k].begin(), from_ppf[k].end());
@@ -539,28 +602,55 @@ struct CvfhCrhIcpEstimator::Impl {
     }
     // Stage 3, per segment in parallel: a finer ICP of the best candidates on all points; the
     // best score wins, and candidates within score_tie of it are ties, broken by the lower RMSE
-    // (usually the same pose basin: the more exact fit).
+    // (usually the same pose basin: the more exact fit). Then the winner's near-symmetric
+    // flips, refined the same way, compete, and those that do as well are its alternatives.
     std::vector<Scored> final(segments.size());
     std::vector<int> best(segments.size(), -1);
+    std::vector<std::vector<Eigen::Matrix4f>> alternatives(segments.size());
     binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
       const auto k = static_cast<std::size_t>(s);
       std::vector<Scored> refined;
-      for (int c : candidates[k])
-        refined.push_back(im.refine(scored[static_cast<std::size_t>(c)].T_camera_object, fine[k], clouds[k], *segment_index[k],
-                                    floor_camera, capture_grid, im.full_surface, im.params.refine_iterations,
-                                    im.params.refine_max_distance));
-      // Among the acceptable candidates (all of them when none is).
-      std::vector<bool> eligible(refined.size());
-      for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = im.acceptable(refined[c], split_pieces);
-      if (std::none_of(eligible.begin(), eligible.end(), [](bool e) { return e; })) eligible.assign(refined.size(), true);
+      std::vector<int> source;  // the hypothesis each refined candidate came from
+      const auto refine_fine = [&](const Eigen::Matrix4f& T, int from) {
+        refined.push_back(im.refine(T, fine[k], clouds[k], *segment_index[k], floor_camera, capture_grid, im.full_surface,
+                                    im.params.refine_iterations, im.params.refine_max_distance));
+        source.push_back(from);
+      };
+      for (int c : candidates[k]) refine_fine(scored[static_cast<std::size_t>(c)].T_camera_object, c);
       double top = 0.0;
-      for (std::size_t c = 0; c < refined.size(); ++c)
-        if (eligible[c]) top = std::max(top, refined[c].score());
+      // The winner among the acceptable candidates (all of them when none is); sets `top`.
+      const auto select = [&] {
+        std::vector<bool> eligible(refined.size());
+        for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = im.acceptable(refined[c], split_pieces);
+        if (std::none_of(eligible.begin(), eligible.end(), [](bool e) { return e; })) eligible.assign(refined.size(), true);
+        top = 0.0;
+        for (std::size_t c = 0; c < refined.size(); ++c)
+          if (eligible[c]) top = std::max(top, refined[c].score());
+        int winner = -1;
+        for (std::size_t c = 0; c < refined.size(); ++c) {
+          if (!eligible[c] || refined[c].score() < top - im.params.score_tie) continue;
+          if (winner < 0 || refined[c].rmse < refined[static_cast<std::size_t>(winner)].rmse) winner = static_cast<int>(c);
+        }
+        return winner;
+      };
+      int winner = select();
+      if (winner < 0) return;
+      if (im.params.flip_candidates && im.acceptable(refined[static_cast<std::size_t>(winner)], split_pieces)) {
+        const Eigen::Matrix4f T = refined[static_cast<std::size_t>(winner)].T_camera_object;
+        for (const Eigen::Matrix4f& flip : im.flips) refine_fine(T * flip, source[static_cast<std::size_t>(winner)]);
+        winner = select();
+      }
+      final[k] = refined[static_cast<std::size_t>(winner)];
+      best[k] = source[static_cast<std::size_t>(winner)];
+      // Honest ambiguity: acceptable candidates within ambiguity_margin of the best score that
+      // put the model elsewhere (not a symmetry of the part).
+      std::vector<Eigen::Matrix4f> kept{final[k].T_camera_object};
       for (std::size_t c = 0; c < refined.size(); ++c) {
-        if (!eligible[c] || refined[c].score() < top - im.params.score_tie) continue;
-        if (best[k] < 0 || refined[c].rmse < final[k].rmse) {
-          final[k] = refined[c];
-          best[k] = candidates[k][c];
+        if (!im.acceptable(refined[c], split_pieces) || refined[c].score() < top - im.params.ambiguity_margin) continue;
+        const auto& T = refined[c].T_camera_object;
+        if (std::all_of(kept.begin(), kept.end(), [&](const Eigen::Matrix4f& K) { return im.apart(T, K); })) {
+          kept.push_back(T);
+          alternatives[k].push_back(T);
         }
       }
     });
@@ -570,6 +660,7 @@ struct CvfhCrhIcpEstimator::Impl {
       if (acceptable(final[s], split_pieces)) {
         Detection d = to_detection(final[s], segments[s].id, T_world_camera);
         d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
+        for (const auto& T : alternatives[s]) d.alternatives.push_back(world_pose(T, T_world_camera));
         result.detections.push_back(d);
       } else if (pieces) {
         split(segments[s], clouds[s], final[s], *pieces);
@@ -583,12 +674,12 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     : impl_(std::make_unique<Impl>()) {
   if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.score_points < 100 || params.refine_points < 3 || params.screen_keep < 0 ||
       params.screen_iterations < 1 || params.extra_rolls < 0 ||
-      params.refine_candidates < 1 || !(params.ppf_normal_radius > 0) || params.ppf_poses_per_segment < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
+      params.refine_candidates < 1 || !(params.ambiguity_margin >= 0) || !(params.ambiguity_distance > 0) || !(params.ppf_normal_radius > 0) || params.ppf_poses_per_segment < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
       !(params.free_space_cell > 0) || params.free_space_margin < 0 || !(params.max_free_space_violation >= 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
       params.min_coverage < 0 || params.min_coverage > 1 || params.split_rounds < 0 || !(params.split_min_coverage >= 0) ||
       params.split_min_coverage > 1 || !(params.split_min_share > 0) || params.split_min_share > 0.5)
-    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
+    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, ambiguity_margin >= 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
                                                "min_inlier_ratio and min_coverage in [0, 1], split_rounds >= 0, split_min_coverage in [0, 1], split_min_share in (0, 0.5]");
   impl_->db = std::move(database);
   impl_->params = params;
@@ -634,6 +725,12 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     if (impl_->db.oriented_surface().size() < 3) throw InputError("parameter", "views", "the view database has no oriented surface for point-pair features");
     PpfParams ppf = params.ppf;
     ppf.num_threads = params.num_threads;
+    if (getenv("PPF_STRIDE")) ppf.reference_stride = atoi(getenv("PPF_STRIDE"));
+    if (getenv("PPF_MARGIN")) ppf.neighbour_margin = atof(getenv("PPF_MARGIN"));
+    if (getenv("PPF_ANGLE")) ppf.angle_step_deg = atof(getenv("PPF_ANGLE"));
+    if (getenv("PPF_SAMPLING")) ppf.sampling = atof(getenv("PPF_SAMPLING"));
+    if (getenv("PPF_NORMAL")) ppf.subsample_normal_deg = atof(getenv("PPF_NORMAL"));
+    if (getenv("PPF_SHARE")) ppf.min_votes_share = atof(getenv("PPF_SHARE"));
     impl_->ppf.emplace(impl_->db.oriented_surface(), impl_->db.object_diameter(), ppf);
     const auto& model_points = impl_->ppf->model().points;
     const std::size_t stride = std::max<std::size_t>(1, model_points.size() / 100);
@@ -666,23 +763,32 @@ const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->param
 
 EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
                                                const Scene& scene) const {
-  const Impl::CameraScene camera_scene(scene, T_world_camera, impl_->params);
-  const auto t0 = Clock::now();
-  const std::vector<PpfPose> ppf_poses = impl_->ppf_poses(segments, T_world_camera);
-  const double ppf_seconds = seconds_since(t0);
-  std::vector<Segment> pieces;
-  EstimationResult result = impl_->estimate_round(segments, T_world_camera, camera_scene, ppf_poses, false,
-                                                  impl_->params.split_rounds > 0 ? &pieces : nullptr);
-  result.descriptor_seconds += ppf_seconds;
-  for (int round = 1; round <= impl_->params.split_rounds && !pieces.empty(); ++round) {
-    std::vector<Segment> next;
-    const auto more = impl_->estimate_round(pieces, T_world_camera, camera_scene, ppf_poses, true,
-                                            round < impl_->params.split_rounds ? &next : nullptr);
+  const auto& im = *impl_;
+  const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);
+  EstimationResult result;
+  const auto add = [&](const EstimationResult& more) {
     result.detections.insert(result.detections.end(), more.detections.begin(), more.detections.end());
     result.hypotheses += more.hypotheses;
     result.descriptor_seconds += more.descriptor_seconds;
     result.icp_seconds += more.icp_seconds;
-    pieces = std::move(next);
+  };
+  const auto with_ppf = [&](const std::vector<Segment>& of, bool cvfh) {
+    const auto t0 = Clock::now();
+    const std::vector<PpfPose> poses = im.ppf_poses(of, T_world_camera);
+    result.descriptor_seconds += seconds_since(t0);
+    add(im.estimate_rounds(of, T_world_camera, camera_scene, cvfh, poses));
+  };
+  switch (im.params.hypotheses) {
+    case HypothesisSource::Cvfh: add(im.estimate_rounds(segments, T_world_camera, camera_scene, true, {})); break;
+    case HypothesisSource::Ppf: with_ppf(segments, false); break;
+    case HypothesisSource::CvfhAndPpf:
+      if (getenv("PPF_CASCADE")) {
+        add(im.estimate_rounds(segments, T_world_camera, camera_scene, true, {}));
+        with_ppf(im.unexplained(segments, T_world_camera, result.detections), false);
+      } else {
+        with_ppf(segments, true);
+      }
+      break;
   }
   for (const auto& segment : segments) impl_->share_out(segment, T_world_camera, camera_scene, result.detections);
   // In segment order; the pieces of one segment in the order found.

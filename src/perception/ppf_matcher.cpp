@@ -73,7 +73,7 @@ struct PpfMatcher::Impl {
   // The hash table of model pairs, as compressed rows: key -> [offsets[key], offsets[key + 1]).
   struct Entry {
     std::uint32_t reference;
-    float alpha;
+    int rotation;  // bin of the model pair's angle about the reference normal
   };
   std::vector<std::uint32_t> offsets;
   std::vector<Entry> entries;
@@ -102,7 +102,7 @@ struct PpfMatcher::Impl {
         std::array<float, 4> f;
         if (j == i || !feature(model.points[i], model.normals[i], model.points[j], model.normals[j], step, angle_step, f)) continue;
         const int k = key({static_cast<int>(f[0]), static_cast<int>(f[1]), static_cast<int>(f[2]), static_cast<int>(f[3])});
-        if (k >= 0) pairs.push_back({k, {static_cast<std::uint32_t>(i), frame.alpha(model.points[j])}});
+        if (k >= 0) pairs.push_back({k, {static_cast<std::uint32_t>(i), rotation_bin(frame.alpha(model.points[j]))}});
       }
     }
     offsets.assign(static_cast<std::size_t>(keys()) + 1, 0);
@@ -140,10 +140,10 @@ struct PpfMatcher::Impl {
         other[a] = frac < margin ? base[a] - 1 : frac > 1.0f - margin ? base[a] + 1 : base[a];
       }
       const int base_key = key(base);
-      const float alpha_scene = frame.alpha(hit.point);
+      const int rotation_scene = rotation_bin(frame.alpha(hit.point));
       // Vidal's duplicate check: a (feature bin, rotation bin) of this reference votes once.
       if (base_key >= 0) {
-        const std::uint32_t bit = 1u << static_cast<unsigned>(rotation_bin(alpha_scene) % 32);
+        const std::uint32_t bit = 1u << static_cast<unsigned>(rotation_scene);
         std::uint32_t& mask = s.voted[static_cast<std::size_t>(base_key)];
         if (mask & bit) continue;
         if (mask == 0) s.touched_keys.push_back(base_key);
@@ -162,7 +162,10 @@ struct PpfMatcher::Impl {
         if (kk < 0) continue;
         for (std::uint32_t e = offsets[static_cast<std::size_t>(kk)]; e < offsets[static_cast<std::size_t>(kk) + 1]; ++e) {
           const Entry& entry = entries[e];
-          const int cell = static_cast<int>(entry.reference) * bins + rotation_bin(alpha_scene - entry.alpha);
+          // The rotation from the model pair to the scene pair: alpha_scene - alpha_model (in bins).
+          int rotation = rotation_scene - entry.rotation;
+          rotation += rotation < 0 ? bins : 0;
+          const int cell = static_cast<int>(entry.reference) * bins + rotation;
           if (s.votes[static_cast<std::size_t>(cell)]++ == 0) s.touched_votes.push_back(cell);
         }
       }
@@ -178,7 +181,7 @@ struct PpfMatcher::Impl {
     s.touched_keys.clear();
     if (best < 0) return {Eigen::Matrix4f::Identity(), 0};
     const int m = best / bins;
-    const float alpha = -kPi + (static_cast<float>(best % bins) + 0.5f) * 2 * kPi / static_cast<float>(bins);
+    const float alpha = static_cast<float>(best % bins) * 2 * kPi / static_cast<float>(bins);  // a difference of bin centres
     // T_scene_model = T_scene_local * Rx(alpha) * T_local_model (Drost eq. 2).
     const Eigen::Matrix4f T = frame.to_local().inverse() * rotation_about_x(alpha) * model_to_local[static_cast<std::size_t>(m)];
     return {T, most};

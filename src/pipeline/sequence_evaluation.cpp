@@ -25,6 +25,9 @@ void add(FrameEvaluation& total, const FrameEvaluation& f) {
   total.segments += f.segments;
   total.detections += f.detections;
   total.correct += f.correct;
+  total.ambiguous += f.ambiguous;
+  total.confidently_wrong += f.confidently_wrong;
+  total.wrong_with_right_alternative += f.wrong_with_right_alternative;
   total.found += f.found;
   total.found_visible += f.found_visible;
   total.well_segmented_visible += f.well_segmented_visible;
@@ -125,6 +128,7 @@ perception::IncrementalResult recognize_with(const perception::PclReferenceEstim
 double SequenceEvaluation::recall_visible() const { return ratio(total.found_visible, total.visible_objects, 1.0); }
 double SequenceEvaluation::recall_all() const { return ratio(total.found, total.objects, 1.0); }
 double SequenceEvaluation::precision() const { return ratio(total.correct, total.detections, 1.0); }
+double SequenceEvaluation::confidently_wrong_share() const { return ratio(total.confidently_wrong, total.detections, 0.0); }
 double SequenceEvaluation::mean_translation_error() const {
   return total.correct > 0 ? total.translation_error_sum / total.correct : 0.0;
 }
@@ -193,7 +197,8 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
     std::vector<perception::Detection> detections;
     for (const auto& o : step.objects) {
       detections.push_back(o.detection);
-      f.detection_results.push_back({o.detection.segment_id, o.detection.score, o.reused});
+      f.detection_results.push_back({o.detection.segment_id, o.detection.score, o.detection.ambiguous(), o.detection.inlier_ratio, o.detection.coverage,
+                                     o.detection.free_space_violation, o.reused});
     }
 
     // Errors of every detection against every object under the symmetry group. Pairs whose
@@ -261,6 +266,23 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
       f.translation_error_sum += (T_d.translation() - T_o.translation()).norm();
       f.rotation_error_sum += perception::rotation_error(T_d, T_o);
     }
+    // Wrong detections: flagged as ambiguous (and whether an alternative was right), or not.
+    for (std::size_t d = 0; d < D; ++d) {
+      const auto& r = f.detection_results[d];
+      f.ambiguous += r.ambiguous;
+      if (r.object >= 0) continue;
+      if (!r.ambiguous) {
+        ++f.confidently_wrong;
+        continue;
+      }
+      const bool right = std::any_of(detections[d].alternatives.begin(), detections[d].alternatives.end(), [&](const Pose& T) {
+        return std::any_of(truth.objects.begin(), truth.objects.end(), [&](const io::ObjectTruth& o) {
+          return (T.translation() - o.T_world_object.translation()).norm() < 2.5 * diameter &&
+                 perception::add_symmetric_error(model, T, o.T_world_object, symmetries).error < params.correct_fraction * diameter;
+        });
+      });
+      f.wrong_with_right_alternative += right;
+    }
     // Reuses judged by the true motion of the nearest object since the previous frame.
     for (const auto& r : f.detection_results) {
       if (!r.reused) continue;
@@ -307,6 +329,10 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
            {"recall_visible", ratio(f.found_visible, f.visible_objects, 1.0)},
            {"recall_all", ratio(f.found, f.objects, 1.0)},
            {"precision", ratio(f.correct, f.detections, 1.0)},
+           {"ambiguous", f.ambiguous},
+           {"confidently_wrong", f.confidently_wrong},
+           {"confidently_wrong_share", ratio(f.confidently_wrong, f.detections, 0.0)},
+           {"wrong_with_right_alternative", f.wrong_with_right_alternative},
            {"mean_translation_error_m", f.correct ? f.translation_error_sum / f.correct : 0.0},
            {"mean_rotation_error_deg", f.correct ? f.rotation_error_sum / f.correct * 180.0 / M_PI : 0.0},
            {"bop_targets", f.bop_targets},
@@ -340,6 +366,10 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
     for (const auto& d : f.detection_results)
       j["per_detection"].push_back({{"segment", d.segment},
                                     {"score", d.score},
+                                    {"ambiguous", d.ambiguous},
+                                    {"inlier_ratio", d.inlier_ratio},
+                                    {"coverage", d.coverage},
+                                    {"free_space_violation", d.free_space_violation},
                                     {"reused", d.reused},
                                     {"object", d.object},
                                     {"nearest_object", d.nearest_object},

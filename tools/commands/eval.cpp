@@ -46,12 +46,13 @@ int run_eval(const EvalOptions& o) {
   if (o.out) pipeline::save_evaluation(e, *o.out);
   const auto& t = e.total;
   const double frames = static_cast<double>(std::max<std::size_t>(1, e.frames.size()));
-  std::printf("%s: %zu frames (%s), recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, error %.1f mm %.2f deg; "
+  std::printf("%s: %zu frames (%s), recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, "
+              "ambiguous %d, confidently wrong %d (%.3f), error %.1f mm %.2f deg; "
               "BOP AR %.3f (MSSD %.3f, MSPD %.3f; %d symmetries); "
               "well segmented %.3f; per frame: segmentation %.3f s, descriptors %.3f s, ICP %.3f s, verification %.3f s, "
               "total %.3f s\n",
               o.sequence.string().c_str(), e.frames.size(), (o.pipeline + ", " + o.mode).c_str(), e.recall_visible(), e.recall_all(),
-              e.precision(), 1000 * e.mean_translation_error(), e.mean_rotation_error() * 180 / M_PI, e.ar(), e.ar_mssd(),
+              e.precision(), t.ambiguous, t.confidently_wrong, e.confidently_wrong_share(), 1000 * e.mean_translation_error(), e.mean_rotation_error() * 180 / M_PI, e.ar(), e.ar_mssd(),
               e.ar_mspd(), e.symmetries,
               t.visible_objects ? static_cast<double>(t.well_segmented_visible) / t.visible_objects : 1.0,
               t.segmentation_seconds / frames, t.descriptor_seconds / frames, t.icp_seconds / frames,

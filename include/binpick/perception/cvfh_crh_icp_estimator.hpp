@@ -26,6 +26,10 @@ struct Detection {
   double free_space_violation = 0.0;  ///< of that visible surface, where the camera saw through it (Scene)
   double rmse = 0.0;          ///< [m] of those inliers
   int view = -1;              ///< database view the winning hypothesis came from (-1: point-pair features)
+  /// Other poses that explain the measurement as well (EstimatorParams::ambiguity_margin) with
+  /// the part elsewhere (not by a symmetry): from this view the pose is ambiguous.
+  std::vector<Pose> alternatives;
+  bool ambiguous() const { return !alternatives.empty(); }
 };
 
 /// Where pose hypotheses come from: CVFH + CRH per segment (the paper's), point-pair features
@@ -60,6 +64,10 @@ struct EstimatorParams {
   /// inlier_distance), also used for the floor test. The final refinement uses all of them.
   int score_points = 500;
   double score_tie = 0.03;             ///< refined candidates this close to the best score: lowest RMSE wins
+  /// Refined, acceptable candidates this close to the best score whose posed model lies more
+  /// than ambiguity_distance x the diameter away from the winner's somewhere are its alternatives.
+  double ambiguity_margin = 0.05;
+  double ambiguity_distance = 0.1;
   /// The best candidates' half turns about the model's principal axes (through its centroid)
   /// compete too: a flipped box-like part shows a partial view much like the right one.
   bool flip_candidates = true;

@@ -49,6 +49,8 @@ struct ObjectEvaluation {
 struct DetectionEvaluation {
   int segment = -1;
   double score = 0.0;
+  bool ambiguous = false;
+  double inlier_ratio = 0.0, coverage = 0.0, free_space_violation = 0.0;  ///< perception::Detection's
   bool reused = false;        ///< pose reused from the previous frame
   int object = -1;            ///< the object it was matched to, or -1 (a false positive)
   int nearest_object = -1;    ///< the object of smallest pose error (also when unmatched)
@@ -64,6 +66,9 @@ struct FrameEvaluation {
   int segments = 0;
   int detections = 0;
   int correct = 0;          ///< detections matched one-to-one to an object within the error bound
+  int ambiguous = 0;        ///< detections that gave alternative poses (perception::Detection::ambiguous())
+  int confidently_wrong = 0;  ///< detections not matched and not ambiguous
+  int wrong_with_right_alternative = 0;  ///< ambiguous detections not matched, one of whose alternatives is right
   int found = 0;            ///< objects matched
   int found_visible = 0;    ///< visible objects matched
   /// Segmentation quality against the per-pixel ground truth: visible objects with a
@@ -104,6 +109,7 @@ struct SequenceEvaluation {
   double recall_visible() const;  ///< found_visible / visible_objects
   double recall_all() const;      ///< found / objects
   double precision() const;       ///< correct / detections (1 when nothing was detected)
+  double confidently_wrong_share() const;  ///< confidently_wrong / detections (0 when nothing was detected)
   double mean_translation_error() const;  ///< [m]
   double mean_rotation_error() const;     ///< [rad]
   double ar_mssd() const;  ///< BOP's average recall over the MSSD thresholds
