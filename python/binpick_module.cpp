@@ -85,6 +85,10 @@ py::list detections(const StepResult& s) {
     d["id"] = t.id;
     d["T_world_object"] = to_array(t.detection.T_world_object);
     d["score"] = t.detection.score;
+    d["ambiguous"] = t.detection.ambiguous();
+    py::list alternatives;
+    for (const auto& T : t.detection.alternatives) alternatives.append(to_array(T));
+    d["alternatives"] = alternatives;
     d["reused"] = t.reused;
     d["segment"] = t.detection.segment_id;
     out.append(d);
@@ -191,13 +195,17 @@ PYBIND11_MODULE(_binpick, m) {
               item["segment"] = d.segment_id;
               item["T_world_object"] = to_array(d.T_world_object);
               item["score"] = d.score;
+              item["ambiguous"] = d.ambiguous();
+              py::list alternatives;
+              for (const auto& T_alternative : d.alternatives) alternatives.append(to_array(T_alternative));
+              item["alternatives"] = alternatives;
               out.append(item);
             }
             return out;
           },
           py::arg("segments_world"), py::arg("T_world_camera"),
           "The accepted detections of segments (each N x 3, world frame) of a capture taken from T_world_camera: "
-          "[{segment, T_world_object (4 x 4), score}].");
+          "[{segment, T_world_object (4 x 4), score, ambiguous, alternatives (4 x 4 each)}].");
 
   py::class_<StepResult>(m, "StepResult", "One picking step's result.")
       .def_property_readonly("step", [](const StepResult& s) { return s.result.step; })

@@ -339,7 +339,7 @@ TEST(DetectionsIo, RoundTrip) {
   f.cloud = "frame_000.pcd";
   f.T_world_camera = some_pose();
   f.segments = 3;
-  f.detections.push_back({2, some_pose().inverse(), 0.9, 0.9, 0.0012, 17});
+  f.detections.push_back({2, some_pose().inverse(), 0.9, 0.9, 0.0012, 17, {some_pose(), some_pose().inverse()}});
   f.warnings.push_back("something odd");
   bio::save_detections(f, dir.path() / "d.json");
   const auto back = bio::load_detections(dir.path() / "d.json");
@@ -348,9 +348,23 @@ TEST(DetectionsIo, RoundTrip) {
   EXPECT_EQ(back.detections[0].segment, 2);
   EXPECT_EQ(back.detections[0].view, 17);
   EXPECT_TRUE(back.detections[0].T_world_object.isApprox(f.detections[0].T_world_object, 1e-12));
+  ASSERT_EQ(back.detections[0].alternatives.size(), 2u);
+  EXPECT_TRUE(back.detections[0].alternatives[1].isApprox(some_pose().inverse(), 1e-12));
   EXPECT_EQ(back.warnings, f.warnings);
   write_text(dir.path() / "bad.json", R"({"format_version": 1, "cloud": "x", "segments": 1, "detections": []})");
   EXPECT_THROW(bio::load_detections(dir.path() / "bad.json"), binpick::InputError);  // no T_world_camera
+  // An alternative that is not a rigid transform is named by its place.
+  const std::string pose = "[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]";
+  write_text(dir.path() / "bad.json", R"({"format_version": 1, "cloud": "x", "segments": 1, "T_world_camera": )" + pose +
+                                          R"(, "detections": [{"segment": 0, "T_world_object": )" + pose +
+                                          R"(, "score": 1, "inlier_ratio": 1, "rmse": 0, "view": 0, "alternatives": [)" + pose +
+                                          R"(, [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]]}]})");
+  try {
+    bio::load_detections(dir.path() / "bad.json");
+    ADD_FAILURE() << "no error";
+  } catch (const binpick::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("detections[0].alternatives[1]"), std::string::npos) << e.what();
+  }
 }
 
 TEST(AtomicFile, FileSystemFailuresAreIoErrorsAndLeaveTheTargetAsItWas) {

@@ -76,7 +76,7 @@ double rotation_deg(const Pose& a, const Pose& b) {
 TEST(OrientedPoints, SubsamplingKeepsDifferentNormalsOfOneVoxelApart) {
   // Four points in one 1 cm voxel: two facing +z, one +x (90 degrees off), one 10 degrees off +z.
   bp::OrientedPoints in;
-  const Eigen::Vector3f tilted = Eigen::AngleAxisf(10 * M_PI / 180, Eigen::Vector3f::UnitX()) * Eigen::Vector3f::UnitZ();
+  const Eigen::Vector3f tilted = Eigen::AngleAxisf(static_cast<float>(10 * M_PI / 180), Eigen::Vector3f::UnitX()) * Eigen::Vector3f::UnitZ();
   in.points = {{0.001f, 0.001f, 0.001f}, {0.003f, 0.001f, 0.001f}, {0.002f, 0.005f, 0.002f}, {0.005f, 0.005f, 0.005f}};
   in.normals = {Eigen::Vector3f::UnitZ(), Eigen::Vector3f::UnitZ(), Eigen::Vector3f::UnitX(), tilted};
   const auto out = bp::subsample_oriented(in, 0.01, 30.0);

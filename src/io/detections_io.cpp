@@ -14,13 +14,18 @@ void save_detections(const DetectionsFile& f, const std::filesystem::path& path)
   j["T_world_camera"] = internal::pose_to_json(f.T_world_camera);
   j["segments"] = f.segments;
   j["detections"] = Json::array();
-  for (const auto& d : f.detections)
+  for (const auto& d : f.detections) {
+    Json alternatives = Json::array();
+    for (const auto& T : d.alternatives) alternatives.push_back(internal::pose_to_json(T));
     j["detections"].push_back({{"segment", d.segment},
                                {"T_world_object", internal::pose_to_json(d.T_world_object)},
                                {"score", d.score},
                                {"inlier_ratio", d.inlier_ratio},
                                {"rmse", d.rmse},
-                               {"view", d.view}});
+                               {"view", d.view},
+                               {"ambiguous", !d.alternatives.empty()},
+                               {"alternatives", alternatives}});
+  }
   j["timings_s"] = {{"segmentation", f.segmentation_seconds}, {"descriptors", f.descriptor_seconds}, {"icp", f.icp_seconds}};
   j["warnings"] = f.warnings;
   internal::write_json_file(j, path);
@@ -45,6 +50,12 @@ DetectionsFile load_detections(const std::filesystem::path& path) {
     r.inlier_ratio = field<double>(d, "inlier_ratio", s, name);
     r.rmse = field<double>(d, "rmse", s, name);
     r.view = field<int>(d, "view", s, name);
+    if (d.contains("alternatives")) {
+      if (!d["alternatives"].is_array()) throw InputError(s, name + ".alternatives", "expected a list of poses");
+      for (std::size_t a = 0; a < d["alternatives"].size(); ++a)
+        r.alternatives.push_back(
+            internal::pose_from_json(d["alternatives"][a], s, name + ".alternatives[" + std::to_string(a) + "]"));
+    }
     f.detections.push_back(r);
   }
   if (j.contains("timings_s")) {

@@ -29,14 +29,19 @@ internal::Json report_json(const PickStepResult& r) {
   j["T_world_camera"] = internal::pose_to_json(r.T_world_camera);
   j["sensor_correction"] = internal::pose_to_json(rec.correction);
   j["detections"] = Json::array();
-  for (const auto& o : rec.objects)
+  for (const auto& o : rec.objects) {
+    Json alternatives = Json::array();
+    for (const auto& T : o.detection.alternatives) alternatives.push_back(internal::pose_to_json(T));
     j["detections"].push_back({{"id", o.id},
                                {"segment", o.detection.segment_id},
                                {"T_world_object", internal::pose_to_json(o.detection.T_world_object)},
                                {"score", o.detection.score},
                                {"inlier_ratio", o.detection.inlier_ratio},
                                {"coverage", o.detection.coverage},
+                               {"ambiguous", o.detection.ambiguous()},
+                               {"alternatives", alternatives},
                                {"reused", o.reused}});
+  }
   j["gone"] = rec.gone;
   j["memory_points"] = rec.memory.points_world.size();  // the merged cloud the next step starts from
   j["previous_segments"] = Json::array();

@@ -20,6 +20,8 @@ struct DetectionRecord {
   double inlier_ratio = 0.0;
   double rmse = 0.0;  ///< [m]
   int view = -1;      ///< database view of the winning hypothesis
+  /// Poses that explain the capture as well with the part elsewhere (an ambiguous detection)
+  std::vector<Pose> alternatives;
 };
 
 struct DetectionsFile {
