@@ -731,6 +731,7 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     if (getenv("PPF_SAMPLING")) ppf.sampling = atof(getenv("PPF_SAMPLING"));
     if (getenv("PPF_NORMAL")) ppf.subsample_normal_deg = atof(getenv("PPF_NORMAL"));
     if (getenv("PPF_SHARE")) ppf.min_votes_share = atof(getenv("PPF_SHARE"));
+    if (getenv("PPF_MAXPTS")) ppf.max_model_points = atoi(getenv("PPF_MAXPTS"));
     impl_->ppf.emplace(impl_->db.oriented_surface(), impl_->db.object_diameter(), ppf);
     const auto& model_points = impl_->ppf->model().points;
     const std::size_t stride = std::max<std::size_t>(1, model_points.size() / 100);

@@ -218,7 +218,7 @@ struct PpfMatcher::Impl {
 
 PpfMatcher::PpfMatcher(const OrientedPoints& model, double diameter, PpfParams params) : impl_(std::make_unique<Impl>()) {
   if (!(params.sampling > 0 && params.sampling < 1) || !(params.angle_step_deg > 0 && params.angle_step_deg <= 90) ||
-      params.rotation_bins < 4 || params.rotation_bins > 32 || params.reference_stride < 1 ||
+      params.rotation_bins < 4 || params.rotation_bins > 32 || params.reference_stride < 1 || params.max_model_points < 3 ||
       !(params.subsample_normal_deg > 0) || !(params.neighbour_margin >= 0 && params.neighbour_margin < 0.5) ||
       !(params.cluster_distance > 0) || !(params.cluster_angle_deg > 0) ||
       !(params.min_votes_share >= 0 && params.min_votes_share <= 1) || params.max_poses < 1)
@@ -234,10 +234,14 @@ PpfMatcher::PpfMatcher(const OrientedPoints& model, double diameter, PpfParams p
   im.params = params;
   im.diameter = diameter;
   im.step = static_cast<float>(params.sampling * diameter);
+  im.model = subsample_oriented(model, im.step, params.subsample_normal_deg);
+  while (im.model.size() > static_cast<std::size_t>(params.max_model_points)) {
+    im.step *= 1.1f;
+    im.model = subsample_oriented(model, im.step, params.subsample_normal_deg);
+  }
   im.angle_step = static_cast<float>(params.angle_step_deg * M_PI / 180.0);
   im.angle_bins = static_cast<int>(std::floor(kPi / im.angle_step)) + 1;
-  im.distance_bins = static_cast<int>(std::floor(1.0 / params.sampling)) + 2;
-  im.model = subsample_oriented(model, im.step, params.subsample_normal_deg);
+  im.distance_bins = static_cast<int>(std::floor(diameter / im.step)) + 2;
   if (im.model.size() < 3) throw InputError("parameter", "ppf", "fewer than 3 model points after subsampling");
   im.build_table();
 }

@@ -28,6 +28,10 @@ struct PpfParams {
   /// [x object diameter] model and scene subsampling, and the feature's distance step
   /// (Drost's 0.05; Vidal's as well).
   double sampling = 0.05;
+  /// The cost of voting grows with the square of the model's points: where the sampling
+  /// leaves more than this many (a large surface for its diameter: a cup's inside and
+  /// outside), the step grows until it leaves no more.
+  int max_model_points = 400;
   double angle_step_deg = 12.0;  ///< the feature's angle step (Drost: 30 bins over a turn)
   int rotation_bins = 30;        ///< of the vote's rotation about the reference normal
   int reference_stride = 5;      ///< every n-th subsampled scene point is a reference point (Drost: 5)
@@ -68,7 +72,8 @@ class PpfMatcher {
 
   /// The model after subsampling (object frame).
   const OrientedPoints& model() const;
-  /// [m] the distance step: subsampling voxel and feature distance quantum.
+  /// [m] the distance step: subsampling voxel and feature distance quantum (sampling x the
+  /// diameter, or more for max_model_points).
   double step() const;
   const PpfParams& params() const;
 
