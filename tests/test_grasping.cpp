@@ -632,6 +632,36 @@ TEST(GraspSelection, ClutterInAFingersPathMakesTheOtherGraspWinAndTheRobotReache
   }
 }
 
+TEST(GraspSelection, AnAmbiguousObjectIsTakenByAGraspThatHoldsItInEveryAlternativePose) {
+  // The 3 x 6 cm block, or (the alternative) the block turned a quarter about its vertical: the
+  // 5 cm grasp across x would land its open fingers on the turned block (6 cm along x); the
+  // 8 cm grasp across y holds either. The baseline takes the first feasible grasp (across x)
+  // of an unambiguous block, and the grasp across y of the ambiguous one.
+  const auto cell = default_cell();
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);
+  bpl::GraspSelectionParams params;
+  params.turn_towards_down = false;  // the grasps as given
+  const bpl::GraspSelector baseline(cell.robot, cell.bin, cell.table, volume, params);
+  const Pose T = at(cell.bin, 0.0, 0.0, 0.01);
+  const Pose turned = T * Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ());
+  const auto plain = baseline.choose({{1, T}}, block_grasps(), block_points(), {});
+  ASSERT_TRUE(plain.found());
+  EXPECT_EQ(plain.candidates.front().grasp, 0);
+  const auto ambiguous = baseline.choose({{1, T, {}, {turned}}}, block_grasps(), block_points(), {});
+  ASSERT_TRUE(ambiguous.found());
+  EXPECT_EQ(ambiguous.candidates.front().grasp, 1);
+  EXPECT_TRUE(ambiguous.candidates.front().holds_for_alternatives);
+  const auto across_x = *std::find_if(ambiguous.candidates.begin(), ambiguous.candidates.end(),
+                                      [](const auto& c) { return c.grasp == 0; });
+  EXPECT_FALSE(across_x.holds_for_alternatives);
+  // An alternative the pads miss altogether (the block 10 cm away) leaves no grasp that holds
+  // both: the choice is still made, and says so.
+  const auto apart = baseline.choose({{1, T, {}, {at(cell.bin, 0.1, 0.0, 0.01)}}}, block_grasps(), block_points(), {});
+  ASSERT_TRUE(apart.found());
+  EXPECT_FALSE(apart.candidates.front().holds_for_alternatives);
+  EXPECT_EQ(apart.candidates.front().grasp, 0);
+}
+
 TEST(GraspSelection, BaselineTakesTheHighestObjectAndReportsUnreachableOnes) {
   const auto cell = default_cell();
   const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);

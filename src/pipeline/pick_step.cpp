@@ -65,7 +65,7 @@ internal::Json report_json(const PickStepResult& r) {
     const auto candidate_json = [&](const planning::GraspCandidate& c) {
       Json g = {{"object_id", c.object_id}, {"grasp", c.grasp}, {"turn_deg", c.turn_deg}, {"half_turned", c.half_turned}, {"T_world_tool", internal::pose_to_json(c.T_world_tool)},
                 {"opening", c.opening}, {"height", c.height}, {"clearance", c.clearance}, {"points_in_swept_volume", c.feature.points_in_volume},
-                {"approach_deg", c.feature.approach_angle * 180 / M_PI}};
+                {"approach_deg", c.feature.approach_angle * 180 / M_PI}, {"holds_for_alternatives", c.holds_for_alternatives}};
       if (c.probability >= 0) g["probability"] = c.probability, g["index"] = c.index;
       if (c.rejection == planning::GraspRejection::None) g["joints"] = joints_json(c.q);
       else g["rejection"] = planning::to_string(c.rejection), g["reason"] = c.reason;

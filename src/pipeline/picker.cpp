@@ -190,7 +190,7 @@ void Picker::choose_grasp(PickStepResult& r) {
       ++r.given_up;
       continue;
     }
-    detected.push_back({o.id, o.detection.T_world_object});
+    detected.push_back({o.id, o.detection.T_world_object, {}, o.detection.alternatives});
   }
   add_wall_grasps(im.cell, robot.sampler, detected, im.params.num_threads);
   // A failed grasp is not retried on an object that kept its id (its pose was reused).

@@ -165,6 +165,8 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   // the bin depth, its own scene points.
   std::vector<std::optional<perception::NearestNeighbors>> targets(objects.size());
   std::vector<Vec3> centroids(objects.size());
+  std::vector<std::vector<perception::NearestNeighbors>> alternative_targets(objects.size());
+  std::vector<std::vector<Vec3>> alternative_centroids(objects.size());
   std::vector<std::vector<bool>> is_target(objects.size());
   std::vector<double> heights(objects.size());
   binpick::detail::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
@@ -179,6 +181,12 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     targets[o].emplace(posed);
     centroids[o] = centroid_of(posed);
     is_target[o] = volume_.target_points(scene, *targets[o]);
+    for (const Pose& T : objects[o].alternatives) {
+      std::vector<Eigen::Vector3f> at_alternative;
+      for (const auto& p : model_points) at_alternative.push_back((T * p.cast<double>()).cast<float>());
+      alternative_targets[o].emplace_back(at_alternative);
+      alternative_centroids[o].push_back(centroid_of(at_alternative));
+    }
   });
   const std::vector<double> turns = params_.turn_towards_down ? params_.turns_deg : std::vector<double>{0.0};
   const auto grasp_of = [&](std::size_t o, std::size_t g) -> const Grasp& {
@@ -241,6 +249,12 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
     }
     if (!grip) grip = grip_of(*targets[o], centroids[o], c.T_world_tool, c.opening, gripper, gravity);
     c.feature = volume_.feature(scene, is_target[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size, *grip});
+    for (std::size_t a = 0; a < alternative_targets[o].size() && c.holds_for_alternatives; ++a) {
+      const auto& target = alternative_targets[o][a];
+      c.holds_for_alternatives = gripper_clear(c.T_world_tool, gripper, c.opening, target, 0.001) &&
+                                 grip_of(target, alternative_centroids[o][a], c.T_world_tool, c.opening, gripper, gravity).pad_depth >=
+                                     p.min_pad_overlap;
+    }
     c.clearance = swept_clearance(c.feature, volume_.cell_count());
     if (discriminator_) c.probability = discriminator_->probability(c.feature.values);
     c.index = grasp_index(p, c.probability, c.height, c.feature.approach_angle, c.clearance);
@@ -269,10 +283,12 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
       c.reason = "this grasp of this object failed before";
     }
   const auto& p = params_;
-  // Rank: by the index with a discriminator; the baseline takes the highest object's grasps in order.
+  // Rank: grasps that hold under every alternative pose first; then by the index with a
+  // discriminator, or the baseline's highest object's grasps in order.
   std::vector<std::size_t> order(all.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (all[a].holds_for_alternatives != all[b].holds_for_alternatives) return all[a].holds_for_alternatives;
     return discriminator_ ? all[a].index > all[b].index : all[a].height > all[b].height;
   });
   std::vector<std::size_t> open;

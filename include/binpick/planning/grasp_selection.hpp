@@ -26,13 +26,16 @@ namespace binpick::planning {
 
 struct DetectedObject {
   DetectedObject() = default;
-  DetectedObject(int object_id, const Pose& T_world, std::vector<Grasp> own = {})
-      : id(object_id), T_world_object(T_world), own_grasps(std::move(own)) {}
+  DetectedObject(int object_id, const Pose& T_world, std::vector<Grasp> own = {}, std::vector<Pose> alternative_poses = {})
+      : id(object_id), T_world_object(T_world), own_grasps(std::move(own)), alternatives(std::move(alternative_poses)) {}
   int id = 0;
   Pose T_world_object = Pose::Identity();
   /// Grasps of this object alone (e.g. wall_grasps() at its pose), tried after the shared
   /// set: grasp index grasps.size() + k is own_grasps[k].
   std::vector<Grasp> own_grasps;
+  /// The other poses an ambiguous detection may be in (perception::Detection::alternatives):
+  /// grasps that hold the object in every one of them are preferred.
+  std::vector<Pose> alternatives;
 };
 
 struct GraspSelectionParams {
@@ -90,6 +93,9 @@ struct GraspCandidate {
   double clearance = 0;                 ///< [0, 1]
   double backoff = 0;                   ///< [m] moved back along the approach to clear the bottom
   double index = 0;                     ///< the index function (with a discriminator)
+  /// With the object at each of its alternative poses, the open gripper clears it and the pads
+  /// hold it (min_pad_overlap): ranked before the grasps that do not.
+  bool holds_for_alternatives = true;
   Eigen::VectorXd q;                    ///< the robot configuration (reachable grasps)
   GraspRejection rejection = GraspRejection::None;
   std::string reason;                   ///< why rejected
