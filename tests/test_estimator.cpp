@@ -245,6 +245,80 @@ TEST(Estimator, ASegmentOfTouchingObjectsIsSplitByThePoseOfOne) {
   }
 }
 
+TEST(Estimator, PointPairHypothesesFindTouchingObjectsOfOneSegment) {
+  // Four drawn L-brackets in a row, each touching the next, in one segment with the sensor's
+  // noise: the point-pair hypotheses of the whole segment, verified and split as CVFH's are,
+  // find every one (ADD under the part's symmetries < 10 % of its diameter), each once.
+  const auto part = bg::make_part("l_bracket", 2);
+  bp::ViewDatabaseParams vp;
+  vp.intrinsics = cell().sensor.camera.intrinsics;
+  const auto db = bp::ViewDatabase::from_mesh(part.mesh, bp::scaled_to_object(vp, part.mesh));
+  bp::EstimatorParams params;
+  params.hypotheses = bp::HypothesisSource::CvfhAndPpf;
+  params.split_rounds = 3;
+  const bp::CvfhCrhIcpEstimator estimator(db, params);
+  std::vector<Pose> symmetries{Pose::Identity()};
+  for (const auto& S : bg::detect_symmetries(part.mesh).transformations()) symmetries.push_back(S);
+  std::vector<Pose> truth;
+  for (int k = 0; k < 4; ++k) {
+    Pose T = resting_pose(part.mesh, Eigen::AngleAxisd(0.5 * k, Vec3(std::cos(k), std::sin(k), 0.3).normalized()), Vec3::Zero());
+    const double x = truth.empty() ? -0.08 : part.mesh.transformed(truth.back()).bounds().max().x() + 0.0005;
+    T.pretranslate(Vec3(x - part.mesh.transformed(T).bounds().min().x(), 0, 0));
+    truth.push_back(T);
+  }
+  bp::Scene scene;
+  const auto segments = one_segment_of(part.mesh, truth, true, &scene.points_camera);
+  scene.floor_world = Eigen::Vector4d(0, 0, 1, -cell().bin.T_world_bin.translation().z());
+  const auto found = estimator.estimate(segments, cell().sensor.T_world_camera, scene).detections;
+  EXPECT_EQ(found.size(), truth.size());
+  for (const Pose& T : truth) {
+    int matches = 0;
+    for (const auto& d : found)
+      matches += bp::add_symmetric_error(db.model_points(), d.T_world_object, T, symmetries).error < 0.1 * db.object_diameter();
+    EXPECT_EQ(matches, 1) << "object at " << T.translation().transpose();
+  }
+}
+
+TEST(Estimator, ACupOnItsSideSeenFromAboveIsAmbiguousAndTheTruthIsAmongItsPoses) {
+  // Lying on its side under the camera, a cup shows its outer wall: turned end over end it
+  // shows the same. The detection is ambiguous, and the true pose is the winner or an
+  // alternative (ADD under its symmetries < 10 % of its diameter).
+  const auto part = bg::make_part("cup");
+  bp::ViewDatabaseParams vp;
+  vp.intrinsics = cell().sensor.camera.intrinsics;
+  const auto db = bp::ViewDatabase::from_mesh(part.mesh, bp::scaled_to_object(vp, part.mesh));
+  const bp::CvfhCrhIcpEstimator estimator(db);
+  std::vector<Pose> symmetries{Pose::Identity()};
+  for (const auto& S : bg::detect_symmetries(part.mesh).transformations(0.05)) symmetries.push_back(S);
+  const Vec3 below = cell().bin.T_world_bin.inverse() * Vec3(cell().sensor.T_world_camera.translation());
+  const Pose truth = resting_pose(part.mesh, Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()), Vec3(below.x(), below.y(), 0));
+  bp::Scene scene;
+  const auto segments = single_object_segments(part.mesh, truth, true, &scene.points_camera);
+  scene.floor_world = Eigen::Vector4d(0, 0, 1, -cell().bin.T_world_bin.translation().z());
+  const auto found = estimator.estimate(segments, cell().sensor.T_world_camera, scene).detections;
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_TRUE(found[0].ambiguous());
+  std::vector<Pose> poses{found[0].T_world_object};
+  poses.insert(poses.end(), found[0].alternatives.begin(), found[0].alternatives.end());
+  double best = 1e9;
+  for (const auto& T : poses) best = std::min(best, bp::add_symmetric_error(db.model_points(), T, truth, symmetries).error);
+  EXPECT_LT(best, 0.1 * db.object_diameter());
+}
+
+TEST(Estimator, APartTooSmallForPointPairsFallsBackToCvfhWithAWarning) {
+  bp::EstimatorParams params;
+  params.hypotheses = bp::HypothesisSource::Ppf;
+  params.ppf.sampling = 0.2;  // what a part of five pixels across gets (pipeline::estimator_params)
+  const bp::CvfhCrhIcpEstimator estimator(database("hex_bolt"), params);
+  EXPECT_EQ(estimator.params().hypotheses, bp::HypothesisSource::Cvfh);
+  ASSERT_EQ(estimator.warnings().size(), 1u);
+  EXPECT_NE(estimator.warnings()[0].find("too small for point-pair features"), std::string::npos) << estimator.warnings()[0];
+  EXPECT_TRUE(bp::CvfhCrhIcpEstimator(database("hex_bolt")).warnings().empty());
+  EXPECT_EQ(bp::hypothesis_source_from_string("cvfh+ppf"), bp::HypothesisSource::CvfhAndPpf);
+  EXPECT_EQ(bp::to_string(bp::HypothesisSource::Ppf), "ppf");
+  EXPECT_THROW(bp::hypothesis_source_from_string("sift"), binpick::InputError);
+}
+
 TEST(Estimator, NoSegmentsNoDetections) {
   const bp::CvfhCrhIcpEstimator estimator(database("hex_bolt"));
   EXPECT_TRUE(estimator.estimate({}, cell().sensor.T_world_camera).detections.empty());

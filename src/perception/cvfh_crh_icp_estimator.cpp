@@ -170,6 +170,7 @@ struct CvfhCrhIcpEstimator::Impl {
   std::array<Eigen::Matrix4f, 3> flips;        // T_object_flipped: half turns about the principal axes
   std::optional<PpfMatcher> ppf;                // with a point-pair source
   std::vector<Eigen::Vector3f> ppf_probe;       // model points that tell which segment a pose covers
+  std::vector<std::string> warnings;
 
   // Whether the model under the two poses is apart: some probe point posed by one lies more
   // than ambiguity_distance x the diameter from the surface posed by the other (either way).
@@ -644,12 +645,12 @@ struct CvfhCrhIcpEstimator::Impl {
       best[k] = source[static_cast<std::size_t>(winner)];
       // Honest ambiguity: acceptable candidates within ambiguity_margin of the best score that
       // put the model elsewhere (not a symmetry of the part).
-      std::vector<Eigen::Matrix4f> kept{final[k].T_camera_object};
+      std::vector<Eigen::Matrix4f> distinct{final[k].T_camera_object};
       for (std::size_t c = 0; c < refined.size(); ++c) {
         if (!im.acceptable(refined[c], split_pieces) || refined[c].score() < top - im.params.ambiguity_margin) continue;
         const auto& T = refined[c].T_camera_object;
-        if (std::all_of(kept.begin(), kept.end(), [&](const Eigen::Matrix4f& K) { return im.apart(T, K); })) {
-          kept.push_back(T);
+        if (std::all_of(distinct.begin(), distinct.end(), [&](const Eigen::Matrix4f& K) { return im.apart(T, K); })) {
+          distinct.push_back(T);
           alternatives[k].push_back(T);
         }
       }
@@ -723,6 +724,13 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
   }
   if (params.hypotheses != HypothesisSource::Cvfh) {
     if (impl_->db.oriented_surface().size() < 3) throw InputError("parameter", "views", "the view database has no oriented surface for point-pair features");
+    if (params.ppf.sampling > params.ppf_max_sampling) {
+      impl_->warnings.push_back("the part is too small for point-pair features at the sensor's resolution (sampling " +
+                                std::to_string(params.ppf.sampling) + " x its diameter > " + std::to_string(params.ppf_max_sampling) +
+                                "): CVFH + CRH hypotheses alone");
+      impl_->params.hypotheses = HypothesisSource::Cvfh;
+      return;
+    }
     PpfParams ppf = params.ppf;
     ppf.num_threads = params.num_threads;
     if (getenv("PPF_STRIDE")) ppf.reference_stride = atoi(getenv("PPF_STRIDE"));
@@ -733,6 +741,14 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     if (getenv("PPF_SHARE")) ppf.min_votes_share = atof(getenv("PPF_SHARE"));
     if (getenv("PPF_MAXPTS")) ppf.max_model_points = atoi(getenv("PPF_MAXPTS"));
     impl_->ppf.emplace(impl_->db.oriented_surface(), impl_->db.object_diameter(), ppf);
+    if (impl_->ppf->model().size() < static_cast<std::size_t>(params.ppf_min_model_points)) {
+      impl_->warnings.push_back("the part is too thin for point-pair features (" + std::to_string(impl_->ppf->model().size()) +
+                                " model points at a " + std::to_string(1000 * impl_->ppf->step()) +
+                                " mm step): CVFH + CRH hypotheses alone");
+      impl_->params.hypotheses = HypothesisSource::Cvfh;
+      impl_->ppf.reset();
+      return;
+    }
     const auto& model_points = impl_->ppf->model().points;
     const std::size_t stride = std::max<std::size_t>(1, model_points.size() / 100);
     for (std::size_t i = 0; i < model_points.size(); i += stride) impl_->ppf_probe.push_back(model_points[i]);
@@ -761,6 +777,7 @@ CvfhCrhIcpEstimator& CvfhCrhIcpEstimator::operator=(CvfhCrhIcpEstimator&&) noexc
 
 const ViewDatabase& CvfhCrhIcpEstimator::database() const { return impl_->db; }
 const EstimatorParams& CvfhCrhIcpEstimator::params() const { return impl_->params; }
+const std::vector<std::string>& CvfhCrhIcpEstimator::warnings() const { return impl_->warnings; }
 
 EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
                                                const Scene& scene) const {

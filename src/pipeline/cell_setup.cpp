@@ -1,5 +1,7 @@
 #include "binpick/pipeline/cell_setup.hpp"
 
+#include <algorithm>
+
 #include "binpick/error.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/pipeline/view_planning.hpp"
@@ -55,6 +57,8 @@ perception::EstimatorParams estimator_params(const io::CellConfig& cell, double 
   p.num_threads = threads;
   p.min_inlier_ratio = cell.recognition.min_inlier_ratio;
   p.hypotheses = perception::hypothesis_source_from_string(cell.recognition.hypotheses);
+  // Point pairs sampled no finer than a pixel at the bin bottom.
+  p.ppf.sampling = std::max(p.ppf.sampling, bin_distance(cell) / cell.sensor.camera.intrinsics.fx / object_diameter);
   return perception::scaled_to_object(p, object_diameter, bin_depth_sigma(cell));
 }
 

@@ -27,6 +27,7 @@ int run_eval(const EvalOptions& o) {
   auto views = load_or_build_views(cell, o.views, o.threads);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
+  for (const auto& w : estimator.warnings()) std::cerr << "binpick: warning: " << w << "\n";
   pipeline::EvaluationParams params;
   // The reference pipeline segments as PCL's framework does (Euclidean clusters) unless told otherwise.
   const bool reference = o.pipeline == "pcl";

@@ -38,6 +38,7 @@ int run_recognize(const RecognizeOptions& o) {
   result.segmentation_seconds = step.segmentation_seconds;
   result.descriptor_seconds = step.descriptor_seconds;
   result.icp_seconds = step.icp_seconds;
+  result.warnings = estimator.warnings();
   if (step.points_in_bin == 0)
     result.warnings.push_back("no point of the cloud lies inside the bin: check T_world_camera and the cell");
   for (const auto& t : step.objects) {

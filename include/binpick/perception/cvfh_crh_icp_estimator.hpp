@@ -45,6 +45,12 @@ struct EstimatorParams {
   /// posed model, and each segment takes its ppf_poses_per_segment best-voted poses.
   PpfParams ppf;
   double ppf_normal_radius = 0.1;
+  /// Point-pair features need the part to span enough samples: with a sampling coarser than
+  /// this (x the diameter; pipeline::estimator_params() makes it at least a pixel at the bin)
+  /// or a subsampled model of fewer than ppf_min_model_points, the estimator falls back to
+  /// CVFH + CRH alone and says so in warnings().
+  double ppf_max_sampling = 0.1;
+  int ppf_min_model_points = 30;
   int ppf_poses_per_segment = 10;
   int nearest_views = 5;               ///< database descriptors matched per segment descriptor
   /// Extra rolls tried for the `extra_roll_views` best-matching views, evenly spaced from
@@ -158,7 +164,10 @@ class CvfhCrhIcpEstimator {
   bool accepted(const Detection& detection) const;
 
   const ViewDatabase& database() const;
+  /// The parameters in use (hypotheses falls back to Cvfh where point pairs cannot work).
   const EstimatorParams& params() const;
+  /// What construction noticed and did about it (a part too small for point-pair features).
+  const std::vector<std::string>& warnings() const;
 
  private:
   struct Impl;
