@@ -91,6 +91,7 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   cell.bin.T_world_bin = some_pose();
   cell.object.scale = 0.5;
   cell.recognition.segmenter = "euclidean";
+  cell.recognition.hypotheses = "ppf";
   cell.recognition.cluster_tolerance = 0.008;
   bio::save_cell_config(cell, dir.path() / "copy.yaml");
   const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
@@ -102,6 +103,7 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_EQ(back.object.part, "l_bracket");
   EXPECT_DOUBLE_EQ(back.object.scale, 0.5);
   EXPECT_EQ(back.recognition.segmenter, "euclidean");
+  EXPECT_EQ(back.recognition.hypotheses, "ppf");
   EXPECT_EQ(back.recognition.cluster_tolerance, std::optional<double>(0.008));
   EXPECT_FALSE(back.recognition.voxel_size.has_value());  // unset: derived from the object
   ASSERT_TRUE(back.robot.has_value());
@@ -235,6 +237,8 @@ TEST(CellConfig, BadInputsNameFileAndField) {
   expect_cell_error(edited_cell(dir, "  symmetric: false", "  symmetric: maybe"), "object.symmetric");
   expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {segmenter: watershed}"),
                     "recognition.segmenter");
+  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {hypotheses: sift}"),
+                    "recognition.hypotheses");
   expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {min_inlier_ratio: 2}"),
                     "recognition.min_inlier_ratio");
 }

@@ -54,6 +54,7 @@ grasp_selection:             # optional block; the values shown are the defaults
 
 recognition:                 # optional block; the values shown are the defaults
   segmenter: region_growing  # Euclidean clusters split by normals where they exceed one object, or euclidean (the paper's)
+  hypotheses: cvfh+ppf      # pose hypotheses: CVFH + CRH per segment (cvfh, the paper's), point-pair features over the bin (ppf), or both
   # voxel_size: 0.002        # segmentation downsampling; unset: from the object's size
   # cluster_tolerance: 0.006  # Euclidean clustering distance; unset: 3 voxels
   keep_flat_parts: true      # parts thinner than the bottom's noise band (needs a planar bottom)

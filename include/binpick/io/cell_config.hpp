@@ -69,8 +69,8 @@ struct ObjectConfig {
 struct RecognitionConfig {
   std::string segmenter = "region_growing";  ///< "region_growing" (best on the parts zoo) or "euclidean" (the paper's)
   /// Pose hypotheses: "cvfh" (CVFH + CRH per segment, the paper's), "ppf" (point-pair
-  /// features over the bin) or "cvfh+ppf" (both)
-  std::string hypotheses = "cvfh";
+  /// features over the bin) or "cvfh+ppf" (both; best on the parts zoo)
+  std::string hypotheses = "cvfh+ppf";
   /// [m] segmentation downsampling and Euclidean clustering distance; unset: derived from the
   /// object and the sensor (perception::scaled_to_object; 2 and 6 mm for parts of 6 cm and more)
   std::optional<double> voxel_size, cluster_tolerance;
