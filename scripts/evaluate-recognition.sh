@@ -32,7 +32,7 @@ segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
 pipeline=${PIPELINE:+--pipeline $PIPELINE}
 hypotheses=${HYPOTHESES:+--hypotheses $HYPOTHESES}
 
-printf '| part | scene | AR | MSSD | MSPD | recall | precision | s/frame |\n|---|---|---|---|---|---|---|---|\n'
+printf '| part | scene | AR | MSSD | MSPD | recall | precision | confidently wrong | ambiguous | s/frame |\n|---|---|---|---|---|---|---|---|---|---|\n'
 for part in $parts; do
   for scene in $scenes; do
     count=9; [[ $scene == pile ]] && count=20
@@ -54,7 +54,8 @@ for part in $parts; do
       def mean(f): (map(f) | add / length);
       "| \($part) | \($scene) | " +
       ([mean(.total.ar), mean(.total.ar_mssd), mean(.total.ar_mspd), mean(.total.recall_visible),
-        mean(.total.precision), mean(.total.timings_s.recognition / (.frames | length))]
+        mean(.total.precision), mean(.total.confidently_wrong_share), mean(.total.ambiguous / ([.total.detections, 1] | max)),
+        mean(.total.timings_s.recognition / (.frames | length))]
        | map(. * 1000 | round / 1000 | tostring) | join(" | ")) + " |"' "${evals[@]}"
   done
 done

@@ -1,7 +1,10 @@
 // Recorded sequences from the simulated cell: files, ground truth consistent with the clouds,
 // reproducibility, and outputs that are never left half-written.
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <iostream>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -9,6 +12,9 @@
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
+#include "binpick/pipeline/sequence_evaluation.hpp"
 #include "binpick/sim/sequence.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
@@ -225,4 +231,45 @@ TEST(Sequence, AGraspThatBlowsUpAtTheCellsStepIsRunAgainWithASmallerOne) {
   const auto result = bs::simulate_sequence(cell, p, dir.path() / "seq");
   EXPECT_EQ(result.frames, 2);
   EXPECT_EQ(bio::load_sequence_info(dir.path() / "seq" / "sequence.json").frames.size(), 2u);
+}
+
+TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
+  // A zoo part drawn from a random seed (printed; BINPICK_TEST_SEED=N and BINPICK_TEST_PART=NAME
+  // repeat a draw), 20 of them dropped into the default cell's bin, noise on, recognized with
+  // the cell's defaults (cvfh+ppf): at least half of the visible objects found within 0.1 x
+  // the diameter (symmetry-aware), and at least 0.6 of the detections right. README's zoo
+  // table (3 fresh seeds): pile recall 0.54 to 0.96 but for the parts passed over here, as
+  // by Zoo.RandomPartSpreadOverTheBinIsRecognized (bolt flanges, parts under 15 pixels at the
+  // bin bottom), and hex nuts and washers under 2 cm, whose pose error at the sensor's noise
+  // is about the recall bound.
+  auto cell = bio::load_cell_config(kDefaultCell);
+  const double pixel =
+      (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).z() / cell.sensor.camera.intrinsics.fx;
+  const auto& families = binpick::geometry::part_names();
+  const char* fixed = std::getenv("BINPICK_TEST_SEED");
+  const char* part = std::getenv("BINPICK_TEST_PART");
+  std::uint64_t seed = fixed ? std::strtoull(fixed, nullptr, 10) : std::random_device{}();
+  for (;; ++seed) {
+    cell.object.part = part ? part : families[seed % families.size()];
+    const double diameter = binpick::geometry::make_part(cell.object.part, seed).mesh.diameter();
+    const bool small_flat = (cell.object.part == "hex_nut" || cell.object.part == "washer") && diameter < 0.02;
+    if (fixed || part || (cell.object.part != "bolt_flange" && diameter >= 15 * pixel && !small_flat)) break;
+  }
+  cell.object.seed = seed;
+  const binpick::test::TempDir dir;
+  bs::SequenceParams params;
+  params.count = 20;
+  params.picks = 0;
+  params.seed = seed;
+  bs::simulate_sequence(cell, params, dir.path() / "pile");
+  const auto views = binpick::pipeline::cell_views(cell);
+  const binpick::perception::CvfhCrhIcpEstimator estimator(views, binpick::pipeline::estimator_params(cell, views.object_diameter(), 2));
+  binpick::pipeline::EvaluationParams evaluation;
+  evaluation.recognition = binpick::pipeline::recognition_params(cell, views);
+  const auto e = binpick::pipeline::evaluate_sequence(dir.path() / "pile", estimator, evaluation);
+  std::cout << cell.object.part << " drawn with seed " << seed << " (BINPICK_TEST_PART=" << cell.object.part
+            << " BINPICK_TEST_SEED=" << seed << " repeats it): recall " << e.recall_visible() << ", precision " << e.precision()
+            << ", " << e.total.confidently_wrong << " of " << e.total.detections << " detections confidently wrong\n";
+  EXPECT_GE(e.recall_visible(), 0.5) << cell.object.part << ", seed " << seed;
+  EXPECT_GE(e.precision(), 0.6) << cell.object.part << ", seed " << seed;
 }
