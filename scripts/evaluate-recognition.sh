@@ -8,7 +8,9 @@
 # Usage: scripts/evaluate-recognition.sh [OUT_DIR]   (default: build/recognition-eval)
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default "1 2 3"),
 # SCENES (default "spread pile"), SEGMENTER (default: the cell's), HYPOTHESES (cvfh, ppf or
-# cvfh+ppf; default: the cell's; eval_..._HYPOTHESES.json), THREADS (default 2),
+# cvfh+ppf; default: the cell's; eval_..._HYPOTHESES.json), SENSORS (sensor profiles, default
+# "kinect": the cells' own; e.g. "kinect industrial_structured_light active_stereo
+# time_of_flight": a table for each, their sequences in OUT_DIR/SENSOR), THREADS (default 2),
 # PIPELINE (binpick, or pcl: the PCL reference pipeline on the same sequences, eval[_SEGMENTER]_pcl.json).
 # BIN (default: build/binpick).
 # Needs jq (Debian package).
@@ -32,30 +34,35 @@ segmenter=${SEGMENTER:+--segmenter $SEGMENTER}
 pipeline=${PIPELINE:+--pipeline $PIPELINE}
 hypotheses=${HYPOTHESES:+--hypotheses $HYPOTHESES}
 
-printf '| part | scene | AR | MSSD | MSPD | recall | precision | confidently wrong | ambiguous | s/frame |\n|---|---|---|---|---|---|---|---|---|---|\n'
-for part in $parts; do
-  for scene in $scenes; do
-    count=9; [[ $scene == pile ]] && count=20
-    evals=()
-    for seed in $seeds; do
-      cell_for "$part" "$seed" "$out"
-      seq="$out/${scene}_${part}_$seed"
-      if [[ ! -d "$seq" ]]; then
-        "$bin" simulate --cell "$cell" --count $count --picks 1 --seed "$seed" --out "$seq" \
-          --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
-      fi
-      # shellcheck disable=SC2086
-      result="$seq/eval${SEGMENTER:+_$SEGMENTER}${PIPELINE:+_$PIPELINE}${HYPOTHESES:+_$HYPOTHESES}.json"
-      "$bin" eval --sequence "$seq" $segmenter $pipeline $hypotheses --threads "${THREADS:-2}" --out "$result" >>"$seq.log" 2>&1 ||
-        { cat "$seq.log" >&2; exit 1; }
-      evals+=("$result")
+for sensor in ${SENSORS:-kinect}; do
+  dir=$out; [[ $sensor != kinect ]] && dir=$out/$sensor
+  mkdir -p "$dir"
+  [[ -n ${SENSORS:-} ]] && printf '\n%s\n\n' "$sensor"
+  printf '| part | scene | AR | MSSD | MSPD | recall | precision | confidently wrong | ambiguous | s/frame |\n|---|---|---|---|---|---|---|---|---|---|\n'
+  for part in $parts; do
+    for scene in $scenes; do
+      count=9; [[ $scene == pile ]] && count=20
+      evals=()
+      for seed in $seeds; do
+        cell_for "$part" "$seed" "$out" "$sensor"
+        seq="$dir/${scene}_${part}_$seed"
+        if [[ ! -d "$seq" ]]; then
+          "$bin" simulate --cell "$cell" --count $count --picks 1 --seed "$seed" --out "$seq" \
+            --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
+        fi
+        # shellcheck disable=SC2086
+        result="$seq/eval${SEGMENTER:+_$SEGMENTER}${PIPELINE:+_$PIPELINE}${HYPOTHESES:+_$HYPOTHESES}.json"
+        "$bin" eval --sequence "$seq" $segmenter $pipeline $hypotheses --threads "${THREADS:-2}" --out "$result" >>"$seq.log" 2>&1 ||
+          { cat "$seq.log" >&2; exit 1; }
+        evals+=("$result")
+      done
+      jq -rs --arg part "$part" --arg scene "$scene" '
+        def mean(f): (map(f) | add / length);
+        "| \($part) | \($scene) | " +
+        ([mean(.total.ar), mean(.total.ar_mssd), mean(.total.ar_mspd), mean(.total.recall_visible),
+          mean(.total.precision), mean(.total.confidently_wrong_share), mean(.total.ambiguous / ([.total.detections, 1] | max)),
+          mean(.total.timings_s.recognition / (.frames | length))]
+         | map(. * 1000 | round / 1000 | tostring) | join(" | ")) + " |"' "${evals[@]}"
     done
-    jq -rs --arg part "$part" --arg scene "$scene" '
-      def mean(f): (map(f) | add / length);
-      "| \($part) | \($scene) | " +
-      ([mean(.total.ar), mean(.total.ar_mssd), mean(.total.ar_mspd), mean(.total.recall_visible),
-        mean(.total.precision), mean(.total.confidently_wrong_share), mean(.total.ambiguous / ([.total.detections, 1] | max)),
-        mean(.total.timings_s.recognition / (.frames | length))]
-       | map(. * 1000 | round / 1000 | tostring) | join(" | ")) + " |"' "${evals[@]}"
   done
 done

@@ -1,9 +1,10 @@
 # Sourced by the evaluation scripts: the parts they run over and the cell of each.
 # Needs $root (the project) and $bin (binpick). Sets $zoo (every zoo family), $ycb_parts (the
-# YCB meshes, when ../shared/data is present) and defines cell_for PART SEED DIR, which writes
-# the cell of PART to DIR/cells/PART_SEED.yaml and puts its path in $cell: the default cell
-# with the zoo part's dimensions drawn from SEED, or the large bin with a YCB mesh and its
-# convex decomposition.
+# YCB meshes, when ../shared/data is present) and defines cell_for PART SEED DIR [SENSOR], which
+# writes the cell of PART to DIR/cells/PART_SEED[_SENSOR].yaml and puts its path in $cell: the
+# default cell with the zoo part's dimensions drawn from SEED, or the large bin with a YCB mesh
+# and its convex decomposition; with a SENSOR other than kinect, the sensor block is that
+# profile (sensor.model) at the cell's sensor pose.
 zoo=$("$bin" parts --help | sed -nE 's/.*--name TEXT:\{([^}]*)\}.*/\1/p' | tr ',' ' ')
 ycb="$(dirname "$root")/shared/data/objects/ycb"
 declare -A ycb_mesh=([mustard_bottle]=YcbMustardBottle [tomato_soup_can]=YcbTomatoSoupCan)
@@ -13,9 +14,9 @@ declare -A ycb_symmetries=([tomato_soup_can]="\n  symmetries: {continuous: [{axi
 ycb_parts=""
 [[ -d "$ycb" ]] && ycb_parts="${!ycb_mesh[*]}"
 
-cell_for() {  # part seed dir
-  local part=$1 seed=$2 dir=$3
-  cell="$dir/cells/${part}_$seed.yaml"
+cell_for() {  # part seed dir [sensor]
+  local part=$1 seed=$2 dir=$3 sensor=${4:-kinect}
+  cell="$dir/cells/${part}_$seed.yaml"; [[ $sensor != kinect ]] && cell="$dir/cells/${part}_${seed}_$sensor.yaml"
   mkdir -p "$dir/cells"
   if [[ -n ${ycb_mesh[$part]:-} ]]; then
     local mesh="$ycb/${ycb_mesh[$part]}"
@@ -23,5 +24,9 @@ cell_for() {  # part seed dir
       -e "s#\.\./#$root/data/#" "$root/data/cells/large_bin.yaml" >"$cell"
   else
     sed -E -e "s/^  part: .*/  part: $part\n  seed: $seed/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
+  fi
+  if [[ $sensor != kinect ]]; then  # the sensor block: the profile at the cell's pose
+    awk -v model="$sensor" '/^sensor:/ { print; print "  model: " model; skip = 1; next }
+      skip && /^  pose:/ { print; next } skip && /^[^ #]/ { skip = 0 } !skip { print }' "$cell" >"$cell.tmp" && mv "$cell.tmp" "$cell"
   fi
 }

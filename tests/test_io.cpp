@@ -116,6 +116,44 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_EQ(back.limits.max_points, cell.limits.max_points);
 }
 
+TEST(CellConfig, SensorModelGivesItsProfileWhichTheFieldsOverride) {
+  // The default cell's sensor block replaced by a named model: its intrinsics, ranges and
+  // noise; a noise field given overrides the profile's; the model and every artefact round trip.
+  const binpick::test::TempDir dir;
+  const std::string block = read_text(kDefaultCell);
+  const auto from = block.find("  intrinsics:"), to = block.find("\nobject:");
+  ASSERT_NE(from, std::string::npos);
+  const std::string sensor = block.substr(from, to - from);
+  const auto cell = bio::load_cell_config(edited_cell(
+      dir, sensor, "  model: time_of_flight\n  pose: {xyz: [0, 0, 0.70], rpy_deg: [180, 0, 0]}\n  noise: {multipath_bias: 0.004}\n"));
+  const auto profile = binpick::render::sensor_profile("time_of_flight");
+  EXPECT_EQ(cell.sensor.model, "time_of_flight");
+  EXPECT_EQ(cell.sensor.camera.intrinsics.height, profile.intrinsics.height);
+  EXPECT_EQ(cell.sensor.camera.min_range, profile.min_range);
+  EXPECT_FALSE(cell.sensor.camera.noise.projector_shadow);
+  EXPECT_EQ(cell.sensor.camera.noise.multipath_bias, 0.004);
+  EXPECT_EQ(cell.sensor.camera.noise.flying_pixel_share, profile.noise.flying_pixel_share);
+  bio::save_cell_config(cell, dir.path() / "again.yaml");
+  const auto back = bio::load_cell_config(dir.path() / "again.yaml");
+  EXPECT_EQ(back.sensor.model, "time_of_flight");
+  EXPECT_EQ(back.sensor.camera.noise.multipath_bias, 0.004);
+  EXPECT_EQ(back.sensor.camera.noise.multipath_rays, profile.noise.multipath_rays);
+  EXPECT_EQ(back.sensor.camera.noise.max_incidence_deg, profile.noise.max_incidence_deg);
+  // Without a model, the intrinsics are required as before; an unknown model names the known ones.
+  expect_cell_error(edited_cell(dir, sensor, "  pose: {xyz: [0, 0, 0.70], rpy_deg: [180, 0, 0]}\n"), "sensor.intrinsics");
+  try {
+    bio::load_cell_config(edited_cell(dir, "  intrinsics:", "  model: lidar\n  intrinsics:"));
+    ADD_FAILURE() << "no error";
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(e.field(), "sensor.model");
+    EXPECT_NE(std::string(e.what()).find("active_stereo"), std::string::npos) << e.what();
+  }
+  expect_cell_error(edited_cell(dir, "    projector_shadow: true", "    projector_shadow: true\n    max_incidence_deg: 120"),
+                    "sensor.noise.max_incidence_deg");
+  expect_cell_error(edited_cell(dir, "    projector_shadow: true", "    projector_shadow: true\n    multipath_rays: 0"),
+                    "sensor.noise.multipath_rays");
+}
+
 TEST(CellConfig, LimitsBlock) {
   const binpick::test::TempDir dir;
   const auto cell = bio::load_cell_config(edited_cell(

@@ -7,6 +7,7 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/render/depth_camera.hpp"
+#include "binpick/render/sensor_profiles.hpp"
 
 namespace bg = binpick::geometry;
 namespace br = binpick::render;
@@ -205,6 +206,129 @@ TEST(DepthCamera, ProjectorShadowMatchesBruteForce) {
   EXPECT_LT(mismatches, 0.02 * expected_missing);  // boundary pixels only
 }
 
+// A sensor with only the artefact under test: no depth noise, no lateral noise, no shadow.
+br::DepthCameraParams artefact_only() {
+  br::DepthCameraParams p;
+  p.noise.lateral_px = 0;
+  p.noise.axial_a = p.noise.axial_b = 0;
+  p.noise.disparity_step_px = 0;
+  p.noise.projector_shadow = false;
+  return p;
+}
+
+TEST(DepthCamera, SteepSurfacesBeyondTheIncidenceLimitGiveNoReturn) {
+  // A plane at 1 m turned 60 degrees about the camera's y: across the image its rays meet it
+  // 29 to 91 degrees from its normal. Each pixel returns exactly when its incidence (from the
+  // ideal render's point) is within the limit.
+  br::RayCaster scene;
+  Pose T = translation(0, 0, 1.0);
+  T.rotate(Eigen::AngleAxisd(60 * M_PI / 180, Vec3::UnitY()));
+  scene.add(bg::box_mesh({3, 3, 0.001}), T, 1);
+  scene.commit();
+  auto ideal = ideal_params();
+  ideal.max_range = 10;
+  const auto truth = br::DepthCamera(ideal).render(scene, Pose::Identity(), 1);
+  const Vec3 n = T.linear().col(2);  // the box's front face
+  for (double limit : {50.0, 75.0}) {
+    auto p = artefact_only();
+    p.max_range = 10;
+    p.noise.max_incidence_deg = limit;
+    const auto frame = br::DepthCamera(p).render(scene, Pose::Identity(), 1);
+    int within = 0, beyond = 0, agree = 0, all = 0;
+    for (std::size_t i = 0; i < truth.points.size(); ++i) {
+      if (truth.ids[i] != 1) continue;
+      ++all;
+      const double incidence = std::acos(std::abs(n.dot(truth.points[i].cast<double>().normalized()))) * 180 / M_PI;
+      (incidence <= limit ? within : beyond)++;
+      agree += (incidence <= limit) == (frame.ids[i] == 1);
+    }
+    EXPECT_GT(within, all / 10) << limit;
+    EXPECT_GT(beyond, all / 10) << limit;
+    EXPECT_GT(agree, 0.999 * all) << limit;  // but for pixels on the limit itself
+  }
+}
+
+TEST(DepthCamera, FlyingPixelsLieBetweenTheTwoSidesOfADepthEdge) {
+  // A box 20 cm in front of a wall: with flying pixels, some pixels at the box's silhouette
+  // take depths strictly between the box's front and the wall (none without), and no pixel
+  // away from the edge moves.
+  br::RayCaster scene;
+  scene.add(bg::box_mesh({0.1, 0.1, 0.1}), translation(0, 0, 0.9), 2);
+  add_wall(scene, 1.0, 1);
+  scene.commit();
+  auto p = artefact_only();
+  const auto clean = br::DepthCamera(p).render(scene, Pose::Identity(), 3);
+  p.noise.flying_pixel_share = 0.5;
+  const auto flying = br::DepthCamera(p).render(scene, Pose::Identity(), 3);
+  int between = 0, moved = 0;
+  for (std::size_t i = 0; i < clean.points.size(); ++i) {
+    if (!std::isfinite(clean.points[i].z())) continue;
+    const float z = flying.points[i].z();
+    if (z != clean.points[i].z()) ++moved;
+    between += z > 0.8f + 1e-4f && z < 1.0f - 1e-4f;
+  }
+  // The silhouette is about 4 x 105 pixels long, with a pixel on each side.
+  EXPECT_GT(between, 100);
+  EXPECT_EQ(between, moved);
+  EXPECT_LT(moved, 900);
+}
+
+TEST(DepthCamera, MultipathMakesSurfacesNearAWallFarther) {
+  // The floor 1 m away and a wall standing on it at x = 0.1 m: floor pixels near the wall
+  // (within the multipath range) read up to multipath_bias farther, those far from it exactly.
+  br::RayCaster scene;
+  add_wall(scene, 1.0, 1);
+  Pose wall = translation(0.1 + 0.005, 0, 0.9);
+  scene.add(bg::box_mesh({0.005, 0.5, 0.1}), wall, 2);
+  scene.commit();
+  auto p = artefact_only();
+  p.noise.multipath_bias = 0.006;
+  p.noise.multipath_range = 0.08;
+  p.noise.multipath_rays = 16;
+  const auto frame = br::DepthCamera(p).render(scene, Pose::Identity(), 2);
+  double near_bias = 0, far_bias = 0;  // the sum near the wall, the largest far from it
+  int near = 0, far = 0;
+  for (std::size_t i = 0; i < frame.points.size(); ++i) {
+    if (frame.ids[i] != 1) continue;
+    const Vec3 q = frame.points[i].cast<double>();
+    const double bias = q.z() - 1.0;
+    EXPECT_GE(bias, -1e-6);
+    EXPECT_LE(bias, 0.006 + 1e-6);
+    const double to_wall = 0.1 - q.x() * 1.0 / q.z();  // along the floor, at the floor's depth
+    if (to_wall > 0 && to_wall < 0.01) near_bias += bias, ++near;
+    if (to_wall > 0.1 || to_wall < -0.1) far_bias = std::max(far_bias, std::abs(bias)), ++far;
+  }
+  ASSERT_GT(near, 50);
+  ASSERT_GT(far, 1000);
+  EXPECT_GT(near_bias / near, 0.001);  // about a quarter of the hemisphere's rays meet the wall
+  EXPECT_LT(far_bias, 1e-6);  // float rounding only
+}
+
+TEST(SensorProfiles, EachProfileIsAValidCameraOfItsKind) {
+  for (const auto& model : br::sensor_models()) {
+    const auto p = br::sensor_profile(model);
+    EXPECT_NO_THROW(br::DepthCamera{p}) << model;
+  }
+  EXPECT_EQ(br::sensor_profile("kinect").intrinsics.width, br::DepthCameraParams{}.intrinsics.width);
+  const auto industrial = br::sensor_profile("industrial_structured_light");
+  EXPECT_GE(industrial.intrinsics.width * industrial.intrinsics.height, 2'000'000);
+  EXPECT_LT(br::axial_sigma(industrial.noise, 0.7), 0.0005);  // sub-millimetre at the bin
+  // Active stereo: sigma = z^2 sigma_d / (f B), 4 times as large at twice the depth.
+  const auto stereo = br::sensor_profile("active_stereo");
+  EXPECT_NEAR(br::axial_sigma(stereo.noise, 1.0), 0.08 / (430.0 * 0.05), 1e-9);
+  EXPECT_NEAR(br::axial_sigma(stereo.noise, 1.4) / br::axial_sigma(stereo.noise, 0.7), 4.0, 1e-9);
+  const auto tof = br::sensor_profile("time_of_flight");
+  EXPECT_FALSE(tof.noise.projector_shadow);
+  EXPECT_GT(tof.noise.multipath_bias, 0);
+  try {
+    br::sensor_profile("lidar");
+    ADD_FAILURE() << "no error";
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(e.field(), "sensor.model");
+    EXPECT_NE(std::string(e.what()).find("time_of_flight"), std::string::npos) << e.what();
+  }
+}
+
 TEST(DepthCamera, SameSeedSameFrameForAnyThreadCount) {
   br::RayCaster scene;
   scene.add(bg::box_mesh({0.1, 0.1, 0.1}), translation(0.05, 0, 0.8), 2);
@@ -212,6 +336,8 @@ TEST(DepthCamera, SameSeedSameFrameForAnyThreadCount) {
   scene.commit();
   br::DepthCameraParams p;
   p.num_threads = 1;
+  p.noise.flying_pixel_share = 0.3;  // every artefact on
+  p.noise.multipath_bias = 0.004;
   const auto a = br::DepthCamera(p).render(scene, Pose::Identity(), 5);
   p.num_threads = 3;
   const auto b = br::DepthCamera(p).render(scene, Pose::Identity(), 5);

@@ -1,5 +1,6 @@
 #include "binpick/io/cell_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -27,8 +28,7 @@ render::Intrinsics read_intrinsics(const YamlMap& m) {
   return k;
 }
 
-render::NoiseParams read_noise(const YamlMap& m) {
-  render::NoiseParams n;
+render::NoiseParams read_noise(const YamlMap& m, render::NoiseParams n) {
   n.enabled = m.boolean("enabled", n.enabled);
   n.axial_a = m.non_negative("axial_a", n.axial_a);
   n.axial_b = m.non_negative("axial_b", n.axial_b);
@@ -37,19 +37,41 @@ render::NoiseParams read_noise(const YamlMap& m) {
   n.disparity_step_px = m.non_negative("disparity_step_px", n.disparity_step_px);
   n.baseline = m.non_negative("baseline", n.baseline);
   n.projector_shadow = m.boolean("projector_shadow", n.projector_shadow);
+  n.max_incidence_deg = m.positive("max_incidence_deg", n.max_incidence_deg);
+  if (n.max_incidence_deg > 90) m.fail("max_incidence_deg", "must be in (0, 90]");
+  n.flying_pixel_share = m.non_negative("flying_pixel_share", n.flying_pixel_share);
+  if (n.flying_pixel_share > 1) m.fail("flying_pixel_share", "must be in [0, 1]");
+  n.flying_edge = m.positive("flying_edge", n.flying_edge);
+  n.multipath_bias = m.non_negative("multipath_bias", n.multipath_bias);
+  n.multipath_range = m.positive("multipath_range", n.multipath_range);
+  n.multipath_rays = m.integer("multipath_rays", n.multipath_rays);
+  if (n.multipath_rays < 1 || n.multipath_rays > 64) m.fail("multipath_rays", "must be in [1, 64]");
   return n;
 }
 
 SensorConfig read_sensor(const YamlMap& m) {
   SensorConfig s;
-  s.camera.intrinsics = read_intrinsics(m.map("intrinsics", {"width", "height", "fx", "fy", "cx", "cy"}));
-  s.camera.min_range = m.positive("min_range");
-  s.camera.max_range = m.positive("max_range");
+  // A named model gives the intrinsics, ranges and noise, which the fields given override.
+  s.model = m.string("model", s.model);
+  const auto& known = render::sensor_models();
+  if (std::find(known.begin(), known.end(), s.model) == known.end()) {
+    std::string names;
+    for (const auto& name : known) names += (names.empty() ? "" : ", ") + name;
+    m.fail("model", "unknown sensor model '" + s.model + "' (known: " + names + ")");
+  }
+  s.camera = render::sensor_profile(s.model);
+  const bool named = m.has("model");
+  if (!named || m.has("intrinsics"))
+    s.camera.intrinsics = read_intrinsics(m.map("intrinsics", {"width", "height", "fx", "fy", "cx", "cy"}));
+  s.camera.min_range = named ? m.positive("min_range", s.camera.min_range) : m.positive("min_range");
+  s.camera.max_range = named ? m.positive("max_range", s.camera.max_range) : m.positive("max_range");
   if (s.camera.max_range <= s.camera.min_range) m.fail("max_range", "must exceed min_range");
   s.T_world_camera = m.pose("pose");
   if (m.has("noise"))
-    s.camera.noise = read_noise(m.map("noise", {"enabled", "axial_a", "axial_b", "axial_z0", "lateral_px",
-                                                "disparity_step_px", "baseline", "projector_shadow"}));
+    s.camera.noise = read_noise(m.map("noise", {"enabled", "axial_a", "axial_b", "axial_z0", "lateral_px", "disparity_step_px",
+                                                "baseline", "projector_shadow", "max_incidence_deg", "flying_pixel_share",
+                                                "flying_edge", "multipath_bias", "multipath_range", "multipath_rays"}),
+                                s.camera.noise);
   return s;
 }
 
@@ -267,7 +289,7 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
   cell.bin.wall_thickness = bin.positive("wall_thickness");
   cell.bin.T_world_bin = bin.pose("pose");
 
-  cell.sensor = read_sensor(root.map("sensor", {"intrinsics", "min_range", "max_range", "pose", "noise"}));
+  cell.sensor = read_sensor(root.map("sensor", {"model", "intrinsics", "min_range", "max_range", "pose", "noise"}));
   if (root.has("gripper"))
     cell.gripper = read_gripper(
         root.map("gripper", {"max_opening", "finger_length", "finger_width", "finger_thickness", "grip_force", "closing_speed", "finger_joints"}));
@@ -338,6 +360,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
 
   const auto& cam = cell.sensor.camera;
   out << YAML::Key << "sensor" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "model" << YAML::Value << cell.sensor.model;
   out << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap << YAML::Key << "width" << YAML::Value
       << cam.intrinsics.width << YAML::Key << "height" << YAML::Value << cam.intrinsics.height << YAML::Key << "fx"
       << YAML::Value << cam.intrinsics.fx << YAML::Key << "fy" << YAML::Value << cam.intrinsics.fy << YAML::Key
@@ -352,7 +375,11 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
       << YAML::Key << "axial_z0" << YAML::Value << n.axial_z0 << YAML::Key << "lateral_px" << YAML::Value
       << n.lateral_px << YAML::Key << "disparity_step_px" << YAML::Value << n.disparity_step_px << YAML::Key
       << "baseline" << YAML::Value << n.baseline << YAML::Key << "projector_shadow" << YAML::Value
-      << n.projector_shadow << YAML::EndMap;
+      << n.projector_shadow << YAML::Key << "max_incidence_deg" << YAML::Value << n.max_incidence_deg << YAML::Key
+      << "flying_pixel_share" << YAML::Value << n.flying_pixel_share << YAML::Key << "flying_edge" << YAML::Value
+      << n.flying_edge << YAML::Key << "multipath_bias" << YAML::Value << n.multipath_bias << YAML::Key
+      << "multipath_range" << YAML::Value << n.multipath_range << YAML::Key << "multipath_rays" << YAML::Value
+      << n.multipath_rays << YAML::EndMap;
   out << YAML::EndMap;
 
   const auto& o = cell.object;

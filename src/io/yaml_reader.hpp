@@ -59,6 +59,7 @@ class YamlMap {
     return static_cast<std::uint64_t>(v);
   }
 
+  int integer(const std::string& key, int fallback) const { return has(key) ? integer(key) : fallback; }
   int integer(const std::string& key) const {
     const YAML::Node n = get(key);
     try {

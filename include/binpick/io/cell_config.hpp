@@ -14,11 +14,13 @@
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/input_limits.hpp"
 #include "binpick/render/depth_camera.hpp"
+#include "binpick/render/sensor_profiles.hpp"
 
 namespace binpick::io {
 
 /// The depth sensor: its model and where it is.
 struct SensorConfig {
+  std::string model = "kinect";  ///< render::sensor_models(): the profile the camera's fields start from
   render::DepthCameraParams camera;
   Pose T_world_camera = Pose::Identity();  ///< default capture pose (optical frame)
 };

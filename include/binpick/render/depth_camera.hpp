@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// A structured-light depth sensor simulated by ray casting (docs/architecture.md, "The simulated cell").
+/// A depth sensor simulated by ray casting (docs/architecture.md, "The simulated cell"): a
+/// Kinect-like structured-light camera, and the artefacts of other kinds (sensor_profiles.hpp).
 
 #include <cstdint>
 #include <vector>
@@ -28,7 +29,9 @@ struct Intrinsics {
   }
 };
 
-/// Noise of a Kinect/Xtion-like sensor (Nguyen, Izadi, Lovell 2012).
+/// The sensor's noise and artefacts; the defaults are a Kinect/Xtion-like structured-light
+/// camera (Nguyen, Izadi, Lovell 2012). The axial model covers the other kinds too: an active
+/// stereo camera's sigma = z^2 sigma_d / (f B) is a = z0 = 0, b = sigma_d / (f B).
 struct NoiseParams {
   bool enabled = true;             ///< false: an ideal sensor (exact depth, no shadows)
   double axial_a = 0.0012;         ///< [m]     sigma_z(z) = a + b (z - z0)^2
@@ -36,8 +39,21 @@ struct NoiseParams {
   double axial_z0 = 0.4;           ///< [m]
   double lateral_px = 0.5;         ///< [px] std. dev. of where on the surface a pixel samples
   double disparity_step_px = 0.125;///< [px] disparity quantization step; 0 disables
-  double baseline = 0.075;         ///< [m] projector offset along camera +x
-  bool projector_shadow = true;    ///< no return where the projector cannot see the surface
+  double baseline = 0.075;         ///< [m] projector (or second camera) offset along camera +x
+  bool projector_shadow = true;    ///< no return where the projector (second camera) cannot see the surface
+  /// No return where the ray meets the surface more than this from its normal (stereo matching
+  /// and projected patterns fail on steep surfaces); 90: never.
+  double max_incidence_deg = 90.0;
+  /// Flying pixels at depth edges (stereo, time of flight): a pixel with a 4-neighbour more than
+  /// flying_edge nearer or farther takes, with this probability, a depth between the two.
+  double flying_pixel_share = 0.0;
+  double flying_edge = 0.01;       ///< [m]
+  /// Time-of-flight multipath: light that reaches a point over other nearby surface returns
+  /// late: the depth grows by multipath_bias x the share of multipath_rays, cast from the point
+  /// over the hemisphere about its normal, that meet a surface within multipath_range.
+  double multipath_bias = 0.0;     ///< [m] 0: none
+  double multipath_range = 0.1;    ///< [m]
+  int multipath_rays = 8;
 };
 
 /// Axial noise standard deviation [m] at depth z [m].
