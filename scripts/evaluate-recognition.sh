@@ -47,8 +47,13 @@ for sensor in ${SENSORS:-kinect}; do
         cell_for "$part" "$seed" "$out" "$sensor"
         seq="$dir/${scene}_${part}_$seed"
         if [[ ! -d "$seq" ]]; then
-          "$bin" simulate --cell "$cell" --count $count --picks 1 --seed "$seed" --out "$seq" \
-            --threads "${THREADS:-2}" >"$seq.log" 2>&1 || { cat "$seq.log" >&2; exit 1; }
+          if ! "$bin" simulate --cell "$cell" --count $count --picks 1 --seed "$seed" --out "$seq" \
+            --threads "${THREADS:-2}" >"$seq.log" 2>&1; then
+            # A part drawn too large for the bin to hold the scene is passed over, and said so.
+            grep -q "do not fit the bin" "$seq.log" || { cat "$seq.log" >&2; exit 1; }
+            echo "evaluate-recognition: $scene $part seed $seed passed over: $(tail -1 "$seq.log")" >&2
+            continue
+          fi
         fi
         # shellcheck disable=SC2086
         result="$seq/eval${SEGMENTER:+_$SEGMENTER}${PIPELINE:+_$PIPELINE}${HYPOTHESES:+_$HYPOTHESES}.json"
@@ -56,6 +61,7 @@ for sensor in ${SENSORS:-kinect}; do
           { cat "$seq.log" >&2; exit 1; }
         evals+=("$result")
       done
+      ((${#evals[@]})) || continue
       jq -rs --arg part "$part" --arg scene "$scene" '
         def mean(f): (map(f) | add / length);
         "| \($part) | \($scene) | " +
