@@ -645,6 +645,42 @@ TEST(EstimatorParams, DistancesScaleWithSmallPartsDownToTheSensorNoise) {
 // whole capture, noise on: what its verification accepts is the rendered truth, and one of
 // five orientations at least is recovered (its CRH hypotheses miss the others: the flat
 // faces of the bracket give no roll, which binpick's extra rolls and flips make up for).
+TEST(PclReference, PclsPointPairPosesAreFoundAndOnlyRightOnesVerified) {
+  // PCL's PPF alone (PPFEstimation, PPFHashMapSearch, PPFRegistration per segment), refined by
+  // PCL's ICP: three drawn L-brackets apart, one segment each, with noise. PCL's best pose of a
+  // segment is right (3 mm, 3 degrees) for at least one (measured: one; the others 37 and 170
+  // degrees off), and what PapazovHV verifies is right.
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  const std::vector<Pose> truth{resting_pose(mesh, Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Vec3(-0.1, -0.05, 0)),
+                                resting_pose(mesh, Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()), Vec3(0.03, 0.06, 0)),
+                                resting_pose(mesh, Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitY()), Vec3(0.1, -0.06, 0))};
+  std::vector<Eigen::Vector3f> capture;
+  one_segment_of(mesh, truth, true, &capture);
+  std::vector<bp::Segment> segments;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    segments.push_back(single_object_segments(mesh, truth[k], true)[0]);
+    segments.back().id = static_cast<int>(k);
+  }
+  const auto right = [&](const bp::Detection& d) {
+    const Pose& T = truth[static_cast<std::size_t>(d.segment_id)];
+    return (d.T_world_object.translation() - T.translation()).norm() < 0.003 && rotation_error_deg(d.T_world_object, T) < 3.0;
+  };
+  bp::PclReferenceParams params;
+  params.hypotheses = bp::HypothesisSource::Ppf;
+  bp::PclReferenceParams everything = params;  // the verification accepts every pose
+  everything.support_threshold = 0;
+  everything.penalty_threshold = everything.conflict_threshold = 1e9;
+  const auto all = bp::PclReferenceEstimator(database("l_bracket"), cell().sensor.camera.intrinsics, everything)
+                       .estimate(segments, cell().sensor.T_world_camera, capture);
+  EXPECT_EQ(all.hypotheses, 3) << "one pose per segment";
+  ASSERT_EQ(all.detections.size(), 3u);
+  EXPECT_GE(std::count_if(all.detections.begin(), all.detections.end(), right), 1);
+  for (const auto& d : all.detections) EXPECT_EQ(d.view, -1);
+  const auto verified = bp::PclReferenceEstimator(database("l_bracket"), cell().sensor.camera.intrinsics, params)
+                            .estimate(segments, cell().sensor.T_world_camera, capture);
+  for (const auto& d : verified.detections) EXPECT_TRUE(right(d)) << "segment " << d.segment_id;
+}
+
 TEST(PclReference, VerifiedPosesOfAnObjectAloneAreTheTruth) {
   static const bp::PclReferenceEstimator reference(database("l_bracket"), cell().sensor.camera.intrinsics);
   const auto mesh = bg::make_part("l_bracket").mesh;

@@ -7,8 +7,12 @@
 #include <map>
 #include <tuple>
 
+#include <pcl/features/normal_3d.h>
+#include <pcl/features/ppf.h>
+#include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <pcl/registration/ppf_registration.h>
 #include <pcl/recognition/hv/hv_papazov.h>
 #include <pcl/registration/icp.h>
 #include <pcl/search/kdtree.h>
@@ -24,6 +28,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using XyzCloud = pcl::PointCloud<pcl::PointXYZ>;
 using Tree = pcl::search::KdTree<pcl::PointXYZ>;
+using OrientedCloud = pcl::PointCloud<pcl::PointNormal>;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -59,6 +64,11 @@ PclReferenceParams reference_params_like(const EstimatorParams& estimator, const
   p.occlusion_threshold = estimator.free_space_tolerance;
   p.resolution = database.params().voxel_size;
   p.num_threads = estimator.num_threads;
+  p.hypotheses = estimator.hypotheses;
+  p.ppf_sampling = estimator.ppf.sampling;
+  p.ppf_angle_step_deg = estimator.ppf.angle_step_deg;
+  p.ppf_reference_stride = estimator.ppf.reference_stride;
+  p.ppf_normal_radius = estimator.ppf_normal_radius;
   return p;
 }
 
@@ -70,6 +80,53 @@ struct PclReferenceEstimator::Impl {
   std::shared_ptr<Tree> model_tree;
   std::vector<Eigen::Vector3f> model_for_verification;  // at the verification's resolution
   std::vector<std::pair<int, int>> entries;             // (view, descriptor)
+  OrientedCloud::Ptr ppf_model;                         // with point pairs: the subsampled oriented surface ...
+  pcl::PPFHashMapSearch::Ptr ppf_search;                // ... and the hash map of its pairs' features
+
+  // A voxel subsample (PCL's VoxelGrid, normals averaged and renormalized).
+  static OrientedCloud::Ptr subsampled(const OrientedCloud::Ptr& cloud, double voxel) {
+    pcl::VoxelGrid<pcl::PointNormal> grid;
+    grid.setInputCloud(cloud);
+    const auto leaf = static_cast<float>(voxel);
+    grid.setLeafSize(leaf, leaf, leaf);
+    auto out = std::make_shared<OrientedCloud>();
+    grid.filter(*out);
+    for (auto& p : *out) p.getNormalVector3fMap().normalize();
+    return out;
+  }
+
+  // PCL's PPF on one segment: its normals (pcl::NormalEstimation, turned to the camera), the
+  // same subsample as the model, and PPFRegistration's best pose.
+  void ppf_hypothesis(int segment, const std::vector<Eigen::Vector3f>& points_camera, std::vector<Hypothesis>& out) const {
+    const double diameter = db.object_diameter();
+    if (points_camera.size() < 10) return;
+    const auto xyz = to_cloud(points_camera);
+    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> normals;
+    normals.setInputCloud(xyz);
+    normals.setRadiusSearch(params.ppf_normal_radius * diameter);
+    pcl::PointCloud<pcl::Normal> n;
+    normals.compute(n);
+    auto oriented = std::make_shared<OrientedCloud>();
+    for (std::size_t i = 0; i < xyz->size(); ++i) {
+      if (!std::isfinite(n[i].normal_x)) continue;
+      pcl::PointNormal q;
+      q.getVector3fMap() = (*xyz)[i].getVector3fMap();
+      q.getNormalVector3fMap() = n[i].getNormalVector3fMap();
+      oriented->push_back(q);
+    }
+    const auto scene = subsampled(oriented, params.ppf_sampling * diameter);
+    if (scene->size() < 10) return;
+    pcl::PPFRegistration<pcl::PointNormal, pcl::PointNormal> registration;
+    registration.setSceneReferencePointSamplingRate(static_cast<unsigned>(params.ppf_reference_stride));
+    registration.setPositionClusteringThreshold(static_cast<float>(0.1 * diameter));
+    registration.setRotationClusteringThreshold(static_cast<float>(30.0 * M_PI / 180.0));
+    registration.setSearchMethod(ppf_search);
+    registration.setInputSource(ppf_model);
+    registration.setInputTarget(scene);
+    OrientedCloud aligned;
+    registration.align(aligned);
+    out.push_back({segment, -1, registration.getFinalTransformation()});
+  }
 
   // The framework's global hypotheses: per segment signature, the nearest database
   // signatures (L1), each with its CRH rolls.
@@ -169,8 +226,10 @@ PclReferenceEstimator::PclReferenceEstimator(ViewDatabase database, render::Intr
   const auto& p = params;
   if (p.nearest_views < 1 || p.max_rolls < 1 || p.icp_iterations < 0 || !(p.icp_max_distance > 0) || !(p.resolution > 0) ||
       !(p.inlier_threshold > 0) || !(p.occlusion_threshold > 0) || !(p.support_threshold >= 0) ||
-      !(p.penalty_threshold >= 0) || !(p.conflict_threshold >= 0) || p.num_threads < 0)
-    throw InputError("parameter", "reference", "nearest_views, max_rolls must be >= 1, distances > 0, thresholds >= 0");
+      !(p.penalty_threshold >= 0) || !(p.conflict_threshold >= 0) || p.num_threads < 0 || !(p.ppf_sampling > 0) ||
+      !(p.ppf_angle_step_deg > 0) || p.ppf_reference_stride < 1 || !(p.ppf_normal_radius > 0))
+    throw InputError("parameter", "reference",
+                     "nearest_views, max_rolls, ppf_reference_stride must be >= 1, distances and steps > 0, thresholds >= 0");
   auto& im = *impl_;
   im.db = std::move(database);
   im.intrinsics = intrinsics;
@@ -183,6 +242,27 @@ PclReferenceEstimator::PclReferenceEstimator(ViewDatabase database, render::Intr
   im.model_tree = std::make_shared<Tree>();
   im.model_tree->setInputCloud(im.model);
   im.model_for_verification = voxel_downsample(im.db.model_points(), params.resolution);
+  if (params.hypotheses != HypothesisSource::Cvfh) {
+    const auto& surface = im.db.oriented_surface();
+    if (surface.size() < 3) throw InputError("parameter", "views", "the view database has no oriented surface for point-pair features");
+    auto all = std::make_shared<OrientedCloud>();
+    for (std::size_t i = 0; i < surface.size(); ++i) {
+      pcl::PointNormal q;
+      q.getVector3fMap() = surface.points[i];
+      q.getNormalVector3fMap() = surface.normals[i];
+      all->push_back(q);
+    }
+    const double step = params.ppf_sampling * im.db.object_diameter();
+    im.ppf_model = Impl::subsampled(all, step);
+    pcl::PPFEstimation<pcl::PointNormal, pcl::PointNormal, pcl::PPFSignature> estimation;
+    estimation.setInputCloud(im.ppf_model);
+    estimation.setInputNormals(im.ppf_model);
+    auto features = std::make_shared<pcl::PointCloud<pcl::PPFSignature>>();
+    estimation.compute(*features);
+    im.ppf_search = std::make_shared<pcl::PPFHashMapSearch>(static_cast<float>(params.ppf_angle_step_deg * M_PI / 180.0),
+                                                            static_cast<float>(step));
+    im.ppf_search->setInputFeatureCloud(features);
+  }
 }
 
 PclReferenceEstimator::~PclReferenceEstimator() = default;
@@ -211,7 +291,9 @@ PclReferenceResult PclReferenceEstimator::estimate(const std::vector<Segment>& s
   const int n = static_cast<int>(segments.size());
   std::vector<std::vector<Hypothesis>> per_segment(segments.size());
   binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
-    im.hypotheses_for(s, segment_camera[static_cast<std::size_t>(s)], per_segment[static_cast<std::size_t>(s)]);
+    auto& mine = per_segment[static_cast<std::size_t>(s)];
+    if (im.params.hypotheses != HypothesisSource::Ppf) im.hypotheses_for(s, segment_camera[static_cast<std::size_t>(s)], mine);
+    if (im.ppf_search) im.ppf_hypothesis(s, segment_camera[static_cast<std::size_t>(s)], mine);
   });
   std::vector<Hypothesis> hypotheses;
   for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());

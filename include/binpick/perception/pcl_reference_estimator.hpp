@@ -19,6 +19,11 @@
 /// - pcl::CRHAlignment reads uninitialised memory too: crh_roll_peaks() computes its phase
 ///   correlation.
 /// Nearest views are found by brute force (exact, where the framework asks FLANN).
+///
+/// With point-pair hypotheses (`hypotheses`), PCL's own PPF (Drost et al. 2010) is the peer of
+/// binpick's PpfMatcher: pcl::PPFEstimation over the oriented surface of the view database,
+/// pcl::PPFHashMapSearch, and per segment pcl::PPFRegistration's pose (PCL 1.13 gives the best
+/// cluster's only), refined and verified with the others.
 
 #include <memory>
 #include <vector>
@@ -28,6 +33,11 @@
 namespace binpick::perception {
 
 struct PclReferenceParams {
+  HypothesisSource hypotheses = HypothesisSource::Cvfh;  ///< CVFH + CRH, PCL's PPF, or both
+  double ppf_sampling = 0.05;       ///< [x diameter] model and segment voxel, the hash map's distance step
+  double ppf_angle_step_deg = 12;   ///< the hash map's angle step
+  int ppf_reference_stride = 5;     ///< PPFRegistration's scene reference point sampling rate
+  double ppf_normal_radius = 0.1;   ///< [x diameter] segment normals (pcl::NormalEstimation)
   int nearest_views = 5;            ///< database signatures per segment signature (the framework's NN; as binpick's)
   int max_rolls = 5;                ///< CRH peaks per match (CRHAlignment's default)
   int icp_iterations = 30;          ///< pcl::IterativeClosestPoint per hypothesis ...
@@ -45,7 +55,7 @@ struct PclReferenceParams {
 /// The reference's distances taken from binpick's own for the same object, so that both are
 /// scaled to the model alike: ICP as the estimator's icp_* settings, the verification's inlier
 /// and occlusion thresholds as its inlier_distance and free_space_tolerance, its voxel as the
-/// database's view voxel.
+/// database's view voxel; the hypothesis sources and the point pairs' steps as the estimator's.
 PclReferenceParams reference_params_like(const EstimatorParams& estimator, const ViewDatabase& database);
 
 struct PclReferenceResult {
