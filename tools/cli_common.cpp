@@ -65,4 +65,9 @@ void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter) 
       ->check(CLI::IsMember({"euclidean", "region_growing", "lccp"}));
 }
 
+void add_hypotheses_option(CLI::App* cmd, std::optional<std::string>& hypotheses) {
+  cmd->add_option("--hypotheses", hypotheses, "cvfh (the paper's), ppf (point-pair features) or cvfh+ppf; default: the cell's")
+      ->check(CLI::IsMember({"cvfh", "ppf", "cvfh+ppf"}));
+}
+
 }  // namespace binpick::cli

@@ -61,4 +61,7 @@ const std::vector<Eigen::Vector3f>& capture_points(const io::CapturedCloud& capt
 /// Adds --segmenter (euclidean or region_growing).
 void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter);
 
+/// Adds --hypotheses (cvfh, ppf or cvfh+ppf), which replaces the cell's recognition.hypotheses.
+void add_hypotheses_option(CLI::App* cmd, std::optional<std::string>& hypotheses);
+
 }  // namespace binpick::cli

@@ -12,7 +12,7 @@ namespace {
 struct BenchOptions {
   fs::path sequence;
   std::optional<fs::path> views;
-  std::optional<std::string> segmenter;
+  std::optional<std::string> segmenter, hypotheses;
   int repeat = 3;
   int threads = 2;
 };
@@ -24,7 +24,8 @@ double median(std::vector<double> v) {
 
 int run_bench(const BenchOptions& o) {
   const auto info = io::load_sequence_info(o.sequence / "sequence.json");
-  const auto cell = io::load_cell_config(o.sequence / info.cell);
+  auto cell = io::load_cell_config(o.sequence / info.cell);
+  if (o.hypotheses) cell.recognition.hypotheses = *o.hypotheses;
   if (info.frames.size() < 2) throw InputError((o.sequence / "sequence.json").string(), "frames", "needs at least 2 frames");
   auto views = load_or_build_views(cell, o.views, o.threads);
   const double diameter = views.object_diameter();
@@ -52,8 +53,9 @@ int run_bench(const BenchOptions& o) {
       incremental.push_back(recognizer.recognize(frames[k].points, frames[k].T_world_camera, before[k]).total_seconds);
     }
   const double f = median(full), i = median(incremental);
-  std::printf("%s: frames 1-%zu x %d, %d threads: full %.1f ms, incremental %.1f ms (medians), ratio %.3f\n",
-              o.sequence.string().c_str(), frames.size() - 1, o.repeat, o.threads, 1000 * f, 1000 * i, f > 0 ? i / f : 0.0);
+  std::printf("%s: frames 1-%zu x %d, %d threads, %s hypotheses: full %.1f ms, incremental %.1f ms (medians), ratio %.3f\n",
+              o.sequence.string().c_str(), frames.size() - 1, o.repeat, o.threads,
+              perception::to_string(estimator.params().hypotheses).c_str(), 1000 * f, 1000 * i, f > 0 ? i / f : 0.0);
   return 0;
 }
 
@@ -66,6 +68,7 @@ Command add_bench(CLI::App& app) {
   cmd->add_option("--views", o->views, "view database; default: built from the sequence's object");
   cmd->add_option("--repeat", o->repeat, "repetitions of every frame")->check(CLI::Range(1, 1000));
   add_segmenter_option(cmd, o->segmenter);
+  add_hypotheses_option(cmd, o->hypotheses);
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_bench(*o); }};
 }

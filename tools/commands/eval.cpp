@@ -80,8 +80,7 @@ Command add_eval(CLI::App& app) {
                   "GlobalHypothesesVerification; Euclidean segments unless --segmenter)")
       ->check(CLI::IsMember({"binpick", "pcl"}));
   add_segmenter_option(cmd, o->segmenter);
-  cmd->add_option("--hypotheses", o->hypotheses, "cvfh (the paper's), ppf (point-pair features) or cvfh+ppf; default: the cell's")
-      ->check(CLI::IsMember({"cvfh", "ppf", "cvfh+ppf"}));
+  add_hypotheses_option(cmd, o->hypotheses);
   cmd->add_option("--threads", o->threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
   return {cmd, [o] { return run_eval(*o); }};
 }
