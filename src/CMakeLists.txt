@@ -102,6 +102,8 @@ target_link_libraries(binpick_core
           pcl_recognition flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 embree
           nlohmann_json::nlohmann_json ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
 add_library(binpick::binpick ALIAS binpick_core)
+# GCC 12 reports a false -Warray-bounds inside PCL's SVD registration header (Eigen SSE loads).
+set_source_files_properties(perception/pcl_reference_estimator.cpp PROPERTIES COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
 
 install(TARGETS binpick_io EXPORT binpickIoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS binpick_core EXPORT binpickCoreTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

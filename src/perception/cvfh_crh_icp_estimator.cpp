@@ -463,34 +463,6 @@ struct CvfhCrhIcpEstimator::Impl {
     return result;
   }
 
-  // The points of each segment that no detection explains (within inlier_distance of its
-  // posed model), as segments with the same ids; those holding less than split_min_share of
-  // their segment are left out.
-  std::vector<Segment> unexplained(const std::vector<Segment>& segments, const Pose& T_world_camera,
-                                   const std::vector<Detection>& detections) const {
-    std::vector<Segment> out(segments.size());
-    const float limit2 = static_cast<float>(params.inlier_distance * params.inlier_distance);
-    binpick::detail::parallel_for(static_cast<int>(segments.size()), params.num_threads, [&](int s) {
-      const Segment& segment = segments[static_cast<std::size_t>(s)];
-      std::vector<Eigen::Isometry3f> T_object_world;
-      for (const auto& d : detections)
-        if (d.segment_id == segment.id) T_object_world.push_back(d.T_world_object.inverse().cast<float>());
-      Segment& rest = out[static_cast<std::size_t>(s)];
-      rest.id = segment.id;
-      for (const auto& p : segment.points) {
-        const bool explained = std::any_of(T_object_world.begin(), T_object_world.end(), [&](const Eigen::Isometry3f& T) {
-          return model_icp->nearest_squared_distance(T * p, static_cast<float>(params.inlier_distance)) <= limit2;
-        });
-        if (!explained) rest.points.push_back(p);
-      }
-      if (static_cast<double>(rest.points.size()) < params.split_min_share * static_cast<double>(segment.points.size()))
-        rest.points.clear();
-    });
-    out.erase(std::remove_if(out.begin(), out.end(), [](const Segment& s) { return s.points.empty(); }), out.end());
-    (void)T_world_camera;
-    return out;
-  }
-
   // One round of estimation (stages 1-3); the segments that several touching objects may
   // fill go to `pieces` (split()).
   EstimationResult estimate_round(const std::vector<Segment>& segments, const Pose& T_world_camera,
@@ -733,13 +705,6 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     }
     PpfParams ppf = params.ppf;
     ppf.num_threads = params.num_threads;
-    if (getenv("PPF_STRIDE")) ppf.reference_stride = atoi(getenv("PPF_STRIDE"));
-    if (getenv("PPF_MARGIN")) ppf.neighbour_margin = atof(getenv("PPF_MARGIN"));
-    if (getenv("PPF_ANGLE")) ppf.angle_step_deg = atof(getenv("PPF_ANGLE"));
-    if (getenv("PPF_SAMPLING")) ppf.sampling = atof(getenv("PPF_SAMPLING"));
-    if (getenv("PPF_NORMAL")) ppf.subsample_normal_deg = atof(getenv("PPF_NORMAL"));
-    if (getenv("PPF_SHARE")) ppf.min_votes_share = atof(getenv("PPF_SHARE"));
-    if (getenv("PPF_MAXPTS")) ppf.max_model_points = atoi(getenv("PPF_MAXPTS"));
     impl_->ppf.emplace(impl_->db.oriented_surface(), impl_->db.object_diameter(), ppf);
     if (impl_->ppf->model().size() < static_cast<std::size_t>(params.ppf_min_model_points)) {
       impl_->warnings.push_back("the part is too thin for point-pair features (" + std::to_string(impl_->ppf->model().size()) +
@@ -799,14 +764,7 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
   switch (im.params.hypotheses) {
     case HypothesisSource::Cvfh: add(im.estimate_rounds(segments, T_world_camera, camera_scene, true, {})); break;
     case HypothesisSource::Ppf: with_ppf(segments, false); break;
-    case HypothesisSource::CvfhAndPpf:
-      if (getenv("PPF_CASCADE")) {
-        add(im.estimate_rounds(segments, T_world_camera, camera_scene, true, {}));
-        with_ppf(im.unexplained(segments, T_world_camera, result.detections), false);
-      } else {
-        with_ppf(segments, true);
-      }
-      break;
+    case HypothesisSource::CvfhAndPpf: with_ppf(segments, true); break;
   }
   for (const auto& segment : segments) impl_->share_out(segment, T_world_camera, camera_scene, result.detections);
   // In segment order; the pieces of one segment in the order found.
