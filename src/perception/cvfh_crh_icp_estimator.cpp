@@ -220,12 +220,12 @@ struct CvfhCrhIcpEstimator::Impl {
         centre += posed.back();
       }
       centre /= static_cast<float>(posed.size());
-      int most = static_cast<int>(std::ceil(0.1 * static_cast<double>(posed.size())));
+      int most = std::max(1, static_cast<int>(std::ceil(0.1 * static_cast<double>(posed.size())))) - 1;
       for (std::size_t k = 0; k < clouds.size(); ++k) {
         if ((centroids[k] - centre).norm() > db.object_diameter() || clouds[k].empty()) continue;
         int on = 0;
         for (const auto& p : posed) on += segment_index[k]->any_within(p, reach);
-        if (on > most || (on == most && owner[static_cast<std::size_t>(i)] < 0 && on > 0)) most = on, owner[static_cast<std::size_t>(i)] = static_cast<int>(k);
+        if (on > most) most = on, owner[static_cast<std::size_t>(i)] = static_cast<int>(k);
       }
     });
     for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -748,24 +748,14 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
                                                const Scene& scene) const {
   const auto& im = *impl_;
   const Impl::CameraScene camera_scene(scene, T_world_camera, im.params);
-  EstimationResult result;
-  const auto add = [&](const EstimationResult& more) {
-    result.detections.insert(result.detections.end(), more.detections.begin(), more.detections.end());
-    result.hypotheses += more.hypotheses;
-    result.descriptor_seconds += more.descriptor_seconds;
-    result.icp_seconds += more.icp_seconds;
-  };
-  const auto with_ppf = [&](const std::vector<Segment>& of, bool cvfh) {
-    const auto t0 = Clock::now();
-    const std::vector<PpfPose> poses = im.ppf_poses(of, T_world_camera);
-    result.descriptor_seconds += seconds_since(t0);
-    add(im.estimate_rounds(of, T_world_camera, camera_scene, cvfh, poses));
-  };
-  switch (im.params.hypotheses) {
-    case HypothesisSource::Cvfh: add(im.estimate_rounds(segments, T_world_camera, camera_scene, true, {})); break;
-    case HypothesisSource::Ppf: with_ppf(segments, false); break;
-    case HypothesisSource::CvfhAndPpf: with_ppf(segments, true); break;
-  }
+  // Point-pair poses of all the segments together (none without that source), then the
+  // segments with their CVFH hypotheses (but for ppf alone) and those poses.
+  const auto t0 = Clock::now();
+  const std::vector<PpfPose> poses = im.ppf_poses(segments, T_world_camera);
+  const double ppf_seconds = seconds_since(t0);
+  EstimationResult result =
+      im.estimate_rounds(segments, T_world_camera, camera_scene, im.params.hypotheses != HypothesisSource::Ppf, poses);
+  result.descriptor_seconds += ppf_seconds;
   for (const auto& segment : segments) impl_->share_out(segment, T_world_camera, camera_scene, result.detections);
   // In segment order; the pieces of one segment in the order found.
   std::map<int, std::size_t> order;
