@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The sanitizer builds (clang): every test under AddressSanitizer + UndefinedBehaviorSanitizer
 # (with the fuzz targets, each replaying its corpus), then the tests of the parallel parts
-# (renderer, view database, estimator, incremental recognition, view planner, grasp selection)
+# (renderer, view database, point-pair voting, estimator, incremental recognition, view planner, grasp selection)
 # under ThreadSanitizer.
 # Environment: BINPICK_ASAN_DIR (default build-asan), BINPICK_TSAN_DIR (default build-tsan),
 # BINPICK_JOBS (default nproc).
@@ -28,5 +28,5 @@ ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E "consumer_project|Fau
 
 CXX=clang++ cmake -S "$root" -B "$tsan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=thread -DBINPICK_BUILD_BENCHMARKS=OFF \
   -DBINPICK_WITH_SIM=OFF -DBINPICK_WITH_PYTHON=OFF
-cmake --build "$tsan" -j "$jobs" --target test_render test_perception test_estimator test_incremental test_planning test_grasping
+cmake --build "$tsan" -j "$jobs" --target test_render test_perception test_ppf test_estimator test_incremental test_planning test_grasping
 ctest --test-dir "$tsan" --output-on-failure -j "$jobs" -R "Estimator|IncrementalRecognizer|ViewPlanner|GraspSelection|AnyThreadCount"
