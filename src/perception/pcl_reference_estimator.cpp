@@ -259,8 +259,14 @@ PclReferenceEstimator::PclReferenceEstimator(ViewDatabase database, render::Intr
     estimation.setInputNormals(im.ppf_model);
     auto features = std::make_shared<pcl::PointCloud<pcl::PPFSignature>>();
     estimation.compute(*features);
-    im.ppf_search = std::make_shared<pcl::PPFHashMapSearch>(static_cast<float>(params.ppf_angle_step_deg * M_PI / 180.0),
-                                                            static_cast<float>(step));
+    // PCL 1.13's PPFRegistration sizes its vote accumulator floor(2 pi / step) and indexes it by
+    // floor((alpha + pi) / step), which reaches that size: one past the end (AddressSanitizer;
+    // ppf_registration.hpp:165). With 12 degrees as a float, floor(2 pi / step) is 29 and a
+    // thirtieth of the votes wrote past it. A step just under 2 pi / n (n whole) makes the
+    // accumulator n long and leaves only alpha = pi exactly to land past it.
+    const double turns = std::round(360.0 / params.ppf_angle_step_deg);
+    const float angle_step = std::nextafter(static_cast<float>(2 * M_PI / turns), 0.0f);
+    im.ppf_search = std::make_shared<pcl::PPFHashMapSearch>(angle_step, static_cast<float>(step));
     im.ppf_search->setInputFeatureCloud(features);
   }
 }
