@@ -241,7 +241,7 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
   // table (3 fresh seeds): pile recall 0.54 to 0.96 but for the parts passed over here, as
   // by Zoo.RandomPartSpreadOverTheBinIsRecognized (bolt flanges, parts under 15 pixels at the
   // bin bottom), and hex nuts and washers under 2 cm, whose pose error at the sensor's noise
-  // is about the recall bound.
+  // is about the recall bound. A part too large for 20 of it to fit the bin is drawn again.
   auto cell = bio::load_cell_config(kDefaultCell);
   const double pixel =
       (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).z() / cell.sensor.camera.intrinsics.fx;
@@ -249,19 +249,25 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
   const char* fixed = std::getenv("BINPICK_TEST_SEED");
   const char* part = std::getenv("BINPICK_TEST_PART");
   std::uint64_t seed = fixed ? std::strtoull(fixed, nullptr, 10) : std::random_device{}();
-  for (;; ++seed) {
-    cell.object.part = part ? part : families[seed % families.size()];
-    const double diameter = binpick::geometry::make_part(cell.object.part, seed).mesh.diameter();
-    const bool small_flat = (cell.object.part == "hex_nut" || cell.object.part == "washer") && diameter < 0.02;
-    if (fixed || part || (cell.object.part != "bolt_flange" && diameter >= 15 * pixel && !small_flat)) break;
-  }
-  cell.object.seed = seed;
   const binpick::test::TempDir dir;
   bs::SequenceParams params;
   params.count = 20;
   params.picks = 0;
-  params.seed = seed;
-  bs::simulate_sequence(cell, params, dir.path() / "pile");
+  for (;; ++seed) {
+    cell.object.part = part ? part : families[seed % families.size()];
+    const double diameter = binpick::geometry::make_part(cell.object.part, seed).mesh.diameter();
+    const bool small_flat = (cell.object.part == "hex_nut" || cell.object.part == "washer") && diameter < 0.02;
+    if (!fixed && !part && (cell.object.part == "bolt_flange" || diameter < 15 * pixel || small_flat)) continue;
+    cell.object.seed = seed;
+    params.seed = seed;
+    try {
+      bs::simulate_sequence(cell, params, dir.path() / "pile");
+      break;
+    } catch (const binpick::InputError& e) {  // a part too large for 20 of it in the bin: draw again
+      if (fixed || part) throw;
+      std::cout << cell.object.part << " with seed " << seed << " passed over: " << e.what() << "\n";
+    }
+  }
   const auto views = binpick::pipeline::cell_views(cell);
   const binpick::perception::CvfhCrhIcpEstimator estimator(views, binpick::pipeline::estimator_params(cell, views.object_diameter(), 2));
   binpick::pipeline::EvaluationParams evaluation;

@@ -26,6 +26,30 @@ namespace binpick::perception {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// PCL 1.13's PPFRegistration (ppf_registration.hpp, computeTransformation) sizes its vote
+// accumulator floor(2 pi / step) and indexes it by floor((alpha + pi) / step) with alpha up to
+// the largest float below pi: for most float steps that index reaches the size, one past the
+// end (AddressSanitizer; a heap corruption in Release). This returns the float step nearest to
+// `step_deg` for which the index stays inside: n = floor(2 pi / step) whole, and
+// floor((alpha_max + pi) / step) < n. Such steps exist for some n only (29, 34, 35, 38 near 12
+// degrees), so the step can move by up to a few tenths of a degree.
+float pcl_safe_angle_step(double step_deg) {
+  const double alpha_max = std::nextafter(static_cast<float>(M_PI), 0.0f);
+  const int wanted = std::max(1, static_cast<int>(std::lround(360.0 / step_deg)));
+  for (int offset = 0; offset <= wanted; ++offset) {
+    for (const int n : {wanted - offset, wanted + offset}) {
+      if (n < 1) continue;
+      float step = static_cast<float>(2 * M_PI / n);
+      for (int k = 0; k < 4; ++k) step = std::nextafter(step, 0.0f);
+      for (int k = 0; k < 9; ++k, step = std::nextafter(step, 1.0f)) {
+        const double size = std::floor(2 * M_PI / step), last = std::floor((alpha_max + M_PI) / step);
+        if (size == n && last < size) return step;
+      }
+    }
+  }
+  throw InputError("parameter", "ppf_angle_step_deg", "no angle step near " + std::to_string(step_deg) + " degrees keeps PCL's PPF accumulator bounded");
+}
 using XyzCloud = pcl::PointCloud<pcl::PointXYZ>;
 using Tree = pcl::search::KdTree<pcl::PointXYZ>;
 using OrientedCloud = pcl::PointCloud<pcl::PointNormal>;
@@ -259,13 +283,7 @@ PclReferenceEstimator::PclReferenceEstimator(ViewDatabase database, render::Intr
     estimation.setInputNormals(im.ppf_model);
     auto features = std::make_shared<pcl::PointCloud<pcl::PPFSignature>>();
     estimation.compute(*features);
-    // PCL 1.13's PPFRegistration sizes its vote accumulator floor(2 pi / step) and indexes it by
-    // floor((alpha + pi) / step), which reaches that size: one past the end (AddressSanitizer;
-    // ppf_registration.hpp:165). With 12 degrees as a float, floor(2 pi / step) is 29 and a
-    // thirtieth of the votes wrote past it. A step just under 2 pi / n (n whole) makes the
-    // accumulator n long and leaves only alpha = pi exactly to land past it.
-    const double turns = std::round(360.0 / params.ppf_angle_step_deg);
-    const float angle_step = std::nextafter(static_cast<float>(2 * M_PI / turns), 0.0f);
+    const float angle_step = pcl_safe_angle_step(params.ppf_angle_step_deg);
     im.ppf_search = std::make_shared<pcl::PPFHashMapSearch>(angle_step, static_cast<float>(step));
     im.ppf_search->setInputFeatureCloud(features);
   }
