@@ -30,22 +30,19 @@ using Clock = std::chrono::steady_clock;
 // PCL 1.13's PPFRegistration (ppf_registration.hpp, computeTransformation) sizes its vote
 // accumulator floor(2 pi / step) and indexes it by floor((alpha + pi) / step) with alpha up to
 // the largest float below pi: for most float steps that index reaches the size, one past the
-// end (AddressSanitizer; a heap corruption in Release). This returns the float step nearest to
-// `step_deg` for which the index stays inside: n = floor(2 pi / step) whole, and
-// floor((alpha_max + pi) / step) < n. Such steps exist for some n only (29, 34, 35, 38 near 12
-// degrees), so the step can move by up to a few tenths of a degree.
+// end (AddressSanitizer; a heap corruption in Release). This returns the largest float step
+// no coarser than `step_deg` for which the index stays inside: n = floor(2 pi / step) whole,
+// and floor((alpha_max + pi) / step) < n. Such steps exist for some n only (29, 34, 35, 38
+// near 12 degrees: 12 becomes 10.59).
 float pcl_safe_angle_step(double step_deg) {
   const double alpha_max = std::nextafter(static_cast<float>(M_PI), 0.0f);
   const int wanted = std::max(1, static_cast<int>(std::lround(360.0 / step_deg)));
-  for (int offset = 0; offset <= wanted; ++offset) {
-    for (const int n : {wanted - offset, wanted + offset}) {
-      if (n < 1) continue;
-      float step = static_cast<float>(2 * M_PI / n);
-      for (int k = 0; k < 4; ++k) step = std::nextafter(step, 0.0f);
-      for (int k = 0; k < 9; ++k, step = std::nextafter(step, 1.0f)) {
-        const double size = std::floor(2 * M_PI / step), last = std::floor((alpha_max + M_PI) / step);
-        if (size == n && last < size) return step;
-      }
+  for (int n = wanted; n <= 4 * wanted; ++n) {
+    float step = static_cast<float>(2 * M_PI / n);
+    for (int k = 0; k < 4; ++k) step = std::nextafter(step, 0.0f);
+    for (int k = 0; k < 9; ++k, step = std::nextafter(step, 1.0f)) {
+      const double size = std::floor(2 * M_PI / step), last = std::floor((alpha_max + M_PI) / step);
+      if (size == n && last < size) return step;
     }
   }
   throw InputError("parameter", "ppf_angle_step_deg", "no angle step near " + std::to_string(step_deg) + " degrees keeps PCL's PPF accumulator bounded");

@@ -35,8 +35,8 @@ namespace binpick::perception {
 struct PclReferenceParams {
   HypothesisSource hypotheses = HypothesisSource::Cvfh;  ///< CVFH + CRH, PCL's PPF, or both
   double ppf_sampling = 0.05;       ///< [x diameter] model and segment voxel, the hash map's distance step
-  /// The hash map's angle step, moved to the nearest one that PCL 1.13's PPFRegistration
-  /// indexes without writing past its accumulator (12 becomes 12.41).
+  /// The hash map's angle step, made as fine as the next one that PCL 1.13's PPFRegistration
+  /// indexes without writing past its accumulator (12 becomes 10.59).
   double ppf_angle_step_deg = 12;
   int ppf_reference_stride = 5;     ///< PPFRegistration's scene reference point sampling rate
   double ppf_normal_radius = 0.1;   ///< [x diameter] segment normals (pcl::NormalEstimation)
