@@ -85,6 +85,7 @@ py::list detections(const StepResult& s) {
     d["id"] = t.id;
     d["T_world_object"] = to_array(t.detection.T_world_object);
     d["score"] = t.detection.score;
+    d["pose_sigma_m"] = t.detection.pose_sigma;
     d["ambiguous"] = t.detection.ambiguous();
     py::list alternatives;
     for (const auto& T : t.detection.alternatives) alternatives.append(to_array(T));
@@ -195,6 +196,7 @@ PYBIND11_MODULE(_binpick, m) {
               item["segment"] = d.segment_id;
               item["T_world_object"] = to_array(d.T_world_object);
               item["score"] = d.score;
+              item["pose_sigma_m"] = d.pose_sigma;
               item["ambiguous"] = d.ambiguous();
               py::list alternatives;
               for (const auto& T_alternative : d.alternatives) alternatives.append(to_array(T_alternative));
@@ -205,7 +207,7 @@ PYBIND11_MODULE(_binpick, m) {
           },
           py::arg("segments_world"), py::arg("T_world_camera"),
           "The accepted detections of segments (each N x 3, world frame) of a capture taken from T_world_camera: "
-          "[{segment, T_world_object (4 x 4), score, ambiguous, alternatives (4 x 4 each)}].");
+          "[{segment, T_world_object (4 x 4), score, pose_sigma_m, ambiguous, alternatives (4 x 4 each)}].");
 
   py::class_<StepResult>(m, "StepResult", "One picking step's result.")
       .def_property_readonly("step", [](const StepResult& s) { return s.result.step; })

@@ -52,14 +52,14 @@ bp::ViewDatabase database(const std::string& part) {
 // estimator is tested here, not the segmentation), downsampled like the segmenter does.
 // `capture_camera`, when given, receives the whole capture in the camera frame.
 std::vector<bp::Segment> one_segment_of(const bg::TriangleMesh& mesh, const std::vector<Pose>& T_world_objects, bool noise,
-                                        std::vector<Eigen::Vector3f>* capture_camera = nullptr) {
+                                        std::vector<Eigen::Vector3f>* capture_camera = nullptr, std::uint64_t seed = 11) {
   binpick::render::RayCaster scene;
   scene.add(cell().bin.mesh(), Pose::Identity(), binpick::kBackground);
   for (std::size_t k = 0; k < T_world_objects.size(); ++k) scene.add(mesh, T_world_objects[k], static_cast<int>(k));
   scene.commit();
   auto params = cell().sensor.camera;
   params.noise.enabled = noise;
-  const auto frame = binpick::render::DepthCamera(params).render(scene, cell().sensor.T_world_camera, 11);
+  const auto frame = binpick::render::DepthCamera(params).render(scene, cell().sensor.T_world_camera, seed);
   std::vector<Eigen::Vector3f> points;
   for (std::size_t i = 0; i < frame.points.size(); ++i)
     if (frame.ids[i] >= 0) points.push_back(cell().sensor.T_world_camera.cast<float>() * frame.points[i]);
@@ -303,6 +303,53 @@ TEST(Estimator, ACupOnItsSideSeenFromAboveIsAmbiguousAndTheTruthIsAmongItsPoses)
   double best = 1e9;
   for (const auto& T : poses) best = std::min(best, bp::add_symmetric_error(db.model_points(), T, truth, symmetries).error);
   EXPECT_LT(best, 0.1 * db.object_diameter());
+}
+
+TEST(Estimator, PoseSigmaIsTheSpreadOfThePoseOverNoiseDraws) {
+  // The reference: the same L-bracket under 16 noise draws. For each surface point of the
+  // model (with its normal), the spread of its displacement along the normal between the
+  // estimated and the true pose; the largest such standard deviation is what pose_sigma
+  // predicts from one draw. Within a factor 2 (the sensor's quantization is not Gaussian).
+  const auto mesh = bg::make_part("l_bracket").mesh;
+  static const bp::CvfhCrhIcpEstimator estimator(database("l_bracket"));
+  const auto& surface = estimator.database().oriented_surface();
+  const Pose truth = resting_pose(mesh, Eigen::AngleAxisd(1.0, Vec3(1, 1, 0).normalized()), Vec3(0.03, -0.02, 0));
+  constexpr int kDraws = 16;
+  std::vector<double> sum(surface.size(), 0.0), sum2(surface.size(), 0.0);
+  double predicted = 0;
+  for (int draw = 0; draw < kDraws; ++draw) {
+    const auto found = estimator.estimate(one_segment_of(mesh, {truth}, true, nullptr, 100 + static_cast<std::uint64_t>(draw)),
+                                          cell().sensor.T_world_camera).detections;
+    ASSERT_EQ(found.size(), 1u);
+    ASSERT_LT((found[0].T_world_object.translation() - truth.translation()).norm(), 0.004) << "draw " << draw;
+    predicted += found[0].pose_sigma / kDraws;
+    const Pose delta = truth.inverse() * found[0].T_world_object;
+    for (std::size_t i = 0; i < surface.size(); ++i) {
+      const Vec3 x = surface.points[i].cast<double>();
+      const double along = surface.normals[i].cast<double>().dot(delta * x - x);
+      sum[i] += along;
+      sum2[i] += along * along;
+    }
+  }
+  double spread = 0;
+  for (std::size_t i = 0; i < surface.size(); ++i)
+    spread = std::max(spread, std::sqrt(std::max(0.0, sum2[i] / kDraws - (sum[i] / kDraws) * (sum[i] / kDraws))));
+  EXPECT_GT(predicted, 0.5 * spread) << "spread " << spread;
+  EXPECT_LT(predicted, 2.0 * spread) << "spread " << spread;
+}
+
+TEST(Estimator, TurningASymmetricPartAboutItsAxisIsNoPoseUncertainty) {
+  // A stepped shaft lying on its side: no measurement pins its turn about its axis, but that
+  // turn moves no surface along its normal, so the pose is certain (and not ambiguous).
+  const auto part = bg::make_part("stepped_shaft");
+  const bp::CvfhCrhIcpEstimator estimator(database("stepped_shaft"));
+  const Vec3 below = cell().bin.T_world_bin.inverse() * Vec3(cell().sensor.T_world_camera.translation());
+  const Pose truth = resting_pose(part.mesh, Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()), Vec3(below.x(), below.y(), 0));
+  const auto found = estimator.estimate(single_object_segments(part.mesh, truth, true), cell().sensor.T_world_camera).detections;
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_GT(found[0].pose_sigma, 0.0);
+  EXPECT_LT(found[0].pose_sigma, 0.02 * estimator.database().object_diameter());
+  EXPECT_FALSE(found[0].ambiguous());
 }
 
 TEST(Estimator, APartTooSmallForPointPairsFallsBackToCvfhWithAWarning) {

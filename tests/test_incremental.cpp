@@ -243,7 +243,18 @@ TEST(IncrementalRecognizer, ReusesUnmovedPosesAndReestimatesMovedOnes) {
   ASSERT_EQ(first.objects.size(), 4u);
   EXPECT_TRUE(first.merged.segments.empty());
 
-  const auto second = recognizer.recognize(render(truth, 2), cell().sensor.T_world_camera, first.memory);
+  // An ambiguous object stays so when its pose is reused: its alternatives follow the pose.
+  auto memory = first.memory;
+  const Pose apart = memory.objects[0].detection.T_world_object * Pose(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));
+  memory.objects[0].detection.alternatives = {apart};
+  const auto second = recognizer.recognize(render(truth, 2), cell().sensor.T_world_camera, memory);
+  for (const auto& o : second.objects) {
+    if (o.id != memory.objects[0].id) continue;
+    EXPECT_TRUE(o.reused);
+    ASSERT_EQ(o.detection.alternatives.size(), 1u);
+    const Pose correction = o.detection.T_world_object * memory.objects[0].detection.T_world_object.inverse();
+    EXPECT_TRUE(o.detection.alternatives[0].isApprox(correction * apart, 1e-9));
+  }
   ASSERT_EQ(second.merged.segments.size(), first.segments.size());
   for (const auto& c : second.merged.segments) EXPECT_TRUE(c.merged) << "segment " << c.segment << " far " << c.far << " near " << c.near;
   ASSERT_EQ(second.objects.size(), 4u);
@@ -358,6 +369,20 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   ASSERT_EQ(loaded->memory.objects.size(), first.recognition.objects.size());
   for (std::size_t i = 0; i < loaded->memory.objects.size(); ++i)
     EXPECT_TRUE(loaded->memory.objects[i].detection.T_world_object.isApprox(first.recognition.objects[i].detection.T_world_object, 1e-12));
+  {  // alternatives and pose_sigma survive too
+    binpick::test::TempDir other;
+    auto state = picker.state();
+    ASSERT_GE(state.memory.objects.size(), 2u);
+    state.memory.objects[1].detection.alternatives = {binpick::Pose::Identity(), state.memory.objects[1].detection.T_world_object.inverse()};
+    state.memory.objects[1].detection.pose_sigma = 0.0042;
+    binpick::pipeline::save_step_state(state, other.path());
+    const auto back = binpick::pipeline::load_step_state(other.path());
+    ASSERT_TRUE(back.has_value());
+    EXPECT_TRUE(back->memory.objects[0].detection.alternatives.empty());
+    ASSERT_EQ(back->memory.objects[1].detection.alternatives.size(), 2u);
+    EXPECT_TRUE(back->memory.objects[1].detection.alternatives[1].isApprox(state.memory.objects[1].detection.alternatives[1], 1e-12));
+    EXPECT_EQ(back->memory.objects[1].detection.pose_sigma, 0.0042);
+  }
   binpick::pipeline::Picker again(cell_without_robot(), estimator().database());
   again.load(dir.path());
   const auto second = again.step(points, cell().sensor.T_world_camera);

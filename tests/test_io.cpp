@@ -381,7 +381,7 @@ TEST(DetectionsIo, RoundTrip) {
   f.cloud = "frame_000.pcd";
   f.T_world_camera = some_pose();
   f.segments = 3;
-  f.detections.push_back({2, some_pose().inverse(), 0.9, 0.9, 0.0012, 17, {some_pose(), some_pose().inverse()}});
+  f.detections.push_back({2, some_pose().inverse(), 0.9, 0.9, 0.0012, 17, 0.0007, {some_pose(), some_pose().inverse()}});
   f.warnings.push_back("something odd");
   bio::save_detections(f, dir.path() / "d.json");
   const auto back = bio::load_detections(dir.path() / "d.json");
@@ -392,6 +392,7 @@ TEST(DetectionsIo, RoundTrip) {
   EXPECT_TRUE(back.detections[0].T_world_object.isApprox(f.detections[0].T_world_object, 1e-12));
   ASSERT_EQ(back.detections[0].alternatives.size(), 2u);
   EXPECT_TRUE(back.detections[0].alternatives[1].isApprox(some_pose().inverse(), 1e-12));
+  EXPECT_EQ(back.detections[0].pose_sigma, 0.0007);
   EXPECT_EQ(back.warnings, f.warnings);
   write_text(dir.path() / "bad.json", R"({"format_version": 1, "cloud": "x", "segments": 1, "detections": []})");
   EXPECT_THROW(bio::load_detections(dir.path() / "bad.json"), binpick::InputError);  // no T_world_camera

@@ -23,6 +23,7 @@ void save_detections(const DetectionsFile& f, const std::filesystem::path& path)
                                {"inlier_ratio", d.inlier_ratio},
                                {"rmse", d.rmse},
                                {"view", d.view},
+                               {"pose_sigma_m", d.pose_sigma},
                                {"ambiguous", !d.alternatives.empty()},
                                {"alternatives", alternatives}});
   }
@@ -50,6 +51,7 @@ DetectionsFile load_detections(const std::filesystem::path& path) {
     r.inlier_ratio = field<double>(d, "inlier_ratio", s, name);
     r.rmse = field<double>(d, "rmse", s, name);
     r.view = field<int>(d, "view", s, name);
+    if (d.contains("pose_sigma_m")) r.pose_sigma = field<double>(d, "pose_sigma_m", s, name);
     if (d.contains("alternatives")) {
       if (!d["alternatives"].is_array()) throw InputError(s, name + ".alternatives", "expected a list of poses");
       for (std::size_t a = 0; a < d["alternatives"].size(); ++a)

@@ -170,6 +170,8 @@ struct CvfhCrhIcpEstimator::Impl {
   std::array<Eigen::Matrix4f, 3> flips;        // T_object_flipped: half turns about the principal axes
   std::optional<PpfMatcher> ppf;                // with a point-pair source
   std::vector<Eigen::Vector3f> ppf_probe;       // model points that tell which segment a pose covers
+  std::optional<NearestNeighbors> surface_index;  // over the oriented surface: each fit point's model normal
+  OrientedPoints surface_probe;                   // an even subsample of it: where the surface may move
   std::vector<std::string> warnings;
 
   // Whether the model under the two poses is apart: some probe point posed by one lies more
@@ -182,6 +184,77 @@ struct CvfhCrhIcpEstimator::Impl {
       for (const Eigen::Matrix4f* T : {&a_to_b, &b_to_a})
         if (model_icp->nearest_squared_distance((*T * q.homogeneous()).head<3>(), limit) > limit * limit) return true;
     return false;
+  }
+
+  // Beyond the paper: how far the fit lets the model move. The inliers' point-to-plane
+  // residuals r_i = n_i . (p_i - q_i) (model frame; q_i, n_i the nearest oriented surface
+  // point) give the information H = sum J_i J_i^T, J_i = (p_i x n_i, n_i), of a small motion
+  // (rotation w, translation t) of the model, and the covariance sigma^2 H^-1 with sigma^2 the
+  // residuals' variance. A model surface point x with normal n moves along n by a . (w, t),
+  // a = (x x n, n): its variance is a^T C a. Sets d.pose_sigma to the largest such standard
+  // deviation over surface_probe and returns the motion of uncertainty_sigmas of them
+  // towards that point (zero when the fit is not computed).
+  Eigen::Matrix<double, 6, 1> pose_uncertainty(const std::vector<Eigen::Vector3f>& points_world, Detection& d) const {
+    Eigen::Matrix<double, 6, 1> worst = Eigen::Matrix<double, 6, 1>::Zero();
+    if (!surface_index) return worst;
+    const Eigen::Isometry3f T_object_world = d.T_world_object.inverse().cast<float>();
+    const auto& normals = db.oriented_surface().normals;
+    const auto reach = static_cast<float>(params.inlier_distance);
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    double sum2 = 0;
+    int n = 0;
+    for (const auto& p_world : points_world) {
+      const Eigen::Vector3f p = T_object_world * p_world;
+      const auto hit = surface_index->nearest(p, reach);
+      if (!(hit.squared_distance <= reach * reach)) continue;
+      const Eigen::Vector3d normal = normals[hit.index].cast<double>(), q = p.cast<double>();
+      Eigen::Matrix<double, 6, 1> J;
+      J << q.cross(normal), normal;
+      H += J * J.transpose();
+      const double r = normal.dot(q - hit.point.cast<double>());
+      sum2 += r * r;
+      ++n;
+    }
+    if (n <= 6) return worst;
+    // Directions the inliers do not constrain at all (beyond 1e-9 of the best-constrained one)
+    // are a symmetry when they move no surface point along its normal, unbounded otherwise.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(H);
+    const Eigen::Matrix<double, 6, 1> lambda = eigen.eigenvalues().cwiseMax(1e-9 * eigen.eigenvalues().maxCoeff());
+    const Eigen::Matrix<double, 6, 6> C =
+        (sum2 / (n - 6)) * eigen.eigenvectors() * lambda.cwiseInverse().asDiagonal() * eigen.eigenvectors().transpose();
+    double largest = 0;
+    for (std::size_t i = 0; i < surface_probe.size(); ++i) {
+      const Eigen::Vector3d x = surface_probe.points[i].cast<double>(), normal = surface_probe.normals[i].cast<double>();
+      Eigen::Matrix<double, 6, 1> a;
+      a << x.cross(normal), normal;
+      const double variance = a.dot(C * a);
+      if (variance > largest) {
+        largest = variance;
+        worst = C * a / std::sqrt(variance);  // moves x along n by one standard deviation
+      }
+    }
+    d.pose_sigma = std::sqrt(largest);
+    return params.uncertainty_sigmas * worst;
+  }
+
+  // pose_uncertainty(), and where uncertainty_sigmas x pose_sigma exceeds ambiguity_distance x
+  // the diameter, the two poses moved that way as alternatives: by that much, at most half the
+  // diameter (an unconstrained motion fits equally well by any amount).
+  void flag_uncertain(const std::vector<Eigen::Vector3f>& points_world, Detection& d) const {
+    const auto motion = pose_uncertainty(points_world, d);
+    const double reach = params.uncertainty_sigmas * d.pose_sigma, diameter = db.object_diameter();
+    if (params.uncertainty_sigmas > 0 && reach > params.ambiguity_distance * diameter)
+      for (const double sign : {1.0, -1.0})
+        d.alternatives.push_back(moved(d.T_world_object, sign * std::min(1.0, 0.5 * diameter / reach) * motion));
+  }
+
+  // The pose moved by the small motion (w, t) of the model (object frame).
+  static Pose moved(const Pose& T_world_object, const Eigen::Matrix<double, 6, 1>& motion) {
+    Pose T_object_moved = Pose::Identity();
+    const Eigen::Vector3d w = motion.head<3>();
+    if (w.norm() > 0) T_object_moved.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    T_object_moved.translation() = motion.tail<3>();
+    return T_world_object * T_object_moved;
   }
 
   // Point-pair poses over all the segments' points (camera frame), most votes first.
@@ -647,12 +720,12 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
     : impl_(std::make_unique<Impl>()) {
   if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.score_points < 100 || params.refine_points < 3 || params.screen_keep < 0 ||
       params.screen_iterations < 1 || params.extra_rolls < 0 ||
-      params.refine_candidates < 1 || !(params.ambiguity_margin >= 0) || !(params.ambiguity_distance > 0) || !(params.ppf_normal_radius > 0) || params.ppf_poses_per_segment < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
+      params.refine_candidates < 1 || !(params.ambiguity_margin >= 0) || !(params.ambiguity_distance > 0) || !(params.uncertainty_sigmas >= 0) || !(params.ppf_normal_radius > 0) || params.ppf_poses_per_segment < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
       !(params.free_space_cell > 0) || params.free_space_margin < 0 || !(params.max_free_space_violation >= 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
       params.min_coverage < 0 || params.min_coverage > 1 || params.split_rounds < 0 || !(params.split_min_coverage >= 0) ||
       params.split_min_coverage > 1 || !(params.split_min_share > 0) || params.split_min_share > 0.5)
-    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, ambiguity_margin >= 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
+    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, ambiguity_margin and uncertainty_sigmas >= 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
                                                "min_inlier_ratio and min_coverage in [0, 1], split_rounds >= 0, split_min_coverage in [0, 1], split_min_share in (0, 0.5]");
   impl_->db = std::move(database);
   impl_->params = params;
@@ -680,6 +753,15 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
          1.5 * 1.25 * impl_->coarse_surface.spacing <= params.inlier_distance) {
     impl_->coarse_surface.spacing *= 1.25;
     impl_->coarse_surface.points = voxel_downsample(impl_->db.model_points(), impl_->coarse_surface.spacing);
+  }
+  const OrientedPoints& oriented = impl_->db.oriented_surface();
+  if (oriented.size() >= 7) {
+    impl_->surface_index.emplace(oriented.points);
+    const std::size_t stride = std::max<std::size_t>(1, oriented.size() / 500);
+    for (std::size_t i = 0; i < oriented.size(); i += stride) {
+      impl_->surface_probe.points.push_back(oriented.points[i]);
+      impl_->surface_probe.normals.push_back(oriented.normals[i]);
+    }
   }
   // The model's principal axes through its centroid.
   const auto& model = impl_->db.model_points();
@@ -757,6 +839,12 @@ EstimationResult CvfhCrhIcpEstimator::estimate(const std::vector<Segment>& segme
       im.estimate_rounds(segments, T_world_camera, camera_scene, im.params.hypotheses != HypothesisSource::Ppf, poses);
   result.descriptor_seconds += ppf_seconds;
   for (const auto& segment : segments) impl_->share_out(segment, T_world_camera, camera_scene, result.detections);
+  std::map<int, const Segment*> segment_of;
+  for (const auto& segment : segments) segment_of.emplace(segment.id, &segment);
+  binpick::detail::parallel_for(static_cast<int>(result.detections.size()), im.params.num_threads, [&](int i) {
+    Detection& d = result.detections[static_cast<std::size_t>(i)];
+    im.flag_uncertain(segment_of.at(d.segment_id)->points, d);
+  });
   // In segment order; the pieces of one segment in the order found.
   std::map<int, std::size_t> order;
   for (std::size_t s = 0; s < segments.size(); ++s) order.emplace(segments[s].id, s);
@@ -803,7 +891,9 @@ std::vector<Detection> CvfhCrhIcpEstimator::score_poses(const std::vector<Segmen
     const Eigen::Matrix4f T_camera_object = (T_world_camera.inverse() * g.T_world_object).matrix().cast<float>();
     const Scored s = im.refine(T_camera_object, clouds[k], clouds[k], *indices[k], camera_scene.floor_camera, camera_scene.grid(),
                                im.full_surface, icp_iterations, im.params.refine_max_distance);
-    out[static_cast<std::size_t>(i)] = to_detection(s, segments[static_cast<std::size_t>(g.segment)].id, T_world_camera);
+    Detection& d = out[static_cast<std::size_t>(i)];
+    d = to_detection(s, segments[k].id, T_world_camera);
+    im.flag_uncertain(segments[k].points, d);
   });
   return out;
 }

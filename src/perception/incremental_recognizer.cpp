@@ -140,7 +140,15 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
       continue;
     }
     reused_object[reuse_object[r]] = true;
-    result.objects.push_back({previous.objects[reuse_object[r]].id, refined[r], true});
+    // A reused pose stays as ambiguous as it was: its alternatives follow its correction.
+    const Detection& before = previous.objects[reuse_object[r]].detection;
+    Detection d = refined[r];
+    if (!before.alternatives.empty()) {
+      const Pose correction = d.T_world_object * before.T_world_object.inverse();
+      d.alternatives.clear();
+      for (const auto& T : before.alternatives) d.alternatives.push_back(correction * T);
+    }
+    result.objects.push_back({previous.objects[reuse_object[r]].id, d, true});
   }
   result.reuse_seconds = seconds_since(t0);
 

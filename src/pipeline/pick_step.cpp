@@ -38,6 +38,7 @@ internal::Json report_json(const PickStepResult& r) {
                                {"score", o.detection.score},
                                {"inlier_ratio", o.detection.inlier_ratio},
                                {"coverage", o.detection.coverage},
+                               {"pose_sigma_m", o.detection.pose_sigma},
                                {"ambiguous", o.detection.ambiguous()},
                                {"alternatives", alternatives},
                                {"reused", o.reused}});

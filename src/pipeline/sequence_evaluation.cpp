@@ -198,7 +198,7 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
     for (const auto& o : step.objects) {
       detections.push_back(o.detection);
       f.detection_results.push_back({o.detection.segment_id, o.detection.score, o.detection.ambiguous(), o.detection.inlier_ratio, o.detection.coverage,
-                                     o.detection.free_space_violation, o.reused});
+                                     o.detection.free_space_violation, o.detection.pose_sigma, o.reused});
     }
 
     // Errors of every detection against every object under the symmetry group. Pairs whose
@@ -370,6 +370,7 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
                                     {"inlier_ratio", d.inlier_ratio},
                                     {"coverage", d.coverage},
                                     {"free_space_violation", d.free_space_violation},
+                                    {"pose_sigma_m", d.pose_sigma},
                                     {"reused", d.reused},
                                     {"object", d.object},
                                     {"nearest_object", d.nearest_object},

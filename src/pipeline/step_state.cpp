@@ -15,7 +15,8 @@ constexpr std::uint64_t kMaxItems = 100'000'000;
 struct StoredObject {
   std::int32_t id, segment_id, view, reused;
   double T[16];
-  double score, inlier_ratio, coverage, free_space_violation, rmse;
+  double score, inlier_ratio, coverage, free_space_violation, rmse, pose_sigma;
+  std::int64_t alternatives;  // how many of the "alternatives" poses that follow are its own
 };
 
 void put_pose(internal::BinaryWriter& w, const Pose& T) {
@@ -59,13 +60,20 @@ void save_step_state(const StepState& s, const std::filesystem::path& dir) {
   w.put_array(s.memory.points_world.data(), s.memory.points_world.size());
   w.put_array(s.memory.labels.data(), s.memory.labels.size());
   std::vector<StoredObject> objects;
+  std::vector<double> alternatives;  // 16 per pose, row-major
   for (const auto& o : s.memory.objects) {
     const auto& d = o.detection;
-    StoredObject so{o.id, d.segment_id, d.view, o.reused, {}, d.score, d.inlier_ratio, d.coverage, d.free_space_violation, d.rmse};
+    StoredObject so{o.id, d.segment_id, d.view, o.reused, {}, d.score, d.inlier_ratio, d.coverage, d.free_space_violation, d.rmse,
+                    d.pose_sigma, static_cast<std::int64_t>(d.alternatives.size())};
     Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(so.T) = d.T_world_object.matrix();
     objects.push_back(so);
+    for (const auto& T : d.alternatives) {
+      const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = T.matrix();
+      alternatives.insert(alternatives.end(), m.data(), m.data() + 16);
+    }
   }
   w.put_array(objects.data(), objects.size());
+  w.put_array(alternatives.data(), alternatives.size());
   w.put<std::int32_t>(s.memory.next_object_id);
   const auto& c = s.memory.coverage;
   put_pose(w, c.T_world_camera);
@@ -110,7 +118,10 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
   for (std::size_t i = 0; i < s.memory.labels.size(); ++i)
     if (s.memory.labels[i] < -1 || !s.memory.points_world[i].allFinite())
       throw InputError(path.string(), "points", "holds a label below -1 or a non-finite point");
-  for (const auto& so : r.get_array<StoredObject>("objects", kMaxItems)) {
+  const auto stored = r.get_array<StoredObject>("objects", kMaxItems);
+  const auto alternatives = r.get_array<double>("alternatives", kMaxItems);
+  std::size_t next_alternative = 0;
+  for (const auto& so : stored) {
     perception::TrackedObject o;
     o.id = so.id;
     o.reused = so.reused != 0;
@@ -121,11 +132,21 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
     o.detection.coverage = so.coverage;
     o.detection.free_space_violation = so.free_space_violation;
     o.detection.rmse = so.rmse;
+    o.detection.pose_sigma = so.pose_sigma;
     const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(so.T);
     o.detection.T_world_object.matrix() = m;
     if (!m.allFinite()) throw InputError(path.string(), "objects", "holds a non-finite pose");
+    if (so.alternatives < 0 || static_cast<std::uint64_t>(so.alternatives) > (alternatives.size() - next_alternative) / 16)
+      throw InputError(path.string(), "alternatives", "fewer poses than its objects name");
+    for (std::int64_t a = 0; a < so.alternatives; ++a, next_alternative += 16) {
+      Pose T;
+      T.matrix() = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(alternatives.data() + next_alternative);
+      if (!T.matrix().allFinite()) throw InputError(path.string(), "alternatives", "holds a non-finite pose");
+      o.detection.alternatives.push_back(T);
+    }
     s.memory.objects.push_back(o);
   }
+  if (next_alternative != alternatives.size()) throw InputError(path.string(), "alternatives", "more poses than its objects name");
   s.memory.next_object_id = r.get<std::int32_t>("next_object_id");
   auto& c = s.memory.coverage;
   c.T_world_camera = get_pose(r, "coverage.T_world_camera");

@@ -43,7 +43,7 @@ int run_recognize(const RecognizeOptions& o) {
     result.warnings.push_back("no point of the cloud lies inside the bin: check T_world_camera and the cell");
   for (const auto& t : step.objects) {
     const auto& d = t.detection;
-    result.detections.push_back({d.segment_id, d.T_world_object, d.score, d.inlier_ratio, d.rmse, d.view, d.alternatives});
+    result.detections.push_back({d.segment_id, d.T_world_object, d.score, d.inlier_ratio, d.rmse, d.view, d.pose_sigma, d.alternatives});
   }
   for (const auto& w : result.warnings) std::cerr << "binpick: warning: " << w << "\n";
   if (o.labels) {

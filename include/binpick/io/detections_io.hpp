@@ -20,6 +20,7 @@ struct DetectionRecord {
   double inlier_ratio = 0.0;
   double rmse = 0.0;  ///< [m]
   int view = -1;      ///< database view of the winning hypothesis
+  double pose_sigma = 0.0;  ///< [m] how far the fit lets the surface move (perception::Detection::pose_sigma)
   /// Poses that explain the capture as well with the part elsewhere (an ambiguous detection)
   std::vector<Pose> alternatives;
 };

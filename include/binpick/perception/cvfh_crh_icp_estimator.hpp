@@ -26,8 +26,14 @@ struct Detection {
   double free_space_violation = 0.0;  ///< of that visible surface, where the camera saw through it (Scene)
   double rmse = 0.0;          ///< [m] of those inliers
   int view = -1;              ///< database view the winning hypothesis came from (-1: point-pair features)
-  /// Other poses that explain the measurement as well (EstimatorParams::ambiguity_margin) with
-  /// the part elsewhere (not by a symmetry): from this view the pose is ambiguous.
+  /// [m] How far the fit lets the model surface move: the largest standard deviation, over the
+  /// model's surface points, of their displacement along their normals under the pose's
+  /// least-squares covariance (point-to-plane residuals of the inliers). 0 when not computed.
+  double pose_sigma = 0.0;
+  /// Other poses that explain the measurement as well with the part elsewhere (not by a
+  /// symmetry): competing candidates within EstimatorParams::ambiguity_margin of the score, and
+  /// the pose moved by +-uncertainty_sigmas x pose_sigma where that exceeds ambiguity_distance.
+  /// From this view the pose is ambiguous.
   std::vector<Pose> alternatives;
   bool ambiguous() const { return !alternatives.empty(); }
 };
@@ -74,6 +80,11 @@ struct EstimatorParams {
   /// than ambiguity_distance x the diameter away from the winner's somewhere are its alternatives.
   double ambiguity_margin = 0.05;
   double ambiguity_distance = 0.1;
+  /// A pose that the fit cannot pin down within the sensor's noise is ambiguous too: when a
+  /// motion of this many standard deviations of the pose (Detection::pose_sigma) moves some
+  /// of the model surface more than ambiguity_distance x the diameter, the two poses moved
+  /// that way are its alternatives (a washer seen flat slides along its face). 0: not checked.
+  double uncertainty_sigmas = 2.0;
   /// The best candidates' half turns about the model's principal axes (through its centroid)
   /// compete too: a flipped box-like part shows a partial view much like the right one.
   bool flip_candidates = true;
@@ -155,7 +166,8 @@ class CvfhCrhIcpEstimator {
 
   /// Scores known poses (e.g. from a previous step) against segments as estimate() scores its
   /// hypotheses, after `icp_iterations` of ICP on the segment's points (0: as given). One
-  /// Detection per guess, in order, accepted or not (see accepted()).
+  /// Detection per guess, in order, accepted or not (see accepted()), with its pose_sigma (and
+  /// the alternatives that come with it; other alternatives are the caller's to keep).
   /// @throws InputError for a guess naming no segment
   std::vector<Detection> score_poses(const std::vector<Segment>& segments, const std::vector<PoseGuess>& guesses,
                                      const Pose& T_world_camera, const Scene& scene, int icp_iterations) const;

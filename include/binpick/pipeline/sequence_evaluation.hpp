@@ -50,7 +50,7 @@ struct DetectionEvaluation {
   int segment = -1;
   double score = 0.0;
   bool ambiguous = false;
-  double inlier_ratio = 0.0, coverage = 0.0, free_space_violation = 0.0;  ///< perception::Detection's
+  double inlier_ratio = 0.0, coverage = 0.0, free_space_violation = 0.0, pose_sigma = 0.0;  ///< perception::Detection's
   bool reused = false;        ///< pose reused from the previous frame
   int object = -1;            ///< the object it was matched to, or -1 (a false positive)
   int nearest_object = -1;    ///< the object of smallest pose error (also when unmatched)

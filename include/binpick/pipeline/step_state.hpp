@@ -15,7 +15,7 @@
 
 namespace binpick::pipeline {
 
-constexpr std::uint32_t kStepStateVersion = 5;  // 2: the last capture's ViewCoverage; 3: the occupancy map; 4: its log-odds; 5: PickMemory
+constexpr std::uint32_t kStepStateVersion = 6;  // 2: the last capture's ViewCoverage; 3: the occupancy map; 4: its log-odds; 5: PickMemory; 6: detections' alternatives and pose_sigma
 constexpr std::size_t kSensorPoseHistory = 100;  // sensor poses kept: the state stays bounded however many steps
 
 /// What the robot's tries told a Picker (Picker::report_pick(), report_last_pick(),
