@@ -157,6 +157,60 @@ TEST(RobotModel, SelfCollisionOfAHandBuiltChain) {
   EXPECT_THROW(br::RobotModel::load(urdf, disabled), binpick::InputError);
 }
 
+namespace {
+// A wrist turning a palm with two prismatic fingers along y; the second mimics the first
+// (multiplier -1, offset `offset2`), or another joint (`followed2`, with an extra <mimic> on
+// the first finger when `loop`).
+std::string gripper_urdf(const std::string& followed2 = "f1", double offset2 = 0.002, bool loop = false) {
+  const std::string finger = "<collision><geometry><box size='0.01 0.01 0.04'/></geometry></collision>";
+  return R"(<robot name="hand">
+    <link name="base"/><link name="palm"/>
+    <link name="finger1">)" + finger + R"(</link><link name="finger2">)" + finger + R"(</link>
+    <joint name="wrist" type="revolute"><parent link="base"/><child link="palm"/><origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+    <joint name="f1" type="prismatic"><parent link="palm"/><child link="finger1"/><origin xyz="0 0.04 0.05"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/>)" +
+         (loop ? "<mimic joint='f2'/>" : "") + R"(</joint>
+    <joint name="f2" type="prismatic"><parent link="palm"/><child link="finger2"/><origin xyz="0 -0.04 0.05"/><axis xyz="0 -1 0"/><limit lower="-0.04" upper="0" effort="1" velocity="1"/><mimic joint=")" +
+         followed2 + "\" multiplier='-1' offset='" + std::to_string(offset2) + R"('/></joint>
+  </robot>)";
+}
+}  // namespace
+
+TEST(RobotModel, MimicJointsFollowTheJointTheyMimic) {
+  binpick::test::TempDir dir;
+  const auto urdf = dir.path() / "hand.urdf";
+  std::ofstream(urdf) << gripper_urdf();
+  const auto robot = br::RobotModel::load(urdf);
+  ASSERT_EQ(robot.joints().size(), 2u) << "the mimic joint is not in the configuration";
+  EXPECT_EQ(robot.joints()[0].name, "wrist");
+  EXPECT_EQ(robot.joints()[1].name, "f1");
+  Eigen::VectorXd q(2);
+  q << 0.7, 0.01;  // the wrist turned, finger 1 moved 1 cm in along -y
+  const Pose palm = Pose(Eigen::Translation3d(0, 0, 0.1)) * Eigen::AngleAxisd(0.7, Vec3::UnitZ());
+  // finger 2 at -1 x 0.01 + 0.002 along -y: 8 mm in along +y from its origin
+  const Vec3 finger1 = palm * Vec3(0, 0.04 - 0.01, 0.05), finger2 = palm * Vec3(0, -0.04 + 0.008, 0.05);
+  EXPECT_LT((robot.forward("finger1", q).translation() - finger1).norm(), 1e-12);
+  EXPECT_LT((robot.forward("finger2", q).translation() - finger2).norm(), 1e-12);
+  // The fingers are bodies of their own: closed onto each other they collide.
+  EXPECT_FALSE(robot.check_collision(q).colliding);
+  q[1] = 0.04;  // finger 1 at y = 0, finger 2 at y = -0.04 + 0.038 = -0.002: boxes 1 cm wide overlap
+  const auto report = robot.check_collision(q);
+  ASSERT_TRUE(report.colliding);
+  EXPECT_EQ(report.pairs, (std::vector<std::pair<std::string, std::string>>{{"finger1", "finger2"}}));
+  // A chain of mimics composes: f2 mimics m, which mimics f1 with multiplier 2, offset 0.001.
+  std::string chained = gripper_urdf("m");
+  chained.insert(chained.find("</robot>"),
+                 "<link name='m_link'/><joint name='m' type='prismatic'><parent link='palm'/><child link='m_link'/><axis xyz='1 0 0'/>"
+                 "<limit lower='0' upper='1' effort='1' velocity='1'/><mimic joint='f1' multiplier='2' offset='0.001'/></joint>");
+  std::ofstream(urdf) << chained;
+  const auto composed = br::RobotModel::load(urdf);
+  ASSERT_EQ(composed.joints().size(), 2u);
+  q << 0.0, 0.01;  // m = 0.021, f2 = -0.021 + 0.002 = -0.019 along -y: 19 mm along +y
+  EXPECT_LT((composed.forward("finger2", q).translation() - Vec3(0, -0.04 + 0.019, 0.15)).norm(), 1e-12);
+  EXPECT_LT((composed.forward("m_link", q).translation() - Vec3(0.021, 0, 0.1)).norm(), 1e-12);
+  EXPECT_THROW(composed.inverse("finger2", composed.forward("finger2", q), q), binpick::InputError);
+  EXPECT_TRUE(composed.inverse("palm", composed.forward("palm", q), q).found);
+}
+
 TEST(RobotModel, BadUrdfsAreErrorsNamingTheProblem) {
   binpick::test::TempDir dir;
   const auto expect_error = [&](const std::string& xml, const std::string& fragment, const br::RobotModelParams& p = {}) {
@@ -175,6 +229,9 @@ TEST(RobotModel, BadUrdfsAreErrorsNamingTheProblem) {
   const auto with = [&](const std::string& uri) { return mesh.substr(0, mesh.find("%s")) + uri + mesh.substr(mesh.find("%s") + 2); };
   expect_error(with("missing.stl"), "does not exist");
   expect_error(with("package://nowhere/a.stl"), "package 'nowhere'");
+  expect_error(gripper_urdf("nowhere"), "joint nowhere");
+  expect_error(gripper_urdf("f1", 0.002, true), "loops");
+  expect_error(gripper_urdf("wrist"), "prismatic and a revolute");
   EXPECT_THROW(br::RobotModel::load(dir.path() / "absent.urdf"), binpick::InputError);
 }
 
@@ -188,6 +245,27 @@ TEST(RealRobots, Ur5IkRoundTripsAndMeshCollisions) {
   EXPECT_FALSE(robot.check_collision(robot.home()).colliding);  // stretched out along the base
   // Without the package map the STL collision meshes cannot be found.
   EXPECT_THROW(br::RobotModel::load(external_path / "robots/ur_description/urdf/ur5_robot.urdf"), binpick::InputError);
+}
+
+TEST(RealRobots, BaxterAsShippedWithItsMimicFingers) {
+  // Baxter's description as published: two arms, a head, DAE meshes, and electric grippers
+  // whose right finger mimics the left one (multiplier -1).
+  BINPICK_REQUIRE_REAL_DATA("robots/example-robot-data");
+  br::RobotModelParams params;
+  params.packages["example-robot-data"] = external_path;
+  const auto robot = br::RobotModel::load(external_path / "robots/baxter_description/urdf/baxter.urdf", params);
+  for (const auto& j : robot.joints()) EXPECT_NE(j.name, "l_gripper_r_finger_joint") << "a mimic joint is not in the configuration";
+  const auto left = robot.chain_joints("l_gripper_l_finger");
+  ASSERT_FALSE(left.empty());
+  EXPECT_EQ(robot.joints()[static_cast<std::size_t>(left.back())].name, "l_gripper_l_finger_joint");
+  Eigen::VectorXd q = robot.home();
+  const auto base = [&] { return robot.forward("left_gripper_base_link", q).inverse(); };
+  const Vec3 open_l = (base() * robot.forward("l_gripper_l_finger", q)).translation();
+  const Vec3 open_r = (base() * robot.forward("l_gripper_r_finger", q)).translation();
+  q[left.back()] = 0.02;  // the left finger 2 cm along the base's +y, the right one 2 cm along -y
+  EXPECT_LT(((base() * robot.forward("l_gripper_l_finger", q)).translation() - open_l - Vec3(0, 0.02, 0)).norm(), 1e-9);
+  EXPECT_LT(((base() * robot.forward("l_gripper_r_finger", q)).translation() - open_r + Vec3(0, 0.02, 0)).norm(), 1e-9);
+  expect_ik_round_trips(robot, "left_gripper_base_link", 10, 3);
 }
 
 TEST(RealRobots, NextageBothArmsIkRoundTrips) {

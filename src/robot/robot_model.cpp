@@ -83,7 +83,11 @@ struct Geometry {
 struct Link {
   std::string name;
   int parent = -1;  // link index; -1 for the root
-  int joint = -1;   // index into joints (movable), -1 when fixed to its parent or the root
+  int joint = -1;   // index into joints (movable), -1 when fixed to its parent, the root, or a mimic
+  // A mimic joint (URDF <mimic>): its value is multiplier x q[mimic] + offset, mimic the index
+  // into joints of the joint it follows (through any chain of mimics); -1 for none.
+  int mimic = -1;
+  double multiplier = 1, offset = 0;
   bool prismatic = false;
   Pose T_parent_joint = Pose::Identity();
   Vec3 axis = Vec3::UnitZ();
@@ -119,8 +123,8 @@ struct RobotModel::Impl {
     for (std::size_t i = 1; i < links.size(); ++i) {
       const Link& l = links[i];
       Pose motion = Pose::Identity();
-      if (l.joint >= 0) {
-        const double v = q[l.joint];
+      if (l.joint >= 0 || l.mimic >= 0) {
+        const double v = l.joint >= 0 ? q[l.joint] : l.multiplier * q[l.mimic] + l.offset;
         if (l.prismatic)
           motion.translation() = v * l.axis;
         else
@@ -199,7 +203,10 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
   auto impl = std::make_shared<Impl>();
   impl->name = model->getName();
   impl->tree = KDL::Tree(model->getRoot()->name);
-  // Depth-first from the root: parents before children, joints in that order.
+  // Depth-first from the root: parents before children, joints in that order. A mimic joint
+  // is not in the configuration: its followed joint is resolved once all joints are known.
+  std::map<std::string, urdf::JointMimicSharedPtr> mimics;  // link -> the <mimic> of its joint
+  std::map<std::string, std::string> joint_link;              // joint -> its child link
   std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack{{model->getRoot(), -1}};
   while (!stack.empty()) {
     const auto [l, parent] = stack.back();
@@ -217,13 +224,22 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
         case urdf::Joint::REVOLUTE:
         case urdf::Joint::CONTINUOUS:
         case urdf::Joint::PRISMATIC: {
-          if (j->mimic) throw InputError(urdf.string(), "joint " + j->name, "mimic joints are not supported");
           if (link.axis.norm() < 1e-9) throw InputError(urdf.string(), "joint " + j->name, "has a zero axis");
           link.axis.normalize();
+          link.prismatic = j->type == urdf::Joint::PRISMATIC;
+          joint_link[j->name] = l->name;
+          if (j->mimic) {  // fixed in KDL's tree: inverse() refuses chains through it
+            mimics[l->name] = j->mimic;
+            link.multiplier = j->mimic->multiplier;
+            link.offset = j->mimic->offset;
+            if (!std::isfinite(link.multiplier) || !std::isfinite(link.offset))
+              throw InputError(urdf.string(), "joint " + j->name + " mimic", "multiplier and offset must be finite");
+            break;
+          }
           Joint joint;
           joint.name = j->name;
           joint.continuous = j->type == urdf::Joint::CONTINUOUS;
-          link.prismatic = joint.prismatic = j->type == urdf::Joint::PRISMATIC;
+          joint.prismatic = link.prismatic;
           if (joint.continuous || !j->limits) {
             if (!joint.continuous) throw InputError(urdf.string(), "joint " + j->name, "has no <limit>");
             joint.lower = -2 * M_PI;
@@ -256,12 +272,38 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
     for (auto it = l->child_links.rbegin(); it != l->child_links.rend(); ++it) stack.emplace_back(*it, index);
   }
 
+  // Each mimic joint follows a joint of the configuration, through any chain of mimics.
+  for (const auto& [name, mimic] : mimics) {
+    Link& link = impl->links[static_cast<std::size_t>(impl->link_index.at(name))];
+    std::set<std::string> seen{name};
+    std::string followed = mimic->joint_name;
+    while (true) {
+      const auto child = joint_link.find(followed);
+      if (child == joint_link.end())
+        throw InputError(urdf.string(), "joint " + followed, "is mimicked (by the joint of link " + name + ") but is not a movable joint of the URDF");
+      if (!seen.insert(child->second).second)
+        throw InputError(urdf.string(), "joint " + followed + " mimic", "the mimic chain loops");
+      const Link& target = impl->links[static_cast<std::size_t>(impl->link_index.at(child->second))];
+      if (target.prismatic != link.prismatic)
+        throw InputError(urdf.string(), "joint " + followed, "a prismatic and a revolute joint cannot mimic each other");
+      if (target.joint >= 0) {
+        link.mimic = target.joint;
+        break;
+      }
+      const auto& next = mimics.at(child->second);  // x = m1 (m2 y + o2) + o1
+      link.offset += link.multiplier * next->offset;
+      link.multiplier *= next->multiplier;
+      followed = next->joint_name;
+    }
+  }
+
   // Rigid bodies (fixed joints) and the pairs of links that are checked for self-collision.
-  for (auto& link : impl->links) link.body = link.parent >= 0 && link.joint < 0 ? impl->links[static_cast<std::size_t>(link.parent)].body
-                                                                                  : static_cast<int>(&link - impl->links.data());
+  for (auto& link : impl->links)
+    link.body = link.parent >= 0 && link.joint < 0 && link.mimic < 0 ? impl->links[static_cast<std::size_t>(link.parent)].body
+                                                                     : static_cast<int>(&link - impl->links.data());
   std::set<std::pair<int, int>> skip;
   for (const auto& link : impl->links)
-    if (link.parent >= 0 && link.joint >= 0) {
+    if (link.parent >= 0 && (link.joint >= 0 || link.mimic >= 0)) {
       const int a = impl->links[static_cast<std::size_t>(link.parent)].body, b = link.body;
       skip.insert({std::min(a, b), std::max(a, b)});  // bodies joined by one joint
     }
@@ -315,6 +357,10 @@ IkResult RobotModel::inverse(const std::string& link, const Pose& T_root_link, c
                              const IkParams& params) const {
   impl_->check_size(q_current);
   const std::vector<int> chain_index = chain_joints(link);
+  for (int i = impl_->link(link, "link"); i > 0; i = impl_->links[static_cast<std::size_t>(i)].parent)
+    if (impl_->links[static_cast<std::size_t>(i)].mimic >= 0)
+      throw InputError("parameter", "link", "inverse kinematics of " + link + " passes the mimic joint of link " +
+                                                impl_->links[static_cast<std::size_t>(i)].name + " (not supported)");
   IkResult result;
   result.q = q_current;
   result.position_error = result.rotation_error = std::numeric_limits<double>::infinity();

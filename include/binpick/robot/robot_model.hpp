@@ -33,7 +33,9 @@ struct RobotModelParams {
   io::InputLimits limits;  ///< for the URDF and its meshes
 };
 
-/// A movable joint (revolute, continuous or prismatic) of the configuration vector.
+/// A movable joint (revolute, continuous or prismatic) of the configuration vector. A joint
+/// with a URDF <mimic> is not in it: it follows the joint it mimics (value = multiplier x
+/// that joint's + offset, through any chain of mimics), as a gripper's second finger does.
 struct Joint {
   std::string name;
   double lower = 0, upper = 0;  ///< [rad] or [m]; continuous joints: [-2 pi, 2 pi]
@@ -73,7 +75,8 @@ struct CollisionReport {
 class RobotModel {
  public:
   /// @throws InputError for a URDF that does not parse, a mesh that is missing or unreadable,
-  ///         a package not in the map, a disabled pair naming an unknown link
+  ///         a package not in the map, a disabled pair naming an unknown link, a mimic of no
+  ///         movable joint, of a joint of the other kind (prismatic, revolute) or in a loop
   static RobotModel load(const std::filesystem::path& urdf, const RobotModelParams& params = {});
 
   const std::string& name() const;
@@ -96,6 +99,7 @@ class RobotModel {
   /// joints on its chain: KDL's Levenberg-Marquardt solver from q_current, then from random
   /// starts; of the solutions found, the one nearest to q_current. found = false when none
   /// reaches the tolerances (unreachable, or out of the limits).
+  /// @throws InputError for a chain through a mimic joint
   IkResult inverse(const std::string& link, const Pose& T_root_link, const Eigen::VectorXd& q_current,
                    const IkParams& params = {}) const;
 
