@@ -58,6 +58,8 @@ def test_steps_match_the_cli_on_the_same_frames(cell, views, tmp_path):
         for ours, theirs in zip(result.detections, expected["detections"]):
             np.testing.assert_allclose(ours["T_world_object"], np.array(theirs["T_world_object"]), atol=1e-9)
             assert ours["reused"] == theirs["reused"]
+            assert ours["pose_sigma_m"] == pytest.approx(theirs["pose_sigma_m"], abs=1e-12)
+            assert ours["ambiguous"] == theirs["ambiguous"] == (len(ours["alternatives"]) > 0)
         assert result.report["detections"] == expected["detections"]
     assert picker.steps == 3
     assert len(result.detections) > 0

@@ -328,8 +328,9 @@ struct CvfhCrhIcpEstimator::Impl {
         const std::size_t kv = static_cast<std::size_t>(dv);
         const Eigen::Vector3d c_segment = d.centroids[s].cast<double>(), c_view = vd.centroids[kv].cast<double>();
         std::vector<double> rolls = crh_roll_peaks(d.roll_histograms[s], vd.roll_histograms[kv]);
+        const int extra = params.extra_rolls >= 0 ? params.extra_rolls : ppf ? 0 : 11;
         if (static_cast<int>(m) < params.extra_roll_views && !rolls.empty())
-          for (int e = 1; e <= params.extra_rolls; ++e) rolls.push_back(rolls[0] + 2 * M_PI * e / (params.extra_rolls + 1));
+          for (int e = 1; e <= extra; ++e) rolls.push_back(rolls[0] + 2 * M_PI * e / (extra + 1));
         for (double roll : rolls) {
           const Eigen::Matrix4d T_segment_view = roll_transform(c_segment, c_view, roll);
           out.push_back({segment, v, (T_segment_view * view.T_camera_object.matrix()).cast<float>()});
@@ -719,13 +720,13 @@ struct CvfhCrhIcpEstimator::Impl {
 CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
     : impl_(std::make_unique<Impl>()) {
   if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.score_points < 100 || params.refine_points < 3 || params.screen_keep < 0 ||
-      params.screen_iterations < 1 || params.extra_rolls < 0 ||
+      params.screen_iterations < 1 || params.extra_rolls < -1 ||
       params.refine_candidates < 1 || !(params.ambiguity_margin >= 0) || !(params.ambiguity_distance > 0) || !(params.uncertainty_sigmas >= 0) || !(params.ppf_normal_radius > 0) || params.ppf_poses_per_segment < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
       !(params.free_space_cell > 0) || params.free_space_margin < 0 || !(params.max_free_space_violation >= 0) ||
       !(params.inlier_distance > 0) || params.min_inlier_ratio < 0 || params.min_inlier_ratio > 1 ||
       params.min_coverage < 0 || params.min_coverage > 1 || params.split_rounds < 0 || !(params.split_min_coverage >= 0) ||
       params.split_min_coverage > 1 || !(params.split_min_share > 0) || params.split_min_share > 0.5)
-    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, ambiguity_margin and uncertainty_sigmas >= 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, "
+    throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, ambiguity_margin and uncertainty_sigmas >= 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, extra_rolls >= -1, "
                                                "min_inlier_ratio and min_coverage in [0, 1], split_rounds >= 0, split_min_coverage in [0, 1], split_min_share in (0, 0.5]");
   impl_->db = std::move(database);
   impl_->params = params;

@@ -6,7 +6,8 @@
 // and build/tests/bench/bench_pile --benchmark_filter=BM_PickingLoop (the closed loop, below).
 // Args: part (0 hex_nut, 1 l_bracket, 2 cup), threads, budget (1: the estimator's defaults;
 // 0: without its budgets, every hypothesis through all ICP iterations and scored against every
-// model point, as before they were introduced).
+// model point, as before they were introduced; 2: the defaults with CVFH's 11 extra rolls
+// beside the point pairs, as before extra_rolls = -1).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -69,6 +70,7 @@ void BM_RecognizePile(benchmark::State& state) {
     params.screen_keep = 0;
     params.refine_points = std::numeric_limits<int>::max();
   }
+  if (state.range(2) == 2) params.extra_rolls = 11;
   const perception::CvfhCrhIcpEstimator estimator(p.views, params);
   const perception::IncrementalRecognizer recognizer(estimator, p.cell.bin, pipeline::recognition_params(p.cell, p.views));
   perception::IncrementalResult result;
@@ -83,7 +85,7 @@ void BM_RecognizePile(benchmark::State& state) {
   state.counters["descriptors_s"] = result.descriptor_seconds;
 }
 BENCHMARK(BM_RecognizePile)
-    ->ArgsProduct({{0, 1, 2}, {1, 2}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}, {0, 1, 2}})
     ->ArgNames({"part", "threads", "budget"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()

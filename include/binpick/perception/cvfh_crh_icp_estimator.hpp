@@ -61,7 +61,9 @@ struct EstimatorParams {
   int nearest_views = 5;               ///< database descriptors matched per segment descriptor
   /// Extra rolls tried for the `extra_roll_views` best-matching views, evenly spaced from
   /// their best CRH roll: a flat face seen head-on has no roll information in its normals.
-  int extra_rolls = 11;
+  /// -1: 11 with CVFH alone, none with point pairs (their poses need no roll; on 17 zoo piles
+  /// the 11 extra rolls cost 0.8 s of ICP per frame for 0.005 AR).
+  int extra_rolls = -1;
   int extra_roll_views = 2;
   /// The hypothesis budget: every hypothesis gets screen_iterations of ICP first; per segment
   /// only the screen_keep best-scoring then go on (0: all of them).
