@@ -373,6 +373,7 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
     binpick::test::TempDir other;
     auto state = picker.state();
     ASSERT_GE(state.memory.objects.size(), 2u);
+    state.memory.objects[0].detection.alternatives.clear();
     state.memory.objects[1].detection.alternatives = {binpick::Pose::Identity(), state.memory.objects[1].detection.T_world_object.inverse()};
     state.memory.objects[1].detection.pose_sigma = 0.0042;
     binpick::pipeline::save_step_state(state, other.path());
