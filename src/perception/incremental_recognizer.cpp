@@ -146,7 +146,7 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
     if (!before.alternatives.empty()) {
       const Pose correction = d.T_world_object * before.T_world_object.inverse();
       d.alternatives.clear();
-      for (const auto& T : before.alternatives) d.alternatives.push_back(correction * T);
+      for (const auto& T_world_alternative : before.alternatives) d.alternatives.push_back(correction * T_world_alternative);
     }
     result.objects.push_back({previous.objects[reuse_object[r]].id, d, true});
   }
