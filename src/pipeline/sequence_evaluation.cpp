@@ -315,7 +315,7 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
     for (int m : matched) r.push_back(ratio(m, targets, 1.0));
     return r;
   };
-  auto frame_json = [&e, &recalls](const FrameEvaluation& f) {
+  auto frame_json = [&recalls](const FrameEvaluation& f) {
     Json j{{"frame", f.frame},
            {"objects", f.objects},
            {"visible_objects", f.visible_objects},
