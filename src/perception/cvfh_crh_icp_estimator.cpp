@@ -894,7 +894,7 @@ std::vector<Detection> CvfhCrhIcpEstimator::score_poses(const std::vector<Segmen
                                im.full_surface, icp_iterations, im.params.refine_max_distance);
     Detection& d = out[static_cast<std::size_t>(i)];
     d = to_detection(s, segments[k].id, T_world_camera);
-    im.flag_uncertain(segments[k].points, d);
+    if (im.acceptable(s)) im.flag_uncertain(segments[k].points, d);  // a rejected guess is thrown away
   });
   return out;
 }

@@ -168,8 +168,8 @@ class CvfhCrhIcpEstimator {
 
   /// Scores known poses (e.g. from a previous step) against segments as estimate() scores its
   /// hypotheses, after `icp_iterations` of ICP on the segment's points (0: as given). One
-  /// Detection per guess, in order, accepted or not (see accepted()), with its pose_sigma (and
-  /// the alternatives that come with it; other alternatives are the caller's to keep).
+  /// Detection per guess, in order, accepted or not (see accepted()); an accepted one with its
+  /// pose_sigma (and the alternatives that come with it; other alternatives are the caller's to keep).
   /// @throws InputError for a guess naming no segment
   std::vector<Detection> score_poses(const std::vector<Segment>& segments, const std::vector<PoseGuess>& guesses,
                                      const Pose& T_world_camera, const Scene& scene, int icp_iterations) const;
