@@ -12,6 +12,7 @@ find_package(PCL 1.12 REQUIRED COMPONENTS common io features filters search kdtr
 find_package(flann 1.9 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)  # SRDF files (urdfdom reads URDFs with it too)
 find_package(assimp 5 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)

@@ -95,12 +95,13 @@ binpick_library(binpick_core core
   render/depth_camera.cpp
   render/ray_caster.cpp
   robot/robot_model.cpp
+  robot/srdf.cpp
 )
 target_link_libraries(binpick_core
   PUBLIC binpick_io
   PRIVATE pcl_common pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration
           pcl_recognition flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 embree
-          nlohmann_json::nlohmann_json ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} Threads::Threads)
+          nlohmann_json::nlohmann_json ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} PkgConfig::TINYXML Threads::Threads)
 add_library(binpick::binpick ALIAS binpick_core)
 # GCC 12 reports a false -Warray-bounds inside PCL's SVD registration header (Eigen SSE loads).
 set_source_files_properties(perception/pcl_reference_estimator.cpp PROPERTIES COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)

@@ -8,6 +8,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/robot/robot_model.hpp"
+#include "binpick/robot/srdf.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -266,6 +267,64 @@ TEST(RealRobots, BaxterAsShippedWithItsMimicFingers) {
   EXPECT_LT(((base() * robot.forward("l_gripper_l_finger", q)).translation() - open_l - Vec3(0, 0.02, 0)).norm(), 1e-9);
   EXPECT_LT(((base() * robot.forward("l_gripper_r_finger", q)).translation() - open_r + Vec3(0, 0.02, 0)).norm(), 1e-9);
   expect_ik_round_trips(robot, "left_gripper_base_link", 10, 3);
+}
+
+TEST(Srdf, DisabledPairsAndGroupStatesOfAHandWrittenFile) {
+  binpick::test::TempDir dir;
+  const auto urdf = dir.path() / "hand.urdf", srdf = dir.path() / "hand.srdf";
+  std::ofstream(urdf) << gripper_urdf();
+  std::ofstream(srdf) << R"(<robot name="hand">
+    <group_state name="open" group="all"><joint name="wrist" value="0.5"/><joint name="hand/f1" value="0.01"/><joint name="f2" value="-0.008"/></group_state>
+    <disable_collisions link1="finger1" link2="finger2" reason="Never"/>
+  </robot>)";
+  const auto s = br::load_srdf(srdf);
+  EXPECT_EQ(s.robot, "hand");
+  ASSERT_EQ(s.disabled_collisions.size(), 1u);
+  br::RobotModelParams params;
+  params.disabled_collisions = s.disabled_collisions;
+  const auto robot = br::RobotModel::load(urdf, params);
+  const Eigen::VectorXd q = br::group_state_configuration(robot, s, "open", robot.home(), srdf.string());
+  EXPECT_DOUBLE_EQ(q[0], 0.5);
+  EXPECT_DOUBLE_EQ(q[1], 0.01);  // "hand/f1": the robot's name as a prefix; f2 (a mimic) skipped
+  Eigen::VectorXd closed = q;
+  closed[1] = 0.04;  // the fingers overlap (MimicJointsFollowTheJointTheyMimic), but the pair is disabled
+  EXPECT_FALSE(robot.check_collision(closed).colliding);
+  const auto error_of = [&](const std::string& state) {
+    try {
+      br::group_state_configuration(robot, s, state, robot.home(), srdf.string());
+    } catch (const binpick::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of("closed").find("known: open"), std::string::npos) << error_of("closed");
+  std::ofstream(srdf) << R"(<robot name="hand"><group_state name="far"><joint name="f1" value="0.5"/></group_state>
+    <group_state name="odd"><joint name="elbow" value="0"/></group_state></robot>)";
+  const auto bad = br::load_srdf(srdf);
+  EXPECT_THROW(br::group_state_configuration(robot, bad, "far", robot.home(), srdf.string()), binpick::InputError);
+  EXPECT_THROW(br::group_state_configuration(robot, bad, "odd", robot.home(), srdf.string()), binpick::InputError);
+  for (const std::string text : {"<robot><disable_collisions link1='a'/></robot>", "<robot><group_state name='s'><joint name='j'/></group_state></robot>",
+                                 "<robot", "<other/>"}) {
+    std::ofstream(srdf) << text;
+    EXPECT_THROW(br::load_srdf(srdf), binpick::InputError) << text;
+  }
+  EXPECT_THROW(br::load_srdf(dir.path() / "absent.srdf"), binpick::InputError);
+}
+
+TEST(RealRobots, BaxtersSrdfAsShipped) {
+  // Baxter's manipulation SRDF: 398 disabled pairs, and a "neutral" state whose joints carry
+  // the robot's name as a prefix ("baxter/left_s0").
+  BINPICK_REQUIRE_REAL_DATA("robots/example-robot-data");
+  const auto s = br::load_srdf(external_path / "robots/baxter_description/srdf/baxter_manipulation.srdf");
+  EXPECT_EQ(s.disabled_collisions.size(), 398u);
+  br::RobotModelParams params;
+  params.packages["example-robot-data"] = external_path;
+  params.disabled_collisions = s.disabled_collisions;
+  const auto robot = br::RobotModel::load(external_path / "robots/baxter_description/urdf/baxter.urdf", params);
+  ASSERT_EQ(s.group_states.count("neutral"), 1u);
+  const Eigen::VectorXd q = br::group_state_configuration(robot, s, "neutral", robot.home(), "baxter_manipulation.srdf");
+  EXPECT_EQ(q.size(), static_cast<Eigen::Index>(robot.joints().size()));
+  EXPECT_FALSE(robot.check_collision(q).colliding) << "the neutral pose is collision-free with the SRDF's pairs";
 }
 
 TEST(RealRobots, NextageBothArmsIkRoundTrips) {

@@ -103,6 +103,7 @@ struct RobotModel::Impl {
   std::vector<std::string> link_names;
   std::map<std::string, int> link_index;
   std::vector<Joint> joints;
+  std::vector<std::string> mimic_joints;
   KDL::Tree tree;
   std::vector<std::pair<int, int>> checked_pairs;  // link pairs for self-collision
 
@@ -230,6 +231,7 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
           joint_link[j->name] = l->name;
           if (j->mimic) {  // fixed in KDL's tree: inverse() refuses chains through it
             mimics[l->name] = j->mimic;
+            impl->mimic_joints.push_back(j->name);
             link.multiplier = j->mimic->multiplier;
             link.offset = j->mimic->offset;
             if (!std::isfinite(link.multiplier) || !std::isfinite(link.offset))
@@ -331,6 +333,7 @@ const std::string& RobotModel::root_link() const { return impl_->link_names.fron
 const std::vector<std::string>& RobotModel::links() const { return impl_->link_names; }
 bool RobotModel::has_link(const std::string& link) const { return impl_->link_index.count(link) > 0; }
 const std::vector<Joint>& RobotModel::joints() const { return impl_->joints; }
+const std::vector<std::string>& RobotModel::mimic_joints() const { return impl_->mimic_joints; }
 
 Eigen::VectorXd RobotModel::home() const {
   Eigen::VectorXd q(static_cast<Eigen::Index>(impl_->joints.size()));

@@ -85,6 +85,8 @@ class RobotModel {
   bool has_link(const std::string& link) const;
   /// The configuration's joints, in the URDF tree's depth-first order.
   const std::vector<Joint>& joints() const;
+  /// The names of the mimic joints (not in the configuration).
+  const std::vector<std::string>& mimic_joints() const;
   /// Zero, moved into the limits.
   Eigen::VectorXd home() const;
   /// Indices into joints() of the joints on the chain from the root to `link`.
