@@ -129,7 +129,7 @@ PYBIND11_MODULE(_binpick, m) {
       .def_property_readonly("T_world_camera", [](const io::CellConfig& c) { return to_array(c.sensor.T_world_camera); },
                              "the cell's fixed sensor pose")
       .def_property_readonly("has_robot", [](const io::CellConfig& c) { return c.robot.has_value(); });
-  m.def("load_cell", [](const fs::path& path) { return io::load_cell_config(path); }, py::arg("path"),
+  m.def("load_cell", [](const fs::path& path) { return pipeline::load_cell(path); }, py::arg("path"),
         "The cell of a YAML file. Raises InputError naming the file and field for a bad one.");
 
   m.def(

@@ -96,6 +96,7 @@ binpick_library(binpick_core core
   render/ray_caster.cpp
   robot/robot_model.cpp
   robot/srdf.cpp
+  robot/urdf_gripper.cpp
 )
 target_link_libraries(binpick_core
   PUBLIC binpick_io

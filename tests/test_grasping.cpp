@@ -622,7 +622,8 @@ TEST(GraspSelection, ClutterInAFingersPathMakesTheOtherGraspWinAndTheRobotReache
     const Pose reached = cell.robot.T_world_base * cell.robot.robot.forward("tool_link", best.q);
     EXPECT_LT((reached.translation() - best.T_world_tool.translation()).norm(), 1e-4);
     EXPECT_LT(Eigen::AngleAxisd(reached.linear().transpose() * best.T_world_tool.linear()).angle(), 1e-3);
-    for (int j : cell.robot.finger_joints) EXPECT_NEAR(best.q[j], 0.01, 1e-12);
+    ASSERT_TRUE(cell.robot.gripper.has_value());
+    for (int j : cell.robot.gripper->finger_joints) EXPECT_NEAR(best.q[j], 0.01, 1e-9);
     const auto find = [&](int grasp) {
       return *std::find_if(choice.candidates.begin(), choice.candidates.end(), [&](const auto& c) { return c.grasp == grasp; });
     };

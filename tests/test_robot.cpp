@@ -2,6 +2,7 @@
 // UR5, Nextage), collisions against analytic geometry, bad URDFs.
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include "binpick/error.hpp"
 #include "binpick/robot/robot_model.hpp"
 #include "binpick/robot/srdf.hpp"
+#include "binpick/robot/urdf_gripper.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -212,6 +214,82 @@ TEST(RobotModel, MimicJointsFollowTheJointTheyMimic) {
   EXPECT_TRUE(composed.inverse("palm", composed.forward("palm", q), q).found);
 }
 
+namespace {
+std::string error_field(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const binpick::InputError& e) {
+    return e.field();
+  }
+  return "(no error)";
+}
+
+br::ExtraFrame frame(const std::string& name, const std::string& parent, const Vec3& xyz, double yaw = 0) {
+  return {name, parent, Pose(Eigen::Translation3d(xyz) * Eigen::AngleAxisd(yaw, Vec3::UnitZ()))};
+}
+}  // namespace
+
+TEST(UrdfGripper, ProjectArmsFingersMeasuredFromTheUrdf) {
+  // binpick_arm.urdf: fingers 8 mm thick, 2 cm wide, 7 cm long, 10 cm apart, each closing 5 cm.
+  const auto robot = br::RobotModel::load(kArm);
+  const auto g = br::find_urdf_gripper(robot, "tool_link", {}, "cell.yaml");
+  ASSERT_TRUE(g.has_value());
+  ASSERT_EQ(g->finger_joints.size(), 2u);
+  EXPECT_EQ(robot.joints()[static_cast<std::size_t>(g->finger_joints[0])].name, "left_finger_joint");
+  EXPECT_EQ(robot.joints()[static_cast<std::size_t>(g->finger_joints[1])].name, "right_finger_joint");
+  EXPECT_NEAR(g->geometry.max_opening, 0.10, 1e-9);
+  EXPECT_NEAR(g->geometry.min_opening, 0.0, 1e-9);
+  EXPECT_NEAR(g->geometry.finger_length, 0.07, 1e-9);
+  EXPECT_NEAR(g->geometry.finger_width, 0.02, 1e-9);
+  EXPECT_NEAR(g->geometry.finger_thickness, 0.008, 1e-9);
+  const Eigen::VectorXd q = g->with_opening(robot.home(), 0.06);  // each finger 2 cm in
+  for (int j : g->finger_joints) EXPECT_NEAR(q[j], 0.02, 1e-9);
+  EXPECT_NEAR(g->opening(robot, "tool_link", g->with_opening(robot.home(), 0.0437)), 0.0437, 1e-9);
+  // A tool frame turned about z (x across the closing line), or 1 cm short of the tips.
+  br::RobotModelParams params;
+  params.extra_frames = {frame("turned", "gripper_base", Vec3(0, 0, 0.11)), frame("short", "gripper_base", Vec3(0, 0, 0.10), M_PI / 2)};
+  const auto framed = br::RobotModel::load(kArm, params);
+  EXPECT_EQ(error_field([&] { br::find_urdf_gripper(framed, "turned", {}, "cell.yaml"); }), "robot.tool_link");
+  EXPECT_EQ(error_field([&] { br::find_urdf_gripper(framed, "short", {}, "cell.yaml"); }), "robot.tool_link");
+  br::UrdfGripperParams named;
+  named.finger_joints = {"joint_3"};
+  EXPECT_EQ(error_field([&] { br::find_urdf_gripper(robot, "tool_link", named, "cell.yaml"); }), "gripper.finger_joints");
+  EXPECT_EQ(error_field([&] { br::find_urdf_gripper(robot, "nowhere", {}, "cell.yaml"); }), "robot.tool_link");
+}
+
+TEST(UrdfGripper, MimicFingerAndExtraFrames) {
+  // gripper_urdf(): finger 1 at y = 0.04 closing along -y by f1; finger 2 at y = -0.04 - 0.002
+  // + f1 (its mimic's offset), fingers 1 cm thick, 4 cm long from z = 0.13 to 0.17 (the palm at
+  // z = 0.1). Inner faces at 0.035 - f1 and -0.037 + f1: a gap of 0.072 - 2 f1, centred at y = -0.001.
+  binpick::test::TempDir dir;
+  const auto urdf = dir.path() / "hand.urdf";
+  std::ofstream(urdf) << gripper_urdf();
+  br::RobotModelParams params;
+  params.extra_frames = {frame("tool", "palm", Vec3(0, -0.001, 0.07), M_PI / 2)};
+  const auto robot = br::RobotModel::load(urdf, params);
+  EXPECT_LT((robot.forward("tool", robot.home()).translation() - Vec3(0, -0.001, 0.17)).norm(), 1e-12);
+  const auto g = br::find_urdf_gripper(robot, "tool", {}, "cell.yaml");
+  ASSERT_TRUE(g.has_value());
+  ASSERT_EQ(g->finger_joints.size(), 1u);
+  EXPECT_EQ(robot.joints()[static_cast<std::size_t>(g->finger_joints[0])].name, "f1");
+  EXPECT_EQ(g->finger_links, (std::vector<std::string>{"finger1", "finger2"}));
+  EXPECT_NEAR(g->geometry.max_opening, 0.072, 1e-9);
+  EXPECT_NEAR(g->geometry.min_opening, 0.0, 1e-9);  // -0.008: the fingers would pass each other
+  EXPECT_NEAR(g->geometry.finger_length, 0.04, 1e-9);
+  EXPECT_NEAR(g->geometry.finger_width, 0.01, 1e-9);
+  EXPECT_NEAR(g->geometry.finger_thickness, 0.01, 1e-9);
+  EXPECT_NEAR(g->with_opening(robot.home(), 0.05)[g->finger_joints[0]], 0.011, 1e-9);
+  // Frames the URDF cannot take: a name it has, a parent it lacks.
+  params.extra_frames = {frame("palm", "base", Vec3::Zero())};
+  EXPECT_EQ(error_field([&] { br::RobotModel::load(urdf, params); }), "frames.palm");
+  params.extra_frames = {frame("tool", "nowhere", Vec3::Zero())};
+  EXPECT_EQ(error_field([&] { br::RobotModel::load(urdf, params); }), "frames.tool.parent");
+  // Nothing movable below the tool: no gripper in the URDF.
+  std::ofstream(urdf) << R"(<robot name="arm"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/>
+    <child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";
+  EXPECT_FALSE(br::find_urdf_gripper(br::RobotModel::load(urdf), "b", {}, "cell.yaml").has_value());
+}
+
 TEST(RobotModel, BadUrdfsAreErrorsNamingTheProblem) {
   binpick::test::TempDir dir;
   const auto expect_error = [&](const std::string& xml, const std::string& fragment, const br::RobotModelParams& p = {}) {
@@ -267,6 +345,30 @@ TEST(RealRobots, BaxterAsShippedWithItsMimicFingers) {
   EXPECT_LT(((base() * robot.forward("l_gripper_l_finger", q)).translation() - open_l - Vec3(0, 0.02, 0)).norm(), 1e-9);
   EXPECT_LT(((base() * robot.forward("l_gripper_r_finger", q)).translation() - open_r + Vec3(0, 0.02, 0)).norm(), 1e-9);
   expect_ik_round_trips(robot, "left_gripper_base_link", 10, 3);
+}
+
+TEST(RealRobots, BaxtersLeftGripperMeasuredFromItsUrdf) {
+  // Baxter's electric gripper with its narrow extended fingers, closing along the gripper
+  // base's y: pads 6.5 mm thick whose inner faces sit 8 mm off the centre line plus the finger
+  // joint's travel (0 to 20.833 mm), bars 13.5 mm thick reaching z = 0.13785, mounts 5 cm long
+  // across the centre line near the palm; the tip pads 4.2 cm wide.
+  BINPICK_REQUIRE_REAL_DATA("robots/example-robot-data");
+  br::RobotModelParams params;
+  params.packages["example-robot-data"] = external_path;
+  params.extra_frames = {frame("tool", "left_gripper_base_link", Vec3(0, 0, 0.13785), M_PI / 2)};
+  const auto robot = br::RobotModel::load(external_path / "robots/baxter_description/urdf/baxter.urdf", params);
+  const auto g = br::find_urdf_gripper(robot, "tool", {}, "baxter.yaml");
+  ASSERT_TRUE(g.has_value());
+  ASSERT_EQ(g->finger_joints.size(), 1u);
+  EXPECT_EQ(robot.joints()[static_cast<std::size_t>(g->finger_joints[0])].name, "l_gripper_l_finger_joint");
+  EXPECT_NEAR(g->geometry.max_opening, 0.016 + 2 * 0.020833, 1e-6);
+  EXPECT_NEAR(g->geometry.min_opening, 0.016, 1e-6);
+  EXPECT_NEAR(g->geometry.finger_length, 0.13785 - 0.0198, 1e-6);
+  EXPECT_NEAR(g->geometry.finger_width, 0.042, 1e-6);
+  EXPECT_NEAR(g->geometry.finger_thickness, 0.0145, 1e-6);
+  EXPECT_NEAR(g->with_opening(robot.home(), 0.03)[g->finger_joints[0]], 0.007, 1e-6);
+  // Baxter's own endpoint frame: z right, 5 mm short of the tips, x across the closing line.
+  EXPECT_EQ(error_field([&] { br::find_urdf_gripper(robot, "left_gripper", {}, "baxter.yaml"); }), "robot.tool_link");
 }
 
 TEST(Srdf, DisabledPairsAndGroupStatesOfAHandWrittenFile) {

@@ -20,10 +20,11 @@ class Error : public std::runtime_error {
 class InputError : public Error {
  public:
   InputError(std::string source, std::string field, const std::string& problem)
-      : Error(compose(source, field, problem)), source_(std::move(source)), field_(std::move(field)) {}
+      : Error(compose(source, field, problem)), source_(std::move(source)), field_(std::move(field)), problem_(problem) {}
 
   const std::string& source() const noexcept { return source_; }  ///< file path or "parameter"
   const std::string& field() const noexcept { return field_; }    ///< field name, may be empty
+  const std::string& problem() const noexcept { return problem_; }
 
  private:
   static std::string compose(const std::string& source, const std::string& field, const std::string& problem) {
@@ -33,6 +34,7 @@ class InputError : public Error {
   }
   std::string source_;
   std::string field_;
+  std::string problem_;
 };
 
 /// A file that exists (or is to be written) could not be read or written: a full disk, a

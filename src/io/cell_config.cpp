@@ -170,7 +170,10 @@ std::vector<GraspConfig> read_grasps(const YamlMap& m, double max_opening) {
 GripperConfig read_gripper(const YamlMap& m) {
   GripperConfig g;
   auto& geo = g.geometry;
+  g.geometry_in_file = m.has("max_opening") || m.has("min_opening") || m.has("finger_length") || m.has("finger_width") || m.has("finger_thickness");
   geo.max_opening = m.positive("max_opening", geo.max_opening);
+  geo.min_opening = m.non_negative("min_opening", geo.min_opening);
+  if (geo.min_opening >= geo.max_opening) m.fail("min_opening", "must be below max_opening");
   geo.finger_length = m.positive("finger_length", geo.finger_length);
   geo.finger_width = m.positive("finger_width", geo.finger_width);
   geo.finger_thickness = m.positive("finger_thickness", geo.finger_thickness);
@@ -204,9 +207,21 @@ RobotConfig read_robot(const YamlMap& m, const std::filesystem::path& folder) {
         m.fail("packages." + name, "folder not found: " + r.packages.back().second.string());
     }
   r.T_world_base = m.pose("pose");
+  if (m.has("frames"))
+    for (const YamlMap& f : m.maps("frames", {"name", "parent", "pose"}))
+      r.frames.push_back({f.string("name"), f.string("parent"), f.pose("pose")});
   r.sensor_link = m.string("sensor_link");
   r.tool_link = m.string("tool_link");
   if (m.has("home_deg")) r.home_deg = m.numbers("home_deg");
+  if (m.has("srdf")) {
+    r.srdf = folder / m.string("srdf");
+    if (!std::filesystem::is_regular_file(r.srdf)) m.fail("srdf", "file not found: " + r.srdf.string());
+  }
+  if (m.has("home")) {
+    r.home = m.string("home");
+    if (r.srdf.empty()) m.fail("home", "names a group state of the SRDF, but the robot block has no 'srdf'");
+    if (!r.home_deg.empty()) m.fail("home", "and home_deg both set: give one start configuration");
+  }
   if (m.has("disabled_collisions")) r.disabled_collisions = m.string_pairs("disabled_collisions");
   return r;
 }
@@ -292,7 +307,7 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
   cell.sensor = read_sensor(root.map("sensor", {"model", "intrinsics", "min_range", "max_range", "pose", "noise"}));
   if (root.has("gripper"))
     cell.gripper = read_gripper(
-        root.map("gripper", {"max_opening", "finger_length", "finger_width", "finger_thickness", "grip_force", "closing_speed", "finger_joints"}));
+        root.map("gripper", {"max_opening", "min_opening", "finger_length", "finger_width", "finger_thickness", "grip_force", "closing_speed", "finger_joints"}));
   const YamlMap object = root.map(
       "object", {"part", "seed", "mesh", "collision_mesh", "scale", "symmetric", "symmetries", "density", "grasps"});
   cell.object = read_object(object, std::filesystem::absolute(path).parent_path());
@@ -323,8 +338,8 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
   }
   const auto folder = std::filesystem::absolute(path).parent_path();
   if (root.has("robot"))
-    cell.robot = read_robot(root.map("robot", {"urdf", "packages", "pose", "sensor_link", "tool_link", "home_deg",
-                                               "disabled_collisions"}),
+    cell.robot = read_robot(root.map("robot", {"urdf", "packages", "pose", "frames", "sensor_link", "tool_link",
+                                               "home_deg", "srdf", "home", "disabled_collisions"}),
                             folder);
   if (root.has("view_planning"))
     cell.view_planning = read_view_planning(
@@ -421,7 +436,7 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   out << YAML::EndMap;
   const auto& gr = cell.gripper;
   out << YAML::Key << "gripper" << YAML::Value << YAML::BeginMap << YAML::Key << "max_opening" << YAML::Value
-      << gr.geometry.max_opening << YAML::Key << "finger_length" << YAML::Value << gr.geometry.finger_length << YAML::Key
+      << gr.geometry.max_opening << YAML::Key << "min_opening" << YAML::Value << gr.geometry.min_opening << YAML::Key << "finger_length" << YAML::Value << gr.geometry.finger_length << YAML::Key
       << "finger_width" << YAML::Value << gr.geometry.finger_width << YAML::Key << "finger_thickness" << YAML::Value
       << gr.geometry.finger_thickness << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key
       << "closing_speed" << YAML::Value << gr.closing_speed << YAML::Key
@@ -449,9 +464,20 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
     for (const auto& [name, dir] : r.packages) out << YAML::Key << name << YAML::Value << dir.string();
     out << YAML::EndMap;
     emit_pose(out, "pose", r.T_world_base);
+    if (!r.frames.empty()) {
+      out << YAML::Key << "frames" << YAML::Value << YAML::BeginSeq;
+      for (const auto& f : r.frames) {
+        out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << f.name << YAML::Key << "parent" << YAML::Value << f.parent;
+        emit_pose(out, "pose", f.T_parent_frame);
+        out << YAML::EndMap;
+      }
+      out << YAML::EndSeq;
+    }
     out << YAML::Key << "sensor_link" << YAML::Value << r.sensor_link << YAML::Key << "tool_link" << YAML::Value
         << r.tool_link;
-    out << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << r.home_deg;
+    if (r.home.empty()) out << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << r.home_deg;
+    if (!r.srdf.empty()) out << YAML::Key << "srdf" << YAML::Value << r.srdf.string();
+    if (!r.home.empty()) out << YAML::Key << "home" << YAML::Value << r.home;
     out << YAML::Key << "disabled_collisions" << YAML::Value << YAML::BeginSeq;
     for (const auto& [a, b] : r.disabled_collisions) out << YAML::Flow << YAML::BeginSeq << a << b << YAML::EndSeq;
     out << YAML::EndSeq << YAML::EndMap;

@@ -1,6 +1,8 @@
 #include "binpick/pipeline/cell_setup.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <tuple>
 
 #include "binpick/error.hpp"
 #include "binpick/perception/segmentation.hpp"
@@ -60,6 +62,30 @@ perception::EstimatorParams estimator_params(const io::CellConfig& cell, double 
   // Point pairs sampled no finer than a pixel at the bin bottom.
   p.ppf.sampling = std::max(p.ppf.sampling, bin_distance(cell) / cell.sensor.camera.intrinsics.fx / object_diameter);
   return perception::scaled_to_object(p, object_diameter, bin_depth_sigma(cell));
+}
+
+io::CellConfig load_cell(const std::filesystem::path& path, double tolerance) {
+  io::CellConfig cell = io::load_cell_config(path);
+  if (!cell.robot) return cell;
+  const auto placement = robot_placement(cell);
+  const auto& gripper = placement.gripper;
+  if (!gripper) return cell;
+  auto& g = cell.gripper;
+  if (g.geometry_in_file) {
+    const auto& urdf = gripper->geometry;
+    for (const auto& [field, given, measured] :
+         {std::tuple{"max_opening", g.geometry.max_opening, urdf.max_opening}, {"min_opening", g.geometry.min_opening, urdf.min_opening},
+          {"finger_length", g.geometry.finger_length, urdf.finger_length}, {"finger_width", g.geometry.finger_width, urdf.finger_width},
+          {"finger_thickness", g.geometry.finger_thickness, urdf.finger_thickness}})
+      if (std::abs(given - measured) > tolerance)
+        throw InputError(cell.source.string(), std::string("gripper.") + field,
+                         std::to_string(given) + " m, but the URDF's fingers below " + cell.robot->tool_link + " measure " +
+                             std::to_string(measured) + " m (leave the field out to take the URDF's)");
+  }
+  g.geometry = gripper->geometry;
+  g.finger_joints.clear();
+  for (int j : gripper->finger_joints) g.finger_joints.push_back(placement.robot.joints()[static_cast<std::size_t>(j)].name);
+  return cell;
 }
 
 std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const planning::GraspSampler& sampler) {

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "binpick/error.hpp"
+#include "binpick/robot/srdf.hpp"
 #include "internal/json.hpp"
 #include "write_png.hpp"
 
@@ -18,19 +19,34 @@ planning::RobotPlacement robot_placement(const io::CellConfig& cell) {
   for (const auto& [name, dir] : r.packages) params.packages[name] = dir;
   params.disabled_collisions = r.disabled_collisions;
   params.limits = cell.limits;
-  planning::RobotPlacement placement{robot::RobotModel::load(r.urdf, params), r.T_world_base, r.sensor_link, {}, r.tool_link, {}};
-  const auto& model = placement.robot;
-  for (const std::string& link : {r.sensor_link, r.tool_link})
-    if (!model.has_link(link))
-      throw InputError(cell.source.string(), "robot", "the URDF " + r.urdf.string() + " has no link '" + link + "'");
-  for (const auto& name : cell.gripper.finger_joints) {
-    const auto& joints = model.joints();
-    const auto it = std::find_if(joints.begin(), joints.end(), [&](const robot::Joint& j) { return j.name == name; });
-    if (it == joints.end() || !it->prismatic)
-      throw InputError(cell.source.string(), "gripper.finger_joints", "the URDF " + r.urdf.string() + " has no prismatic joint '" + name + "'");
-    placement.finger_joints.push_back(static_cast<int>(it - joints.begin()));
+  params.extra_frames = r.frames;
+  robot::Srdf srdf;
+  if (!r.srdf.empty()) {
+    srdf = robot::load_srdf(r.srdf, cell.limits);
+    params.disabled_collisions.insert(params.disabled_collisions.end(), srdf.disabled_collisions.begin(), srdf.disabled_collisions.end());
   }
+  const auto load = [&] {
+    try {
+      return robot::RobotModel::load(r.urdf, params);
+    } catch (const InputError& e) {  // a frame or disabled pair naming an unknown link: say which file has it
+      const std::string prefix = "disabled_collisions[";
+      if (e.field().rfind("frames.", 0) == 0) throw InputError(cell.source.string(), "robot." + e.field(), e.problem());
+      if (e.field().rfind(prefix, 0) != 0) throw;
+      const std::size_t k = std::stoul(e.field().substr(prefix.size()));
+      if (k < r.disabled_collisions.size()) throw InputError(cell.source.string(), "robot." + e.field(), e.problem());
+      throw InputError(r.srdf.string(), "disable_collisions[" + std::to_string(k - r.disabled_collisions.size()) + "]", e.problem());
+    }
+  };
+  planning::RobotPlacement placement{load(), r.T_world_base, r.sensor_link, {}, r.tool_link, {}};
+  const auto& model = placement.robot;
+  for (const auto& [field, link] : {std::pair{"robot.sensor_link", r.sensor_link}, std::pair{"robot.tool_link", r.tool_link}})
+    if (!model.has_link(link))
+      throw InputError(cell.source.string(), field, "the URDF " + r.urdf.string() + " has no link '" + link + "'");
+  robot::UrdfGripperParams gripper;
+  gripper.finger_joints = cell.gripper.finger_joints;
+  placement.gripper = robot::find_urdf_gripper(model, r.tool_link, gripper, cell.source.string());
   placement.q_current = model.home();
+  if (!r.home.empty()) placement.q_current = robot::group_state_configuration(model, srdf, r.home, model.home(), r.srdf.string());
   if (!r.home_deg.empty()) {
     if (r.home_deg.size() != model.joints().size())
       throw InputError(cell.source.string(), "robot.home_deg",

@@ -186,7 +186,8 @@ std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& grip
     for (std::size_t k : exits) {
       const double width = line[k].distance;
       const double far_angle = std::acos(std::clamp(line[k].normal.dot(axis), -1.0, 1.0));
-      if (std::max(near_angle, far_angle) > cone || width < p.min_width) continue;
+      // The closed fingers must still squeeze: a width near the gripper's smallest gap is not grasped.
+      if (std::max(near_angle, far_angle) > cone || width < std::max(p.min_width, gripper.min_opening + p.min_width)) continue;
       // The margin: the usual one, less where the gripper's opening or (a pinch) the cavity
       // behind the wall leaves less room for the inner finger.
       double margin = std::min(p.opening_margin, gripper.max_opening - width);

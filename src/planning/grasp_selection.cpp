@@ -52,9 +52,7 @@ GraspSelector::Reach GraspSelector::reach(const Pose& T_world_tool, double openi
     }
     r.q = ik.q;
   }
-  const double travel = (volume_.gripper().max_opening - opening) / 2;
-  for (int j : robot_.finger_joints) r.q[j] = std::clamp(travel, robot_.robot.joints()[static_cast<std::size_t>(j)].lower,
-                                                         robot_.robot.joints()[static_cast<std::size_t>(j)].upper);
+  if (robot_.gripper) r.q = robot_.gripper->with_opening(r.q, opening);
   const auto collision = robot_.robot.check_collision(r.q, obstacles_);
   if (collision.colliding) {
     r.rejection = GraspRejection::Collision;

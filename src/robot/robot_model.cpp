@@ -198,8 +198,30 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
   if (!in) throw InputError(urdf.string(), "", "file not found");
   std::stringstream xml;
   xml << in.rdbuf();
-  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml.str());
+  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml.str());
   if (!model || !model->getRoot()) throw InputError(urdf.string(), "", "is not a valid URDF (urdfdom could not parse it)");
+  if (!params.extra_frames.empty()) {  // added to the XML, fixed joints like the URDF's own
+    std::string text = xml.str();
+    std::ostringstream added;
+    added.precision(17);
+    std::set<std::string> names;
+    for (const auto& f : params.extra_frames) {
+      const std::string field = "frames." + f.name;
+      if (model->getLink(f.name) || !names.insert(f.name).second)
+        throw InputError("parameter", field, "robot " + model->getName() + " already has a link '" + f.name + "'");
+      if (!model->getLink(f.parent) && !names.count(f.parent))
+        throw InputError("parameter", field + ".parent", "robot " + model->getName() + " has no link '" + f.parent + "'");
+      const Vec3 p = f.T_parent_frame.translation(), ypr = f.T_parent_frame.linear().eulerAngles(2, 1, 0);
+      added << "<link name=\"" << f.name << "\"/><joint name=\"" << f.name << "_joint\" type=\"fixed\"><parent link=\""
+            << f.parent << "\"/><child link=\"" << f.name << "\"/><origin xyz=\"" << p.x() << ' ' << p.y() << ' ' << p.z()
+            << "\" rpy=\"" << ypr[2] << ' ' << ypr[1] << ' ' << ypr[0] << "\"/></joint>\n";
+    }
+    const auto end = text.rfind("</robot");
+    if (end == std::string::npos) throw InputError(urdf.string(), "", "has no </robot> end tag");
+    text.insert(end, added.str());
+    model = urdf::parseURDF(text);
+    if (!model || !model->getRoot()) throw InputError(urdf.string(), "", "is not a valid URDF with the extra frames");
+  }
 
   auto impl = std::make_shared<Impl>();
   impl->name = model->getName();
@@ -310,8 +332,10 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
       skip.insert({std::min(a, b), std::max(a, b)});  // bodies joined by one joint
     }
   std::set<std::pair<int, int>> disabled;
-  for (const auto& [a, b] : params.disabled_collisions) {
-    const int i = impl->link(a, "disabled_collisions"), j = impl->link(b, "disabled_collisions");
+  for (std::size_t k = 0; k < params.disabled_collisions.size(); ++k) {
+    const std::string field = "disabled_collisions[" + std::to_string(k) + "]";
+    const auto& [a, b] = params.disabled_collisions[k];
+    const int i = impl->link(a, field.c_str()), j = impl->link(b, field.c_str());
     disabled.insert({std::min(i, j), std::max(i, j)});
   }
   const int n = static_cast<int>(impl->links.size());
@@ -334,6 +358,41 @@ const std::vector<std::string>& RobotModel::links() const { return impl_->link_n
 bool RobotModel::has_link(const std::string& link) const { return impl_->link_index.count(link) > 0; }
 const std::vector<Joint>& RobotModel::joints() const { return impl_->joints; }
 const std::vector<std::string>& RobotModel::mimic_joints() const { return impl_->mimic_joints; }
+
+const std::string& RobotModel::parent_link(const std::string& link) const {
+  static const std::string none;
+  const int parent = impl_->links[static_cast<std::size_t>(impl_->link(link, "link"))].parent;
+  return parent < 0 ? none : impl_->link_names[static_cast<std::size_t>(parent)];
+}
+
+int RobotModel::driving_joint(const std::string& link) const {
+  const Link& l = impl_->links[static_cast<std::size_t>(impl_->link(link, "link"))];
+  return l.joint >= 0 ? l.joint : l.mimic;
+}
+
+std::vector<Vec3> RobotModel::collision_vertices(const std::string& link) const {
+  std::vector<Vec3> out;
+  for (const Geometry& g : impl_->links[static_cast<std::size_t>(impl_->link(link, "link"))].geometries) {
+    std::vector<Vec3> local;
+    if (const auto* box = dynamic_cast<const fcl::Boxd*>(g.shape.get())) {
+      for (int c = 0; c < 8; ++c)
+        local.emplace_back((c & 1 ? 0.5 : -0.5) * box->side.x(), (c & 2 ? 0.5 : -0.5) * box->side.y(), (c & 4 ? 0.5 : -0.5) * box->side.z());
+    } else if (const auto* cylinder = dynamic_cast<const fcl::Cylinderd*>(g.shape.get())) {
+      for (int k = 0; k < 16; ++k)
+        for (double z : {-cylinder->lz / 2, cylinder->lz / 2})
+          local.emplace_back(cylinder->radius * std::cos(k * M_PI / 8), cylinder->radius * std::sin(k * M_PI / 8), z);
+    } else if (const auto* sphere = dynamic_cast<const fcl::Sphered*>(g.shape.get())) {
+      for (int axis = 0; axis < 3; ++axis)
+        for (double sign : {-1.0, 1.0}) local.push_back(sign * sphere->radius * Vec3::Unit(axis));
+      for (int c = 0; c < 8; ++c)
+        local.push_back(sphere->radius / std::sqrt(3.0) * Vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1));
+    } else if (const auto* mesh = dynamic_cast<const fcl::BVHModel<fcl::OBBRSSd>*>(g.shape.get())) {
+      local.assign(mesh->vertices, mesh->vertices + mesh->num_vertices);
+    }
+    for (const Vec3& v : local) out.push_back(g.T_link_geometry * v);
+  }
+  return out;
+}
 
 Eigen::VectorXd RobotModel::home() const {
   Eigen::VectorXd q(static_cast<Eigen::Index>(impl_->joints.size()));

@@ -270,7 +270,7 @@ struct BinPhysics::Impl {
     // The gripper: a free body welded to a kinematic (mocap) target, so that it moves with
     // real velocities (friction can carry a grasped object), with two sliding,
     // force-limited fingers. Its frame is the tool centre point between the fingertips.
-    const double half_gap = gp.max_opening / 2, t = gp.finger_thickness;
+    const double half_gap = gp.max_opening / 2, travel = (gp.max_opening - gp.min_opening) / 2, t = gp.finger_thickness;
     const Vec3 finger_half(t / 2, gp.finger_width / 2, gp.finger_length / 2);
     x << "<body name=\"gripper_target\" mocap=\"true\" pos=\"" << vec(kParking) << "\"/>\n"
       << "<body name=\"gripper\" pos=\"" << vec(kParking) << "\">\n<freejoint name=\"gripper\"/>\n"
@@ -288,7 +288,7 @@ struct BinPhysics::Impl {
     for (int side : {-1, 1}) {
       const char* name = side < 0 ? "finger_l" : "finger_r";
       x << "<body name=\"" << name << "\" pos=\"" << side * (half_gap + t / 2) << " 0 " << -gp.finger_length / 2
-        << "\">\n<joint name=\"" << name << "\" type=\"slide\" axis=\"" << -side << " 0 0\" range=\"0 " << half_gap
+        << "\">\n<joint name=\"" << name << "\" type=\"slide\" axis=\"" << -side << " 0 0\" range=\"0 " << travel
         << "\" damping=\"20\"/>\n";
       double from_tip = 0;  // the finger body's frame is at the finger's middle, z towards the tip
       for (double length : segments) {
@@ -304,7 +304,7 @@ struct BinPhysics::Impl {
     x << "</body>\n</worldbody>\n"
       << "<equality><weld body1=\"gripper_target\" body2=\"gripper\" solref=\"0.01 1\"/></equality>\n<actuator>\n";
     for (const char* name : {"finger_l", "finger_r"})
-      x << "<position joint=\"" << name << "\" kp=\"3000\" ctrllimited=\"true\" ctrlrange=\"0 " << half_gap
+      x << "<position joint=\"" << name << "\" kp=\"3000\" ctrllimited=\"true\" ctrlrange=\"0 " << travel
         << "\" forcelimited=\"true\" forcerange=\"" << -gp.grip_force << ' ' << gp.grip_force << "\"/>\n";
     x << "</actuator>\n</mujoco>\n";
     return x.str();
@@ -567,7 +567,8 @@ struct BinPhysics::Impl {
   }
 
   void set_fingers(double gap) {
-    const double q = std::clamp((params.gripper.max_opening - gap) / 2, 0.0, params.gripper.max_opening / 2);
+    const auto& g = params.gripper;
+    const double q = std::clamp((g.max_opening - gap) / 2, 0.0, (g.max_opening - g.min_opening) / 2);
     data->ctrl[0] = data->ctrl[1] = q;
   }
 

@@ -5,6 +5,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/mesh_io.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/pick_step.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "commands.hpp"
@@ -21,7 +22,7 @@ struct PlanViewOptions {
 };
 
 int run_plan_view(const PlanViewOptions& o) {
-  const auto cell = io::load_cell_config(o.cell);
+  const auto cell = pipeline::load_cell(o.cell);
   const auto planner = pipeline::view_planner(cell, o.threads);
   std::optional<pipeline::StepState> state;
   if (o.state) {

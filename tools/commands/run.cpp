@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/sim/picking.hpp"
 #include "commands.hpp"
 
@@ -26,7 +27,7 @@ struct RunOptions {
 
 int run_run(const RunOptions& o) {
   if (o.no_model == o.model.has_value()) throw InputError("parameter", "--model", "give either --model MODEL or --no-model");
-  const auto cell = io::load_cell_config(o.cell);
+  const auto cell = pipeline::load_cell(o.cell);
   std::optional<planning::SweptVolumeDiscriminator> model;
   if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
   const auto views = load_or_build_views(cell, o.views, o.threads);

@@ -13,6 +13,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/pcd_io.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/picker.hpp"
 #include "binpick/pipeline/serve.hpp"
 #include "commands.hpp"
@@ -81,7 +82,7 @@ void serve_socket(const fs::path& path, const std::function<std::string(const st
 }
 
 int run_serve(const ServeOptions& o) {
-  const auto cell = io::load_cell_config(o.cell);
+  const auto cell = pipeline::load_cell(o.cell);
   auto picker = state_folder_picker(cell, o);
   int number = 0;
   const auto answer = [&](const std::string& line) {

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/sim/sequence.hpp"
 #include "commands.hpp"
 
@@ -25,7 +26,7 @@ struct SimulateOptions {
 };
 
 int run_simulate(const SimulateOptions& o) {
-  io::CellConfig cell = io::load_cell_config(o.cell);
+  io::CellConfig cell = pipeline::load_cell(o.cell);
   if (o.object) {
     if (!fs::is_regular_file(*o.object)) throw InputError(o.object->string(), "--object", "mesh file not found");
     cell.object = io::ObjectConfig{};

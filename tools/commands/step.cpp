@@ -22,7 +22,7 @@ struct StepOptions : StateFolderOptions {
 };
 
 int run_step(const StepOptions& o) {
-  const auto cell = io::load_cell_config(o.cell);
+  const auto cell = pipeline::load_cell(o.cell);
   auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto& points = capture_points(capture, o.cloud);

@@ -12,6 +12,7 @@ namespace binpick::geometry {
 
 struct GripperGeometry {
   double max_opening = 0.10;        ///< [m] finger gap when fully open
+  double min_opening = 0.0;         ///< [m] finger gap when fully closed
   double finger_length = 0.07;      ///< [m] along the approach
   double finger_width = 0.02;       ///< [m] across the closing direction
   double finger_thickness = 0.008;  ///< [m] along the closing direction

@@ -15,6 +15,7 @@
 #include "binpick/io/input_limits.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/render/sensor_profiles.hpp"
+#include "binpick/robot/robot_model.hpp"
 
 namespace binpick::io {
 
@@ -38,9 +39,12 @@ struct GripperConfig {
   geometry::GripperGeometry geometry;
   double grip_force = 25.0;     ///< [N] per finger (simulated trials)
   double closing_speed = 0.1;   ///< [m/s] per finger, unloaded (simulated trials)
-  /// The URDF's prismatic finger joints, set to (max_opening - opening) / 2 each when the
-  /// robot is checked for collisions at a grasp; empty when the URDF's fingers are fixed.
+  /// The URDF's finger joints (prismatic or revolute; their mimic joints follow); empty:
+  /// every movable joint hanging from the tool link's rigid body (robot::find_urdf_gripper).
   std::vector<std::string> finger_joints;
+  /// The file gave finger dimensions (max_opening, finger_length, finger_width,
+  /// finger_thickness): checked against the URDF's fingers where they exist.
+  bool geometry_in_file = false;
 };
 
 /// How a grasp is chosen (paper Sec. 4.3's index function; all optional in the file).
@@ -88,10 +92,14 @@ struct RobotConfig {
   std::filesystem::path urdf;                                   ///< absolute once loaded
   std::vector<std::pair<std::string, std::filesystem::path>> packages;  ///< package:// name -> folder (absolute)
   Pose T_world_base = Pose::Identity();                         ///< the URDF's root link in the world
+  /// Frames the URDF lacks, added as it is read (`frames`: the camera's, the tool's)
+  std::vector<robot::ExtraFrame> frames;
   std::string sensor_link;                                      ///< the depth camera's optical frame
   std::string tool_link;                                        ///< the gripper's tool frame
   std::vector<double> home_deg;                                 ///< [deg or m] start configuration; empty: zero
-  std::vector<std::pair<std::string, std::string>> disabled_collisions;
+  std::filesystem::path srdf;                                   ///< optional (absolute once loaded): disabled pairs, group states
+  std::string home;                                             ///< the SRDF's group state to start from (instead of home_deg)
+  std::vector<std::pair<std::string, std::string>> disabled_collisions;  ///< in addition to the SRDF's
 };
 
 /// View planning settings (paper Sec. 3; all optional in the file).

@@ -14,6 +14,16 @@
 
 namespace binpick::pipeline {
 
+/// Reads a cell file (io::load_cell_config) and, when its robot's URDF has fingers that move
+/// below the tool link (robot::find_urdf_gripper), takes the gripper from them: the finger
+/// dimensions, the opening range and the finger joints, so that grasp planning, the swept
+/// volume and the simulated fingers match the URDF. The file's gripper block, where it gives
+/// dimensions, must agree with the URDF's within `tolerance`.
+/// @throws InputError naming the field: a tool frame that does not fit the fingers
+///         (robot.tool_link), a gripper dimension that disagrees (gripper.FIELD), or any error
+///         of load_cell_config() and robot_placement()
+io::CellConfig load_cell(const std::filesystem::path& path, double tolerance = 0.003);
+
 /// The view database of the cell's object, rendered (ViewDatabase::from_mesh) with the cell's
 /// sensor intrinsics and the distances scaled to the object, on `threads` threads (0: all
 /// cores; the same database for any count).

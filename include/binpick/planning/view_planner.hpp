@@ -9,6 +9,7 @@
 /// would observe, predicted by rendering the scene model (RevealPredictor).
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "binpick/planning/reveal_prediction.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/robot/robot_model.hpp"
+#include "binpick/robot/urdf_gripper.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::planning {
@@ -31,7 +33,7 @@ struct RobotPlacement {
   std::string sensor_link;               ///< the depth camera's optical frame (z forward, x right, y down)
   Eigen::VectorXd q_current;             ///< IK starts here and prefers solutions near it
   std::string tool_link;                 ///< the gripper's tool frame (z approach, x closing); may be empty
-  std::vector<int> finger_joints;        ///< prismatic finger joints (closing travel from max opening)
+  std::optional<robot::UrdfGripper> gripper;  ///< the URDF's fingers below tool_link; none: fixed or absent
 };
 
 /// The cell as the robot's obstacles, in its root frame: the bin's bottom and walls

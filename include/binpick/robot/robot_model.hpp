@@ -22,6 +22,13 @@
 
 namespace binpick::robot {
 
+/// A frame the URDF lacks (a camera's optical frame, a tool frame), fixed to one of its links.
+struct ExtraFrame {
+  std::string name;
+  std::string parent;                    ///< a link of the URDF
+  Pose T_parent_frame = Pose::Identity();
+};
+
 struct RobotModelParams {
   /// Where `package://NAME/...` URIs point: NAME -> folder. Other mesh paths are relative to
   /// the URDF file.
@@ -31,6 +38,8 @@ struct RobotModelParams {
   /// checked either.
   std::vector<std::pair<std::string, std::string>> disabled_collisions;
   io::InputLimits limits;  ///< for the URDF and its meshes
+  /// Links added to the URDF as it is read, each on a fixed joint `NAME_joint`.
+  std::vector<ExtraFrame> extra_frames;
 };
 
 /// A movable joint (revolute, continuous or prismatic) of the configuration vector. A joint
@@ -76,7 +85,8 @@ class RobotModel {
  public:
   /// @throws InputError for a URDF that does not parse, a mesh that is missing or unreadable,
   ///         a package not in the map, a disabled pair naming an unknown link, a mimic of no
-  ///         movable joint, of a joint of the other kind (prismatic, revolute) or in a loop
+  ///         movable joint, of a joint of the other kind (prismatic, revolute) or in a loop,
+  ///         an extra frame whose name the URDF has or whose parent it lacks
   static RobotModel load(const std::filesystem::path& urdf, const RobotModelParams& params = {});
 
   const std::string& name() const;
@@ -87,6 +97,15 @@ class RobotModel {
   const std::vector<Joint>& joints() const;
   /// The names of the mimic joints (not in the configuration).
   const std::vector<std::string>& mimic_joints() const;
+  /// The link `link` hangs from; empty for the root.
+  /// @throws InputError for an unknown link
+  const std::string& parent_link(const std::string& link) const;
+  /// Index into joints() of the joint that moves `link` against its parent: its own joint, or
+  /// for a mimic joint the one it follows; -1 when it is fixed to its parent (or the root).
+  int driving_joint(const std::string& link) const;
+  /// The vertices of the link's collision geometry in its frame: box corners, 16 points on each
+  /// rim of a cylinder, the 6 poles and 8 diagonal points of a sphere, a mesh's vertices.
+  std::vector<Vec3> collision_vertices(const std::string& link) const;
   /// Zero, moved into the limits.
   Eigen::VectorXd home() const;
   /// Indices into joints() of the joints on the chain from the root to `link`.
