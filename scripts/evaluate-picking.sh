@@ -8,7 +8,8 @@
 # Usage: scripts/evaluate-picking.sh [MODEL [OUT_DIR]]
 #   (default: data/models/part_agnostic.json, build/picking-eval)
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default
-# "101 102 103 104 105"), COUNT (20), POLICIES (default "model baseline"), THREADS (2), BIN (build/binpick).
+# "101 102 103 104 105"), COUNT (20), POLICIES (default "model baseline"), THREADS (2), BIN (build/binpick),
+# CELL (the cell in data/cells/ the zoo parts' cells start from: default, ur5, baxter_left).
 # Needs jq (Debian package).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -40,7 +41,7 @@ for part in ${PARTS:-$zoo $ycb_parts}; do
     for seed in ${SEEDS:-101 102 103 104 105}; do
       cell_for "$part" "$seed" "$out"
       with_robot "$cell"
-      run="$out/${part}_${policy}_$seed.json"
+      run="$out/${CELL:+${CELL}_}${part}_${policy}_$seed.json"
       "$bin" run --cell "$cell" --count "${COUNT:-20}" --seed "$seed" "${args[@]}" --threads "${THREADS:-2}" \
         --out "$run" >"${run%.json}.log" 2>&1 || { cat "${run%.json}.log" >&2; exit 1; }
       runs+=("$run")
