@@ -25,6 +25,7 @@ binpick_add_test(test_ppf)
 binpick_add_test(test_estimator pcl_segmentation pcl_sample_consensus pcl_registration)
 binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus)
 binpick_add_test(test_robot)
+binpick_add_test(test_robot_cells)
 binpick_add_test(test_planning)
 binpick_add_test(test_reveal_prediction)
 binpick_add_test(test_point_access pcl_common)  # a PCL point type among the users' own

@@ -310,7 +310,9 @@ TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
   for (auto kind : {bpl::ClassifierKind::LinearSvm, bpl::ClassifierKind::RandomForest}) {
     bpl::DiscriminatorParams params;
     params.kind = kind;
-    const auto model = bpl::SweptVolumeDiscriminator::train(train, params, grid);
+    bg::GripperGeometry gripper;
+    gripper.min_opening = 0.016;
+    const auto model = bpl::SweptVolumeDiscriminator::train(train, params, grid, gripper);
     int correct = 0;
     std::vector<double> scores;
     std::vector<bool> labels;
@@ -332,6 +334,9 @@ TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
     EXPECT_EQ(loaded.kind(), kind);
     EXPECT_EQ(loaded.feature_size(), size);
     EXPECT_EQ(loaded.training_samples(), 300);
+    ASSERT_TRUE(loaded.gripper().has_value()) << "the model records the gripper of its trials";
+    EXPECT_EQ(bpl::gripper_difference(*loaded.gripper(), gripper, 0), "");
+    EXPECT_FALSE(bpl::SweptVolumeDiscriminator::train(train, params, grid).gripper().has_value());
     for (const auto& t : test) ASSERT_EQ(loaded.probability(t.feature), model.probability(t.feature)) << bpl::to_string(kind);
     // Same seed, same model.
     const auto again = bpl::SweptVolumeDiscriminator::train(train, params, grid);

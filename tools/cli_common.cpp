@@ -37,10 +37,21 @@ void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::s
   cmd->add_option("--threads", o.threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
 }
 
+std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional<fs::path>& path, const io::CellConfig& cell) {
+  if (!path) return std::nullopt;
+  auto model = planning::SweptVolumeDiscriminator::load(*path);
+  if (model.gripper()) {
+    const std::string difference = planning::gripper_difference(*model.gripper(), cell.gripper.geometry);
+    if (!difference.empty())
+      std::cerr << "binpick: warning: " << path->string() << " was trained with another gripper (" << difference
+                << "): its probabilities may not hold for this one; train a model on trials with it (binpick train)\n";
+  }
+  return model;
+}
+
 pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFolderOptions& o) {
   if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
-  std::optional<planning::SweptVolumeDiscriminator> model;
-  if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
+  auto model = load_model(o.model, cell);
   pipeline::PickerParams params;
   params.num_threads = o.threads;
   params.segmenter = o.segmenter;

@@ -29,6 +29,10 @@ struct Command {
 void progress(const std::string& line);
 
 /// The view database from `views`, or rendered from the cell's object.
+/// The discriminator at `path` (none without one), with a warning when it was trained with
+/// another gripper than the cell's.
+std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional<fs::path>& path, const io::CellConfig& cell);
+
 perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads);
 
 /// The view database of a state folder (binpick step, binpick serve): `views`, else the one

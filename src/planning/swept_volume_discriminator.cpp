@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 
 #include <opencv2/core.hpp>
@@ -83,6 +84,7 @@ struct SweptVolumeDiscriminator::Impl {
   double bias = 0;
   double platt_a = -1, platt_b = 0;  // and p = 1 / (1 + exp(a f + b))
   std::vector<Tree> trees;           // random forest: p = the fraction of trees voting held
+  std::optional<geometry::GripperGeometry> gripper;
 
   double decision(const std::vector<float>& x) const {
     double f = bias;
@@ -159,9 +161,31 @@ ClassifierKind SweptVolumeDiscriminator::kind() const { return impl_->kind; }
 int SweptVolumeDiscriminator::feature_size() const { return impl_->feature_size; }
 const SweptVolumeParams& SweptVolumeDiscriminator::feature_params() const { return impl_->feature_params; }
 int SweptVolumeDiscriminator::training_samples() const { return impl_->training_samples; }
+const std::optional<geometry::GripperGeometry>& SweptVolumeDiscriminator::gripper() const { return impl_->gripper; }
+
+namespace {
+
+const std::pair<const char*, double geometry::GripperGeometry::*> kGripperFields[] = {
+    {"max_opening", &geometry::GripperGeometry::max_opening},       {"min_opening", &geometry::GripperGeometry::min_opening},
+    {"finger_length", &geometry::GripperGeometry::finger_length},   {"finger_width", &geometry::GripperGeometry::finger_width},
+    {"finger_thickness", &geometry::GripperGeometry::finger_thickness}};
+
+}  // namespace
+
+std::string gripper_difference(const geometry::GripperGeometry& trained, const geometry::GripperGeometry& used, double tolerance) {
+  std::string out;
+  for (const auto& [name, field] : kGripperFields)
+    if (std::abs(trained.*field - used.*field) > tolerance) {
+      char text[128];
+      std::snprintf(text, sizeof text, "%s%s %.3f m trained, %.3f m here", out.empty() ? "" : "; ", name, trained.*field, used.*field);
+      out += text;
+    }
+  return out;
+}
 
 SweptVolumeDiscriminator SweptVolumeDiscriminator::train(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
-                                                         const SweptVolumeParams& feature_params) {
+                                                         const SweptVolumeParams& feature_params,
+                                                         const std::optional<geometry::GripperGeometry>& gripper) {
   const int size = detail::expected_size(feature_params);
   detail::check_samples(samples, size);
   if (!(params.svm_c > 0) || params.forest_trees < 1 || params.forest_max_depth < 1 || params.forest_min_samples < 1)
@@ -176,6 +200,7 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::train(const std::vector<Train
   impl->feature_params = feature_params;
   impl->feature_size = size;
   impl->training_samples = static_cast<int>(samples.size());
+  impl->gripper = gripper;
   cv::theRNG().state = params.seed;  // the forest draws its bootstraps from OpenCV's generator
   const auto data = cv::ml::TrainData::create(x, cv::ml::ROW_SAMPLE, y);
   if (params.kind == ClassifierKind::LinearSvm) {
@@ -236,6 +261,11 @@ void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
   j["swept_volume"] = {{"cells_closing", g.cells_closing}, {"cells_width", g.cells_width}, {"cells_length", g.cells_length},
                        {"saturation", g.saturation},       {"target_clearance", g.target_clearance}, {"wall_scale", g.wall_scale},
                        {"size_scale", g.size_scale},       {"arm_scale", g.arm_scale}};
+  if (impl_->gripper) {
+    internal::Json gripper = internal::Json::object();
+    for (const auto& [name, field] : kGripperFields) gripper[name] = (*impl_->gripper).*field;
+    j["gripper"] = gripper;
+  }
   if (impl_->kind == ClassifierKind::LinearSvm) {
     j["linear"] = {{"weights", impl_->weights}, {"bias", impl_->bias}, {"platt", {impl_->platt_a, impl_->platt_b}}};
   } else {
@@ -275,6 +305,14 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
     throw InputError(src, "feature_size", std::to_string(impl->feature_size) + " does not match the swept-volume grid (" +
                                               std::to_string(detail::expected_size(g)) + ")");
   impl->training_samples = field<int>(j, "training_samples", src);
+  if (j.contains("gripper")) {
+    geometry::GripperGeometry gripper;
+    for (const auto& [name, member] : kGripperFields) {
+      gripper.*member = field<double>(j.at("gripper"), name, src, "gripper");
+      if (!std::isfinite(gripper.*member) || gripper.*member < 0) throw InputError(src, std::string("gripper.") + name, "must be a length >= 0");
+    }
+    impl->gripper = gripper;
+  }
   if (impl->kind == ClassifierKind::LinearSvm) {
     const auto& m = j.contains("linear") ? j.at("linear") : internal::Json();
     impl->weights = field<std::vector<double>>(m, "weights", src, "linear");

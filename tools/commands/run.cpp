@@ -28,8 +28,7 @@ struct RunOptions {
 int run_run(const RunOptions& o) {
   if (o.no_model == o.model.has_value()) throw InputError("parameter", "--model", "give either --model MODEL or --no-model");
   const auto cell = pipeline::load_cell(o.cell);
-  std::optional<planning::SweptVolumeDiscriminator> model;
-  if (o.model) model = planning::SweptVolumeDiscriminator::load(*o.model);
+  auto model = load_model(o.model, cell);
   const auto views = load_or_build_views(cell, o.views, o.threads);
   sim::PickingRunParams params;
   params.count = o.count;

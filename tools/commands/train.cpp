@@ -157,7 +157,7 @@ int run_train(const TrainOptions& o) {
     pipeline::save_learning_curve_picture(points, curve.baseline.success_rate(), *o.loop_curve,
                                           {"closed loop: success rate of the picks", "baseline"});
   }
-  planning::SweptVolumeDiscriminator::train(samples, params, grid).save(o.out);
+  planning::SweptVolumeDiscriminator::train(samples, params, grid, cell.gripper.geometry).save(o.out);
   std::printf("saved the %s (trained on all %zu trials) to %s\n", planning::to_string(*best).c_str(), samples.size(), o.out.string().c_str());
   return 0;
 }

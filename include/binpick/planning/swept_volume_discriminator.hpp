@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,8 +49,10 @@ class SweptVolumeDiscriminator {
   /// @param feature_params the grid the features were computed with (saved with the model)
   /// @throws InputError for an empty or one-class training set, features of unequal size or
   ///         of the wrong size for feature_params, non-finite values, bad parameters
+  /// @param gripper the gripper of the trials (saved with the model; see gripper_difference)
   static SweptVolumeDiscriminator train(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
-                                        const SweptVolumeParams& feature_params);
+                                        const SweptVolumeParams& feature_params,
+                                        const std::optional<geometry::GripperGeometry>& gripper = std::nullopt);
 
   /// Success probability in [0, 1].
   /// @throws InputError for a feature of the wrong size
@@ -68,6 +71,8 @@ class SweptVolumeDiscriminator {
   int feature_size() const;
   const SweptVolumeParams& feature_params() const;
   int training_samples() const;
+  /// The gripper of the trials it was trained on; none for a model that did not record it.
+  const std::optional<geometry::GripperGeometry>& gripper() const;
 
   /// Copies share the trained model, which does not change.
   SweptVolumeDiscriminator(const SweptVolumeDiscriminator&);
@@ -81,6 +86,13 @@ class SweptVolumeDiscriminator {
   explicit SweptVolumeDiscriminator(std::shared_ptr<const Impl> impl);
   std::shared_ptr<const Impl> impl_;
 };
+
+/// What differs by more than `tolerance` between the gripper a model was trained with and the
+/// one it is used with ("max_opening 0.100 m trained, 0.058 m here; ..."); empty when none.
+/// A model's probabilities hold for the gripper of its trials: its fingers shape the swept
+/// volume, the grip and the trial's outcome.
+std::string gripper_difference(const geometry::GripperGeometry& trained, const geometry::GripperGeometry& used,
+                               double tolerance = 0.003);
 
 /// 2: the classifier as binpick evaluates it (weights, or trees), no longer OpenCV's model text.
 /// 3: features with contact quality, opening and object size (GraspFeature::values).
