@@ -154,6 +154,13 @@ TEST(RobotModel, SelfCollisionOfAHandBuiltChain) {
   ASSERT_TRUE(report.colliding);
   EXPECT_EQ(report.pairs, (std::vector<std::pair<std::string, std::string>>{{"a", "c"}}));
   br::RobotModelParams disabled;
+  // Checking only what moves with a joint: c moves with both, a with neither.
+  EXPECT_FALSE(robot.check_collision(q, {}, {}).colliding);
+  EXPECT_EQ(robot.check_collision(q, {}, {1}).pairs, report.pairs);
+  const br::Obstacle at_b{"at_b", binpick::geometry::Primitive::sphere(0.06, Pose(Eigen::Translation3d(0.55, 0, 0)))};
+  EXPECT_TRUE(robot.check_collision(Eigen::VectorXd::Zero(2), {at_b}).colliding);  // b's box spans x in [0.5, 0.6]
+  EXPECT_FALSE(robot.check_collision(Eigen::VectorXd::Zero(2), {at_b}, {1}).colliding) << "b does not move with joint bc";
+  EXPECT_TRUE(robot.check_collision(Eigen::VectorXd::Zero(2), {at_b}, {0}).colliding);
   disabled.disabled_collisions = {{"c", "a"}};
   EXPECT_FALSE(br::RobotModel::load(urdf, disabled).check_collision(q).colliding);
   disabled.disabled_collisions = {{"c", "nowhere"}};

@@ -38,7 +38,7 @@ robot:
   urdf: ../third_party/robots/example-robot-data/robots/baxter_description/urdf/baxter.urdf
   packages: {example-robot-data: ../third_party/robots/example-robot-data}
   srdf: ../third_party/robots/example-robot-data/robots/baxter_description/srdf/baxter_manipulation.srdf
-  pose: {xyz: [-0.70, -0.25, 0.25], rpy_deg: [0, 0, 0]}  # the base (torso) facing the bin
+  pose: {xyz: [-0.60, -0.25, 0.25], rpy_deg: [0, 0, 0]}  # the base (torso) facing the bin, the left shoulder over its middle
   frames:
     - {name: depth_camera, parent: left_hand_link, pose: {xyz: [0.09, 0, 0.03], rpy_deg: [0, 0, 0]}}
     - {name: tool, parent: left_gripper_base_link, pose: {xyz: [0, 0, 0.13785], rpy_deg: [0, 0, 90]}}

@@ -42,7 +42,7 @@ gripper:                     # optional block; the values shown are the defaults
   finger_thickness: 0.008
   grip_force: 25             # [N] per finger (simulated trials)
   closing_speed: 0.1         # [m/s] per finger, unloaded (simulated trials)
-  finger_joints: [left_finger_joint, right_finger_joint]   # the URDF's prismatic fingers (default: none)
+  finger_joints: [left_finger_joint, right_finger_joint]   # the URDF's finger joints (default: those below tool_link)
 
 grasp_selection:             # optional block; the values shown are the defaults
   min_probability: 0.5       # grasps the discriminator predicts below this are not taken

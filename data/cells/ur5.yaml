@@ -2,8 +2,12 @@
 # 5 cm long and 5.5 cm apart on tool0, fixed in the URDF), its description as published
 # (data/third_party/robots/example-robot-data, BSD) with its SRDF. The cell adds a depth camera
 # beside the flange and the tool frame between the fingertips; the gripper block gives the
-# fingers' dimensions, as the URDF cannot move them. A 40 x 30 x 15 cm bin on a table, the arm
-# beside its long side; L-brackets in it unless --object replaces them.
+# fingers' dimensions, as the URDF cannot move them. A 40 x 30 x 8 cm bin on a table, the arm
+# beside its long side; L-brackets in it unless --object replaces them. The bin is shallower
+# than the default cell's: the fingers reach 5 cm below the flange and the wrist is about 9 cm
+# across, so in a 15 cm bin the wrist enters it near the walls (of top-down grasps 2 cm above
+# the bottom, turned every 30 degrees over the bottom, 18 % are collision-free in a 15 cm bin,
+# 77 % in this one).
 # Lengths in metres, angles in degrees. Every field is described in README.md.
 format_version: 1
 
@@ -12,7 +16,7 @@ table:
   pose: {xyz: [0, 0, 0], rpy_deg: [0, 0, 0]}      # centre of the top surface
 
 bin:
-  inner_size: [0.40, 0.30, 0.15]                  # inner length, width, wall height
+  inner_size: [0.40, 0.30, 0.08]                  # inner length, width, wall height
   wall_thickness: 0.01
   pose: {xyz: [0, 0, 0.01], rpy_deg: [0, 0, 0]}   # centre of the inner bottom surface
 

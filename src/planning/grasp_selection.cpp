@@ -36,6 +36,7 @@ GraspSelector::GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::
     throw InputError("parameter", "model", "the discriminator takes " + std::to_string(discriminator_->feature_size()) +
                                                " features, the swept volume gives " + std::to_string(volume_.feature_size()));
   obstacles_ = cell_obstacles(bin_, table, robot_.T_world_base);
+  moving_joints_ = robot_.robot.chain_joints(robot_.tool_link);  // the fingers hang from it
 }
 
 GraspSelector::Reach GraspSelector::reach(const Pose& T_world_tool, double opening, const Eigen::VectorXd& q_start,
@@ -53,7 +54,7 @@ GraspSelector::Reach GraspSelector::reach(const Pose& T_world_tool, double openi
     r.q = ik.q;
   }
   if (robot_.gripper) r.q = robot_.gripper->with_opening(r.q, opening);
-  const auto collision = robot_.robot.check_collision(r.q, obstacles_);
+  const auto collision = robot_.robot.check_collision(r.q, obstacles_, moving_joints_);
   if (collision.colliding) {
     r.rejection = GraspRejection::Collision;
     r.collision_pairs = collision.pairs;

@@ -55,6 +55,7 @@ ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Tabl
   if (robot_.q_current.size() == 0) robot_.q_current = robot_.robot.home();
   robot_.robot.forward(robot_.sensor_link, robot_.q_current);  // throws for a configuration of the wrong size
   obstacles_ = cell_obstacles(bin_, table_, robot_.T_world_base);
+  moving_joints_ = robot_.robot.chain_joints(robot_.sensor_link);
   filtered_ = filtered();
 }
 
@@ -216,7 +217,7 @@ std::vector<ViewCandidate> ViewPlanner::filtered() const {
       }
       c.q = ik.q;
       q_warm = ik.q;
-      const auto collision = robot_.robot.check_collision(ik.q, obstacles_);
+      const auto collision = robot_.robot.check_collision(ik.q, obstacles_, moving_joints_);
       if (collision.colliding) {
         c.rejection = Rejection::Collision;
         for (const auto& [a, b] : collision.pairs) c.reason += (c.reason.empty() ? "" : ", ") + a + " / " + b;

@@ -491,20 +491,39 @@ IkResult RobotModel::inverse(const std::string& link, const Pose& T_root_link, c
 }
 
 CollisionReport RobotModel::check_collision(const Eigen::VectorXd& q, const std::vector<Obstacle>& obstacles) const {
+  std::vector<int> all(impl_->joints.size());
+  for (std::size_t j = 0; j < all.size(); ++j) all[j] = static_cast<int>(j);
+  return check_collision(q, obstacles, all);
+}
+
+CollisionReport RobotModel::check_collision(const Eigen::VectorXd& q, const std::vector<Obstacle>& obstacles,
+                                            const std::vector<int>& moving) const {
   impl_->check_size(q);
   const auto T = impl_->poses(q);
+  // The links that move with `moving` (parents come before children).
+  std::vector<char> moves(impl_->links.size(), 0);
+  for (std::size_t i = 1; i < impl_->links.size(); ++i) {
+    const Link& l = impl_->links[i];
+    const int j = l.joint >= 0 ? l.joint : l.mimic;
+    moves[i] = moves[static_cast<std::size_t>(l.parent)] || (j >= 0 && std::find(moving.begin(), moving.end(), j) != moving.end());
+  }
   // One FCL object per link geometry at its pose, and per obstacle; bounding boxes first.
   struct Placed {
     int owner;  // link index, or -1 - obstacle index
     std::unique_ptr<fcl::CollisionObjectd> object;
   };
   std::vector<std::vector<Placed>> placed(impl_->links.size());
+  std::vector<char> needed = moves;  // moves, or is checked against a link that does
+  for (const auto& [i, j] : impl_->checked_pairs)
+    if (moves[static_cast<std::size_t>(i)] || moves[static_cast<std::size_t>(j)])
+      needed[static_cast<std::size_t>(i)] = needed[static_cast<std::size_t>(j)] = 1;
   for (std::size_t i = 0; i < impl_->links.size(); ++i)
-    for (const auto& g : impl_->links[i].geometries) {
-      auto o = std::make_unique<fcl::CollisionObjectd>(g.shape, to_fcl(T[i] * g.T_link_geometry));
-      o->computeAABB();
-      placed[i].push_back({static_cast<int>(i), std::move(o)});
-    }
+    if (needed[i])
+      for (const auto& g : impl_->links[i].geometries) {
+        auto o = std::make_unique<fcl::CollisionObjectd>(g.shape, to_fcl(T[i] * g.T_link_geometry));
+        o->computeAABB();
+        placed[i].push_back({static_cast<int>(i), std::move(o)});
+      }
   std::vector<Placed> placed_obstacles;
   for (std::size_t k = 0; k < obstacles.size(); ++k) {
     auto o = std::make_unique<fcl::CollisionObjectd>(primitive_shape(obstacles[k].shape, obstacles[k].name),
@@ -520,6 +539,7 @@ CollisionReport RobotModel::check_collision(const Eigen::VectorXd& q, const std:
   };
   CollisionReport report;
   for (const auto& [i, j] : impl_->checked_pairs) {
+    if (!moves[static_cast<std::size_t>(i)] && !moves[static_cast<std::size_t>(j)]) continue;
     bool hit = false;
     for (const auto& a : placed[static_cast<std::size_t>(i)])
       for (const auto& b : placed[static_cast<std::size_t>(j)]) hit = hit || touch(*a.object, *b.object);
@@ -527,7 +547,7 @@ CollisionReport RobotModel::check_collision(const Eigen::VectorXd& q, const std:
   }
   // The root's rigid body never moves: it stands on (touches) the table in every configuration.
   for (std::size_t i = 0; i < placed.size(); ++i)
-    for (std::size_t k = 0; k < placed_obstacles.size() && impl_->links[i].body != 0; ++k) {
+    for (std::size_t k = 0; k < placed_obstacles.size() && impl_->links[i].body != 0 && moves[i]; ++k) {
       bool hit = false;
       for (const auto& a : placed[i]) hit = hit || touch(*a.object, *placed_obstacles[k].object);
       if (hit) report.pairs.emplace_back(impl_->link_names[i], obstacles[k].name);

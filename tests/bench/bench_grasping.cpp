@@ -1,7 +1,9 @@
-// Benchmark of the grasp choice (paper Sec. 4.3) in the default cell, on the demo's first
-// capture: the swept-volume feature and the discriminator's prediction of one candidate, and
-// the whole choice for 20 objects x 8 grasps (features, predictions, IK and collision in rank
-// order until one is feasible). The model: a random forest trained on synthetic trials.
+// Benchmark of the grasp choice (paper Sec. 4.3) on the demo's first capture: the swept-volume
+// feature and the discriminator's prediction of one candidate, and the whole choice for 20
+// objects x 8 grasps (features, predictions, IK and collision in rank order until one is
+// feasible) with the project's arm (cell 0: default.yaml), Baxter's left arm (1:
+// baxter_left.yaml: both arms, a head and the SRDF's pairs) and the UR5 with its STL meshes (2:
+// ur5.yaml), in the same run. The model: a random forest trained on synthetic trials.
 // Run: build/tests/bench/bench_grasping --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -14,15 +16,20 @@ namespace {
 
 using namespace binpick;
 
+const char* const kCells[] = {"default", "baxter_left", "ur5"};
+
 struct Fixture {
-  io::CellConfig cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");
-  geometry::ObjectModel object = io::load_object_model(cell.object);
+  io::CellConfig cell;
+  geometry::ObjectModel object;
   std::vector<planning::Grasp> grasps;
-  std::vector<Eigen::Vector3f> model_points = pipeline::grasp_model_points(object);
+  std::vector<Eigen::Vector3f> model_points;
   std::vector<Eigen::Vector3f> scene;
   std::vector<planning::DetectedObject> objects;
 
-  Fixture() {
+  explicit Fixture(int cell_index = 0)
+      : cell(pipeline::load_cell(test::kDataDir / "cells" / (std::string(kCells[cell_index]) + ".yaml"))) {
+    object = io::load_object_model(cell.object);
+    model_points = pipeline::grasp_model_points(object);
     grasps = pipeline::grasp_set(cell, planning::GraspSampler(object.mesh));
     grasps.resize(8);
     const auto capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
@@ -71,8 +78,8 @@ void BM_FeatureAndPrediction(benchmark::State& state) {
 BENCHMARK(BM_FeatureAndPrediction)->Unit(benchmark::kMicrosecond);
 
 void BM_GraspChoice(benchmark::State& state) {
-  const Fixture f;
-  const auto selector = pipeline::grasp_selector(f.cell, f.model(), static_cast<int>(state.range(0)));
+  const Fixture f(static_cast<int>(state.range(0)));
+  const auto selector = pipeline::grasp_selector(f.cell, f.model(), static_cast<int>(state.range(1)));
   std::size_t candidates = 0;
   for (auto _ : state) {
     const auto choice = selector.choose(f.objects, f.grasps, f.model_points, f.scene);
@@ -81,7 +88,7 @@ void BM_GraspChoice(benchmark::State& state) {
   }
   state.counters["candidates"] = static_cast<double>(candidates);
 }
-BENCHMARK(BM_GraspChoice)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GraspChoice)->ArgsProduct({{0, 1, 2}, {1, 2}})->ArgNames({"cell", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -174,6 +174,7 @@ class GraspSelector {
   GraspSelectionParams params_;
   std::optional<SweptVolumeDiscriminator> discriminator_;
   std::vector<robot::Obstacle> obstacles_;  ///< bin and table in the robot's root frame
+  std::vector<int> moving_joints_;          ///< the tool's chain: what a grasp moves
 };
 
 }  // namespace binpick::planning

@@ -148,6 +148,7 @@ class ViewPlanner {
   render::DepthCameraParams camera_;
   ViewPlannerParams params_;
   std::vector<robot::Obstacle> obstacles_;  ///< cell_obstacles()
+  std::vector<int> moving_joints_;          ///< the sensor link's chain
   /// filtered(): the filters depend on the cell and the robot's configuration alone, not on
   /// the map, so they run once, at construction, for every plan after it.
   std::vector<ViewCandidate> filtered_;

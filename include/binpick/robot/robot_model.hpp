@@ -128,6 +128,11 @@ class RobotModel {
   /// root's rigid body (joined to the root by fixed joints) is not checked against obstacles,
   /// since it never moves (a base standing on the table touches it in every configuration).
   CollisionReport check_collision(const Eigen::VectorXd& q, const std::vector<Obstacle>& obstacles = {}) const;
+  /// check_collision() of the links that move with the joints `moving` (indices into joints()):
+  /// the pairs with at least one of them, and them against the obstacles. The rest of the robot
+  /// stays where it is whatever these joints do (Baxter's other arm and head while one arm picks).
+  CollisionReport check_collision(const Eigen::VectorXd& q, const std::vector<Obstacle>& obstacles,
+                                  const std::vector<int>& moving) const;
 
  private:
   struct Impl;
