@@ -610,3 +610,24 @@ TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
   EXPECT_GT(first.dragged, 0.01);
   EXPECT_TRUE(run.steps.back().held);
 }
+
+// CI's short loops with vendors' robots as they ship (data/cells/ur5.yaml, baxter_left.yaml):
+// a dropped pile of 12 L-brackets, the baseline policy, the gripper taken from the URDF (Baxter)
+// or the cell (the UR5's fixed fingers): at most one object left, at most one failed pick of 12
+// (README's "Your robot and gripper" has the zoo's numbers).
+class VendorRobotLoop : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(VendorRobotLoop, EmptiesAPileOf12) {
+  const auto cell = binpick::pipeline::load_cell(binpick::test::kDataDir / "cells" / (std::string(GetParam()) + ".yaml"));
+  binpick::perception::ViewDatabaseParams views;
+  views.intrinsics = cell.sensor.camera.intrinsics;
+  const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
+  bs::PickingRunParams params;
+  params.count = 12;
+  params.seed = 1;
+  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  EXPECT_LE(run.remaining, 1) << run.stop;
+  EXPECT_GE(run.success_rate(), 0.9) << run.successes << " / " << run.picks;
+}
+
+INSTANTIATE_TEST_SUITE_P(RobotCells, VendorRobotLoop, ::testing::Values("ur5", "baxter_left"));

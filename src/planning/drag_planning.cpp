@@ -95,7 +95,13 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
   std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.nearest() < b.nearest(); });
   std::vector<Vec3> scene_bin;
   for (const auto& q : scene_world) scene_bin.push_back(T_bin_world * q.cast<double>());
-  const double pad_radius = std::hypot(gripper.finger_thickness, gripper.finger_width / 2);  // of the closed fingers
+  // The closed fingers press as one pad; a gripper that does not close further than a pad is
+  // thick (Baxter's: 16 mm apart) presses with one of its two, the tool moved aside along x.
+  const double closed_gap = std::max(kClosed, gripper.min_opening);
+  const bool one_pad = closed_gap > gripper.finger_thickness;
+  const double pad_offset = one_pad ? closed_gap / 2 + gripper.finger_thickness / 2 : 0.0;  // the pressing pad's centre at -x
+  const double pad_half_x = one_pad ? gripper.finger_thickness / 2 : gripper.finger_thickness;
+  const double pad_radius = std::hypot(pad_half_x, gripper.finger_width / 2);
 
   DragPlan plan;
   plan.reason = options.empty() ? "no object lies against a wall" : "";
@@ -130,20 +136,21 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
           Pose T_bin_start = Pose::Identity();
           T_bin_start.linear() = (Eigen::AngleAxisd(tilt_deg * M_PI / 180, lean_axis) * Eigen::AngleAxisd(2 * M_PI * k / p.yaws, Vec3::UnitZ()) *
                                   Eigen::AngleAxisd(M_PI, Vec3::UnitX())).toRotationMatrix();
-          // Tilted, the lowest corner of the closed fingertips presses (level, their faces).
-          Vec3 lowest = Vec3::Zero();
+          // Tilted, the lowest corner of the pressing pad presses (level, its face).
+          const Vec3 pad = Vec3(-pad_offset, 0, 0);
+          Vec3 lowest = T_bin_start.linear() * pad;
           if (tilt_deg != 0)
             for (double sx : {-1.0, 1.0})
               for (double sy : {-1.0, 1.0}) {
-                const Vec3 corner = T_bin_start.linear() * Vec3(sx * gripper.finger_thickness, sy * gripper.finger_width / 2, 0);
+                const Vec3 corner = T_bin_start.linear() * (pad + Vec3(sx * pad_half_x, sy * gripper.finger_width / 2, 0));
                 if (corner.z() < lowest.z()) lowest = corner;
               }
           T_bin_start.translation() = press - depth * Vec3::UnitZ() - lowest;
           Pose T_bin_end = T_bin_start;
           T_bin_end.translation() += distance * d;
           const Pose start = bin_.T_world_bin * T_bin_start, end = bin_.T_world_bin * T_bin_end;
-          const auto at_start = reach(start, kClosed, robot_.q_current, nullptr);
-          const auto at_end = at_start.rejection == GraspRejection::None ? reach(end, kClosed, at_start.q, nullptr) : at_start;
+          const auto at_start = reach(start, closed_gap, robot_.q_current, nullptr);
+          const auto at_end = at_start.rejection == GraspRejection::None ? reach(end, closed_gap, at_start.q, nullptr) : at_start;
           if (at_end.rejection != GraspRejection::None) {
             why = "every wrist turn is unreachable or collides (" + at_end.reason + ")";
             continue;
