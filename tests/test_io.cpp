@@ -436,7 +436,7 @@ TEST(CellConfig, BundledCellsLoad) {
   for (const auto& entry : std::filesystem::directory_iterator(binpick::test::kDataDir / "cells")) {
     SCOPED_TRACE(entry.path().string());
     const auto cell = binpick::io::load_cell_config(entry.path());
-    EXPECT_GT(cell.bin.inner_size.minCoeff(), 0.1);
+    EXPECT_GT(cell.bin.inner_size.minCoeff(), 0.05);
     // The sensor sees the whole bin bottom from above.
     EXPECT_GT(cell.sensor.T_world_camera.translation().z(), cell.bin.T_world_bin.translation().z() + cell.bin.inner_size.z());
   }

@@ -74,6 +74,23 @@ TEST(RobotCells, BaxtersGripperComesFromItsUrdf) {
   EXPECT_LT((T_hand_camera.translation() - Vec3(0.09, 0, 0.03)).norm(), 1e-9);
 }
 
+TEST(RobotCells, FramesSrdfAndHomeSurviveSaveAndLoad) {
+  const auto cell = binpick::io::load_cell_config(kCells / "baxter_left.yaml");
+  const binpick::test::TempDir dir;
+  binpick::io::save_cell_config(cell, dir.path() / "cell.yaml");
+  const auto back = binpick::io::load_cell_config(dir.path() / "cell.yaml");
+  ASSERT_TRUE(back.robot.has_value());
+  EXPECT_EQ(back.robot->srdf, cell.robot->srdf);
+  EXPECT_EQ(back.robot->home, "neutral");
+  EXPECT_TRUE(back.robot->home_deg.empty());
+  ASSERT_EQ(back.robot->frames.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(back.robot->frames[i].name, cell.robot->frames[i].name);
+    EXPECT_EQ(back.robot->frames[i].parent, cell.robot->frames[i].parent);
+    EXPECT_TRUE(back.robot->frames[i].T_parent_frame.isApprox(cell.robot->frames[i].T_parent_frame, 1e-9));
+  }
+}
+
 TEST(RobotCells, Ur5sFixedFingersKeepTheCellsGripperBlock) {
   const auto cell = bp::load_cell(kCells / "ur5.yaml");
   EXPECT_DOUBLE_EQ(cell.gripper.geometry.max_opening, 0.055);
