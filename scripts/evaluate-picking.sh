@@ -42,10 +42,16 @@ for part in ${PARTS:-$zoo $ycb_parts}; do
       cell_for "$part" "$seed" "$out"
       with_robot "$cell"
       run="$out/${CELL:+${CELL}_}${part}_${policy}_$seed.json"
-      "$bin" run --cell "$cell" --count "${COUNT:-20}" --seed "$seed" "${args[@]}" --threads "${THREADS:-2}" \
-        --out "$run" >"${run%.json}.log" 2>&1 || { cat "${run%.json}.log" >&2; exit 1; }
+      if ! "$bin" run --cell "$cell" --count "${COUNT:-20}" --seed "$seed" "${args[@]}" --threads "${THREADS:-2}" \
+        --out "$run" >"${run%.json}.log" 2>&1; then
+        # A pile too large for the bin (the part's drawn dimensions) is left out and said so.
+        grep -q "do not fit the bin" "${run%.json}.log" || { cat "${run%.json}.log" >&2; exit 1; }
+        echo "evaluate-picking: $part seed $seed left out: $(grep -o '[0-9]* objects do not fit.*' "${run%.json}.log")" >&2
+        continue
+      fi
       runs+=("$run")
     done
+    (( ${#runs[@]} )) || continue
     jq -rs --arg part "$part" --arg policy "$policy" '
       def sum(f): (map(f) | add);
       "| \($part) | \($policy) | \(sum(.bins_emptied))/\(sum(.piles)) | \(sum(.successes))/\(sum(.picks)) | " +
