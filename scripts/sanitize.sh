@@ -23,8 +23,9 @@ cmake --build "$asan" -j "$jobs"
 # (the consumer-project test builds a plain project against the instrumented install tree; the
 # fault tests kill the CLI at random moments, which tests the file handling, not the memory; the
 # Slurm test tests the job scripts, and its trials under ASan take ten minutes; the service's
-# hundred steps take thirteen, and its socket test runs the same request handling)
-ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E "consumer_project|Faults\.|Slurm\.|Cli\.ServeAnswersAHundredSteps"
+# hundred steps take thirteen, and its socket test runs the same request handling; the vendor
+# robots' loops take eleven, and RobotCells runs their cells' robots, grippers and grasp choice)
+ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E "consumer_project|Faults\.|Slurm\.|Cli\.ServeAnswersAHundredSteps|VendorRobotLoop"
 
 CXX=clang++ cmake -S "$root" -B "$tsan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=thread -DBINPICK_BUILD_BENCHMARKS=OFF \
   -DBINPICK_WITH_SIM=OFF -DBINPICK_WITH_PYTHON=OFF

@@ -170,7 +170,7 @@ std::vector<GraspConfig> read_grasps(const YamlMap& m, double max_opening) {
 GripperConfig read_gripper(const YamlMap& m) {
   GripperConfig g;
   auto& geo = g.geometry;
-  g.geometry_in_file = m.has("max_opening") || m.has("min_opening") || m.has("finger_length") || m.has("finger_width") || m.has("finger_thickness");
+  for (const auto& length : geometry::kGripperLengths) g.geometry_in_file |= m.has(length.name);
   geo.max_opening = m.positive("max_opening", geo.max_opening);
   geo.min_opening = m.non_negative("min_opening", geo.min_opening);
   if (geo.min_opening >= geo.max_opening) m.fail("min_opening", "must be below max_opening");
@@ -435,12 +435,10 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   }
   out << YAML::EndMap;
   const auto& gr = cell.gripper;
-  out << YAML::Key << "gripper" << YAML::Value << YAML::BeginMap << YAML::Key << "max_opening" << YAML::Value
-      << gr.geometry.max_opening << YAML::Key << "min_opening" << YAML::Value << gr.geometry.min_opening << YAML::Key << "finger_length" << YAML::Value << gr.geometry.finger_length << YAML::Key
-      << "finger_width" << YAML::Value << gr.geometry.finger_width << YAML::Key << "finger_thickness" << YAML::Value
-      << gr.geometry.finger_thickness << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key
-      << "closing_speed" << YAML::Value << gr.closing_speed << YAML::Key
-      << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
+  out << YAML::Key << "gripper" << YAML::Value << YAML::BeginMap;
+  for (const auto& [name, member] : geometry::kGripperLengths) out << YAML::Key << name << YAML::Value << gr.geometry.*member;
+  out << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key << "closing_speed" << YAML::Value
+      << gr.closing_speed << YAML::Key << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
   const auto& gs = cell.grasp_selection;
   out << YAML::Key << "grasp_selection" << YAML::Value << YAML::BeginMap << YAML::Key << "min_probability" << YAML::Value
       << gs.min_probability << YAML::Key << "max_approach_deg" << YAML::Value << gs.max_approach_deg << YAML::Key

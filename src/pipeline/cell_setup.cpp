@@ -72,15 +72,13 @@ io::CellConfig load_cell(const std::filesystem::path& path, double tolerance) {
   if (!gripper) return cell;
   auto& g = cell.gripper;
   if (g.geometry_in_file) {
-    const auto& urdf = gripper->geometry;
-    for (const auto& [field, given, measured] :
-         {std::tuple{"max_opening", g.geometry.max_opening, urdf.max_opening}, {"min_opening", g.geometry.min_opening, urdf.min_opening},
-          {"finger_length", g.geometry.finger_length, urdf.finger_length}, {"finger_width", g.geometry.finger_width, urdf.finger_width},
-          {"finger_thickness", g.geometry.finger_thickness, urdf.finger_thickness}})
+    for (const auto& [field, member] : geometry::kGripperLengths) {
+      const double given = g.geometry.*member, measured = gripper->geometry.*member;
       if (std::abs(given - measured) > tolerance)
         throw InputError(cell.source.string(), std::string("gripper.") + field,
                          std::to_string(given) + " m, but the URDF's fingers below " + cell.robot->tool_link + " measure " +
                              std::to_string(measured) + " m (leave the field out to take the URDF's)");
+    }
   }
   g.geometry = gripper->geometry;
   g.finger_joints.clear();

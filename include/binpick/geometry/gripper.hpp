@@ -23,4 +23,15 @@ struct GripperGeometry {
   Primitive palm() const;
 };
 
+/// GripperGeometry's lengths by the names cell and model files give them.
+struct GripperLength {
+  const char* name;
+  double GripperGeometry::*member;
+};
+inline constexpr std::array<GripperLength, 5> kGripperLengths{{{"max_opening", &GripperGeometry::max_opening},
+                                                               {"min_opening", &GripperGeometry::min_opening},
+                                                               {"finger_length", &GripperGeometry::finger_length},
+                                                               {"finger_width", &GripperGeometry::finger_width},
+                                                               {"finger_thickness", &GripperGeometry::finger_thickness}}};
+
 }  // namespace binpick::geometry
