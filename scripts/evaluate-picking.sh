@@ -3,8 +3,8 @@
 # meshes), `binpick run` on piles of COUNT objects, one pile per seed (SEEDS, not used for
 # training; they also draw the zoo part's dimensions), with the discriminator MODEL and with
 # the baseline on the same piles. Per part and policy, from the runs' RUN.json: bins emptied,
-# picks held / picks, picks per object, objects left, fallbacks used, vision + planning seconds
-# per pick.
+# picks held / picks, picks per object, objects left in the bin (+ those knocked out of it),
+# fallbacks used, vision + planning seconds per pick.
 # Usage: scripts/evaluate-picking.sh [MODEL [OUT_DIR]]
 #   (default: data/models/part_agnostic.json, build/picking-eval)
 # Environment: PARTS (default: every zoo family, then the YCB meshes), SEEDS (default
@@ -55,7 +55,8 @@ for part in ${PARTS:-$zoo $ycb_parts}; do
     jq -rs --arg part "$part" --arg policy "$policy" '
       def sum(f): (map(f) | add);
       "| \($part) | \($policy) | \(sum(.bins_emptied))/\(sum(.piles)) | \(sum(.successes))/\(sum(.picks)) | " +
-      "\(sum(.picks) / sum(.objects) * 100 | round / 100) | \(sum(.remaining)) | \(sum(.fallbacks | add // 0)) | " +
+      "\(sum(.picks) / sum(.objects) * 100 | round / 100) | \(sum(.remaining))" +
+      "\(if sum(.spilled // 0) > 0 then " + \(sum(.spilled)) knocked out" else "" end) | \(sum(.fallbacks | add // 0)) | " +
       "\(sum(.vision_planning_seconds_per_pick * .picks) / ([sum(.picks), 1] | max) * 1000 | round / 1000) |"' "${runs[@]}"
   done
 done

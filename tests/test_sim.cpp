@@ -518,6 +518,37 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
   for (std::size_t i = 0; i < run.steps.size(); ++i) EXPECT_EQ(j["steps"][i]["no_drag"], run.steps[i].no_drag) << i;
 }
 
+TEST(Picking, AnObjectOutsideTheBinIsKnockedOutNotLeftInIt) {
+  // One L-bracket in the bin, one on the table beyond its +x wall (as a pick knocks one out):
+  // the bin is emptied, and the one outside is reported as knocked out, not left in the bin.
+  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  binpick::perception::ViewDatabaseParams views;
+  views.intrinsics = cell.sensor.camera.intrinsics;
+  const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
+  bs::PickingRunParams params;
+  const binpick::Pose inside(Eigen::Translation3d(cell.bin.T_world_bin * binpick::Vec3(0.0, 0.0, 0.02)));
+  const binpick::Pose outside(Eigen::Translation3d(cell.bin.T_world_bin * binpick::Vec3(cell.bin.inner_size.x() / 2 + 0.1, 0.0, 0.01)));
+  params.placed = {inside, outside};
+  params.seed = 5;
+  params.max_steps = 4;
+  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  EXPECT_EQ(run.stop, "bin empty");
+  EXPECT_EQ(run.successes, 1);
+  EXPECT_EQ(run.remaining, 0);
+  EXPECT_EQ(run.spilled, 1);
+  EXPECT_EQ(run.bins_emptied, 1);
+  ASSERT_EQ(run.left.size(), 1u);
+  EXPECT_FALSE(run.left[0].in_bin);
+  EXPECT_LT(run.left[0].wall_distance, 0) << "beyond the +x wall";
+  binpick::test::TempDir dir;
+  bs::save_picking_run(run, "baseline", dir.path() / "RUN.json");
+  std::ifstream in(dir.path() / "RUN.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["spilled"], 1);
+  EXPECT_EQ(j["remaining"], 0);
+  EXPECT_EQ(j["left"][0]["in_bin"], false);
+}
+
 TEST(Picking, AnObjectThatKeepsFailingIsSeenAgainThenLeftAlone) {
   // Fingers too weak to lift anything: every pick of the one L-bracket fails where it lies.
   auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");

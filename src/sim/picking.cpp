@@ -288,8 +288,13 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
     run.stop.clear();
     std::vector<Vec3> last_seen;  // where the last step's detections lay
     const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
+    const auto in_bin = [&](const ObjectState& o) { return cell.bin.contains(o.T_world_object.translation()); };
+    const auto in_bin_count = [&] {
+      const auto& objects = physics.objects();
+      return static_cast<int>(std::count_if(objects.begin(), objects.end(), in_bin));
+    };
     for (int step = 0; step < max_steps; ++step) {
-      if (physics.objects().empty()) {
+      if (in_bin_count() == 0) {
         run.stop = "bin empty";
         break;
       }
@@ -384,22 +389,24 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       picker.report_pick(r, result.held);
       if (params.progress) {
         char line[200];
-        std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, object %d grasp %d (p %.2f) %s; %zu left", pile, step,
-                      s.detections, s.object_id, s.grasp, s.probability, s.held ? "held" : "FAILED", physics.objects().size());
+        std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, object %d grasp %d (p %.2f) %s; %d left", pile, step,
+                      s.detections, s.object_id, s.grasp, s.probability, s.held ? "held" : "FAILED", in_bin_count());
         params.progress(line);
       }
       s.resident_bytes = resident_bytes();
       s.heap_bytes = heap_bytes();
       run.steps.push_back(s);
     }
-    if (run.stop.empty()) run.stop = physics.objects().empty() ? "bin empty" : "step limit";
-    run.remaining = static_cast<int>(physics.objects().size());
+    run.remaining = in_bin_count();
+    run.spilled = static_cast<int>(physics.objects().size()) - run.remaining;
+    if (run.stop.empty()) run.stop = run.remaining == 0 ? "bin empty" : "step limit";
     run.left.clear();
     for (const auto& o : physics.objects())
       run.left.push_back({o.id, o.T_world_object, wall_distance(cell.bin, model_points, o.T_world_object),
                           std::any_of(last_seen.begin(), last_seen.end(),
-                                      [&](const Vec3& p) { return (p - o.T_world_object.translation()).norm() < same_object; })});
-    run.bins_emptied += physics.objects().empty();
+                                      [&](const Vec3& p) { return (p - o.T_world_object.translation()).norm() < same_object; }),
+                          in_bin(o)});
+    run.bins_emptied += run.remaining == 0;
     ++run.piles;
   }
   // The kernel updates VmHWM lazily (when the resident set shrinks), so a step's reading may
@@ -464,6 +471,7 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   j["successes"] = r.successes;
   j["success_rate"] = r.success_rate();
   j["remaining"] = r.remaining;
+  j["spilled"] = r.spilled;
   j["stop"] = r.stop;
   j["objects"] = r.objects;
   j["bins_emptied"] = r.bins_emptied;
@@ -491,7 +499,7 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   for (const auto& o : r.left) {
     const Vec3 t = o.T_world_object.translation(), up = o.T_world_object.linear().col(2);
     left.push_back({{"id", o.id}, {"xyz", {t.x(), t.y(), t.z()}}, {"z_axis", {up.x(), up.y(), up.z()}},
-                    {"wall_distance", o.wall_distance}, {"recognized", o.recognized}});
+                    {"wall_distance", o.wall_distance}, {"recognized", o.recognized}, {"in_bin", o.in_bin}});
   }
   j["left"] = left;
   internal::write_json_file(j, path);

@@ -45,9 +45,12 @@ int run_run(const RunOptions& o) {
   const double n = static_cast<double>(std::max<std::size_t>(1, r.steps.size()));
   int fallbacks = 0;
   for (const auto& s : r.steps) fallbacks += static_cast<int>(s.fallbacks.size());
-  std::printf("%s: %d/%d picks held (success rate %.2f), %d of %d objects left (%s); per step: view %.3f s, recognition %.3f s, "
-              "grasp choice %.3f s, simulated trial %.3f s; peak resident memory %.0f MB; bins emptied %d/%d, fallbacks %d\n",
-              o.no_model ? "baseline" : "discriminator", r.successes, r.picks, r.success_rate(), r.remaining, o.count, r.stop.c_str(),
+  const std::string spilled = r.spilled > 0 ? ", " + std::to_string(r.spilled) + " knocked out of it" : "";
+  std::printf("%s: %d/%d picks held (success rate %.2f), %d of %d objects left in the bin%s (%s); per step: view %.3f s, "
+              "recognition %.3f s, grasp choice %.3f s, simulated trial %.3f s; peak resident memory %.0f MB; bins emptied %d/%d, "
+              "fallbacks %d\n",
+              o.no_model ? "baseline" : "discriminator", r.successes, r.picks, r.success_rate(), r.remaining, o.count, spilled.c_str(),
+              r.stop.c_str(),
               view / n, recognition / n, selection / n, trial / n, static_cast<double>(r.peak_resident_bytes) / (1 << 20),
               r.bins_emptied, r.piles, fallbacks);
   if (o.out) sim::save_picking_run(r, o.no_model ? "baseline" : "discriminator " + o.model->string(), *o.out);

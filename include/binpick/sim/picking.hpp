@@ -92,12 +92,14 @@ struct PickingStep {
   std::uint64_t heap_bytes = 0;
 };
 
-/// An object left in the bin when the last pile ended (the simulator's truth).
+/// An object left in the cell when the last pile ended (the simulator's truth): in the bin,
+/// or spilled out of it (knocked over a wall onto the table, say).
 struct LeftObject {
   int id = 0;
   Pose T_world_object = Pose::Identity();
   double wall_distance = 0;  ///< [m] from its nearest model point to the nearest inner bin wall
   bool recognized = false;   ///< a detection of the last step lay within half its size
+  bool in_bin = true;        ///< its origin lies in the bin's inner volume
 };
 
 struct PickingRunResult {
@@ -106,9 +108,10 @@ struct PickingRunResult {
   int picks = 0;      ///< trials executed
   int successes = 0;  ///< of them held
   int remaining = 0;  ///< objects left in the bin (the last pile)
+  int spilled = 0;    ///< objects the last pile's picks and drags knocked out of the bin
   int objects = 0;    ///< objects that came to rest in the bin, over every pile
   int piles = 0;      ///< the first and its refills
-  int bins_emptied = 0;  ///< piles that ended with the bin empty
+  int bins_emptied = 0;  ///< piles that ended with the bin empty (spilled objects are not in it)
   std::string stop;   ///< "bin empty", "nothing pickable", "step limit" (the last pile)
   std::uint64_t peak_resident_bytes = 0;  ///< the process's peak resident memory at the end (Linux)
   double success_rate() const { return picks > 0 ? static_cast<double>(successes) / picks : 0.0; }
