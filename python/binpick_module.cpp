@@ -157,7 +157,10 @@ PYBIND11_MODULE(_binpick, m) {
           py::arg("cell"), py::arg("threads") = 2, "Rendered from the cell's object (as `binpick views`).")
       .def("save", &perception::ViewDatabase::save, py::arg("path"))
       .def("__len__", [](const perception::ViewDatabase& v) { return v.views().size(); })
-      .def_property_readonly("object_diameter", &perception::ViewDatabase::object_diameter);
+      .def_property_readonly("object_diameter", &perception::ViewDatabase::object_diameter)
+      .def_property_readonly(
+          "object", [](const perception::ViewDatabase& v) { return v.object().name; },
+          "the name of the object the views were rendered from (empty for views from scans)");
 
   py::class_<planning::SweptVolumeDiscriminator>(m, "SweptVolumeDiscriminator",
                                                  "The grasp discriminator: success probability from the points in the fingers' swept volume.")

@@ -21,6 +21,7 @@ endfunction()
 binpick_library(binpick_io io
   geometry/cell_geometry.cpp
   geometry/gripper.cpp
+  geometry/object_model.cpp
   geometry/industrial_parts.cpp
   geometry/part_builders.cpp
   geometry/polyhedron.cpp

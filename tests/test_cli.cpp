@@ -22,6 +22,7 @@
 
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
+#include "binpick/perception/view_database.hpp"
 #include "binpick/pipeline/serve.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
@@ -394,6 +395,34 @@ TEST(Cli, StepKeepsItsStateAndReusesPoses) {
   EXPECT_EQ(unwritable.code, 1) << unwritable.output;
   EXPECT_NE(unwritable.output.find(folder.string() + ": "), std::string::npos) << unwritable.output;
   EXPECT_EQ(binpick::pipeline::load_step_state(dir.path() / "state")->steps, state_before);
+}
+
+TEST(Cli, AStateFolderIsBoundToItsCellsObjectAndBin) {
+  binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  std::ifstream in(demo / "cell.yaml");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto variant = [&](const std::string& name, const std::string& from, const std::string& to) {
+    std::string t = text;
+    t.replace(t.find("mesh: object.stl"), 16, "mesh: " + (demo / "object.stl").string());
+    if (!from.empty()) t.replace(t.find(from), from.size(), to);
+    const auto path = dir.path() / name;
+    std::ofstream(path) << t;
+    return path.string();
+  };
+  const std::string state = " --state " + (dir.path() / "state").string(), cloud = " --cloud " + (demo / "frame_000.pcd").string();
+  ASSERT_EQ(run("step --cell " + variant("same.yaml", "", "") + state + cloud).code, 0);
+  const CliRun moved = run("step --cell " + variant("moved.yaml", "xyz: [0, 0, 0.01]", "xyz: [0.02, 0, 0.01]") + state + cloud);
+  EXPECT_EQ(moved.code, 2) << moved.output;
+  EXPECT_NE(moved.output.find("state.bin: bin: the state was made in another bin"), std::string::npos) << moved.output;
+  const CliRun other = run("step --cell " + variant("nut.yaml", "mesh: " + (demo / "object.stl").string(), "part: hex_nut") + state + cloud);
+  EXPECT_EQ(other.code, 2) << other.output;
+  EXPECT_NE(other.output.find("views.views: object: the state folder was made for object"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("the cell's object is hex_nut"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("--reset"), std::string::npos) << other.output;
+  const CliRun reset = run("step --cell " + (dir.path() / "nut.yaml").string() + state + cloud + " --reset");
+  EXPECT_EQ(reset.code, 0) << reset.output;
+  EXPECT_EQ(binpick::perception::ViewDatabase::load(dir.path() / "state" / "views.views").object().name, "hex_nut");
 }
 
 TEST(Cli, ServeAnswersAHundredStepsAndEveryMalformedRequest) {

@@ -445,6 +445,70 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   EXPECT_EQ(other_map.steps(), 0) << "a state not loaded leaves the Picker as it was";
 }
 
+TEST(ObjectIdentity, TheSameObjectHashesAlikeAnotherScaleOrSymmetryNot) {
+  const auto bracket = binpick::io::load_object_model(cell().object, cell().limits);
+  EXPECT_EQ(bg::identity_of(bracket).hash, bg::identity_of(binpick::io::load_object_model(cell().object, cell().limits)).hash);
+  EXPECT_EQ(bg::identity_of(bracket).name, "l_bracket");
+  auto scaled = bracket;
+  for (auto& v : scaled.mesh.vertices) v *= 1.001;  // a 4 cm bracket 40 micrometres larger
+  EXPECT_NE(bg::identity_of(scaled).hash, bg::identity_of(bracket).hash);
+  auto turned = bracket;  // declared symmetric under a half turn about z (object.symmetries)
+  turned.symmetries.discrete.push_back(Pose(Eigen::AngleAxisd(M_PI, binpick::Vec3::UnitZ())));
+  EXPECT_NE(bg::identity_of(turned).hash, bg::identity_of(bracket).hash);
+  auto nut = cell().object;
+  nut.part = "hex_nut";
+  EXPECT_NE(bg::identity_of(binpick::io::load_object_model(nut, cell().limits)).hash, bg::identity_of(bracket).hash);
+}
+
+TEST(Picker, ViewsAndStatesOfAnotherObjectOrBinAreRefused) {
+  const auto cell_a = cell_without_robot();
+  bp::ViewDatabaseParams params;
+  params.intrinsics = cell_a.sensor.camera.intrinsics;
+  const auto views = bp::ViewDatabase::from_object(binpick::io::load_object_model(cell_a.object, cell_a.limits), params);
+  auto cell_b = cell_a;
+  cell_b.object.part = "hex_nut";
+  try {
+    binpick::pipeline::Picker wrong(cell_b, views);
+    ADD_FAILURE() << "views of an L-bracket taken for a hex nut";
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(e.field(), "object");
+    EXPECT_NE(e.problem().find("hex_nut"), std::string::npos) << e.what();
+    EXPECT_NE(e.problem().find("l_bracket"), std::string::npos) << e.what();
+  }
+  // A state saved by one picker, loaded by a picker of another object or another bin.
+  binpick::test::TempDir dir;
+  binpick::pipeline::Picker picker(cell_a, views);
+  picker.step(render(flat_brackets({{-0.12, -0.07, 0.3}}), 1), cell_a.sensor.T_world_camera);
+  picker.save(dir.path());
+  const auto loaded = binpick::pipeline::load_step_state(dir.path());
+  ASSERT_TRUE(loaded);
+  EXPECT_EQ(loaded->object.hash, views.object().hash);
+  EXPECT_EQ(loaded->object.name, "l_bracket");
+  EXPECT_TRUE(loaded->T_world_bin.isApprox(cell_a.bin.T_world_bin));
+  EXPECT_EQ(loaded->bin_size, cell_a.bin.inner_size);
+  binpick::pipeline::Picker(cell_a, views).load(dir.path());  // its own cell: fine
+  const auto field_of_load = [&](const binpick::io::CellConfig& c, const std::filesystem::path& state) {
+    try {
+      binpick::pipeline::Picker(c, views).load(state);
+    } catch (const binpick::InputError& e) {
+      EXPECT_NE(e.problem().find("--reset"), std::string::npos) << e.what();
+      return e.field();
+    }
+    return std::string("accepted");
+  };
+  auto cell_moved = cell_a;
+  cell_moved.bin.T_world_bin.translation().x() += 0.01;
+  EXPECT_EQ(field_of_load(cell_moved, dir.path()), "bin");
+  auto cell_larger = cell_a;
+  cell_larger.bin.inner_size.y() += 0.01;
+  EXPECT_EQ(field_of_load(cell_larger, dir.path()), "bin");
+  binpick::test::TempDir other;
+  auto state = picker.state();
+  state.object.hash ^= 1;
+  binpick::pipeline::save_step_state(state, other.path());
+  EXPECT_EQ(field_of_load(cell_a, other.path()), "object");
+}
+
 TEST(Picker, AStepGraspsARecognizedObjectAndResumesTheSameFromAStateFolder) {
   // Three flat L-brackets: the first step finds them (simulator's poses), chooses a grasp on
   // one and a next view; the second step, after that object is taken, is the same whether the

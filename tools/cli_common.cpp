@@ -19,7 +19,15 @@ perception::ViewDatabase state_views(const io::CellConfig& cell, const std::opti
                                      bool reset, int threads) {
   if (views) return perception::ViewDatabase::load(*views);
   const fs::path cached = state / "views.views";
-  if (fs::exists(cached) && !reset) return perception::ViewDatabase::load(cached);
+  if (fs::exists(cached) && !reset) {
+    auto db = perception::ViewDatabase::load(cached);
+    const auto object = geometry::identity_of(io::load_object_model(cell.object, cell.limits));
+    if (db.object().known() && db.object().hash != object.hash)
+      throw InputError(cached.string(), "object",
+                       "the state folder was made for " + db.object().describe() + ", the cell's object is " + object.describe() +
+                           "; --reset starts afresh");
+    return db;
+  }
   progress("rendering the view database of the cell's object into " + cached.string());
   auto db = load_or_build_views(cell, std::nullopt, threads);
   io::create_folder(state);

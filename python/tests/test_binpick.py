@@ -119,6 +119,10 @@ def test_bad_input_raises_the_librarys_errors(cell, views, tmp_path):
         picker.report_last_pick(False)
     assert issubclass(binpick.IoError, OSError)
     assert picker.steps == 0  # nothing was stepped
+    # Views of the demo's object for a cell of another object (the default cell's L-bracket).
+    assert views.object == "object"  # the demo's mesh, object.stl
+    with pytest.raises(binpick.InputError, match="view database was rendered from object"):
+        binpick.Picker(binpick.load_cell(SOURCE / "data" / "cells" / "default.yaml"), views)
 
 
 def test_simulate_and_evaluate_a_short_sequence(tmp_path):

@@ -168,6 +168,12 @@ ViewDatabase ViewDatabase::from_mesh(const geometry::TriangleMesh& mesh, const V
   return db;
 }
 
+ViewDatabase ViewDatabase::from_object(const geometry::ObjectModel& object, const ViewDatabaseParams& params) {
+  ViewDatabase db = from_mesh(object.mesh, params);
+  db.object_ = geometry::identity_of(object);
+  return db;
+}
+
 ViewDatabase ViewDatabase::from_recorded(const std::vector<RecordedView>& views, const ViewDatabaseParams& params) {
   check_params(params);
   ViewDatabase db;
@@ -226,6 +232,8 @@ void ViewDatabase::save(const std::filesystem::path& path) const {
   w.put_array(descriptor_params, 5);
   w.put<std::uint8_t>(d.our_cvfh);
   w.put(object_diameter_);
+  w.put_array(object_.name.data(), object_.name.size());
+  w.put(object_.hash);
   w.put_array(model_points_.data(), model_points_.size());
   w.put_array(oriented_surface_.points.data(), oriented_surface_.points.size());
   w.put_array(oriented_surface_.normals.data(), oriented_surface_.normals.size());
@@ -268,6 +276,9 @@ ViewDatabase ViewDatabase::load(const std::filesystem::path& path) {
   check_params(p, r.source());
   db.object_diameter_ = r.get<double>("object_diameter");
   if (!positive(db.object_diameter_)) throw InputError(r.source(), "object_diameter", "must be > 0");
+  const auto name = r.get_array<char>("object_name", 4096);
+  db.object_.name.assign(name.begin(), name.end());
+  db.object_.hash = r.get<std::uint64_t>("object_hash");
   db.model_points_ = r.get_array<Eigen::Vector3f>("model_points", kMaxCount);
   db.oriented_surface_.points = r.get_array<Eigen::Vector3f>("surface_points", kMaxCount);
   db.oriented_surface_.normals = r.get_array<Eigen::Vector3f>("surface_normals", kMaxCount);

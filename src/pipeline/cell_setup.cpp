@@ -50,8 +50,8 @@ perception::ViewDatabase cell_views(const io::CellConfig& cell, int threads) {
   perception::ViewDatabaseParams params;
   params.intrinsics = cell.sensor.camera.intrinsics;
   params.num_threads = threads;
-  const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
-  return perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh));
+  const auto object = io::load_object_model(cell.object, cell.limits);
+  return perception::ViewDatabase::from_object(object, perception::scaled_to_object(params, object.mesh));
 }
 
 perception::EstimatorParams estimator_params(const io::CellConfig& cell, double object_diameter, int threads) {

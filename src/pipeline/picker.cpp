@@ -63,6 +63,7 @@ struct Picker::Impl {
   std::optional<RobotSide> robot;
   // Failed picks where objects lie (state.picks.failure_sites while it is saved or loaded).
   detail::FailureSites sites;
+  geometry::ObjectIdentity object;  // the cell's object
 
   Impl(io::CellConfig c, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model, PickerParams p)
       : cell(std::move(c)),
@@ -72,6 +73,12 @@ struct Picker::Impl {
         map(cell.bin, occupancy_params(cell)),
         sites(estimator.database().object_diameter()) {
     if (cell.robot) robot.emplace(cell, std::move(model), params.num_threads);
+    object = geometry::identity_of(robot ? robot->object : io::load_object_model(cell.object, cell.limits));
+    const auto& views_of = estimator.database().object();
+    if (views_of.known() && views_of.hash != object.hash)
+      throw InputError(cell.source.string(), "object",
+                       "is " + object.describe() + ", but the view database was rendered from " + views_of.describe() +
+                           ": render the cell's (binpick views, pipeline::cell_views)");
     reset();
   }
 
@@ -79,6 +86,9 @@ struct Picker::Impl {
     state = StepState{};
     state.object_diameter = estimator.database().object_diameter();
     state.model_points = estimator.database().model_points().size();
+    state.object = object;
+    state.T_world_bin = cell.bin.T_world_bin;
+    state.bin_size = cell.bin.inner_size;
     state.occupancy_resolution = occupancy_params(cell).resolution;
     map = planning::OccupancyMap(cell.bin, occupancy_params(cell));
     forget_failures();
@@ -284,6 +294,17 @@ void Picker::load(const std::filesystem::path& dir) {
   }
   const auto& im = *impl_;
   const auto& db = im.estimator.database();
+  if (loaded->object.hash != im.object.hash)
+    throw InputError(step_state_path(dir).string(), "object",
+                     "the state was made for " + loaded->object.describe() + ", the cell's object is " + im.object.describe() +
+                         "; start over with --reset");
+  const Pose& T_bin = im.cell.bin.T_world_bin;
+  if ((loaded->T_world_bin.translation() - T_bin.translation()).norm() > 1e-3 ||
+      Eigen::AngleAxisd(loaded->T_world_bin.linear().transpose() * T_bin.linear()).angle() > 1e-3 ||
+      (loaded->bin_size - im.cell.bin.inner_size).cwiseAbs().maxCoeff() > 1e-3)
+    throw InputError(step_state_path(dir).string(), "bin",
+                     "the state was made in another bin (its merged cloud and map lie in that one) than the cell's " +
+                         im.cell.source.string() + "; start over with --reset");
   if (std::abs(loaded->object_diameter - db.object_diameter()) > 1e-9 || loaded->model_points != db.model_points().size())
     throw InputError(step_state_path(dir).string(), "object",
                      "the state was made with another view database (object diameter " +

@@ -55,6 +55,10 @@ void save_step_state(const StepState& s, const std::filesystem::path& dir) {
   w.put<std::int32_t>(s.steps);
   w.put(s.object_diameter);
   w.put(s.model_points);
+  w.put_array(s.object.name.data(), s.object.name.size());
+  w.put(s.object.hash);
+  put_pose(w, s.T_world_bin);
+  w.put(s.bin_size);
   w.put<std::uint64_t>(s.sensor_poses.size());
   for (const auto& T : s.sensor_poses) put_pose(w, T);
   w.put_array(s.memory.points_world.data(), s.memory.points_world.size());
@@ -106,6 +110,12 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
   s.steps = r.get<std::int32_t>("steps");
   s.object_diameter = r.get<double>("object_diameter");
   s.model_points = r.get<std::uint64_t>("model_points");
+  const auto name = r.get_array<char>("object_name", 4096);
+  s.object.name.assign(name.begin(), name.end());
+  s.object.hash = r.get<std::uint64_t>("object_hash");
+  s.T_world_bin = get_pose(r, "T_world_bin");
+  s.bin_size = r.get<Vec3>("bin_size");
+  if (!s.bin_size.allFinite() || !(s.bin_size.minCoeff() >= 0)) throw InputError(path.string(), "bin_size", "must be finite, >= 0");
   const auto poses = r.get<std::uint64_t>("sensor_poses");
   // (states written before the history was capped hold every step's pose)
   if (s.steps < 1 || poses < 1 || poses > static_cast<std::uint64_t>(s.steps) || !(s.object_diameter > 0))

@@ -49,8 +49,8 @@ int run_views(const ViewsOptions& o) {
       object.mesh = fs::absolute(*o.object);
       object.scale = o.object_scale;
     }
-    const auto mesh = io::load_object_model(object, cell.limits).mesh;
-    db = perception::ViewDatabase::from_mesh(mesh, perception::scaled_to_object(params, mesh));
+    const auto model = io::load_object_model(object, cell.limits);
+    db = perception::ViewDatabase::from_object(model, perception::scaled_to_object(params, model.mesh));
   }
   db.save(o.out);
   std::size_t descriptors = 0;

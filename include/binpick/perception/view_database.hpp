@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "binpick/geometry/object_model.hpp"
 #include "binpick/geometry/triangle_mesh.hpp"
 #include "binpick/perception/global_descriptors.hpp"
 #include "binpick/perception/ppf_matcher.hpp"
@@ -51,8 +52,9 @@ struct ViewDatabaseParams {
 /// defaults. Everything else is `base`'s.
 ViewDatabaseParams scaled_to_object(ViewDatabaseParams base, const geometry::TriangleMesh& mesh);
 
-/// Current version of the .views file format (2: with the oriented surface).
-constexpr std::uint32_t kViewDatabaseVersion = 2;
+/// Current version of the .views file format (2: with the oriented surface; 3: the object's
+/// identity).
+constexpr std::uint32_t kViewDatabaseVersion = 3;
 
 class ViewDatabase {
  public:
@@ -64,6 +66,8 @@ class ViewDatabase {
   /// mesh's winding and its hidden inner faces do not matter).
   /// @throws InputError for an empty mesh or bad parameters
   static ViewDatabase from_mesh(const geometry::TriangleMesh& mesh, const ViewDatabaseParams& params);
+  /// from_mesh() of the object's surface, recording its identity (object()).
+  static ViewDatabase from_object(const geometry::ObjectModel& object, const ViewDatabaseParams& params);
 
   /// From scans of the object alone with known poses (objects that come as scans, not CAD).
   /// The oriented surface comes from each scan's normals, turned towards its camera.
@@ -82,6 +86,8 @@ class ViewDatabase {
   /// at model_voxel_size: the model side of point-pair features (PpfMatcher).
   const OrientedPoints& oriented_surface() const { return oriented_surface_; }
   double object_diameter() const { return object_diameter_; }  ///< [m]
+  /// The object the views were rendered from (from_object()); unknown for the others.
+  const geometry::ObjectIdentity& object() const { return object_; }
   const ViewDatabaseParams& params() const { return params_; }
 
  private:
@@ -92,6 +98,7 @@ class ViewDatabase {
   std::vector<Eigen::Vector3f> model_points_;
   OrientedPoints oriented_surface_;
   double object_diameter_ = 0.0;
+  geometry::ObjectIdentity object_;
 };
 
 /// Pose of a camera at `position` looking at `target` (optical z towards it); the camera's

@@ -11,11 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "binpick/geometry/object_model.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
 
 namespace binpick::pipeline {
 
-constexpr std::uint32_t kStepStateVersion = 6;  // 2: the last capture's ViewCoverage; 3: the occupancy map; 4: its log-odds; 5: PickMemory; 6: detections' alternatives and pose_sigma
+// 2: the last capture's ViewCoverage; 3: the occupancy map; 4: its log-odds; 5: PickMemory;
+// 6: detections' alternatives and pose_sigma; 7: the object's identity and the bin
+constexpr std::uint32_t kStepStateVersion = 7;
 constexpr std::size_t kSensorPoseHistory = 100;  // sensor poses kept: the state stays bounded however many steps
 
 /// What the robot's tries told a Picker (Picker::report_pick(), report_last_pick(),
@@ -41,6 +44,9 @@ struct StepState {
   int steps = 0;                            ///< steps done
   double object_diameter = 0.0;             ///< [m] of the view database the state was made with ...
   std::uint64_t model_points = 0;           ///< ... and its model point count (a fingerprint)
+  geometry::ObjectIdentity object;          ///< the cell's object the state was made for
+  Pose T_world_bin = Pose::Identity();      ///< ... and its bin: the merged cloud lies in it
+  Vec3 bin_size = Vec3::Zero();             ///< [m] inner length, width, height
   std::vector<Pose> sensor_poses;           ///< T_world_camera of the latest steps (at most kSensorPoseHistory)
   perception::RecognitionMemory memory;
   double occupancy_resolution = 0.0;        ///< [m] cell of `occupancy`
