@@ -23,6 +23,7 @@
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/picker.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
+#include "binpick/rigid_transform.hpp"
 #include "binpick/sim/sequence.hpp"
 #include "binpick/version.hpp"
 
@@ -47,20 +48,17 @@ std::vector<Eigen::Vector3f> to_points(const FloatArray& array, const char* name
   return points;
 }
 
-// A 4 x 4 rigid transform; anything else is an InputError naming `name`.
-Pose to_pose(const DoubleArray& array, const char* name) {
+// A 4 x 4 rigid transform (binpick::rigid_transform: re-orthonormalized up to its tolerance);
+// anything else is an InputError naming `name`. `as_given`: checked, but the matrix kept as it
+// is, for Picker.step to re-orthonormalize and report.
+Pose to_pose(const DoubleArray& array, const char* name, bool as_given = false) {
   if (array.ndim() != 2 || array.shape(0) != 4 || array.shape(1) != 4)
     throw InputError("parameter", name, "must be a 4 x 4 array");
   Mat4 m;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) m(r, c) = *array.data(r, c);
-  const Mat3 R = m.topLeftCorner<3, 3>();
-  if (!m.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || std::abs(R.determinant() - 1) > 1e-6 ||
-      (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-12)
-    throw InputError("parameter", name, "is not a rigid transform (a rotation, a translation, last row 0 0 0 1)");
-  Pose T = Pose::Identity();
-  T.matrix() = m;
-  return T;
+  const Pose T = rigid_transform(m, "parameter", name);
+  return as_given ? Pose(m) : T;
 }
 
 DoubleArray to_array(const Pose& T) {
@@ -218,6 +216,8 @@ PYBIND11_MODULE(_binpick, m) {
       .def_property_readonly("detections", &detections,
                              "[{id, T_world_object (4 x 4), score, reused, segment}], the recognized objects")
       .def_property_readonly("next_view", &next_view, "T_world_camera (4 x 4) of the next capture, or None")
+      .def_property_readonly("warnings", [](const StepResult& s) { return s.result.warnings; },
+                             "what the input checks noticed and the step went on with (a pose re-orthonormalized, ...)")
       .def_property_readonly("report", [](const StepResult& s) { return parse_json(s.report); },
                              "the STEP.json document (grasp with alternatives, drag, next view, timings)")
       .def_property_readonly("report_json", [](const StepResult& s) { return s.report; });
@@ -238,7 +238,7 @@ PYBIND11_MODULE(_binpick, m) {
           "step",
           [](pipeline::Picker& p, const FloatArray& points_camera, const DoubleArray& T_world_camera, const std::vector<int>& picked) {
             const auto points = to_points(points_camera, "points_camera");
-            const Pose T = to_pose(T_world_camera, "T_world_camera");
+            const Pose T = to_pose(T_world_camera, "T_world_camera", true);
             StepResult s;
             {
               py::gil_scoped_release release;

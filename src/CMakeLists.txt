@@ -19,6 +19,7 @@ function(binpick_library target export_name)
 endfunction()
 
 binpick_library(binpick_io io
+  rigid_transform.cpp
   geometry/cell_geometry.cpp
   geometry/gripper.cpp
   geometry/object_model.cpp

@@ -496,6 +496,21 @@ TEST(Serve, ARequestTellsWhatTheLastPickDid) {
   }
 }
 
+TEST(Serve, AControllersRoundedPoseIsKeptForTheStepToCorrectAScaledOneRefused) {
+  using binpick::pipeline::parse_step_request;
+  const auto rounded = parse_step_request(
+      R"({"cloud": "a.pcd", "T_world_camera": [[1, 0.0000017, 0, 0.1], [0, 1, 0, 0], [0, 0, 1, 0.9], [0, 0, 0, 1]]})", "request 1");
+  ASSERT_TRUE(rounded.T_world_camera);
+  EXPECT_EQ(rounded.T_world_camera->matrix()(0, 1), 0.0000017) << "as given: Picker::step re-orthonormalizes and tells";
+  try {
+    parse_step_request(R"({"cloud": "a.pcd", "T_world_camera": [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 2, 0], [0, 0, 0, 1]]})", "request 2");
+    ADD_FAILURE() << "a scaled pose was taken";
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("request 2: T_world_camera: is not a rigid transform: its rotation part is 5.2 from orthonormal", 0), 0u)
+        << e.what();
+  }
+}
+
 TEST(Cli, ServeOnAUnixSocketAnswersClientsOneAfterAnother) {
   // Two clients in turn on one service: each gets its answers in order, the second continues
   // the first's state, and a stopped service has saved every step.

@@ -5,6 +5,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
@@ -507,6 +508,67 @@ TEST(Picker, ViewsAndStatesOfAnotherObjectOrBinAreRefused) {
   state.object.hash ^= 1;
   binpick::pipeline::save_step_state(state, other.path());
   EXPECT_EQ(field_of_load(cell_a, other.path()), "object");
+}
+
+TEST(Picker, ChecksItsInputAndWarnsWhatItWentOnWith) {
+  binpick::pipeline::Picker picker(cell_without_robot(), estimator().database());
+  const auto points = render(flat_brackets({{-0.12, -0.07, 0.3}}), 1);
+  const Pose T = cell().sensor.T_world_camera;
+  // A clean capture: no warning; the points in the bin counted as a brute force does.
+  const auto clean = picker.step(points, T);
+  EXPECT_TRUE(clean.warnings.empty()) << clean.warnings.front();
+  int in_bin = 0;
+  for (const auto& p : points) in_bin += p.allFinite() && cell().bin.contains(T * p.cast<double>(), 0.01);
+  EXPECT_EQ(clean.points_in_bin, in_bin);
+  EXPECT_GT(in_bin, 50000);
+  picker.reset();
+  // Millimetres: refused, the state untouched.
+  std::vector<Eigen::Vector3f> millimetres = points;
+  for (auto& p : millimetres) p *= 1000.0f;
+  try {
+    picker.step(millimetres, T);
+    ADD_FAILURE() << "a capture in millimetres was taken";
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(e.field(), "points_camera");
+    EXPECT_NE(e.problem().find("millimetres"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(picker.steps(), 0);
+  // A controller's float32 pose: taken, re-orthonormalized, the correction told.
+  Pose rounded = T;
+  rounded.matrix() = T.matrix().cast<float>().cast<double>();
+  rounded.matrix()(0, 1) += 1.7e-6;
+  const auto from_float = picker.step(points, rounded);
+  ASSERT_EQ(from_float.warnings.size(), 1u);
+  EXPECT_NE(from_float.warnings[0].find("T_world_camera: re-orthonormalized"), std::string::npos) << from_float.warnings[0];
+  EXPECT_LT((from_float.T_world_camera.linear().transpose() * from_float.T_world_camera.linear() - binpick::Mat3::Identity()).norm(), 1e-12);
+  picker.reset();
+  // A scaled pose: refused with its deviation.
+  Pose scaled = T;
+  scaled.matrix().topLeftCorner<3, 3>() *= 1.01;
+  try {
+    picker.step(points, scaled);
+    ADD_FAILURE() << "a scaled pose was taken";
+  } catch (const binpick::InputError& e) {
+    EXPECT_EQ(e.field(), "T_world_camera");
+    EXPECT_NE(e.problem().find("0.035 from orthonormal"), std::string::npos) << e.what();  // ||(1.01^2 - 1) I|| = 0.0201 sqrt 3
+  }
+  // Half the capture (another sensor's, or cropped), and a camera pose that looks past the bin.
+  const std::vector<Eigen::Vector3f> half(points.begin(), points.begin() + static_cast<std::ptrdiff_t>(points.size() / 2));
+  const auto cropped = picker.step(half, T);
+  ASSERT_EQ(cropped.warnings.size(), 1u);
+  EXPECT_NE(cropped.warnings[0].find("points_camera: " + std::to_string(half.size()) + " points, the cell's sensor gives 640 x 480"),
+            std::string::npos)
+      << cropped.warnings[0];
+  picker.reset();
+  Pose away = T;
+  away.translation().x() += 2.0;
+  const auto past = picker.step(points, away);
+  EXPECT_EQ(past.points_in_bin, 0);
+  ASSERT_EQ(past.warnings.size(), 1u);
+  EXPECT_NE(past.warnings[0].find("no point lies in the bin"), std::string::npos) << past.warnings[0];
+  const auto report = nlohmann::json::parse(binpick::pipeline::step_report(past));
+  EXPECT_EQ(report["points_in_bin"], 0);
+  EXPECT_EQ(report["warnings"], nlohmann::json(past.warnings));
 }
 
 TEST(Picker, AStepGraspsARecognizedObjectAndResumesTheSameFromAStateFolder) {

@@ -16,6 +16,7 @@
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
+#include "binpick/rigid_transform.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
@@ -530,4 +531,43 @@ TEST(CellConfig, ZooPartSeedAndSymmetryOverride) {
   expect_cell_error(with("  symmetries: {continuous: [{axis: [0, 0, 1], offset: [0, 0, 0]}, {axis: [1, 0, 0], offset: [0, 0, 0]}]}"),
                     "object.symmetries.continuous");
   expect_cell_error(with("  symmetries: {turns: 6}"), "object.symmetries.turns");
+}
+
+TEST(RigidTransform, AControllersRoundedPoseIsReorthonormalizedAScaledOneRefused) {
+  const binpick::Mat3 R = Eigen::AngleAxisd(0.7, binpick::Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  binpick::Mat4 m = binpick::Mat4::Identity();
+  m.topLeftCorner<3, 3>() = R;
+  m.topRightCorner<3, 1>() = binpick::Vec3(0.1, -0.2, 0.9);
+  m(0, 1) += 2e-6, m(2, 0) -= 3e-6;  // float32 rounding and worse
+  const binpick::Mat3 given = m.topLeftCorner<3, 3>();
+  double deviation = -1;
+  const binpick::Pose T = binpick::rigid_transform(m, "pose.json", "T_world_camera", &deviation);
+  EXPECT_NEAR(deviation, (given.transpose() * given - binpick::Mat3::Identity()).norm(), 1e-15);
+  EXPECT_GT(deviation, 1e-6);
+  EXPECT_LT((T.linear().transpose() * T.linear() - binpick::Mat3::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(T.linear().determinant(), 1.0, 1e-12);
+  // The nearest rotation (the polar factor): no farther from the given matrix than the true one.
+  EXPECT_LE((T.linear() - given).norm(), (R - given).norm() + 1e-15);
+  EXPECT_EQ(T.translation(), binpick::Vec3(0.1, -0.2, 0.9));
+  const auto problem = [&](const binpick::Mat4& bad) {
+    try {
+      binpick::rigid_transform(bad, "pose.json", "T_world_camera");
+    } catch (const binpick::InputError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("pose.json: T_world_camera: ", 0), 0u) << e.what();
+      return e.problem();
+    }
+    return std::string("accepted");
+  };
+  binpick::Mat4 scaled = m;
+  scaled.topLeftCorner<3, 3>() *= 1.001;
+  EXPECT_NE(problem(scaled).find("0.0035 from orthonormal"), std::string::npos) << problem(scaled);
+  binpick::Mat4 mirrored = m;
+  mirrored.row(0) *= -1;
+  EXPECT_NE(problem(mirrored).find("reflection"), std::string::npos);
+  binpick::Mat4 projective = m;
+  projective(3, 0) = 0.1;
+  EXPECT_NE(problem(projective).find("last row"), std::string::npos);
+  binpick::Mat4 nan = m;
+  nan(1, 3) = std::nan("");
+  EXPECT_NE(problem(nan).find("non-finite"), std::string::npos);
 }

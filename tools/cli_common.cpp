@@ -69,13 +69,7 @@ pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFold
 }
 
 const std::vector<Eigen::Vector3f>& capture_points(const io::CapturedCloud& capture, const fs::path& path) {
-  // Units: a depth sensor sees at most a few metres; larger coordinates mean millimetres.
-  float extent = 0.0f;
-  for (const auto& p : capture.points)
-    if (std::isfinite(p.z())) extent = std::max(extent, p.cwiseAbs().maxCoeff());
-  if (extent > 20.0f)
-    throw InputError(path.string(), "x/y/z", "coordinates reach " + std::to_string(extent) +
-                                                 ": the cloud looks like millimetres, binpick expects metres");
+  pipeline::check_capture_units(capture.points, path.string(), "x/y/z");
   return capture.points;
 }
 

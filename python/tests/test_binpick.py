@@ -125,6 +125,20 @@ def test_bad_input_raises_the_librarys_errors(cell, views, tmp_path):
         binpick.Picker(binpick.load_cell(SOURCE / "data" / "cells" / "default.yaml"), views)
 
 
+def test_a_controllers_float32_pose_is_taken_and_the_correction_told(cell, views):
+    points, T_world_camera = binpick.load_capture(DEMO / "frame_000.pcd")
+    rounded = T_world_camera.astype(np.float32).astype(np.float64)
+    rounded[0, 1] += 1.7e-6
+    result = binpick.Picker(cell, views).step(points, rounded)
+    assert len(result.warnings) == 1 and "re-orthonormalized" in result.warnings[0]
+    assert result.report["warnings"] == result.warnings
+    assert result.report["points_in_bin"] > 10000
+    with pytest.raises(binpick.InputError, match="from orthonormal"):
+        binpick.Picker(cell, views).step(points, np.diag([1.01, 1.01, 1.01, 1.0]))
+    with pytest.raises(binpick.InputError, match="millimetres"):
+        binpick.Picker(cell, views).step(points * 1000, T_world_camera)
+
+
 def test_simulate_and_evaluate_a_short_sequence(tmp_path):
     cell = binpick.load_cell(SOURCE / "data" / "cells" / "default.yaml")
     frames, held = binpick.simulate(cell, tmp_path / "seq", count=3, picks=1, seed=4)

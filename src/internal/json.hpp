@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "binpick/error.hpp"
+#include "binpick/rigid_transform.hpp"
 #include "binpick/io/atomic_file.hpp"
 #include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
@@ -99,8 +100,8 @@ inline Json pose_to_json(const Pose& T) {
   return rows;
 }
 
-/// A rigid transform from 4x4 row-major nested arrays; checks shape, finiteness, rotation.
-inline Pose pose_from_json(const Json& j, const std::string& source, const std::string& name) {
+/// A 4x4 matrix from 4x4 row-major nested arrays (shape and numbers checked).
+inline Mat4 matrix_from_json(const Json& j, const std::string& source, const std::string& name) {
   if (!j.is_array() || j.size() != 4) throw InputError(source, name, "expected 4 rows of 4 numbers");
   Mat4 m;
   for (int r = 0; r < 4; ++r) {
@@ -110,15 +111,12 @@ inline Pose pose_from_json(const Json& j, const std::string& source, const std::
       m(r, c) = j[r][c].get<double>();
     }
   }
-  if (!m.allFinite()) throw InputError(source, name, "holds a non-finite number");
-  const Mat3 R = m.topLeftCorner<3, 3>();
-  if ((R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0 ||
-      (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
-    throw InputError(source, name, "is not a rigid transform");
-  Pose T = Pose::Identity();
-  T.linear() = R;
-  T.translation() = m.topRightCorner<3, 1>();
-  return T;
+  return m;
+}
+
+/// A rigid transform from 4x4 row-major nested arrays (binpick::rigid_transform()).
+inline Pose pose_from_json(const Json& j, const std::string& source, const std::string& name) {
+  return rigid_transform(matrix_from_json(j, source, name), source, name);
 }
 
 /// A required pose field of an object (see pose_from_json()).

@@ -1,5 +1,6 @@
 #include "binpick/pipeline/pick_step.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "binpick/error.hpp"
@@ -12,6 +13,15 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
   planning::OccupancyMapParams params;
   params.resolution = state.occupancy_resolution;
   return planning::OccupancyMap::from_bytes(bin, params, state.occupancy);
+}
+
+void check_capture_units(const std::vector<Eigen::Vector3f>& points_camera, const std::string& source, const std::string& field) {
+  float extent = 0.0f;
+  for (const auto& p : points_camera)
+    if (p.allFinite()) extent = std::max(extent, p.cwiseAbs().maxCoeff());
+  if (extent > 20.0f)
+    throw InputError(source, field, "coordinates reach " + std::to_string(extent) +
+                                        ": the cloud looks like millimetres, binpick expects metres");
 }
 
 namespace {
@@ -28,6 +38,8 @@ internal::Json report_json(const PickStepResult& r) {
   j["mode"] = r.incremental ? "incremental" : "full";
   j["T_world_camera"] = internal::pose_to_json(r.T_world_camera);
   j["sensor_correction"] = internal::pose_to_json(rec.correction);
+  j["warnings"] = r.warnings;
+  j["points_in_bin"] = r.points_in_bin;
   j["detections"] = Json::array();
   for (const auto& o : rec.objects) {
     Json alternatives = Json::array();

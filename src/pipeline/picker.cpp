@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "binpick/error.hpp"
 #include "binpick/io/mesh_io.hpp"
+#include "binpick/rigid_transform.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "failure_sites.hpp"
@@ -164,14 +166,34 @@ PickStepResult Picker::step(const std::vector<Eigen::Vector3f>& points_camera, c
 void Picker::recognize(PickStepResult& r, const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                        const std::vector<int>& picked, bool fresh) {
   auto& im = *impl_;
+  check_capture_units(points_camera, "parameter", "points_camera");
+  double deviation = 0;
+  const Pose T_world_camera_given = rigid_transform(T_world_camera.matrix(), "parameter", "T_world_camera", &deviation);
   auto memory = fresh ? perception::RecognitionMemory{} : im.state.memory;
   for (int id : picked)
     if (!im.recognizer.forget(memory, id))
       throw InputError("parameter", "picked", "holds no object " + std::to_string(id) + " (the ids of the last step's detections)");
+  r.warnings.clear();
+  if (deviation > 1e-12) {
+    char text[160];
+    std::snprintf(text, sizeof text, "T_world_camera: re-orthonormalized (its rotation was %.1e from orthonormal)", deviation);
+    r.warnings.push_back(text);
+  }
+  const auto& intrinsics = im.cell.sensor.camera.intrinsics;
+  const auto pixels = static_cast<std::size_t>(intrinsics.width) * static_cast<std::size_t>(intrinsics.height);
+  if (points_camera.size() != pixels)
+    r.warnings.push_back("points_camera: " + std::to_string(points_camera.size()) + " points, the cell's sensor gives " +
+                         std::to_string(intrinsics.width) + " x " + std::to_string(intrinsics.height) + " = " +
+                         std::to_string(pixels) + " (another sensor's capture, or not organized)");
+  r.points_in_bin = 0;
+  for (const auto& p : points_camera)
+    r.points_in_bin += p.allFinite() && im.cell.bin.contains(T_world_camera_given * p.cast<double>(), 0.01);
+  if (r.points_in_bin == 0)
+    r.warnings.push_back("points_camera: no point lies in the bin (seen from T_world_camera): check the camera pose and bin.pose");
   const auto t0 = Clock::now();
   r.step = im.state.steps;
   r.incremental = !fresh && im.state.steps > 0;
-  r.recognition = im.recognizer.recognize(points_camera, T_world_camera, memory);
+  r.recognition = im.recognizer.recognize(points_camera, T_world_camera_given, memory);
   r.T_world_camera = r.recognition.T_world_camera;
   // The capture, in the world from its corrected pose, into the occupancy map.
   std::vector<Eigen::Vector3f> points_world;

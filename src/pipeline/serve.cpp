@@ -47,7 +47,13 @@ StepRequest parse_step_request(const std::string& line, const std::string& sourc
     }
     if (!j.contains("T_world_camera")) throw InputError(source, "T_world_camera", "missing: inline points need their camera pose");
   }
-  if (j.contains("T_world_camera")) r.T_world_camera = internal::pose_from_json(j["T_world_camera"], source, "T_world_camera");
+  if (j.contains("T_world_camera")) {
+    // Checked here (the error names the request); re-orthonormalized, and the correction
+    // reported, by the step.
+    const Mat4 m = internal::matrix_from_json(j["T_world_camera"], source, "T_world_camera");
+    rigid_transform(m, source, "T_world_camera");
+    r.T_world_camera = Pose(m);
+  }
   if (j.contains("last_pick")) {
     if (!j["last_pick"].is_string() || (j["last_pick"] != "held" && j["last_pick"] != "failed"))
       throw InputError(source, "last_pick", "expected \"held\" or \"failed\"");

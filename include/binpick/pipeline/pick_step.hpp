@@ -34,10 +34,20 @@ struct PickStepResult {
   std::optional<planning::DragPlan> drag;  ///< ... a drag off the walls when no grasp was found ...
   std::optional<NextView> next_view;       ///< ... and the next view
   int given_up = 0;  ///< detections left out of the grasp choice: three picks failed where they lie
+  /// What the step's input checks noticed and the step went on with: a camera pose
+  /// re-orthonormalized, a capture of another size than the cell's sensor gives, no point in
+  /// the bin.
+  std::vector<std::string> warnings;
+  int points_in_bin = 0;  ///< of the capture, from its camera pose (1 cm margin)
   double recognition_seconds = 0.0;  ///< recognition and the occupancy map's update
   double selection_seconds = 0.0;    ///< grasp choice (and drag planning)
   double view_seconds = 0.0;         ///< next-view planning
 };
+
+/// Depth sensors see a few metres: a capture whose finite coordinates reach beyond 20 is in
+/// millimetres (or another unit), never metres.
+/// @throws InputError naming `source` and `field` for such a capture
+void check_capture_units(const std::vector<Eigen::Vector3f>& points_camera, const std::string& source, const std::string& field);
 
 /// The occupancy map a state holds (empty when it holds none).
 planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin& bin);

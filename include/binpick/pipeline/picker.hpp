@@ -43,7 +43,13 @@ class Picker {
   /// map without the object to be picked.
   /// @param picked ids (from the last step's detections) of the objects the robot took since:
   ///        forgotten before the recognition, so that a thin part's points are not taken for unchanged
-  /// @throws InputError for a picked id the state does not hold (the state is left as it was)
+  /// The input is checked first (the same for C++, Python, `binpick step` and `serve`): a
+  /// camera pose up to kOrthonormalTolerance from orthonormal is re-orthonormalized, a capture
+  /// whose point count is not the cell's sensor's width x height, or with no point in the bin,
+  /// is processed with a warning (PickStepResult::warnings).
+  /// @throws InputError for a picked id the state does not hold, a capture in millimetres
+  ///         (check_capture_units), or a camera pose that is not a rigid transform
+  ///         (binpick::rigid_transform); the state is left as it was
   PickStepResult step(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                       const std::vector<int>& picked = {});
 
