@@ -693,6 +693,37 @@ TEST(GraspSelection, BaselineTakesTheHighestObjectAndReportsUnreachableOnes) {
   EXPECT_EQ(choice.candidates.size(), 9u);
 }
 
+TEST(GraspSelection, WithoutAModelClearFingersFirstPassesOverAGraspWhoseFingersSweepANeighbour) {
+  // Block 4 lies 3 cm higher than block 5, with a neighbour beside its +x face: in the +x
+  // finger's path of the grasp across x (its first), not in the fingers' of the grasp across
+  // y. The paper's baseline takes the first feasible grasp of the highest block; clear fingers
+  // first takes its grasp across y, and with a neighbour beside its +y face too, block 5.
+  const auto cell = default_cell();
+  const bpl::SweptVolume volume(bg::GripperGeometry{}, cell.bin);
+  const std::vector<bpl::DetectedObject> objects{{4, at(cell.bin, 0.0, 0.0, 0.04)}, {5, at(cell.bin, -0.1, 0.0, 0.01)}};
+  std::vector<Eigen::Vector3f> beside_x, beside_x_and_y;
+  for (double u = -0.008; u <= 0.008; u += 0.002)
+    for (double z = 0.032; z <= 0.05; z += 0.002) {
+      beside_x.push_back((cell.bin.T_world_bin * Vec3(0.022, u, z)).cast<float>());
+      beside_x_and_y.push_back(beside_x.back());
+      beside_x_and_y.push_back((cell.bin.T_world_bin * Vec3(u, 0.037, z)).cast<float>());
+    }
+  bpl::GraspSelectionParams params;
+  params.turn_towards_down = false;  // the grasps as given
+  const auto best = [&](bpl::ModelFreeRank rank, const std::vector<Eigen::Vector3f>& scene) {
+    params.without_model = rank;
+    const auto choice = bpl::GraspSelector(cell.robot, cell.bin, cell.table, volume, params).choose(objects, block_grasps(), block_points(), scene);
+    EXPECT_TRUE(choice.found());
+    return std::make_tuple(choice.candidates.front().object_id, choice.candidates.front().grasp, choice.candidates.front().feature.points_in_volume);
+  };
+  const auto [highest_object, highest_grasp, highest_swept] = best(bpl::ModelFreeRank::Highest, beside_x);
+  EXPECT_EQ(highest_object, 4);
+  EXPECT_EQ(highest_grasp, 0);
+  EXPECT_GT(highest_swept, 50) << "the baseline's fingers sweep the neighbour";
+  EXPECT_EQ(best(bpl::ModelFreeRank::ClearFingersFirst, beside_x), std::make_tuple(4, 1, 0));
+  EXPECT_EQ(best(bpl::ModelFreeRank::ClearFingersFirst, beside_x_and_y), std::make_tuple(5, 0, 0));
+}
+
 TEST(Discriminator, TrainingSetFilesAppendAndRejectBadLines) {
   binpick::test::TempDir dir;
   const auto path = dir.path() / "trials.jsonl";

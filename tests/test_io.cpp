@@ -211,6 +211,7 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
   auto changed = cell;
   changed.gripper.geometry.max_opening = 0.08;
   changed.grasp_selection.min_probability = 0.7;
+  changed.grasp_selection.without_model = "clear_fingers_first";
   changed.view_planning.switch_gain = 0.35;
   changed.view_planning.switch_cells = 7;
   bio::save_cell_config(changed, dir.path() / "copy.yaml");
@@ -220,6 +221,7 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
   EXPECT_DOUBLE_EQ(back.gripper.geometry.max_opening, 0.08);
   EXPECT_EQ(back.gripper.finger_joints, cell.gripper.finger_joints);
   EXPECT_DOUBLE_EQ(back.grasp_selection.min_probability, 0.7);
+  EXPECT_EQ(back.grasp_selection.without_model, "clear_fingers_first");
   EXPECT_DOUBLE_EQ(back.view_planning.switch_gain, 0.35);
   EXPECT_EQ(back.view_planning.switch_cells, 7);
   // A zero width, a width the gripper cannot open to, a closing along the approach.
@@ -232,6 +234,7 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
                     "object.grasps[0].closing");
   expect_cell_error(edited_cell(dir, "finger_thickness: 0.008", "finger_thickness: -1"), "gripper.finger_thickness");
   expect_cell_error(edited_cell(dir, "min_probability: 0.5", "min_probability: 2"), "grasp_selection.min_probability");
+  expect_cell_error(edited_cell(dir, "without_model: highest", "without_model: tallest"), "grasp_selection.without_model");
 }
 
 TEST(CellConfig, ScaledPartScalesMeshAndPrimitives) {

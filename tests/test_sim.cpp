@@ -643,11 +643,11 @@ TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
 }
 
 // CI's short loops with vendors' robots as they ship (data/cells/ur5.yaml, baxter_left.yaml):
-// a dropped pile of 12 L-brackets, the baseline policy, the gripper taken from the URDF (Baxter)
-// or the cell (the UR5's fixed fingers): at most one object left, and picks held at the rate the
-// zoo's runs give these robots or better (README's "Your robot and gripper": 0.88 and 0.69-0.77).
-// The same seed's trajectory differs between compilers: Baxter held 11 of 12 picks built with
-// GCC (Release), 12 of 15 with clang (ASan); both emptied the bin.
+// a dropped pile of 12 L-brackets, no model (the cells rank clear fingers first), the gripper
+// taken from the URDF (Baxter) or the cell (the UR5's fixed fingers): at most one object left,
+// and picks held at the rate the zoo's runs give these robots or better (README's "Your robot
+// and gripper": 0.71-0.96). Built with GCC (Release) the UR5 held 12 of 13, Baxter 12 of 12;
+// the same seed's trajectory differs between compilers.
 class VendorRobotLoop : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(VendorRobotLoop, EmptiesAPileOf12) {

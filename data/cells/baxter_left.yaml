@@ -34,6 +34,11 @@ object:
   part: l_bracket
   density: 2700
 
+grasp_selection:
+  # No grasp model is trained with this gripper: without one, grasps whose fingers sweep no
+  # point of another object go first, then the highest (README, "Grasp selection").
+  without_model: clear_fingers_first
+
 robot:
   urdf: ../third_party/robots/example-robot-data/robots/baxter_description/urdf/baxter.urdf
   packages: {example-robot-data: ../third_party/robots/example-robot-data}

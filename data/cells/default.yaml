@@ -45,6 +45,7 @@ gripper:                     # optional block; the values shown are the defaults
   finger_joints: [left_finger_joint, right_finger_joint]   # the URDF's finger joints (default: those below tool_link)
 
 grasp_selection:             # optional block; the values shown are the defaults
+  without_model: highest     # ranking without a model: the highest object first (the paper's baseline), or clear_fingers_first
   min_probability: 0.5       # grasps the discriminator predicts below this are not taken
   max_approach_deg: 75       # approaches further than this from straight down are not tried
   weight_probability: 1.0    # index = sum of weight x term (README: "Grasp selection")

@@ -45,6 +45,11 @@ gripper:                     # the URDF's fixed finger boxes: 5 mm thick, 2 cm w
   finger_width: 0.02
   finger_thickness: 0.005
 
+grasp_selection:
+  # No grasp model is trained with this gripper: without one, grasps whose fingers sweep no
+  # point of another object go first, then the highest (README, "Grasp selection").
+  without_model: clear_fingers_first
+
 robot:
   urdf: ../third_party/robots/example-robot-data/robots/ur_description/urdf/ur5_gripper.urdf
   packages: {example-robot-data: ../third_party/robots/example-robot-data}

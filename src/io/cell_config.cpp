@@ -185,6 +185,9 @@ GripperConfig read_gripper(const YamlMap& m) {
 
 GraspSelectionConfig read_grasp_selection(const YamlMap& m) {
   GraspSelectionConfig c;
+  c.without_model = m.string("without_model", c.without_model);
+  if (c.without_model != "highest" && c.without_model != "clear_fingers_first")
+    m.fail("without_model", "unknown ranking '" + c.without_model + "' (known: highest, clear_fingers_first)");
   c.min_probability = m.number("min_probability", c.min_probability);
   if (c.min_probability < 0 || c.min_probability > 1) m.fail("min_probability", "must be in [0, 1]");
   c.max_approach_deg = m.number("max_approach_deg", c.max_approach_deg);
@@ -314,7 +317,7 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
   if (object.has("grasps")) cell.object.grasps = read_grasps(object, cell.gripper.geometry.max_opening);
   if (root.has("grasp_selection"))
     cell.grasp_selection = read_grasp_selection(root.map(
-        "grasp_selection", {"min_probability", "max_approach_deg", "weight_probability", "weight_height", "weight_verticality",
+        "grasp_selection", {"without_model", "min_probability", "max_approach_deg", "weight_probability", "weight_height", "weight_verticality",
                             "weight_clearance"}));
   if (root.has("recognition")) {
     const YamlMap r = root.map("recognition", {"segmenter", "hypotheses", "voxel_size", "cluster_tolerance", "keep_flat_parts", "min_inlier_ratio",
@@ -440,7 +443,8 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   out << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key << "closing_speed" << YAML::Value
       << gr.closing_speed << YAML::Key << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
   const auto& gs = cell.grasp_selection;
-  out << YAML::Key << "grasp_selection" << YAML::Value << YAML::BeginMap << YAML::Key << "min_probability" << YAML::Value
+  out << YAML::Key << "grasp_selection" << YAML::Value << YAML::BeginMap << YAML::Key << "without_model" << YAML::Value
+      << gs.without_model << YAML::Key << "min_probability" << YAML::Value
       << gs.min_probability << YAML::Key << "max_approach_deg" << YAML::Value << gs.max_approach_deg << YAML::Key
       << "weight_probability" << YAML::Value << gs.weight_probability << YAML::Key << "weight_height" << YAML::Value
       << gs.weight_height << YAML::Key << "weight_verticality" << YAML::Value << gs.weight_verticality << YAML::Key

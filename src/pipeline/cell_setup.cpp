@@ -117,6 +117,7 @@ planning::GraspSelector grasp_selector(const io::CellConfig& cell, std::optional
                                        const planning::RobotPlacement* robot) {
   const auto& s = cell.grasp_selection;
   planning::GraspSelectionParams p;
+  p.without_model = s.without_model == "clear_fingers_first" ? planning::ModelFreeRank::ClearFingersFirst : planning::ModelFreeRank::Highest;
   p.min_probability = s.min_probability;
   p.max_approach_deg = s.max_approach_deg;
   p.weight_probability = s.weight_probability;

@@ -288,7 +288,10 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (all[a].holds_for_alternatives != all[b].holds_for_alternatives) return all[a].holds_for_alternatives;
-    return discriminator_ ? all[a].index > all[b].index : all[a].height > all[b].height;
+    if (discriminator_) return all[a].index > all[b].index;
+    const bool clear_a = all[a].feature.points_in_volume == 0, clear_b = all[b].feature.points_in_volume == 0;
+    if (p.without_model == ModelFreeRank::ClearFingersFirst && clear_a != clear_b) return clear_a;
+    return all[a].height > all[b].height;
   });
   std::vector<std::size_t> open;
   for (std::size_t i : order)

@@ -49,6 +49,9 @@ struct GripperConfig {
 
 /// How a grasp is chosen (paper Sec. 4.3's index function; all optional in the file).
 struct GraspSelectionConfig {
+  /// Without a model: "highest" (the paper's baseline) or "clear_fingers_first"
+  /// (planning::ModelFreeRank)
+  std::string without_model = "highest";
   double min_probability = 0.5;   ///< grasps predicted below this are not taken
   double max_approach_deg = 60;   ///< approaches further than this from straight down are not tried
   double weight_probability = 1.0;

@@ -38,7 +38,14 @@ struct DetectedObject {
   std::vector<Pose> alternatives;
 };
 
+/// How grasps are ranked without a discriminator.
+enum class ModelFreeRank {
+  Highest,            ///< the paper's baseline: the highest object's grasps first
+  ClearFingersFirst,  ///< grasps whose fingers sweep no point of another object first, then the highest
+};
+
 struct GraspSelectionParams {
+  ModelFreeRank without_model = ModelFreeRank::Highest;
   double min_probability = 0.5;     ///< grasps predicted below this are not taken
   double max_approach_deg = 60;     ///< approaches further from straight down are not tried
   double weight_probability = 1.0;  ///< index = w_p p + w_h height + w_v cos(approach) + w_c clearance
