@@ -32,6 +32,7 @@ binpick_library(binpick_io io
   geometry/symmetry.cpp
   geometry/triangle_mesh.cpp
   io/atomic_file.cpp
+  io/folder_lock.cpp
   io/cell_config.cpp
   io/detections_io.cpp
   io/input_limits.cpp

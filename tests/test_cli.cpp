@@ -22,6 +22,7 @@
 
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
+#include "binpick/io/folder_lock.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "binpick/pipeline/serve.hpp"
 #include "binpick/io/mesh_io.hpp"
@@ -423,6 +424,39 @@ TEST(Cli, AStateFolderIsBoundToItsCellsObjectAndBin) {
   const CliRun reset = run("step --cell " + (dir.path() / "nut.yaml").string() + state + cloud + " --reset");
   EXPECT_EQ(reset.code, 0) << reset.output;
   EXPECT_EQ(binpick::perception::ViewDatabase::load(dir.path() / "state" / "views.views").object().name, "hex_nut");
+}
+
+TEST(Cli, OneStepAtATimePerStateFolder) {
+  binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const auto state = dir.path() / "state";
+  const std::string step = std::string(BINPICK_CLI) + " step --cell " + (demo / "cell.yaml").string() + " --state " + state.string() +
+                           " --cloud " + (demo / "frame_000.pcd").string();
+  // Held by another process (this one): exit 2 naming it, at once or after --wait.
+  {
+    const binpick::io::FolderLock held(state);
+    const CliRun refused = run_program(step, "");
+    EXPECT_EQ(refused.code, 2) << refused.output;
+    EXPECT_NE(refused.output.find(state.string() + ": lock: in use by process " + std::to_string(::getpid())), std::string::npos)
+        << refused.output;
+    EXPECT_EQ(run_program(step, "--wait 0.3").code, 2);
+    EXPECT_THROW(binpick::io::FolderLock(state, 0.05), binpick::InputError);
+  }
+  // Four steps started at once, waiting for each other: four steps, none lost.
+  std::string four = "sh -c '";
+  for (int k = 0; k < 4; ++k) four += step + " --wait 300 --out " + (dir.path() / ("step" + std::to_string(k) + ".json")).string() + " & ";
+  four += "wait'";
+  const CliRun all = run_program(four, "");
+  EXPECT_EQ(all.code, 0) << all.output;
+  ASSERT_TRUE(binpick::pipeline::load_step_state(state));
+  EXPECT_EQ(binpick::pipeline::load_step_state(state)->steps, 4);
+  std::vector<int> numbers;
+  for (int k = 0; k < 4; ++k) {
+    std::ifstream in(dir.path() / ("step" + std::to_string(k) + ".json"));
+    numbers.push_back(nlohmann::json::parse(in)["step"].get<int>());
+  }
+  std::sort(numbers.begin(), numbers.end());
+  EXPECT_EQ(numbers, (std::vector<int>{0, 1, 2, 3}));
 }
 
 TEST(Cli, ServeAnswersAHundredStepsAndEveryMalformedRequest) {

@@ -43,6 +43,8 @@ void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::s
   cmd->add_flag("--reset", o.reset, "start over: ignore the state in the folder");
   add_segmenter_option(cmd, o.segmenter);
   cmd->add_option("--threads", o.threads, "threads (0: all cores)")->check(CLI::Range(0, 256));
+  cmd->add_option("--wait", o.wait, "seconds to wait for another binpick step or serve on the state folder (default: exit 2)")
+      ->check(CLI::Range(0.0, 86400.0));
 }
 
 std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional<fs::path>& path, const io::CellConfig& cell) {

@@ -49,9 +49,11 @@ struct StateFolderOptions {
   std::optional<std::string> segmenter;
   bool reset = false;
   int threads = 2;
+  double wait = 0;  ///< [s] for another process's lock on the state folder
 };
 
-/// Adds --cell, --state (with `state_help`), --views, --model, --reset, --segmenter, --threads.
+/// Adds --cell, --state (with `state_help`), --views, --model, --reset, --segmenter, --threads,
+/// --wait.
 void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::string& state_help);
 
 /// The cell's Picker with the state in the folder (none with --reset, or at the first step).

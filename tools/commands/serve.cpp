@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/io/folder_lock.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/picker.hpp"
@@ -83,6 +84,7 @@ void serve_socket(const fs::path& path, const std::function<std::string(const st
 
 int run_serve(const ServeOptions& o) {
   const auto cell = pipeline::load_cell(o.cell);
+  const io::FolderLock lock(o.state, o.wait);  // one step at a time per state folder
   auto picker = state_folder_picker(cell, o);
   int number = 0;
   const auto answer = [&](const std::string& line) {

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/io/folder_lock.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
@@ -26,6 +27,7 @@ int run_step(const StepOptions& o) {
   auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto& points = capture_points(capture, o.cloud);
+  const io::FolderLock lock(o.state, o.wait);  // one step at a time per state folder
   auto picker = state_folder_picker(cell, o);
   if (o.last_pick) picker.report_last_pick(*o.last_pick == "held");
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
