@@ -263,7 +263,8 @@ PYBIND11_MODULE(_binpick, m) {
           [](const pipeline::Picker& p, const StepResult& s, const fs::path& path) { p.save_picture(s.result, path); },
           py::arg("result"), py::arg("path"), "The step's top view (PNG), as the paper's Fig. 7.")
       .def("save", &pipeline::Picker::save, py::arg("dir"), "The state into dir/state.bin, atomically.")
-      .def("load", &pipeline::Picker::load, py::arg("dir"), "The state saved in dir (none there: a fresh start).")
+      .def("load", &pipeline::Picker::load, py::arg("dir"), py::arg("must_exist") = false,
+           "The state saved in dir (none there: a fresh start, or with must_exist an InputError).")
       .def("reset", &pipeline::Picker::reset, "Forgets every step: the next one recognizes in full.")
       .def_property_readonly("steps", &pipeline::Picker::steps);
 

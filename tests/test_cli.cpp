@@ -620,6 +620,9 @@ TEST(Cli, StepToldThatTheLastPickFailedChoosesAnotherGrasp) {
   const auto report = nlohmann::json::parse(in);
   for (const auto& d : report["detections"])
     EXPECT_NE(d["id"].get<int>(), chosen("b.json").first) << "the object held is forgotten, found again under a new id";
+  // Telling the same pick both ways, --last-pick held and --picked its object: no contradiction.
+  const CliRun both = run(base + " --last-pick held --picked " + std::to_string(chosen("c.json").first));
+  EXPECT_EQ(both.code, 0) << both.output;
 }
 
 TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {

@@ -636,6 +636,7 @@ TEST(Picker, AFailedGraspIsNotRetriedAndThreeFailuresGiveTheObjectUp) {
     EXPECT_EQ(std::count(tried.begin(), tried.end(), pick), 0) << "a failed grasp chosen again";
     tried.push_back(pick);
     picker.report_pick(r, false);
+    EXPECT_THROW(picker.report_pick(r, false), binpick::InputError) << "the same pick told twice";
   }
   const auto given_up = picker.step(points, cell().sensor.T_world_camera);
   EXPECT_EQ(given_up.given_up, 1);
@@ -649,6 +650,29 @@ TEST(Picker, AFailedGraspIsNotRetriedAndThreeFailuresGiveTheObjectUp) {
   EXPECT_TRUE(other.state().memory.objects.empty());
   EXPECT_LT(other.occupancy().occupied_cells().size(), occupied);
   EXPECT_THROW(other.report_drag(r, 0.0), binpick::InputError) << "the step planned no drag";
+  // Told held, its id among the next step's picked is no contradiction; an unknown id still is.
+  EXPECT_THROW(other.step(points, cell().sensor.T_world_camera, {r.grasp->candidates.front().object_id, 999}), binpick::InputError);
+  const auto next = other.step(points, cell().sensor.T_world_camera, {r.grasp->candidates.front().object_id});
+  ASSERT_TRUE(next.grasp->found());
+  // A stale result (the step before) is refused: its grasp is not the last step's.
+  other.report_pick(next, false);
+  const auto after = other.step(points, cell().sensor.T_world_camera);
+  ASSERT_TRUE(after.grasp->found());
+  const auto pick_of = [](const auto& step) {
+    return std::make_pair(step.grasp->candidates.front().object_id, step.grasp->candidates.front().grasp);
+  };
+  ASSERT_NE(pick_of(after), pick_of(next)) << "a failed grasp is not chosen again";
+  try {
+    other.report_pick(next, false);
+    ADD_FAILURE() << "a stale result was taken";
+  } catch (const binpick::InputError& e) {
+    EXPECT_NE(e.problem().find("is not the last step's"), std::string::npos) << e.what();
+  }
+  // A state that must exist, and does not.
+  binpick::test::TempDir empty;
+  EXPECT_THROW(other.load(empty.path(), true), binpick::InputError);
+  other.load(empty.path());  // a fresh start
+  EXPECT_EQ(other.steps(), 0);
 }
 
 TEST(Picker, WhatThePicksToldSurvivesTheStateFolder) {

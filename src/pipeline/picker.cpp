@@ -106,9 +106,11 @@ struct Picker::Impl {
     const Vec3 where = T_world_object.translation();
     state.picks.stuck.clear();
     state.picks.last_grasp = -1;
+    state.picks.last_taken = -1;
     if (held) {
       map.clear(robot_side().object.mesh.transformed(T_world_object));  // the next plan looks where it was
       recognizer.forget(state.memory, object_id);
+      state.picks.last_taken = object_id;
       sites.held(where);
     } else {
       state.picks.failed.emplace_back(object_id, grasp);
@@ -171,7 +173,7 @@ void Picker::recognize(PickStepResult& r, const std::vector<Eigen::Vector3f>& po
   const Pose T_world_camera_given = rigid_transform(T_world_camera.matrix(), "parameter", "T_world_camera", &deviation);
   auto memory = fresh ? perception::RecognitionMemory{} : im.state.memory;
   for (int id : picked)
-    if (!im.recognizer.forget(memory, id))
+    if (!im.recognizer.forget(memory, id) && id != im.state.picks.last_taken)  // (told held: forgotten already)
       throw InputError("parameter", "picked", "holds no object " + std::to_string(id) + " (the ids of the last step's detections)");
   r.warnings.clear();
   if (deviation > 1e-12) {
@@ -204,6 +206,7 @@ void Picker::recognize(PickStepResult& r, const std::vector<Eigen::Vector3f>& po
   r.recognition_seconds += seconds_since(t0);
   auto& state = im.state;
   if (!fresh) state.steps += 1;
+  state.picks.last_taken = -1;
   state.sensor_poses.push_back(r.T_world_camera);
   if (state.sensor_poses.size() > kSensorPoseHistory)
     state.sensor_poses.erase(state.sensor_poses.begin(), state.sensor_poses.end() - kSensorPoseHistory);
@@ -282,6 +285,14 @@ void Picker::report_pick(const PickStepResult& r, bool held) {
   auto& im = *impl_;
   if (!r.grasp || !r.grasp->found()) throw InputError("parameter", "grasp", "the step chose no grasp to report on");
   const auto& best = r.grasp->candidates.front();
+  const auto& picks = im.state.picks;
+  if (picks.last_grasp < 0)
+    throw InputError("parameter", "grasp", "the last step's pick was reported already (or that step chose no grasp)");
+  if (best.object_id != picks.last_object || best.grasp != picks.last_grasp)
+    throw InputError("parameter", "grasp",
+                     "this result's grasp (object " + std::to_string(best.object_id) + ", grasp " + std::to_string(best.grasp) +
+                         ") is not the last step's (object " + std::to_string(picks.last_object) + ", grasp " +
+                         std::to_string(picks.last_grasp) + "): a pick is reported before the next step");
   im.report(best.object_id, best.grasp, im.detected(r, best.object_id).detection.T_world_object, held);
 }
 
@@ -308,8 +319,10 @@ StepState Picker::state() const {
 
 void Picker::save(const std::filesystem::path& dir) const { save_step_state(state(), dir); }
 
-void Picker::load(const std::filesystem::path& dir) {
+void Picker::load(const std::filesystem::path& dir, bool must_exist) {
   auto loaded = load_step_state(dir);
+  if (!loaded && must_exist)
+    throw InputError(step_state_path(dir).string(), "", "not found: no step was saved in " + dir.string() + " (a first step makes one)");
   if (!loaded) {
     reset();
     return;

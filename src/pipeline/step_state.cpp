@@ -98,6 +98,7 @@ void save_step_state(const StepState& s, const std::filesystem::path& dir) {
   w.put_array(s.picks.stuck.data(), s.picks.stuck.size());
   w.put<std::int32_t>(s.picks.last_object);
   w.put<std::int32_t>(s.picks.last_grasp);
+  w.put<std::int32_t>(s.picks.last_taken);
   put_pose(w, s.picks.last_T_world_object);
   w.save(step_state_path(dir), kMagic, kStepStateVersion);
 }
@@ -186,6 +187,7 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
     if (!p.allFinite()) throw InputError(path.string(), "picks.stuck", "holds a non-finite position");
   s.picks.last_object = r.get<std::int32_t>("picks.last_object");
   s.picks.last_grasp = r.get<std::int32_t>("picks.last_grasp");
+  s.picks.last_taken = r.get<std::int32_t>("picks.last_taken");
   if (s.picks.last_grasp < -1) throw InputError(path.string(), "picks.last_grasp", "is below -1");
   s.picks.last_T_world_object = get_pose(r, "picks.last_T_world_object");
   if (!r.done()) throw InputError(path.string(), "", "trailing bytes");

@@ -77,7 +77,10 @@ class Picker {
   /// What the robot's try of r's chosen grasp did. Held: the object is forgotten (as `picked`)
   /// and cleared from the occupancy map, and failures around it are cleared. Failed: counted
   /// where the object lies, and the grasp is not tried again on it while its pose is reused.
-  /// This memory is saved with the state (StepState::picks).
+  /// This memory is saved with the state (StepState::picks). Held, the object's id may also be
+  /// among the next step's `picked`.
+  /// @throws InputError for a result whose grasp is not the last step's chosen one (a stale
+  ///         result) or whose pick was reported already
   void report_pick(const PickStepResult& r, bool held);
   /// The same for the last step's chosen grasp, as the state holds it: for a caller that
   /// keeps no step result (`binpick step --last-pick`, a Picker loaded from a saved state).
@@ -89,10 +92,12 @@ class Picker {
 
   /// The state in `dir`/state.bin (StepState's versioned, checksummed format), written atomically.
   void save(const std::filesystem::path& dir) const;
-  /// The state saved in `dir`; a folder without one is a fresh start.
-  /// @throws InputError for a corrupt or foreign state, one made with another view database
-  ///         or another occupancy resolution (the Picker keeps its state then)
-  void load(const std::filesystem::path& dir);
+  /// The state saved in `dir`; a folder without one is a fresh start, or with `must_exist` an
+  /// error (a controller resuming a run it expects to find).
+  /// @throws InputError for a missing state with `must_exist`, a corrupt or foreign state, one
+  ///         made for another object or bin, with another view database or another occupancy
+  ///         resolution (the Picker keeps its state then)
+  void load(const std::filesystem::path& dir, bool must_exist = false);
   /// Forgets every step: the next one recognizes in full.
   void reset();
 

@@ -38,6 +38,9 @@ struct PickMemory {
   int last_object = -1;
   int last_grasp = -1;
   Pose last_T_world_object = Pose::Identity();
+  /// The object a report of the last step's pick as held took (already forgotten), until the
+  /// next step: the same id among that step's `picked` is no contradiction; -1: none.
+  int last_taken = -1;
 };
 
 struct StepState {
