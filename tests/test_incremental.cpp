@@ -1,6 +1,7 @@
 // IncrementalRecognizer: Algorithm 1 against brute force, pose reuse on rendered scenes against
 // their true poses, the step state, sensor pose correction, Algorithm 1 on a real static scene.
 #include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <random>
 
@@ -625,7 +626,18 @@ TEST(Picker, AFailedGraspIsNotRetriedAndThreeFailuresGiveTheObjectUp) {
   binpick::pipeline::Picker picker(cell(), estimator().database());
   std::vector<std::pair<int, int>> tried;
   for (int failure = 0; failure < 3; ++failure) {
+    const auto before = std::chrono::steady_clock::now();
     const auto r = picker.step(points, cell().sensor.T_world_camera);
+    // The step's total is the whole step: its phases within it, it within the caller's clock.
+    const double outside = std::chrono::duration<double>(std::chrono::steady_clock::now() - before).count();
+    EXPECT_LE(r.recognition_seconds + r.map_seconds + r.selection_seconds + r.drag_seconds + r.view_seconds, r.total_seconds);
+    EXPECT_LE(r.total_seconds, outside);
+    EXPECT_GT(r.map_seconds, 0);
+    EXPECT_GT(r.view_seconds, 0);
+    const auto timings = nlohmann::json::parse(binpick::pipeline::step_report(r))["timings_s"];
+    for (const char* phase : {"recognition", "map_update", "grasp_choice", "drag_planning", "next_view", "total"})
+      EXPECT_TRUE(timings.contains(phase)) << phase;
+    EXPECT_EQ(timings["total"].get<double>(), r.total_seconds);
     ASSERT_EQ(r.recognition.objects.size(), 1u);
     EXPECT_EQ(r.given_up, 0);
     EXPECT_EQ(picker.review_due(r), failure == 2) << "after the second failure, once";

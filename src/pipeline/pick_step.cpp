@@ -65,7 +65,9 @@ internal::Json report_json(const PickStepResult& r) {
   j["merged_cloud"] = {{"points", rec.merged.points.size()}, {"current_points", rec.merged.current_points}};
   j["timings_s"] = {{"segmentation", rec.segmentation_seconds}, {"reuse", rec.reuse_seconds},
                     {"descriptors", rec.descriptor_seconds},    {"icp", rec.icp_seconds},
-                    {"total", rec.total_seconds}, {"grasp_choice", r.selection_seconds}, {"next_view", r.view_seconds}};
+                    {"recognition", r.recognition_seconds},     {"map_update", r.map_seconds},
+                    {"grasp_choice", r.selection_seconds},      {"drag_planning", r.drag_seconds},
+                    {"next_view", r.view_seconds},              {"total", r.total_seconds}};
   const auto joints_json = [&](const Eigen::VectorXd& q) {
     Json joints = Json::object();
     if (next_view)

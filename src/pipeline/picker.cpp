@@ -148,10 +148,14 @@ Picker& Picker::operator=(Picker&&) noexcept = default;
 
 PickStepResult Picker::step(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                             const std::vector<int>& picked) {
+  const auto start = Clock::now();
   PickStepResult r;
   recognize(r, points_camera, T_world_camera, picked);
   const auto& im = *impl_;
-  if (!im.robot) return r;
+  if (!im.robot) {
+    r.total_seconds = seconds_since(start);
+    return r;
+  }
   // Paper Sec. 4.3, then Sec. 3: the grasp (or a drag when there is none), then the next view
   // from the map without the object to be picked.
   choose_grasp(r);
@@ -162,6 +166,7 @@ PickStepResult Picker::step(const std::vector<Eigen::Vector3f>& points_camera, c
   if (target >= 0) without.clear(im.robot->object.mesh.transformed(im.detected(r, target).detection.T_world_object));
   r.next_view = NextView{im.robot->planner.plan_later_trial(without, im.object_meshes(target)), im.robot->joint_names};
   r.view_seconds += seconds_since(t0);
+  r.total_seconds = seconds_since(start);
   return r;
 }
 
@@ -197,13 +202,15 @@ void Picker::recognize(PickStepResult& r, const std::vector<Eigen::Vector3f>& po
   r.incremental = !fresh && im.state.steps > 0;
   r.recognition = im.recognizer.recognize(points_camera, T_world_camera_given, memory);
   r.T_world_camera = r.recognition.T_world_camera;
+  r.recognition_seconds += seconds_since(t0);
   // The capture, in the world from its corrected pose, into the occupancy map.
+  const auto t_map = Clock::now();
   std::vector<Eigen::Vector3f> points_world;
   points_world.reserve(points_camera.size());
   const Eigen::Isometry3f T = r.T_world_camera.cast<float>();
   for (const auto& p : points_camera) points_world.push_back(T * p);
   im.map.insert(points_world, r.T_world_camera.translation());
-  r.recognition_seconds += seconds_since(t0);
+  r.map_seconds += seconds_since(t_map);
   auto& state = im.state;
   if (!fresh) state.steps += 1;
   state.picks.last_taken = -1;
@@ -266,7 +273,7 @@ void Picker::plan_drag(PickStepResult& r) {
   if (!r.drag->found() && unmoved > 0)
     r.drag->reason += (r.drag->reason.empty() ? "" : "; ") + std::to_string(unmoved) +
                       " object(s) not tried: a drag since the last pick left them in place";
-  r.selection_seconds += seconds_since(t0);
+  r.drag_seconds += seconds_since(t0);
 }
 
 bool Picker::review_due(const PickStepResult& r) {

@@ -332,7 +332,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
         s.fallbacks.push_back("look again");
         picker.choose_grasp(r);
       }
-      s.recognition_seconds = r.recognition_seconds;
+      s.recognition_seconds = r.recognition_seconds + r.map_seconds;
       s.given_up = r.given_up;
       s.detections = static_cast<int>(r.recognition.objects.size());
       last_seen.clear();
@@ -344,7 +344,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
       if (!r.grasp->found()) {
         // Still nothing: a part against the walls is dragged off them, to be seen again.
         picker.plan_drag(r);
-        s.selection_seconds = r.selection_seconds;
+        s.selection_seconds = r.selection_seconds + r.drag_seconds;
         const auto& drag = *r.drag;
         s.no_drag = drag.reason;
         if (drag.found()) {

@@ -1,4 +1,5 @@
 // binpick step: one picking step on a PCD file, with the state kept in a folder.
+#include <chrono>
 #include <cmath>
 #include <iostream>
 
@@ -32,9 +33,11 @@ int run_step(const StepOptions& o) {
   if (o.last_pick) picker.report_last_pick(*o.last_pick == "held");
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
   for (const auto& warning : result.warnings) std::cerr << "binpick: warning: " << warning << "\n";
+  const auto t_files = std::chrono::steady_clock::now();
   if (o.out) pipeline::save_step_report(result, *o.out);
   if (o.picture) picker.save_picture(result, *o.picture);
   picker.save(o.state);  // last: killed before this, the step reruns the same
+  const double files_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_files).count();
   const auto& grasp = result.grasp;
   const auto& drag = result.drag;
   const auto& next = result.next_view;
@@ -45,7 +48,7 @@ int run_step(const StepOptions& o) {
   std::cout << "step " << result.step << " (" << (result.incremental ? "incremental" : "full") << "): "
             << r.objects.size() << " detections (" << reused << " reused, " << r.objects.size() - reused
             << " estimated), " << r.gone.size() << " gone; " << merged << "/" << r.merged.segments.size()
-            << " previous segments merged; " << r.total_seconds << " s";
+            << " previous segments merged; " << result.total_seconds << " s";
   if (grasp) {
     if (grasp->found()) {
       const auto& g = grasp->candidates.front();
@@ -61,7 +64,7 @@ int run_step(const StepOptions& o) {
     std::cout << "; next view sees " << next->plan.candidates[static_cast<std::size_t>(next->plan.best)].score << " of "
               << next->plan.occluded_cells << " occluded cells";
   if (o.out) std::cout << "; wrote " << o.out->string();
-  std::cout << "\n";
+  std::cout << " (files and state " << files_seconds << " s)\n";
   return 0;
 }
 

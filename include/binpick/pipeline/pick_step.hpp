@@ -39,9 +39,15 @@ struct PickStepResult {
   /// the bin.
   std::vector<std::string> warnings;
   int points_in_bin = 0;  ///< of the capture, from its camera pose (1 cm margin)
-  double recognition_seconds = 0.0;  ///< recognition and the occupancy map's update
-  double selection_seconds = 0.0;    ///< grasp choice (and drag planning)
+  /// Wall times [s] of the step's phases (added up over repeated phases, a caller's fallbacks)
+  /// and of Picker::step() as a whole (its input checks included; 0 for the phases called
+  /// one by one).
+  double recognition_seconds = 0.0;  ///< the recognizer (recognition.*_seconds its stages)
+  double map_seconds = 0.0;          ///< the occupancy map's update with the capture
+  double selection_seconds = 0.0;    ///< grasp choice
+  double drag_seconds = 0.0;         ///< drag planning (no grasp found)
   double view_seconds = 0.0;         ///< next-view planning
+  double total_seconds = 0.0;        ///< Picker::step() from start to end
 };
 
 /// Depth sensors see a few metres: a capture whose finite coordinates reach beyond 20 is in
