@@ -217,7 +217,7 @@ PYBIND11_MODULE(_binpick, m) {
                              "[{id, T_world_object (4 x 4), score, reused, segment}], the recognized objects")
       .def_property_readonly("next_view", &next_view, "T_world_camera (4 x 4) of the next capture, or None")
       .def_property_readonly("warnings", [](const StepResult& s) { return s.result.warnings; },
-                             "what the input checks noticed and the step went on with (a pose re-orthonormalized, ...)")
+                             "what the step went on with: the object's warnings, then the input checks' (a pose re-orthonormalized, ...)")
       .def_property_readonly("report", [](const StepResult& s) { return parse_json(s.report); },
                              "the STEP.json document (grasp with alternatives, drag, next view, timings)")
       .def_property_readonly("report_json", [](const StepResult& s) { return s.report; });

@@ -54,6 +54,9 @@ add_test(NAME consumer_project_builds_against_install
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer_project_builds_against_install PROPERTIES TIMEOUT 600)
 
+add_test(NAME Docs.ReadmeHoldsTheExamplesAsTheirFilesDo
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/readme_examples.cmake)
+
 add_subdirectory(fuzz)
 
 if(BINPICK_BUILD_BENCHMARKS AND BINPICK_WITH_SIM)

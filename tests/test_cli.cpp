@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -20,6 +21,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
 #include "binpick/io/folder_lock.hpp"
@@ -76,6 +78,24 @@ void expect_bad_input(const binpick::test::TempDir& dir, const std::string& args
     EXPECT_EQ(entry.path().filename().string().find(".out.tmp"), std::string::npos) << "left " << entry.path();
 }
 
+// Every field name of a report (but the joint names under `joints`) is documented in
+// docs/step_json.md (written there as `name`).
+void expect_documented(const nlohmann::json& report) {
+  std::ifstream in(binpick::test::kSourceDir / "docs" / "step_json.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(doc.empty());
+  const std::function<void(const nlohmann::json&, const std::string&)> walk = [&](const nlohmann::json& j, const std::string& at) {
+    if (j.is_array())
+      for (const auto& e : j) walk(e, at + "[]");
+    if (!j.is_object()) return;
+    for (const auto& [key, value] : j.items()) {
+      EXPECT_NE(doc.find("`" + key + "`"), std::string::npos) << at << "." << key << " is not in docs/step_json.md";
+      if (key != "joints") walk(value, at + "." + key);
+    }
+  };
+  walk(report, "");
+}
+
 }  // namespace
 
 TEST(Cli, VersionAndHelp) {
@@ -85,6 +105,14 @@ TEST(Cli, VersionAndHelp) {
   const CliRun help = run("simulate --help");
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.output.find("--count"), std::string::npos);
+  // Every option's default is shown (CLI11 writes it in brackets).
+  const CliRun views_help = run("views --help");
+  EXPECT_NE(views_help.output.find("[0.6]"), std::string::npos) << views_help.output;  // --distance
+  // A malformed argument is an error like every other: prefixed, exit 2.
+  const CliRun malformed = run("simulate --cell " + kCell + " --count many --out x");
+  EXPECT_EQ(malformed.code, 2);
+  EXPECT_EQ(malformed.output.rfind("binpick: error: ", 0), 0u) << malformed.output;
+  EXPECT_NE(malformed.output.find("--count"), std::string::npos) << malformed.output;
   EXPECT_EQ(run("").code, 2);
   const CliRun unknown = run("frobnicate");
   EXPECT_EQ(unknown.code, 2);
@@ -426,6 +454,44 @@ TEST(Cli, AStateFolderIsBoundToItsCellsObjectAndBin) {
   EXPECT_EQ(binpick::perception::ViewDatabase::load(dir.path() / "state" / "views.views").object().name, "hex_nut");
 }
 
+// Warnings reach the user (issue 42, item 7): printed by the commands, carried in STEP.json;
+// commands that need no robot do not load it.
+TEST(Cli, ObjectWarningsArePrintedAndReportedAndViewsNeedNoRobot) {
+  binpick::test::TempDir dir;
+  binpick::io::save_stl(binpick::geometry::make_part("l_bracket").mesh, dir.path() / "bracket.stl");
+  // The default cell copied elsewhere: its URDF (../robots/) is not there.
+  const std::string bracket = cell_with(dir, "part: l_bracket", "mesh: bracket.stl");
+  const CliRun views = run("views --cell " + bracket + " --out " + (dir.path() / "bracket.views").string());
+  EXPECT_EQ(views.code, 0) << views.output;
+  EXPECT_NE(views.output.find("binpick: warning: " + (dir.path() / "bracket.stl").string() + ": concave, but simulated as its convex hull"),
+            std::string::npos)
+      << views.output;
+  const CliRun plan = run("plan-view --cell " + bracket);
+  EXPECT_EQ(plan.code, 2) << plan.output;
+  EXPECT_NE(plan.output.find("binpick_arm.urdf"), std::string::npos) << plan.output;
+  // A mesh in millimetres: the warning names object.scale, whatever fails after it.
+  const CliRun millimetres = run("views --cell " + cell_with(dir, "part: l_bracket", "mesh: bracket.stl\n  scale: 1000") + " --out " + (dir.path() / "mm.views").string());
+  EXPECT_NE(millimetres.output.find("binpick: warning: object.scale: the part measures"), std::string::npos) << millimetres.output;
+  // The demo's object with a hole in it: the step says so, in its report too.
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  auto open = binpick::io::load_mesh(demo / "object.stl");
+  open.triangles.pop_back();
+  binpick::io::save_stl(open, dir.path() / "open.stl");
+  std::ifstream in(demo / "cell.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.replace(text.find("mesh: object.stl"), 16, "mesh: open.stl");
+  std::ofstream(dir.path() / "open.yaml") << text;
+  const CliRun step = run("step --cell " + (dir.path() / "open.yaml").string() + " --state " + (dir.path() / "state").string() +
+                          " --cloud " + (demo / "frame_000.pcd").string() + " --out " + (dir.path() / "step.json").string());
+  ASSERT_EQ(step.code, 0) << step.output;
+  const std::string open_warning = (dir.path() / "open.stl").string() + ": the mesh is not watertight";
+  EXPECT_NE(step.output.find("binpick: warning: " + open_warning), std::string::npos) << step.output;
+  std::ifstream report_file(dir.path() / "step.json");
+  const auto report = nlohmann::json::parse(report_file);
+  ASSERT_FALSE(report["warnings"].empty()) << report.dump();
+  EXPECT_EQ(report["warnings"][0].get<std::string>().find(open_warning), 0u) << report["warnings"];
+}
+
 TEST(Cli, OneStepAtATimePerStateFolder) {
   binpick::test::TempDir dir;
   const auto demo = binpick::test::kDataDir / "sequences" / "demo";
@@ -660,6 +726,7 @@ TEST(Cli, PlanViewFirstAndLaterTrialsAndStepReportsTheNextView) {
   for (const auto& a : report["grasp"]["alternatives"]) EXPECT_TRUE(a.contains("joints") != a.contains("rejection")) << a.dump();
   ASSERT_TRUE(report.contains("next_view")) << report.dump();
   EXPECT_TRUE(report["next_view"]["found"].get<bool>());
+  expect_documented(report);
   EXPECT_GT(report["next_view"]["occluded_cells"].get<int>(), 0);
   // The quick start's step: the shipped part-agnostic model chooses the grasp.
   const CliRun shipped = run("step --cell " + kCell + " --cloud " + frame.string() + " --state " + state + "_shipped --model " +
@@ -765,6 +832,7 @@ TEST(Cli, StepReportsADragWhenAPartInACornerHasNoGrasp) {
   EXPECT_NEAR(direction[0].get<double>(), std::sqrt(0.5), 1e-6);
   EXPECT_NEAR(direction[1].get<double>(), std::sqrt(0.5), 1e-6);
   EXPECT_GT(drag["distance"].get<double>(), 0.02);
+  expect_documented(report);
 }
 
 TEST(Cli, TrainAndRunRejectBadTrainingSetsAndModels) {

@@ -585,7 +585,7 @@ TEST(Picker, AStepGraspsARecognizedObjectAndResumesTheSameFromAStateFolder) {
   ASSERT_TRUE(first.grasp && first.grasp->found());
   ASSERT_TRUE(first.next_view && first.next_view->plan.found());
   const auto& view = first.next_view->plan.candidates[static_cast<std::size_t>(first.next_view->plan.best)];
-  EXPECT_EQ(first.next_view->joint_names.size(), static_cast<std::size_t>(view.q.size()));
+  EXPECT_EQ(first.joint_names.size(), static_cast<std::size_t>(view.q.size()));
   const int taken = first.grasp->candidates.front().object_id;
   std::vector<Pose> left;
   for (const auto& o : first.recognition.objects)

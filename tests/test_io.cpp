@@ -9,6 +9,7 @@
 
 #include "../src/pipeline/write_png.hpp"
 #include "binpick/error.hpp"
+#include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/atomic_file.hpp"
 #include "binpick/io/cell_config.hpp"
@@ -255,6 +256,45 @@ TEST(CellConfig, MeshObjectWithConvexDecomposition) {
   const auto model = bio::load_object_model(bio::load_cell_config(path).object);
   EXPECT_GT(model.collision.size(), 3u);
   for (const auto& p : model.collision) EXPECT_EQ(p.shape, binpick::geometry::Primitive::Shape::ConvexHull);
+}
+
+// What loading an object notices is told (issue 42, item 7): a mesh that is not closed, a
+// concave single mesh that the physics takes as its convex hull, a size that suggests units.
+TEST(CellConfig, ObjectWarningsTellOpenMeshesConvexHullPhysicsAndUnits) {
+  const binpick::test::TempDir dir;
+  const auto has = [](const binpick::geometry::ObjectModel& m, const std::string& text) {
+    for (const auto& w : m.warnings)
+      if (w.find(text) != std::string::npos) return true;
+    return false;
+  };
+  bio::ObjectConfig object;
+  // A closed convex box: nothing to say.
+  const auto box = binpick::geometry::box_mesh(Vec3(0.03, 0.02, 0.01));
+  bio::save_stl(box, dir.path() / "box.stl");
+  object.mesh = dir.path() / "box.stl";
+  EXPECT_TRUE(bio::load_object_model(object).warnings.empty());
+  // The same box in millimetres without object.scale.
+  object.scale = 1000.0;
+  const auto millimetres = bio::load_object_model(object);
+  ASSERT_EQ(millimetres.warnings.size(), 1u);
+  EXPECT_NE(millimetres.warnings[0].find("object.scale: the part measures 74.8"), std::string::npos) << millimetres.warnings[0];
+  object.scale = 1.0;
+  // The box without its top: open.
+  auto open = box;
+  open.triangles.resize(open.triangles.size() - 2);
+  bio::save_stl(open, dir.path() / "open.stl");
+  object.mesh = dir.path() / "open.stl";
+  EXPECT_TRUE(has(bio::load_object_model(object), "open.stl: the mesh is not watertight"));
+  // A concave single mesh (an L-bracket) gets convex-hull physics; with a collision mesh it
+  // does not.
+  bio::save_stl(binpick::geometry::make_part("l_bracket").mesh, dir.path() / "bracket.stl");
+  object.mesh = dir.path() / "bracket.stl";
+  const auto concave = bio::load_object_model(object);
+  ASSERT_EQ(concave.warnings.size(), 1u);
+  EXPECT_NE(concave.warnings[0].find("bracket.stl: concave, but simulated as its convex hull"), std::string::npos);
+  EXPECT_NE(concave.warnings[0].find("object.collision_mesh"), std::string::npos);
+  object.collision_mesh = dir.path() / "box.stl";
+  EXPECT_TRUE(bio::load_object_model(object).warnings.empty());
 }
 
 TEST(CellConfig, BadInputsNameFileAndField) {

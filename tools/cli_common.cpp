@@ -11,6 +11,16 @@ namespace binpick::cli {
 
 void progress(const std::string& line) { std::cerr << "binpick: " << line << std::endl; }
 
+void print_warnings(const std::vector<std::string>& warnings) {
+  for (const auto& warning : warnings) std::cerr << "binpick: warning: " << warning << "\n";
+}
+
+io::CellConfig load_cell(const fs::path& path, bool with_robot) {
+  auto cell = with_robot ? pipeline::load_cell(path) : io::load_cell_config(path, false);
+  print_warnings(io::load_object_model(cell.object, cell.limits).warnings);
+  return cell;
+}
+
 perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads) {
   return views ? perception::ViewDatabase::load(*views) : pipeline::cell_views(cell, threads);
 }

@@ -56,6 +56,14 @@ struct StateFolderOptions {
 /// --wait.
 void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::string& state_help);
 
+/// Each on its own line, "binpick: warning: " first (stderr).
+void print_warnings(const std::vector<std::string>& warnings);
+
+/// The cell file (pipeline::load_cell, or without its robot block for a command that needs
+/// none), its object's warnings printed (io::load_object_model: units, a mesh that is not
+/// watertight, convex-hull physics of a concave mesh).
+io::CellConfig load_cell(const fs::path& path, bool with_robot = true);
+
 /// The cell's Picker with the state in the folder (none with --reset, or at the first step).
 /// @throws InputError when --state is a file, or for a bad model, view database or state
 pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFolderOptions& o);

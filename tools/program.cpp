@@ -12,12 +12,16 @@ int run_program(int argc, char** argv, const std::function<std::vector<Command>(
   CLI::App app{"binpick: iterative visual recognition for learning-based randomized bin-picking", "binpick"};
   app.set_version_flag("--version", std::string("binpick ") + kVersion);
   app.require_subcommand(1);
+  app.option_defaults()->always_capture_default();  // --help shows every option's default
   const std::vector<Command> commands = add_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    // Malformed arguments read like every other error: "binpick: error: ...", exit 2.
+    std::cerr << "binpick: error: " << e.what() << "\nbinpick: `binpick " << (argc > 1 ? argv[1] : "COMMAND")
+              << " --help` lists the options" << std::endl;
+    return 2;
   }
   try {
     for (const auto& c : commands)

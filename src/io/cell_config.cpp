@@ -278,7 +278,7 @@ void emit_pose(YAML::Emitter& out, const char* key, const Pose& T) {
   out << YAML::EndMap;
 }
 
-CellConfig read_cell_config(const std::filesystem::path& path) {
+CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
   const YamlMap root =
@@ -340,7 +340,7 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
     if (rc.reuse_fraction < 0 || rc.reuse_fraction > 1) r.fail("reuse_fraction", "must be in [0, 1]");
   }
   const auto folder = std::filesystem::absolute(path).parent_path();
-  if (root.has("robot"))
+  if (root.has("robot") && with_robot)
     cell.robot = read_robot(root.map("robot", {"urdf", "packages", "pose", "frames", "sensor_link", "tool_link",
                                                "home_deg", "srdf", "home", "disabled_collisions"}),
                             folder);
@@ -352,11 +352,11 @@ CellConfig read_cell_config(const std::filesystem::path& path) {
 }
 }  // namespace
 
-CellConfig load_cell_config(const std::filesystem::path& path) {
+CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot) {
   // The readers above name the field of every error they check; a conversion yaml-cpp refuses
   // that they did not foresee still names the file and the place.
   try {
-    return read_cell_config(path);
+    return read_cell_config(path, with_robot);
   } catch (const YAML::Exception& e) {
     throw InputError(path.string(), "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
@@ -506,6 +506,28 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   });
 }
 
+namespace {
+
+// A closed mesh is convex when no vertex lies in front of a face's plane by more than 0.5 % of
+// its diameter (up to 4000 faces, evenly spread, are checked).
+bool is_convex(const geometry::TriangleMesh& mesh) {
+  const double tolerance = 0.005 * mesh.diameter();
+  const std::size_t step = std::max<std::size_t>(1, mesh.triangles.size() / 4000);
+  for (std::size_t f = 0; f < mesh.triangles.size(); f += step) {
+    const auto& t = mesh.triangles[f];
+    const Vec3 &a = mesh.vertices[static_cast<std::size_t>(t[0])], &b = mesh.vertices[static_cast<std::size_t>(t[1])],
+               &c = mesh.vertices[static_cast<std::size_t>(t[2])];
+    const Vec3 n = (b - a).cross(c - a);
+    if (n.norm() < 1e-15) continue;
+    const Vec3 u = n.normalized();
+    for (const auto& v : mesh.vertices)
+      if (u.dot(v - a) > tolerance) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 geometry::ObjectModel load_object_model(const ObjectConfig& object, const InputLimits& limits) {
   geometry::ObjectModel model;
   model.density = object.density;
@@ -532,10 +554,19 @@ geometry::ObjectModel load_object_model(const ObjectConfig& object, const InputL
       for (const auto& p : parts) model.collision.push_back(geometry::Primitive::convex_hull(p.vertices));
     else
       model.collision = {geometry::Primitive::convex_hull(model.mesh.vertices)};
-    if (!model.mesh.is_watertight() || !(model.mesh.volume() > 0))
+    const bool closed = model.mesh.is_watertight() && model.mesh.volume() > 0;
+    if (!closed)
       model.warnings.push_back(object.mesh.string() +
                                ": the mesh is not watertight or encloses no volume; symmetries and views use its surface");
+    else if (!separate && parts.size() == 1 && !is_convex(model.mesh))
+      model.warnings.push_back(object.mesh.string() +
+                               ": concave, but simulated as its convex hull (one mesh and no object.collision_mesh): give "
+                               "object.collision_mesh, a convex decomposition (V-HACD, say), for trials whose contacts match the part");
   }
+  const double diameter = model.mesh.diameter();
+  if (!(diameter >= 0.005 && diameter <= 1.0))
+    model.warnings.push_back("object.scale: the part measures " + std::to_string(diameter) +
+                             " m across, outside 5 mm - 1 m: binpick works in metres (a mesh in millimetres needs scale: 0.001)");
   model.symmetries = object.symmetries ? *object.symmetries : geometry::detect_symmetries(model.mesh);
   return model;
 }

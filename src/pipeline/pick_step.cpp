@@ -70,9 +70,8 @@ internal::Json report_json(const PickStepResult& r) {
                     {"next_view", r.view_seconds},              {"total", r.total_seconds}};
   const auto joints_json = [&](const Eigen::VectorXd& q) {
     Json joints = Json::object();
-    if (next_view)
-      for (std::size_t i = 0; i < next_view->joint_names.size() && static_cast<Eigen::Index>(i) < q.size(); ++i)
-        joints[next_view->joint_names[i]] = q[static_cast<Eigen::Index>(i)];
+    for (std::size_t i = 0; i < r.joint_names.size() && static_cast<Eigen::Index>(i) < q.size(); ++i)
+      joints[r.joint_names[i]] = q[static_cast<Eigen::Index>(i)];
     return joints;
   };
   if (grasp) {

@@ -66,6 +66,7 @@ struct Picker::Impl {
   // Failed picks where objects lie (state.picks.failure_sites while it is saved or loaded).
   detail::FailureSites sites;
   geometry::ObjectIdentity object;  // the cell's object
+  std::vector<std::string> warnings;  // what loading the object and the estimator noticed, told at every step
 
   Impl(io::CellConfig c, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model, PickerParams p)
       : cell(std::move(c)),
@@ -75,7 +76,10 @@ struct Picker::Impl {
         map(cell.bin, occupancy_params(cell)),
         sites(estimator.database().object_diameter()) {
     if (cell.robot) robot.emplace(cell, std::move(model), params.num_threads);
-    object = geometry::identity_of(robot ? robot->object : io::load_object_model(cell.object, cell.limits));
+    const geometry::ObjectModel part = robot ? robot->object : io::load_object_model(cell.object, cell.limits);
+    object = geometry::identity_of(part);
+    warnings = part.warnings;
+    warnings.insert(warnings.end(), estimator.warnings().begin(), estimator.warnings().end());
     const auto& views_of = estimator.database().object();
     if (views_of.known() && views_of.hash != object.hash)
       throw InputError(cell.source.string(), "object",
@@ -164,7 +168,7 @@ PickStepResult Picker::step(const std::vector<Eigen::Vector3f>& points_camera, c
   planning::OccupancyMap without = im.map;
   const int target = r.grasp->found() ? r.grasp->candidates.front().object_id : -1;
   if (target >= 0) without.clear(im.robot->object.mesh.transformed(im.detected(r, target).detection.T_world_object));
-  r.next_view = NextView{im.robot->planner.plan_later_trial(without, im.object_meshes(target)), im.robot->joint_names};
+  r.next_view = NextView{im.robot->planner.plan_later_trial(without, im.object_meshes(target))};
   r.view_seconds += seconds_since(t0);
   r.total_seconds = seconds_since(start);
   return r;
@@ -180,7 +184,8 @@ void Picker::recognize(PickStepResult& r, const std::vector<Eigen::Vector3f>& po
   for (int id : picked)
     if (!im.recognizer.forget(memory, id) && id != im.state.picks.last_taken)  // (told held: forgotten already)
       throw InputError("parameter", "picked", "holds no object " + std::to_string(id) + " (the ids of the last step's detections)");
-  r.warnings.clear();
+  r.warnings = im.warnings;
+  if (im.robot) r.joint_names = im.robot->joint_names;
   if (deviation > 1e-12) {
     char text[160];
     std::snprintf(text, sizeof text, "T_world_camera: re-orthonormalized (its rotation was %.1e from orthonormal)", deviation);

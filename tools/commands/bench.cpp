@@ -24,7 +24,7 @@ double median(std::vector<double> v) {
 
 int run_bench(const BenchOptions& o) {
   const auto info = io::load_sequence_info(o.sequence / "sequence.json");
-  auto cell = io::load_cell_config(o.sequence / info.cell);
+  auto cell = load_cell(o.sequence / info.cell, false);
   if (o.hypotheses) cell.recognition.hypotheses = *o.hypotheses;
   if (info.frames.size() < 2) throw InputError((o.sequence / "sequence.json").string(), "frames", "needs at least 2 frames");
   auto views = load_or_build_views(cell, o.views, o.threads);

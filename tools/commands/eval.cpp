@@ -22,12 +22,12 @@ struct EvalOptions {
 
 int run_eval(const EvalOptions& o) {
   const auto info = io::load_sequence_info(o.sequence / "sequence.json");
-  auto cell = io::load_cell_config(o.sequence / info.cell);
+  auto cell = load_cell(o.sequence / info.cell, false);
   if (o.hypotheses) cell.recognition.hypotheses = *o.hypotheses;
   auto views = load_or_build_views(cell, o.views, o.threads);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
-  for (const auto& w : estimator.warnings()) std::cerr << "binpick: warning: " << w << "\n";
+  print_warnings(estimator.warnings());
   pipeline::EvaluationParams params;
   // The reference pipeline segments as PCL's framework does (Euclidean clusters) unless told otherwise.
   const bool reference = o.pipeline == "pcl";

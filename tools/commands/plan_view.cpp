@@ -22,7 +22,7 @@ struct PlanViewOptions {
 };
 
 int run_plan_view(const PlanViewOptions& o) {
-  const auto cell = pipeline::load_cell(o.cell);
+  const auto cell = load_cell(o.cell);
   const auto planner = pipeline::view_planner(cell, o.threads);
   std::optional<pipeline::StepState> state;
   if (o.state) {

@@ -20,7 +20,7 @@ struct RecognizeOptions {
 };
 
 int run_recognize(const RecognizeOptions& o) {
-  const auto cell = io::load_cell_config(o.cell);
+  const auto cell = io::load_cell_config(o.cell, false);  // recognition needs no robot
   auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto& points_camera = capture_points(capture, o.cloud);
@@ -38,14 +38,15 @@ int run_recognize(const RecognizeOptions& o) {
   result.segmentation_seconds = step.segmentation_seconds;
   result.descriptor_seconds = step.descriptor_seconds;
   result.icp_seconds = step.icp_seconds;
-  result.warnings = estimator.warnings();
+  result.warnings = io::load_object_model(cell.object, cell.limits).warnings;
+  result.warnings.insert(result.warnings.end(), estimator.warnings().begin(), estimator.warnings().end());
   if (step.points_in_bin == 0)
     result.warnings.push_back("no point of the cloud lies inside the bin: check T_world_camera and the cell");
   for (const auto& t : step.objects) {
     const auto& d = t.detection;
     result.detections.push_back({d.segment_id, d.T_world_object, d.score, d.inlier_ratio, d.rmse, d.view, d.pose_sigma, d.alternatives});
   }
-  for (const auto& w : result.warnings) std::cerr << "binpick: warning: " << w << "\n";
+  print_warnings(result.warnings);
   if (o.labels) {
     std::vector<Eigen::Vector3f> points_world;
     for (const auto& p : points_camera) points_world.push_back(capture.T_world_camera.cast<float>() * p);

@@ -27,7 +27,7 @@ struct RunOptions {
 
 int run_run(const RunOptions& o) {
   if (o.no_model == o.model.has_value()) throw InputError("parameter", "--model", "give either --model MODEL or --no-model");
-  const auto cell = pipeline::load_cell(o.cell);
+  const auto cell = load_cell(o.cell);
   auto model = load_model(o.model, cell);
   const auto views = load_or_build_views(cell, o.views, o.threads);
   sim::PickingRunParams params;

@@ -83,7 +83,7 @@ void serve_socket(const fs::path& path, const std::function<std::string(const st
 }
 
 int run_serve(const ServeOptions& o) {
-  const auto cell = pipeline::load_cell(o.cell);
+  const auto cell = load_cell(o.cell);
   const io::FolderLock lock(o.state, o.wait);  // one step at a time per state folder
   auto picker = state_folder_picker(cell, o);
   int number = 0;

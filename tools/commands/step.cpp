@@ -32,7 +32,7 @@ int run_step(const StepOptions& o) {
   auto picker = state_folder_picker(cell, o);
   if (o.last_pick) picker.report_last_pick(*o.last_pick == "held");
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
-  for (const auto& warning : result.warnings) std::cerr << "binpick: warning: " << warning << "\n";
+  print_warnings(result.warnings);
   const auto t_files = std::chrono::steady_clock::now();
   if (o.out) pipeline::save_step_report(result, *o.out);
   if (o.picture) picker.save_picture(result, *o.picture);

@@ -48,7 +48,7 @@ std::pair<int, int> parse_shard(const std::string& spec) {
 }
 
 int run_train(const TrainOptions& o) {
-  const auto cell = pipeline::load_cell(o.cell);
+  const auto cell = load_cell(o.cell);
   if (o.out.empty() && !(o.collect_only && o.trials_file))
     throw InputError("option", "--out", "is required (with --collect-only, --trials-file will do)");
   const fs::path file = o.trials_file.value_or(fs::path(o.out).replace_extension(".trials.jsonl"));

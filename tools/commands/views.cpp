@@ -23,7 +23,7 @@ struct ViewsOptions {
 };
 
 int run_views(const ViewsOptions& o) {
-  const auto cell = io::load_cell_config(o.cell);
+  const auto cell = io::load_cell_config(o.cell, false);  // views need no robot
   perception::ViewDatabaseParams params;
   params.distance = o.distance;
   params.intrinsics = cell.sensor.camera.intrinsics;
@@ -50,6 +50,7 @@ int run_views(const ViewsOptions& o) {
       object.scale = o.object_scale;
     }
     const auto model = io::load_object_model(object, cell.limits);
+    print_warnings(model.warnings);
     db = perception::ViewDatabase::from_object(model, perception::scaled_to_object(params, model.mesh));
   }
   db.save(o.out);

@@ -137,15 +137,19 @@ struct CellConfig {
 constexpr int kCellFormatVersion = 1;
 
 /// Reads and validates a cell file. Relative mesh paths are resolved against its folder.
+/// `with_robot` false: the robot block is left out (a command that needs no robot: its URDF
+/// need not be there).
 /// @throws InputError naming the file and the field for a missing file, malformed YAML,
 ///         an unknown or missing field, a non-finite or out-of-range value
-CellConfig load_cell_config(const std::filesystem::path& path);
+CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot = true);
 
 /// Writes a cell file that load_cell_config() reads back to the same values (atomically).
 void save_cell_config(const CellConfig& cell, const std::filesystem::path& path);
 
 /// Builds the object model the cell names: the part, or the mesh (and its convex parts), with
 /// its symmetry group: the cell's override, else found from the mesh (geometry::detect_symmetries).
+/// Its `warnings`: a mesh that is not watertight, a concave single mesh that the physics takes
+/// as its convex hull (no object.collision_mesh), a part outside 5 mm - 1 m across (units).
 /// @throws InputError for an unreadable or empty mesh, or one over `limits`
 geometry::ObjectModel load_object_model(const ObjectConfig& object, const InputLimits& limits = {});
 

@@ -42,8 +42,9 @@ perception::IncrementalParams recognition_params(const io::CellConfig& cell, con
 /// bin bottom (perception::scaled_to_object).
 perception::EstimatorParams estimator_params(const io::CellConfig& cell, double object_diameter, int threads);
 
-/// The cell's grasps of its object (object.grasps), or 8 antipodal grasps of the part's mesh
-/// (seed 1; `sampler` holds the mesh).
+/// The cell's grasps of its object (object.grasps), or antipodal grasps of the part's mesh
+/// (GraspSampler::antipodal with its default AntipodalParams: up to 32, seed 1; `sampler`
+/// holds the mesh).
 /// @throws InputError when the mesh gives none for this gripper
 std::vector<planning::Grasp> grasp_set(const io::CellConfig& cell, const planning::GraspSampler& sampler);
 

@@ -20,7 +20,6 @@ namespace binpick::pipeline {
 /// The sensor pose planned for the next step (paper Sec. 3) from the occupancy map.
 struct NextView {
   planning::ViewPlan plan;
-  std::vector<std::string> joint_names;  ///< of the configuration in the plan's candidates
 };
 
 struct PickStepResult {
@@ -34,9 +33,12 @@ struct PickStepResult {
   std::optional<planning::DragPlan> drag;  ///< ... a drag off the walls when no grasp was found ...
   std::optional<NextView> next_view;       ///< ... and the next view
   int given_up = 0;  ///< detections left out of the grasp choice: three picks failed where they lie
-  /// What the step's input checks noticed and the step went on with: a camera pose
-  /// re-orthonormalized, a capture of another size than the cell's sensor gives, no point in
-  /// the bin.
+  /// With a robot: its joints, in the order of every configuration `q` above (the grasp
+  /// candidates', the drag's, the next view's); radians, metres for prismatic joints.
+  std::vector<std::string> joint_names;
+  /// What the step went on with: the object's (io::load_object_model) and the estimator's
+  /// warnings, then the input checks': a camera pose re-orthonormalized, a capture of another
+  /// size than the cell's sensor gives, no point in the bin.
   std::vector<std::string> warnings;
   int points_in_bin = 0;  ///< of the capture, from its camera pose (1 cm margin)
   /// Wall times [s] of the step's phases (added up over repeated phases, a caller's fallbacks)

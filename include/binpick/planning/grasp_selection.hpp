@@ -103,7 +103,9 @@ struct GraspCandidate {
   /// With the object at each of its alternative poses, the open gripper clears it and the pads
   /// hold it (min_pad_overlap): ranked before the grasps that do not.
   bool holds_for_alternatives = true;
-  Eigen::VectorXd q;                    ///< the robot configuration (reachable grasps)
+  /// The robot configuration (reachable grasps): radians, metres for prismatic joints, in the
+  /// robot's joint order (robot::RobotModel's joints; PickStepResult::joint_names names them).
+  Eigen::VectorXd q;
   GraspRejection rejection = GraspRejection::None;
   std::string reason;                   ///< why rejected
   /// Collision rejections: the colliding pairs (link / link or link / obstacle) of the pose
