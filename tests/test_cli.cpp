@@ -105,9 +105,9 @@ TEST(Cli, VersionAndHelp) {
   const CliRun help = run("simulate --help");
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.output.find("--count"), std::string::npos);
-  // Every option's default is shown (CLI11 writes it in brackets).
+  // Every option's default is shown (CLI11 writes it after "=").
   const CliRun views_help = run("views --help");
-  EXPECT_NE(views_help.output.find("[0.6]"), std::string::npos) << views_help.output;  // --distance
+  EXPECT_NE(views_help.output.find("--distance FLOAT:POSITIVE=0.6"), std::string::npos) << views_help.output;
   // A malformed argument is an error like every other: prefixed, exit 2.
   const CliRun malformed = run("simulate --cell " + kCell + " --count many --out x");
   EXPECT_EQ(malformed.code, 2);
@@ -434,6 +434,7 @@ TEST(Cli, AStateFolderIsBoundToItsCellsObjectAndBin) {
   const auto variant = [&](const std::string& name, const std::string& from, const std::string& to) {
     std::string t = text;
     t.replace(t.find("mesh: object.stl"), 16, "mesh: " + (demo / "object.stl").string());
+    t.replace(t.find("object_collision.obj"), 20, (demo / "object_collision.obj").string());
     if (!from.empty()) t.replace(t.find(from), from.size(), to);
     const auto path = dir.path() / name;
     std::ofstream(path) << t;
@@ -480,6 +481,7 @@ TEST(Cli, ObjectWarningsArePrintedAndReportedAndViewsNeedNoRobot) {
   std::ifstream in(demo / "cell.yaml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   text.replace(text.find("mesh: object.stl"), 16, "mesh: open.stl");
+  text.replace(text.find("object_collision.obj"), 20, (demo / "object_collision.obj").string());
   std::ofstream(dir.path() / "open.yaml") << text;
   const CliRun step = run("step --cell " + (dir.path() / "open.yaml").string() + " --state " + (dir.path() / "state").string() +
                           " --cloud " + (demo / "frame_000.pcd").string() + " --out " + (dir.path() / "step.json").string());

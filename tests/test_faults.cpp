@@ -194,6 +194,7 @@ TEST(Faults, KilledStepLeavesTheOldOrTheNewState) {
   // the next view between recognizing and reporting.
   std::string cell_text = read_bytes(demo / "cell.yaml");
   cell_text.replace(cell_text.find("mesh: object.stl"), 16, "mesh: " + (demo / "object.stl").string());
+  cell_text.replace(cell_text.find("object_collision.obj"), 20, (demo / "object_collision.obj").string());
   const std::string default_text = read_bytes(kCell);
   std::string robot = default_text.substr(default_text.find("\nrobot:"));
   robot = robot.substr(0, robot.find("\nview_planning:"));

@@ -205,12 +205,16 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
       say(line);
     }
 
-    // What recognition needs besides the frames: the cell and the object mesh, in metres.
+    // What recognition needs besides the frames: the cell and the object mesh, in metres. A
+    // zoo part stays the part (its physics primitives with it); a mesh object becomes the
+    // saved mesh.
     io::CellConfig copy = cell;
-    copy.object = io::ObjectConfig{};
-    copy.object.mesh = info.object_mesh;
+    if (cell.object.part.empty()) {
+      copy.object = io::ObjectConfig{};
+      copy.object.mesh = info.object_mesh;
+      copy.object.density = object.density;
+    }
     copy.object.symmetries = object.symmetries;  // recognition and eval use the same group
-    copy.object.density = object.density;
     copy.sensor.camera.noise = camera_params.noise;
     io::save_stl(object.mesh, tmp / info.object_mesh);
     io::save_cell_config(copy, tmp / info.cell);

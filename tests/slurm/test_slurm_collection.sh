@@ -74,19 +74,44 @@ done
 [[ $(sinfo -h -o %t 2>/dev/null) == idle ]] || { logs; skip "the single-node Slurm did not come up (logs above)"; }
 
 # Four shards of 4 piles of 9 hex bolts (some grasps hold, some not: both classes to train
-# on), through sbatch; the reference collected in one run.
+# on), through sbatch, one task cancelled and submitted again alone; the reference collected
+# in one run.
 cell="$dir/hex_bolt.yaml"
 sed -E -e "s/^  part: .*/  part: hex_bolt\n  seed: 1/" -e "s#\.\./#$root/data/#" "$root/data/cells/default.yaml" >"$cell"
 out="$dir/trials"
-sbatch --wait --array=0-3 --cpus-per-task=1 --export="ALL,BINPICK=$bin" --output="$dir/task-%a.log" \
-  "$root/scripts/slurm/collect-trials.sbatch" "$cell" 4 5 "$out" || { logs; cat "$dir"/task-*.log; exit 1; }
-for k in 0 1 2 3; do
-  [[ -f "$out/shard_$k.jsonl" ]] || { cat "$dir/task-$k.log"; echo "FAIL: shard $k missing"; exit 1; }
+submit() {  # submit ARRAY [sbatch options]: the collection's tasks ARRAY of 4 shards
+  local array=$1; shift
+  sbatch --array="$array" --cpus-per-task=1 --export="ALL,BINPICK=$bin" --output="$dir/task-%a.log" "$@" \
+    "$root/scripts/slurm/collect-trials.sbatch" "$cell" 4 5 4 "$out"
+}
+job=$(submit 0-3 --parsable) || { logs; exit 1; }
+scancel "${job}_2"  # two CPUs: task 2 waits for one of the first two, and is killed
+for _ in $(seq 600); do
+  [[ -z $(squeue -h -j "$job" 2>/dev/null) ]] && break
+  sleep 1
 done
+[[ -z $(squeue -h -j "$job" 2>/dev/null) ]] || { logs; echo "FAIL: the array did not finish"; exit 1; }
+for k in 0 1 3; do
+  [[ -f "$out/shard_$k.done" ]] || { cat "$dir/task-$k.log"; echo "FAIL: shard $k missing"; exit 1; }
+done
+[[ ! -f "$out/shard_2.done" ]] || { echo "FAIL: the cancelled task 2 finished"; exit 1; }
+expect_refused() {  # expect_refused TEXT N [CELL]: the merge with N shards exits 2 naming TEXT
+  local code=0
+  BINPICK=$bin "$root/scripts/slurm/merge-trials.sh" "$out" "$2" "$dir/refused.json" "${3:-$cell}" >"$dir/refused.log" 2>&1 || code=$?
+  [[ $code -eq 2 ]] && grep -qF "$1" "$dir/refused.log" && [[ ! -f "$dir/refused.json" ]] ||
+    { cat "$dir/refused.log"; echo "FAIL: merging $2 shards: exit $code, expected 2 naming '$1'"; exit 1; }
+}
+expect_refused "shard_2: task 2 did not finish" 4
+submit 2 --wait >/dev/null || { logs; cat "$dir/task-2.log"; exit 1; }
+[[ -f "$out/shard_2.done" ]] || { cat "$dir/task-2.log"; echo "FAIL: task 2 submitted again left no shard"; exit 1; }
+expect_refused "shard_0.done: shards: collected as one of 4 shards, not 3" 3
+expect_refused "shard_0.done: shards: collected as one of 4 shards, not 5" 5
+{ cat "$cell"; echo "# edited"; } >"$dir/edited.yaml"
+expect_refused "shard_0.done: cell_sha256: collected with another cell file" 4 "$dir/edited.yaml"
 "$bin" train --cell "$cell" --piles 4 --seed 5 --collect-only --trials-file "$dir/reference.jsonl" --threads 2 >/dev/null 2>&1
 BINPICK=$bin "$root/scripts/slurm/merge-trials.sh" "$out" 4 "$dir/model.json" "$cell" >"$dir/merge.log" 2>&1 || { cat "$dir/merge.log"; exit 1; }
 [[ -f "$dir/model.json" ]] || { cat "$dir/merge.log"; echo "FAIL: no model"; exit 1; }
 if ! diff <(sort "$dir/reference.jsonl") <(cat "$out"/shard_*.jsonl | sort) >/dev/null; then
   echo "FAIL: the shards' trials differ from the unsharded collection's"; exit 1
 fi
-echo "PASS: $(wc -l <"$dir/reference.jsonl") trials in 4 Slurm tasks, the same as unsharded; merged and trained"
+echo "PASS: $(wc -l <"$dir/reference.jsonl") trials in 4 Slurm tasks (task 2 cancelled and submitted again), the same as unsharded; merged and trained"

@@ -29,6 +29,7 @@ sensor:
     projector_shadow: true
 object:
   mesh: object.stl
+  collision_mesh: object_collision.obj
   scale: 1
   symmetric: false
   density: 2700
