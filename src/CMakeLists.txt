@@ -92,6 +92,7 @@ binpick_library(binpick_core core
   pipeline/serve.cpp
   pipeline/sequence_evaluation.cpp
   pipeline/step_picture.cpp
+  pipeline/top_view.cpp
   pipeline/step_state.cpp
   pipeline/view_planning.cpp
   pipeline/write_png.cpp

@@ -23,7 +23,7 @@ binpick_add_test(test_zoo)
 binpick_add_test(test_segmentation pcl_segmentation pcl_sample_consensus)  # real_scan.hpp: the table by PCL RANSAC
 binpick_add_test(test_ppf)
 binpick_add_test(test_estimator pcl_segmentation pcl_sample_consensus pcl_registration)
-binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus)
+binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus opencv_imgcodecs)  # OpenCV's PNG decoder reads the pictures
 binpick_add_test(test_robot)
 binpick_add_test(test_robot_cells)
 binpick_add_test(test_planning)
@@ -53,6 +53,10 @@ add_test(NAME consumer_project_builds_against_install
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer_project_builds_against_install PROPERTIES TIMEOUT 600)
+
+add_test(NAME Show.APageRenderedHeadlessDrawsTheStep
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/show/test_show_page.sh $<TARGET_FILE:binpick_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Show.APageRenderedHeadlessDrawsTheStep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 add_test(NAME Docs.ReadmeHoldsTheExamplesAsTheirFilesDo
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/readme_examples.cmake)

@@ -494,6 +494,33 @@ TEST(Cli, ObjectWarningsArePrintedAndReportedAndViewsNeedNoRobot) {
   EXPECT_EQ(report["warnings"][0].get<std::string>().find(open_warning), 0u) << report["warnings"];
 }
 
+// binpick show takes the step's inputs from the report binpick step wrote, or from its
+// options; a report without them (serve's, the library's) names what is missing.
+TEST(Cli, ShowWritesAPageOfAStepAndNamesWhatItLacks) {
+  binpick::test::TempDir dir;
+  const auto demo = binpick::test::kDataDir / "sequences" / "demo";
+  const std::string cloud = (demo / "frame_000.pcd").string(), report = (dir.path() / "STEP.json").string();
+  ASSERT_EQ(run("step --cell " + kCell + " --cloud " + cloud + " --state " + (dir.path() / "state").string() + " --out " + report).code, 0);
+  const CliRun shown = run("show " + report + " --out " + (dir.path() / "step.html").string());
+  ASSERT_EQ(shown.code, 0) << shown.output;
+  EXPECT_NE(shown.output.find("objects, the grasp, the next view"), std::string::npos) << shown.output;
+  std::ifstream page_file(dir.path() / "step.html");
+  const std::string page((std::istreambuf_iterator<char>(page_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(page.find("Copyright 2010-2023 Three.js Authors"), std::string::npos) << "three.js inlined with its licence header";
+  EXPECT_EQ(page.find("@SCENE@"), std::string::npos);
+  std::ifstream in(report);
+  auto j = nlohmann::json::parse(in);
+  j.erase("inputs");  // as serve answers
+  const auto bare = dir.path() / "bare.json";
+  std::ofstream(bare) << j.dump();
+  const CliRun lacking = run("show " + bare.string() + " --out " + (dir.path() / "bare.html").string());
+  EXPECT_EQ(lacking.code, 2) << lacking.output;
+  EXPECT_NE(lacking.output.find("bare.json: inputs.cell: not recorded"), std::string::npos) << lacking.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "bare.html"));
+  EXPECT_EQ(run("show " + bare.string() + " --cell " + kCell + " --cloud " + cloud + " --out " + (dir.path() / "bare.html").string()).code, 0);
+  EXPECT_EQ(run("show " + (dir.path() / "none.json").string() + " --out " + (dir.path() / "none.html").string()).code, 2);
+}
+
 TEST(Cli, OneStepAtATimePerStateFolder) {
   binpick::test::TempDir dir;
   const auto demo = binpick::test::kDataDir / "sequences" / "demo";

@@ -6,6 +6,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <nlohmann/json.hpp>
 
 #include "binpick/error.hpp"
@@ -615,6 +616,66 @@ TEST(Picker, AStepGraspsARecognizedObjectAndResumesTheSameFromAStateFolder) {
   ASSERT_TRUE(a.next_view->plan.found() && b.next_view->plan.found());
   EXPECT_EQ(a.next_view->plan.best, b.next_view->plan.best);
   EXPECT_EQ(kept.state().occupancy, resumed.state().occupancy);
+}
+
+// The step picture (issue 42, item 10): the capture's resolution, a legend band below, and
+// the step's decisions where they lie: the grasp's pads over the grasped object, the next
+// view's marker, each detection's outline (the colours of src/pipeline/step_picture.cpp).
+TEST(Picker, ThePictureShowsTheStepAtTheCapturesResolution) {
+  const auto truth = flat_brackets({{-0.12, -0.07, 0.3}, {0.1, -0.08, 1.2}, {0.02, 0.09, 2.4}});
+  binpick::pipeline::Picker picker(cell(), estimator().database());
+  const auto step = picker.step(render(truth, 1), cell().sensor.T_world_camera);
+  ASSERT_TRUE(step.grasp && step.grasp->found());
+  ASSERT_TRUE(step.next_view && step.next_view->plan.found());
+  binpick::test::TempDir dir;
+  picker.save_picture(step, dir.path() / "step.png");
+  const cv::Mat image = cv::imread((dir.path() / "step.png").string(), cv::IMREAD_COLOR);
+  const auto& intrinsics = cell().sensor.camera.intrinsics;
+  ASSERT_EQ(image.cols, intrinsics.width);
+  ASSERT_GT(image.rows, intrinsics.height + 60) << "a legend band below the view";
+  // Where the picture puts a world point: the bin's inner rectangle and 2 cm around it fitted
+  // into the view, x right and y up (the analytic reference).
+  const auto& bin = cell().bin;
+  const double scale = std::min(intrinsics.width / (bin.inner_size.x() + 0.04), intrinsics.height / (bin.inner_size.y() + 0.04));
+  const auto expected = [&](const binpick::Vec3& p_world) {
+    const binpick::Vec3 q = bin.T_world_bin.inverse() * p_world;
+    return cv::Point2d(intrinsics.width / 2.0 + q.x() * scale, intrinsics.height / 2.0 - q.y() * scale);
+  };
+  // The pixels of one colour in the view (within 45 of it, summed over B, G, R: lines are
+  // anti-aliased), and their centroid.
+  const auto near = [](const cv::Vec3b& a, const cv::Vec3b& b) {
+    return std::abs(a[0] - b[0]) + std::abs(a[1] - b[1]) + std::abs(a[2] - b[2]) < 45;
+  };
+  const auto of_colour = [&](const cv::Vec3b& bgr, cv::Point2d* centroid) {
+    int n = 0;
+    cv::Point2d sum(0, 0);
+    for (int r = 0; r < intrinsics.height; ++r)
+      for (int c = 0; c < image.cols; ++c)
+        if (near(image.at<cv::Vec3b>(r, c), bgr)) ++n, sum += cv::Point2d(c, r);
+    if (centroid && n) *centroid = sum / n;
+    return n;
+  };
+  cv::Point2d pads;
+  EXPECT_GT(of_colour({255, 230, 0}, &pads), 40);
+  EXPECT_LT(cv::norm(pads - expected(step.grasp->candidates.front().T_world_tool.translation())), 0.03 * scale)
+      << "the pads lie around the tool's origin";
+  EXPECT_GT(of_colour({0, 220, 255}, nullptr), 100) << "the estimated objects' outlines and labels";
+  const auto& view = step.next_view->plan.candidates[static_cast<std::size_t>(step.next_view->plan.best)];
+  const cv::Point2d marker = expected(view.T_world_camera.translation());
+  cv::Point2d drawn;
+  ASSERT_GT(of_colour({255, 160, 90}, &drawn), 20) << "the next view's marker or arrow";
+  if (marker.x >= 0 && marker.y >= 0 && marker.x < image.cols && marker.y < intrinsics.height) {
+    EXPECT_LT(cv::norm(drawn - marker), 80) << "the marker and its label by the camera's position";
+  }
+  // The legend band holds a swatch of each colour.
+  const cv::Mat band = image.rowRange(intrinsics.height, image.rows);
+  for (const cv::Vec3b& bgr : {cv::Vec3b(60, 60, 230), cv::Vec3b(60, 190, 60), cv::Vec3b(0, 220, 255), cv::Vec3b(255, 80, 255),
+                              cv::Vec3b(255, 230, 0), cv::Vec3b(0, 150, 255), cv::Vec3b(255, 160, 90)}) {
+    int n = 0;
+    for (int r = 0; r < band.rows; ++r)
+      for (int c = 0; c < band.cols; ++c) n += near(band.at<cv::Vec3b>(r, c), bgr);
+    EXPECT_GT(n, 10) << "legend swatch " << bgr;
+  }
 }
 
 TEST(Picker, AFailedGraspIsNotRetriedAndThreeFailuresGiveTheObjectUp) {

@@ -23,8 +23,16 @@ function(binpick_program name)
   install(TARGETS binpick_program_${name} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/binpick)
 endfunction()
 
+# `binpick show`'s page and the three.js it inlines (third_party/three), as C++ strings.
+set(show_assets ${CMAKE_CURRENT_SOURCE_DIR}/show/step_page.html ${PROJECT_SOURCE_DIR}/third_party/three/three.min.js)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp -DNAMESPACE=binpick::cli
+          "-DNAMES=kStepPage;kThreeJs" "-DFILES=${show_assets}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${show_assets} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake VERBATIM)
 binpick_program(vision commands/bench.cpp commands/parts.cpp commands/plan_view.cpp commands/recognize.cpp
-                commands/serve.cpp commands/step.cpp commands/views.cpp)
+                commands/serve.cpp commands/show.cpp commands/step.cpp commands/views.cpp ${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp)
+# (a page template and a minified script: ISO C++'s 64 KiB minimum for string literals is not a limit of GCC or Clang)
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp PROPERTIES COMPILE_OPTIONS "-Wno-overlength-strings")
 binpick_program(eval commands/eval.cpp)
 if(BINPICK_WITH_SIM)
   binpick_program(sim commands/run.cpp commands/simulate.cpp commands/train.cpp)

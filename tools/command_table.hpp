@@ -22,6 +22,7 @@ inline constexpr CommandInfo kCommands[] = {
     {"serve", "binpick-vision", "Picking steps for a robot controller: JSON requests on stdin, answers on stdout"},
     {"plan-view", "binpick-vision",
      "The sensor pose that sees the most of the bin (first trial) or of its occluded cells"},
+    {"show", "binpick-vision", "One step in 3D: a self-contained HTML page of the capture, the objects, the grasp, the next view"},
     {"bench", "binpick-vision", "Time full against incremental recognition of a sequence's frames (medians, ratio)"},
     {"eval", "binpick-eval", "Recognize the frames of a recorded sequence and compare with its ground truth"},
     {"simulate", "binpick-sim", "Drop a pile in the simulated cell, then capture and pick, recording a sequence"},

@@ -131,4 +131,10 @@ void save_step_report(const PickStepResult& result, const std::filesystem::path&
   internal::write_json_file(report_json(result), path);
 }
 
+void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const StepInputs& inputs) {
+  auto j = report_json(result);
+  j["inputs"] = {{"cell", inputs.cell.string()}, {"cloud", inputs.cloud.string()}};
+  internal::write_json_file(j, path);
+}
+
 }  // namespace binpick::pipeline

@@ -374,7 +374,12 @@ void Picker::load(const std::filesystem::path& dir, bool must_exist) {
 void Picker::reset() { impl_->reset(); }
 
 void Picker::save_picture(const PickStepResult& result, const std::filesystem::path& path) const {
-  save_step_picture(result, impl_->cell.bin, impl_->estimator.database().model_points(), path);
+  const auto& cell = impl_->cell;
+  StepPictureParams params;
+  params.width = cell.sensor.camera.intrinsics.width;
+  params.height = cell.sensor.camera.intrinsics.height;
+  params.gripper = cell.gripper.geometry;
+  save_step_picture(result, cell.bin, impl_->estimator.database().model_points(), path, params);
 }
 
 int Picker::steps() const { return impl_->state.steps; }

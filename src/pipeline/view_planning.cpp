@@ -8,6 +8,7 @@
 #include "binpick/error.hpp"
 #include "binpick/robot/srdf.hpp"
 #include "internal/json.hpp"
+#include "top_view.hpp"
 #include "write_png.hpp"
 
 namespace binpick::pipeline {
@@ -118,42 +119,56 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
 
 void save_view_picture(const planning::ViewPlan& plan, const geometry::Bin& bin, const planning::OccupancyMap* map,
                        const std::filesystem::path& path) {
-  // Bin frame, x right and y up; 500 px per metre over the bin and 0.6 m around it.
+  // 500 px per metre over the bin and 0.6 m around it (where the candidates lie).
   const double scale = 500, margin = 0.6;
-  const double width = bin.inner_size.x() + 2 * margin, height = bin.inner_size.y() + 2 * margin;
-  cv::Mat image(static_cast<int>(height * scale), static_cast<int>(width * scale), CV_8UC3, cv::Scalar(30, 30, 30));
+  detail::TopView view(bin, static_cast<int>((bin.inner_size.x() + 2 * margin) * scale),
+                       static_cast<int>((bin.inner_size.y() + 2 * margin) * scale), margin);
+  const cv::Scalar occupied(150, 150, 150), occluded(40, 40, 200), revealed(60, 200, 60), rejected(110, 110, 110),
+      chosen(0, 255, 255);
+  const auto score_colour = [](double t) { return cv::Scalar(255 * (1 - t), 220 * t, 255 * t); };  // blue -> yellow (BGR)
   const Pose T_bin_world = bin.T_world_bin.inverse();
-  const auto pixel = [&](const Vec3& p_world) {
-    const Vec3 q = T_bin_world * p_world;
-    return cv::Point(static_cast<int>(std::lround((q.x() + width / 2) * scale)), static_cast<int>(std::lround((height / 2 - q.y()) * scale)));
-  };
   if (map) {
-    const int half = std::max(1, static_cast<int>(map->resolution() * scale / 2));
+    const int side = std::max(1, static_cast<int>(std::lround(map->resolution() * view.pixels_per_metre())));
+    const auto cell = [&](const Vec3& c, const cv::Scalar& colour) {
+      cv::rectangle(view.image(), cv::Rect(view.point(c) - cv::Point(side / 2, side / 2), cv::Size(side, side)), colour, cv::FILLED);
+    };
     for (const auto& c : map->occupied_cells())  // objects: above the bottom's layer of cells
-      if ((T_bin_world * c).z() > map->resolution()) cv::circle(image, pixel(c), half, cv::Scalar(150, 150, 150), cv::FILLED);
-    for (const auto& c : map->occluded_cells()) cv::circle(image, pixel(c), half, cv::Scalar(40, 40, 200), cv::FILLED);
-    for (const auto& c : plan.revealed_cells) cv::circle(image, pixel(c), half, cv::Scalar(60, 200, 60), cv::FILLED);
+      if ((T_bin_world * c).z() > map->resolution()) cell(c, occupied);
+    for (const auto& c : map->occluded_cells()) cell(c, occluded);
+    for (const auto& c : plan.revealed_cells) cell(c, revealed);
   }
-  const Vec3 h = bin.inner_size / 2;
-  std::vector<cv::Point> outline;
-  for (const auto& corner : {Vec3(-h.x(), -h.y(), 0), Vec3(h.x(), -h.y(), 0), Vec3(h.x(), h.y(), 0), Vec3(-h.x(), h.y(), 0)})
-    outline.push_back(pixel(bin.T_world_bin * corner));
-  cv::polylines(image, outline, true, cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
   double top = 0;
+  int kept = 0;
   for (const auto& c : plan.candidates)
-    if (c.rejection == planning::Rejection::None) top = std::max(top, c.score);
+    if (c.rejection == planning::Rejection::None) top = std::max(top, c.score), ++kept;
   for (const auto& c : plan.candidates) {
-    const cv::Point p = pixel(c.T_world_camera.translation());
+    const cv::Point p = view.point(c.T_world_camera.translation());
     if (c.rejection != planning::Rejection::None) {
-      cv::drawMarker(image, p, cv::Scalar(90, 90, 90), cv::MARKER_CROSS, 8, 1);
+      cv::drawMarker(view.image(), p, rejected, cv::MARKER_CROSS, 8, 1);
       continue;
     }
-    const double t = top > 0 ? c.score / top : 0;  // blue -> yellow (BGR)
-    cv::circle(image, p, 7, cv::Scalar(255 * (1 - t), 220 * t, 255 * t), cv::FILLED, cv::LINE_AA);
+    cv::circle(view.image(), p, 7, score_colour(top > 0 ? c.score / top : 0), cv::FILLED, cv::LINE_AA);
   }
-  if (plan.found()) cv::circle(image, pixel(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera.translation()), 12,
-                               cv::Scalar(0, 255, 255), 2, cv::LINE_AA);
-  detail::write_png(image, path);
+  std::string title = std::to_string(plan.candidates.size()) + " candidate views, " + std::to_string(kept) + " reachable and clear";
+  if (plan.found()) {
+    const auto& best = plan.candidates[static_cast<std::size_t>(plan.best)];
+    cv::circle(view.image(), view.point(best.T_world_camera.translation()), 12, chosen, 2, cv::LINE_AA);
+    char text[96];
+    if (map) std::snprintf(text, sizeof text, "; chosen: %.0f of %d occluded cells revealed", best.score, plan.occluded_cells);
+    else std::snprintf(text, sizeof text, "; chosen: %.0f %% of the bottom visible", 100 * best.score / std::max(1e-12, plan.bottom_area));
+    title += text;
+  } else {
+    title += "; none chosen";
+  }
+  view.draw_frame();
+  using Mark = detail::LegendEntry::Mark;
+  std::vector<detail::LegendEntry> legend{{score_colour(0), "candidate, low score"},
+                                          {score_colour(1), "candidate, high score"},
+                                          {chosen, "chosen", Mark::Ring},
+                                          {rejected, "rejected (IK, collision)", Mark::Cross}};
+  if (map)
+    legend.insert(legend.end(), {{occupied, "objects (occupied)"}, {occluded, "occluded cells"}, {revealed, "revealed by the chosen"}});
+  detail::write_png(view.with_legend({title}, legend), path);
 }
 
 }  // namespace binpick::pipeline

@@ -13,6 +13,7 @@ Command add_eval(CLI::App& app);
 Command add_bench(CLI::App& app);
 Command add_plan_view(CLI::App& app);
 Command add_serve(CLI::App& app);
+Command add_show(CLI::App& app);
 #ifdef BINPICK_WITH_SIM
 Command add_simulate(CLI::App& app);
 Command add_train(CLI::App& app);

@@ -34,7 +34,7 @@ int run_step(const StepOptions& o) {
   const auto result = picker.step(points, capture.T_world_camera, o.picked);
   print_warnings(result.warnings);
   const auto t_files = std::chrono::steady_clock::now();
-  if (o.out) pipeline::save_step_report(result, *o.out);
+  if (o.out) pipeline::save_step_report(result, *o.out, {fs::absolute(o.cell), fs::absolute(o.cloud)});
   if (o.picture) picker.save_picture(result, *o.picture);
   picker.save(o.state);  // last: killed before this, the step reruns the same
   const double files_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_files).count();
@@ -76,7 +76,7 @@ Command add_step(CLI::App& app) {
   add_state_folder_options(cmd, *o, "state folder (created at the first step)");
   cmd->add_option("--cloud", o->cloud, "capture (PCD, camera frame, T_world_camera in VIEWPOINT)")->required();
   cmd->add_option("--out", o->out, "step report (JSON)");
-  cmd->add_option("--picture", o->picture, "top view of the bin (PNG): new points red, merged points green, objects outlined");
+  cmd->add_option("--picture", o->picture, "top view of the bin (PNG) at the sensor's resolution, with a legend: points, detections, grasp, drag, next view");
   cmd->add_option("--camera-pose", o->camera_pose, "JSON file with T_world_camera, instead of VIEWPOINT");
   cmd->add_option("--picked", o->picked,
                   "ids (from the last step's report) of the objects the robot took since: forgotten, so that a thin part's "

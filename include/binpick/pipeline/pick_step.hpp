@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/gripper.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
 #include "binpick/planning/drag.hpp"
 #include "binpick/planning/grasp_selection.hpp"
@@ -52,6 +53,11 @@ struct PickStepResult {
   double total_seconds = 0.0;        ///< Picker::step() from start to end
 };
 
+/// Where a step's input came from (absolute paths): the cell file and the capture.
+struct StepInputs {
+  std::filesystem::path cell, cloud;
+};
+
 /// Depth sensors see a few metres: a capture whose finite coordinates reach beyond 20 is in
 /// millimetres (or another unit), never metres.
 /// @throws InputError naming `source` and `field` for such a capture
@@ -67,18 +73,25 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
 /// with their rejections), and the next view when given (T_world_camera, joints, occluded
 /// cells seen), and the drag when given (no grasp found: the object, the tool's path and the
 /// joints along it, the direction and distance; or why none). Written atomically.
+/// `inputs`, when given, are recorded as the report's `inputs` (for `binpick show`).
+void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const StepInputs& inputs);
 void save_step_report(const PickStepResult& result, const std::filesystem::path& path);
 /// The same document on one line (binpick serve's answer).
 std::string step_report(const PickStepResult& result);
 
 struct StepPictureParams {
-  double cell_size = 0.005;  ///< [m] grid cell of the bin floor
-  int pixels_per_cell = 4;
+  int width = 640, height = 480;     ///< [px] of the view (Picker::save_picture: the capture's)
+  geometry::GripperGeometry gripper;  ///< the chosen grasp's fingers are drawn with it
 };
 
-/// A top view of the bin's grid cells like the paper's Fig. 7: cells holding newly captured
-/// points red, cells holding merged previous points green, detected objects outlined (white:
-/// reused pose, yellow: estimated anew). PNG, written atomically.
+/// A top view of the bin like the paper's Fig. 7, at width x height with a legend band below:
+/// the merged cloud's points (new ones red, merged previous ones green, darker lower), each
+/// detection's outline with its id and score (yellow: estimated anew, white: pose reused,
+/// magenta with "?": ambiguous, its alternatives' centres crossed), the chosen grasp's two
+/// fingers and approach, a drag's arrow, where the next view's camera is (an arrow at the
+/// border when outside the view), a scale bar and the bin frame's axes. PNG, written
+/// atomically.
+/// @throws InputError for a view under 64 x 48 pixels
 void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
                        const std::vector<Eigen::Vector3f>& model_points, const std::filesystem::path& path,
                        const StepPictureParams& params = {});

@@ -101,7 +101,8 @@ class Picker {
   /// Forgets every step: the next one recognizes in full.
   void reset();
 
-  /// A step's top view like the paper's Fig. 7 (save_step_picture with this cell's bin and model).
+  /// A step's top view like the paper's Fig. 7 (save_step_picture with this cell's bin, model,
+  /// gripper and the sensor's resolution).
   void save_picture(const PickStepResult& result, const std::filesystem::path& path) const;
 
   int steps() const;

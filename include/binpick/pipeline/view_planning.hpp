@@ -29,7 +29,8 @@ void save_view_plan(const planning::ViewPlan& plan, const planning::RobotPlaceme
 /// A top view of the bin: occupied cells above the bottom grey, occluded cells red and those the
 /// chosen view is predicted to reveal green (when a map is given), the
 /// bin bottom's outline, and each candidate's position as a dot coloured from blue (low score)
-/// to yellow (the best, ringed); rejected candidates as small dark crosses. PNG, atomically.
+/// to yellow (the best, ringed); rejected candidates as small grey crosses; a scale bar, the
+/// bin frame's axes and a legend band with the plan's numbers below. PNG, atomically.
 void save_view_picture(const planning::ViewPlan& plan, const geometry::Bin& bin, const planning::OccupancyMap* map,
                        const std::filesystem::path& path);
 
