@@ -207,8 +207,9 @@ TEST(Faults, KilledStepLeavesTheOldOrTheNewState) {
                                     "--out", report.string()};
   };
   ASSERT_EQ(run_to_completion(step(0)).code, 0);
-  const auto before = snapshot(state);  // the state after frame 0, and its cached view database
-  ASSERT_EQ(before.size(), 2u);
+  const auto before = snapshot(state);  // the state after frame 0, its cached view database and the steps' lock
+  ASSERT_EQ(before.size(), 3u);
+  ASSERT_EQ(before.count("lock"), 1u);
   const auto state_file = binpick::pipeline::step_state_path(state);
   const std::string old_state = before.at("state.bin");
   std::string new_state;

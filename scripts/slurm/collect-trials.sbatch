@@ -2,12 +2,13 @@
 # A Slurm array job of labelled grasp trials: task K of N collects the piles p < PILES with
 # p % N == K (`binpick train --piles PILES --shard K/N --collect-only`) into
 # OUT_DIR/shard_K.jsonl, then records what it collected in OUT_DIR/shard_K.done (shard, shards,
-# piles, seed, the cell file's SHA-256, trials). N is an argument, not the array's size, so
+# piles, seed, count, the cell file's SHA-256, trials). N is an argument, not the array's size, so
 # that one task can be submitted again alone (`sbatch --array=K ... N ...`): a task killed
 # half-way leaves no shard_K.done, and run again it starts its shard over.
 # Submit: sbatch --array=0-3 scripts/slurm/collect-trials.sbatch CELL.yaml PILES SEED 4 OUT_DIR
 # Merge:  scripts/slurm/merge-trials.sh OUT_DIR 4 MODEL.json CELL.yaml   (checks every shard)
-# Environment: BINPICK (default: binpick on PATH).
+# Environment: BINPICK (default: binpick on PATH); COUNT: objects per pile (default: binpick
+# train's).
 #SBATCH --job-name=binpick-trials
 #SBATCH --cpus-per-task=2
 #SBATCH --output=binpick-trials-%A_%a.log
@@ -25,12 +26,13 @@ bin=${BINPICK:-$(command -v binpick || true)}
 mkdir -p "$out"
 partial="$out/shard_$k.partial.jsonl"
 rm -f "$partial" "$out/shard_$k.jsonl" "$out/shard_$k.done"
-"$bin" train --cell "$cell" --piles "$piles" --shard "$k/$n" --seed "$seed" --collect-only \
+count=${COUNT:-}
+"$bin" train --cell "$cell" --piles "$piles" --shard "$k/$n" --seed "$seed" ${count:+--count "$count"} --collect-only \
   --trials-file "$partial" --threads "${SLURM_CPUS_PER_TASK:-2}"
 [[ -f $partial ]] || : >"$partial"  # piles whose grasps found no trial
 trials=$(wc -l <"$partial")
 mv "$partial" "$out/shard_$k.jsonl"
 # The record last (written, then renamed): a shard without it did not finish.
-printf 'shard=%s\nshards=%s\npiles=%s\nseed=%s\ncell_sha256=%s\ntrials=%s\n' "$k" "$n" "$piles" "$seed" \
-  "$(sha256sum <"$cell" | cut -d' ' -f1)" "$trials" >"$out/shard_$k.done.tmp"
+printf 'shard=%s\nshards=%s\npiles=%s\nseed=%s\ncount=%s\ncell_sha256=%s\ntrials=%s\n' "$k" "$n" "$piles" "$seed" \
+  "${count:-default}" "$(sha256sum <"$cell" | cut -d' ' -f1)" "$trials" >"$out/shard_$k.done.tmp"
 mv "$out/shard_$k.done.tmp" "$out/shard_$k.done"

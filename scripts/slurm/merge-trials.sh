@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Merges the N shards of collect-trials.sbatch into OUT_DIR/trials.jsonl and trains the model
 # on it. Every shard K < N must have finished (OUT_DIR/shard_K.done), and their records must
-# agree: collected as N shards of the same piles, with the same seed, from this cell file (its
-# SHA-256), each holding the trials its record counts. A shard of another N in OUT_DIR is an
+# agree: collected as N shards of the same piles, with the same seed and pile size, from this
+# cell file (its SHA-256), each holding the trials its record counts. A shard of another N in OUT_DIR is an
 # error too. Exit 2 naming the shard for any of these; `binpick train` rejects a trial that
 # appears twice.
 # Usage: scripts/slurm/merge-trials.sh OUT_DIR N MODEL.json CELL.yaml
@@ -16,7 +16,7 @@ fail() { echo "merge-trials: $*" >&2; exit 2; }
 [[ -f $cell ]] || fail "$cell: cell file not found"
 field() { sed -n "s/^$2=//p" "$1"; }  # a record's value
 cell_sha256=$(sha256sum <"$cell" | cut -d' ' -f1)
-piles='' seed=''
+piles='' seed='' count=''
 shards=()
 for ((k = 0; k < n; ++k)); do
   record="$out/shard_$k.done"
@@ -26,7 +26,8 @@ for ((k = 0; k < n; ++k)); do
   [[ $(field "$record" cell_sha256) == "$cell_sha256" ]] || fail "$record: cell_sha256: collected with another cell file than $cell"
   [[ -z $piles || $(field "$record" piles) == "$piles" ]] || fail "$record: piles: $(field "$record" piles), shard 0 has $piles"
   [[ -z $seed || $(field "$record" seed) == "$seed" ]] || fail "$record: seed: $(field "$record" seed), shard 0 has $seed"
-  piles=$(field "$record" piles) seed=$(field "$record" seed)
+  [[ -z $count || $(field "$record" count) == "$count" ]] || fail "$record: count: $(field "$record" count), shard 0 has $count"
+  piles=$(field "$record" piles) seed=$(field "$record" seed) count=$(field "$record" count)
   lines=$(wc -l <"$out/shard_$k.jsonl")
   [[ $lines == "$(field "$record" trials)" ]] || fail "$out/shard_$k.jsonl: holds $lines trials, its record $(field "$record" trials)"
   shards+=("$out/shard_$k.jsonl")

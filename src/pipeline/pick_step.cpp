@@ -127,13 +127,9 @@ internal::Json report_json(const PickStepResult& r) {
 
 std::string step_report(const PickStepResult& result) { return report_json(result).dump(); }
 
-void save_step_report(const PickStepResult& result, const std::filesystem::path& path) {
-  internal::write_json_file(report_json(result), path);
-}
-
 void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const StepInputs& inputs) {
   auto j = report_json(result);
-  j["inputs"] = {{"cell", inputs.cell.string()}, {"cloud", inputs.cloud.string()}};
+  if (!inputs.cell.empty() || !inputs.cloud.empty()) j["inputs"] = {{"cell", inputs.cell.string()}, {"cloud", inputs.cloud.string()}};
   internal::write_json_file(j, path);
 }
 

@@ -74,8 +74,7 @@ planning::OccupancyMap occupancy_map(const StepState& state, const geometry::Bin
 /// cells seen), and the drag when given (no grasp found: the object, the tool's path and the
 /// joints along it, the direction and distance; or why none). Written atomically.
 /// `inputs`, when given, are recorded as the report's `inputs` (for `binpick show`).
-void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const StepInputs& inputs);
-void save_step_report(const PickStepResult& result, const std::filesystem::path& path);
+void save_step_report(const PickStepResult& result, const std::filesystem::path& path, const StepInputs& inputs = {});
 /// The same document on one line (binpick serve's answer).
 std::string step_report(const PickStepResult& result);
 
