@@ -86,6 +86,47 @@ TEST(CellConfig, DefaultCellLoadsWithItsValues) {
   EXPECT_EQ(model.collision.size(), 2u);
 }
 
+// default.yaml's optional blocks say "the values shown are the defaults": they are the
+// structs' defaults, but for what a line marks "(default ...)".
+TEST(CellConfig, TheDefaultCellShowsTheDefaults) {
+  const auto cell = bio::load_cell_config(kDefaultCell);
+  const bio::GraspSelectionConfig g;
+  EXPECT_EQ(cell.grasp_selection.without_model, g.without_model);
+  EXPECT_EQ(cell.grasp_selection.min_probability, g.min_probability);
+  EXPECT_EQ(cell.grasp_selection.max_approach_deg, 75.0);  // "(default 60)"
+  EXPECT_EQ(g.max_approach_deg, 60.0);
+  EXPECT_EQ(cell.grasp_selection.weight_probability, g.weight_probability);
+  EXPECT_EQ(cell.grasp_selection.weight_height, g.weight_height);
+  EXPECT_EQ(cell.grasp_selection.weight_verticality, g.weight_verticality);
+  EXPECT_EQ(cell.grasp_selection.weight_clearance, g.weight_clearance);
+  const bio::RecognitionConfig r;
+  EXPECT_EQ(cell.recognition.segmenter, r.segmenter);
+  EXPECT_EQ(cell.recognition.hypotheses, r.hypotheses);
+  EXPECT_EQ(cell.recognition.keep_flat_parts, r.keep_flat_parts);
+  EXPECT_EQ(cell.recognition.min_inlier_ratio, r.min_inlier_ratio);
+  EXPECT_EQ(cell.recognition.merge_min_distance, r.merge_min_distance);
+  EXPECT_EQ(cell.recognition.merge_threshold, r.merge_threshold);
+  EXPECT_EQ(cell.recognition.reuse_fraction, r.reuse_fraction);
+  const bio::ViewPlanningConfig v;
+  EXPECT_EQ(cell.view_planning.faces, v.faces);
+  EXPECT_EQ(cell.view_planning.distances, v.distances);
+  EXPECT_EQ(cell.view_planning.rolls_deg, v.rolls_deg);
+  EXPECT_EQ(cell.view_planning.neighbours, v.neighbours);
+  EXPECT_EQ(cell.view_planning.neighbour_deg, v.neighbour_deg);
+  EXPECT_EQ(cell.view_planning.min_object_share, v.min_object_share);
+  EXPECT_EQ(cell.view_planning.switch_gain, v.switch_gain);
+  EXPECT_EQ(cell.view_planning.switch_cells, v.switch_cells);
+  EXPECT_EQ(cell.view_planning.min_height, v.min_height);
+  EXPECT_EQ(cell.view_planning.occupancy_resolution, v.occupancy_resolution);
+  const bio::GripperConfig k;
+  for (const auto& length : binpick::geometry::kGripperLengths)
+    if (std::string(length.name) != "min_opening") {  // not in the file
+      EXPECT_EQ(cell.gripper.geometry.*length.member, k.geometry.*length.member) << length.name;
+    }
+  EXPECT_EQ(cell.gripper.grip_force, k.grip_force);
+  EXPECT_EQ(cell.gripper.closing_speed, k.closing_speed);
+}
+
 TEST(CellConfig, SaveLoadRoundTrip) {
   const binpick::test::TempDir dir;
   auto cell = bio::load_cell_config(kDefaultCell);

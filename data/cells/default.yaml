@@ -47,7 +47,7 @@ gripper:                     # optional block; the values shown are the defaults
 grasp_selection:             # optional block; the values shown are the defaults
   without_model: highest     # ranking without a model: the highest object first (the paper's baseline), or clear_fingers_first
   min_probability: 0.5       # grasps the discriminator predicts below this are not taken
-  max_approach_deg: 75       # approaches further than this from straight down are not tried
+  max_approach_deg: 75       # (default 60) approaches further than this from straight down are not tried
   weight_probability: 1.0    # index = sum of weight x term (README: "Grasp selection")
   weight_height: 0.5
   weight_verticality: 0.3
