@@ -358,12 +358,11 @@ TEST(CellConfig, BadInputsNameFileAndField) {
   expect_cell_error(edited_cell(dir, "part: l_bracket", "mesh: nowhere.stl"), "object.mesh");
   expect_cell_error(edited_cell(dir, "part: l_bracket", "part: l_bracket\n  mesh: x.stl"), "object");
   expect_cell_error(edited_cell(dir, "  symmetric: false", "  symmetric: maybe"), "object.symmetric");
-  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {segmenter: watershed}"),
-                    "recognition.segmenter");
-  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {hypotheses: sift}"),
-                    "recognition.hypotheses");
-  expect_cell_error(edited_cell(dir, "format_version: 1", "format_version: 1\nrecognition: {min_inlier_ratio: 2}"),
-                    "recognition.min_inlier_ratio");
+  expect_cell_error(edited_cell(dir, "  segmenter: region_growing", "  segmenter: watershed"), "recognition.segmenter");
+  expect_cell_error(edited_cell(dir, "  hypotheses: cvfh+ppf", "  hypotheses: sift"), "recognition.hypotheses");
+  expect_cell_error(edited_cell(dir, "  min_inlier_ratio: 0.7", "  min_inlier_ratio: 2"), "recognition.min_inlier_ratio");
+  // A key given twice: yaml-cpp would keep one silently.
+  expect_cell_error(edited_cell(dir, "  wall_thickness: 0.01", "  wall_thickness: 0.01\n  wall_thickness: 0.02"), "bin.wall_thickness");
 }
 
 // binpick's PNG encoder against OpenCV's decoder (the reference): every pixel, every channel.

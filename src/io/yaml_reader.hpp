@@ -22,9 +22,11 @@ class YamlMap {
   YamlMap(YAML::Node node, std::string source, std::string path, const std::set<std::string>& keys)
       : node_(std::move(node)), source_(std::move(source)), path_(std::move(path)) {
     if (!node_.IsMap()) fail("", "must be a map of fields");
+    std::set<std::string> seen;
     for (const auto& kv : node_) {
       if (!kv.first.IsScalar()) fail("", "has a key that is not a name");
       const auto key = kv.first.as<std::string>();
+      if (!seen.insert(key).second) fail(key, "given twice (YAML keeps one of them: which one did you mean?)");
       if (!keys.count(key)) {
         std::string known;
         for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k;
