@@ -32,7 +32,7 @@ if(BINPICK_BUILD_TESTS)
   # README's loop example, from its own file, on a fresh state.
   add_test(NAME Python.LoopExampleRunsAsWritten
            COMMAND sh -c "rm -rf \"$1\" && exec \"$0\" \"$2\" \"$3\" \"$1\"" ${Python3_EXECUTABLE}
-                   ${CMAKE_CURRENT_BINARY_DIR}/example_state ${PROJECT_SOURCE_DIR}/docs/examples/picker_step.py ${PROJECT_SOURCE_DIR}/data)
+                   ${CMAKE_CURRENT_BINARY_DIR}/example_state ${PROJECT_SOURCE_DIR}/examples/picker_step.py ${PROJECT_SOURCE_DIR}/data)
   set_tests_properties(Python.LoopExampleRunsAsWritten PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python"
                        PASS_REGULAR_EXPRESSION "step 0: [1-9][0-9]* objects; grasp object.*step 3: ")
 endif()

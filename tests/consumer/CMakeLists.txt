@@ -5,7 +5,7 @@ find_package(binpick 0.1 REQUIRED)  # the core component (with io)
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE binpick::binpick)
 # README's C++ example, from its own file.
-add_executable(picker_step ${CMAKE_CURRENT_SOURCE_DIR}/../../docs/examples/picker_step.cpp)
+add_executable(picker_step ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/picker_step.cpp)
 target_link_libraries(picker_step PRIVATE binpick::binpick)
 if(binpick_WITH_SIM)
   find_package(binpick 0.1 REQUIRED COMPONENTS sim)

@@ -27,6 +27,6 @@ execute_process(COMMAND ${WORK_DIR}/build/picker_step ${WORK_DIR}/prefix/share/b
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out)
 message(STATUS "picker_step:\n${out}")
 if(rc OR NOT out MATCHES "step 0: [1-9][0-9]* objects; grasp object" OR NOT out MATCHES "step 3: ")
-  message(FATAL_ERROR "README's C++ example (docs/examples/picker_step.cpp) failed: ${rc}")
+  message(FATAL_ERROR "README's C++ example (examples/picker_step.cpp) failed: ${rc}")
 endif()
 build_and_run(${SOURCE_DIR}/io_only ${WORK_DIR}/io_only io_consumer)

@@ -1,10 +1,10 @@
-# ctest driver: README holds each example of docs/examples as its file does, so that what the
+# ctest driver: README holds each program of examples/ as its file does, so that what the
 # tests build and run is what README shows. Variable: SOURCE_DIR.
 file(READ ${SOURCE_DIR}/README.md readme)
 foreach(example picker_step.cpp picker_step.py)
-  file(READ ${SOURCE_DIR}/docs/examples/${example} text)
+  file(READ ${SOURCE_DIR}/examples/${example} text)
   string(FIND "${readme}" "${text}" at)
   if(at EQUAL -1)
-    message(FATAL_ERROR "README.md does not hold docs/examples/${example} as the file has it: copy the file into its code block")
+    message(FATAL_ERROR "README.md does not hold examples/${example} as the file has it: copy the file into its code block")
   endif()
 endforeach()

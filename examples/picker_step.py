@@ -1,7 +1,7 @@
 """A cell controller's picking loop from Python (README, "From Python"); the tests run it on
 the demo's captures.
 
-    PYTHONPATH=build/python python3 docs/examples/picker_step.py DATA_DIR STATE_DIR
+    PYTHONPATH=build/python python3 examples/picker_step.py DATA_DIR STATE_DIR
 """
 import sys
 
