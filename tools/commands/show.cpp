@@ -28,7 +28,7 @@ struct ShowOptions {
   int max_points = 120000;
 };
 
-// Millimetre-rounded numbers keep the page small.
+// Numbers rounded to 0.1 mm keep the page small.
 double rounded(double v) { return std::round(v * 1e4) / 1e4; }
 
 Json rows(const Pose& T) {
