@@ -31,12 +31,13 @@ std::string length_label(double metres) {
 
 TopView::TopView(const geometry::Bin& bin, int width, int height, double margin)
     : bin_(bin),
+      T_bin_world_(bin.T_world_bin.inverse()),
       scale_(std::min(width / (bin.inner_size.x() + 2 * margin), height / (bin.inner_size.y() + 2 * margin))),
       centre_(width / 2.0, height / 2.0),
       image_(height, width, CV_8UC3, cv::Scalar(30, 30, 30)) {}
 
 cv::Point2d TopView::pixel(const Vec3& p_world) const {
-  const Vec3 q = bin_.T_world_bin.inverse() * p_world;
+  const Vec3 q = T_bin_world_ * p_world;
   return {centre_.x + q.x() * scale_, centre_.y - q.y() * scale_};
 }
 

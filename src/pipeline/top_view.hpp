@@ -43,6 +43,7 @@ class TopView {
 
  private:
   geometry::Bin bin_;
+  Pose T_bin_world_;
   double scale_ = 1;  // [px / m]
   cv::Point2d centre_;
   cv::Mat image_;
