@@ -20,6 +20,7 @@
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/pcd_io.hpp"
+#include "binpick/render/depth_camera.hpp"
 #include "../src/perception/neighbor_search.hpp"
 #include "real_scan.hpp"
 #include "test_paths.hpp"

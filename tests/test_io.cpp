@@ -12,6 +12,7 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/atomic_file.hpp"
+#include "binpick/geometry/sensor_profiles.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/detections_io.hpp"
 #include "binpick/io/mesh_io.hpp"
@@ -169,7 +170,7 @@ TEST(CellConfig, SensorModelGivesItsProfileWhichTheFieldsOverride) {
   const std::string sensor = block.substr(from, to - from);
   const auto cell = bio::load_cell_config(edited_cell(
       dir, sensor, "  model: time_of_flight\n  pose: {xyz: [0, 0, 0.70], rpy_deg: [180, 0, 0]}\n  noise: {multipath_bias: 0.004}\n"));
-  const auto profile = binpick::render::sensor_profile("time_of_flight");
+  const auto profile = binpick::geometry::sensor_profile("time_of_flight");
   EXPECT_EQ(cell.sensor.model, "time_of_flight");
   EXPECT_EQ(cell.sensor.camera.intrinsics.height, profile.intrinsics.height);
   EXPECT_EQ(cell.sensor.camera.min_range, profile.min_range);

@@ -34,8 +34,8 @@ bg::Bin bin(double depth) {
   return b;
 }
 
-binpick::render::DepthCameraParams kinect() {
-  binpick::render::DepthCameraParams c;
+binpick::geometry::DepthCameraParams kinect() {
+  binpick::geometry::DepthCameraParams c;
   c.min_range = 0.3;
   c.max_range = 2.0;
   return c;

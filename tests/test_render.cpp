@@ -7,7 +7,7 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/render/depth_camera.hpp"
-#include "binpick/render/sensor_profiles.hpp"
+#include "binpick/geometry/sensor_profiles.hpp"
 
 namespace bg = binpick::geometry;
 namespace br = binpick::render;
@@ -23,8 +23,8 @@ void add_wall(br::RayCaster& scene, double z, int id) {
   scene.add(bg::box_mesh({5, 5, 0.01}), translation(0, 0, z + 0.01), id);
 }
 
-br::DepthCameraParams ideal_params() {
-  br::DepthCameraParams p;
+binpick::geometry::DepthCameraParams ideal_params() {
+  binpick::geometry::DepthCameraParams p;
   p.noise.enabled = false;
   return p;
 }
@@ -137,7 +137,7 @@ TEST_P(AxialNoiseTest, StandardDeviationMatchesSigmaZ) {
   br::RayCaster scene;
   add_wall(scene, z, 1);
   scene.commit();
-  br::DepthCameraParams p;
+  binpick::geometry::DepthCameraParams p;
   p.noise.lateral_px = 0.0;  // a fronto-parallel plane: lateral noise would not change z anyway
   p.noise.disparity_step_px = 0.0;
   const br::DepthCamera camera(p);
@@ -165,7 +165,7 @@ TEST(DepthCamera, DisparityQuantizationGivesDiscreteDepths) {
   br::RayCaster scene;
   add_wall(scene, 1.0, 1);
   scene.commit();
-  br::DepthCameraParams p;
+  binpick::geometry::DepthCameraParams p;
   p.noise.lateral_px = 0.0;
   p.noise.axial_a = p.noise.axial_b = 0.0;
   const br::DepthCamera camera(p);
@@ -186,7 +186,7 @@ TEST(DepthCamera, ProjectorShadowMatchesBruteForce) {
   scene.add(bg::box_mesh(box.sizes() / 2), translation(0, 0, 0.6), 2);
   add_wall(scene, 1.0, 1);
   scene.commit();
-  br::DepthCameraParams p;
+  binpick::geometry::DepthCameraParams p;
   p.noise.lateral_px = 0.0;
   p.noise.axial_a = p.noise.axial_b = 0.0;
   p.noise.disparity_step_px = 0.0;
@@ -207,8 +207,8 @@ TEST(DepthCamera, ProjectorShadowMatchesBruteForce) {
 }
 
 // A sensor with only the artefact under test: no depth noise, no lateral noise, no shadow.
-br::DepthCameraParams artefact_only() {
-  br::DepthCameraParams p;
+binpick::geometry::DepthCameraParams artefact_only() {
+  binpick::geometry::DepthCameraParams p;
   p.noise.lateral_px = 0;
   p.noise.axial_a = p.noise.axial_b = 0;
   p.noise.disparity_step_px = 0;
@@ -305,23 +305,23 @@ TEST(DepthCamera, MultipathMakesSurfacesNearAWallFarther) {
 }
 
 TEST(SensorProfiles, EachProfileIsAValidCameraOfItsKind) {
-  for (const auto& model : br::sensor_models()) {
-    const auto p = br::sensor_profile(model);
+  for (const auto& model : binpick::geometry::sensor_models()) {
+    const auto p = binpick::geometry::sensor_profile(model);
     EXPECT_NO_THROW(br::DepthCamera{p}) << model;
   }
-  EXPECT_EQ(br::sensor_profile("kinect").intrinsics.width, br::DepthCameraParams{}.intrinsics.width);
-  const auto industrial = br::sensor_profile("industrial_structured_light");
+  EXPECT_EQ(binpick::geometry::sensor_profile("kinect").intrinsics.width, binpick::geometry::DepthCameraParams{}.intrinsics.width);
+  const auto industrial = binpick::geometry::sensor_profile("industrial_structured_light");
   EXPECT_GE(industrial.intrinsics.width * industrial.intrinsics.height, 2'000'000);
-  EXPECT_LT(br::axial_sigma(industrial.noise, 0.7), 0.0005);  // sub-millimetre at the bin
+  EXPECT_LT(binpick::geometry::axial_sigma(industrial.noise, 0.7), 0.0005);  // sub-millimetre at the bin
   // Active stereo: sigma = z^2 sigma_d / (f B), 4 times as large at twice the depth.
-  const auto stereo = br::sensor_profile("active_stereo");
-  EXPECT_NEAR(br::axial_sigma(stereo.noise, 1.0), 0.08 / (430.0 * 0.05), 1e-9);
-  EXPECT_NEAR(br::axial_sigma(stereo.noise, 1.4) / br::axial_sigma(stereo.noise, 0.7), 4.0, 1e-9);
-  const auto tof = br::sensor_profile("time_of_flight");
+  const auto stereo = binpick::geometry::sensor_profile("active_stereo");
+  EXPECT_NEAR(binpick::geometry::axial_sigma(stereo.noise, 1.0), 0.08 / (430.0 * 0.05), 1e-9);
+  EXPECT_NEAR(binpick::geometry::axial_sigma(stereo.noise, 1.4) / binpick::geometry::axial_sigma(stereo.noise, 0.7), 4.0, 1e-9);
+  const auto tof = binpick::geometry::sensor_profile("time_of_flight");
   EXPECT_FALSE(tof.noise.projector_shadow);
   EXPECT_GT(tof.noise.multipath_bias, 0);
   try {
-    br::sensor_profile("lidar");
+    binpick::geometry::sensor_profile("lidar");
     ADD_FAILURE() << "no error";
   } catch (const binpick::InputError& e) {
     EXPECT_EQ(e.field(), "sensor.model");
@@ -334,7 +334,7 @@ TEST(DepthCamera, SameSeedSameFrameForAnyThreadCount) {
   scene.add(bg::box_mesh({0.1, 0.1, 0.1}), translation(0.05, 0, 0.8), 2);
   add_wall(scene, 1.1, 1);
   scene.commit();
-  br::DepthCameraParams p;
+  binpick::geometry::DepthCameraParams p;
   p.num_threads = 1;
   p.noise.flying_pixel_share = 0.3;  // every artefact on
   p.noise.multipath_bias = 0.004;
@@ -355,7 +355,7 @@ TEST(DepthCamera, SameSeedSameFrameForAnyThreadCount) {
 }
 
 TEST(DepthCamera, RejectsBadParameters) {
-  br::DepthCameraParams p;
+  binpick::geometry::DepthCameraParams p;
   p.intrinsics.width = 0;
   EXPECT_THROW(br::DepthCamera{p}, binpick::InputError);
   p = {};

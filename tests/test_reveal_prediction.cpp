@@ -67,7 +67,7 @@ struct Comparison {
 };
 
 // A first capture from straight above, then every icosahedron view at 0.65 m above the bottom.
-Comparison compare(const br::DepthCameraParams& params, double ray_spacing) {
+Comparison compare(const binpick::geometry::DepthCameraParams& params, double ray_spacing) {
   const auto b = bin();
   const auto objects = blocks();
   const auto scene = true_scene(b, objects);
@@ -104,7 +104,7 @@ double relative_error(const std::vector<double>& predicted, const std::vector<do
 }  // namespace
 
 TEST(RevealPredictor, MatchesWhatACaptureFromEachViewReveals) {
-  br::DepthCameraParams ideal;
+  binpick::geometry::DepthCameraParams ideal;
   ideal.noise.enabled = false;
   const auto c = compare(ideal, 0.25);
   ASSERT_GE(c.actual.size(), 8u);
@@ -117,7 +117,7 @@ TEST(RevealPredictor, MatchesWhatACaptureFromEachViewReveals) {
 }
 
 TEST(RevealPredictor, TheDefaultRaySpacingAndTheProjectorShadowKeepTheRanking) {
-  br::DepthCameraParams sensor;  // the noise model: depth noise, quantization, projector shadow
+  binpick::geometry::DepthCameraParams sensor;  // the noise model: depth noise, quantization, projector shadow
   const auto c = compare(sensor, bpl::RevealPredictionParams{}.ray_spacing);
   // The noisy capture's points spread over more cells than one deviation each way covers
   // (measured 0.17 off); the ranking holds (measured 1.0).

@@ -231,7 +231,7 @@ std::string error_field(const std::function<void()>& f) {
   return "(no error)";
 }
 
-br::ExtraFrame frame(const std::string& name, const std::string& parent, const Vec3& xyz, double yaw = 0) {
+binpick::geometry::FixedFrame frame(const std::string& name, const std::string& parent, const Vec3& xyz, double yaw = 0) {
   return {name, parent, Pose(Eigen::Translation3d(xyz) * Eigen::AngleAxisd(yaw, Vec3::UnitZ()))};
 }
 }  // namespace

@@ -167,7 +167,7 @@ TEST(PoseMetrics, KnownErrorsUnderTheSymmetryGroup) {
   shifted.translation() = Vec3(0.005, 0, 0.6);
   EXPECT_NEAR(bp::add_symmetric_error(points, shifted, level, group).error, 0.005, 1e-9);
   EXPECT_NEAR(bp::mssd_error(box.vertices, shifted, level, group), 0.005, 1e-9);
-  const binpick::render::Intrinsics k;
+  const binpick::geometry::Intrinsics k;
   EXPECT_NEAR(bp::mspd_error(box.vertices, k, shifted, level, group), k.fx * 0.005 / (0.6 - 0.01), 1e-6);
 }
 

@@ -6,6 +6,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/geometry/sensor_profiles.hpp"
 #include "binpick/io/atomic_file.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "yaml_reader.hpp"
@@ -15,8 +16,8 @@ namespace {
 
 using detail::YamlMap;
 
-render::Intrinsics read_intrinsics(const YamlMap& m) {
-  render::Intrinsics k;
+geometry::Intrinsics read_intrinsics(const YamlMap& m) {
+  geometry::Intrinsics k;
   k.width = m.integer("width");
   k.height = m.integer("height");
   if (k.width <= 0 || k.width > 8192) m.fail("width", "must be in [1, 8192]");
@@ -28,7 +29,7 @@ render::Intrinsics read_intrinsics(const YamlMap& m) {
   return k;
 }
 
-render::NoiseParams read_noise(const YamlMap& m, render::NoiseParams n) {
+geometry::NoiseParams read_noise(const YamlMap& m, geometry::NoiseParams n) {
   n.enabled = m.boolean("enabled", n.enabled);
   n.axial_a = m.non_negative("axial_a", n.axial_a);
   n.axial_b = m.non_negative("axial_b", n.axial_b);
@@ -53,13 +54,13 @@ SensorConfig read_sensor(const YamlMap& m) {
   SensorConfig s;
   // A named model gives the intrinsics, ranges and noise, which the fields given override.
   s.model = m.string("model", s.model);
-  const auto& known = render::sensor_models();
+  const auto& known = geometry::sensor_models();
   if (std::find(known.begin(), known.end(), s.model) == known.end()) {
     std::string names;
     for (const auto& name : known) names += (names.empty() ? "" : ", ") + name;
     m.fail("model", "unknown sensor model '" + s.model + "' (known: " + names + ")");
   }
-  s.camera = render::sensor_profile(s.model);
+  s.camera = geometry::sensor_profile(s.model);
   const bool named = m.has("model");
   if (!named || m.has("intrinsics"))
     s.camera.intrinsics = read_intrinsics(m.map("intrinsics", {"width", "height", "fx", "fy", "cx", "cy"}));

@@ -95,7 +95,7 @@ PclReferenceParams reference_params_like(const EstimatorParams& estimator, const
 
 struct PclReferenceEstimator::Impl {
   ViewDatabase db;
-  render::Intrinsics intrinsics;
+  geometry::Intrinsics intrinsics;
   PclReferenceParams params;
   XyzCloud::Ptr model;       // ICP target, object frame
   std::shared_ptr<Tree> model_tree;
@@ -242,7 +242,7 @@ struct PclReferenceEstimator::Impl {
   }
 };
 
-PclReferenceEstimator::PclReferenceEstimator(ViewDatabase database, render::Intrinsics intrinsics, PclReferenceParams params)
+PclReferenceEstimator::PclReferenceEstimator(ViewDatabase database, geometry::Intrinsics intrinsics, PclReferenceParams params)
     : impl_(std::make_unique<Impl>()) {
   const auto& p = params;
   if (p.nearest_views < 1 || p.max_rolls < 1 || p.icp_iterations < 0 || !(p.icp_max_distance > 0) || !(p.resolution > 0) ||

@@ -66,7 +66,7 @@ double mssd_error(const std::vector<Vec3>& vertices, const Pose& T_est, const Po
   return best;
 }
 
-double mspd_error(const std::vector<Vec3>& vertices, const render::Intrinsics& k, const Pose& T_camera_est,
+double mspd_error(const std::vector<Vec3>& vertices, const geometry::Intrinsics& k, const Pose& T_camera_est,
                   const Pose& T_camera_truth, const std::vector<Pose>& symmetries) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& S : symmetries) {

@@ -8,6 +8,7 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/perception/segmentation.hpp"
+#include "binpick/render/depth_camera.hpp"
 #include "internal/pcl_cloud.hpp"
 #include "internal/binary_file.hpp"
 #include "binpick/detail/parallel.hpp"
@@ -136,7 +137,7 @@ ViewDatabase ViewDatabase::from_mesh(const geometry::TriangleMesh& mesh, const V
   render::RayCaster scene;
   scene.add(mesh, Pose::Identity(), 0);
   scene.commit();
-  render::DepthCameraParams camera_params;
+  geometry::DepthCameraParams camera_params;
   camera_params.intrinsics = params.intrinsics;
   camera_params.min_range = 0.01;
   camera_params.max_range = params.distance + mesh.diameter();

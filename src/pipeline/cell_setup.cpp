@@ -20,9 +20,8 @@ double bin_distance(const io::CellConfig& cell) {
 
 // The depth noise's standard deviation at the bin bottom [m] (0 without noise).
 double bin_depth_sigma(const io::CellConfig& cell) {
-  const auto& n = cell.sensor.camera.noise;
-  const double z = bin_distance(cell);
-  return n.enabled ? n.axial_a + n.axial_b * (z - n.axial_z0) * (z - n.axial_z0) : 0.0;
+  const auto& noise = cell.sensor.camera.noise;
+  return noise.enabled ? geometry::axial_sigma(noise, bin_distance(cell)) : 0.0;
 }
 
 }  // namespace

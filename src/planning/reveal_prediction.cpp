@@ -82,7 +82,7 @@ struct CellGrid {
 
 struct RevealPredictor::Impl {
   const OccupancyMap* map;
-  render::DepthCameraParams camera;
+  geometry::DepthCameraParams camera;
   RevealPredictionParams params;
   CellGrid grid;
   std::vector<std::uint8_t> occluded;  // per grid cell
@@ -96,7 +96,7 @@ struct RevealPredictor::Impl {
 };
 
 RevealPredictor::RevealPredictor(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world,
-                                 const render::DepthCameraParams& camera, RevealPredictionParams params)
+                                 const geometry::DepthCameraParams& camera, RevealPredictionParams params)
     : impl_(std::make_unique<Impl>()) {
   auto& im = *impl_;
   im.map = &map;
@@ -285,7 +285,7 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
   const auto keep = [&](const Vec3& p, int id) {
     if (const auto kept = map->kept_point(p)) visit(*kept, id);
     if (!noise.enabled) return;
-    const Vec3 along = (p - eye).normalized() * render::axial_sigma(noise, (T_camera_world * p).z());
+    const Vec3 along = (p - eye).normalized() * geometry::axial_sigma(noise, (T_camera_world * p).z());
     for (const Vec3& q : {Vec3(p - along), Vec3(p + along)})
       if (const auto kept = map->kept_point(q)) visit(*kept, id);
   };

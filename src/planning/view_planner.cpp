@@ -36,7 +36,7 @@ Mat3 look_rotation(const Vec3& view, const geometry::Bin& bin, double roll_deg) 
   return R * Eigen::AngleAxisd(roll_deg * M_PI / 180.0, Vec3::UnitZ()).toRotationMatrix();
 }
 
-ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, render::DepthCameraParams camera,
+ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, geometry::DepthCameraParams camera,
                          ViewPlannerParams params)
     : robot_(std::move(robot)), bin_(std::move(bin)), table_(std::move(table)), camera_(camera), params_(std::move(params)) {
   geometry::regular_polyhedron_face_normals(params_.faces);  // throws for an unknown face count

@@ -18,7 +18,7 @@ void require(bool ok, const char* field, const std::string& what) {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // Multipath (time of flight): each measured depth of a row grows with the nearby surface.
-void add_multipath(const NoiseParams& noise, const RayCaster& scene, const std::vector<RayCaster::Ray>& rays,
+void add_multipath(const geometry::NoiseParams& noise, const RayCaster& scene, const std::vector<RayCaster::Ray>& rays,
                                 const std::vector<std::optional<RayCaster::Hit>>& hits, std::vector<internal::Rng>& rngs,
                                 std::vector<double>& depth) {
   const int n = noise.multipath_rays;
@@ -46,7 +46,7 @@ void add_multipath(const NoiseParams& noise, const RayCaster& scene, const std::
 }
 
 // Flying pixels at the depth edges of a frame's depths (-1: none).
-std::vector<double> with_flying_pixels(const DepthCameraParams& params, const std::vector<double>& depth, std::uint64_t seed) {
+std::vector<double> with_flying_pixels(const geometry::DepthCameraParams& params, const std::vector<double>& depth, std::uint64_t seed) {
   const auto& k = params.intrinsics;
   const auto& noise = params.noise;
   std::vector<double> out = depth;
@@ -80,7 +80,7 @@ std::size_t DepthFrame::valid_count() const {
   return n;
 }
 
-DepthCamera::DepthCamera(const DepthCameraParams& params) : params_(params) {
+DepthCamera::DepthCamera(const geometry::DepthCameraParams& params) : params_(params) {
   const auto& k = params.intrinsics;
   require(k.width > 0 && k.height > 0, "intrinsics", "width and height must be > 0");
   require(k.fx > 0 && k.fy > 0 && std::isfinite(k.fx) && std::isfinite(k.fy), "intrinsics", "fx, fy must be > 0");
@@ -98,9 +98,8 @@ DepthCamera::DepthCamera(const DepthCameraParams& params) : params_(params) {
           "multipath_bias must be >= 0, multipath_range > 0, multipath_rays in [1, 64]");
 }
 
-double axial_sigma(const NoiseParams& n, double z) { return n.axial_a + n.axial_b * (z - n.axial_z0) * (z - n.axial_z0); }
 
-double DepthCamera::axial_sigma(double z) const { return render::axial_sigma(params_.noise, z); }
+double DepthCamera::axial_sigma(double z) const { return geometry::axial_sigma(params_.noise, z); }
 
 DepthFrame DepthCamera::render(const RayCaster& scene, const Pose& T_world_camera, std::uint64_t seed) const {
   const auto& k = params_.intrinsics;

@@ -55,7 +55,7 @@ std::uint64_t heap_bytes() {
 }
 
 render::DepthCamera make_camera(const io::CellConfig& cell, bool noise, int threads) {
-  render::DepthCameraParams p = cell.sensor.camera;
+  geometry::DepthCameraParams p = cell.sensor.camera;
   p.num_threads = threads;
   if (!noise) p.noise.enabled = false;
   return render::DepthCamera(p);

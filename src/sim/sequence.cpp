@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 
 // Pixel window holding the projection of every vertex (all in front of the camera).
 render::PixelWindow projected_window(const geometry::TriangleMesh& mesh, const Pose& T_camera_object,
-                                     const render::Intrinsics& k) {
+                                     const geometry::Intrinsics& k) {
   double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
   for (const auto& v : mesh.vertices) {
     const Vec3 p = T_camera_object * v;
@@ -101,11 +101,11 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     throw InputError(cell.source.string(), "bin.inner_size",
                      std::to_string(params.count) + " objects do not fit the bin (capacity " +
                          std::to_string(physics.capacity()) + ")");
-  render::DepthCameraParams camera_params = cell.sensor.camera;
+  geometry::DepthCameraParams camera_params = cell.sensor.camera;
   camera_params.num_threads = params.num_threads;
   if (!params.noise) camera_params.noise.enabled = false;
   const render::DepthCamera camera(camera_params);
-  render::DepthCameraParams ideal_params = camera_params;
+  geometry::DepthCameraParams ideal_params = camera_params;
   ideal_params.noise.enabled = false;
   const render::DepthCamera ideal(ideal_params);
 

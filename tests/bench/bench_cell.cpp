@@ -46,7 +46,7 @@ const PileScene& pile() {
 // 640x480 frame of a bin with 20 objects; arg 0: threads, arg 1: noise on (1) or off (0).
 void BM_RenderFrame(benchmark::State& state) {
   const auto& p = pile();
-  render::DepthCameraParams params = p.cell.sensor.camera;
+  geometry::DepthCameraParams params = p.cell.sensor.camera;
   params.num_threads = static_cast<int>(state.range(0));
   params.noise.enabled = state.range(1) != 0;
   const render::DepthCamera camera(params);

@@ -7,22 +7,22 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "binpick/geometry/camera.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/geometry/fixed_frame.hpp"
 #include "binpick/geometry/gripper.hpp"
 #include "binpick/geometry/object_model.hpp"
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/input_limits.hpp"
-#include "binpick/render/depth_camera.hpp"
-#include "binpick/render/sensor_profiles.hpp"
-#include "binpick/robot/robot_model.hpp"
 
 namespace binpick::io {
 
 /// The depth sensor: its model and where it is.
 struct SensorConfig {
-  std::string model = "kinect";  ///< render::sensor_models(): the profile the camera's fields start from
-  render::DepthCameraParams camera;
+  std::string model = "kinect";  ///< geometry::sensor_models(): the profile the camera's fields start from
+  geometry::DepthCameraParams camera;
   Pose T_world_camera = Pose::Identity();  ///< default capture pose (optical frame)
 };
 
@@ -96,7 +96,7 @@ struct RobotConfig {
   std::vector<std::pair<std::string, std::filesystem::path>> packages;  ///< package:// name -> folder (absolute)
   Pose T_world_base = Pose::Identity();                         ///< the URDF's root link in the world
   /// Frames the URDF lacks, added as it is read (`frames`: the camera's, the tool's)
-  std::vector<robot::ExtraFrame> frames;
+  std::vector<geometry::FixedFrame> frames;
   std::string sensor_link;                                      ///< the depth camera's optical frame
   std::string tool_link;                                        ///< the gripper's tool frame
   std::vector<double> home_deg;                                 ///< [deg or m] start configuration; empty: zero

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "binpick/render/depth_camera.hpp"
+#include "binpick/geometry/camera.hpp"
 
 namespace binpick::io {
 
@@ -52,7 +52,7 @@ struct FrameTruth {
   std::string cloud;   ///< capture file name, relative to the sequence folder
   std::string labels;  ///< per-pixel id file name
   Pose T_world_camera = Pose::Identity();
-  render::Intrinsics intrinsics;
+  geometry::Intrinsics intrinsics;
   std::optional<int> picked_before;  ///< id removed just before this frame
   std::optional<bool> pick_held;     ///< whether the gripper held it (simulation)
   std::vector<int> pick_touched;     ///< neighbours the fingers touched in that pick

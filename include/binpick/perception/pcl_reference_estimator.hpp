@@ -72,7 +72,7 @@ struct PclReferenceResult {
 class PclReferenceEstimator {
  public:
   /// @throws InputError for a database without descriptors or bad parameters
-  PclReferenceEstimator(ViewDatabase database, render::Intrinsics intrinsics, PclReferenceParams params = {});
+  PclReferenceEstimator(ViewDatabase database, geometry::Intrinsics intrinsics, PclReferenceParams params = {});
   ~PclReferenceEstimator();
   PclReferenceEstimator(PclReferenceEstimator&&) noexcept;
   PclReferenceEstimator& operator=(PclReferenceEstimator&&) noexcept;

@@ -10,7 +10,7 @@
 
 #include <Eigen/Core>
 
-#include "binpick/render/depth_camera.hpp"
+#include "binpick/geometry/camera.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::perception {
@@ -38,7 +38,7 @@ double mssd_error(const std::vector<Vec3>& vertices, const Pose& T_est, const Po
 
 /// BOP's Maximum Symmetry-aware Projection Distance: min over S of max over the vertices of
 /// the image distance between their projections [px]; poses in the camera frame.
-double mspd_error(const std::vector<Vec3>& vertices, const render::Intrinsics& intrinsics, const Pose& T_camera_est,
+double mspd_error(const std::vector<Vec3>& vertices, const geometry::Intrinsics& intrinsics, const Pose& T_camera_est,
                   const Pose& T_camera_truth, const std::vector<Pose>& symmetries);
 
 /// Rotation angle between two poses [rad].

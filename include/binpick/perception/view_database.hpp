@@ -13,7 +13,7 @@
 #include "binpick/geometry/triangle_mesh.hpp"
 #include "binpick/perception/global_descriptors.hpp"
 #include "binpick/perception/ppf_matcher.hpp"
-#include "binpick/render/depth_camera.hpp"
+#include "binpick/geometry/camera.hpp"
 
 namespace binpick::perception {
 
@@ -33,9 +33,9 @@ struct RecordedView {
 struct ViewDatabaseParams {
   int icosphere_level = 1;                 ///< level 1: 42 view directions
   double distance = 0.6;                   ///< [m] camera to object centre
-  render::Intrinsics intrinsics;           ///< of the rendering camera (use the cell's)
+  geometry::Intrinsics intrinsics;           ///< of the rendering camera (use the cell's)
   bool noise = false;                      ///< render views with the cell's sensor noise
-  render::NoiseParams noise_model;         ///< used when `noise`
+  geometry::NoiseParams noise_model;         ///< used when `noise`
   std::uint64_t seed = 1;                  ///< noise seed
   double voxel_size = 0.003;               ///< [m] downsampling of the views (descriptors)
   double model_voxel_size = 0.0015;        ///< [m] downsampling of the model points (ICP target)

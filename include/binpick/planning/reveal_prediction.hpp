@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "binpick/geometry/triangle_mesh.hpp"
-#include "binpick/render/depth_camera.hpp"
+#include "binpick/geometry/camera.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::planning {
@@ -45,7 +45,7 @@ class RevealPredictor {
   /// Builds the scene model. `objects_world`: the recognized objects' meshes, world frame.
   /// Refers to `map`, which must outlive it.
   RevealPredictor(const OccupancyMap& map, const std::vector<geometry::TriangleMesh>& objects_world,
-                  const render::DepthCameraParams& camera, RevealPredictionParams params = {});
+                  const geometry::DepthCameraParams& camera, RevealPredictionParams params = {});
   ~RevealPredictor();
   RevealPredictor(RevealPredictor&&) noexcept;
   RevealPredictor& operator=(RevealPredictor&&) noexcept;

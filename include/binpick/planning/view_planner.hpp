@@ -17,7 +17,7 @@
 
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/planning/reveal_prediction.hpp"
-#include "binpick/render/depth_camera.hpp"
+#include "binpick/geometry/camera.hpp"
 #include "binpick/robot/robot_model.hpp"
 #include "binpick/robot/urdf_gripper.hpp"
 #include "binpick/types.hpp"
@@ -112,7 +112,7 @@ class ViewPlanner {
  public:
   /// Runs the filters (IK and collision of every candidate).
   /// @throws InputError for bad parameters, an unknown sensor link or a configuration of the wrong size
-  ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, render::DepthCameraParams camera,
+  ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, geometry::DepthCameraParams camera,
               ViewPlannerParams params = {});
 
   /// The candidates' geometry only (no filters, no score).
@@ -145,7 +145,7 @@ class ViewPlanner {
   RobotPlacement robot_;
   geometry::Bin bin_;
   geometry::Table table_;
-  render::DepthCameraParams camera_;
+  geometry::DepthCameraParams camera_;
   ViewPlannerParams params_;
   std::vector<robot::Obstacle> obstacles_;  ///< cell_obstacles()
   std::vector<int> moving_joints_;          ///< the sensor link's chain

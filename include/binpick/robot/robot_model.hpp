@@ -16,18 +16,12 @@
 
 #include <Eigen/Core>
 
+#include "binpick/geometry/fixed_frame.hpp"
 #include "binpick/geometry/primitive.hpp"
 #include "binpick/io/input_limits.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::robot {
-
-/// A frame the URDF lacks (a camera's optical frame, a tool frame), fixed to one of its links.
-struct ExtraFrame {
-  std::string name;
-  std::string parent;                    ///< a link of the URDF
-  Pose T_parent_frame = Pose::Identity();
-};
 
 struct RobotModelParams {
   /// Where `package://NAME/...` URIs point: NAME -> folder. Other mesh paths are relative to
@@ -39,7 +33,7 @@ struct RobotModelParams {
   std::vector<std::pair<std::string, std::string>> disabled_collisions;
   io::InputLimits limits;  ///< for the URDF and its meshes
   /// Links added to the URDF as it is read, each on a fixed joint `NAME_joint`.
-  std::vector<ExtraFrame> extra_frames;
+  std::vector<geometry::FixedFrame> extra_frames;  ///< frames the URDF lacks, fixed to its links
 };
 
 /// A movable joint (revolute, continuous or prismatic) of the configuration vector. A joint

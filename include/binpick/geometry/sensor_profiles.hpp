@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "binpick/error.hpp"
-#include "binpick/render/depth_camera.hpp"
+#include "binpick/geometry/camera.hpp"
 
-namespace binpick::render {
+namespace binpick::geometry {
 
 /// "kinect" (the defaults: 640 x 480 structured light), "industrial_structured_light" (about
 /// 2 MP, sub-millimetre noise), "active_stereo" (848 x 480, noise growing with the square of
@@ -74,4 +74,4 @@ inline DepthCameraParams sensor_profile(const std::string& model) {
   throw InputError("parameter", "sensor.model", "unknown sensor model '" + model + "' (known: " + known + ")");
 }
 
-}  // namespace binpick::render
+}  // namespace binpick::geometry
