@@ -61,6 +61,10 @@ set_tests_properties(Show.APageRenderedHeadlessDrawsTheStep PROPERTIES SKIP_RETU
 add_test(NAME Docs.ReadmeHoldsTheExamplesAsTheirFilesDo
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/readme_examples.cmake)
 
+# The house's rules: modules include only what docs/architecture.md lets them use.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME Docs.ModulesIncludeOnlyWhatTheyMayUse COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs/layering.py ${PROJECT_SOURCE_DIR})
+
 add_subdirectory(fuzz)
 
 if(BINPICK_BUILD_BENCHMARKS AND BINPICK_WITH_SIM)
