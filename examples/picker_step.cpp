@@ -7,7 +7,6 @@
 #include <vector>
 
 #include <binpick/error.hpp>
-#include <binpick/io/cell_config.hpp>
 #include <binpick/io/pcd_io.hpp>
 #include <binpick/pipeline/cell_setup.hpp>
 #include <binpick/pipeline/picker.hpp>
@@ -18,7 +17,7 @@ int main(int argc, char** argv) try {
     return 2;
   }
   const std::string data = argv[1], state = argv[2];
-  const auto cell = binpick::io::load_cell_config(data + "/cells/default.yaml");
+  const auto cell = binpick::pipeline::load_cell(data + "/cells/default.yaml");  // the gripper from its URDF
   binpick::pipeline::Picker picker(cell, binpick::pipeline::cell_views(cell),
                                    binpick::planning::SweptVolumeDiscriminator::load(data + "/models/part_agnostic.json"));
   picker.load(state);  // resume where a saved Picker stopped (no state there: a fresh start)

@@ -33,7 +33,7 @@ py::object evaluate(const fs::path& sequence, bool incremental, const std::optio
   {
     py::gil_scoped_release release;
     const auto info = io::load_sequence_info(sequence / "sequence.json");
-    const auto cell = io::load_cell_config(sequence / info.cell);
+    const auto cell = pipeline::load_cell(sequence / info.cell);
     auto views = views_path ? perception::ViewDatabase::load(*views_path) : pipeline::cell_views(cell, threads);
     const double diameter = views.object_diameter();
     const perception::CvfhCrhIcpEstimator estimator(std::move(views), pipeline::estimator_params(cell, diameter, threads));

@@ -122,11 +122,11 @@ PYBIND11_MODULE(_binpick, m) {
     }
   });
 
-  py::class_<io::CellConfig>(m, "Cell", "A bin cell: bin, table, sensor, object, robot (a cell YAML file).")
-      .def_property_readonly("source", [](const io::CellConfig& c) { return c.source; })
-      .def_property_readonly("T_world_camera", [](const io::CellConfig& c) { return to_array(c.sensor.T_world_camera); },
+  py::class_<pipeline::Cell>(m, "Cell", "A bin cell: bin, table, sensor, object, robot (a cell YAML file).")
+      .def_property_readonly("source", [](const pipeline::Cell& c) { return c.source; })
+      .def_property_readonly("T_world_camera", [](const pipeline::Cell& c) { return to_array(c.sensor.T_world_camera); },
                              "the cell's fixed sensor pose")
-      .def_property_readonly("has_robot", [](const io::CellConfig& c) { return c.robot.has_value(); });
+      .def_property_readonly("has_robot", [](const pipeline::Cell& c) { return c.robot.has_value(); });
   m.def("load_cell", [](const fs::path& path) { return pipeline::load_cell(path); }, py::arg("path"),
         "The cell of a YAML file. Raises InputError naming the file and field for a bad one.");
 
@@ -148,7 +148,7 @@ PYBIND11_MODULE(_binpick, m) {
       .def_static("load", [](const fs::path& path) { return perception::ViewDatabase::load(path); }, py::arg("path"))
       .def_static(
           "from_cell",
-          [](const io::CellConfig& cell, int threads) {
+          [](const pipeline::Cell& cell, int threads) {
             py::gil_scoped_release release;
             return pipeline::cell_views(cell, threads);
           },
@@ -168,7 +168,7 @@ PYBIND11_MODULE(_binpick, m) {
 
   py::class_<perception::CvfhCrhIcpEstimator>(m, "CvfhCrhIcpEstimator",
                                               "Pose estimation of segments: CVFH + CRH against the view database, then ICP.")
-      .def(py::init([](const io::CellConfig& cell, perception::ViewDatabase views, int threads) {
+      .def(py::init([](const pipeline::Cell& cell, perception::ViewDatabase views, int threads) {
              const double diameter = views.object_diameter();
              return perception::CvfhCrhIcpEstimator(std::move(views), pipeline::estimator_params(cell, diameter, threads));
            }),
@@ -225,11 +225,11 @@ PYBIND11_MODULE(_binpick, m) {
   py::class_<pipeline::Picker>(m, "Picker",
                                "Picking steps in memory: the recognizer (IncrementalRecognizer), the ViewPlanner, the grasp "
                                "selector (SweptVolumeDiscriminator and the index function) and their state.")
-      .def(py::init([](io::CellConfig cell, perception::ViewDatabase views,
+      .def(py::init([](pipeline::Cell cell, perception::ViewDatabase views,
                        std::optional<planning::SweptVolumeDiscriminator> model, int threads, std::optional<std::string> segmenter) {
              pipeline::PickerParams params;
              params.num_threads = threads;
-             params.segmenter = std::move(segmenter);
+             if (segmenter) params.segmenter = perception::segmenter_from_string(*segmenter);
              return pipeline::Picker(std::move(cell), std::move(views), std::move(model), params);
            }),
            py::arg("cell"), py::arg("views"), py::arg("model") = py::none(), py::arg("threads") = 2,
@@ -270,7 +270,7 @@ PYBIND11_MODULE(_binpick, m) {
 
   m.def(
       "simulate",
-      [](const io::CellConfig& cell, const fs::path& out, int count, int picks, std::uint64_t seed, int captures, bool noise,
+      [](const pipeline::Cell& cell, const fs::path& out, int count, int picks, std::uint64_t seed, int captures, bool noise,
          bool planned_views, int threads, bool overwrite) {
         sim::SequenceParams params;
         params.count = count, params.picks = picks, params.seed = seed, params.captures = captures;

@@ -19,7 +19,9 @@ function(binpick_library target export_name)
 endfunction()
 
 binpick_library(binpick_io io
+  params.cpp
   rigid_transform.cpp
+  geometry/camera.cpp
   geometry/cell_geometry.cpp
   geometry/gripper.cpp
   geometry/object_model.cpp
@@ -85,6 +87,7 @@ binpick_library(binpick_core core
   planning/swept_volume_discriminator.cpp
   planning/training_set.cpp
   planning/view_planner.cpp
+  pipeline/cell.cpp
   pipeline/cell_setup.cpp
   pipeline/learning_curve.cpp
   pipeline/pick_step.cpp

@@ -23,6 +23,7 @@
 
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/detections_io.hpp"
 #include "binpick/io/folder_lock.hpp"
 #include "binpick/perception/view_database.hpp"
@@ -823,7 +824,7 @@ TEST(Cli, StepReportsADragWhenAPartInACornerHasNoGrasp) {
   // The default cell's L-bracket alone, 2 mm from both walls of the corner nearest the robot,
   // captured from the cell's sensor: no grasp reaches it, STEP.json says how to drag it.
   const binpick::test::TempDir dir;
-  const auto cell = binpick::io::load_cell_config(kCell);
+  const auto cell = binpick::pipeline::read_cell(kCell);
   const auto object = binpick::io::load_object_model(cell.object);
   const auto box = object.mesh.bounds();
   const double r = 0.5 * std::hypot(box.sizes().x(), box.sizes().y());

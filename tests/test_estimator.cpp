@@ -11,6 +11,7 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/perception/pcl_reference_estimator.hpp"
 #include "binpick/perception/nearest_neighbors.hpp"
@@ -38,8 +39,8 @@ using binpick::Vec3;
 
 namespace {
 
-const binpick::io::CellConfig& cell() {
-  static const auto c = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+const binpick::pipeline::Cell& cell() {
+  static const auto c = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   return c;
 }
 

@@ -15,6 +15,7 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "binpick/planning/grasp_selection.hpp"
 #include "binpick/planning/grasp.hpp"
@@ -535,7 +536,7 @@ struct Cell {
 };
 
 Cell default_cell() {
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   return {binpick::pipeline::robot_placement(cell), cell.bin, cell.table};
 }
 

@@ -28,8 +28,8 @@ using binpick::Vec3;
 
 namespace {
 
-const binpick::io::CellConfig& cell() {
-  static const auto c = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+const binpick::pipeline::Cell& cell() {
+  static const auto c = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   return c;
 }
 
@@ -344,7 +344,7 @@ TEST(IncrementalRecognizer, AThinPartThatWasPickedIsForgottenNotMergedBack) {
 }
 
 // The cell without its robot: recognition and state alone.
-binpick::io::CellConfig cell_without_robot() {
+binpick::pipeline::Cell cell_without_robot() {
   auto c = cell();
   c.robot.reset();
   return c;
@@ -442,7 +442,7 @@ TEST(StepState, RoundTripAndBadStatesAreErrors) {
   EXPECT_THROW(bolts.load(dir.path()), binpick::InputError);
   // ... or another occupancy resolution.
   auto coarse = cell_without_robot();
-  coarse.view_planning.occupancy_resolution *= 2;
+  coarse.occupancy.resolution *= 2;
   binpick::pipeline::Picker other_map(coarse, estimator().database());
   EXPECT_THROW(other_map.load(dir.path()), binpick::InputError);
   EXPECT_EQ(other_map.steps(), 0) << "a state not loaded leaves the Picker as it was";
@@ -490,7 +490,7 @@ TEST(Picker, ViewsAndStatesOfAnotherObjectOrBinAreRefused) {
   EXPECT_TRUE(loaded->T_world_bin.isApprox(cell_a.bin.T_world_bin));
   EXPECT_EQ(loaded->bin_size, cell_a.bin.inner_size);
   binpick::pipeline::Picker(cell_a, views).load(dir.path());  // its own cell: fine
-  const auto field_of_load = [&](const binpick::io::CellConfig& c, const std::filesystem::path& state) {
+  const auto field_of_load = [&](const binpick::pipeline::Cell& c, const std::filesystem::path& state) {
     try {
       binpick::pipeline::Picker(c, views).load(state);
     } catch (const binpick::InputError& e) {

@@ -18,12 +18,14 @@
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/rigid_transform.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
 namespace bio = binpick::io;
 using binpick::Pose;
+using binpick::pipeline::read_cell;
 using binpick::Vec3;
 
 namespace {
@@ -55,7 +57,7 @@ std::filesystem::path edited_cell(const binpick::test::TempDir& dir, const std::
 // Expects load_cell_config to throw an InputError naming the file and `field`.
 void expect_cell_error(const std::filesystem::path& path, const std::string& field) {
   try {
-    bio::load_cell_config(path);
+    read_cell(path);
     ADD_FAILURE() << "no error for field " << field;
   } catch (const binpick::InputError& e) {
     EXPECT_EQ(e.field(), field) << e.what();
@@ -73,7 +75,7 @@ Pose some_pose() {
 }  // namespace
 
 TEST(CellConfig, DefaultCellLoadsWithItsValues) {
-  const auto cell = bio::load_cell_config(kDefaultCell);
+  const auto cell = read_cell(kDefaultCell);
   EXPECT_TRUE(cell.bin.inner_size.isApprox(Vec3(0.40, 0.30, 0.15)));
   EXPECT_DOUBLE_EQ(cell.bin.wall_thickness, 0.01);
   EXPECT_EQ(cell.sensor.camera.intrinsics.width, 640);
@@ -90,8 +92,9 @@ TEST(CellConfig, DefaultCellLoadsWithItsValues) {
 // default.yaml's optional blocks say "the values shown are the defaults": they are the
 // structs' defaults, but for what a line marks "(default ...)".
 TEST(CellConfig, TheDefaultCellShowsTheDefaults) {
-  const auto cell = bio::load_cell_config(kDefaultCell);
-  const bio::GraspSelectionConfig g;
+  const auto cell = read_cell(kDefaultCell);
+  const binpick::pipeline::Cell defaults;
+  const auto& g = defaults.grasp_selection;
   EXPECT_EQ(cell.grasp_selection.without_model, g.without_model);
   EXPECT_EQ(cell.grasp_selection.min_probability, g.min_probability);
   EXPECT_EQ(cell.grasp_selection.max_approach_deg, 75.0);  // "(default 60)"
@@ -100,15 +103,15 @@ TEST(CellConfig, TheDefaultCellShowsTheDefaults) {
   EXPECT_EQ(cell.grasp_selection.weight_height, g.weight_height);
   EXPECT_EQ(cell.grasp_selection.weight_verticality, g.weight_verticality);
   EXPECT_EQ(cell.grasp_selection.weight_clearance, g.weight_clearance);
-  const bio::RecognitionConfig r;
-  EXPECT_EQ(cell.recognition.segmenter, r.segmenter);
-  EXPECT_EQ(cell.recognition.hypotheses, r.hypotheses);
-  EXPECT_EQ(cell.recognition.keep_flat_parts, r.keep_flat_parts);
-  EXPECT_EQ(cell.recognition.min_inlier_ratio, r.min_inlier_ratio);
-  EXPECT_EQ(cell.recognition.merge_min_distance, r.merge_min_distance);
-  EXPECT_EQ(cell.recognition.merge_threshold, r.merge_threshold);
+  const auto& r = defaults.recognition;
+  EXPECT_EQ(cell.recognition.segmentation.type, r.segmentation.type);
+  EXPECT_EQ(cell.estimator.hypotheses, defaults.estimator.hypotheses);
+  EXPECT_EQ(cell.recognition.segmentation.keep_flat_parts, r.segmentation.keep_flat_parts);
+  EXPECT_EQ(cell.estimator.min_inlier_ratio, defaults.estimator.min_inlier_ratio);
+  EXPECT_EQ(cell.recognition.merge.min_distance, r.merge.min_distance);
+  EXPECT_EQ(cell.recognition.merge.threshold, r.merge.threshold);
   EXPECT_EQ(cell.recognition.reuse_fraction, r.reuse_fraction);
-  const bio::ViewPlanningConfig v;
+  const auto& v = defaults.view_planning;
   EXPECT_EQ(cell.view_planning.faces, v.faces);
   EXPECT_EQ(cell.view_planning.distances, v.distances);
   EXPECT_EQ(cell.view_planning.rolls_deg, v.rolls_deg);
@@ -118,7 +121,7 @@ TEST(CellConfig, TheDefaultCellShowsTheDefaults) {
   EXPECT_EQ(cell.view_planning.switch_gain, v.switch_gain);
   EXPECT_EQ(cell.view_planning.switch_cells, v.switch_cells);
   EXPECT_EQ(cell.view_planning.min_height, v.min_height);
-  EXPECT_EQ(cell.view_planning.occupancy_resolution, v.occupancy_resolution);
+  EXPECT_EQ(cell.occupancy.resolution, defaults.occupancy.resolution);
   const bio::GripperConfig k;
   for (const auto& length : binpick::geometry::kGripperLengths)
     if (std::string(length.name) != "min_opening") {  // not in the file
@@ -130,15 +133,16 @@ TEST(CellConfig, TheDefaultCellShowsTheDefaults) {
 
 TEST(CellConfig, SaveLoadRoundTrip) {
   const binpick::test::TempDir dir;
-  auto cell = bio::load_cell_config(kDefaultCell);
+  auto cell = read_cell(kDefaultCell);
   cell.sensor.T_world_camera = some_pose();
   cell.bin.T_world_bin = some_pose();
   cell.object.scale = 0.5;
-  cell.recognition.segmenter = "euclidean";
-  cell.recognition.hypotheses = "ppf";
-  cell.recognition.cluster_tolerance = 0.008;
-  bio::save_cell_config(cell, dir.path() / "copy.yaml");
-  const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
+  cell.recognition.segmentation.type = binpick::perception::SegmenterType::Euclidean;
+  cell.estimator.hypotheses = binpick::perception::HypothesisSource::Ppf;
+  cell.recognition.segmentation.cluster_tolerance = 0.008;
+  cell.given.insert("recognition.cluster_tolerance");
+  binpick::pipeline::save_cell(cell, dir.path() / "copy.yaml");
+  const auto back = read_cell(dir.path() / "copy.yaml");
   EXPECT_TRUE(back.sensor.T_world_camera.isApprox(cell.sensor.T_world_camera, 1e-12));
   EXPECT_TRUE(back.bin.T_world_bin.isApprox(cell.bin.T_world_bin, 1e-12));
   EXPECT_TRUE(back.table.size.isApprox(cell.table.size));
@@ -146,10 +150,11 @@ TEST(CellConfig, SaveLoadRoundTrip) {
   EXPECT_DOUBLE_EQ(back.sensor.camera.noise.baseline, cell.sensor.camera.noise.baseline);
   EXPECT_EQ(back.object.part, "l_bracket");
   EXPECT_DOUBLE_EQ(back.object.scale, 0.5);
-  EXPECT_EQ(back.recognition.segmenter, "euclidean");
-  EXPECT_EQ(back.recognition.hypotheses, "ppf");
-  EXPECT_EQ(back.recognition.cluster_tolerance, std::optional<double>(0.008));
-  EXPECT_FALSE(back.recognition.voxel_size.has_value());  // unset: derived from the object
+  EXPECT_EQ(back.recognition.segmentation.type, binpick::perception::SegmenterType::Euclidean);
+  EXPECT_EQ(back.estimator.hypotheses, binpick::perception::HypothesisSource::Ppf);
+  EXPECT_EQ(back.recognition.segmentation.cluster_tolerance, 0.008);
+  EXPECT_TRUE(back.given.count("recognition.cluster_tolerance"));
+  EXPECT_FALSE(back.given.count("recognition.voxel_size"));  // unset: derived from the object
   ASSERT_TRUE(back.robot.has_value());
   EXPECT_EQ(back.robot->urdf, cell.robot->urdf);
   EXPECT_TRUE(back.robot->T_world_base.isApprox(cell.robot->T_world_base, 1e-12));
@@ -168,7 +173,7 @@ TEST(CellConfig, SensorModelGivesItsProfileWhichTheFieldsOverride) {
   const auto from = block.find("  intrinsics:"), to = block.find("\nobject:");
   ASSERT_NE(from, std::string::npos);
   const std::string sensor = block.substr(from, to - from);
-  const auto cell = bio::load_cell_config(edited_cell(
+  const auto cell = read_cell(edited_cell(
       dir, sensor, "  model: time_of_flight\n  pose: {xyz: [0, 0, 0.70], rpy_deg: [180, 0, 0]}\n  noise: {multipath_bias: 0.004}\n"));
   const auto profile = binpick::geometry::sensor_profile("time_of_flight");
   EXPECT_EQ(cell.sensor.model, "time_of_flight");
@@ -177,8 +182,8 @@ TEST(CellConfig, SensorModelGivesItsProfileWhichTheFieldsOverride) {
   EXPECT_FALSE(cell.sensor.camera.noise.projector_shadow);
   EXPECT_EQ(cell.sensor.camera.noise.multipath_bias, 0.004);
   EXPECT_EQ(cell.sensor.camera.noise.flying_pixel_share, profile.noise.flying_pixel_share);
-  bio::save_cell_config(cell, dir.path() / "again.yaml");
-  const auto back = bio::load_cell_config(dir.path() / "again.yaml");
+  binpick::pipeline::save_cell(cell, dir.path() / "again.yaml");
+  const auto back = read_cell(dir.path() / "again.yaml");
   EXPECT_EQ(back.sensor.model, "time_of_flight");
   EXPECT_EQ(back.sensor.camera.noise.multipath_bias, 0.004);
   EXPECT_EQ(back.sensor.camera.noise.multipath_rays, profile.noise.multipath_rays);
@@ -186,7 +191,7 @@ TEST(CellConfig, SensorModelGivesItsProfileWhichTheFieldsOverride) {
   // Without a model, the intrinsics are required as before; an unknown model names the known ones.
   expect_cell_error(edited_cell(dir, sensor, "  pose: {xyz: [0, 0, 0.70], rpy_deg: [180, 0, 0]}\n"), "sensor.intrinsics");
   try {
-    bio::load_cell_config(edited_cell(dir, "  intrinsics:", "  model: lidar\n  intrinsics:"));
+    read_cell(edited_cell(dir, "  intrinsics:", "  model: lidar\n  intrinsics:"));
     ADD_FAILURE() << "no error";
   } catch (const binpick::InputError& e) {
     EXPECT_EQ(e.field(), "sensor.model");
@@ -200,7 +205,7 @@ TEST(CellConfig, SensorModelGivesItsProfileWhichTheFieldsOverride) {
 
 TEST(CellConfig, LimitsBlock) {
   const binpick::test::TempDir dir;
-  const auto cell = bio::load_cell_config(edited_cell(
+  const auto cell = read_cell(edited_cell(
       dir, "format_version: 1", "format_version: 1\nlimits: {max_file_bytes: 1e6, max_points: 5000, max_triangles: 100}"));
   EXPECT_EQ(cell.limits.max_file_bytes, 1'000'000u);
   EXPECT_EQ(cell.limits.max_points, 5000u);
@@ -211,7 +216,7 @@ TEST(CellConfig, LimitsBlock) {
 }
 
 TEST(CellConfig, RobotAndViewPlanningBlocks) {
-  const auto cell = bio::load_cell_config(kDefaultCell);
+  const auto cell = read_cell(kDefaultCell);
   ASSERT_TRUE(cell.robot.has_value());
   EXPECT_TRUE(std::filesystem::is_regular_file(cell.robot->urdf));
   EXPECT_TRUE(cell.robot->urdf.is_absolute());
@@ -220,7 +225,7 @@ TEST(CellConfig, RobotAndViewPlanningBlocks) {
   EXPECT_EQ(cell.robot->tool_link, "tool_link");
   EXPECT_EQ(cell.robot->home_deg.size(), 8u);
   EXPECT_EQ(cell.view_planning.rolls_deg, std::vector<double>{0.0});
-  EXPECT_DOUBLE_EQ(cell.view_planning.occupancy_resolution, 0.01);
+  EXPECT_DOUBLE_EQ(cell.occupancy.resolution, 0.01);
   EXPECT_DOUBLE_EQ(cell.view_planning.switch_gain, 0.2);
   EXPECT_EQ(cell.view_planning.switch_cells, 5);
   const binpick::test::TempDir dir;
@@ -242,7 +247,7 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
   const std::string grasps =
       "density: 2700\n  grasps:\n    - {position: [0, 0, 0.01], approach: [0, 0, -1], closing: [1, 0, 0], opening: 0.05}\n"
       "    - {position: [0.02, 0, 0], approach: [0, 0, -2], closing: [0, 3, 0], opening: 0.04}";
-  const auto cell = bio::load_cell_config(edited_cell(dir, "density: 2700", grasps));
+  const auto cell = read_cell(edited_cell(dir, "density: 2700", grasps));
   ASSERT_EQ(cell.object.grasps.size(), 2u);
   EXPECT_TRUE(cell.object.grasps[1].approach.isApprox(Vec3(0, 0, -1)));
   EXPECT_TRUE(cell.object.grasps[1].closing.isApprox(Vec3(0, 1, 0)));
@@ -254,17 +259,17 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
   auto changed = cell;
   changed.gripper.geometry.max_opening = 0.08;
   changed.grasp_selection.min_probability = 0.7;
-  changed.grasp_selection.without_model = "clear_fingers_first";
+  changed.grasp_selection.without_model = binpick::planning::ModelFreeRank::ClearFingersFirst;
   changed.view_planning.switch_gain = 0.35;
   changed.view_planning.switch_cells = 7;
-  bio::save_cell_config(changed, dir.path() / "copy.yaml");
-  const auto back = bio::load_cell_config(dir.path() / "copy.yaml");
+  binpick::pipeline::save_cell(changed, dir.path() / "copy.yaml");
+  const auto back = read_cell(dir.path() / "copy.yaml");
   ASSERT_EQ(back.object.grasps.size(), 2u);
   EXPECT_TRUE(back.object.grasps[0].position.isApprox(Vec3(0, 0, 0.01)));
   EXPECT_DOUBLE_EQ(back.gripper.geometry.max_opening, 0.08);
   EXPECT_EQ(back.gripper.finger_joints, cell.gripper.finger_joints);
   EXPECT_DOUBLE_EQ(back.grasp_selection.min_probability, 0.7);
-  EXPECT_EQ(back.grasp_selection.without_model, "clear_fingers_first");
+  EXPECT_EQ(back.grasp_selection.without_model, binpick::planning::ModelFreeRank::ClearFingersFirst);
   EXPECT_DOUBLE_EQ(back.view_planning.switch_gain, 0.35);
   EXPECT_EQ(back.view_planning.switch_cells, 7);
   // A zero width, a width the gripper cannot open to, a closing along the approach.
@@ -281,7 +286,7 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
 }
 
 TEST(CellConfig, ScaledPartScalesMeshAndPrimitives) {
-  auto cell = bio::load_cell_config(kDefaultCell);
+  auto cell = read_cell(kDefaultCell);
   const auto unit = bio::load_object_model(cell.object);
   cell.object.scale = 2.0;
   const auto big = bio::load_object_model(cell.object);
@@ -295,7 +300,7 @@ TEST(CellConfig, MeshObjectWithConvexDecomposition) {
   const auto path = edited_cell(dir, "part: l_bracket",
                                 "mesh: " + (external_path.parent_path() / "textured_simple_reoriented.obj").string() +
                                     "\n  collision_mesh: " + external_path.string());
-  const auto model = bio::load_object_model(bio::load_cell_config(path).object);
+  const auto model = bio::load_object_model(read_cell(path).object);
   EXPECT_GT(model.collision.size(), 3u);
   for (const auto& p : model.collision) EXPECT_EQ(p.shape, binpick::geometry::Primitive::Shape::ConvexHull);
 }
@@ -576,14 +581,14 @@ TEST(FuzzRegressions, ThirdPartyParserErrorsBecomeInputErrors) {
 TEST(CellConfig, ZooPartSeedAndSymmetryOverride) {
   const binpick::test::TempDir dir;
   // A zoo part with drawn dimensions: the generator's part, its group found from the mesh.
-  auto cell = bio::load_cell_config(edited_cell(dir, "  part: l_bracket", "  part: hex_nut\n  seed: 7"));
+  auto cell = read_cell(edited_cell(dir, "  part: l_bracket", "  part: hex_nut\n  seed: 7"));
   ASSERT_TRUE(cell.object.seed.has_value());
   EXPECT_EQ(*cell.object.seed, 7u);
   auto model = bio::load_object_model(cell.object);
   EXPECT_EQ(model.mesh.vertices, binpick::geometry::make_part("hex_nut", 7).mesh.vertices);
   EXPECT_EQ(model.symmetries.discrete.size(), 11u);
   // An override replaces it, and survives a save and load.
-  cell = bio::load_cell_config(edited_cell(
+  cell = read_cell(edited_cell(
       dir, "  part: l_bracket",
       "  part: hex_nut\n  symmetries:\n    discrete: [[-1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]]\n"
       "    continuous: [{axis: [0, 0, 2], offset: [0, 0, 0]}]"));
@@ -592,12 +597,12 @@ TEST(CellConfig, ZooPartSeedAndSymmetryOverride) {
   EXPECT_TRUE(model.symmetries.discrete[0].linear().isApprox(Eigen::Vector3d(-1, -1, 1).asDiagonal().toDenseMatrix()));
   ASSERT_EQ(model.symmetries.continuous.size(), 1u);
   EXPECT_TRUE(model.symmetries.continuous[0].axis.isApprox(Vec3::UnitZ()));
-  bio::save_cell_config(cell, dir.path() / "copy.yaml");
-  const auto copy = bio::load_cell_config(dir.path() / "copy.yaml");
+  binpick::pipeline::save_cell(cell, dir.path() / "copy.yaml");
+  const auto copy = read_cell(dir.path() / "copy.yaml");
   ASSERT_TRUE(copy.object.symmetries.has_value());
   EXPECT_TRUE(copy.object.symmetries->discrete[0].isApprox(model.symmetries.discrete[0]));
   // No symmetry at all is an override too.
-  cell = bio::load_cell_config(edited_cell(dir, "  part: l_bracket", "  part: hex_nut\n  symmetries: {discrete: [], continuous: []}"));
+  cell = read_cell(edited_cell(dir, "  part: l_bracket", "  part: hex_nut\n  symmetries: {discrete: [], continuous: []}"));
   EXPECT_TRUE(bio::load_object_model(cell.object).symmetries.empty());
 
   auto with = [&](const std::string& text) { return edited_cell(dir, "  part: l_bracket", "  part: hex_nut\n" + text); };

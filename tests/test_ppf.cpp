@@ -8,6 +8,7 @@
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/perception/nearest_neighbors.hpp"
 #include "binpick/perception/pose_metrics.hpp"
 #include "binpick/perception/ppf_matcher.hpp"
@@ -23,8 +24,8 @@ using binpick::Vec3;
 
 namespace {
 
-const binpick::io::CellConfig& cell() {
-  static const auto c = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+const binpick::pipeline::Cell& cell() {
+  static const auto c = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   return c;
 }
 

@@ -75,10 +75,10 @@ TEST(RobotCells, BaxtersGripperComesFromItsUrdf) {
 }
 
 TEST(RobotCells, FramesSrdfAndHomeSurviveSaveAndLoad) {
-  const auto cell = binpick::io::load_cell_config(kCells / "baxter_left.yaml");
+  const auto cell = binpick::pipeline::read_cell(kCells / "baxter_left.yaml");
   const binpick::test::TempDir dir;
-  binpick::io::save_cell_config(cell, dir.path() / "cell.yaml");
-  const auto back = binpick::io::load_cell_config(dir.path() / "cell.yaml");
+  binpick::pipeline::save_cell(cell, dir.path() / "cell.yaml");
+  const auto back = binpick::pipeline::read_cell(dir.path() / "cell.yaml");
   ASSERT_TRUE(back.robot.has_value());
   EXPECT_EQ(back.robot->srdf, cell.robot->srdf);
   EXPECT_EQ(back.robot->home, "neutral");
@@ -101,7 +101,7 @@ TEST(RobotCells, Ur5sFixedFingersKeepTheCellsGripperBlock) {
 }
 
 TEST(RobotCells, ProjectArmsGripperBlockAgreesWithItsUrdf) {
-  const auto file = binpick::io::load_cell_config(kCells / "default.yaml");
+  const auto file = binpick::pipeline::read_cell(kCells / "default.yaml");
   const auto cell = bp::load_cell(kCells / "default.yaml");
   EXPECT_NEAR(cell.gripper.geometry.max_opening, file.gripper.geometry.max_opening, 1e-9);
   EXPECT_NEAR(cell.gripper.geometry.finger_length, file.gripper.geometry.finger_length, 1e-9);

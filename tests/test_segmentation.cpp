@@ -11,6 +11,7 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/perception/segmentation_agreement.hpp"
@@ -35,7 +36,7 @@ struct Scene {
 // `lying_flat`, only about the vertical: on the face they were modelled on), rendered by the
 // cell's sensor.
 Scene separated_scene(const bg::TriangleMesh& mesh, int n, bool noise, unsigned seed, bool lying_flat = false) {
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   binpick::render::RayCaster scene;
   scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
   scene.add(cell.table.mesh(), Pose::Identity(), binpick::kBackground);
@@ -63,7 +64,7 @@ Scene separated_scene(const bg::TriangleMesh& mesh, int n, bool noise, unsigned 
   return s;
 }
 
-bg::Bin default_bin() { return binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml").bin; }
+bg::Bin default_bin() { return binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml").bin; }
 
 struct Case {
   std::string part;
@@ -125,7 +126,7 @@ INSTANTIATE_TEST_SUITE_P(
 // cluster with a concave edge where they meet. LCCP cuts it; region growing (not asserted)
 // grows across it under noise: its 1 cm normals turn smoothly through the valley.
 TEST(Segmentation, TouchingBoxesAreSplitAtTheConcaveEdge) {
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   binpick::render::RayCaster scene;
   scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
   // Tilted 20 degrees towards each other: their tops meet at x = 0 in a 40-degree valley.
@@ -301,7 +302,7 @@ TEST(Segmentation, FlatPartsSideBySideAreSplitIntoPiecesOfTheObjectsSize) {
   // Three bolt flanges lying flat in a row, each touching the next: one cluster, one smooth
   // region, and no concave edge for LCCP. Without the split the size filter drops it whole;
   // with it every flange is one piece holding most of its pixels and little of its neighbour.
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto mesh = bg::make_part("bolt_flange").mesh;
   const double radius = 0.5 * mesh.bounds().sizes().x();
   binpick::render::RayCaster scene;
@@ -333,7 +334,7 @@ TEST(Segmentation, FlatPartsCoveringTheBottomAreNotTakenForIt) {
   // Twenty bolt flanges (6 mm thick) lying flat over the whole bottom: their tops hold more of
   // the visible bottom than the bottom itself, and lie within the 15 mm a bottom fit may be off
   // the bin's. Scaled to the part, a fit more than half its thickness off is not the bottom.
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto mesh = bg::make_part("bolt_flange").mesh;
   binpick::render::RayCaster scene;
   scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);
@@ -368,7 +369,7 @@ TEST(Segmentation, ThePileIsSegmentedTheSameOnEveryRun) {
   // their surfaces are rendered): one cluster that region growing and LCCP cut up. PCL's LCCP
   // grouping depends on where its graph's vertices lie in memory; binpick's must not, nor on
   // the threads finding region growing's normals and neighbours.
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto mesh = bg::make_part("plate_with_holes").mesh;
   binpick::render::RayCaster scene;
   scene.add(cell.bin.mesh(), Pose::Identity(), binpick::kBackground);

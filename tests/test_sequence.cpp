@@ -69,7 +69,7 @@ const std::filesystem::path kDefaultCell = binpick::test::kDataDir / "cells" / "
 
 TEST(Sequence, GroundTruthIsConsistentWithTheClouds) {
   const binpick::test::TempDir dir;
-  const auto cell = bio::load_cell_config(kDefaultCell);
+  const auto cell = binpick::pipeline::read_cell(kDefaultCell);
   const auto out = dir.path() / "seq";
   const auto result = bs::simulate_sequence(cell, small_params(false), out);
   EXPECT_EQ(result.frames, 3);
@@ -80,7 +80,7 @@ TEST(Sequence, GroundTruthIsConsistentWithTheClouds) {
   const auto model = bio::load_object_model(cell.object);
   EXPECT_NEAR(info.object_diameter, model.diameter(), 1e-9);
   // The sequence's own cell and mesh describe the same object.
-  const auto copy = bio::load_cell_config(out / info.cell);
+  const auto copy = binpick::pipeline::read_cell(out / info.cell);
   EXPECT_NEAR(bio::load_object_model(copy.object).mesh.volume(), model.mesh.volume(), 1e-9);
 
   for (int k = 0; k < 3; ++k) {
@@ -117,7 +117,7 @@ TEST(Sequence, GroundTruthIsConsistentWithTheClouds) {
 
 TEST(Sequence, SameSeedSameFramesForAnyThreadCount) {
   const binpick::test::TempDir dir;
-  const auto cell = bio::load_cell_config(kDefaultCell);
+  const auto cell = binpick::pipeline::read_cell(kDefaultCell);
   auto p = small_params(true);
   p.picks = 1;
   p.num_threads = 1;
@@ -139,7 +139,7 @@ TEST(Sequence, SameSeedSameFramesForAnyThreadCount) {
 
 TEST(Sequence, RepeatedCapturesShowTheSamePileWithFreshNoise) {
   const binpick::test::TempDir dir;
-  const auto cell = bio::load_cell_config(kDefaultCell);
+  const auto cell = binpick::pipeline::read_cell(kDefaultCell);
   auto p = small_params(true);
   p.picks = 1;
   p.captures = 2;
@@ -184,7 +184,7 @@ TEST(Sequence, RepeatedCapturesShowTheSamePileWithFreshNoise) {
 
 TEST(Sequence, BadRequestsLeaveNothingBehind) {
   const binpick::test::TempDir dir;
-  const auto cell = bio::load_cell_config(kDefaultCell);
+  const auto cell = binpick::pipeline::read_cell(kDefaultCell);
   auto p = small_params(false);
   p.count = 500;
   EXPECT_THROW(bs::simulate_sequence(cell, p, dir.path() / "seq"), binpick::InputError);
@@ -204,7 +204,7 @@ TEST(Sequence, BundledDemoSequenceIsComplete) {
   const auto info = bio::load_sequence_info(dir / "sequence.json");
   ASSERT_EQ(info.frames.size(), static_cast<std::size_t>(info.picks + 1));
   EXPECT_TRUE(info.noise);
-  const auto cell = bio::load_cell_config(dir / info.cell);
+  const auto cell = binpick::pipeline::read_cell(dir / info.cell);
   EXPECT_NEAR(bio::load_object_model(cell.object).diameter(), info.object_diameter, 1e-6);
   for (std::size_t k = 0; k < info.frames.size(); ++k) {
     const auto truth = bio::load_frame_truth(dir / info.frames[k]);
@@ -221,7 +221,7 @@ TEST(Sequence, AGraspThatBlowsUpAtTheCellsStepIsRunAgainWithASmallerOne) {
   // accelerations blow up at the cell's 2 ms step, and simulate stopped with an error. The
   // grasp now runs again from its start at 1 ms, and the sequence is complete.
   const binpick::test::TempDir dir;
-  auto cell = bio::load_cell_config(kDefaultCell);
+  auto cell = binpick::pipeline::read_cell(kDefaultCell);
   cell.object.part = "spur_gear";
   cell.object.seed = 2;
   bs::SequenceParams p;
@@ -242,7 +242,7 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
   // by Zoo.RandomPartSpreadOverTheBinIsRecognized (bolt flanges, parts under 15 pixels at the
   // bin bottom), and hex nuts and washers under 2 cm, whose pose error at the sensor's noise
   // is about the recall bound. A part too large for 20 of it to fit the bin is drawn again.
-  auto cell = bio::load_cell_config(kDefaultCell);
+  auto cell = binpick::pipeline::read_cell(kDefaultCell);
   const double pixel =
       (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).z() / cell.sensor.camera.intrinsics.fx;
   const auto& families = binpick::geometry::part_names();

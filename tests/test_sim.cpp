@@ -331,7 +331,7 @@ TEST(BinPhysics, PlannedDragsPullFlatPartsOffAWallAndOutOfACorner) {
   // Before the drags were force-controlled, the washer at the wall moved 2.7 mm; before the
   // pads pressed nearest the part's centre (they pressed furthest from the walls), the gear
   // and the flange in the corner tipped up against the walls and moved 0.5 and 3 mm.
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto selector = binpick::pipeline::grasp_selector(cell, std::nullopt, 1);
   const binpick::Pose T_bin_world = cell.bin.T_world_bin.inverse();
   std::vector<int> walls;  // +x, then +y
@@ -405,7 +405,7 @@ TEST(Picking, FailedPicksAreCountedPerObjectAndClearedByAHeldNeighbour) {
 
 TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
   // Three piles (2 trials each, the last cut to 1): run in parallel, one per thread.
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   bs::GraspTrialParams params;
   params.trials = 5;
   params.count = 4;
@@ -435,7 +435,7 @@ TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
 }
 
 TEST(Picking, ShardsOfTheTrialsOfSomePilesConcatenateIntoTheirCollection) {
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   bs::GraspTrialParams params;
   params.count = 4;
   params.max_trials_per_pile = 2;
@@ -468,7 +468,7 @@ TEST(Picking, ShardsOfTheTrialsOfSomePilesConcatenateIntoTheirCollection) {
 }
 
 TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
   const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
@@ -521,7 +521,7 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
 TEST(Picking, AnObjectOutsideTheBinIsKnockedOutNotLeftInIt) {
   // One L-bracket in the bin, one on the table beyond its +x wall (as a pick knocks one out):
   // the bin is emptied, and the one outside is reported as knocked out, not left in the bin.
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
   const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
@@ -551,7 +551,7 @@ TEST(Picking, AnObjectOutsideTheBinIsKnockedOutNotLeftInIt) {
 
 TEST(Picking, AnObjectThatKeepsFailingIsSeenAgainThenLeftAlone) {
   // Fingers too weak to lift anything: every pick of the one L-bracket fails where it lies.
-  auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   cell.gripper.grip_force = 0.01;
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
@@ -577,7 +577,7 @@ TEST(Picking, AnObjectThatKeepsFailingIsSeenAgainThenLeftAlone) {
 }
 
 TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
   const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
@@ -616,7 +616,7 @@ TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {
 TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
   // An L-bracket 2 mm from both walls of the corner nearest the robot: no grasp reaches it
   // (the palm, the wrist and the camera meet the walls), a drag does.
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto object = binpick::io::load_object_model(cell.object);
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;

@@ -31,7 +31,7 @@ struct Score {
 // lifted to just above the bottom, rendered by the default cell's sensor with noise, then
 // segmented and estimated with the parameters the pipeline derives from the part.
 Score recognize_spread(const std::string& family, std::uint64_t seed) {
-  auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   const auto part = bg::make_part(family, seed);
   bp::ViewDatabaseParams vp;
   vp.intrinsics = cell.sensor.camera.intrinsics;
@@ -97,7 +97,7 @@ TEST(Zoo, RandomPartSpreadOverTheBinIsRecognized) {
   // Passed over, as README's Recognition status says: bolt flanges (their turn about the axis
   // is not observable through bolt holes about as wide as the inlier distance), and parts
   // under 15 pixels across at the bin bottom (the default sensor: 1.3 mm per pixel).
-  const auto cell = binpick::io::load_cell_config(binpick::test::kDataDir / "cells" / "default.yaml");
+  const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
   const double pixel = (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).z() /
                        cell.sensor.camera.intrinsics.fx;
   const auto& families = bg::part_names();

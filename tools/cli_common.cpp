@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <map>
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
@@ -15,17 +16,17 @@ void print_warnings(const std::vector<std::string>& warnings) {
   for (const auto& warning : warnings) std::cerr << "binpick: warning: " << warning << "\n";
 }
 
-io::CellConfig load_cell(const fs::path& path, bool with_robot) {
-  auto cell = with_robot ? pipeline::load_cell(path) : io::load_cell_config(path, false);
+pipeline::Cell load_cell(const fs::path& path, bool with_robot) {
+  auto cell = pipeline::load_cell(path, with_robot);
   print_warnings(io::load_object_model(cell.object, cell.limits).warnings);
   return cell;
 }
 
-perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads) {
+perception::ViewDatabase load_or_build_views(const pipeline::Cell& cell, const std::optional<fs::path>& views, int threads) {
   return views ? perception::ViewDatabase::load(*views) : pipeline::cell_views(cell, threads);
 }
 
-perception::ViewDatabase state_views(const io::CellConfig& cell, const std::optional<fs::path>& views, const fs::path& state,
+perception::ViewDatabase state_views(const pipeline::Cell& cell, const std::optional<fs::path>& views, const fs::path& state,
                                      bool reset, int threads) {
   if (views) return perception::ViewDatabase::load(*views);
   const fs::path cached = state / "views.views";
@@ -57,7 +58,7 @@ void add_state_folder_options(CLI::App* cmd, StateFolderOptions& o, const std::s
       ->check(CLI::Range(0.0, 86400.0));
 }
 
-std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional<fs::path>& path, const io::CellConfig& cell) {
+std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional<fs::path>& path, const pipeline::Cell& cell) {
   if (!path) return std::nullopt;
   auto model = planning::SweptVolumeDiscriminator::load(*path);
   if (model.gripper()) {
@@ -69,7 +70,7 @@ std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional
   return model;
 }
 
-pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFolderOptions& o) {
+pipeline::Picker state_folder_picker(const pipeline::Cell& cell, const StateFolderOptions& o) {
   if (fs::exists(o.state) && !fs::is_directory(o.state)) throw InputError(o.state.string(), "--state", "is not a folder");
   auto model = load_model(o.model, cell);
   pipeline::PickerParams params;
@@ -85,14 +86,26 @@ const std::vector<Eigen::Vector3f>& capture_points(const io::CapturedCloud& capt
   return capture.points;
 }
 
-void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter) {
-  cmd->add_option("--segmenter", segmenter, "euclidean (the paper's), region_growing or lccp; default: the cell's")
-      ->check(CLI::IsMember({"euclidean", "region_growing", "lccp"}));
+namespace {
+
+// An enum option by the names the cell file takes for it ("--segmenter region_growing").
+template <class E>
+void add_enum_option(CLI::App* cmd, const std::string& name, std::optional<E>& value,
+                     const std::vector<std::pair<std::string, E>>& names, const std::string& help) {
+  std::map<std::string, E> map(names.begin(), names.end());
+  std::string known;
+  for (const auto& n : names) known += (known.empty() ? "" : ", ") + n.first;
+  cmd->add_option(name, value, help + " (" + known + "); default: the cell's")->transform(CLI::CheckedTransformer(map));
 }
 
-void add_hypotheses_option(CLI::App* cmd, std::optional<std::string>& hypotheses) {
-  cmd->add_option("--hypotheses", hypotheses, "cvfh (the paper's), ppf (point-pair features) or cvfh+ppf; default: the cell's")
-      ->check(CLI::IsMember({"cvfh", "ppf", "cvfh+ppf"}));
+}  // namespace
+
+void add_segmenter_option(CLI::App* cmd, std::optional<perception::SegmenterType>& segmenter) {
+  add_enum_option(cmd, "--segmenter", segmenter, perception::segmenter_names(), "segmenter: euclidean is the paper's");
+}
+
+void add_hypotheses_option(CLI::App* cmd, std::optional<perception::HypothesisSource>& hypotheses) {
+  add_enum_option(cmd, "--hypotheses", hypotheses, perception::hypothesis_names(), "pose hypotheses: cvfh is the paper's");
 }
 
 }  // namespace binpick::cli

@@ -31,13 +31,13 @@ void progress(const std::string& line);
 /// The view database from `views`, or rendered from the cell's object.
 /// The discriminator at `path` (none without one), with a warning when it was trained with
 /// another gripper than the cell's.
-std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional<fs::path>& path, const io::CellConfig& cell);
+std::optional<planning::SweptVolumeDiscriminator> load_model(const std::optional<fs::path>& path, const pipeline::Cell& cell);
 
-perception::ViewDatabase load_or_build_views(const io::CellConfig& cell, const std::optional<fs::path>& views, int threads);
+perception::ViewDatabase load_or_build_views(const pipeline::Cell& cell, const std::optional<fs::path>& views, int threads);
 
 /// The view database of a state folder (binpick step, binpick serve): `views`, else the one
 /// cached in the folder, else rendered from the cell's object and cached there.
-perception::ViewDatabase state_views(const io::CellConfig& cell, const std::optional<fs::path>& views, const fs::path& state,
+perception::ViewDatabase state_views(const pipeline::Cell& cell, const std::optional<fs::path>& views, const fs::path& state,
                                      bool reset, int threads);
 
 /// The options of a command that keeps a Picker's state in a folder (step, serve).
@@ -46,7 +46,7 @@ struct StateFolderOptions {
   fs::path state;
   std::optional<fs::path> views;
   std::optional<fs::path> model;
-  std::optional<std::string> segmenter;
+  std::optional<perception::SegmenterType> segmenter;
   bool reset = false;
   int threads = 2;
   double wait = 0;  ///< [s] for another process's lock on the state folder
@@ -62,20 +62,20 @@ void print_warnings(const std::vector<std::string>& warnings);
 /// The cell file (pipeline::load_cell, or without its robot block for a command that needs
 /// none), its object's warnings printed (io::load_object_model: units, a mesh that is not
 /// watertight, convex-hull physics of a concave mesh).
-io::CellConfig load_cell(const fs::path& path, bool with_robot = true);
+pipeline::Cell load_cell(const fs::path& path, bool with_robot = true);
 
 /// The cell's Picker with the state in the folder (none with --reset, or at the first step).
 /// @throws InputError when --state is a file, or for a bad model, view database or state
-pipeline::Picker state_folder_picker(const io::CellConfig& cell, const StateFolderOptions& o);
+pipeline::Picker state_folder_picker(const pipeline::Cell& cell, const StateFolderOptions& o);
 
 /// The capture's points (camera frame), checked to be in metres.
 /// @throws InputError when the coordinates look like millimetres
 const std::vector<Eigen::Vector3f>& capture_points(const io::CapturedCloud& capture, const fs::path& path);
 
 /// Adds --segmenter (euclidean or region_growing).
-void add_segmenter_option(CLI::App* cmd, std::optional<std::string>& segmenter);
+void add_segmenter_option(CLI::App* cmd, std::optional<perception::SegmenterType>& segmenter);
 
 /// Adds --hypotheses (cvfh, ppf or cvfh+ppf), which replaces the cell's recognition.hypotheses.
-void add_hypotheses_option(CLI::App* cmd, std::optional<std::string>& hypotheses);
+void add_hypotheses_option(CLI::App* cmd, std::optional<perception::HypothesisSource>& hypotheses);
 
 }  // namespace binpick::cli

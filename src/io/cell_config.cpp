@@ -16,6 +16,54 @@ namespace {
 
 using detail::YamlMap;
 
+std::set<std::string> keys_of(const std::vector<BoundParam>& fields) {
+  std::set<std::string> keys;
+  for (const auto& f : fields) keys.insert(f.info->name);
+  return keys;
+}
+
+// Reads the fields the map has into what they are bound to, each checked against its schema;
+// `given` gets "prefix.key" of each.
+void read_params(const YamlMap& m, const std::vector<BoundParam>& fields, std::set<std::string>* given = nullptr,
+                 const std::string& prefix = "") {
+  for (const auto& f : fields) {
+    const std::string& key = f.info->name;
+    if (!m.has(key)) continue;
+    ParamValue value;
+    switch (f.info->kind) {
+      case ParamInfo::Kind::Boolean: value = m.boolean(key, false); break;
+      case ParamInfo::Kind::Integer: value = static_cast<long long>(m.integer(key)); break;
+      case ParamInfo::Kind::Real: value = m.number(key); break;
+      case ParamInfo::Kind::Reals: value = m.numbers(key); break;
+      case ParamInfo::Kind::Choice: value = m.string(key); break;
+    }
+    const std::string problem = f.info->problem(value);
+    if (!problem.empty()) m.fail(key, problem);
+    f.set(value);
+    if (given) given->insert(prefix + key);
+  }
+}
+
+void emit_value(YAML::Emitter& out, const ParamValue& value) {
+  if (const auto* b = std::get_if<bool>(&value)) out << *b;
+  else if (const auto* i = std::get_if<long long>(&value)) out << *i;
+  else if (const auto* d = std::get_if<double>(&value)) out << *d;
+  else if (const auto* t = std::get_if<std::string>(&value)) out << *t;
+  else out << YAML::Flow << std::get<std::vector<double>>(value);
+}
+
+// The fields as a block; a derived one only where `given` has "prefix.key".
+void emit_params(YAML::Emitter& out, const std::vector<BoundParam>& fields, const std::set<std::string>& given = {},
+                 const std::string& prefix = "") {
+  out << YAML::BeginMap;
+  for (const auto& f : fields) {
+    if (!f.info->derived.empty() && !given.count(prefix + f.info->name)) continue;
+    out << YAML::Key << f.info->name << YAML::Value;
+    emit_value(out, f.get());
+  }
+  out << YAML::EndMap;
+}
+
 geometry::Intrinsics read_intrinsics(const YamlMap& m) {
   geometry::Intrinsics k;
   k.width = m.integer("width");
@@ -27,27 +75,6 @@ geometry::Intrinsics read_intrinsics(const YamlMap& m) {
   k.cx = m.number("cx");
   k.cy = m.number("cy");
   return k;
-}
-
-geometry::NoiseParams read_noise(const YamlMap& m, geometry::NoiseParams n) {
-  n.enabled = m.boolean("enabled", n.enabled);
-  n.axial_a = m.non_negative("axial_a", n.axial_a);
-  n.axial_b = m.non_negative("axial_b", n.axial_b);
-  n.axial_z0 = m.number("axial_z0", n.axial_z0);
-  n.lateral_px = m.non_negative("lateral_px", n.lateral_px);
-  n.disparity_step_px = m.non_negative("disparity_step_px", n.disparity_step_px);
-  n.baseline = m.non_negative("baseline", n.baseline);
-  n.projector_shadow = m.boolean("projector_shadow", n.projector_shadow);
-  n.max_incidence_deg = m.positive("max_incidence_deg", n.max_incidence_deg);
-  if (n.max_incidence_deg > 90) m.fail("max_incidence_deg", "must be in (0, 90]");
-  n.flying_pixel_share = m.non_negative("flying_pixel_share", n.flying_pixel_share);
-  if (n.flying_pixel_share > 1) m.fail("flying_pixel_share", "must be in [0, 1]");
-  n.flying_edge = m.positive("flying_edge", n.flying_edge);
-  n.multipath_bias = m.non_negative("multipath_bias", n.multipath_bias);
-  n.multipath_range = m.positive("multipath_range", n.multipath_range);
-  n.multipath_rays = m.integer("multipath_rays", n.multipath_rays);
-  if (n.multipath_rays < 1 || n.multipath_rays > 64) m.fail("multipath_rays", "must be in [1, 64]");
-  return n;
 }
 
 SensorConfig read_sensor(const YamlMap& m) {
@@ -68,11 +95,10 @@ SensorConfig read_sensor(const YamlMap& m) {
   s.camera.max_range = named ? m.positive("max_range", s.camera.max_range) : m.positive("max_range");
   if (s.camera.max_range <= s.camera.min_range) m.fail("max_range", "must exceed min_range");
   s.T_world_camera = m.pose("pose");
-  if (m.has("noise"))
-    s.camera.noise = read_noise(m.map("noise", {"enabled", "axial_a", "axial_b", "axial_z0", "lateral_px", "disparity_step_px",
-                                                "baseline", "projector_shadow", "max_incidence_deg", "flying_pixel_share",
-                                                "flying_edge", "multipath_bias", "multipath_range", "multipath_rays"}),
-                                s.camera.noise);
+  if (m.has("noise")) {
+    const auto fields = geometry::NoiseParams::schema().bind(s.camera.noise);
+    read_params(m.map("noise", keys_of(fields)), fields);
+  }
   return s;
 }
 
@@ -184,22 +210,6 @@ GripperConfig read_gripper(const YamlMap& m) {
   return g;
 }
 
-GraspSelectionConfig read_grasp_selection(const YamlMap& m) {
-  GraspSelectionConfig c;
-  c.without_model = m.string("without_model", c.without_model);
-  if (c.without_model != "highest" && c.without_model != "clear_fingers_first")
-    m.fail("without_model", "unknown ranking '" + c.without_model + "' (known: highest, clear_fingers_first)");
-  c.min_probability = m.number("min_probability", c.min_probability);
-  if (c.min_probability < 0 || c.min_probability > 1) m.fail("min_probability", "must be in [0, 1]");
-  c.max_approach_deg = m.number("max_approach_deg", c.max_approach_deg);
-  if (c.max_approach_deg < 0 || c.max_approach_deg > 180) m.fail("max_approach_deg", "must be in [0, 180]");
-  c.weight_probability = m.non_negative("weight_probability", c.weight_probability);
-  c.weight_height = m.non_negative("weight_height", c.weight_height);
-  c.weight_verticality = m.non_negative("weight_verticality", c.weight_verticality);
-  c.weight_clearance = m.non_negative("weight_clearance", c.weight_clearance);
-  return c;
-}
-
 RobotConfig read_robot(const YamlMap& m, const std::filesystem::path& folder) {
   RobotConfig r;
   r.urdf = folder / m.string("urdf");
@@ -230,43 +240,6 @@ RobotConfig read_robot(const YamlMap& m, const std::filesystem::path& folder) {
   return r;
 }
 
-ViewPlanningConfig read_view_planning(const YamlMap& m) {
-  ViewPlanningConfig v;
-  if (m.has("faces")) {
-    v.faces = m.integer("faces");
-    if (v.faces != 4 && v.faces != 6 && v.faces != 8 && v.faces != 12 && v.faces != 20)
-      m.fail("faces", "must be 4, 6, 8, 12 or 20 (a regular polyhedron), got " + std::to_string(v.faces));
-  }
-  if (m.has("distances")) {
-    v.distances = m.numbers("distances");
-    if (v.distances.empty()) m.fail("distances", "needs at least one distance");
-    for (double l : v.distances)
-      if (!(l > 0) || l > 10) m.fail("distances", "must be in (0, 10] m");
-  }
-  if (m.has("rolls_deg")) {
-    v.rolls_deg = m.numbers("rolls_deg");
-    if (v.rolls_deg.empty()) m.fail("rolls_deg", "needs at least one roll");
-  }
-  if (m.has("neighbours")) {
-    v.neighbours = m.integer("neighbours");
-    if (v.neighbours < 0 || v.neighbours > 12) m.fail("neighbours", "must be in [0, 12], got " + std::to_string(v.neighbours));
-  }
-  v.neighbour_deg = m.non_negative("neighbour_deg", v.neighbour_deg);
-  if (v.neighbour_deg > 45) m.fail("neighbour_deg", "must be in [0, 45] degrees");
-  v.min_object_share = m.non_negative("min_object_share", v.min_object_share);
-  if (v.min_object_share > 1) m.fail("min_object_share", "must be in [0, 1]");
-  v.switch_gain = m.non_negative("switch_gain", v.switch_gain);
-  if (m.has("switch_cells")) {
-    v.switch_cells = m.integer("switch_cells");
-    if (v.switch_cells < 0) m.fail("switch_cells", "must be >= 0, got " + std::to_string(v.switch_cells));
-  }
-  v.min_height = m.non_negative("min_height", v.min_height);
-  v.occupancy_resolution = m.positive("occupancy_resolution", v.occupancy_resolution);
-  if (v.occupancy_resolution < 0.002 || v.occupancy_resolution > 0.1)
-    m.fail("occupancy_resolution", "must be in [0.002, 0.1] m");
-  return v;
-}
-
 void emit_vec3(YAML::Emitter& out, const char* key, const Vec3& v) {
   out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << v.x() << v.y() << v.z() << YAML::EndSeq;
 }
@@ -279,7 +252,7 @@ void emit_pose(YAML::Emitter& out, const char* key, const Pose& T) {
   out << YAML::EndMap;
 }
 
-CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot) {
+CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot, const std::vector<CellSection>& sections) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
   const YamlMap root =
@@ -316,54 +289,28 @@ CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot) 
       "object", {"part", "seed", "mesh", "collision_mesh", "scale", "symmetric", "symmetries", "density", "grasps"});
   cell.object = read_object(object, std::filesystem::absolute(path).parent_path());
   if (object.has("grasps")) cell.object.grasps = read_grasps(object, cell.gripper.geometry.max_opening);
-  if (root.has("grasp_selection"))
-    cell.grasp_selection = read_grasp_selection(root.map(
-        "grasp_selection", {"without_model", "min_probability", "max_approach_deg", "weight_probability", "weight_height", "weight_verticality",
-                            "weight_clearance"}));
-  if (root.has("recognition")) {
-    const YamlMap r = root.map("recognition", {"segmenter", "hypotheses", "voxel_size", "cluster_tolerance", "keep_flat_parts", "min_inlier_ratio",
-                                                      "merge_min_distance", "merge_threshold", "reuse_fraction"});
-    auto& rc = cell.recognition;
-    rc.segmenter = r.string("segmenter", rc.segmenter);
-    if (rc.segmenter != "euclidean" && rc.segmenter != "region_growing" && rc.segmenter != "lccp")
-      r.fail("segmenter", "unknown segmenter '" + rc.segmenter + "' (known: euclidean, region_growing, lccp)");
-    rc.hypotheses = r.string("hypotheses", rc.hypotheses);
-    if (rc.hypotheses != "cvfh" && rc.hypotheses != "ppf" && rc.hypotheses != "cvfh+ppf")
-      r.fail("hypotheses", "unknown source '" + rc.hypotheses + "' (known: cvfh, ppf, cvfh+ppf)");
-    if (r.has("voxel_size")) rc.voxel_size = r.positive("voxel_size");
-    if (r.has("cluster_tolerance")) rc.cluster_tolerance = r.positive("cluster_tolerance");
-    rc.keep_flat_parts = r.boolean("keep_flat_parts", rc.keep_flat_parts);
-    rc.min_inlier_ratio = r.number("min_inlier_ratio", rc.min_inlier_ratio);
-    if (rc.min_inlier_ratio < 0 || rc.min_inlier_ratio > 1) r.fail("min_inlier_ratio", "must be in [0, 1]");
-    rc.merge_min_distance = r.positive("merge_min_distance", rc.merge_min_distance);
-    rc.merge_threshold = r.positive("merge_threshold", rc.merge_threshold);
-    rc.reuse_fraction = r.number("reuse_fraction", rc.reuse_fraction);
-    if (rc.reuse_fraction < 0 || rc.reuse_fraction > 1) r.fail("reuse_fraction", "must be in [0, 1]");
-  }
+  for (const auto& section : sections)
+    if (root.has(section.key)) read_params(root.map(section.key, keys_of(section.fields)), section.fields, &cell.given, section.key + ".");
   const auto folder = std::filesystem::absolute(path).parent_path();
   if (root.has("robot") && with_robot)
     cell.robot = read_robot(root.map("robot", {"urdf", "packages", "pose", "frames", "sensor_link", "tool_link",
                                                "home_deg", "srdf", "home", "disabled_collisions"}),
                             folder);
-  if (root.has("view_planning"))
-    cell.view_planning = read_view_planning(
-        root.map("view_planning", {"faces", "distances", "rolls_deg", "neighbours", "neighbour_deg", "min_object_share", "switch_gain", "switch_cells", "min_height",
-                                    "occupancy_resolution"}));
   return cell;
 }
 }  // namespace
 
-CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot) {
+CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot, const std::vector<CellSection>& sections) {
   // The readers above name the field of every error they check; a conversion yaml-cpp refuses
   // that they did not foresee still names the file and the place.
   try {
-    return read_cell_config(path, with_robot);
+    return read_cell_config(path, with_robot, sections);
   } catch (const YAML::Exception& e) {
     throw InputError(path.string(), "", "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
 }
 
-void save_cell_config(const CellConfig& cell, const std::filesystem::path& path) {
+void save_cell_config(const CellConfig& cell, const std::filesystem::path& path, const std::vector<CellSection>& sections) {
   YAML::Emitter out;
   out.SetDoublePrecision(15);
   out << YAML::Comment("binpick cell; lengths in metres, angles in degrees (see README)");
@@ -388,17 +335,9 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   out << YAML::Key << "min_range" << YAML::Value << cam.min_range << YAML::Key << "max_range" << YAML::Value
       << cam.max_range;
   emit_pose(out, "pose", cell.sensor.T_world_camera);
-  const auto& n = cam.noise;
-  out << YAML::Key << "noise" << YAML::Value << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value << n.enabled
-      << YAML::Key << "axial_a" << YAML::Value << n.axial_a << YAML::Key << "axial_b" << YAML::Value << n.axial_b
-      << YAML::Key << "axial_z0" << YAML::Value << n.axial_z0 << YAML::Key << "lateral_px" << YAML::Value
-      << n.lateral_px << YAML::Key << "disparity_step_px" << YAML::Value << n.disparity_step_px << YAML::Key
-      << "baseline" << YAML::Value << n.baseline << YAML::Key << "projector_shadow" << YAML::Value
-      << n.projector_shadow << YAML::Key << "max_incidence_deg" << YAML::Value << n.max_incidence_deg << YAML::Key
-      << "flying_pixel_share" << YAML::Value << n.flying_pixel_share << YAML::Key << "flying_edge" << YAML::Value
-      << n.flying_edge << YAML::Key << "multipath_bias" << YAML::Value << n.multipath_bias << YAML::Key
-      << "multipath_range" << YAML::Value << n.multipath_range << YAML::Key << "multipath_rays" << YAML::Value
-      << n.multipath_rays << YAML::EndMap;
+  auto noise = cam.noise;
+  out << YAML::Key << "noise" << YAML::Value;
+  emit_params(out, geometry::NoiseParams::schema().bind(noise));
   out << YAML::EndMap;
 
   const auto& o = cell.object;
@@ -443,23 +382,6 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
   for (const auto& [name, member] : geometry::kGripperLengths) out << YAML::Key << name << YAML::Value << gr.geometry.*member;
   out << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key << "closing_speed" << YAML::Value
       << gr.closing_speed << YAML::Key << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
-  const auto& gs = cell.grasp_selection;
-  out << YAML::Key << "grasp_selection" << YAML::Value << YAML::BeginMap << YAML::Key << "without_model" << YAML::Value
-      << gs.without_model << YAML::Key << "min_probability" << YAML::Value
-      << gs.min_probability << YAML::Key << "max_approach_deg" << YAML::Value << gs.max_approach_deg << YAML::Key
-      << "weight_probability" << YAML::Value << gs.weight_probability << YAML::Key << "weight_height" << YAML::Value
-      << gs.weight_height << YAML::Key << "weight_verticality" << YAML::Value << gs.weight_verticality << YAML::Key
-      << "weight_clearance" << YAML::Value << gs.weight_clearance << YAML::EndMap;
-  const auto& rc = cell.recognition;
-  out << YAML::Key << "recognition" << YAML::Value << YAML::BeginMap << YAML::Key << "segmenter" << YAML::Value
-      << rc.segmenter << YAML::Key << "hypotheses" << YAML::Value << rc.hypotheses;
-  if (rc.voxel_size) out << YAML::Key << "voxel_size" << YAML::Value << *rc.voxel_size;
-  if (rc.cluster_tolerance) out << YAML::Key << "cluster_tolerance" << YAML::Value << *rc.cluster_tolerance;
-  out << YAML::Key << "keep_flat_parts" << YAML::Value << rc.keep_flat_parts << YAML::Key << "min_inlier_ratio"
-      << YAML::Value << rc.min_inlier_ratio
-      << YAML::Key << "merge_min_distance" << YAML::Value << rc.merge_min_distance << YAML::Key << "merge_threshold"
-      << YAML::Value << rc.merge_threshold << YAML::Key << "reuse_fraction" << YAML::Value << rc.reuse_fraction
-      << YAML::EndMap;
   if (cell.robot) {
     const auto& r = *cell.robot;
     out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap << YAML::Key << "urdf" << YAML::Value << r.urdf.string();
@@ -485,14 +407,10 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path)
     for (const auto& [a, b] : r.disabled_collisions) out << YAML::Flow << YAML::BeginSeq << a << b << YAML::EndSeq;
     out << YAML::EndSeq << YAML::EndMap;
   }
-  const auto& v = cell.view_planning;
-  out << YAML::Key << "view_planning" << YAML::Value << YAML::BeginMap << YAML::Key << "faces" << YAML::Value << v.faces
-      << YAML::Key << "distances" << YAML::Value << YAML::Flow << v.distances << YAML::Key << "rolls_deg" << YAML::Value
-      << YAML::Flow << v.rolls_deg << YAML::Key << "neighbours" << YAML::Value << v.neighbours << YAML::Key << "neighbour_deg"
-      << YAML::Value << v.neighbour_deg << YAML::Key << "min_object_share" << YAML::Value << v.min_object_share
-      << YAML::Key << "switch_gain" << YAML::Value << v.switch_gain << YAML::Key << "switch_cells" << YAML::Value
-      << v.switch_cells << YAML::Key << "min_height" << YAML::Value << v.min_height << YAML::Key
-      << "occupancy_resolution" << YAML::Value << v.occupancy_resolution << YAML::EndMap;
+  for (const auto& section : sections) {
+    out << YAML::Key << section.key << YAML::Value;
+    emit_params(out, section.fields, cell.given, section.key + ".");
+  }
   const auto& l = cell.limits;
   out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap << YAML::Key << "max_file_bytes" << YAML::Value
       << l.max_file_bytes << YAML::Key << "max_points" << YAML::Value << l.max_points << YAML::Key << "max_triangles"

@@ -803,20 +803,35 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
   }
 }
 
+const std::vector<std::pair<std::string, HypothesisSource>>& hypothesis_names() {
+  static const std::vector<std::pair<std::string, HypothesisSource>> names{
+      {"cvfh", HypothesisSource::Cvfh}, {"ppf", HypothesisSource::Ppf}, {"cvfh+ppf", HypothesisSource::CvfhAndPpf}};
+  return names;
+}
+
 HypothesisSource hypothesis_source_from_string(const std::string& name) {
-  if (name == "cvfh") return HypothesisSource::Cvfh;
-  if (name == "ppf") return HypothesisSource::Ppf;
-  if (name == "cvfh+ppf") return HypothesisSource::CvfhAndPpf;
-  throw InputError("parameter", "recognition.hypotheses", "unknown source '" + name + "' (known: cvfh, ppf, cvfh+ppf)");
+  for (const auto& [text, source] : hypothesis_names())
+    if (text == name) return source;
+  throw InputError("parameter", "recognition.hypotheses", EstimatorParams::schema().fields().front().info.problem(name));
 }
 
 std::string to_string(HypothesisSource source) {
-  switch (source) {
-    case HypothesisSource::Cvfh: return "cvfh";
-    case HypothesisSource::Ppf: return "ppf";
-    case HypothesisSource::CvfhAndPpf: return "cvfh+ppf";
-  }
+  for (const auto& [text, s] : hypothesis_names())
+    if (s == source) return text;
   return "cvfh";
+}
+
+const ParamSchema<EstimatorParams>& EstimatorParams::schema() {
+  static const auto schema = [] {
+    ParamSchema<EstimatorParams> s;
+    s.add("hypotheses", &EstimatorParams::hypotheses, hypothesis_names(),
+          "pose hypotheses: cvfh (CVFH + CRH per segment, the paper's), ppf (point-pair features over the bin) or both")
+        .in_a_cell(std::string("cvfh+ppf"));
+    s.add("min_inlier_ratio", &EstimatorParams::min_inlier_ratio, "acceptance: share of a segment's points the posed model explains")
+        .within(0, 1);
+    return s;
+  }();
+  return schema;
 }
 
 CvfhCrhIcpEstimator::~CvfhCrhIcpEstimator() = default;

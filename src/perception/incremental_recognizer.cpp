@@ -226,4 +226,17 @@ bool IncrementalRecognizer::forget(RecognitionMemory& memory, int object_id) con
   return true;
 }
 
+const ParamSchema<IncrementalParams>& IncrementalParams::schema() {
+  static const auto schema = [] {
+    ParamSchema<IncrementalParams> s;
+    s.include(&IncrementalParams::segmentation, SegmentationParams::schema());
+    s.include(&IncrementalParams::merge, MergeParams::schema());
+    s.add("reuse_fraction", &IncrementalParams::reuse_fraction,
+          "share of a segment's points on a previous object's posed model for it to keep that pose")
+        .within(0, 1);
+    return s;
+  }();
+  return schema;
+}
+
 }  // namespace binpick::perception

@@ -402,20 +402,44 @@ void merge_fragments(std::vector<std::vector<Eigen::Vector3f>>& segments, std::v
 
 }  // namespace
 
+const std::vector<std::pair<std::string, SegmenterType>>& segmenter_names() {
+  static const std::vector<std::pair<std::string, SegmenterType>> names{
+      {"euclidean", SegmenterType::Euclidean}, {"region_growing", SegmenterType::RegionGrowing}, {"lccp", SegmenterType::Lccp}};
+  return names;
+}
+
 SegmenterType segmenter_from_string(const std::string& name) {
-  if (name == "euclidean") return SegmenterType::Euclidean;
-  if (name == "region_growing") return SegmenterType::RegionGrowing;
-  if (name == "lccp") return SegmenterType::Lccp;
-  throw InputError("parameter", "segmenter", "unknown segmenter '" + name + "' (known: euclidean, region_growing, lccp)");
+  for (const auto& [text, type] : segmenter_names())
+    if (text == name) return type;
+  throw InputError("parameter", "segmenter", SegmentationParams::schema().fields().front().info.problem(name));
 }
 
 std::string to_string(SegmenterType type) {
-  switch (type) {
-    case SegmenterType::Euclidean: return "euclidean";
-    case SegmenterType::RegionGrowing: return "region_growing";
-    case SegmenterType::Lccp: return "lccp";
-  }
+  for (const auto& [text, t] : segmenter_names())
+    if (t == type) return text;
   return "euclidean";
+}
+
+const ParamSchema<SegmentationParams>& SegmentationParams::schema() {
+  static const auto schema = [] {
+    using P = SegmentationParams;
+    ParamSchema<P> s;
+    s.add("segmenter", &P::type, segmenter_names(),
+          "euclidean: the paper's clustering; region_growing, lccp: the same, then clusters that do not fit one object split "
+          "where objects meet (a crease; concave edges)")
+        .in_a_cell(std::string("region_growing"));
+    s.add("voxel_size", &P::voxel_size, "[m] downsampling before clustering")
+        .above(0)
+        .derived_from("the object's size and the sensor's pixel at the bin bottom (2 mm for parts of 6 cm and more)");
+    s.add("cluster_tolerance", &P::cluster_tolerance, "[m] Euclidean clustering distance")
+        .above(0)
+        .derived_from("the voxel size (3 voxels)");
+    s.add("keep_flat_parts", &P::keep_flat_parts,
+          "points within the bottom's noise band stay object points where their neighbourhood stands above it (washers, thin webs)")
+        .in_a_cell(true);
+    return s;
+  }();
+  return schema;
 }
 
 Eigen::Vector3d oriented_extents(const std::vector<Eigen::Vector3f>& points) {

@@ -21,13 +21,7 @@ constexpr double kDragMoved = 0.01;  // [m] a drag that moved its object less di
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-planning::OccupancyMapParams occupancy_params(const io::CellConfig& cell) {
-  planning::OccupancyMapParams p;
-  p.resolution = cell.view_planning.occupancy_resolution;
-  return p;
-}
-
-perception::CvfhCrhIcpEstimator estimator_for(const io::CellConfig& cell, perception::ViewDatabase views, int threads) {
+perception::CvfhCrhIcpEstimator estimator_for(const Cell& cell, perception::ViewDatabase views, int threads) {
   const double diameter = views.object_diameter();
   return perception::CvfhCrhIcpEstimator(std::move(views), estimator_params(cell, diameter, threads));
 }
@@ -44,7 +38,7 @@ struct RobotSide {
   planning::GraspSelector selector;
   std::vector<std::string> joint_names;
 
-  RobotSide(const io::CellConfig& cell, std::optional<planning::SweptVolumeDiscriminator> model, int threads)
+  RobotSide(const Cell& cell, std::optional<planning::SweptVolumeDiscriminator> model, int threads)
       : object(io::load_object_model(cell.object, cell.limits)),
         sampler(object.mesh),
         grasps(grasp_set(cell, sampler)),
@@ -56,7 +50,7 @@ struct RobotSide {
 };
 
 struct Picker::Impl {
-  io::CellConfig cell;
+  Cell cell;
   PickerParams params;
   perception::CvfhCrhIcpEstimator estimator;
   perception::IncrementalRecognizer recognizer;  // refers to `estimator`: Impl never moves
@@ -68,12 +62,12 @@ struct Picker::Impl {
   geometry::ObjectIdentity object;  // the cell's object
   std::vector<std::string> warnings;  // what loading the object and the estimator noticed, told at every step
 
-  Impl(io::CellConfig c, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model, PickerParams p)
+  Impl(Cell c, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model, PickerParams p)
       : cell(std::move(c)),
         params(std::move(p)),
         estimator(estimator_for(cell, std::move(views), params.num_threads)),
         recognizer(estimator, cell.bin, recognition_params(cell, estimator.database(), params.segmenter)),
-        map(cell.bin, occupancy_params(cell)),
+        map(cell.bin, cell.occupancy),
         sites(estimator.database().object_diameter()) {
     if (cell.robot) robot.emplace(cell, std::move(model), params.num_threads);
     const geometry::ObjectModel part = robot ? robot->object : io::load_object_model(cell.object, cell.limits);
@@ -95,8 +89,8 @@ struct Picker::Impl {
     state.object = object;
     state.T_world_bin = cell.bin.T_world_bin;
     state.bin_size = cell.bin.inner_size;
-    state.occupancy_resolution = occupancy_params(cell).resolution;
-    map = planning::OccupancyMap(cell.bin, occupancy_params(cell));
+    state.occupancy_resolution = cell.occupancy.resolution;
+    map = planning::OccupancyMap(cell.bin, cell.occupancy);
     forget_failures();
   }
 
@@ -142,7 +136,7 @@ struct Picker::Impl {
   }
 };
 
-Picker::Picker(io::CellConfig cell, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model,
+Picker::Picker(Cell cell, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model,
                PickerParams params)
     : impl_(std::make_unique<Impl>(std::move(cell), std::move(views), std::move(model), std::move(params))) {}
 
@@ -361,8 +355,8 @@ void Picker::load(const std::filesystem::path& dir, bool must_exist) {
     throw InputError(step_state_path(dir).string(), "occupancy",
                      "the state's occupancy map has " + std::to_string(loaded->occupancy_resolution) +
                          " m cells, the cell asks for " + std::to_string(resolution) + "; start over with --reset");
-  auto map = loaded->occupancy.empty() ? planning::OccupancyMap(im.cell.bin, occupancy_params(im.cell))
-                                       : planning::OccupancyMap::from_bytes(im.cell.bin, occupancy_params(im.cell), loaded->occupancy);
+  auto map = loaded->occupancy.empty() ? planning::OccupancyMap(im.cell.bin, im.cell.occupancy)
+                                       : planning::OccupancyMap::from_bytes(im.cell.bin, im.cell.occupancy, loaded->occupancy);
   loaded->occupancy.clear();
   loaded->occupancy_resolution = resolution;
   impl_->sites = detail::FailureSites(db.object_diameter(), std::move(loaded->picks.failure_sites));
@@ -384,7 +378,7 @@ void Picker::save_picture(const PickStepResult& result, const std::filesystem::p
 
 int Picker::steps() const { return impl_->state.steps; }
 const planning::OccupancyMap& Picker::occupancy() const { return impl_->map; }
-const io::CellConfig& Picker::cell() const { return impl_->cell; }
+const Cell& Picker::cell() const { return impl_->cell; }
 const perception::IncrementalRecognizer& Picker::recognizer() const { return impl_->recognizer; }
 
 }  // namespace binpick::pipeline

@@ -8,6 +8,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/perception/pose_metrics.hpp"
@@ -142,7 +143,7 @@ double SequenceEvaluation::ar() const { return 0.5 * (ar_mssd() + ar_mspd()); }
 SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const perception::CvfhCrhIcpEstimator& estimator,
                                      const EvaluationParams& params) {
   const auto info = io::load_sequence_info(dir / "sequence.json");
-  const auto cell = io::load_cell_config(dir / info.cell);
+  const auto cell = load_cell(dir / info.cell, false);
   const auto object = io::load_object_model(cell.object, cell.limits);
   const auto symmetries = object.symmetries.transformations(params.symmetry_step);
   const auto model = thinned(estimator.database().model_points(), 1000);

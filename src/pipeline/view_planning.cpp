@@ -13,7 +13,7 @@
 
 namespace binpick::pipeline {
 
-planning::RobotPlacement robot_placement(const io::CellConfig& cell) {
+planning::RobotPlacement robot_placement(const Cell& cell) {
   if (!cell.robot) throw InputError(cell.source.string(), "robot", "view planning needs a robot block in the cell");
   const auto& r = *cell.robot;
   robot::RobotModelParams params;
@@ -63,17 +63,8 @@ planning::RobotPlacement robot_placement(const io::CellConfig& cell) {
   return placement;
 }
 
-planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads) {
-  planning::ViewPlannerParams p;
-  p.faces = cell.view_planning.faces;
-  p.distances = cell.view_planning.distances;
-  p.rolls_deg = cell.view_planning.rolls_deg;
-  p.neighbours = cell.view_planning.neighbours;
-  p.neighbour_deg = cell.view_planning.neighbour_deg;
-  p.min_object_share = cell.view_planning.min_object_share;
-  p.switch_gain = cell.view_planning.switch_gain;
-  p.switch_cells = cell.view_planning.switch_cells;
-  p.min_height = cell.view_planning.min_height;
+planning::ViewPlanner view_planner(const Cell& cell, int num_threads) {
+  planning::ViewPlannerParams p = cell.view_planning;
   p.extra_views = {cell.sensor.T_world_camera};
   p.num_threads = num_threads;
   return planning::ViewPlanner(robot_placement(cell), cell.bin, cell.table, cell.sensor.camera, p);

@@ -320,4 +320,24 @@ GraspChoice GraspSelector::choose(const std::vector<DetectedObject>& objects, co
   return choice;
 }
 
+const ParamSchema<GraspSelectionParams>& GraspSelectionParams::schema() {
+  static const auto schema = [] {
+    using P = GraspSelectionParams;
+    ParamSchema<P> s;
+    s.add("without_model", &P::without_model,
+          {{"highest", ModelFreeRank::Highest}, {"clear_fingers_first", ModelFreeRank::ClearFingersFirst}},
+          "the ranking without a discriminator: the highest object first (the paper's baseline), or grasps whose fingers "
+          "sweep no other object's points first");
+    s.add("min_probability", &P::min_probability, "grasps predicted below this are not taken").within(0, 1);
+    s.add("max_approach_deg", &P::max_approach_deg, "[deg] approaches further than this from straight down are not tried")
+        .within(0, 180);
+    s.add("weight_probability", &P::weight_probability, "the index function's weight of the predicted probability").at_least(0);
+    s.add("weight_height", &P::weight_height, "... of the object's height in the pile (over the bin depth)").at_least(0);
+    s.add("weight_verticality", &P::weight_verticality, "... of the cosine of the approach angle").at_least(0);
+    s.add("weight_clearance", &P::weight_clearance, "... of 1 - the occupied share of the swept volume's cells").at_least(0);
+    return s;
+  }();
+  return schema;
+}
+
 }  // namespace binpick::planning

@@ -185,4 +185,13 @@ bool segment_hits_box(const Vec3& a, const Vec3& b, const geometry::Primitive& b
   return true;
 }
 
+const ParamSchema<OccupancyMapParams>& OccupancyMapParams::schema() {
+  static const auto schema = [] {
+    ParamSchema<OccupancyMapParams> s;
+    s.add("occupancy_resolution", &OccupancyMapParams::resolution, "[m] the occupancy map's cell (OctoMap)").within(0.002, 0.1);
+    return s;
+  }();
+  return schema;
+}
+
 }  // namespace binpick::planning

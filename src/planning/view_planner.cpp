@@ -39,16 +39,7 @@ Mat3 look_rotation(const Vec3& view, const geometry::Bin& bin, double roll_deg) 
 ViewPlanner::ViewPlanner(RobotPlacement robot, geometry::Bin bin, geometry::Table table, geometry::DepthCameraParams camera,
                          ViewPlannerParams params)
     : robot_(std::move(robot)), bin_(std::move(bin)), table_(std::move(table)), camera_(camera), params_(std::move(params)) {
-  geometry::regular_polyhedron_face_normals(params_.faces);  // throws for an unknown face count
-  if (params_.distances.empty() || std::any_of(params_.distances.begin(), params_.distances.end(), [](double l) { return !(l > 0); }))
-    throw InputError("parameter", "view_planning.distances", "needs at least one distance, all > 0");
-  if (params_.rolls_deg.empty()) throw InputError("parameter", "view_planning.rolls_deg", "needs at least one roll");
-  if (!(params_.min_object_share >= 0 && params_.min_object_share <= 1))
-    throw InputError("parameter", "view_planning.min_object_share", "must be in [0, 1]");
-  if (!(params_.switch_gain >= 0)) throw InputError("parameter", "view_planning.switch_gain", "must be >= 0");
-  if (params_.switch_cells < 0) throw InputError("parameter", "view_planning.switch_cells", "must be >= 0");
-  if (params_.neighbours < 0 || !(params_.neighbour_deg >= 0 && params_.neighbour_deg <= 45))
-    throw InputError("parameter", "view_planning.neighbours", "needs neighbours >= 0 and neighbour_deg in [0, 45]");
+  ViewPlannerParams::schema().validate(params_, "view_planning.");
   if (!(params_.bottom_cell > 0)) throw InputError("parameter", "view_planning.bottom_cell", "must be > 0");
   if (!robot_.robot.has_link(robot_.sensor_link))
     throw InputError("parameter", "robot.sensor_link", "robot " + robot_.robot.name() + " has no link '" + robot_.sensor_link + "'");
@@ -245,6 +236,28 @@ ViewPlan ViewPlanner::filter_and_score(const std::function<double(const ViewCand
         (plan.best < 0 || better(plan.candidates[k], plan.candidates[static_cast<std::size_t>(plan.best)])))
       plan.best = static_cast<int>(k);
   return plan;
+}
+
+const ParamSchema<ViewPlannerParams>& ViewPlannerParams::schema() {
+  static const auto schema = [] {
+    using P = ViewPlannerParams;
+    ParamSchema<P> s;
+    s.add("faces", &P::faces, "the regular polyhedron whose face normals are the view directions").one_of({4, 6, 8, 12, 20});
+    s.add("distances", &P::distances, "[m] the sensor's distances from the bin bottom's centre").above(0).at_most(10).non_empty();
+    s.add("rolls_deg", &P::rolls_deg, "[deg] rotations about the optical axis tried at each pose").non_empty();
+    s.add("neighbours", &P::neighbours, "extra directions per face, tilted neighbour_deg from its normal").within(0, 12);
+    s.add("neighbour_deg", &P::neighbour_deg, "[deg] their tilt").within(0, 45);
+    s.add("min_object_share", &P::min_object_share,
+          "later views see at least this share of the recognized objects the best candidate for them sees")
+        .within(0, 1);
+    s.add("switch_gain", &P::switch_gain,
+          "later views leave the cell's sensor pose only to reveal more than (1 + this) x its occluded cells ...")
+        .at_least(0);
+    s.add("switch_cells", &P::switch_cells, "... plus this many").at_least(0);
+    s.add("min_height", &P::min_height, "[m] candidates below this height over the bin bottom are dropped").at_least(0);
+    return s;
+  }();
+  return schema;
 }
 
 }  // namespace binpick::planning

@@ -54,7 +54,7 @@ std::uint64_t heap_bytes() {
 #endif
 }
 
-render::DepthCamera make_camera(const io::CellConfig& cell, bool noise, int threads) {
+render::DepthCamera make_camera(const pipeline::Cell& cell, bool noise, int threads) {
   geometry::DepthCameraParams p = cell.sensor.camera;
   p.num_threads = threads;
   if (!noise) p.noise.enabled = false;
@@ -105,7 +105,7 @@ namespace {
 
 // What the trials of one pile need and do not share with other threads.
 struct TrialCell {
-  TrialCell(const io::CellConfig& cell, const geometry::ObjectModel& object, bool noise)
+  TrialCell(const pipeline::Cell& cell, const geometry::ObjectModel& object, bool noise)
       : physics(cell.bin, cell.table, object, detail::physics_params(cell)),
         camera(make_camera(cell, noise, 1)),
         selector(pipeline::grasp_selector(cell, std::nullopt, 1)) {}
@@ -121,7 +121,7 @@ struct PileTrials {
 
 // The trials of pile `pile` (at most `limit`): its drop, noise and grasp draws come from its
 // own seed, so they are the same whichever thread runs it and whatever ran before.
-PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& params, const geometry::ObjectModel& object,
+PileTrials pile_trials(const pipeline::Cell& cell, const GraspTrialParams& params, const geometry::ObjectModel& object,
                        const planning::GraspSampler& sampler, const std::vector<planning::Grasp>& grasps, const std::vector<Eigen::Vector3f>& model_points,
                        TrialCell& own, int pile, int limit) {
   const std::uint64_t pile_seed = internal::Rng(params.seed, static_cast<std::uint64_t>(pile) + 1).next();
@@ -184,7 +184,7 @@ PileTrials pile_trials(const io::CellConfig& cell, const GraspTrialParams& param
 
 }  // namespace
 
-std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig& cell, const GraspTrialParams& params,
+std::vector<planning::TrainingSample> collect_grasp_trials(const pipeline::Cell& cell, const GraspTrialParams& params,
                                                            const std::function<void(const planning::TrainingSample&)>& on_trial) {
   if (params.trials < 1 || params.count < 1 || params.max_trials_per_pile < 0)
     throw InputError("parameter", "trials", "trials and count must be >= 1, max_trials_per_pile >= 0");
@@ -247,7 +247,7 @@ double PickingRunResult::vision_planning_seconds_per_pick() const {
   return picks > 0 ? sum / picks : 0.0;
 }
 
-PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
+PickingRunResult run_picking(const pipeline::Cell& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
   if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0 || params.refills < 0)
     throw InputError("parameter", "count", "count must be >= 1, max_steps and refills >= 0");
@@ -416,7 +416,7 @@ PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewD
   return run;
 }
 
-LoopCurve closed_loop_learning_curve(const io::CellConfig& cell, const perception::ViewDatabase& views,
+LoopCurve closed_loop_learning_curve(const pipeline::Cell& cell, const perception::ViewDatabase& views,
                                      const std::vector<planning::TrainingSample>& trials, const LoopCurveParams& params) {
   if (trials.empty()) throw InputError("training set", "", "is empty");
   if (params.seeds.empty() || params.counts.empty()) throw InputError("parameter", "seeds", "need at least one seed and one count");

@@ -10,7 +10,7 @@
 namespace binpick::sim::detail {
 namespace {
 
-perception::CvfhCrhIcpEstimator cell_estimator(const io::CellConfig& cell, int threads) {
+perception::CvfhCrhIcpEstimator cell_estimator(const pipeline::Cell& cell, int threads) {
   auto views = pipeline::cell_views(cell, threads);
   const double diameter = views.object_diameter();
   return perception::CvfhCrhIcpEstimator(std::move(views), pipeline::estimator_params(cell, diameter, threads));
@@ -26,13 +26,13 @@ std::vector<Eigen::Vector3f> world_points(const render::DepthFrame& frame, const
 
 }  // namespace
 
-PlannedViews::PlannedViews(const io::CellConfig& cell, const geometry::ObjectModel& object, int threads)
+PlannedViews::PlannedViews(const pipeline::Cell& cell, const geometry::ObjectModel& object, int threads)
     : cell_(cell),
       mesh_(object.mesh),
       estimator_(cell_estimator(cell, threads)),
       recognizer_(estimator_, cell.bin, pipeline::recognition_params(cell, estimator_.database())),
       planner_(pipeline::view_planner(cell, threads)),
-      map_(cell.bin, {cell.view_planning.occupancy_resolution}) {}
+      map_(cell.bin, cell.occupancy) {}
 
 const Pose& PlannedViews::next_view() {
   if (first_) {

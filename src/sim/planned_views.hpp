@@ -6,7 +6,7 @@
 #include <optional>
 #include <vector>
 
-#include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/perception/incremental_recognizer.hpp"
 #include "binpick/planning/occupancy_map.hpp"
@@ -18,7 +18,7 @@ namespace binpick::sim::detail {
 class PlannedViews {
  public:
   /// Renders the cell's view database and loads its robot.
-  PlannedViews(const io::CellConfig& cell, const geometry::ObjectModel& object, int threads);
+  PlannedViews(const pipeline::Cell& cell, const geometry::ObjectModel& object, int threads);
   PlannedViews(const PlannedViews&) = delete;  // the recognizer refers to the estimator
   PlannedViews& operator=(const PlannedViews&) = delete;
 
@@ -40,7 +40,7 @@ class PlannedViews {
   void picked(const Pose& T_world_object);
 
  private:
-  io::CellConfig cell_;
+  pipeline::Cell cell_;
   geometry::TriangleMesh mesh_;
   perception::CvfhCrhIcpEstimator estimator_;
   perception::IncrementalRecognizer recognizer_;

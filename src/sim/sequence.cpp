@@ -8,6 +8,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
@@ -81,7 +82,7 @@ int highest_object(const std::vector<ObjectState>& objects, const geometry::Tria
 
 }  // namespace
 
-SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParams& params, const fs::path& out_dir) {
+SequenceResult simulate_sequence(const pipeline::Cell& cell, const SequenceParams& params, const fs::path& out_dir) {
   if (params.count < 1) throw InputError("parameter", "count", "must be >= 1");
   if (params.picks < 0 || params.picks > params.count)
     throw InputError("parameter", "picks", "must be in [0, count]");
@@ -208,7 +209,7 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     // What recognition needs besides the frames: the cell and the object mesh, in metres. A
     // zoo part stays the part (its physics primitives with it); a mesh object becomes the
     // saved mesh.
-    io::CellConfig copy = cell;
+    pipeline::Cell copy = cell;
     if (cell.object.part.empty()) {
       copy.object = io::ObjectConfig{};
       copy.object.mesh = info.object_mesh;
@@ -217,7 +218,7 @@ SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParam
     copy.object.symmetries = object.symmetries;  // recognition and eval use the same group
     copy.sensor.camera.noise = camera_params.noise;
     io::save_stl(object.mesh, tmp / info.object_mesh);
-    io::save_cell_config(copy, tmp / info.cell);
+    pipeline::save_cell(copy, tmp / info.cell);
     io::save_sequence_info(info, tmp / "sequence.json");
 
     io::replace_folder(tmp, out_dir);  // --force: the old folder is swapped out only now

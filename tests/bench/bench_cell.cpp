@@ -16,7 +16,7 @@ namespace {
 
 using namespace binpick;
 
-io::CellConfig default_cell() { return io::load_cell_config(test::kDataDir / "cells" / "default.yaml"); }
+pipeline::Cell default_cell() { return pipeline::read_cell(test::kDataDir / "cells" / "default.yaml"); }
 
 geometry::ObjectModel part_model(const std::string& name) {
   io::ObjectConfig object;
@@ -26,7 +26,7 @@ geometry::ObjectModel part_model(const std::string& name) {
 
 // A settled pile of 20 L-brackets in the default cell, as a ray-casting scene.
 struct PileScene {
-  io::CellConfig cell = default_cell();
+  pipeline::Cell cell = default_cell();
   render::RayCaster scene;
   PileScene() {
     sim::BinPhysics physics(cell.bin, cell.table, part_model("l_bracket"));

@@ -19,7 +19,7 @@ using namespace binpick;
 const char* const kCells[] = {"default", "baxter_left", "ur5"};
 
 struct Fixture {
-  io::CellConfig cell;
+  pipeline::Cell cell;
   geometry::ObjectModel object;
   std::vector<planning::Grasp> grasps;
   std::vector<Eigen::Vector3f> model_points;

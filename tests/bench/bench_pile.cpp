@@ -28,7 +28,7 @@ using namespace binpick;
 const char* const kParts[] = {"hex_nut", "l_bracket", "cup"};
 
 struct Pile {
-  io::CellConfig cell;
+  pipeline::Cell cell;
   perception::ViewDatabase views;
   std::vector<Eigen::Vector3f> points_camera;
   Pose T_world_camera = Pose::Identity();
@@ -39,7 +39,7 @@ const Pile& pile(int part) {
   auto found = piles.find(part);
   if (found != piles.end()) return found->second;
   Pile p;
-  p.cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");
+  p.cell = pipeline::read_cell(test::kDataDir / "cells" / "default.yaml");
   p.cell.object = {};
   p.cell.object.part = kParts[part];
   const auto dir = std::filesystem::path(BINPICK_BENCH_DIR) / ("pile_" + p.cell.object.part);

@@ -11,6 +11,7 @@
 #include <benchmark/benchmark.h>
 
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
@@ -21,8 +22,8 @@ namespace {
 
 using namespace binpick;
 
-planning::ViewPlanner planner(const io::CellConfig& cell, int threads) {
-  io::CellConfig c = cell;
+planning::ViewPlanner planner(const pipeline::Cell& cell, int threads) {
+  pipeline::Cell c = cell;
   c.view_planning.faces = 20;
   c.view_planning.distances = {0.45, 0.55, 0.65, 0.75, 0.85};
   return pipeline::view_planner(c, threads);
@@ -35,7 +36,7 @@ void count_kept(benchmark::State& state, const planning::ViewPlan& plan) {
 }
 
 void BM_PlanFirstTrial(benchmark::State& state) {
-  const auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");
+  const auto cell = pipeline::read_cell(test::kDataDir / "cells" / "default.yaml");
   planning::ViewPlan plan;
   for (auto _ : state) benchmark::DoNotOptimize(plan = planner(cell, static_cast<int>(state.range(0))).plan_first_trial());
   count_kept(state, plan);
@@ -48,9 +49,9 @@ struct LaterTrialScene {
   std::vector<geometry::TriangleMesh> objects;
 };
 
-LaterTrialScene later_trial_scene(const io::CellConfig& cell) {
+LaterTrialScene later_trial_scene(const pipeline::Cell& cell) {
   const auto capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
-  planning::OccupancyMap map(cell.bin, {cell.view_planning.occupancy_resolution});
+  planning::OccupancyMap map(cell.bin, cell.occupancy);
   std::vector<Eigen::Vector3f> points;
   for (const auto& p : capture.points) points.push_back(capture.T_world_camera.cast<float>() * p);
   map.insert(points, capture.T_world_camera.translation());
@@ -62,7 +63,7 @@ LaterTrialScene later_trial_scene(const io::CellConfig& cell) {
 }
 
 void BM_PlanLaterTrial(benchmark::State& state) {
-  const auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");  // the demo's bin
+  const auto cell = pipeline::read_cell(test::kDataDir / "cells" / "default.yaml");  // the demo's bin
   const auto [map, objects] = later_trial_scene(cell);
   const int threads = static_cast<int>(state.range(0));
   const bool fresh = state.range(1) != 0;
@@ -78,7 +79,7 @@ BENCHMARK(BM_PlanLaterTrial)->ArgsProduct({{1, 2}, {0, 1}})->ArgNames({"threads"
 // The default cell as shipped (61 candidates), and with 2 tilted directions around each face
 // normal (181): a fresh planner and a later trial on 2 threads, as one binpick step plans.
 void BM_PlanLaterTrialNeighbours(benchmark::State& state) {
-  auto cell = io::load_cell_config(test::kDataDir / "cells" / "default.yaml");
+  auto cell = pipeline::read_cell(test::kDataDir / "cells" / "default.yaml");
   cell.view_planning.neighbours = static_cast<int>(state.range(0));
   const auto [map, objects] = later_trial_scene(cell);
   planning::ViewPlan plan;

@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/perception/pcl_reference_estimator.hpp"
@@ -13,7 +14,7 @@ namespace {
 using namespace binpick;
 
 struct DemoFrame {
-  io::CellConfig cell = io::load_cell_config(test::kDataDir / "sequences" / "demo" / "cell.yaml");
+  pipeline::Cell cell = pipeline::read_cell(test::kDataDir / "sequences" / "demo" / "cell.yaml");
   io::CapturedCloud capture = io::load_capture(test::kDataDir / "sequences" / "demo" / "frame_000.pcd");
   perception::ViewDatabase views;
   std::vector<Eigen::Vector3f> points_world;

@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
   capacity = binpick::sim::BinPhysics(binpick::geometry::Bin{}, binpick::geometry::Table{}, model).capacity();
 #endif
   // A picking step on the demo's first capture, as a cell controller runs one.
-  const auto cell = binpick::io::load_cell_config(demo + "cell.yaml");
+  const auto cell = binpick::pipeline::read_cell(demo + "cell.yaml");
   binpick::pipeline::Picker picker(cell, binpick::pipeline::cell_views(cell));
   const auto capture = binpick::io::load_capture(demo + "frame_000.pcd");
   const auto step = picker.step(capture.points, capture.T_world_camera);

@@ -12,7 +12,8 @@ namespace {
 struct BenchOptions {
   fs::path sequence;
   std::optional<fs::path> views;
-  std::optional<std::string> segmenter, hypotheses;
+  std::optional<perception::SegmenterType> segmenter;
+  std::optional<perception::HypothesisSource> hypotheses;
   int repeat = 3;
   int threads = 2;
 };
@@ -25,7 +26,7 @@ double median(std::vector<double> v) {
 int run_bench(const BenchOptions& o) {
   const auto info = io::load_sequence_info(o.sequence / "sequence.json");
   auto cell = load_cell(o.sequence / info.cell, false);
-  if (o.hypotheses) cell.recognition.hypotheses = *o.hypotheses;
+  if (o.hypotheses) cell.estimator.hypotheses = *o.hypotheses;
   if (info.frames.size() < 2) throw InputError((o.sequence / "sequence.json").string(), "frames", "needs at least 2 frames");
   auto views = load_or_build_views(cell, o.views, o.threads);
   const double diameter = views.object_diameter();

@@ -14,7 +14,8 @@ struct EvalOptions {
   fs::path sequence;
   std::optional<fs::path> views;
   std::optional<fs::path> out;
-  std::optional<std::string> segmenter, hypotheses;
+  std::optional<perception::SegmenterType> segmenter;
+  std::optional<perception::HypothesisSource> hypotheses;
   std::string mode = "full";
   std::string pipeline = "binpick";
   int threads = 2;
@@ -23,7 +24,7 @@ struct EvalOptions {
 int run_eval(const EvalOptions& o) {
   const auto info = io::load_sequence_info(o.sequence / "sequence.json");
   auto cell = load_cell(o.sequence / info.cell, false);
-  if (o.hypotheses) cell.recognition.hypotheses = *o.hypotheses;
+  if (o.hypotheses) cell.estimator.hypotheses = *o.hypotheses;
   auto views = load_or_build_views(cell, o.views, o.threads);
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
@@ -31,7 +32,7 @@ int run_eval(const EvalOptions& o) {
   pipeline::EvaluationParams params;
   // The reference pipeline segments as PCL's framework does (Euclidean clusters) unless told otherwise.
   const bool reference = o.pipeline == "pcl";
-  params.recognition = recognition_params(cell, estimator.database(), reference && !o.segmenter ? "euclidean" : o.segmenter);
+  params.recognition = recognition_params(cell, estimator.database(), reference && !o.segmenter ? perception::SegmenterType::Euclidean : o.segmenter);
   params.incremental = o.mode == "incremental";
   if (reference && params.incremental) throw InputError("--mode", "incremental", "the pcl pipeline recognizes every frame in full");
   if (reference) params.reference = perception::reference_params_like(estimator.params(), estimator.database());

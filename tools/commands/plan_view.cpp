@@ -34,10 +34,10 @@ int run_plan_view(const PlanViewOptions& o) {
   std::optional<planning::OccupancyMap> map;
   std::vector<geometry::TriangleMesh> objects_world;  // what the last step recognized, in the scene model
   if (!first) {
-    if (state->occupancy_resolution != cell.view_planning.occupancy_resolution)
+    if (state->occupancy_resolution != cell.occupancy.resolution)
       throw InputError(o.state->string(), "occupancy_resolution",
                        "the state's occupancy map has " + std::to_string(state->occupancy_resolution) + " m cells, the cell's view_planning " +
-                           std::to_string(cell.view_planning.occupancy_resolution) + " m");
+                           std::to_string(cell.occupancy.resolution) + " m");
     map = pipeline::occupancy_map(*state, cell.bin);
     const auto mesh = io::load_object_model(cell.object, cell.limits).mesh;
     for (const auto& object : state->memory.objects) objects_world.push_back(mesh.transformed(object.detection.T_world_object));

@@ -15,12 +15,12 @@ struct RecognizeOptions {
   std::optional<fs::path> out;
   std::optional<fs::path> labels;
   std::optional<fs::path> camera_pose;
-  std::optional<std::string> segmenter;
+  std::optional<perception::SegmenterType> segmenter;
   int threads = 2;
 };
 
 int run_recognize(const RecognizeOptions& o) {
-  const auto cell = io::load_cell_config(o.cell, false);  // recognition needs no robot
+  const auto cell = pipeline::load_cell(o.cell, false);  // recognition needs no robot
   auto capture = io::load_capture(o.cloud, cell.limits);
   if (o.camera_pose) capture.T_world_camera = io::load_camera_pose(*o.camera_pose);
   const auto& points_camera = capture_points(capture, o.cloud);

@@ -21,7 +21,7 @@ struct RunOptions {
   int refills = 0;
   std::optional<fs::path> views;
   std::optional<fs::path> out;
-  std::optional<std::string> segmenter;
+  std::optional<perception::SegmenterType> segmenter;
   int threads = 2;
 };
 

@@ -53,7 +53,7 @@ fs::path input(const Json& report, const std::optional<fs::path>& given, const s
   return inputs[key].get<std::string>();
 }
 
-Json scene_of(const Json& report, const io::CellConfig& cell, const io::CapturedCloud& capture, const fs::path& source, int max_points) {
+Json scene_of(const Json& report, const pipeline::Cell& cell, const io::CapturedCloud& capture, const fs::path& source, int max_points) {
   const std::string s = source.string();
   const Pose T_world_camera = internal::pose_field(report, "T_world_camera", s);
   Json scene;

@@ -26,7 +26,7 @@ struct SimulateOptions {
 };
 
 int run_simulate(const SimulateOptions& o) {
-  io::CellConfig cell = load_cell(o.cell);
+  pipeline::Cell cell = load_cell(o.cell);
   if (o.object) {
     if (!fs::is_regular_file(*o.object)) throw InputError(o.object->string(), "--object", "mesh file not found");
     cell.object = io::ObjectConfig{};

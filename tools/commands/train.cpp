@@ -29,7 +29,7 @@ struct TrainOptions {
   std::optional<fs::path> loop_curve;
   std::vector<std::uint64_t> loop_seeds{101, 102, 103};
   std::optional<fs::path> views;
-  std::optional<std::string> segmenter;
+  std::optional<perception::SegmenterType> segmenter;
   int folds = 5;
   int threads = 2;
   int piles = 0;

@@ -23,7 +23,7 @@ struct ViewsOptions {
 };
 
 int run_views(const ViewsOptions& o) {
-  const auto cell = io::load_cell_config(o.cell, false);  // views need no robot
+  const auto cell = pipeline::load_cell(o.cell, false);  // views need no robot
   perception::ViewDatabaseParams params;
   params.distance = o.distance;
   params.intrinsics = cell.sensor.camera.intrinsics;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 
+#include "binpick/params.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::geometry {
@@ -51,6 +52,9 @@ struct NoiseParams {
   double multipath_bias = 0.0;     ///< [m] 0: none
   double multipath_range = 0.1;    ///< [m]
   int multipath_rays = 8;
+
+  /// The cell file's `sensor.noise` fields.
+  static const ParamSchema<NoiseParams>& schema();
 };
 
 /// Axial noise standard deviation [m] at depth z [m].

@@ -1,11 +1,12 @@
 #pragma once
 /// @file
-/// The cell configuration (YAML): bin, table, sensor and object. Documented field by field
-/// in README.md ("Cell configuration").
+/// The cell configuration (YAML): bin, table, sensor, object, robot, gripper; the blocks of the
+/// layers above through sections. Documented field by field in docs/cell.md.
 
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "binpick/geometry/object_model.hpp"
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/input_limits.hpp"
+#include "binpick/params.hpp"
 
 namespace binpick::io {
 
@@ -47,19 +49,6 @@ struct GripperConfig {
   bool geometry_in_file = false;
 };
 
-/// How a grasp is chosen (paper Sec. 4.3's index function; all optional in the file).
-struct GraspSelectionConfig {
-  /// Without a model: "highest" (the paper's baseline) or "clear_fingers_first"
-  /// (planning::ModelFreeRank)
-  std::string without_model = "highest";
-  double min_probability = 0.5;   ///< grasps predicted below this are not taken
-  double max_approach_deg = 60;   ///< approaches further than this from straight down are not tried
-  double weight_probability = 1.0;
-  double weight_height = 0.5;     ///< the object's height in the pile (over the bin depth)
-  double weight_verticality = 0.3;///< cos of the approach angle
-  double weight_clearance = 0.2;  ///< 1 - the occupied fraction of the swept volume's cells
-};
-
 /// Which object the bin holds: a procedural part by name, or a mesh file.
 struct ObjectConfig {
   std::string part;                       ///< geometry::part_names(); empty when `mesh` is set
@@ -72,22 +61,6 @@ struct ObjectConfig {
   double density = 1200.0;                ///< [kg/m^3]
   /// The grasp set; empty: generated from the mesh by antipodal sampling.
   std::vector<GraspConfig> grasps;
-};
-
-/// Recognition settings a cell may override (all optional in the file).
-struct RecognitionConfig {
-  std::string segmenter = "region_growing";  ///< "region_growing" (best on the parts zoo) or "euclidean" (the paper's)
-  /// Pose hypotheses: "cvfh" (CVFH + CRH per segment, the paper's), "ppf" (point-pair
-  /// features over the bin) or "cvfh+ppf" (both; best on the parts zoo)
-  std::string hypotheses = "cvfh+ppf";
-  /// [m] segmentation downsampling and Euclidean clustering distance; unset: derived from the
-  /// object and the sensor (perception::scaled_to_object; 2 and 6 mm for parts of 6 cm and more)
-  std::optional<double> voxel_size, cluster_tolerance;
-  bool keep_flat_parts = true;          ///< perception::SegmentationParams::keep_flat_parts
-  double min_inlier_ratio = 0.7;        ///< detection acceptance threshold
-  double merge_min_distance = 0.006;    ///< [m] Algorithm 1's MinDistance (incremental steps)
-  double merge_threshold = 0.2;         ///< Algorithm 1's Threshold on far/near
-  double reuse_fraction = 0.8;          ///< segment points on a previous pose needed to reuse it
 };
 
 /// The robot that carries the sensor (and the gripper): needed for view planning.
@@ -105,19 +78,19 @@ struct RobotConfig {
   std::vector<std::pair<std::string, std::string>> disabled_collisions;  ///< in addition to the SRDF's
 };
 
-/// View planning settings (paper Sec. 3; all optional in the file).
-struct ViewPlanningConfig {
-  int faces = 20;                                   ///< 4, 6, 8, 12 or 20
-  std::vector<double> distances{0.55, 0.65, 0.75};  ///< [m] from the bin bottom's centre
-  std::vector<double> rolls_deg{0.0};
-  int neighbours = 0;                               ///< extra directions around each face normal
-  double neighbour_deg = 12;                        ///< [deg] their tilt from it
-  double min_object_share = 0;                      ///< later views keep this share of the recognized objects in view
-  double switch_gain = 0.2;                         ///< later views leave the sensor pose for more than (1 + this) x its reveal ...
-  int switch_cells = 5;                             ///< ... plus this many cells
-  double min_height = 0.05;                         ///< [m] above the bin bottom
-  double occupancy_resolution = 0.01;               ///< [m] OccupancyMap cell
+/// A block of the cell file whose fields belong to the layers above io (`recognition`,
+/// `view_planning`, `grasp_selection`: pipeline::Cell binds them to the algorithms' Params).
+/// Its fields, bound to the structs that hold them, come from their schemas (binpick/params.hpp).
+struct CellSection {
+  std::string key;
+  std::vector<BoundParam> fields;
 };
+
+/// The blocks io reads through sections; without their section, a block is left unread.
+inline const std::vector<std::string>& section_keys() {
+  static const std::vector<std::string> keys{"recognition", "view_planning", "grasp_selection"};
+  return keys;
+}
 
 struct CellConfig {
   std::filesystem::path source;  ///< the file it was read from (for messages)
@@ -125,12 +98,12 @@ struct CellConfig {
   geometry::Bin bin;
   SensorConfig sensor;
   ObjectConfig object;
-  RecognitionConfig recognition;
   std::optional<RobotConfig> robot;
-  ViewPlanningConfig view_planning;
   GripperConfig gripper;
-  GraspSelectionConfig grasp_selection;
   InputLimits limits;  ///< for the cell's meshes and the captures read for it
+  /// The sections' fields the file sets, as "key.field" (`recognition.voxel_size`): a field
+  /// the library derives (ParamInfo::derived) is overridden only where the file sets it.
+  std::set<std::string> given;
 };
 
 /// Current format_version of cell files.
@@ -138,13 +111,16 @@ constexpr int kCellFormatVersion = 1;
 
 /// Reads and validates a cell file. Relative mesh paths are resolved against its folder.
 /// `with_robot` false: the robot block is left out (a command that needs no robot: its URDF
-/// need not be there).
+/// need not be there). `sections`: the blocks of the layers above, read into the fields bound
+/// (pipeline::load_cell gives them).
 /// @throws InputError naming the file and the field for a missing file, malformed YAML,
 ///         an unknown or missing field, a non-finite or out-of-range value
-CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot = true);
+CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot = true,
+                            const std::vector<CellSection>& sections = {});
 
-/// Writes a cell file that load_cell_config() reads back to the same values (atomically).
-void save_cell_config(const CellConfig& cell, const std::filesystem::path& path);
+/// Writes a cell file that load_cell_config() reads back to the same values (atomically),
+/// with the sections' blocks (a derived field only where `cell.given` has it).
+void save_cell_config(const CellConfig& cell, const std::filesystem::path& path, const std::vector<CellSection>& sections = {});
 
 /// Builds the object model the cell names: the part, or the mesh (and its convex parts), with
 /// its symmetry group: the cell's override, else found from the mesh (geometry::detect_symmetries).

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "binpick/params.hpp"
 #include "binpick/perception/ppf_matcher.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/perception/view_database.hpp"
@@ -41,7 +42,9 @@ struct Detection {
 /// Where pose hypotheses come from: CVFH + CRH per segment (the paper's), point-pair features
 /// over all segments together (PpfMatcher), or both.
 enum class HypothesisSource { Cvfh, Ppf, CvfhAndPpf };
-HypothesisSource hypothesis_source_from_string(const std::string& name);  ///< "cvfh", "ppf", "cvfh+ppf"; InputError else
+/// The sources' names: "cvfh", "ppf", "cvfh+ppf".
+const std::vector<std::pair<std::string, HypothesisSource>>& hypothesis_names();
+HypothesisSource hypothesis_source_from_string(const std::string& name);  ///< InputError for an unknown name
 std::string to_string(HypothesisSource source);
 
 struct EstimatorParams {
@@ -119,6 +122,9 @@ struct EstimatorParams {
   double split_min_coverage = 0.6;
   double split_min_share = 0.2;
   int num_threads = 2;                 ///< 0: all cores
+
+  /// The cell file's fields of it (`recognition`).
+  static const ParamSchema<EstimatorParams>& schema();
 };
 
 /// The estimator's distances scaled to an object of this diameter [m]: the defaults suit

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/params.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/perception/unchanged_segments.hpp"
@@ -74,6 +75,9 @@ struct IncrementalParams {
   /// ViewCoverage cell of each capture, in image-plane tangents: about 1.5 pixels (1.5 / fx;
   /// a cell smaller than a pixel leaves holes, and points there go uncounted).
   float coverage_cell = 0.003f;
+
+  /// The cell file's fields of it and its members' (`recognition`).
+  static const ParamSchema<IncrementalParams>& schema();
 };
 
 struct IncrementalResult {

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/params.hpp"
 
 namespace binpick::perception {
 
@@ -23,7 +24,9 @@ namespace binpick::perception {
 /// are split by LCCP too.
 enum class SegmenterType { Euclidean, RegionGrowing, Lccp };
 
-/// "euclidean", "region_growing" or "lccp".
+/// The segmenters' names: "euclidean", "region_growing", "lccp".
+const std::vector<std::pair<std::string, SegmenterType>>& segmenter_names();
+/// @throws InputError naming `segmenter` and the known names for an unknown one
 SegmenterType segmenter_from_string(const std::string& name);
 std::string to_string(SegmenterType type);
 
@@ -74,6 +77,9 @@ struct SegmentationParams {
   /// pieces that fit it, for the estimator to accept or not; off: it is dropped by size.
   bool split_oversized = true;
   int num_threads = 0;  ///< region growing's normals and neighbours; 0: all cores. Results do not depend on it.
+
+  /// The cell file's fields of it (`recognition`).
+  static const ParamSchema<SegmentationParams>& schema();
 };
 
 /// The segmentation's distances and sizes scaled to the object (defaults suit objects of 6 cm

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "binpick/params.hpp"
 #include "binpick/perception/view_coverage.hpp"
 #include "binpick/point_access.hpp"
 
@@ -30,6 +31,9 @@ struct MergeParams {
   /// next to them and no other merged point, so repeated merging does not grow the cloud.
   double voxel_size = 0.002;
   int num_threads = 0;  ///< for the nearest-neighbour queries; 0: all cores. Results do not depend on it.
+
+  /// The cell file's fields of it (`recognition.merge_*`).
+  static const ParamSchema<MergeParams>& schema();
 };
 
 /// Algorithm 1's verdict on one previous segment.

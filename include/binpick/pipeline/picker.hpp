@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "binpick/pipeline/pick_step.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
@@ -20,7 +20,7 @@ namespace binpick::pipeline {
 
 struct PickerParams {
   int num_threads = 2;                   ///< 0: all cores; results do not depend on it
-  std::optional<std::string> segmenter;  ///< overrides the cell's recognition.segmenter
+  std::optional<perception::SegmenterType> segmenter;  ///< overrides the cell's recognition.segmenter
 };
 
 class Picker {
@@ -30,7 +30,7 @@ class Picker {
   /// the highest object's first feasible grasp).
   /// @throws InputError for a view database or model that does not suit the cell, or a bad
   ///         robot block
-  Picker(io::CellConfig cell, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model = {},
+  Picker(Cell cell, perception::ViewDatabase views, std::optional<planning::SweptVolumeDiscriminator> model = {},
          PickerParams params = {});
   ~Picker();
   Picker(Picker&&) noexcept;
@@ -109,7 +109,7 @@ class Picker {
   /// A copy of the state as save() writes it.
   StepState state() const;
   const planning::OccupancyMap& occupancy() const;
-  const io::CellConfig& cell() const;
+  const Cell& cell() const;
   const perception::IncrementalRecognizer& recognizer() const;
 
  private:

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/planning/occupancy_map.hpp"
 #include "binpick/planning/view_planner.hpp"
 
@@ -16,10 +17,10 @@ namespace binpick::pipeline {
 /// configuration.
 /// @throws InputError when the cell has no robot block, or for a bad URDF, an unknown link or a
 ///         start configuration of the wrong size or outside the joint limits
-planning::RobotPlacement robot_placement(const io::CellConfig& cell);
+planning::RobotPlacement robot_placement(const Cell& cell);
 
 /// The cell's ViewPlanner: its robot, bin, table, sensor and view_planning block.
-planning::ViewPlanner view_planner(const io::CellConfig& cell, int num_threads = 2);
+planning::ViewPlanner view_planner(const Cell& cell, int num_threads = 2);
 
 /// VIEW.json: the chosen T_world_camera, its joints (by name), its score, and every candidate
 /// (face, distance, roll, T_world_camera, score or rejection and reason). Written atomically.

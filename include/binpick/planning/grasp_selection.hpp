@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/params.hpp"
 #include "binpick/planning/drag.hpp"
 #include "binpick/planning/grasp.hpp"
 #include "binpick/planning/swept_volume.hpp"
@@ -66,6 +67,9 @@ struct GraspSelectionParams {
   robot::IkParams ik{8, 1, 2, 100, 1e-5, 1e-5};  ///< fewer restarts than view planning: many grasps are out of reach
   int check_batch = 4;              ///< IK and collision run on this many ranked grasps at a time
   int num_threads = 2;              ///< 0: all cores; the choice does not depend on it
+
+  /// The cell file's fields of it (`grasp_selection`).
+  static const ParamSchema<GraspSelectionParams>& schema();
 };
 
 /// The index function that ranks the grasps predicted to succeed (paper Sec. 4.3: the

@@ -15,6 +15,7 @@
 
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/triangle_mesh.hpp"
+#include "binpick/params.hpp"
 #include "binpick/types.hpp"
 
 namespace binpick::planning {
@@ -22,6 +23,9 @@ namespace binpick::planning {
 struct OccupancyMapParams {
   double resolution = 0.01;  ///< [m] cell size
   double max_range = 2.0;    ///< [m] rays longer than this are cut (OctoMap's maxrange)
+
+  /// The cell file's fields of it (`view_planning.occupancy_resolution`).
+  static const ParamSchema<OccupancyMapParams>& schema();
 };
 
 /// Not thread-safe while inserting; the queries are const and may run in parallel.

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "binpick/geometry/cell_geometry.hpp"
+#include "binpick/params.hpp"
 #include "binpick/planning/reveal_prediction.hpp"
 #include "binpick/geometry/camera.hpp"
 #include "binpick/robot/robot_model.hpp"
@@ -68,6 +69,9 @@ struct ViewPlannerParams {
   /// on its face starts warm from its solution.
   robot::IkParams ik{8};
   int num_threads = 2;                      ///< 0: all cores; the plan does not depend on it
+
+  /// The cell file's fields of it (`view_planning`).
+  static const ParamSchema<ViewPlannerParams>& schema();
 };
 
 enum class Rejection { None, BelowBottom, Unreachable, Collision };

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 
@@ -43,7 +43,7 @@ struct GraspTrialParams {
 /// empty, when no grasp is feasible, or after max_trials_per_pile. Same seed, same trials.
 /// @param on_trial called after each trial (e.g. to append it to a file)
 /// @throws InputError for a cell without a robot, bad parameters (shards without piles)
-std::vector<planning::TrainingSample> collect_grasp_trials(const io::CellConfig& cell, const GraspTrialParams& params,
+std::vector<planning::TrainingSample> collect_grasp_trials(const pipeline::Cell& cell, const GraspTrialParams& params,
                                                            const std::function<void(const planning::TrainingSample&)>& on_trial = {});
 
 struct PickingRunParams {
@@ -57,7 +57,7 @@ struct PickingRunParams {
   /// is emptied and `count` objects are dropped again (seed + pile), the recognizer's memory
   /// and the occupancy map starting over, as after an operator's refill.
   int refills = 0;
-  std::optional<std::string> segmenter;  ///< default: the cell's
+  std::optional<perception::SegmenterType> segmenter;  ///< default: the cell's
   int num_threads = 2;
   std::function<void(const std::string&)> progress;
 };
@@ -130,7 +130,7 @@ struct PickingRunResult {
 /// with "nothing pickable" when no drag is feasible either; an object a drag moved less than
 /// 1 cm is not dragged again before the next pick.
 /// @throws InputError for a cell without a robot, a model of another feature size, bad parameters
-PickingRunResult run_picking(const io::CellConfig& cell, const perception::ViewDatabase& views,
+PickingRunResult run_picking(const pipeline::Cell& cell, const perception::ViewDatabase& views,
                              std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params);
 
 struct LoopCurveParams {
@@ -138,7 +138,7 @@ struct LoopCurveParams {
   std::vector<std::uint64_t> seeds{101, 102, 103};  ///< one run per seed and count, for every model and the baseline
   std::vector<int> counts{9, 20};
   planning::DiscriminatorParams classifier;
-  std::optional<std::string> segmenter;  ///< default: the cell's
+  std::optional<perception::SegmenterType> segmenter;  ///< default: the cell's
   int num_threads = 2;
   std::function<void(const std::string&)> progress;
 };
@@ -159,7 +159,7 @@ struct LoopCurve {
 /// picking loop on every seed and count; the baseline runs the same piles. Sizes whose
 /// trials hold one class only are left out.
 /// @throws InputError for an empty training set or bad parameters
-LoopCurve closed_loop_learning_curve(const io::CellConfig& cell, const perception::ViewDatabase& views,
+LoopCurve closed_loop_learning_curve(const pipeline::Cell& cell, const perception::ViewDatabase& views,
                                      const std::vector<planning::TrainingSample>& trials, const LoopCurveParams& params);
 
 /// RUN.json: the totals and every step's choice, outcome and timings (atomically).

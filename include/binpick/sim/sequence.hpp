@@ -8,7 +8,7 @@
 #include <functional>
 #include <string>
 
-#include "binpick/io/cell_config.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/sim/bin_physics.hpp"
 
 namespace binpick::sim {
@@ -48,7 +48,7 @@ struct SequenceResult {
 /// sibling folder that is renamed at the end, so a failure leaves no partial output.
 /// @throws InputError when out_dir exists (and !overwrite), for a count that does not fit the
 ///         bin, picks outside [0, count] or captures outside [1, 1000]
-SequenceResult simulate_sequence(const io::CellConfig& cell, const SequenceParams& params,
+SequenceResult simulate_sequence(const pipeline::Cell& cell, const SequenceParams& params,
                                  const std::filesystem::path& out_dir);
 
 }  // namespace binpick::sim

@@ -1,0 +1,63 @@
+#include "binpick/pipeline/cell.hpp"
+
+#include <cmath>
+
+#include "binpick/error.hpp"
+#include "binpick/pipeline/view_planning.hpp"
+
+namespace binpick::pipeline {
+
+Cell::Cell() {
+  perception::IncrementalParams::schema().apply_cell_defaults(recognition);
+  perception::EstimatorParams::schema().apply_cell_defaults(estimator);
+  planning::ViewPlannerParams::schema().apply_cell_defaults(view_planning);
+  planning::OccupancyMapParams::schema().apply_cell_defaults(occupancy);
+  planning::GraspSelectionParams::schema().apply_cell_defaults(grasp_selection);
+}
+
+Cell::Cell(io::CellConfig config) : Cell() { static_cast<io::CellConfig&>(*this) = std::move(config); }
+
+std::vector<io::CellSection> Cell::sections() {
+  auto recognition_fields = perception::IncrementalParams::schema().bind(recognition);
+  for (auto& f : perception::EstimatorParams::schema().bind(estimator)) recognition_fields.push_back(std::move(f));
+  auto view_fields = planning::ViewPlannerParams::schema().bind(view_planning);
+  for (auto& f : planning::OccupancyMapParams::schema().bind(occupancy)) view_fields.push_back(std::move(f));
+  return {{"recognition", std::move(recognition_fields)},
+          {"view_planning", std::move(view_fields)},
+          {"grasp_selection", planning::GraspSelectionParams::schema().bind(grasp_selection)}};
+}
+
+Cell read_cell(const std::filesystem::path& path, bool with_robot) {
+  Cell cell;
+  static_cast<io::CellConfig&>(cell) = io::load_cell_config(path, with_robot, cell.sections());
+  return cell;
+}
+
+Cell load_cell(const std::filesystem::path& path, bool with_robot, double tolerance) {
+  Cell cell = read_cell(path, with_robot);
+  if (!cell.robot) return cell;
+  const auto placement = robot_placement(cell);
+  const auto& gripper = placement.gripper;
+  if (!gripper) return cell;
+  auto& g = cell.gripper;
+  if (g.geometry_in_file) {
+    for (const auto& [field, member] : geometry::kGripperLengths) {
+      const double given = g.geometry.*member, measured = gripper->geometry.*member;
+      if (std::abs(given - measured) > tolerance)
+        throw InputError(cell.source.string(), std::string("gripper.") + field,
+                         std::to_string(given) + " m, but the URDF's fingers below " + cell.robot->tool_link + " measure " +
+                             std::to_string(measured) + " m (leave the field out to take the URDF's)");
+    }
+  }
+  g.geometry = gripper->geometry;
+  g.finger_joints.clear();
+  for (int j : gripper->finger_joints) g.finger_joints.push_back(placement.robot.joints()[static_cast<std::size_t>(j)].name);
+  return cell;
+}
+
+void save_cell(const Cell& cell, const std::filesystem::path& path) {
+  Cell copy = cell;  // the sections bind to a cell they may write to
+  io::save_cell_config(copy, path, copy.sections());
+}
+
+}  // namespace binpick::pipeline
