@@ -1,4 +1,4 @@
-// A cell controller's picking loop with binpick::pipeline::Picker (README, "From C++"). The
+// A cell controller's picking loop with binpick::pipeline::Picker (docs/library.md, "From C++"). The
 // tests build it against the installed package and run it on the demo's captures
 // (tests/consumer). Usage: picker_step DATA_DIR STATE_DIR (DATA_DIR: the installed
 // share/binpick; STATE_DIR: where the state is kept between runs).

@@ -1,4 +1,4 @@
-"""A cell controller's picking loop from Python (README, "From Python"); the tests run it on
+"""A cell controller's picking loop from Python (docs/library.md, "From Python"); the tests run it on
 the demo's captures.
 
     PYTHONPATH=build/python python3 examples/picker_step.py DATA_DIR STATE_DIR

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# README's side-by-side table of binpick's recognition and the PCL reference pipeline, from
+# docs/recognition.md's side-by-side table of binpick's recognition and the PCL reference pipeline, from
 # the evaluations both runs of scripts/evaluate-recognition.sh left in OUT_DIR:
 #   bash scripts/evaluate-recognition.sh OUT_DIR
 #   PIPELINE=pcl bash scripts/evaluate-recognition.sh OUT_DIR

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces README's picking table: for every zoo part (and, with ../shared/data, the YCB
+# Reproduces docs/grasping.md's picking table: for every zoo part (and, with ../shared/data, the YCB
 # meshes), `binpick run` on piles of COUNT objects, one pile per seed (SEEDS, not used for
 # training; they also draw the zoo part's dimensions), with the discriminator MODEL and with
 # the baseline on the same piles. Per part and policy, from the runs' RUN.json: bins emptied,

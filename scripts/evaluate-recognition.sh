@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces README's recognition table over the parts zoo: for every zoo family (and, when
+# Reproduces docs/recognition.md's recognition table over the parts zoo: for every zoo family (and, when
 # ../shared/data is present, two YCB meshes), a spread scene (9 objects) and a pile (20), one
 # pick each, noise on, for each seed. The seed draws the part's dimensions (zoo parts), the drop
 # and the noise, so every seed is another instance nobody tuned for. Then `binpick eval` with

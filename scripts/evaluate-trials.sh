@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces README's trial table: for every zoo part (its dimensions drawn from SEED), the
+# Reproduces docs/grasping.md's trial table: for every zoo part (its dimensions drawn from SEED), the
 # grasp trials of PILES piles of COUNT objects (`binpick train --collect-only`: a grasp drawn
 # at random among the feasible ones of an object at its true pose, executed in the simulated
 # cell). Per part: trials held / trials, and the seconds it took. A part with few trials has

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces README's view-planning table over the parts zoo: for every part and seed, a pile
+# Reproduces docs/view_planning.md's view-planning table over the parts zoo: for every part and seed, a pile
 # of COUNT objects and PICKS picks (the highest object each time, as the simulator picks), once
 # captured from planned views (with the oracle: a capture from every kept candidate) and once
 # from the cell's fixed pose: the same pile and the same picks. Per pile, over the frames after

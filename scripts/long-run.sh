@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Long runs stay flat (README "Long runs"): `binpick run` over 200+ picks in one process (piles
+# Long runs stay flat (CONTRIBUTING.md, "Long runs"): `binpick run` over 200+ picks in one process (piles
 # of 20 refilled: per pick its time and the resident memory after it; a late pile against the
 # same pile in a fresh process), and `binpick step` over two 100-frame sequences, one process
 # per step as a robot's software calls it (per step its time, peak resident memory, the
 # state's size and the merged cloud's points). Writes OUT/run.json, OUT/steps.csv,
-# OUT/steps-still.csv and prints the windows README compares. Needs python3.
+# OUT/steps-still.csv and prints the windows CONTRIBUTING.md compares. Needs python3.
 # Usage: scripts/long-run.sh [OUT]   (default: build/long-run)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"

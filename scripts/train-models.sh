@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the shipped part-agnostic grasp model (data/models/part_agnostic.json) and
-# README's leave-one-part-out table: grasp trials of every zoo part in the simulated cell,
-# each part drawn with the dimension seeds SEEDS (other instances than README's evaluations
+# docs/grasping.md's leave-one-part-out table: grasp trials of every zoo part in the simulated cell,
+# each part drawn with the dimension seeds SEEDS (other instances than the evaluations of docs/grasping.md
 # use), PILES piles of COUNT objects per seed (`binpick train --collect-only`), all in one
 # training set; then `binpick train --leave-one-part-out` on it and the model saved.
 # Usage: scripts/train-models.sh [OUT_DIR]   (default: build/models; the model goes to data/models/)

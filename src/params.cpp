@@ -58,10 +58,10 @@ std::string ParamInfo::problem(const ParamValue& value) const {
     case Kind::Boolean:
       return "";
     case Kind::Choice: {
-      const auto& name = std::get<std::string>(value);
-      return std::find(choices.begin(), choices.end(), name) != choices.end()
+      const auto& text = std::get<std::string>(value);
+      return std::find(choices.begin(), choices.end(), text) != choices.end()
                  ? ""
-                 : "unknown '" + name + "' (known: " + listed(choices, ", ") + ")";
+                 : "unknown '" + text + "' (known: " + listed(choices, ", ") + ")";
     }
     case Kind::Integer: {
       const long long v = std::get<long long>(value);
@@ -86,6 +86,15 @@ std::string ParamInfo::problem(const ParamValue& value) const {
     }
   }
   return "";
+}
+
+std::string reference_table(const std::vector<BoundParam>& fields) {
+  std::string table = "| key | default | range | meaning |\n|---|---|---|---|\n";
+  for (const auto& f : fields) {
+    const std::string shown = f.info->derived.empty() ? "`" + to_string(f.get()) + "`" : "derived from " + f.info->derived;
+    table += "| `" + f.info->name + "` | " + shown + " | " + f.info->range_text() + " | " + f.info->doc + " |\n";
+  }
+  return table;
 }
 
 namespace detail {

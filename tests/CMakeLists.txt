@@ -58,8 +58,10 @@ add_test(NAME Show.APageRenderedHeadlessDrawsTheStep
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/show/test_show_page.sh $<TARGET_FILE:binpick_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Show.APageRenderedHeadlessDrawsTheStep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
-add_test(NAME Docs.ReadmeHoldsTheExamplesAsTheirFilesDo
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/readme_examples.cmake)
+add_test(NAME Docs.TheCellReferenceIsTheSchemas
+  COMMAND ${CMAKE_COMMAND} -DBINPICK=$<TARGET_FILE:binpick_cli> -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/cell_reference.cmake)
+add_test(NAME Docs.TheLibraryPageHoldsTheExamplesAsTheirFilesDo
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/library_examples.cmake)
 
 # The house's rules: modules include only what docs/architecture.md lets them use.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -29,7 +29,7 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp -DNAMESPACE=binpick::cli
           "-DNAMES=kStepPage;kThreeJs" "-DFILES=${show_assets}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
   DEPENDS ${show_assets} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake VERBATIM)
-binpick_program(vision commands/bench.cpp commands/parts.cpp commands/plan_view.cpp commands/recognize.cpp
+binpick_program(vision commands/bench.cpp commands/cell.cpp commands/parts.cpp commands/plan_view.cpp commands/recognize.cpp
                 commands/serve.cpp commands/show.cpp commands/step.cpp commands/views.cpp ${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp)
 # (a page template and a minified script: ISO C++'s 64 KiB minimum for string literals is not a limit of GCC or Clang)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp PROPERTIES COMPILE_OPTIONS "-Wno-overlength-strings")

@@ -15,6 +15,7 @@ struct CommandInfo {
 
 inline constexpr CommandInfo kCommands[] = {
     {"parts", "binpick-vision", "Write the parts zoo as binary STL files (metres)"},
+    {"cell", "binpick-vision", "Check a cell file and write it out whole (every default shown), or print the parameters' reference"},
     {"views", "binpick-vision", "Build the ViewDatabase: partial views of the object with CVFH and CRH descriptors"},
     {"recognize", "binpick-vision", "First-trial recognition of one capture: segmentation, CVFH + CRH, ICP"},
     {"step", "binpick-vision",

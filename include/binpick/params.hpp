@@ -37,6 +37,7 @@ struct ParamInfo {
   /// A cell's default where it differs from the struct's (the library's own stays the paper's
   /// choice; a cell starts from what works best on the parts zoo).
   std::optional<ParamValue> cell_default;
+  bool in_cell = true;  ///< false: validated, but no key of the cell file (set in code only)
 
   // Ranges, chained on the field a schema just added.
   ParamInfo& at_least(double v) { return min = v, min_open = false, *this; }
@@ -47,6 +48,7 @@ struct ParamInfo {
   ParamInfo& non_empty() { return not_empty = true, *this; }
   ParamInfo& derived_from(std::string what) { return derived = std::move(what), *this; }
   ParamInfo& in_a_cell(ParamValue value) { return cell_default = std::move(value), *this; }
+  ParamInfo& code_only() { return in_cell = false, *this; }
 
   /// Why `value` does not fit ("must be in [0, 1], got 2"), or "" when it does.
   std::string problem(const ParamValue& value) const;
@@ -64,6 +66,10 @@ struct BoundParam {
   std::function<void(const ParamValue&)> set;
 };
 
+/// A reference table of the fields (markdown): key, default (their current values), range and
+/// meaning; a derived field says from what instead of a default.
+std::string reference_table(const std::vector<BoundParam>& fields);
+
 /// The schema of a Params struct P: its cell fields, in the order the file lists them.
 template <class P>
 class ParamSchema {
@@ -79,15 +85,19 @@ class ParamSchema {
   ParamInfo& add(std::string name, std::vector<double> P::*m, std::string doc) {
     return add_member(std::move(name), ParamInfo::Kind::Reals, m, std::move(doc));
   }
+  ParamInfo& add(std::string name, float P::*m, std::string doc) {
+    return push(described(std::move(name), ParamInfo::Kind::Real, std::move(doc)), [m](const P& p) -> ParamValue { return double{p.*m}; },
+                [m](P& p, const ParamValue& v) { p.*m = static_cast<float>(std::get<double>(v)); });
+  }
   ParamInfo& add(std::string name, int P::*m, std::string doc) {
-    return push({std::move(name), ParamInfo::Kind::Integer, std::move(doc)},
+    return push(described(std::move(name), ParamInfo::Kind::Integer, std::move(doc)),
                 [m](const P& p) -> ParamValue { return static_cast<long long>(p.*m); },
                 [m](P& p, const ParamValue& v) { p.*m = static_cast<int>(std::get<long long>(v)); });
   }
   /// An enum by its names.
   template <class E>
   ParamInfo& add(std::string name, E P::*m, std::vector<std::pair<std::string, E>> names, std::string doc) {
-    ParamInfo info{std::move(name), ParamInfo::Kind::Choice, std::move(doc)};
+    ParamInfo info = described(std::move(name), ParamInfo::Kind::Choice, std::move(doc));
     for (const auto& n : names) info.choices.push_back(n.first);
     return push(std::move(info),
                 [m, names](const P& p) -> ParamValue {
@@ -110,11 +120,11 @@ class ParamSchema {
 
   const std::vector<Field>& fields() const { return fields_; }
 
-  /// The fields of `p`, bound to it.
+  /// The cell fields of `p`, bound to it.
   std::vector<BoundParam> bind(P& p) const {
     std::vector<BoundParam> bound;
     for (const auto& f : fields_)
-      bound.push_back({&f.info, [&p, get = f.get] { return get(p); }, [&p, set = f.set](const ParamValue& v) { set(p, v); }});
+      if (f.info.in_cell) bound.push_back({&f.info, [&p, get = f.get] { return get(p); }, [&p, set = f.set](const ParamValue& v) { set(p, v); }});
     return bound;
   }
 
@@ -127,17 +137,24 @@ class ParamSchema {
       if (f.info.cell_default) f.set(p, *f.info.cell_default);
   }
 
-  /// Copies the fields of `from` onto `to`, but a derived field only when `given` holds
+  /// Copies the cell fields of `from` onto `to`, but a derived field only when `given` holds
   /// prefix + its key (the cell file set it): what a cell sets over what the library derived.
   void overlay(const P& from, P& to, const std::set<std::string>& given, const std::string& prefix) const {
     for (const auto& f : fields_)
-      if (f.info.derived.empty() || given.count(prefix + f.info.name)) f.set(to, f.get(from));
+      if (f.info.in_cell && (f.info.derived.empty() || given.count(prefix + f.info.name))) f.set(to, f.get(from));
   }
 
  private:
+  static ParamInfo described(std::string name, ParamInfo::Kind kind, std::string doc) {
+    ParamInfo info;
+    info.name = std::move(name);
+    info.kind = kind;
+    info.doc = std::move(doc);
+    return info;
+  }
   template <class T>
   ParamInfo& add_member(std::string name, ParamInfo::Kind kind, T P::*m, std::string doc) {
-    return push({std::move(name), kind, std::move(doc)}, [m](const P& p) -> ParamValue { return p.*m; },
+    return push(described(std::move(name), kind, std::move(doc)), [m](const P& p) -> ParamValue { return p.*m; },
                 [m](P& p, const ParamValue& v) { p.*m = std::get<T>(v); });
   }
   ParamInfo& push(ParamInfo info, std::function<ParamValue(const P&)> get, std::function<void(P&, const ParamValue&)> set) {

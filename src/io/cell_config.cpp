@@ -310,10 +310,10 @@ CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot, 
   }
 }
 
-void save_cell_config(const CellConfig& cell, const std::filesystem::path& path, const std::vector<CellSection>& sections) {
+std::string cell_config_text(const CellConfig& cell, const std::vector<CellSection>& sections) {
   YAML::Emitter out;
   out.SetDoublePrecision(15);
-  out << YAML::Comment("binpick cell; lengths in metres, angles in degrees (see README)");
+  out << YAML::Comment("binpick cell; lengths in metres, angles in degrees (see docs/cell.md)");
   out << YAML::BeginMap << YAML::Key << "format_version" << YAML::Value << kCellFormatVersion;
   out << YAML::Key << "table" << YAML::Value << YAML::BeginMap;
   emit_vec3(out, "size", cell.table.size);
@@ -416,10 +416,14 @@ void save_cell_config(const CellConfig& cell, const std::filesystem::path& path,
       << l.max_file_bytes << YAML::Key << "max_points" << YAML::Value << l.max_points << YAML::Key << "max_triangles"
       << YAML::Value << l.max_triangles << YAML::EndMap;
   out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
 
+void save_cell_config(const CellConfig& cell, const std::filesystem::path& path, const std::vector<CellSection>& sections) {
+  const std::string text = cell_config_text(cell, sections);
   write_atomically(path, [&](const std::filesystem::path& tmp) {
     std::ofstream file(tmp);
-    file << out.c_str() << "\n";
+    file << text;
     file.close();
     if (!file) throw IoError(path.string(), "write failed");
   });

@@ -63,10 +63,7 @@ Pose register_to_previous(const std::vector<Eigen::Vector3f>& previous_points,
 IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimator, geometry::Bin bin,
                                              IncrementalParams params)
     : estimator_(estimator), bin_(std::move(bin)), params_(std::move(params)) {
-  if (params_.reuse_fraction < 0 || params_.reuse_fraction > 1 || params_.reuse_icp_iterations < 0 ||
-      params_.unexplained_share < 0 || params_.unexplained_share > 1 || !(params_.coverage_cell > 0))
-    throw InputError("parameter", "incremental",
-                     "reuse_fraction and unexplained_share must be in [0, 1], reuse_icp_iterations >= 0, coverage_cell > 0");
+  IncrementalParams::schema().validate(params_, "recognition.");
   params_.segmentation.object_diameter = estimator_.database().object_diameter();
   params_.segmentation.up_world = bin_.T_world_bin.linear().col(2);
   params_.merge.num_threads = params_.segmentation.num_threads = estimator_.params().num_threads;
@@ -234,6 +231,11 @@ const ParamSchema<IncrementalParams>& IncrementalParams::schema() {
     s.add("reuse_fraction", &IncrementalParams::reuse_fraction,
           "share of a segment's points on a previous object's posed model for it to keep that pose")
         .within(0, 1);
+    s.add("reuse_icp_iterations", &IncrementalParams::reuse_icp_iterations, "ICP iterations of a reused pose").at_least(0).code_only();
+    s.add("unexplained_share", &IncrementalParams::unexplained_share, "share of a segment continuing an unexplained one")
+        .within(0, 1)
+        .code_only();
+    s.add("coverage_cell", &IncrementalParams::coverage_cell, "ViewCoverage cell, in image-plane tangents").above(0).code_only();
     return s;
   }();
   return schema;

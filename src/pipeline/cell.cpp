@@ -60,4 +60,17 @@ void save_cell(const Cell& cell, const std::filesystem::path& path) {
   io::save_cell_config(copy, path, copy.sections());
 }
 
+std::string cell_text(const Cell& cell) {
+  Cell copy = cell;
+  return io::cell_config_text(copy, copy.sections());
+}
+
+std::string cell_reference() {
+  Cell defaults;
+  std::string text = "### `sensor.noise`\n\nThe defaults of `sensor.model: kinect`; another model starts from its own.\n\n" +
+                     reference_table(geometry::NoiseParams::schema().bind(defaults.sensor.camera.noise));
+  for (const auto& section : defaults.sections()) text += "\n### `" + section.key + "`\n\n" + reference_table(section.fields);
+  return text;
+}
+
 }  // namespace binpick::pipeline

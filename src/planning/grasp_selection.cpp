@@ -30,8 +30,7 @@ GraspSelector::GraspSelector(RobotPlacement robot, geometry::Bin bin, geometry::
     throw InputError("parameter", "robot.tool_link", "robot " + robot_.robot.name() + " has no tool link '" + robot_.tool_link + "'");
   if (robot_.q_current.size() == 0) robot_.q_current = robot_.robot.home();
   robot_.robot.forward(robot_.tool_link, robot_.q_current);  // throws for a configuration of the wrong size
-  if (params_.min_probability < 0 || params_.min_probability > 1 || params_.check_batch < 1 || params_.max_approach_deg < 0)
-    throw InputError("parameter", "grasp_selection", "min_probability must be in [0, 1], check_batch >= 1, max_approach_deg >= 0");
+  GraspSelectionParams::schema().validate(params_, "grasp_selection.");
   if (discriminator_ && discriminator_->feature_size() != volume_.feature_size())
     throw InputError("parameter", "model", "the discriminator takes " + std::to_string(discriminator_->feature_size()) +
                                                " features, the swept volume gives " + std::to_string(volume_.feature_size()));
@@ -335,6 +334,7 @@ const ParamSchema<GraspSelectionParams>& GraspSelectionParams::schema() {
     s.add("weight_height", &P::weight_height, "... of the object's height in the pile (over the bin depth)").at_least(0);
     s.add("weight_verticality", &P::weight_verticality, "... of the cosine of the approach angle").at_least(0);
     s.add("weight_clearance", &P::weight_clearance, "... of 1 - the occupied share of the swept volume's cells").at_least(0);
+    s.add("check_batch", &P::check_batch, "ranked grasps checked (IK, collision) at a time").at_least(1).code_only();
     return s;
   }();
   return schema;

@@ -45,8 +45,7 @@ struct OccupancyMap::Impl {
 };
 
 OccupancyMap::OccupancyMap(geometry::Bin bin, OccupancyMapParams params) {
-  if (!(params.resolution > 0) || !(params.max_range > 0))
-    throw InputError("parameter", "occupancy.resolution", "resolution and max_range must be > 0");
+  OccupancyMapParams::schema().validate(params, "view_planning.");
   impl_ = std::make_unique<Impl>(std::move(bin), params);
 }
 
@@ -189,6 +188,7 @@ const ParamSchema<OccupancyMapParams>& OccupancyMapParams::schema() {
   static const auto schema = [] {
     ParamSchema<OccupancyMapParams> s;
     s.add("occupancy_resolution", &OccupancyMapParams::resolution, "[m] the occupancy map's cell (OctoMap)").within(0.002, 0.1);
+    s.add("max_range", &OccupancyMapParams::max_range, "[m] rays longer than this are cut (OctoMap's maxrange)").above(0).code_only();
     return s;
   }();
   return schema;

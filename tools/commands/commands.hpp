@@ -6,6 +6,7 @@
 namespace binpick::cli {
 
 Command add_parts(CLI::App& app);
+Command add_cell(CLI::App& app);
 Command add_views(CLI::App& app);
 Command add_recognize(CLI::App& app);
 Command add_step(CLI::App& app);

@@ -197,7 +197,7 @@ const std::vector<std::string>& part_names();
 
 /// A part by family name: the nominal dimensions (the Params defaults) without a seed,
 /// otherwise dimensions drawn from `seed` within the family's realistic ranges (documented in
-/// README "Parts zoo"); the same seed gives the same part on every platform.
+/// docs/command_line.md, "Parts zoo"); the same seed gives the same part on every platform.
 /// @throws InputError for an unknown name
 Part make_part(const std::string& name, std::optional<std::uint64_t> seed = std::nullopt);
 

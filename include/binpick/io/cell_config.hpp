@@ -122,6 +122,9 @@ CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot =
 /// with the sections' blocks (a derived field only where `cell.given` has it).
 void save_cell_config(const CellConfig& cell, const std::filesystem::path& path, const std::vector<CellSection>& sections = {});
 
+/// What save_cell_config() writes.
+std::string cell_config_text(const CellConfig& cell, const std::vector<CellSection>& sections = {});
+
 /// Builds the object model the cell names: the part, or the mesh (and its convex parts), with
 /// its symmetry group: the cell's override, else found from the mesh (geometry::detect_symmetries).
 /// Its `warnings`: a mesh that is not watertight, a concave single mesh that the physics takes

@@ -51,4 +51,12 @@ Cell load_cell(const std::filesystem::path& path, bool with_robot = true, double
 /// Writes the cell (io::save_cell_config with its sections), atomically.
 void save_cell(const Cell& cell, const std::filesystem::path& path);
 
+/// The cell file as save_cell() writes it: every field, the defaults included.
+std::string cell_text(const Cell& cell);
+
+/// The reference of the cell file's blocks whose fields come from the Params' schemas
+/// (sensor.noise, recognition, view_planning, grasp_selection): a markdown table each, the
+/// defaults a cell starts from. docs/cell.md holds it (`binpick cell --reference`).
+std::string cell_reference();
+
 }  // namespace binpick::pipeline
