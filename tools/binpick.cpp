@@ -54,11 +54,14 @@ int main(int argc, char** argv) {
   const fs::path self = fs::read_symlink("/proc/self/exe", error);
   const fs::path here = error ? fs::path(argv[0]).parent_path() : self.parent_path();
   // A step allocates and frees buffers of several MB (the capture, its copies, the merged
-  // cloud), each of them fresh pages from the kernel by default. Kept on the heap (no mmap
-  // below 32 MB) and backed by transparent huge pages, the demo's incremental step takes a
-  // third of the page faults (9.2k -> 3.1k) and 0.27 -> 0.23 s as a process. A user's own
-  // GLIBC_TUNABLES is left as it is.
-  setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=33554432", 0);
+  // cloud), each of them fresh pages from the kernel by default. Kept on the heap and backed
+  // by transparent huge pages, the demo's incremental step takes a third of the page faults
+  // (9.2k -> 3.1k) and 0.27 -> 0.23 s as a process. The heap takes them up to 4 MB (a
+  // Kinect capture's 3.7 MB): with 32 MB, the freed buffers' holes were not reused and a
+  // 25-step `binpick run` grew from 144 to 684 MB resident; with 4 MB it stays at 116 MB, its
+  // steps as fast (recognition 0.209 against 0.213 s, median). A user's own GLIBC_TUNABLES is
+  // left as it is.
+  setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=4194304", 0);
   for (const fs::path& dir : {here, here / ".." / "libexec" / "binpick"}) {
     const fs::path program = dir / command->program;
     if (!fs::exists(program)) continue;

@@ -92,10 +92,16 @@ namespace {
 template <class E>
 void add_enum_option(CLI::App* cmd, const std::string& name, std::optional<E>& value,
                      const std::vector<std::pair<std::string, E>>& names, const std::string& help) {
-  std::map<std::string, E> map(names.begin(), names.end());
-  std::string known;
-  for (const auto& n : names) known += (known.empty() ? "" : ", ") + n.first;
-  cmd->add_option(name, value, help + " (" + known + "); default: the cell's")->transform(CLI::CheckedTransformer(map));
+  std::vector<std::string> keys;
+  for (const auto& n : names) keys.push_back(n.first);
+  cmd->add_option_function<std::string>(
+         name,
+         [&value, names](const std::string& text) {
+           for (const auto& [key, e] : names)
+             if (key == text) value = e;
+         },
+         help + "; default: the cell's")
+      ->check(CLI::IsMember(keys));
 }
 
 }  // namespace

@@ -69,41 +69,45 @@ IncrementalRecognizer::IncrementalRecognizer(const CvfhCrhIcpEstimator& estimato
   params_.merge.num_threads = params_.segmentation.num_threads = estimator_.params().num_threads;
 }
 
-IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vector3f>& points_camera,
-                                                   const Pose& T_world_camera, const RecognitionMemory& previous) const {
-  IncrementalResult result;
-  const auto start = Clock::now();
-  auto t0 = start;
+namespace {
+
+// The capture in the world frame, cropped to the bin, registered onto the previous cloud
+// (camera pose, points, floor corrected), merged with the previous segments Algorithm 1 finds
+// unchanged, and segmented again. Returns the merged cloud's segment labels.
+std::vector<int> segment_capture(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
+                                 const RecognitionMemory& previous, const geometry::Bin& bin, const IncrementalParams& params,
+                                 ViewCoverage& coverage, IncrementalResult& result) {
   const Eigen::Isometry3f T = T_world_camera.cast<float>();
   std::vector<Eigen::Vector3f> points_world;
   points_world.reserve(points_camera.size());
   for (const auto& p : points_camera) points_world.push_back(T * p);
-  ObjectPoints objects = extract_object_points(points_world, bin_, params_.segmentation);
+  ObjectPoints objects = extract_object_points(points_world, bin, params.segmentation);
   result.points_in_bin = objects.points_in_bin;
-  // The capture registered onto the previous cloud (camera pose, points, floor corrected).
-  result.correction = register_to_previous(previous.points_world, objects.points, params_.registration);
+  result.correction = register_to_previous(previous.points_world, objects.points, params.registration);
   result.T_world_camera = result.correction * T_world_camera;
   const Eigen::Isometry3f C = result.correction.cast<float>();
   if (!result.correction.isApprox(Pose::Identity())) {
     for (auto& p : objects.points) p = C * p;
-    objects.points = keep_in_bin_crop(objects.points, bin_, params_.segmentation);  // walls the error let in
+    objects.points = keep_in_bin_crop(objects.points, bin, params.segmentation);  // walls the error let in
   }
   const Eigen::Vector3d n = result.correction.linear() * objects.floor_world.head<3>();
   result.floor_world << n, objects.floor_world.w() - n.dot(result.correction.translation());
-  auto coverage = ViewCoverage::of_capture(points_camera, result.T_world_camera, params_.coverage_cell);
-  result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params_.merge,
+  coverage = ViewCoverage::of_capture(points_camera, result.T_world_camera, params.coverage_cell);
+  result.merged = merge_unchanged_segments(previous.points_world, previous.labels, objects.points, params.merge,
                                            result.T_world_camera.translation().cast<float>(),
                                            previous.coverage.empty() ? nullptr : &previous.coverage, &coverage);
   std::vector<int> labels;
-  result.segments = cluster_object_points(result.merged.points, params_.segmentation, nullptr, &labels);
-  result.segmentation_seconds = seconds_since(t0);
-  const Scene scene{result.floor_world, points_camera};
+  result.segments = cluster_object_points(result.merged.points, params.segmentation, nullptr, &labels);
+  return labels;
+}
 
-  // Pose reuse: each segment against the previous objects near it, as given (the fraction of
-  // its points on the posed model), best pairs first, one-to-one; then a few ICP iterations
-  // and the estimator's acceptance.
-  t0 = Clock::now();
-  const double diameter = estimator_.database().object_diameter();
+// Pose reuse: each segment against the previous objects near it, as given (the fraction of
+// its points on the posed model), best pairs first, one-to-one; then a few ICP iterations and
+// the estimator's acceptance. Adds the reused objects to `result`, marks their segments taken,
+// and returns, for each previous object, whether its pose was reused.
+std::vector<bool> reuse_poses(const CvfhCrhIcpEstimator& estimator, const RecognitionMemory& previous, const Scene& scene,
+                              const IncrementalParams& params, std::vector<bool>& segment_taken, IncrementalResult& result) {
+  const double diameter = estimator.database().object_diameter();
   std::vector<CvfhCrhIcpEstimator::PoseGuess> guesses;
   std::vector<std::size_t> guess_object;
   for (const auto& s : result.segments) {
@@ -114,13 +118,13 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
         guess_object.push_back(o);
       }
   }
-  const auto as_given = estimator_.score_poses(result.segments, guesses, result.T_world_camera, scene, 0);
+  const auto as_given = estimator.score_poses(result.segments, guesses, result.T_world_camera, scene, 0);
   std::vector<std::tuple<double, int, std::size_t>> pairs;  // (-fraction, segment, object): best first
   for (std::size_t g = 0; g < guesses.size(); ++g)
-    if (as_given[g].inlier_ratio >= params_.reuse_fraction)
+    if (as_given[g].inlier_ratio >= params.reuse_fraction)
       pairs.emplace_back(-as_given[g].inlier_ratio, guesses[g].segment, guess_object[g]);
   std::sort(pairs.begin(), pairs.end());
-  std::vector<bool> segment_taken(result.segments.size(), false), object_taken(previous.objects.size(), false);
+  std::vector<bool> object_taken(previous.objects.size(), false);
   std::vector<CvfhCrhIcpEstimator::PoseGuess> reuse;
   std::vector<std::size_t> reuse_object;
   for (const auto& [fraction, s, o] : pairs) {
@@ -129,10 +133,10 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
     reuse.push_back({s, previous.objects[o].detection.T_world_object});
     reuse_object.push_back(o);
   }
-  const auto refined = estimator_.score_poses(result.segments, reuse, result.T_world_camera, scene, params_.reuse_icp_iterations);
+  const auto refined = estimator.score_poses(result.segments, reuse, result.T_world_camera, scene, params.reuse_icp_iterations);
   std::vector<bool> reused_object(previous.objects.size(), false);
   for (std::size_t r = 0; r < reuse.size(); ++r) {
-    if (!estimator_.accepted(refined[r])) {
+    if (!estimator.accepted(refined[r])) {
       segment_taken[static_cast<std::size_t>(reuse[r].segment)] = false;
       continue;
     }
@@ -147,10 +151,15 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
     }
     result.objects.push_back({previous.objects[reuse_object[r]].id, d, true});
   }
-  result.reuse_seconds = seconds_since(t0);
+  return reused_object;
+}
 
-  // Beyond the paper: a segment that continues (>= unexplained_share of its points) one
-  // previous segment that Algorithm 1 kept unchanged and no pose explained is not estimated again.
+// The segments to estimate anew: those not taken by a reused pose, but (beyond the paper) a
+// segment that continues (>= unexplained_share of its points) one previous segment that
+// Algorithm 1 kept unchanged and no pose explained is skipped (counted in the result).
+std::vector<Segment> segments_to_estimate(const RecognitionMemory& previous, const std::vector<int>& labels,
+                                          const std::vector<bool>& segment_taken, const IncrementalParams& params,
+                                          IncrementalResult& result) {
   std::vector<bool> unexplained(result.merged.segments.size(), true);
   for (const auto& o : previous.objects)
     if (o.detection.segment_id >= 0 && static_cast<std::size_t>(o.detection.segment_id) < unexplained.size())
@@ -160,16 +169,14 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
     if (labels[i] >= 0 && result.merged.source[i] >= 0)
       ++continues[static_cast<std::size_t>(labels[i])][static_cast<std::size_t>(result.merged.source[i])];
   const auto still_unexplained = [&](const Segment& s) {
-    if (!params_.skip_unexplained) return false;
+    if (!params.skip_unexplained) return false;
     const auto& c = continues[static_cast<std::size_t>(s.id)];
     for (std::size_t t = 0; t < c.size(); ++t)
       if (result.merged.segments[t].merged && unexplained[t] &&
-          static_cast<double>(c[t]) >= params_.unexplained_share * static_cast<double>(s.points.size()))
+          static_cast<double>(c[t]) >= params.unexplained_share * static_cast<double>(s.points.size()))
         return true;
     return false;
   };
-
-  // The other segments: estimated anew.
   std::vector<Segment> fresh;
   for (const auto& s : result.segments) {
     if (segment_taken[static_cast<std::size_t>(s.id)]) continue;
@@ -178,6 +185,26 @@ IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vect
     else
       fresh.push_back(s);
   }
+  return fresh;
+}
+
+}  // namespace
+
+IncrementalResult IncrementalRecognizer::recognize(const std::vector<Eigen::Vector3f>& points_camera,
+                                                   const Pose& T_world_camera, const RecognitionMemory& previous) const {
+  IncrementalResult result;
+  const auto start = Clock::now();
+  ViewCoverage coverage;
+  std::vector<int> labels = segment_capture(points_camera, T_world_camera, previous, bin_, params_, coverage, result);
+  result.segmentation_seconds = seconds_since(start);
+  const Scene scene{result.floor_world, points_camera};
+
+  auto t0 = Clock::now();
+  std::vector<bool> segment_taken(result.segments.size(), false);
+  const std::vector<bool> reused_object = reuse_poses(estimator_, previous, scene, params_, segment_taken, result);
+  result.reuse_seconds = seconds_since(t0);
+
+  const std::vector<Segment> fresh = segments_to_estimate(previous, labels, segment_taken, params_, result);
   result.estimated_segments = static_cast<int>(fresh.size());
   const auto estimation = estimator_.estimate(fresh, result.T_world_camera, scene);
   result.hypotheses = estimation.hypotheses;

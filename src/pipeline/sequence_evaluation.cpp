@@ -140,15 +140,180 @@ double SequenceEvaluation::ar_mssd() const { return mean_recall(total.mssd_match
 double SequenceEvaluation::ar_mspd() const { return mean_recall(total.mspd_matched, total.bop_targets); }
 double SequenceEvaluation::ar() const { return 0.5 * (ar_mssd() + ar_mspd()); }
 
+namespace {
+
+// What a frame's detections are judged with: the object's model points (ADD), mesh vertices
+// (MSSD, MSPD), symmetry group and diameter, and the thresholds.
+struct Judge {
+  std::vector<Eigen::Vector3f> model;
+  std::vector<Vec3> vertices;
+  std::vector<Pose> symmetries;
+  double diameter = 0;
+  const EvaluationParams* params = nullptr;
+
+  double add(const Pose& T_detected, const Pose& T_true) const {
+    return perception::add_symmetric_error(model, T_detected, T_true, symmetries).error;
+  }
+  bool near(const Pose& a, const Pose& b) const { return (a.translation() - b.translation()).norm() <= 2.5 * diameter; }
+};
+
+// Errors of every detection against every object under the symmetry group. Pairs whose
+// origins are more than 2.5 diameters apart are not compared: their MSSD and ADD exceed 0.5
+// diameters, the largest threshold (every surface point is within a diameter of the origin).
+struct PoseErrors {
+  std::vector<std::vector<double>> add_sym, mssd, mspd;  // [detection][object]
+  std::vector<std::vector<Pose>> nearest_copy;           // the symmetric copy of the truth nearest
+};
+
+PoseErrors pose_errors(const std::vector<perception::Detection>& detections, const io::FrameTruth& truth, const Judge& judge,
+                       FrameEvaluation& f) {
+  const auto inf = std::numeric_limits<double>::infinity();
+  const std::size_t D = detections.size(), O = truth.objects.size();
+  PoseErrors e;
+  e.add_sym.assign(D, std::vector<double>(O, inf));
+  e.mssd = e.mspd = e.add_sym;
+  e.nearest_copy.assign(D, std::vector<Pose>(O, Pose::Identity()));
+  const Pose T_camera_world = truth.T_world_camera.inverse();
+  for (std::size_t d = 0; d < D; ++d)
+    for (std::size_t o = 0; o < O; ++o) {
+      const auto& T_d = detections[d].T_world_object;
+      const auto& T_o = truth.objects[o].T_world_object;
+      if (!judge.near(T_d, T_o)) continue;
+      const auto best = perception::add_symmetric_error(judge.model, T_d, T_o, judge.symmetries);
+      e.add_sym[d][o] = best.error;
+      e.nearest_copy[d][o] = best.T_truth;
+      e.mssd[d][o] = perception::mssd_error(judge.vertices, T_d, T_o, judge.symmetries);
+      e.mspd[d][o] = perception::mspd_error(judge.vertices, truth.intrinsics, T_camera_world * T_d, T_camera_world * T_o, judge.symmetries);
+      auto& r = f.detection_results[d];
+      if (r.nearest_object < 0 || e.add_sym[d][o] < r.nearest_error) {
+        r.nearest_object = truth.objects[o].id;
+        r.nearest_error = e.add_sym[d][o];
+        r.mssd = e.mssd[d][o];
+        r.mspd = e.mspd[d][o];
+      }
+    }
+  return e;
+}
+
+// BOP: recall of the targets at each MSSD and MSPD threshold.
+void score_bop(const PoseErrors& e, const std::vector<perception::Detection>& detections, const io::FrameTruth& truth,
+               const Judge& judge, FrameEvaluation& f) {
+  const std::size_t D = detections.size(), O = truth.objects.size();
+  std::vector<bool> target(O);
+  for (std::size_t o = 0; o < O; ++o) {
+    target[o] = truth.objects[o].visible_fraction >= judge.params->bop_visible_threshold;
+    f.bop_targets += target[o];
+  }
+  std::vector<std::size_t> by_score(D);
+  for (std::size_t d = 0; d < D; ++d) by_score[d] = d;
+  std::stable_sort(by_score.begin(), by_score.end(),
+                   [&](std::size_t a, std::size_t b) { return detections[a].score > detections[b].score; });
+  const double pixel_scale = truth.intrinsics.width / 640.0;
+  for (int k = 0; k < kBopThresholds; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    f.mssd_matched[i] = bop_matches(e.mssd, by_score, target, 0.05 * (k + 1) * judge.diameter);
+    f.mspd_matched[i] = bop_matches(e.mspd, by_score, target, 5.0 * (k + 1) * pixel_scale);
+  }
+}
+
+// One-to-one matching, smallest pose error first, within the error bound.
+void match_detections(const PoseErrors& e, const std::vector<perception::Detection>& detections, const io::FrameTruth& truth,
+                      const Judge& judge, FrameEvaluation& f) {
+  const std::size_t D = detections.size(), O = truth.objects.size();
+  std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
+  for (std::size_t d = 0; d < D; ++d)
+    for (std::size_t o = 0; o < O; ++o)
+      if (e.add_sym[d][o] < judge.params->correct_fraction * judge.diameter) pairs.emplace_back(e.add_sym[d][o], d, o);
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<bool> used_detection(D), used_object(O);
+  for (const auto& [error, d, o] : pairs) {
+    if (used_detection[d] || used_object[o]) continue;
+    used_detection[d] = used_object[o] = true;
+    f.detection_results[d].object = truth.objects[o].id;
+    f.object_results[o].detection = static_cast<int>(d);
+    f.object_results[o].error = error;
+    ++f.correct;
+    ++f.found;
+    f.found_visible += truth.objects[o].visible_fraction >= judge.params->visible_threshold;
+    const auto& T_d = detections[d].T_world_object;
+    const auto& T_o = e.nearest_copy[d][o];
+    f.translation_error_sum += (T_d.translation() - T_o.translation()).norm();
+    f.rotation_error_sum += perception::rotation_error(T_d, T_o);
+  }
+}
+
+// Wrong detections: flagged as ambiguous (and whether an alternative was right), or not.
+void judge_wrong_detections(const std::vector<perception::Detection>& detections, const io::FrameTruth& truth, const Judge& judge,
+                            FrameEvaluation& f) {
+  for (std::size_t d = 0; d < detections.size(); ++d) {
+    const auto& r = f.detection_results[d];
+    f.ambiguous += r.ambiguous;
+    if (r.object >= 0) continue;
+    if (!r.ambiguous) {
+      ++f.confidently_wrong;
+      continue;
+    }
+    const bool right = std::any_of(detections[d].alternatives.begin(), detections[d].alternatives.end(), [&](const Pose& T) {
+      return std::any_of(truth.objects.begin(), truth.objects.end(), [&](const io::ObjectTruth& o) {
+        return (T.translation() - o.T_world_object.translation()).norm() < 2.5 * judge.diameter &&
+               judge.add(T, o.T_world_object) < judge.params->correct_fraction * judge.diameter;
+      });
+    });
+    f.wrong_with_right_alternative += right;
+  }
+}
+
+// Reuses judged by the true motion of the nearest object since the previous frame.
+void judge_reuses(const std::map<int, Pose>& previous_truth, const io::FrameTruth& truth, const Judge& judge, FrameEvaluation& f) {
+  for (const auto& r : f.detection_results) {
+    if (!r.reused) continue;
+    ++f.reused;
+    const auto was = previous_truth.find(r.nearest_object);
+    const auto is = std::find_if(truth.objects.begin(), truth.objects.end(),
+                                 [&r](const io::ObjectTruth& o) { return o.id == r.nearest_object; });
+    const bool moved = was == previous_truth.end() || is == truth.objects.end() ||
+                       judge.add(was->second, is->T_world_object) > judge.params->moved_threshold;
+    if (moved) {
+      ++f.wrong_reuses;
+    } else {
+      ++f.static_reuses;
+      f.static_reuse_error_sum += r.nearest_error;
+    }
+  }
+}
+
+// The recognizer's result on a frame, in the frame's evaluation: its timings, its segments
+// against the labels (per-point truth), its detections.
+void record_step(const perception::IncrementalResult& step, const io::FrameTruth& truth, const std::vector<int>& object_of_pixel,
+                 const std::vector<Eigen::Vector3f>& points_world, double radius, const EvaluationParams& params, FrameEvaluation& f) {
+  f.segmentation_seconds = step.segmentation_seconds;
+  f.reuse_seconds = step.reuse_seconds;
+  f.descriptor_seconds = step.descriptor_seconds;
+  f.icp_seconds = step.icp_seconds;
+  f.recognition_seconds = step.total_seconds;
+  f.segments = static_cast<int>(step.segments.size());
+  f.detections = static_cast<int>(step.objects.size());
+  f.objects = static_cast<int>(truth.objects.size());
+  for (const auto& o : truth.objects) {
+    f.visible_objects += o.visible_fraction >= params.visible_threshold;
+    f.object_results.push_back({o.id, o.visible_fraction});
+  }
+  evaluate_segmentation(perception::label_points(points_world, step.segments, radius), object_of_pixel, f.segments,
+                        params.visible_threshold, f.object_results, f);
+  for (const auto& o : step.objects)
+    f.detection_results.push_back({o.detection.segment_id, o.detection.score, o.detection.ambiguous(), o.detection.inlier_ratio,
+                                   o.detection.coverage, o.detection.free_space_violation, o.detection.pose_sigma, o.reused});
+}
+
+}  // namespace
+
 SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const perception::CvfhCrhIcpEstimator& estimator,
                                      const EvaluationParams& params) {
   const auto info = io::load_sequence_info(dir / "sequence.json");
   const auto cell = load_cell(dir / info.cell, false);
   const auto object = io::load_object_model(cell.object, cell.limits);
-  const auto symmetries = object.symmetries.transformations(params.symmetry_step);
-  const auto model = thinned(estimator.database().model_points(), 1000);
-  const auto& vertices = object.mesh.vertices;
-  const double diameter = estimator.database().object_diameter();
+  const Judge judge{thinned(estimator.database().model_points(), 1000), object.mesh.vertices,
+                    object.symmetries.transformations(params.symmetry_step), estimator.database().object_diameter(), &params};
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, params.recognition);
   if (params.reference && params.incremental)
     throw InputError("parameter", "evaluation", "the reference pipeline recognizes every frame in full");
@@ -158,149 +323,36 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
 
   SequenceEvaluation evaluation;
   evaluation.incremental = params.incremental;
-  evaluation.symmetries = static_cast<int>(symmetries.size());
-  evaluation.diameter = diameter;
+  evaluation.symmetries = static_cast<int>(judge.symmetries.size());
+  evaluation.diameter = judge.diameter;
   evaluation.total.frame = -1;
   perception::RecognitionMemory memory;
   std::map<int, Pose> previous_truth;  // object id -> pose in the previous frame
   for (const auto& name : info.frames) {
     const auto truth = io::load_frame_truth(dir / name);
     const auto capture = io::load_capture(dir / truth.cloud, cell.limits);
-    const std::vector<Eigen::Vector3f>& points_camera = capture.points;
     std::vector<Eigen::Vector3f> points_world;
     for (const auto& p : capture.points) points_world.push_back(capture.T_world_camera.cast<float>() * p);
-
-    FrameEvaluation f;
-    f.frame = truth.frame;
-    if (!params.incremental) memory = {};
-    const auto step = reference ? recognize_with(*reference, recognizer, points_camera, points_world, capture.T_world_camera, f)
-                                : recognizer.recognize(points_camera, capture.T_world_camera, memory);
-    memory = step.memory;
-    f.segmentation_seconds = step.segmentation_seconds;
-    f.reuse_seconds = step.reuse_seconds;
-    f.descriptor_seconds = step.descriptor_seconds;
-    f.icp_seconds = step.icp_seconds;
-    f.recognition_seconds = step.total_seconds;
-    f.segments = static_cast<int>(step.segments.size());
-    f.detections = static_cast<int>(step.objects.size());
-    f.objects = static_cast<int>(truth.objects.size());
-    for (const auto& o : truth.objects) {
-      f.visible_objects += o.visible_fraction >= params.visible_threshold;
-      f.object_results.push_back({o.id, o.visible_fraction});
-    }
     const auto object_of_pixel = io::load_labels(dir / truth.labels, nullptr, nullptr, cell.limits);
     if (object_of_pixel.size() != points_world.size())
       throw InputError((dir / truth.labels).string(), "POINTS",
                        "has " + std::to_string(object_of_pixel.size()) + " labels for a cloud of " +
                            std::to_string(points_world.size()) + " points");
-    evaluate_segmentation(perception::label_points(points_world, step.segments, radius), object_of_pixel, f.segments,
-                          params.visible_threshold, f.object_results, f);
+
+    FrameEvaluation f;
+    f.frame = truth.frame;
+    if (!params.incremental) memory = {};
+    const auto step = reference ? recognize_with(*reference, recognizer, capture.points, points_world, capture.T_world_camera, f)
+                                : recognizer.recognize(capture.points, capture.T_world_camera, memory);
+    memory = step.memory;
+    record_step(step, truth, object_of_pixel, points_world, radius, params, f);
     std::vector<perception::Detection> detections;
-    for (const auto& o : step.objects) {
-      detections.push_back(o.detection);
-      f.detection_results.push_back({o.detection.segment_id, o.detection.score, o.detection.ambiguous(), o.detection.inlier_ratio, o.detection.coverage,
-                                     o.detection.free_space_violation, o.detection.pose_sigma, o.reused});
-    }
-
-    // Errors of every detection against every object under the symmetry group. Pairs whose
-    // origins are more than 2.5 diameters apart are not compared: their MSSD and ADD exceed
-    // 0.5 diameters, the largest threshold (every surface point is within a diameter of the origin).
-    const auto inf = std::numeric_limits<double>::infinity();
-    const std::size_t D = detections.size(), O = truth.objects.size();
-    std::vector<std::vector<double>> add_sym(D, std::vector<double>(O, inf)), mssd = add_sym, mspd = add_sym;
-    std::vector<std::vector<Pose>> nearest_copy(D, std::vector<Pose>(O, Pose::Identity()));
-    const Pose T_camera_world = truth.T_world_camera.inverse();
-    const double pixel_scale = truth.intrinsics.width / 640.0;
-    for (std::size_t d = 0; d < D; ++d)
-      for (std::size_t o = 0; o < O; ++o) {
-        const auto& T_d = detections[d].T_world_object;
-        const auto& T_o = truth.objects[o].T_world_object;
-        if ((T_d.translation() - T_o.translation()).norm() > 2.5 * diameter) continue;
-        const auto best = perception::add_symmetric_error(model, T_d, T_o, symmetries);
-        add_sym[d][o] = best.error;
-        nearest_copy[d][o] = best.T_truth;
-        mssd[d][o] = perception::mssd_error(vertices, T_d, T_o, symmetries);
-        mspd[d][o] = perception::mspd_error(vertices, truth.intrinsics, T_camera_world * T_d, T_camera_world * T_o, symmetries);
-        auto& r = f.detection_results[d];
-        if (r.nearest_object < 0 || add_sym[d][o] < r.nearest_error) {
-          r.nearest_object = truth.objects[o].id;
-          r.nearest_error = add_sym[d][o];
-          r.mssd = mssd[d][o];
-          r.mspd = mspd[d][o];
-        }
-      }
-
-    // BOP: recall of the targets at each MSSD and MSPD threshold.
-    std::vector<bool> target(O);
-    for (std::size_t o = 0; o < O; ++o) {
-      target[o] = truth.objects[o].visible_fraction >= params.bop_visible_threshold;
-      f.bop_targets += target[o];
-    }
-    std::vector<std::size_t> by_score(D);
-    for (std::size_t d = 0; d < D; ++d) by_score[d] = d;
-    std::stable_sort(by_score.begin(), by_score.end(),
-                     [&](std::size_t a, std::size_t b) { return detections[a].score > detections[b].score; });
-    for (int k = 0; k < kBopThresholds; ++k) {
-      const auto i = static_cast<std::size_t>(k);
-      f.mssd_matched[i] = bop_matches(mssd, by_score, target, 0.05 * (k + 1) * diameter);
-      f.mspd_matched[i] = bop_matches(mspd, by_score, target, 5.0 * (k + 1) * pixel_scale);
-    }
-
-    // One-to-one matching, smallest pose error first, within the error bound.
-    std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
-    for (std::size_t d = 0; d < D; ++d)
-      for (std::size_t o = 0; o < O; ++o)
-        if (add_sym[d][o] < params.correct_fraction * diameter) pairs.emplace_back(add_sym[d][o], d, o);
-    std::sort(pairs.begin(), pairs.end());
-    std::vector<bool> used_detection(D), used_object(O);
-    for (const auto& [e, d, o] : pairs) {
-      if (used_detection[d] || used_object[o]) continue;
-      used_detection[d] = used_object[o] = true;
-      f.detection_results[d].object = truth.objects[o].id;
-      f.object_results[o].detection = static_cast<int>(d);
-      f.object_results[o].error = e;
-      ++f.correct;
-      ++f.found;
-      f.found_visible += truth.objects[o].visible_fraction >= params.visible_threshold;
-      const auto& T_d = detections[d].T_world_object;
-      const auto& T_o = nearest_copy[d][o];
-      f.translation_error_sum += (T_d.translation() - T_o.translation()).norm();
-      f.rotation_error_sum += perception::rotation_error(T_d, T_o);
-    }
-    // Wrong detections: flagged as ambiguous (and whether an alternative was right), or not.
-    for (std::size_t d = 0; d < D; ++d) {
-      const auto& r = f.detection_results[d];
-      f.ambiguous += r.ambiguous;
-      if (r.object >= 0) continue;
-      if (!r.ambiguous) {
-        ++f.confidently_wrong;
-        continue;
-      }
-      const bool right = std::any_of(detections[d].alternatives.begin(), detections[d].alternatives.end(), [&](const Pose& T) {
-        return std::any_of(truth.objects.begin(), truth.objects.end(), [&](const io::ObjectTruth& o) {
-          return (T.translation() - o.T_world_object.translation()).norm() < 2.5 * diameter &&
-                 perception::add_symmetric_error(model, T, o.T_world_object, symmetries).error < params.correct_fraction * diameter;
-        });
-      });
-      f.wrong_with_right_alternative += right;
-    }
-    // Reuses judged by the true motion of the nearest object since the previous frame.
-    for (const auto& r : f.detection_results) {
-      if (!r.reused) continue;
-      ++f.reused;
-      const auto was = previous_truth.find(r.nearest_object);
-      const auto is = std::find_if(truth.objects.begin(), truth.objects.end(),
-                                   [&r](const io::ObjectTruth& o) { return o.id == r.nearest_object; });
-      const bool moved =
-          was == previous_truth.end() || is == truth.objects.end() ||
-          perception::add_symmetric_error(model, was->second, is->T_world_object, symmetries).error > params.moved_threshold;
-      if (moved) {
-        ++f.wrong_reuses;
-      } else {
-        ++f.static_reuses;
-        f.static_reuse_error_sum += r.nearest_error;
-      }
-    }
+    for (const auto& o : step.objects) detections.push_back(o.detection);
+    const PoseErrors errors = pose_errors(detections, truth, judge, f);
+    score_bop(errors, detections, truth, judge, f);
+    match_detections(errors, detections, truth, judge, f);
+    judge_wrong_detections(detections, truth, judge, f);
+    judge_reuses(previous_truth, truth, judge, f);
     previous_truth.clear();
     for (const auto& o : truth.objects) previous_truth[o.id] = o.T_world_object;
     evaluation.frames.push_back(f);

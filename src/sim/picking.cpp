@@ -247,36 +247,149 @@ double PickingRunResult::vision_planning_seconds_per_pick() const {
   return picks > 0 ? sum / picks : 0.0;
 }
 
-PickingRunResult run_picking(const pipeline::Cell& cell, const perception::ViewDatabase& views,
-                             std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
-  if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0 || params.refills < 0)
-    throw InputError("parameter", "count", "count must be >= 1, max_steps and refills >= 0");
-  if (!cell.robot) throw InputError(cell.source.string(), "robot", "the closed loop needs a robot block");
-  const auto object = io::load_object_model(cell.object, cell.limits);
-  const auto model_points = pipeline::grasp_model_points(object);
-  pipeline::PickerParams picker_params;
-  picker_params.num_threads = params.num_threads;
-  picker_params.segmenter = params.segmenter;
-  pipeline::Picker picker(cell, views, std::move(model), picker_params);
-  Pose T_look_again = cell.sensor.T_world_camera;  // when nothing is pickable: the first trial's view
-  planning::ViewPlan first;
-  if (params.planned_views) {
-    first = picker.plan_first_view();
-    if (!first.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
-    T_look_again = first.candidates[static_cast<std::size_t>(first.best)].T_world_camera;
+namespace {
+
+// The closed loop over the piles: the cell, the Picker, the simulated sensor, and the first
+// trial's plan (the views to look again from).
+struct ClosedLoop {
+  const pipeline::Cell& cell;
+  const PickingRunParams& params;
+  const geometry::ObjectModel& object;
+  const std::vector<Eigen::Vector3f>& model_points;
+  pipeline::Picker& picker;
+  const render::DepthCamera& camera;
+  planning::ViewPlan first;                           // the first trial's plan (planned views)
+  double same_object = 0;                            // [m] a detection this near an object saw it
+  Pose T_look_again = cell.sensor.T_world_camera;    // when nothing is pickable: the first trial's view
+
+  bool in_bin(const ObjectState& o) const { return cell.bin.contains(o.T_world_object.translation()); }
+  int in_bin_count(const BinPhysics& physics) const {
+    const auto& objects = physics.objects();
+    return static_cast<int>(std::count_if(objects.begin(), objects.end(), [&](const ObjectState& o) { return in_bin(o); }));
   }
+
   // The view to see a failing object again from: with planned views, the kept candidate other
   // than the current view that sees the most bin bottom; else the one view the cell has.
-  const auto other_view = [&](const Pose& T_current) {
+  Pose other_view(const Pose& T_current) const {
     const planning::ViewCandidate* other = nullptr;
     for (const auto& c : first.candidates)
       if (c.rejection == planning::Rejection::None && !c.T_world_camera.isApprox(T_current) && (!other || c.score > other->score)) other = &c;
     return other ? other->T_world_camera : T_current;
-  };
-  const auto camera = make_camera(cell, params.noise, params.num_threads);
-  const double same_object = 0.5 * views.object_diameter();
-  PickingRunResult run;
-  for (int pile = 0; pile <= params.refills; ++pile) {
+  }
+
+  Pose view_for(int step) {
+    if (!params.planned_views) return cell.sensor.T_world_camera;
+    if (step == 0) return T_look_again;
+    const auto plan = picker.plan_later_view();
+    return plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
+  }
+
+  // Recognition and the grasp choice, with the fallbacks: an object where two picks failed is
+  // seen again from another view before its last try; with nothing pickable, one more look
+  // from the first trial's view, recognized in full.
+  template <class Capture>
+  pipeline::PickStepResult recognize_and_choose(const Capture& capture, const Pose& T_world_camera, PickingStep& s) {
+    pipeline::PickStepResult r;
+    picker.recognize(r, capture(T_world_camera, 0), T_world_camera);
+    if (picker.review_due(r)) {
+      const Pose T_other_view = other_view(T_world_camera);
+      picker.recognize(r, capture(T_other_view, 2), T_other_view, {}, true);
+      s.fallbacks.push_back("re-view failing object");
+    }
+    picker.choose_grasp(r);
+    if (!r.grasp->found()) {
+      picker.recognize(r, capture(T_look_again, 1), T_look_again, {}, true);
+      s.fallbacks.push_back("look again");
+      picker.choose_grasp(r);
+    }
+    s.recognition_seconds = r.recognition_seconds + r.map_seconds;
+    s.given_up = r.given_up;
+    s.detections = static_cast<int>(r.recognition.objects.size());
+    for (const auto& c : r.grasp->candidates) {
+      if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
+      for (const auto& [a, b] : c.collision_pairs) ++s.collisions[a + " / " + b];
+    }
+    return r;
+  }
+
+  // Nothing pickable: a part against the walls is dragged off them, to be seen again.
+  // Whether a drag was found.
+  bool drag(BinPhysics& physics, pipeline::PickStepResult& r, int pile, int step, PickingStep& s) {
+    picker.plan_drag(r);
+    s.selection_seconds = r.selection_seconds + r.drag_seconds;
+    const auto& drag = *r.drag;
+    s.no_drag = drag.reason;
+    if (!drag.found()) return false;
+    s.dragged_id = drag.object_id;
+    s.true_id = object_nearest(physics, model_points, drag.T_world_tool_path.front().translation());
+    const auto t0 = Clock::now();
+    s.dragged = physics.push(s.true_id, drag.T_world_tool_path).moved;
+    s.trial_seconds = seconds_since(t0);
+    s.fallbacks.push_back("drag off the wall");
+    picker.report_drag(r, s.dragged);
+    if (params.progress) {
+      char line[200];
+      std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, nothing pickable: object %d dragged %.0f mm off the wall",
+                    pile, step, s.detections, s.dragged_id, s.dragged * 1000);
+      params.progress(line);
+    }
+    return true;
+  }
+
+  // The chosen grasp, tried in the simulated cell on the object the fingers close on (the one
+  // nearest to the point between them).
+  void pick(BinPhysics& physics, pipeline::PickStepResult& r, int pile, int step, PickingStep& s, PickingRunResult& run) {
+    s.selection_seconds = r.selection_seconds;
+    const auto& best = r.grasp->candidates.front();
+    s.object_id = best.object_id;
+    s.grasp = best.grasp;
+    s.probability = best.probability;
+    s.true_id = object_nearest(physics, model_points, best.T_world_tool * Vec3(0, 0, -std::min(0.012, cell.gripper.geometry.finger_length / 2)));
+    const auto t0 = Clock::now();
+    const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
+    s.trial_seconds = seconds_since(t0);
+    s.held = result.held;
+    s.touched = result.touched;
+    ++run.picks;
+    run.successes += result.held;
+    picker.report_pick(r, result.held);
+    if (params.progress) {
+      char line[200];
+      std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, object %d grasp %d (p %.2f) %s; %d left", pile, step,
+                    s.detections, s.object_id, s.grasp, s.probability, s.held ? "held" : "FAILED", in_bin_count(physics));
+      params.progress(line);
+    }
+  }
+
+  // One step: the view, the capture, recognition and the grasp, then the pick or a drag.
+  // Whether the pile's loop goes on.
+  bool run_step(BinPhysics& physics, int pile, int step, std::uint64_t seed, PickingRunResult& run, std::vector<Vec3>& last_seen) {
+    PickingStep s;
+    s.pile = pile;
+    const auto t0 = Clock::now();
+    const Pose T_world_camera = view_for(step);
+    s.view_seconds = seconds_since(t0);
+    // The simulated capture stands for the sensor: its rendering is not timed as vision.
+    const auto capture = [&](const Pose& T_view, std::uint64_t stream) {
+      return camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
+                           internal::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream).points;
+    };
+    pipeline::PickStepResult r = recognize_and_choose(capture, T_world_camera, s);
+    last_seen.clear();
+    for (const auto& o : r.recognition.objects) last_seen.push_back(o.detection.T_world_object.translation());
+    const bool picked = r.grasp->found();
+    const bool goes_on = picked || drag(physics, r, pile, step, s);
+    if (picked) pick(physics, r, pile, step, s, run);
+    s.resident_bytes = resident_bytes();
+    s.heap_bytes = heap_bytes();
+    run.steps.push_back(s);
+    if (!goes_on) run.stop = "nothing pickable";
+    return goes_on;
+  }
+
+  // A pile dropped (or placed) and picked until the bin is empty, nothing is pickable or the
+  // step limit; what is left, where.
+  void run_pile(int pile, PickingRunResult& run) {
     const std::uint64_t seed = params.seed + static_cast<std::uint64_t>(pile);
     picker.reset();
     BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
@@ -288,116 +401,14 @@ PickingRunResult run_picking(const pipeline::Cell& cell, const perception::ViewD
     run.stop.clear();
     std::vector<Vec3> last_seen;  // where the last step's detections lay
     const int max_steps = params.max_steps > 0 ? params.max_steps : 3 * static_cast<int>(physics.objects().size());
-    const auto in_bin = [&](const ObjectState& o) { return cell.bin.contains(o.T_world_object.translation()); };
-    const auto in_bin_count = [&] {
-      const auto& objects = physics.objects();
-      return static_cast<int>(std::count_if(objects.begin(), objects.end(), in_bin));
-    };
     for (int step = 0; step < max_steps; ++step) {
-      if (in_bin_count() == 0) {
+      if (in_bin_count(physics) == 0) {
         run.stop = "bin empty";
         break;
       }
-      PickingStep s;
-      s.pile = pile;
-      auto t0 = Clock::now();
-      Pose T_world_camera = cell.sensor.T_world_camera;
-      if (params.planned_views) {
-        if (step == 0) {
-          T_world_camera = T_look_again;
-        } else {
-          const auto plan = picker.plan_later_view();
-          T_world_camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera;
-        }
-      }
-      s.view_seconds = seconds_since(t0);
-      // The simulated capture stands for the sensor: its rendering is not timed as vision.
-      const auto capture = [&](const Pose& T_view, std::uint64_t stream) {
-        return camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
-                             internal::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream).points;
-      };
-      pipeline::PickStepResult r;
-      picker.recognize(r, capture(T_world_camera, 0), T_world_camera);
-      // An object where two picks failed: seen again from another view before its last try.
-      if (picker.review_due(r)) {
-        const Pose T_other_view = other_view(T_world_camera);
-        picker.recognize(r, capture(T_other_view, 2), T_other_view, {}, true);
-        s.fallbacks.push_back("re-view failing object");
-      }
-      picker.choose_grasp(r);
-      if (!r.grasp->found()) {
-        // Nothing pickable among the objects recognized (or remembered) from this view: one more
-        // look from the first trial's view, recognized in full, before giving up.
-        picker.recognize(r, capture(T_look_again, 1), T_look_again, {}, true);
-        s.fallbacks.push_back("look again");
-        picker.choose_grasp(r);
-      }
-      s.recognition_seconds = r.recognition_seconds + r.map_seconds;
-      s.given_up = r.given_up;
-      s.detections = static_cast<int>(r.recognition.objects.size());
-      last_seen.clear();
-      for (const auto& o : r.recognition.objects) last_seen.push_back(o.detection.T_world_object.translation());
-      for (const auto& c : r.grasp->candidates) {
-        if (c.rejection != planning::GraspRejection::None) ++s.rejected[planning::to_string(c.rejection)];
-        for (const auto& [a, b] : c.collision_pairs) ++s.collisions[a + " / " + b];
-      }
-      if (!r.grasp->found()) {
-        // Still nothing: a part against the walls is dragged off them, to be seen again.
-        picker.plan_drag(r);
-        s.selection_seconds = r.selection_seconds + r.drag_seconds;
-        const auto& drag = *r.drag;
-        s.no_drag = drag.reason;
-        if (drag.found()) {
-          s.dragged_id = drag.object_id;
-          s.true_id = object_nearest(physics, model_points, drag.T_world_tool_path.front().translation());
-          t0 = Clock::now();
-          s.dragged = physics.push(s.true_id, drag.T_world_tool_path).moved;
-          s.trial_seconds = seconds_since(t0);
-          s.fallbacks.push_back("drag off the wall");
-          picker.report_drag(r, s.dragged);
-          if (params.progress) {
-            char line[200];
-            std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, nothing pickable: object %d dragged %.0f mm off the wall",
-                          pile, step, s.detections, s.dragged_id, s.dragged * 1000);
-            params.progress(line);
-          }
-          s.resident_bytes = resident_bytes();
-          s.heap_bytes = heap_bytes();
-          run.steps.push_back(s);
-          continue;
-        }
-        s.resident_bytes = resident_bytes();
-        s.heap_bytes = heap_bytes();
-        run.steps.push_back(s);
-        run.stop = "nothing pickable";
-        break;
-      }
-      s.selection_seconds = r.selection_seconds;
-      const auto& best = r.grasp->candidates.front();
-      s.object_id = best.object_id;
-      s.grasp = best.grasp;
-      s.probability = best.probability;
-      // The simulated object the fingers close on: the one nearest to the point between them.
-      s.true_id = object_nearest(physics, model_points, best.T_world_tool * Vec3(0, 0, -std::min(0.012, cell.gripper.geometry.finger_length / 2)));
-      t0 = Clock::now();
-      const auto result = physics.grasp(s.true_id, best.T_world_tool, best.opening);
-      s.trial_seconds = seconds_since(t0);
-      s.held = result.held;
-      s.touched = result.touched;
-      ++run.picks;
-      run.successes += result.held;
-      picker.report_pick(r, result.held);
-      if (params.progress) {
-        char line[200];
-        std::snprintf(line, sizeof(line), "pile %d step %d: %d detections, object %d grasp %d (p %.2f) %s; %d left", pile, step,
-                      s.detections, s.object_id, s.grasp, s.probability, s.held ? "held" : "FAILED", in_bin_count());
-        params.progress(line);
-      }
-      s.resident_bytes = resident_bytes();
-      s.heap_bytes = heap_bytes();
-      run.steps.push_back(s);
+      if (!run_step(physics, pile, step, seed, run, last_seen)) break;
     }
-    run.remaining = in_bin_count();
+    run.remaining = in_bin_count(physics);
     run.spilled = static_cast<int>(physics.objects().size()) - run.remaining;
     if (run.stop.empty()) run.stop = run.remaining == 0 ? "bin empty" : "step limit";
     run.left.clear();
@@ -409,6 +420,30 @@ PickingRunResult run_picking(const pipeline::Cell& cell, const perception::ViewD
     run.bins_emptied += run.remaining == 0;
     ++run.piles;
   }
+};
+
+}  // namespace
+
+PickingRunResult run_picking(const pipeline::Cell& cell, const perception::ViewDatabase& views,
+                             std::optional<planning::SweptVolumeDiscriminator> model, const PickingRunParams& params) {
+  if ((params.count < 1 && params.placed.empty()) || params.max_steps < 0 || params.refills < 0)
+    throw InputError("parameter", "count", "count must be >= 1, max_steps and refills >= 0");
+  if (!cell.robot) throw InputError(cell.source.string(), "robot", "the closed loop needs a robot block");
+  const auto object = io::load_object_model(cell.object, cell.limits);
+  const auto model_points = pipeline::grasp_model_points(object);
+  pipeline::PickerParams picker_params;
+  picker_params.num_threads = params.num_threads;
+  picker_params.segmenter = params.segmenter;
+  pipeline::Picker picker(cell, views, std::move(model), picker_params);
+  const auto camera = make_camera(cell, params.noise, params.num_threads);
+  ClosedLoop loop{cell, params, object, model_points, picker, camera, {}, 0.5 * views.object_diameter()};
+  if (params.planned_views) {
+    loop.first = picker.plan_first_view();
+    if (!loop.first.found()) throw InputError(cell.source.string(), "robot", "no candidate view is reachable and collision-free");
+    loop.T_look_again = loop.first.candidates[static_cast<std::size_t>(loop.first.best)].T_world_camera;
+  }
+  PickingRunResult run;
+  for (int pile = 0; pile <= params.refills; ++pile) loop.run_pile(pile, run);
   // The kernel updates VmHWM lazily (when the resident set shrinks), so a step's reading may
   // lie above it.
   run.peak_resident_bytes = peak_resident_bytes();
