@@ -101,11 +101,8 @@ std::optional<DoubleArray> next_view(const StepResult& s) {
   return to_array(plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera);
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_binpick, m) {
-  m.doc() = "binpick: iterative visual recognition for learning-based randomized bin-picking (Harada et al.)";
-  m.attr("__version__") = kVersion;
+// binpick.Error, InputError (a ValueError) and IoError (an OSError), from the library's exceptions.
+void define_errors(py::module_& m) {
   // Error first: pybind11 tries the translators registered last first.
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
   static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
@@ -121,7 +118,10 @@ PYBIND11_MODULE(_binpick, m) {
       PyErr_SetString(error.ptr(), e.what());
     }
   });
+}
 
+// Cells and captures: load_cell, load_capture.
+void define_cell(py::module_& m) {
   py::class_<pipeline::Cell>(m, "Cell", "A bin cell: bin, table, sensor, object, robot (a cell YAML file).")
       .def_property_readonly("source", [](const pipeline::Cell& c) { return c.source; })
       .def_property_readonly("T_world_camera", [](const pipeline::Cell& c) { return to_array(c.sensor.T_world_camera); },
@@ -143,7 +143,10 @@ PYBIND11_MODULE(_binpick, m) {
       py::arg("path"),
       "A PCD capture: (points, T_world_camera), points H x W x 3 float32 when organized (else N x 3), camera "
       "frame, NaN for no return; T_world_camera from the file's VIEWPOINT.");
+}
 
+// Recognition: the view database, the grasp discriminator, the estimator.
+void define_recognition(py::module_& m) {
   py::class_<perception::ViewDatabase>(m, "ViewDatabase", "Partial views of the object with their CVFH and CRH signatures.")
       .def_static("load", [](const fs::path& path) { return perception::ViewDatabase::load(path); }, py::arg("path"))
       .def_static(
@@ -209,7 +212,10 @@ PYBIND11_MODULE(_binpick, m) {
           py::arg("segments_world"), py::arg("T_world_camera"),
           "The accepted detections of segments (each N x 3, world frame) of a capture taken from T_world_camera: "
           "[{segment, T_world_object (4 x 4), score, pose_sigma_m, ambiguous, alternatives (4 x 4 each)}].");
+}
 
+// Picking steps: StepResult and the Picker.
+void define_picking(py::module_& m) {
   py::class_<StepResult>(m, "StepResult", "One picking step's result.")
       .def_property_readonly("step", [](const StepResult& s) { return s.result.step; })
       .def_property_readonly("incremental", [](const StepResult& s) { return s.result.incremental; })
@@ -267,7 +273,10 @@ PYBIND11_MODULE(_binpick, m) {
            "The state saved in dir (none there: a fresh start, or with must_exist an InputError).")
       .def("reset", &pipeline::Picker::reset, "Forgets every step: the next one recognizes in full.")
       .def_property_readonly("steps", &pipeline::Picker::steps);
+}
 
+// The simulated cell: simulate.
+void define_simulation(py::module_& m) {
   m.def(
       "simulate",
       [](const pipeline::Cell& cell, const fs::path& out, int count, int picks, std::uint64_t seed, int captures, bool noise,
@@ -283,4 +292,16 @@ PYBIND11_MODULE(_binpick, m) {
       py::arg("noise") = true, py::arg("planned_views") = false, py::arg("threads") = 2, py::arg("overwrite") = false,
       "Drops a pile into the simulated cell, then captures and picks, recording a sequence in `out` (as `binpick "
       "simulate`). Returns (frames, picks held).");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_binpick, m) {
+  m.doc() = "binpick: iterative visual recognition for learning-based randomized bin-picking (Harada et al.)";
+  m.attr("__version__") = kVersion;
+  define_errors(m);
+  define_cell(m);
+  define_recognition(m);
+  define_picking(m);
+  define_simulation(m);
 }

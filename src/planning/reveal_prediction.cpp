@@ -90,6 +90,39 @@ struct RevealPredictor::Impl {
   render::RayCaster scene;
   Vec3 bin_centre;
 
+  // The blocks of pixels a capture is rendered in (stride x stride pixels each, m x m
+  // sub-pixels), over the window where the grid projects.
+  struct Blocks {
+    const geometry::Intrinsics* K = nullptr;
+    Vec3 eye;
+    Mat3 R;
+    double max_range = 0;
+    int stride = 1, m = 1, u_low = 0, v_low = 0, columns = 0, rows = 0;
+
+    render::RayCaster::Ray ray_through(double u, double v) const {
+      const Vec3 d = K->ray(u, v).normalized();
+      return {eye, R * d, max_range / d.z()};
+    }
+    Eigen::Vector2d sub_pixel(int block, int i, int j) const {
+      return Eigen::Vector2d(u_low + (block % columns) * stride + (i + 0.5) * stride / m - 0.5,
+                             v_low + (block / columns) * stride + (j + 0.5) * stride / m - 0.5);
+    }
+    int count() const { return columns * rows; }
+  };
+
+  // A point the capture returns: a block's own ray (splatted later), or an edge block's
+  // sub-pixel ray.
+  struct Return {
+    Vec3 point;
+    int id;           // the mesh hit
+    int splat_block;  // >= 0: splat this block's pixels on the plane at `point`
+  };
+  using Hits = std::vector<std::optional<render::RayCaster::Hit>>;
+
+  Blocks blocks_of(const Pose& T_world_camera) const;
+  std::vector<Return> returns_of(const Blocks& blocks, const Hits& hits) const;
+  std::vector<std::uint8_t> lit(const std::vector<Return>& returns, const Pose& T_world_camera) const;
+
   // The points a capture would return that the map keeps (as it keeps them).
   template <typename Visit>
   void for_each_return(const Pose& T_world_camera, Visit&& visit) const;
@@ -165,23 +198,19 @@ RevealPredictor& RevealPredictor::operator=(RevealPredictor&&) noexcept = defaul
 int RevealPredictor::occluded_cells() const { return impl_->occluded_count; }
 int RevealPredictor::unexplained_cells() const { return impl_->unexplained; }
 
-// A capture rendered at reduced resolution: one ray per block of stride x stride pixels. Inside
-// a surface (the 8 neighbouring blocks' rays hit the same mesh, their normals within 25
-// degrees) the block's pixels are splatted on the plane its ray hit; at a surface's edges,
-// where those pixels may see other surfaces, they are ray-cast (up to 4 x 4 per block).
-template <typename Visit>
-void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& visit) const {
+RevealPredictor::Impl::Blocks RevealPredictor::Impl::blocks_of(const Pose& T_world_camera) const {
   const auto& K = camera.intrinsics;
-  const auto& noise = camera.noise;
-  const Vec3 eye = T_world_camera.translation();
-  const Mat3 R = T_world_camera.linear();
+  Blocks b;
+  b.K = &K;
+  b.eye = T_world_camera.translation();
+  b.R = T_world_camera.linear();
+  b.max_range = camera.max_range;
   const Pose T_camera_world = T_world_camera.inverse();
-  const double distance = std::max(camera.min_range, (bin_centre - eye).norm());
-  const int stride = std::max(1, static_cast<int>(params.ray_spacing * grid.r * std::min(K.fx, K.fy) / distance));
-  const int m = std::min(stride, 4);  // sub-pixels per block side
-
+  const double distance = std::max(camera.min_range, (bin_centre - b.eye).norm());
+  b.stride = std::max(1, static_cast<int>(params.ray_spacing * grid.r * std::min(K.fx, K.fy) / distance));
+  b.m = std::min(b.stride, 4);
   // The window where the grid's box projects (the whole image when part of it is behind).
-  int u_low = 0, v_low = 0, u_high = K.width, v_high = K.height;
+  int u_high = K.width, v_high = K.height;
   Eigen::AlignedBox2d window;
   bool in_front = true;
   for (int c = 0; c < 8 && in_front; ++c) {
@@ -191,101 +220,114 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
     if (in_front) window.extend(K.project(q));
   }
   if (in_front) {
-    u_low = std::clamp(static_cast<int>(std::floor(window.min().x())), 0, K.width);
-    v_low = std::clamp(static_cast<int>(std::floor(window.min().y())), 0, K.height);
+    b.u_low = std::clamp(static_cast<int>(std::floor(window.min().x())), 0, K.width);
+    b.v_low = std::clamp(static_cast<int>(std::floor(window.min().y())), 0, K.height);
     u_high = std::clamp(static_cast<int>(std::ceil(window.max().x())) + 1, 0, K.width);
     v_high = std::clamp(static_cast<int>(std::ceil(window.max().y())) + 1, 0, K.height);
   }
-  const int columns = (u_high - u_low + stride - 1) / stride, rows = (v_high - v_low + stride - 1) / stride;
-  const auto ray_through = [&](double u, double v) {
-    const Vec3 d = K.ray(u, v).normalized();
-    return render::RayCaster::Ray{eye, R * d, camera.max_range / d.z()};
-  };
-  const auto sub_pixel = [&](int block, int i, int j) {
-    return Eigen::Vector2d(u_low + (block % columns) * stride + (i + 0.5) * stride / m - 0.5,
-                           v_low + (block / columns) * stride + (j + 0.5) * stride / m - 0.5);
-  };
-  std::vector<render::RayCaster::Ray> rays;
-  rays.reserve(static_cast<std::size_t>(columns * rows));
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < columns; ++c) rays.push_back(ray_through(u_low + c * stride + 0.5 * (stride - 1), v_low + r * stride + 0.5 * (stride - 1)));
-  const auto hits = scene.intersect(rays);
+  b.columns = (u_high - b.u_low + b.stride - 1) / b.stride;
+  b.rows = (v_high - b.v_low + b.stride - 1) / b.stride;
+  return b;
+}
 
+// The returns of the blocks' rays: inside a surface (the 8 neighbouring blocks' rays hit the
+// same mesh, their normals within 25 degrees) a block's own hit, to be splatted; at a
+// surface's edges, where its pixels may see other surfaces, its sub-pixels ray-cast.
+std::vector<RevealPredictor::Impl::Return> RevealPredictor::Impl::returns_of(const Blocks& b, const Hits& hits) const {
   const double cos_smooth = std::cos(25 * M_PI / 180);
+  const auto hit_at = [&](int r, int c) -> const std::optional<render::RayCaster::Hit>* {
+    if (r < 0 || c < 0 || r >= b.rows || c >= b.columns) return nullptr;
+    return &hits[static_cast<std::size_t>(r * b.columns + c)];
+  };
   const auto inside_surface = [&](int block) {
     const auto& hit = hits[static_cast<std::size_t>(block)];
     if (!hit) return false;
-    const int row = block / columns, column = block % columns;
     for (int dr = -1; dr <= 1; ++dr)
       for (int dc = -1; dc <= 1; ++dc) {
-        const int r = row + dr, c = column + dc;
-        if (r < 0 || c < 0 || r >= rows || c >= columns) return false;
-        const auto& other = hits[static_cast<std::size_t>(r * columns + c)];
-        if (!other || other->id != hit->id || other->normal.dot(hit->normal) < cos_smooth) return false;
+        const auto* other = hit_at(block / b.columns + dr, block % b.columns + dc);
+        if (!other || !*other || (*other)->id != hit->id || (*other)->normal.dot(hit->normal) < cos_smooth) return false;
       }
     return true;
   };
-
-  // The points the capture returns: a block's own ray (splatted later), or an edge block's
-  // sub-pixel rays.
-  struct Return {
-    Vec3 point;
-    int id;           // the mesh hit
-    int splat_block;  // >= 0: splat this block's pixels on the plane at `point`
-  };
   std::vector<Return> returns;
   std::vector<render::RayCaster::Ray> edge_rays;
-  for (int block = 0; block < columns * rows; ++block) {
+  for (int block = 0; block < b.count(); ++block) {
     const auto& hit = hits[static_cast<std::size_t>(block)];
-    if (m > 1 && !inside_surface(block)) {
+    if (b.m > 1 && !inside_surface(block)) {
       bool near_a_hit = static_cast<bool>(hit);  // no surface in or around the block: no return
       for (int dr = -1; dr <= 1 && !near_a_hit; ++dr)
         for (int dc = -1; dc <= 1 && !near_a_hit; ++dc) {
-          const int r = block / columns + dr, c = block % columns + dc;
-          near_a_hit = r >= 0 && c >= 0 && r < rows && c < columns && hits[static_cast<std::size_t>(r * columns + c)];
+          const auto* other = hit_at(block / b.columns + dr, block % b.columns + dc);
+          near_a_hit = other && *other;
         }
       if (!near_a_hit) continue;
-      for (int j = 0; j < m; ++j)
-        for (int i = 0; i < m; ++i) {
-          const Eigen::Vector2d uv = sub_pixel(block, i, j);
-          edge_rays.push_back(ray_through(uv.x(), uv.y()));
+      for (int j = 0; j < b.m; ++j)
+        for (int i = 0; i < b.m; ++i) {
+          const Eigen::Vector2d uv = b.sub_pixel(block, i, j);
+          edge_rays.push_back(b.ray_through(uv.x(), uv.y()));
         }
       continue;
     }
-    if (hit) returns.push_back({eye + hit->distance * rays[static_cast<std::size_t>(block)].direction, hit->id, m > 1 ? block : -1});
+    if (hit) {
+      const Vec3 direction = b.ray_through(b.u_low + (block % b.columns) * b.stride + 0.5 * (b.stride - 1),
+                                           b.v_low + (block / b.columns) * b.stride + 0.5 * (b.stride - 1)).direction;
+      returns.push_back({b.eye + hit->distance * direction, hit->id, b.m > 1 ? block : -1});
+    }
   }
   const auto edge_hits = scene.intersect(edge_rays);
   for (std::size_t k = 0; k < edge_hits.size(); ++k)
-    if (edge_hits[k]) returns.push_back({eye + edge_hits[k]->distance * edge_rays[k].direction, edge_hits[k]->id, -1});
+    if (edge_hits[k]) returns.push_back({b.eye + edge_hits[k]->distance * edge_rays[k].direction, edge_hits[k]->id, -1});
+  return returns;
+}
 
-  // Within range, and lit by the projector (as DepthCamera::render).
+// Which returns the sensor gives: within range, and lit by the projector (as DepthCamera::render).
+std::vector<std::uint8_t> RevealPredictor::Impl::lit(const std::vector<Return>& returns, const Pose& T_world_camera) const {
+  const auto& noise = camera.noise;
+  const Pose T_camera_world = T_world_camera.inverse();
   std::vector<std::uint8_t> returned(returns.size(), 1);
   for (std::size_t k = 0; k < returns.size(); ++k) {
     const double depth = (T_camera_world * returns[k].point).z();
     returned[k] = depth >= camera.min_range && depth <= camera.max_range;
   }
-  if (noise.enabled && noise.projector_shadow && noise.baseline > 0) {
-    const Vec3 projector = T_world_camera * Vec3(noise.baseline, 0, 0);
-    std::vector<render::RayCaster::Ray> shadow_rays;
-    std::vector<std::size_t> which;
-    for (std::size_t k = 0; k < returns.size(); ++k) {
-      if (!returned[k]) continue;
-      const Vec3 to_point = returns[k].point - projector;
-      const double d = to_point.norm();
-      shadow_rays.push_back({projector, to_point / d, d - 1e-4 - 1e-4 * d});
-      which.push_back(k);
-    }
-    const auto shadowed = scene.occluded(shadow_rays);
-    for (std::size_t j = 0; j < which.size(); ++j)
-      if (shadowed[j]) returned[which[j]] = 0;
+  if (!(noise.enabled && noise.projector_shadow && noise.baseline > 0)) return returned;
+  const Vec3 projector = T_world_camera * Vec3(noise.baseline, 0, 0);
+  std::vector<render::RayCaster::Ray> shadow_rays;
+  std::vector<std::size_t> which;
+  for (std::size_t k = 0; k < returns.size(); ++k) {
+    if (!returned[k]) continue;
+    const Vec3 to_point = returns[k].point - projector;
+    const double d = to_point.norm();
+    shadow_rays.push_back({projector, to_point / d, d - 1e-4 - 1e-4 * d});
+    which.push_back(k);
   }
+  const auto shadowed = scene.occluded(shadow_rays);
+  for (std::size_t j = 0; j < which.size(); ++j)
+    if (shadowed[j]) returned[which[j]] = 0;
+  return returned;
+}
+
+// A capture rendered at reduced resolution: one ray per block of pixels, splatted on the
+// plane it hit inside a surface, its sub-pixels ray-cast at a surface's edges (returns_of).
+template <typename Visit>
+void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& visit) const {
+  const auto& noise = camera.noise;
+  const Blocks b = blocks_of(T_world_camera);
+  std::vector<render::RayCaster::Ray> rays;
+  rays.reserve(static_cast<std::size_t>(b.count()));
+  for (int r = 0; r < b.rows; ++r)
+    for (int c = 0; c < b.columns; ++c)
+      rays.push_back(b.ray_through(b.u_low + c * b.stride + 0.5 * (b.stride - 1), b.v_low + r * b.stride + 0.5 * (b.stride - 1)));
+  const Hits hits = scene.intersect(rays);
+  const std::vector<Return> returns = returns_of(b, hits);
+  const std::vector<std::uint8_t> returned = lit(returns, T_world_camera);
 
   // With the sensor's depth noise, a point also returns one standard deviation nearer and
   // farther along its ray: noisy points spread over the cells around the surface.
+  const Pose T_camera_world = T_world_camera.inverse();
   const auto keep = [&](const Vec3& p, int id) {
     if (const auto kept = map->kept_point(p)) visit(*kept, id);
     if (!noise.enabled) return;
-    const Vec3 along = (p - eye).normalized() * geometry::axial_sigma(noise, (T_camera_world * p).z());
+    const Vec3 along = (p - b.eye).normalized() * geometry::axial_sigma(noise, (T_camera_world * p).z());
     for (const Vec3& q : {Vec3(p - along), Vec3(p + along)})
       if (const auto kept = map->kept_point(q)) visit(*kept, id);
   };
@@ -300,14 +342,14 @@ void RevealPredictor::Impl::for_each_return(const Pose& T_world_camera, Visit&& 
     // The splat: the block's sub-pixels on the hit plane (not past a cell from the hit, where a
     // plane seen at a grazing angle may have ended).
     const Vec3& n = hits[static_cast<std::size_t>(block)]->normal;
-    const double offset = n.dot(p - eye);
-    for (int j = 0; j < m; ++j)
-      for (int i = 0; i < m; ++i) {
-        const Eigen::Vector2d uv = sub_pixel(block, i, j);
-        const Vec3 d = R * K.ray(uv.x(), uv.y()).normalized();
+    const double offset = n.dot(p - b.eye);
+    for (int j = 0; j < b.m; ++j)
+      for (int i = 0; i < b.m; ++i) {
+        const Eigen::Vector2d uv = b.sub_pixel(block, i, j);
+        const Vec3 d = b.R * b.K->ray(uv.x(), uv.y()).normalized();
         const double facing = n.dot(d);
         if (std::abs(facing) < 1e-9) continue;
-        const Vec3 q = eye + offset / facing * d;
+        const Vec3 q = b.eye + offset / facing * d;
         if (offset / facing > 0 && (q - p).squaredNorm() <= grid.r * grid.r) keep(q, returns[k].id);
       }
   }
