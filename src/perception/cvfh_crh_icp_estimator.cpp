@@ -537,6 +537,173 @@ struct CvfhCrhIcpEstimator::Impl {
     return result;
   }
 
+  // A round's segments in the camera frame and their hypotheses: all points, an even
+  // subsample for the coarse ICP (icp_points) and one for the fine (refine_points), an index.
+  struct RoundData {
+    std::vector<std::vector<Eigen::Vector3f>> clouds, coarse, fine;
+    std::vector<std::unique_ptr<PointToPointIcp>> segment_index;
+    std::vector<Hypothesis> hypotheses;
+    std::vector<Scored> scored;  // per hypothesis; those screened out score 0
+    const CameraScene* scene = nullptr;
+
+    Scored refine_coarse(const Impl& im, const Hypothesis& h, const Eigen::Matrix4f& T, int iterations) const {
+      const auto g = static_cast<std::size_t>(h.segment);
+      return im.refine(T, coarse[g], coarse[g], *segment_index[g], scene->floor_camera, scene->grid(), im.coarse_surface, iterations,
+                       im.params.icp_max_distance);
+    }
+  };
+
+  // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls;
+  // and the point-pair poses given to the segments that hold them.
+  RoundData prepare_round(const std::vector<Segment>& segments, const Pose& T_world_camera, const CameraScene& camera_scene, bool cvfh,
+                          const std::vector<PpfPose>& ppf_poses) const {
+    const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
+    RoundData d;
+    d.scene = &camera_scene;
+    const std::size_t n = segments.size();
+    d.clouds.resize(n), d.coarse.resize(n), d.fine.resize(n), d.segment_index.resize(n);
+    std::vector<std::vector<Hypothesis>> per_segment(n);
+    binpick::detail::parallel_for(static_cast<int>(n), params.num_threads, [&](int s) {
+      const auto k = static_cast<std::size_t>(s);
+      for (const auto& p : segments[k].points) d.clouds[k].push_back(T_camera_world * p);
+      const std::size_t step = std::max<std::size_t>(1, d.clouds[k].size() / static_cast<std::size_t>(params.icp_points));
+      for (std::size_t i = 0; i < d.clouds[k].size(); i += step) d.coarse[k].push_back(d.clouds[k][i]);
+      d.fine[k] = evenly_thinned(d.clouds[k], params.refine_points);
+      d.segment_index[k] = std::make_unique<PointToPointIcp>(d.clouds[k]);
+      if (cvfh) per_segment[k] = hypotheses_for(s, d.clouds[k]);
+    });
+    const auto from_ppf = assign_ppf(ppf_poses, d.clouds, d.segment_index);
+    for (std::size_t k = 0; k < n; ++k) per_segment[k].insert(per_segment[k].end(), from_ppf[k].begin(), from_ppf[k].end());
+    for (const auto& h : per_segment) d.hypotheses.insert(d.hypotheses.end(), h.begin(), h.end());
+    return d;
+  }
+
+  // Stage 2, per hypothesis in parallel: coarse ICP and scoring. The budget: every hypothesis
+  // first gets screen_iterations of ICP and its score; per segment only the screen_keep best
+  // go on to the rest of the iterations and the scoring.
+  void screen_hypotheses(RoundData& d, std::size_t segments) const {
+    const int H = static_cast<int>(d.hypotheses.size());
+    std::vector<bool> kept(d.hypotheses.size(), true);
+    d.scored.assign(d.hypotheses.size(), Scored{});
+    // `iterations` more of ICP for the kept hypotheses and their scores; then, per segment,
+    // only the `keep` best stay kept (0: all).
+    const auto round = [&](int iterations, int keep) {
+      binpick::detail::parallel_for(H, params.num_threads, [&](int i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (!kept[k]) return;
+        Hypothesis& h = d.hypotheses[k];
+        d.scored[k] = d.refine_coarse(*this, h, h.T_camera_object, iterations);
+        h.T_camera_object = d.scored[k].T_camera_object;
+      });
+      if (keep <= 0) return;
+      std::vector<std::vector<int>> of_segment(segments);
+      for (int i = 0; i < H; ++i)
+        if (kept[static_cast<std::size_t>(i)]) of_segment[static_cast<std::size_t>(d.hypotheses[static_cast<std::size_t>(i)].segment)].push_back(i);
+      for (auto& c : of_segment) {
+        std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
+          return d.scored[static_cast<std::size_t>(a)].score() > d.scored[static_cast<std::size_t>(b)].score();
+        });
+        for (std::size_t j = static_cast<std::size_t>(keep); j < c.size(); ++j) {
+          kept[static_cast<std::size_t>(c[j])] = false;
+          d.scored[static_cast<std::size_t>(c[j])] = Scored{};
+        }
+      }
+    };
+    int iterations = params.icp_iterations;
+    if (params.screen_keep > 0 && params.screen_iterations < iterations) {
+      round(params.screen_iterations, params.screen_keep);
+      iterations -= params.screen_iterations;
+    }
+    round(iterations, 0);
+  }
+
+  // The candidates per segment: highest score (most of the segment explained, most of the
+  // surface the model should show seen: most inliers, fewest outliers), ties by index.
+  std::vector<std::vector<int>> best_candidates(const RoundData& d, std::size_t segments) const {
+    std::vector<std::vector<int>> candidates(segments);
+    for (std::size_t i = 0; i < d.hypotheses.size(); ++i)
+      candidates[static_cast<std::size_t>(d.hypotheses[i].segment)].push_back(static_cast<int>(i));
+    for (auto& c : candidates) {
+      std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
+        return d.scored[static_cast<std::size_t>(a)].score() > d.scored[static_cast<std::size_t>(b)].score();
+      });
+      if (c.size() > static_cast<std::size_t>(params.refine_candidates)) c.resize(static_cast<std::size_t>(params.refine_candidates));
+    }
+    return candidates;
+  }
+
+  // Stage 2b: the near-symmetric flips of the best candidates (half turns about the model's
+  // principal axes), which a partial view of a box-like part hardly tells apart, compete as
+  // hypotheses of their own.
+  void add_flipped_candidates(RoundData& d, const std::vector<std::vector<int>>& candidates) const {
+    const std::size_t first = d.hypotheses.size();
+    for (const auto& c : candidates)
+      for (int i : c)
+        for (const Eigen::Matrix4f& flip : flips) {
+          const Hypothesis h = d.hypotheses[static_cast<std::size_t>(i)];  // a copy: push_back may reallocate
+          d.hypotheses.push_back({h.segment, h.view, d.scored[static_cast<std::size_t>(i)].T_camera_object * flip});
+        }
+    d.scored.resize(d.hypotheses.size());
+    binpick::detail::parallel_for(static_cast<int>(d.hypotheses.size() - first), params.num_threads, [&](int j) {
+      const std::size_t i = first + static_cast<std::size_t>(j);
+      d.scored[i] = d.refine_coarse(*this, d.hypotheses[i], d.hypotheses[i].T_camera_object, params.icp_iterations);
+    });
+  }
+
+  // Stage 3 for one segment: a finer ICP of its best candidates on all points; the best score
+  // wins, and candidates within score_tie of it are ties, broken by the lower RMSE (usually the
+  // same pose basin: the more exact fit). Then the winner's near-symmetric flips, refined the
+  // same way, compete, and those that do as well are its alternatives. Returns the winning
+  // hypothesis (-1: none) with its refinement in `final` and its alternatives.
+  int refine_segment(const RoundData& d, std::size_t k, const std::vector<int>& candidates, bool split_pieces, Scored& final,
+                     std::vector<Eigen::Matrix4f>& alternatives) const {
+    const CameraScene& scene = *d.scene;
+    std::vector<Scored> refined;
+    std::vector<int> source;  // the hypothesis each refined candidate came from
+    const auto refine_fine = [&](const Eigen::Matrix4f& T, int from) {
+      refined.push_back(refine(T, d.fine[k], d.clouds[k], *d.segment_index[k], scene.floor_camera, scene.grid(), full_surface,
+                               params.refine_iterations, params.refine_max_distance));
+      source.push_back(from);
+    };
+    for (int c : candidates) refine_fine(d.scored[static_cast<std::size_t>(c)].T_camera_object, c);
+    double top = 0.0;
+    // The winner among the acceptable candidates (all of them when none is); sets `top`.
+    const auto select = [&] {
+      std::vector<bool> eligible(refined.size());
+      for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = acceptable(refined[c], split_pieces);
+      if (std::none_of(eligible.begin(), eligible.end(), [](bool e) { return e; })) eligible.assign(refined.size(), true);
+      top = 0.0;
+      for (std::size_t c = 0; c < refined.size(); ++c)
+        if (eligible[c]) top = std::max(top, refined[c].score());
+      int winner = -1;
+      for (std::size_t c = 0; c < refined.size(); ++c) {
+        if (!eligible[c] || refined[c].score() < top - params.score_tie) continue;
+        if (winner < 0 || refined[c].rmse < refined[static_cast<std::size_t>(winner)].rmse) winner = static_cast<int>(c);
+      }
+      return winner;
+    };
+    int winner = select();
+    if (winner < 0) return -1;
+    if (params.flip_candidates && acceptable(refined[static_cast<std::size_t>(winner)], split_pieces)) {
+      const Eigen::Matrix4f T = refined[static_cast<std::size_t>(winner)].T_camera_object;
+      for (const Eigen::Matrix4f& flip : flips) refine_fine(T * flip, source[static_cast<std::size_t>(winner)]);
+      winner = select();
+    }
+    final = refined[static_cast<std::size_t>(winner)];
+    // Honest ambiguity: acceptable candidates within ambiguity_margin of the best score that
+    // put the model elsewhere (not a symmetry of the part).
+    std::vector<Eigen::Matrix4f> distinct{final.T_camera_object};
+    for (std::size_t c = 0; c < refined.size(); ++c) {
+      if (!acceptable(refined[c], split_pieces) || refined[c].score() < top - params.ambiguity_margin) continue;
+      const auto& T = refined[c].T_camera_object;
+      if (std::all_of(distinct.begin(), distinct.end(), [&](const Eigen::Matrix4f& K) { return apart(T, K); })) {
+        distinct.push_back(T);
+        alternatives.push_back(T);
+      }
+    }
+    return source[static_cast<std::size_t>(winner)];
+  }
+
   // One round of estimation (stages 1-3); the segments that several touching objects may
   // fill go to `pieces` (split()).
   EstimationResult estimate_round(const std::vector<Segment>& segments, const Pose& T_world_camera,
@@ -544,173 +711,37 @@ struct CvfhCrhIcpEstimator::Impl {
                                   bool split_pieces, std::vector<Segment>* pieces) const {
     EstimationResult result;
     if (segments.empty()) return result;
-    const auto& im = *this;
-    const Eigen::Isometry3f T_camera_world = T_world_camera.inverse().cast<float>();
-    const auto& floor_camera = camera_scene.floor_camera;
-    const DepthGrid* capture_grid = camera_scene.grid();
-    const int n = static_cast<int>(segments.size());
-
-    // Stage 1, per segment in parallel: camera-frame points, descriptors, matches, CRH rolls.
+    const std::size_t n = segments.size();
     auto t0 = Clock::now();
-    std::vector<std::vector<Eigen::Vector3f>> clouds(segments.size()), coarse(segments.size()), fine(segments.size());
-    std::vector<std::unique_ptr<PointToPointIcp>> segment_index(segments.size());
-    std::vector<std::vector<Hypothesis>> per_segment(segments.size());
-    binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
-      const auto k = static_cast<std::size_t>(s);
-      for (const auto& p : segments[k].points) clouds[k].push_back(T_camera_world * p);
-      const std::size_t step = std::max<std::size_t>(1, clouds[k].size() / static_cast<std::size_t>(im.params.icp_points));
-      for (std::size_t i = 0; i < clouds[k].size(); i += step) coarse[k].push_back(clouds[k][i]);
-      fine[k] = evenly_thinned(clouds[k], im.params.refine_points);
-      segment_index[k] = std::make_unique<PointToPointIcp>(clouds[k]);
-      if (cvfh) per_segment[k] = im.hypotheses_for(s, clouds[k]);
-    });
-    const auto from_ppf = im.assign_ppf(ppf_poses, clouds, segment_index);
-    for (std::size_t k = 0; k < segments.size(); ++k) per_segment[k].insert(per_segment[k].end(), from_ppf[k].begin(), from_ppf[k].end());
-    std::vector<Hypothesis> hypotheses;
-    for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
+    RoundData d = prepare_round(segments, T_world_camera, camera_scene, cvfh, ppf_poses);
     result.descriptor_seconds = seconds_since(t0);
 
-    // Stage 2, per hypothesis in parallel: coarse ICP and scoring; results stored by index.
-    // The budget: every hypothesis first gets screen_iterations of ICP and its score;
-    // per segment only the screen_keep best go on to the rest of the iterations and the scoring.
     t0 = Clock::now();
-    const int H = static_cast<int>(hypotheses.size());
-    std::vector<bool> kept(hypotheses.size(), true);
-    std::vector<Scored> scored(hypotheses.size());  // hypotheses not kept score 0
-    // One round: `iterations` more of ICP for the kept hypotheses and their scores; then, per
-    // segment, only the `keep` best stay kept (0: all).
-    const auto round = [&](int iterations, int keep) {
-      binpick::detail::parallel_for(H, im.params.num_threads, [&](int i) {
-        const auto k = static_cast<std::size_t>(i);
-        if (!kept[k]) return;
-        Hypothesis& h = hypotheses[k];
-        const auto g = static_cast<std::size_t>(h.segment);
-        scored[k] = im.refine(h.T_camera_object, coarse[g], coarse[g], *segment_index[g], floor_camera, capture_grid,
-                              im.coarse_surface, iterations, im.params.icp_max_distance);
-        h.T_camera_object = scored[k].T_camera_object;
-      });
-      if (keep <= 0) return;
-      std::vector<std::vector<int>> of_segment(segments.size());
-      for (int i = 0; i < H; ++i)
-        if (kept[static_cast<std::size_t>(i)]) of_segment[static_cast<std::size_t>(hypotheses[static_cast<std::size_t>(i)].segment)].push_back(i);
-      for (auto& c : of_segment) {
-        std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
-          return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
-        });
-        for (std::size_t j = static_cast<std::size_t>(keep); j < c.size(); ++j) {
-          kept[static_cast<std::size_t>(c[j])] = false;
-          scored[static_cast<std::size_t>(c[j])] = Scored{};
-        }
-      }
-    };
-    int iterations = im.params.icp_iterations;
-    if (im.params.screen_keep > 0 && im.params.screen_iterations < iterations) {
-      round(im.params.screen_iterations, im.params.screen_keep);
-      iterations -= im.params.screen_iterations;
+    screen_hypotheses(d, n);
+    std::vector<std::vector<int>> candidates = best_candidates(d, n);
+    if (params.flip_candidates) {
+      add_flipped_candidates(d, candidates);
+      candidates = best_candidates(d, n);
     }
-    round(iterations, 0);
-    result.hypotheses = static_cast<int>(hypotheses.size());
-
-    // The candidates per segment: highest score (most of the segment explained, most of the
-    // surface the model should show seen: most inliers, fewest outliers), ties by index.
-    const auto best_candidates = [&] {
-      std::vector<std::vector<int>> candidates(segments.size());
-      for (std::size_t i = 0; i < hypotheses.size(); ++i)
-        candidates[static_cast<std::size_t>(hypotheses[i].segment)].push_back(static_cast<int>(i));
-      for (auto& c : candidates) {
-        std::stable_sort(c.begin(), c.end(), [&](int a, int b) {
-          return scored[static_cast<std::size_t>(a)].score() > scored[static_cast<std::size_t>(b)].score();
-        });
-        if (c.size() > static_cast<std::size_t>(im.params.refine_candidates)) c.resize(static_cast<std::size_t>(im.params.refine_candidates));
-      }
-      return candidates;
-    };
-    std::vector<std::vector<int>> candidates = best_candidates();
-    // Stage 2b: the near-symmetric flips of the best candidates (half turns about the model's
-    // principal axes), which a partial view of a box-like part hardly tells apart, compete as
-    // hypotheses of their own.
-    if (im.params.flip_candidates) {
-      const std::size_t first = hypotheses.size();
-      for (const auto& c : candidates)
-        for (int i : c)
-          for (const Eigen::Matrix4f& flip : im.flips) {
-            const Hypothesis h = hypotheses[static_cast<std::size_t>(i)];  // a copy: push_back may reallocate
-            hypotheses.push_back({h.segment, h.view, scored[static_cast<std::size_t>(i)].T_camera_object * flip});
-          }
-      scored.resize(hypotheses.size());
-      binpick::detail::parallel_for(static_cast<int>(hypotheses.size() - first), im.params.num_threads, [&](int j) {
-        const std::size_t i = first + static_cast<std::size_t>(j);
-        const auto k = static_cast<std::size_t>(hypotheses[i].segment);
-        scored[i] = im.refine(hypotheses[i].T_camera_object, coarse[k], coarse[k], *segment_index[k], floor_camera, capture_grid,
-                              im.coarse_surface, im.params.icp_iterations, im.params.icp_max_distance);
-      });
-      result.hypotheses = static_cast<int>(hypotheses.size());
-      candidates = best_candidates();
-    }
-    // Stage 3, per segment in parallel: a finer ICP of the best candidates on all points; the
-    // best score wins, and candidates within score_tie of it are ties, broken by the lower RMSE
-    // (usually the same pose basin: the more exact fit). Then the winner's near-symmetric
-    // flips, refined the same way, compete, and those that do as well are its alternatives.
-    std::vector<Scored> final(segments.size());
-    std::vector<int> best(segments.size(), -1);
-    std::vector<std::vector<Eigen::Matrix4f>> alternatives(segments.size());
-    binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
+    result.hypotheses = static_cast<int>(d.hypotheses.size());
+    std::vector<Scored> final(n);
+    std::vector<int> best(n, -1);
+    std::vector<std::vector<Eigen::Matrix4f>> alternatives(n);
+    binpick::detail::parallel_for(static_cast<int>(n), params.num_threads, [&](int s) {
       const auto k = static_cast<std::size_t>(s);
-      std::vector<Scored> refined;
-      std::vector<int> source;  // the hypothesis each refined candidate came from
-      const auto refine_fine = [&](const Eigen::Matrix4f& T, int from) {
-        refined.push_back(im.refine(T, fine[k], clouds[k], *segment_index[k], floor_camera, capture_grid, im.full_surface,
-                                    im.params.refine_iterations, im.params.refine_max_distance));
-        source.push_back(from);
-      };
-      for (int c : candidates[k]) refine_fine(scored[static_cast<std::size_t>(c)].T_camera_object, c);
-      double top = 0.0;
-      // The winner among the acceptable candidates (all of them when none is); sets `top`.
-      const auto select = [&] {
-        std::vector<bool> eligible(refined.size());
-        for (std::size_t c = 0; c < refined.size(); ++c) eligible[c] = im.acceptable(refined[c], split_pieces);
-        if (std::none_of(eligible.begin(), eligible.end(), [](bool e) { return e; })) eligible.assign(refined.size(), true);
-        top = 0.0;
-        for (std::size_t c = 0; c < refined.size(); ++c)
-          if (eligible[c]) top = std::max(top, refined[c].score());
-        int winner = -1;
-        for (std::size_t c = 0; c < refined.size(); ++c) {
-          if (!eligible[c] || refined[c].score() < top - im.params.score_tie) continue;
-          if (winner < 0 || refined[c].rmse < refined[static_cast<std::size_t>(winner)].rmse) winner = static_cast<int>(c);
-        }
-        return winner;
-      };
-      int winner = select();
-      if (winner < 0) return;
-      if (im.params.flip_candidates && im.acceptable(refined[static_cast<std::size_t>(winner)], split_pieces)) {
-        const Eigen::Matrix4f T = refined[static_cast<std::size_t>(winner)].T_camera_object;
-        for (const Eigen::Matrix4f& flip : im.flips) refine_fine(T * flip, source[static_cast<std::size_t>(winner)]);
-        winner = select();
-      }
-      final[k] = refined[static_cast<std::size_t>(winner)];
-      best[k] = source[static_cast<std::size_t>(winner)];
-      // Honest ambiguity: acceptable candidates within ambiguity_margin of the best score that
-      // put the model elsewhere (not a symmetry of the part).
-      std::vector<Eigen::Matrix4f> distinct{final[k].T_camera_object};
-      for (std::size_t c = 0; c < refined.size(); ++c) {
-        if (!im.acceptable(refined[c], split_pieces) || refined[c].score() < top - im.params.ambiguity_margin) continue;
-        const auto& T = refined[c].T_camera_object;
-        if (std::all_of(distinct.begin(), distinct.end(), [&](const Eigen::Matrix4f& K) { return im.apart(T, K); })) {
-          distinct.push_back(T);
-          alternatives[k].push_back(T);
-        }
-      }
+      best[k] = refine_segment(d, k, candidates[k], split_pieces, final[k], alternatives[k]);
     });
     result.icp_seconds = seconds_since(t0);
-    for (std::size_t s = 0; s < segments.size(); ++s) {
+
+    for (std::size_t s = 0; s < n; ++s) {
       if (best[s] < 0) continue;
       if (acceptable(final[s], split_pieces)) {
-        Detection d = to_detection(final[s], segments[s].id, T_world_camera);
-        d.view = hypotheses[static_cast<std::size_t>(best[s])].view;
-        for (const auto& T : alternatives[s]) d.alternatives.push_back(world_pose(T, T_world_camera));
-        result.detections.push_back(d);
+        Detection det = to_detection(final[s], segments[s].id, T_world_camera);
+        det.view = d.hypotheses[static_cast<std::size_t>(best[s])].view;
+        for (const auto& T : alternatives[s]) det.alternatives.push_back(world_pose(T, T_world_camera));
+        result.detections.push_back(det);
       } else if (pieces) {
-        split(segments[s], clouds[s], final[s], *pieces);
+        split(segments[s], d.clouds[s], final[s], *pieces);
       }
     }
     return result;
