@@ -310,23 +310,12 @@ CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot, 
   }
 }
 
-std::string cell_config_text(const CellConfig& cell, const std::vector<CellSection>& sections) {
-  YAML::Emitter out;
-  out.SetDoublePrecision(15);
-  out << YAML::Comment("binpick cell; lengths in metres, angles in degrees (see docs/cell.md)");
-  out << YAML::BeginMap << YAML::Key << "format_version" << YAML::Value << kCellFormatVersion;
-  out << YAML::Key << "table" << YAML::Value << YAML::BeginMap;
-  emit_vec3(out, "size", cell.table.size);
-  emit_pose(out, "pose", cell.table.T_world_table);
-  out << YAML::EndMap << YAML::Key << "bin" << YAML::Value << YAML::BeginMap;
-  emit_vec3(out, "inner_size", cell.bin.inner_size);
-  out << YAML::Key << "wall_thickness" << YAML::Value << cell.bin.wall_thickness;
-  emit_pose(out, "pose", cell.bin.T_world_bin);
-  out << YAML::EndMap;
+namespace {
 
-  const auto& cam = cell.sensor.camera;
+void emit_sensor(YAML::Emitter& out, const SensorConfig& sensor) {
+  const auto& cam = sensor.camera;
   out << YAML::Key << "sensor" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "model" << YAML::Value << cell.sensor.model;
+  out << YAML::Key << "model" << YAML::Value << sensor.model;
   out << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap << YAML::Key << "width" << YAML::Value
       << cam.intrinsics.width << YAML::Key << "height" << YAML::Value << cam.intrinsics.height << YAML::Key << "fx"
       << YAML::Value << cam.intrinsics.fx << YAML::Key << "fy" << YAML::Value << cam.intrinsics.fy << YAML::Key
@@ -334,13 +323,14 @@ std::string cell_config_text(const CellConfig& cell, const std::vector<CellSecti
       << YAML::EndMap;
   out << YAML::Key << "min_range" << YAML::Value << cam.min_range << YAML::Key << "max_range" << YAML::Value
       << cam.max_range;
-  emit_pose(out, "pose", cell.sensor.T_world_camera);
+  emit_pose(out, "pose", sensor.T_world_camera);
   auto noise = cam.noise;
   out << YAML::Key << "noise" << YAML::Value;
   emit_params(out, geometry::NoiseParams::schema().bind(noise));
   out << YAML::EndMap;
+}
 
-  const auto& o = cell.object;
+void emit_object(YAML::Emitter& out, const ObjectConfig& o) {
   out << YAML::Key << "object" << YAML::Value << YAML::BeginMap;
   if (!o.part.empty()) out << YAML::Key << "part" << YAML::Value << o.part;
   if (o.seed) out << YAML::Key << "seed" << YAML::Value << *o.seed;
@@ -377,36 +367,60 @@ std::string cell_config_text(const CellConfig& cell, const std::vector<CellSecti
     out << YAML::EndSeq;
   }
   out << YAML::EndMap;
-  const auto& gr = cell.gripper;
+}
+
+void emit_gripper(YAML::Emitter& out, const GripperConfig& gr) {
   out << YAML::Key << "gripper" << YAML::Value << YAML::BeginMap;
   for (const auto& [name, member] : geometry::kGripperLengths) out << YAML::Key << name << YAML::Value << gr.geometry.*member;
   out << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key << "closing_speed" << YAML::Value
       << gr.closing_speed << YAML::Key << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
-  if (cell.robot) {
-    const auto& r = *cell.robot;
-    out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap << YAML::Key << "urdf" << YAML::Value << r.urdf.string();
-    out << YAML::Key << "packages" << YAML::Value << YAML::BeginMap;
-    for (const auto& [name, dir] : r.packages) out << YAML::Key << name << YAML::Value << dir.string();
-    out << YAML::EndMap;
-    emit_pose(out, "pose", r.T_world_base);
-    if (!r.frames.empty()) {
-      out << YAML::Key << "frames" << YAML::Value << YAML::BeginSeq;
-      for (const auto& f : r.frames) {
-        out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << f.name << YAML::Key << "parent" << YAML::Value << f.parent;
-        emit_pose(out, "pose", f.T_parent_frame);
-        out << YAML::EndMap;
-      }
-      out << YAML::EndSeq;
+}
+
+void emit_robot(YAML::Emitter& out, const RobotConfig& r) {
+  out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap << YAML::Key << "urdf" << YAML::Value << r.urdf.string();
+  out << YAML::Key << "packages" << YAML::Value << YAML::BeginMap;
+  for (const auto& [name, dir] : r.packages) out << YAML::Key << name << YAML::Value << dir.string();
+  out << YAML::EndMap;
+  emit_pose(out, "pose", r.T_world_base);
+  if (!r.frames.empty()) {
+    out << YAML::Key << "frames" << YAML::Value << YAML::BeginSeq;
+    for (const auto& f : r.frames) {
+      out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << f.name << YAML::Key << "parent" << YAML::Value << f.parent;
+      emit_pose(out, "pose", f.T_parent_frame);
+      out << YAML::EndMap;
     }
-    out << YAML::Key << "sensor_link" << YAML::Value << r.sensor_link << YAML::Key << "tool_link" << YAML::Value
-        << r.tool_link;
-    if (r.home.empty()) out << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << r.home_deg;
-    if (!r.srdf.empty()) out << YAML::Key << "srdf" << YAML::Value << r.srdf.string();
-    if (!r.home.empty()) out << YAML::Key << "home" << YAML::Value << r.home;
-    out << YAML::Key << "disabled_collisions" << YAML::Value << YAML::BeginSeq;
-    for (const auto& [a, b] : r.disabled_collisions) out << YAML::Flow << YAML::BeginSeq << a << b << YAML::EndSeq;
-    out << YAML::EndSeq << YAML::EndMap;
+    out << YAML::EndSeq;
   }
+  out << YAML::Key << "sensor_link" << YAML::Value << r.sensor_link << YAML::Key << "tool_link" << YAML::Value
+      << r.tool_link;
+  if (r.home.empty()) out << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << r.home_deg;
+  if (!r.srdf.empty()) out << YAML::Key << "srdf" << YAML::Value << r.srdf.string();
+  if (!r.home.empty()) out << YAML::Key << "home" << YAML::Value << r.home;
+  out << YAML::Key << "disabled_collisions" << YAML::Value << YAML::BeginSeq;
+  for (const auto& [a, b] : r.disabled_collisions) out << YAML::Flow << YAML::BeginSeq << a << b << YAML::EndSeq;
+  out << YAML::EndSeq << YAML::EndMap;
+}
+
+}  // namespace
+
+std::string cell_config_text(const CellConfig& cell, const std::vector<CellSection>& sections) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(15);
+  out << YAML::Comment("binpick cell; lengths in metres, angles in degrees (see docs/cell.md)");
+  out << YAML::BeginMap << YAML::Key << "format_version" << YAML::Value << kCellFormatVersion;
+  out << YAML::Key << "table" << YAML::Value << YAML::BeginMap;
+  emit_vec3(out, "size", cell.table.size);
+  emit_pose(out, "pose", cell.table.T_world_table);
+  out << YAML::EndMap << YAML::Key << "bin" << YAML::Value << YAML::BeginMap;
+  emit_vec3(out, "inner_size", cell.bin.inner_size);
+  out << YAML::Key << "wall_thickness" << YAML::Value << cell.bin.wall_thickness;
+  emit_pose(out, "pose", cell.bin.T_world_bin);
+  out << YAML::EndMap;
+
+  emit_sensor(out, cell.sensor);
+  emit_object(out, cell.object);
+  emit_gripper(out, cell.gripper);
+  if (cell.robot) emit_robot(out, *cell.robot);
   for (const auto& section : sections) {
     out << YAML::Key << section.key << YAML::Value;
     emit_params(out, section.fields, cell.given, section.key + ".");
