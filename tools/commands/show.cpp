@@ -53,10 +53,8 @@ fs::path input(const Json& report, const std::optional<fs::path>& given, const s
   return inputs[key].get<std::string>();
 }
 
-Json scene_of(const Json& report, const pipeline::Cell& cell, const io::CapturedCloud& capture, const fs::path& source, int max_points) {
-  const std::string s = source.string();
-  const Pose T_world_camera = internal::pose_field(report, "T_world_camera", s);
-  Json scene;
+// The capture (every k-th finite point, at most max_points, in the world) and the bin.
+void add_capture(Json& scene, const pipeline::Cell& cell, const io::CapturedCloud& capture, const Pose& T_world_camera, int max_points) {
   // The capture, every k-th finite point (at most max_points).
   std::size_t finite = 0;
   for (const auto& p : capture.points) finite += p.allFinite();
@@ -78,7 +76,10 @@ Json scene_of(const Json& report, const pipeline::Cell& cell, const io::Captured
                   {"wall_thickness", cell.bin.wall_thickness},
                   {"bottom_z", bottom.z()},
                   {"centre", xyz(cell.bin.T_world_bin * Vec3(0, 0, cell.bin.inner_size.z() / 2))}};
-  // The object's mesh, once; a pose per detection.
+}
+
+// The object's mesh, once; a pose per detection.
+void add_detections(Json& scene, const Json& report, const pipeline::Cell& cell, const std::string& s) {
   const auto model = io::load_object_model(cell.object, cell.limits);
   Json vertices = Json::array(), triangles = Json::array();
   for (const auto& v : model.mesh.vertices)
@@ -100,7 +101,11 @@ Json scene_of(const Json& report, const pipeline::Cell& cell, const io::Captured
                                    {"ambiguous", d.value("ambiguous", false)},
                                    {"alternatives", alternatives}});
   }
-  // The chosen grasp's fingers and approach.
+}
+
+// The chosen grasp's fingers and approach, the drag's path, the next view. Returns what the
+// step decided, in words.
+std::string add_decision(Json& scene, const Json& report, const pipeline::Cell& cell, const std::string& s) {
   std::string decision = "no robot in the cell";
   scene["fingers"] = Json::array();
   scene["approach"] = nullptr;
@@ -132,6 +137,16 @@ Json scene_of(const Json& report, const pipeline::Cell& cell, const io::Captured
                           {"width", intrinsics.width},
                           {"height", intrinsics.height}};
   }
+  return decision;
+}
+
+Json scene_of(const Json& report, const pipeline::Cell& cell, const io::CapturedCloud& capture, const fs::path& source, int max_points) {
+  const std::string s = source.string();
+  const Pose T_world_camera = internal::pose_field(report, "T_world_camera", s);
+  Json scene;
+  add_capture(scene, cell, capture, T_world_camera, max_points);
+  add_detections(scene, report, cell, s);
+  const std::string decision = add_decision(scene, report, cell, s);
   int reused = 0, ambiguous = 0;
   for (const auto& d : scene["detections"]) reused += d["reused"].get<bool>(), ambiguous += d["ambiguous"].get<bool>();
   scene["title"] = "binpick step " + std::to_string(report.value("step", 0)) + " (" + report.value("mode", std::string("?")) + ")";

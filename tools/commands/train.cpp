@@ -47,51 +47,37 @@ std::pair<int, int> parse_shard(const std::string& spec) {
   return {k, n};
 }
 
-int run_train(const TrainOptions& o) {
-  const auto cell = load_cell(o.cell);
-  if (o.out.empty() && !(o.collect_only && o.trials_file))
-    throw InputError("option", "--out", "is required (with --collect-only, --trials-file will do)");
-  const fs::path file = o.trials_file.value_or(fs::path(o.out).replace_extension(".trials.jsonl"));
-  if (!o.no_simulation) {
-    // The same seed gives the same trials of a part: appended again, they would be duplicates.
-    if (fs::exists(file)) {
-      const std::string own = "sim seed " + std::to_string(o.seed) + " ";
-      const std::string part = cell.object.part.empty() ? cell.object.mesh.stem().string() : cell.object.part;
-      for (const auto& s : planning::load_training_set(file))
-        if (s.provenance.rfind(own, 0) == 0 && (s.part.empty() || s.part == part))
-          throw InputError(file.string(), "--seed", "already holds the trials of seed " + std::to_string(o.seed) +
-                                                        ": collect with another seed, or train on the file with --no-simulation");
-    }
-    sim::GraspTrialParams params;
-    params.trials = o.trials;
-    params.count = o.count;
-    params.seed = o.seed;
-    params.piles = o.piles;
-    if (o.shard) {
-      if (o.piles == 0) throw InputError("option", "--shard", "needs --piles (the piles the shards divide)");
-      std::tie(params.shard, params.shards) = parse_shard(*o.shard);
-    }
-    params.num_threads = o.threads;
-    params.progress = progress;
-    // Each trial is appended as soon as it is labelled: an interrupted run keeps what it did.
-    sim::collect_grasp_trials(cell, params, [&](const planning::TrainingSample& s) { planning::append_training_set(file, {s}); });
+// Grasp trials in the simulated cell, each appended to `file` as soon as it is labelled (an
+// interrupted run keeps what it did).
+void collect_trials(const pipeline::Cell& cell, const TrainOptions& o, const fs::path& file) {
+  // The same seed gives the same trials of a part: appended again, they would be duplicates.
+  if (fs::exists(file)) {
+    const std::string own = "sim seed " + std::to_string(o.seed) + " ";
+    const std::string part = cell.object.part.empty() ? cell.object.mesh.stem().string() : cell.object.part;
+    for (const auto& s : planning::load_training_set(file))
+      if (s.provenance.rfind(own, 0) == 0 && (s.part.empty() || s.part == part))
+        throw InputError(file.string(), "--seed", "already holds the trials of seed " + std::to_string(o.seed) +
+                                                      ": collect with another seed, or train on the file with --no-simulation");
   }
-  if (o.collect_only) {
-    std::printf("%zu trials in %s\n", planning::load_training_set(file).size(), file.string().c_str());
-    return 0;
+  sim::GraspTrialParams params;
+  params.trials = o.trials;
+  params.count = o.count;
+  params.seed = o.seed;
+  params.piles = o.piles;
+  if (o.shard) {
+    if (o.piles == 0) throw InputError("option", "--shard", "needs --piles (the piles the shards divide)");
+    std::tie(params.shard, params.shards) = parse_shard(*o.shard);
   }
-  const auto samples = planning::load_training_set(file);
-  if (o.leave_one_part_out)  // before minutes of cross-validation
-    for (std::size_t i = 0; i < samples.size(); ++i)
-      if (samples[i].part.empty())
-        throw InputError(file.string(), "trial " + std::to_string(i + 1) + " (" + samples[i].provenance + "): part",
-                         "is unknown; --leave-one-part-out needs the part of every trial (trials collected by binpick train have it)");
-  int successes = 0;
-  for (const auto& s : samples) successes += s.success;
-  std::printf("%zu trials in %s: %d held, %zu failed\n", samples.size(), file.string().c_str(), successes, samples.size() - successes);
-  const planning::SweptVolumeParams grid;  // the grid collect_grasp_trials() uses
-  // As many folds as the smaller class allows: a part that is nearly always held must not
-  // lose minutes of trials to an error; with fewer than 2 of a class, no cross-validation.
+  params.num_threads = o.threads;
+  params.progress = progress;
+  sim::collect_grasp_trials(cell, params, [&](const planning::TrainingSample& s) { planning::append_training_set(file, {s}); });
+}
+
+// The classifier: the one named, or (`best`) the kind with the higher cross-validated ROC AUC;
+// as many folds as the smaller class allows (a part nearly always held must not lose minutes
+// of trials to an error; with fewer than 2 of a class, no cross-validation).
+planning::DiscriminatorParams choose_classifier(const std::vector<planning::TrainingSample>& samples, int successes, const TrainOptions& o,
+                                                const planning::SweptVolumeParams& grid) {
   const int smaller = std::min<int>(successes, static_cast<int>(samples.size()) - successes);
   const int folds = std::min(o.folds, smaller);
   if (folds < o.folds)
@@ -114,51 +100,84 @@ int run_train(const TrainOptions& o) {
   planning::DiscriminatorParams params;
   params.kind = *best;
   params.seed = o.seed;
-  if (o.leave_one_part_out) {
-    std::printf("leave-one-part-out (%s trained on the other parts' trials):\n", planning::to_string(*best).c_str());
-    std::printf("| part | trials | every grasp held | accepted | accepted held | ROC AUC |\n|---|---|---|---|---|---|\n");
-    for (const auto& h : planning::leave_one_part_out(samples, params, grid)) {
-      const auto& r = h.score;
-      if (!h.trained) {
-        std::printf("| %s | %d | %.3f | the other parts' trials hold one class | | |\n", h.part.c_str(), r.trials, r.success_rate);
-        continue;
-      }
-      const std::string auc = r.roc_auc < 0 ? "one class" : std::to_string(r.roc_auc).substr(0, 5);
-      std::printf("| %s | %d | %.3f | %.2f | %.3f | %s |\n", h.part.c_str(), r.trials, r.success_rate, r.accepted_fraction,
-                  r.accepted_success_rate, auc.c_str());
+  return params;
+}
+
+void print_leave_one_part_out(const std::vector<planning::TrainingSample>& samples, const planning::DiscriminatorParams& params,
+                              const planning::SweptVolumeParams& grid) {
+  std::printf("leave-one-part-out (%s trained on the other parts' trials):\n", planning::to_string(params.kind).c_str());
+  std::printf("| part | trials | every grasp held | accepted | accepted held | ROC AUC |\n|---|---|---|---|---|---|\n");
+  for (const auto& h : planning::leave_one_part_out(samples, params, grid)) {
+    const auto& r = h.score;
+    if (!h.trained) {
+      std::printf("| %s | %d | %.3f | the other parts' trials hold one class | | |\n", h.part.c_str(), r.trials, r.success_rate);
+      continue;
     }
+    const std::string auc = r.roc_auc < 0 ? "one class" : std::to_string(r.roc_auc).substr(0, 5);
+    std::printf("| %s | %d | %.3f | %.2f | %.3f | %s |\n", h.part.c_str(), r.trials, r.success_rate, r.accepted_fraction,
+                r.accepted_success_rate, auc.c_str());
   }
-  if (o.learning_curve) {
-    double base = 0;
-    const auto curve = planning::learning_curve(samples, params, grid, 0.3, &base);
-    for (const auto& p : curve)
-      std::printf("learning curve: %4d trials: accepted grasps held %.3f (accepting %.2f of the held-out trials), accuracy %.3f, "
-                  "ROC AUC %.3f; every grasp: %.3f\n",
-                  p.trials, p.accepted_success_rate, p.accepted_fraction, p.accuracy, p.roc_auc, base);
-    pipeline::save_learning_curve_picture(curve, base, *o.learning_curve);
+}
+
+void learning_curve(const std::vector<planning::TrainingSample>& samples, const planning::DiscriminatorParams& params,
+                    const planning::SweptVolumeParams& grid, const fs::path& picture) {
+  double base = 0;
+  const auto curve = planning::learning_curve(samples, params, grid, 0.3, &base);
+  for (const auto& p : curve)
+    std::printf("learning curve: %4d trials: accepted grasps held %.3f (accepting %.2f of the held-out trials), accuracy %.3f, "
+                "ROC AUC %.3f; every grasp: %.3f\n",
+                p.trials, p.accepted_success_rate, p.accepted_fraction, p.accuracy, p.roc_auc, base);
+  pipeline::save_learning_curve_picture(curve, base, picture);
+}
+
+void loop_curve(const pipeline::Cell& cell, const std::vector<planning::TrainingSample>& samples, const planning::DiscriminatorParams& params,
+                const TrainOptions& o) {
+  sim::LoopCurveParams loop;
+  loop.seeds = o.loop_seeds;
+  loop.classifier = params;
+  loop.segmenter = o.segmenter;
+  loop.num_threads = o.threads;
+  loop.progress = progress;
+  const auto curve = sim::closed_loop_learning_curve(cell, load_or_build_views(cell, o.views, o.threads), samples, loop);
+  std::vector<planning::LearningCurvePoint> points;
+  for (const auto& p : curve.points) {
+    std::printf("closed loop: %4d trials: %d/%d picks held (%.3f); baseline %d/%d (%.3f)\n", p.trials, p.successes, p.picks,
+                p.success_rate(), curve.baseline.successes, curve.baseline.picks, curve.baseline.success_rate());
+    planning::LearningCurvePoint point;
+    point.trials = p.trials;
+    point.accepted_success_rate = p.success_rate();
+    points.push_back(point);
   }
-  if (o.loop_curve) {
-    sim::LoopCurveParams loop;
-    loop.seeds = o.loop_seeds;
-    loop.classifier = params;
-    loop.segmenter = o.segmenter;
-    loop.num_threads = o.threads;
-    loop.progress = progress;
-    const auto curve = sim::closed_loop_learning_curve(cell, load_or_build_views(cell, o.views, o.threads), samples, loop);
-    std::vector<planning::LearningCurvePoint> points;
-    for (const auto& p : curve.points) {
-      std::printf("closed loop: %4d trials: %d/%d picks held (%.3f); baseline %d/%d (%.3f)\n", p.trials, p.successes, p.picks,
-                  p.success_rate(), curve.baseline.successes, curve.baseline.picks, curve.baseline.success_rate());
-      planning::LearningCurvePoint point;
-      point.trials = p.trials;
-      point.accepted_success_rate = p.success_rate();
-      points.push_back(point);
-    }
-    pipeline::save_learning_curve_picture(points, curve.baseline.success_rate(), *o.loop_curve,
-                                          {"closed loop: success rate of the picks", "baseline"});
+  pipeline::save_learning_curve_picture(points, curve.baseline.success_rate(), *o.loop_curve,
+                                        {"closed loop: success rate of the picks", "baseline"});
+}
+
+int run_train(const TrainOptions& o) {
+  const auto cell = load_cell(o.cell);
+  if (o.out.empty() && !(o.collect_only && o.trials_file))
+    throw InputError("option", "--out", "is required (with --collect-only, --trials-file will do)");
+  const fs::path file = o.trials_file.value_or(fs::path(o.out).replace_extension(".trials.jsonl"));
+  if (!o.no_simulation) collect_trials(cell, o, file);
+  if (o.collect_only) {
+    std::printf("%zu trials in %s\n", planning::load_training_set(file).size(), file.string().c_str());
+    return 0;
   }
+  const auto samples = planning::load_training_set(file);
+  if (o.leave_one_part_out)  // before minutes of cross-validation
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (samples[i].part.empty())
+        throw InputError(file.string(), "trial " + std::to_string(i + 1) + " (" + samples[i].provenance + "): part",
+                         "is unknown; --leave-one-part-out needs the part of every trial (trials collected by binpick train have it)");
+  int successes = 0;
+  for (const auto& s : samples) successes += s.success;
+  std::printf("%zu trials in %s: %d held, %zu failed\n", samples.size(), file.string().c_str(), successes, samples.size() - successes);
+  const planning::SweptVolumeParams grid;  // the grid collect_grasp_trials() uses
+  const planning::DiscriminatorParams params = choose_classifier(samples, successes, o, grid);
+  if (o.leave_one_part_out) print_leave_one_part_out(samples, params, grid);
+  if (o.learning_curve) learning_curve(samples, params, grid, *o.learning_curve);
+  if (o.loop_curve) loop_curve(cell, samples, params, o);
   planning::SweptVolumeDiscriminator::train(samples, params, grid, cell.gripper.geometry).save(o.out);
-  std::printf("saved the %s (trained on all %zu trials) to %s\n", planning::to_string(*best).c_str(), samples.size(), o.out.string().c_str());
+  std::printf("saved the %s (trained on all %zu trials) to %s\n", planning::to_string(params.kind).c_str(), samples.size(), o.out.string().c_str());
   return 0;
 }
 
