@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
-#include <map>
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
