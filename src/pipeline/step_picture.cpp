@@ -50,14 +50,9 @@ std::string fixed(double v, int digits) {
 
 }  // namespace
 
-void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
-                       const std::vector<Eigen::Vector3f>& model_points, const std::filesystem::path& path,
-                       const StepPictureParams& params) {
-  if (params.width < 64 || params.height < 48)
-    throw InputError("parameter", "picture", "width and height must be at least 64 x 48 pixels");
-  detail::TopView view(bin, params.width, params.height, 0.02);
-  const Pose T_bin_world = bin.T_world_bin.inverse();
+namespace {
 
+void draw_cloud(detail::TopView& view, const PickStepResult& result, const Pose& T_bin_world) {
   // The merged cloud from above: new points red, then the merged previous ones green over them
   // (what did not change), each lower points first; brighter higher (over the bottom, against
   // the highest point, at least 3 cm).
@@ -80,10 +75,12 @@ void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
     cv::rectangle(view.image(), cv::Rect(static_cast<int>(p.x) - dot / 2, static_cast<int>(p.y) - dot / 2, dot, dot),
                   shaded(i < current ? kNew : kMerged, heights[i]), cv::FILLED);
   }
+}
 
+void draw_detections(detail::TopView& view, const PickStepResult& result, const std::vector<Eigen::Vector3f>& model_points, int& reused,
+                     int& ambiguous) {
   // Detections: their model's outline, id and score (ambiguous ones with "?" and their
   // alternatives' centres).
-  int reused = 0, ambiguous = 0;
   for (const auto& o : result.recognition.objects) {
     const auto& d = o.detection;
     std::vector<Vec3> posed;
@@ -98,7 +95,10 @@ void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
     const auto top = *std::min_element(hull.begin(), hull.end(), [](const cv::Point& a, const cv::Point& b) { return a.y < b.y; });
     view.text(std::to_string(o.id) + (d.ambiguous() ? "? " : " ") + fixed(d.score, 2), top + cv::Point(-8, -4), colour, 0.38);
   }
+}
 
+// Returns what the step decided, in words.
+std::string draw_decision(detail::TopView& view, const PickStepResult& result, const Pose& T_bin_world, const StepPictureParams& params) {
   // The chosen grasp: its two fingers at the opening, and the approach towards the grasp.
   std::string decision = "no robot in the cell: no grasp chosen";
   if (result.grasp && result.grasp->found()) {
@@ -134,6 +134,23 @@ void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
     const Vec3 camera = plan.candidates[static_cast<std::size_t>(plan.best)].T_world_camera.translation();
     view.draw_pointer(camera, kNextView, "next view, " + fixed((T_bin_world * camera).z(), 2) + " m up");
   }
+  return decision;
+}
+
+}  // namespace
+
+void save_step_picture(const PickStepResult& result, const geometry::Bin& bin,
+                       const std::vector<Eigen::Vector3f>& model_points, const std::filesystem::path& path,
+                       const StepPictureParams& params) {
+  if (params.width < 64 || params.height < 48)
+    throw InputError("parameter", "picture", "width and height must be at least 64 x 48 pixels");
+  detail::TopView view(bin, params.width, params.height, 0.02);
+  const Pose T_bin_world = bin.T_world_bin.inverse();
+
+  draw_cloud(view, result, T_bin_world);
+  int reused = 0, ambiguous = 0;
+  draw_detections(view, result, model_points, reused, ambiguous);
+  const std::string decision = draw_decision(view, result, T_bin_world, params);
   view.draw_frame();
 
   const std::vector<std::string> title{
