@@ -255,9 +255,9 @@ void emit_pose(YAML::Emitter& out, const char* key, const Pose& T) {
 CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot, const std::vector<CellSection>& sections) {
   const std::string source = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(source, "", "cell file not found");
-  const YamlMap root =
-      detail::load_yaml_file(source, {"format_version", "table", "bin", "sensor", "object", "recognition", "robot",
-                                      "view_planning", "gripper", "grasp_selection", "limits"});
+  std::set<std::string> keys{"format_version", "table", "bin", "sensor", "object", "robot", "gripper", "limits"};
+  keys.insert(section_keys().begin(), section_keys().end());
+  const YamlMap root = detail::load_yaml_file(source, keys);
   const int version = root.integer("format_version");
   if (version != kCellFormatVersion)
     root.fail("format_version", "is " + std::to_string(version) + ", this binpick reads " +

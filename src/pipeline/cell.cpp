@@ -15,8 +15,6 @@ Cell::Cell() {
   planning::GraspSelectionParams::schema().apply_cell_defaults(grasp_selection);
 }
 
-Cell::Cell(io::CellConfig config) : Cell() { static_cast<io::CellConfig&>(*this) = std::move(config); }
-
 std::vector<io::CellSection> Cell::sections() {
   auto recognition_fields = perception::IncrementalParams::schema().bind(recognition);
   for (auto& f : perception::EstimatorParams::schema().bind(estimator)) recognition_fields.push_back(std::move(f));

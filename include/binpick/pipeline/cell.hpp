@@ -27,7 +27,6 @@ struct Cell : io::CellConfig {
   planning::GraspSelectionParams grasp_selection;   ///< `grasp_selection`
 
   Cell();
-  explicit Cell(io::CellConfig config);
 
   /// The blocks above, bound to this cell's members (what io reads and writes).
   std::vector<io::CellSection> sections();
