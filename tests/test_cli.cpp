@@ -214,6 +214,33 @@ TEST(Cli, PartsWritesStlFiles) {
   EXPECT_EQ(run("parts --out " + (dir.path() / "parts").string() + " --name teapot").code, 2);
 }
 
+// binpick cell writes the cell as the commands read it: every field, defaults included, and
+// reads back to the same values; a missing or malformed file is exit 2 naming it.
+TEST(Cli, CellWritesTheWholeCellThatReadsBackTheSame) {
+  binpick::test::TempDir dir;
+  const auto out = dir.path() / "whole.yaml";
+  const CliRun whole = run("cell " + kCell + " --out " + out.string());
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  const auto original = binpick::pipeline::load_cell(kCell), back = binpick::pipeline::read_cell(out);
+  EXPECT_EQ(back.view_planning.distances, original.view_planning.distances);
+  EXPECT_EQ(back.view_planning.switch_cells, original.view_planning.switch_cells);
+  EXPECT_EQ(back.grasp_selection.max_approach_deg, original.grasp_selection.max_approach_deg);
+  EXPECT_EQ(back.recognition.segmentation.type, original.recognition.segmentation.type);
+  EXPECT_EQ(back.estimator.hypotheses, original.estimator.hypotheses);
+  EXPECT_EQ(back.occupancy.resolution, original.occupancy.resolution);
+  EXPECT_EQ(back.sensor.camera.noise.axial_b, original.sensor.camera.noise.axial_b);
+  EXPECT_EQ(back.gripper.geometry.max_opening, original.gripper.geometry.max_opening);
+  EXPECT_EQ(back.given, original.given);
+  std::ifstream in(out);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& f : binpick::planning::ViewPlannerParams::schema().fields())
+    EXPECT_NE(text.find("  " + f.info.name + ": "), std::string::npos) << f.info.name << " not written";
+  const CliRun missing = run("cell " + (dir.path() / "nowhere.yaml").string());
+  EXPECT_EQ(missing.code, 2) << missing.output;
+  EXPECT_NE(missing.output.find("nowhere.yaml"), std::string::npos) << missing.output;
+  EXPECT_EQ(run("cell").code, 2);
+}
+
 TEST(Cli, ViewsBuildsADatabaseFromTheCellObject) {
   const binpick::test::TempDir dir;
   const auto out = dir.path() / "bracket.views";
