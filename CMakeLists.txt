@@ -58,6 +58,7 @@ install(DIRECTORY include/binpick DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_
 # only those asked for, and finds only their dependencies.
 install(EXPORT binpickIoTargets NAMESPACE binpick:: FILE binpick-io-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
 install(EXPORT binpickCoreTargets NAMESPACE binpick:: FILE binpick-core-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
+install(EXPORT binpickEvalTargets NAMESPACE binpick:: FILE binpick-eval-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
 if(BINPICK_WITH_SIM)
   install(EXPORT binpickSimTargets NAMESPACE binpick:: FILE binpick-sim-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/binpick)
 endif()

@@ -7,7 +7,7 @@ binpick_set_warnings(binpick_python)
 # binpick.evaluate, loaded at its first call (it links PCL's recognition, io and VTK).
 pybind11_add_module(binpick_python_eval MODULE NO_EXTRAS binpick_eval_module.cpp)
 set_target_properties(binpick_python_eval PROPERTIES OUTPUT_NAME _binpick_eval LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/binpick)
-target_link_libraries(binpick_python_eval PRIVATE binpick::binpick)
+target_link_libraries(binpick_python_eval PRIVATE binpick::eval)
 binpick_set_warnings(binpick_python_eval)
 add_dependencies(binpick_python binpick_python_eval)
 add_custom_command(TARGET binpick_python POST_BUILD

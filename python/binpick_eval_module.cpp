@@ -17,7 +17,7 @@
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/pipeline/sequence_evaluation.hpp"
+#include "binpick/eval/sequence_evaluation.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -37,13 +37,13 @@ py::object evaluate(const fs::path& sequence, bool incremental, const std::optio
     auto views = views_path ? perception::ViewDatabase::load(*views_path) : pipeline::cell_views(cell, threads);
     const double diameter = views.object_diameter();
     const perception::CvfhCrhIcpEstimator estimator(std::move(views), pipeline::estimator_params(cell, diameter, threads));
-    pipeline::EvaluationParams params;
+    eval::EvaluationParams params;
     params.recognition = pipeline::recognition_params(cell, estimator.database());
     params.incremental = incremental;
-    const auto evaluation = pipeline::evaluate_sequence(sequence, estimator, params);
+    const auto evaluation = eval::evaluate_sequence(sequence, estimator, params);
     // The same document `binpick eval --out` writes.
     const fs::path tmp = fs::temp_directory_path() / ("binpick-eval-" + std::to_string(::getpid()) + ".json");
-    pipeline::save_evaluation(evaluation, tmp);
+    eval::save_evaluation(evaluation, tmp);
     std::ifstream in(tmp);
     report.assign(std::istreambuf_iterator<char>(in), {});
     fs::remove(tmp);

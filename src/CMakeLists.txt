@@ -1,14 +1,16 @@
-# Three libraries, each a component of the installed package (find_package(binpick
-# COMPONENTS io core sim)), each finding only its own dependencies there:
+# Four libraries, each a component of the installed package (find_package(binpick
+# COMPONENTS io core eval sim)), each finding only its own dependencies there:
 #   binpick::io    geometry and files: meshes, cell YAML, PCD, sequences, detections
 #                  (assimp, yaml-cpp, nlohmann-json)
 #   binpick::core  rendering, recognition, robot model, planning, the Picker (PCL, FLANN,
 #                  OpenCV, Embree, urdfdom, KDL, FCL, OctoMap, zlib); needs binpick::io
-#   binpick::sim   the simulated cell (MuJoCo); needs binpick::core
+#   binpick::eval  evaluation against ground truth and the PCL reference recognition
+#                  (PCL recognition and registration); needs binpick::core
+#   binpick::sim   the simulated cell (MuJoCo); needs binpick::eval
 # binpick::binpick is binpick::core (the name earlier releases had). Every public header
 # needs Eigen and the standard library only.
 
-# Shared by the three: the include paths, and src/ for the internal helpers (internal/:
+# Shared by the four: the include paths, and src/ for the internal helpers (internal/:
 # JSON, checksummed binary files, seeded random numbers, included as "internal/...").
 function(binpick_library target export_name)
   add_library(${target} ${ARGN})
@@ -67,9 +69,7 @@ binpick_library(binpick_core core
   perception/global_descriptors.cpp
   perception/incremental_recognizer.cpp
   perception/nearest_neighbors.cpp
-  perception/pcl_reference_estimator.cpp
   perception/point_to_point_icp.cpp
-  perception/pose_metrics.cpp
   perception/ppf_matcher.cpp
   perception/roll_alignment.cpp
   perception/segmentation.cpp
@@ -77,7 +77,6 @@ binpick_library(binpick_core core
   perception/unchanged_segments.cpp
   perception/view_coverage.cpp
   perception/view_database.cpp
-  planning/discriminator_evaluation.cpp
   planning/grasp.cpp
   planning/drag_planning.cpp
   planning/grasp_selection.cpp
@@ -89,11 +88,9 @@ binpick_library(binpick_core core
   planning/view_planner.cpp
   pipeline/cell.cpp
   pipeline/cell_setup.cpp
-  pipeline/learning_curve.cpp
   pipeline/pick_step.cpp
   pipeline/picker.cpp
   pipeline/serve.cpp
-  pipeline/sequence_evaluation.cpp
   pipeline/step_picture.cpp
   pipeline/top_view.cpp
   pipeline/step_state.cpp
@@ -107,15 +104,29 @@ binpick_library(binpick_core core
 )
 target_link_libraries(binpick_core
   PUBLIC binpick_io
-  PRIVATE pcl_common pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus pcl_registration
-          pcl_recognition flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 embree
+  PRIVATE pcl_common pcl_features pcl_filters pcl_search pcl_kdtree pcl_segmentation pcl_sample_consensus flann::flann_cpp opencv_core opencv_imgproc opencv_ml ZLIB::ZLIB PkgConfig::LZ4 embree
           nlohmann_json::nlohmann_json ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES} fcl ${OCTOMAP_LIBRARIES} PkgConfig::TINYXML Threads::Threads)
 add_library(binpick::binpick ALIAS binpick_core)
+
+# binpick::eval: recognition and grasp prediction measured against ground truth, and the
+# PCL reference recognition (PCL's recognition and registration modules) they are compared with.
+binpick_library(binpick_eval eval
+  eval/curve_picture.cpp
+  eval/discriminator_evaluation.cpp
+  eval/pcl_reference_estimator.cpp
+  eval/pose_metrics.cpp
+  eval/sequence_evaluation.cpp
+)
+target_link_libraries(binpick_eval
+  PUBLIC binpick_core
+  PRIVATE pcl_common pcl_features pcl_filters pcl_search pcl_kdtree pcl_registration pcl_recognition flann::flann_cpp
+          opencv_core opencv_imgproc nlohmann_json::nlohmann_json Threads::Threads)
 # GCC 12 reports a false -Warray-bounds inside PCL's SVD registration header (Eigen SSE loads).
-set_source_files_properties(perception/pcl_reference_estimator.cpp PROPERTIES COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
+set_source_files_properties(eval/pcl_reference_estimator.cpp PROPERTIES COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
 
 install(TARGETS binpick_io EXPORT binpickIoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS binpick_core EXPORT binpickCoreTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS binpick_eval EXPORT binpickEvalTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # binpick::sim: the simulated bin cell (MuJoCo): piles, picks, recorded sequences.
 if(BINPICK_WITH_SIM)
@@ -125,6 +136,6 @@ if(BINPICK_WITH_SIM)
     sim/planned_views.cpp
     sim/sequence.cpp
   )
-  target_link_libraries(binpick_sim PUBLIC binpick_core PRIVATE mujoco::mujoco nlohmann_json::nlohmann_json)
+  target_link_libraries(binpick_sim PUBLIC binpick_eval PRIVATE mujoco::mujoco nlohmann_json::nlohmann_json)
   install(TARGETS binpick_sim EXPORT binpickSimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()

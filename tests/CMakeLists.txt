@@ -14,22 +14,22 @@ function(binpick_add_test name)
 endfunction()
 
 binpick_add_test(test_geometry assimp::assimp)
-binpick_add_test(test_symmetry)
+binpick_add_test(test_symmetry binpick::eval)
 binpick_add_test(test_render)
 binpick_add_test(test_io opencv_imgcodecs)  # OpenCV's PNG decoder as the reference
 binpick_add_test(test_pcd pcl_io)  # PCL's PCD reader and writer as the reference
 binpick_add_test(test_perception pcl_features)  # PCL's CRH as the reference
-binpick_add_test(test_zoo)
+binpick_add_test(test_zoo binpick::eval)
 binpick_add_test(test_segmentation pcl_segmentation pcl_sample_consensus)  # real_scan.hpp: the table by PCL RANSAC
-binpick_add_test(test_ppf)
-binpick_add_test(test_estimator pcl_segmentation pcl_sample_consensus pcl_registration)
+binpick_add_test(test_ppf binpick::eval)
+binpick_add_test(test_estimator binpick::eval pcl_segmentation pcl_sample_consensus pcl_registration)
 binpick_add_test(test_incremental pcl_segmentation pcl_sample_consensus opencv_imgcodecs)  # OpenCV's PNG decoder reads the pictures
 binpick_add_test(test_robot)
 binpick_add_test(test_robot_cells)
 binpick_add_test(test_planning)
 binpick_add_test(test_reveal_prediction)
 binpick_add_test(test_point_access pcl_common)  # a PCL point type among the users' own
-binpick_add_test(test_grasping nlohmann_json::nlohmann_json opencv_ml)  # OpenCV: the reference predictions
+binpick_add_test(test_grasping binpick::eval nlohmann_json::nlohmann_json opencv_ml)  # OpenCV: the reference predictions
 # GCC 12 reports a false -Warray-bounds inside PCL's SVD registration header (Eigen SSE loads).
 target_compile_options(test_estimator PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
 if(BINPICK_WITH_SIM)

@@ -13,10 +13,10 @@
 #include "binpick/io/cell_config.hpp"
 #include "binpick/pipeline/cell.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
-#include "binpick/perception/pcl_reference_estimator.hpp"
+#include "binpick/eval/pcl_reference_estimator.hpp"
 #include "binpick/perception/nearest_neighbors.hpp"
 #include "binpick/perception/point_to_point_icp.hpp"
-#include "binpick/perception/pose_metrics.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/perception/roll_alignment.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/geometry/symmetry.hpp"
@@ -139,7 +139,7 @@ TEST(Estimator, FlippedCandidatesFindPosesTheBestMatchGetsTurnedOver) {
     scene.floor_world = Eigen::Vector4d(0, 0, 1, -cell().bin.T_world_bin.translation().z());
     const auto right = [&](const bp::EstimationResult& r) {
       return r.detections.size() == 1 &&
-             bp::add_symmetric_error(db.model_points(), r.detections[0].T_world_object, truth, symmetries).error <
+             binpick::eval::add_symmetric_error(db.model_points(), r.detections[0].T_world_object, truth, symmetries).error <
                  0.1 * db.object_diameter();
     };
     right_with += right(flipping.estimate(segments, cell().sensor.T_world_camera, scene));
@@ -242,7 +242,7 @@ TEST(Estimator, ASegmentOfTouchingObjectsIsSplitByThePoseOfOne) {
   ASSERT_EQ(found.size(), 2u);
   for (const Pose& truth : {a, b}) {
     double best = 1e9;
-    for (const auto& d : found) best = std::min(best, bp::add_symmetric_error(db.model_points(), d.T_world_object, truth, symmetries).error);
+    for (const auto& d : found) best = std::min(best, binpick::eval::add_symmetric_error(db.model_points(), d.T_world_object, truth, symmetries).error);
     EXPECT_LT(best, 0.1 * db.object_diameter());
   }
 }
@@ -276,7 +276,7 @@ TEST(Estimator, PointPairHypothesesFindTouchingObjectsOfOneSegment) {
   for (const Pose& T : truth) {
     int matches = 0;
     for (const auto& d : found)
-      matches += bp::add_symmetric_error(db.model_points(), d.T_world_object, T, symmetries).error < 0.1 * db.object_diameter();
+      matches += binpick::eval::add_symmetric_error(db.model_points(), d.T_world_object, T, symmetries).error < 0.1 * db.object_diameter();
     EXPECT_EQ(matches, 1) << "object at " << T.translation().transpose();
   }
 }
@@ -303,7 +303,7 @@ TEST(Estimator, ACupOnItsSideSeenFromAboveIsAmbiguousAndTheTruthIsAmongItsPoses)
   std::vector<Pose> poses{found[0].T_world_object};
   poses.insert(poses.end(), found[0].alternatives.begin(), found[0].alternatives.end());
   double best = 1e9;
-  for (const auto& T : poses) best = std::min(best, bp::add_symmetric_error(db.model_points(), T, truth, symmetries).error);
+  for (const auto& T : poses) best = std::min(best, binpick::eval::add_symmetric_error(db.model_points(), T, truth, symmetries).error);
   EXPECT_LT(best, 0.1 * db.object_diameter());
 }
 
@@ -431,14 +431,14 @@ TEST(PoseMetrics, AgainstAnalyticValues) {
   for (const auto& v : bg::icosphere(4).vertices) model.push_back((0.05 * v).cast<float>());  // a sphere, r = 5 cm
   Pose a = Pose::Identity(), b = Pose::Identity();
   b.translation() = Vec3(0.003, -0.004, 0.0);
-  EXPECT_NEAR(bp::add_error(model, a, b), 0.005, 1e-7);  // a pure translation moves every point by it
+  EXPECT_NEAR(binpick::eval::add_error(model, a, b), 0.005, 1e-7);  // a pure translation moves every point by it
   // A rotation about the centre: ADD grows with the angle, ADD-S of the sphere stays ~0.
   Pose c = Pose::Identity();
   c.rotate(Eigen::AngleAxisd(0.5, Vec3(1, 2, 0).normalized()));
-  EXPECT_GT(bp::add_error(model, a, c), 0.015);
-  EXPECT_LT(bp::adds_error(model, a, c), 0.003);  // closest-point on a discrete sphere
-  EXPECT_LE(bp::adds_error(model, a, b), bp::add_error(model, a, b) + 1e-9);
-  EXPECT_NEAR(bp::rotation_error(a, c), 0.5, 1e-12);
+  EXPECT_GT(binpick::eval::add_error(model, a, c), 0.015);
+  EXPECT_LT(binpick::eval::adds_error(model, a, c), 0.003);  // closest-point on a discrete sphere
+  EXPECT_LE(binpick::eval::adds_error(model, a, b), binpick::eval::add_error(model, a, b) + 1e-9);
+  EXPECT_NEAR(binpick::eval::rotation_error(a, c), 0.5, 1e-12);
 }
 
 TEST(RealScan, MilkCartonFoundAndNothingElse) {
@@ -714,24 +714,24 @@ TEST(PclReference, PclsPointPairPosesAreFoundAndOnlyRightOnesVerified) {
     const Pose& T = truth[static_cast<std::size_t>(d.segment_id)];
     return (d.T_world_object.translation() - T.translation()).norm() < 0.003 && rotation_error_deg(d.T_world_object, T) < 3.0;
   };
-  bp::PclReferenceParams params;
+  binpick::eval::PclReferenceParams params;
   params.hypotheses = bp::HypothesisSource::Ppf;
-  bp::PclReferenceParams everything = params;  // the verification accepts every pose
+  binpick::eval::PclReferenceParams everything = params;  // the verification accepts every pose
   everything.support_threshold = 0;
   everything.penalty_threshold = everything.conflict_threshold = 1e9;
-  const auto all = bp::PclReferenceEstimator(database("l_bracket"), cell().sensor.camera.intrinsics, everything)
+  const auto all = binpick::eval::PclReferenceEstimator(database("l_bracket"), cell().sensor.camera.intrinsics, everything)
                        .estimate(segments, cell().sensor.T_world_camera, capture);
   EXPECT_EQ(all.hypotheses, 3) << "one pose per segment";
   ASSERT_EQ(all.detections.size(), 3u);
   EXPECT_GE(std::count_if(all.detections.begin(), all.detections.end(), right), 1);
   for (const auto& d : all.detections) EXPECT_EQ(d.view, -1);
-  const auto verified = bp::PclReferenceEstimator(database("l_bracket"), cell().sensor.camera.intrinsics, params)
+  const auto verified = binpick::eval::PclReferenceEstimator(database("l_bracket"), cell().sensor.camera.intrinsics, params)
                             .estimate(segments, cell().sensor.T_world_camera, capture);
   for (const auto& d : verified.detections) EXPECT_TRUE(right(d)) << "segment " << d.segment_id;
 }
 
 TEST(PclReference, VerifiedPosesOfAnObjectAloneAreTheTruth) {
-  static const bp::PclReferenceEstimator reference(database("l_bracket"), cell().sensor.camera.intrinsics);
+  static const binpick::eval::PclReferenceEstimator reference(database("l_bracket"), cell().sensor.camera.intrinsics);
   const auto mesh = bg::make_part("l_bracket").mesh;
   const std::vector<Eigen::AngleAxisd> rotations{
       Eigen::AngleAxisd(0.0, Vec3::UnitZ()), Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()),

@@ -12,6 +12,7 @@
 #include <opencv2/ml.hpp>
 
 #include "binpick/error.hpp"
+#include "binpick/eval/discriminator_evaluation.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/io/cell_config.hpp"
@@ -328,7 +329,7 @@ TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
     int bayes = 0;  // the rule itself, scored against the flipped labels
     for (const auto& t : test) bayes += (std::accumulate(t.feature.begin(), t.feature.end() - kGraspValues, 0.0) / (size - kGraspValues) < 0.3) == t.success;
     EXPECT_GE(correct, bayes - 10) << bpl::to_string(kind) << ": held-out accuracy " << correct << " / 200, the rule's " << bayes;
-    EXPECT_GE(bpl::roc_auc(scores, labels), 0.9) << bpl::to_string(kind);
+    EXPECT_GE(binpick::eval::roc_auc(scores, labels), 0.9) << bpl::to_string(kind);
     const auto path = dir.path() / (bpl::to_string(kind) + ".json");
     model.save(path);
     const auto loaded = bpl::SweptVolumeDiscriminator::load(path);
@@ -343,10 +344,45 @@ TEST(Discriminator, BothClassifiersLearnASeparableRuleAndSurviveSaveAndLoad) {
     const auto again = bpl::SweptVolumeDiscriminator::train(train, params, grid);
     for (const auto& t : test) ASSERT_EQ(again.probability(t.feature), model.probability(t.feature));
   }
-  const auto cv = bpl::cross_validate(train, {}, grid, 5, 1);
+  const auto cv = binpick::eval::cross_validate(train, {}, grid, 5, 1);
   EXPECT_EQ(cv.folds, 5);
   EXPECT_GE(cv.accuracy, 0.85);
   EXPECT_GE(cv.roc_auc, 0.9);
+}
+
+// Model selection picks, of the candidates, the one whose own cross-validation scores best,
+// with the folds the smaller class allows, and keeps the given kind with too few of a class.
+TEST(Discriminator, ModelSelectionTakesTheCandidateWithTheBestCrossValidatedAuc) {
+  const bpl::SweptVolumeParams grid;
+  const int size = 2 * 3 * 2 * 4 + kGraspValues;
+  auto trials = synthetic(120, 3, size);
+  bpl::DiscriminatorParams params;
+  params.kind = bpl::ClassifierKind::LinearSvm;
+  const std::vector<bpl::ClassifierKind> both{bpl::ClassifierKind::LinearSvm, bpl::ClassifierKind::RandomForest};
+  const auto selection = binpick::eval::select_classifier(trials, params, both, grid, 5, 7);
+  ASSERT_EQ(selection.folds, 5);
+  ASSERT_EQ(selection.scores.size(), 2u);
+  for (const auto& [kind, cv] : selection.scores) {
+    auto candidate = params;
+    candidate.kind = kind;
+    EXPECT_EQ(cv.roc_auc, binpick::eval::cross_validate(trials, candidate, grid, 5, 7).roc_auc) << bpl::to_string(kind);
+  }
+  const auto& [svm, forest] = std::pair{selection.scores[0].cross_validation, selection.scores[1].cross_validation};
+  EXPECT_EQ(selection.params.kind, forest.roc_auc > svm.roc_auc ? bpl::ClassifierKind::RandomForest : bpl::ClassifierKind::LinearSvm);
+  // Three failures: three folds; one: none, and the given kind.
+  int failures = 0;
+  std::vector<bpl::TrainingSample> few;
+  for (const auto& s : trials)
+    if (s.success || failures++ < 3) few.push_back(s);
+  EXPECT_EQ(binpick::eval::select_classifier(few, params, both, grid, 5, 7).folds, 3);
+  std::vector<bpl::TrainingSample> one;
+  for (const auto& s : few)
+    if (s.success || std::none_of(one.begin(), one.end(), [](const bpl::TrainingSample& o) { return !o.success; })) one.push_back(s);
+  const auto none = binpick::eval::select_classifier(one, params, both, grid, 5, 7);
+  EXPECT_EQ(none.folds, 0);
+  EXPECT_TRUE(none.scores.empty());
+  EXPECT_EQ(none.params.kind, bpl::ClassifierKind::LinearSvm);
+  EXPECT_THROW(binpick::eval::select_classifier(trials, params, {}, grid, 5, 7), binpick::InputError);
 }
 
 TEST(Discriminator, RocAucMatchesPairCounting) {
@@ -359,7 +395,7 @@ TEST(Discriminator, RocAucMatchesPairCounting) {
         pairs += 1;
         wins += s[i] > s[j] ? 1 : s[i] == s[j] ? 0.5 : 0;
       }
-  EXPECT_DOUBLE_EQ(bpl::roc_auc(s, y), wins / pairs);
+  EXPECT_DOUBLE_EQ(binpick::eval::roc_auc(s, y), wins / pairs);
 }
 
 TEST(Discriminator, BadTrainingSetsAndModelFilesAreErrors) {
@@ -857,7 +893,7 @@ TEST(Discriminator, LeaveOnePartOutScoresEachPartWithAModelThatNeverSawIt) {
   for (std::size_t i = 0; i < trials.size(); ++i) trials[i].part = parts[i % 3];
   bpl::DiscriminatorParams params;
   params.kind = bpl::ClassifierKind::LinearSvm;
-  const auto holdouts = bpl::leave_one_part_out(trials, params, {});
+  const auto holdouts = binpick::eval::leave_one_part_out(trials, params, {});
   ASSERT_EQ(holdouts.size(), 3u);
   EXPECT_EQ(holdouts[0].part, "cup") << "in name order";
   for (const auto& h : holdouts) {
@@ -888,9 +924,9 @@ TEST(Discriminator, LeaveOnePartOutScoresEachPartWithAModelThatNeverSawIt) {
   // A trial without a part, or one part only: errors.
   auto unknown = trials;
   unknown[5].part.clear();
-  EXPECT_THROW(bpl::leave_one_part_out(unknown, params, {}), binpick::InputError);
+  EXPECT_THROW(binpick::eval::leave_one_part_out(unknown, params, {}), binpick::InputError);
   for (auto& t : unknown) t.part = "cup";
-  EXPECT_THROW(bpl::leave_one_part_out(unknown, params, {}), binpick::InputError);
+  EXPECT_THROW(binpick::eval::leave_one_part_out(unknown, params, {}), binpick::InputError);
 }
 
 TEST(Discriminator, TheShippedPartAgnosticModelTakesThisFeatureLayout) {
@@ -937,11 +973,11 @@ TEST(Discriminator, CrossValidationByPileDoesNotLearnThePiles) {
     }
   }
   bpl::DiscriminatorParams params;
-  const auto by_pile = bpl::cross_validate(trials, params, {}, 5, 1);
+  const auto by_pile = binpick::eval::cross_validate(trials, params, {}, 5, 1);
   EXPECT_TRUE(by_pile.grouped);
   EXPECT_LT(by_pile.accuracy, 0.75);
   for (auto& t : trials) t.group.clear();
-  const auto stratified = bpl::cross_validate(trials, params, {}, 5, 1);
+  const auto stratified = binpick::eval::cross_validate(trials, params, {}, 5, 1);
   EXPECT_FALSE(stratified.grouped);
   EXPECT_GT(stratified.accuracy, 0.9);
 }

@@ -10,7 +10,7 @@
 #include "binpick/io/cell_config.hpp"
 #include "binpick/pipeline/cell.hpp"
 #include "binpick/perception/nearest_neighbors.hpp"
-#include "binpick/perception/pose_metrics.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/perception/ppf_matcher.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "binpick/render/depth_camera.hpp"

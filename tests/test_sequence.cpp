@@ -14,7 +14,7 @@
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/pipeline/sequence_evaluation.hpp"
+#include "binpick/eval/sequence_evaluation.hpp"
 #include "binpick/sim/sequence.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
@@ -270,9 +270,9 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
   }
   const auto views = binpick::pipeline::cell_views(cell);
   const binpick::perception::CvfhCrhIcpEstimator estimator(views, binpick::pipeline::estimator_params(cell, views.object_diameter(), 2));
-  binpick::pipeline::EvaluationParams evaluation;
+  binpick::eval::EvaluationParams evaluation;
   evaluation.recognition = binpick::pipeline::recognition_params(cell, views);
-  const auto e = binpick::pipeline::evaluate_sequence(dir.path() / "pile", estimator, evaluation);
+  const auto e = binpick::eval::evaluate_sequence(dir.path() / "pile", estimator, evaluation);
   std::cout << cell.object.part << " drawn with seed " << seed << " (BINPICK_TEST_PART=" << cell.object.part
             << " BINPICK_TEST_SEED=" << seed << " repeats it): recall " << e.recall_visible() << ", precision " << e.precision()
             << ", " << e.total.confidently_wrong << " of " << e.total.detections << " detections confidently wrong\n";

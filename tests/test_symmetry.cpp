@@ -10,10 +10,10 @@
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/geometry/symmetry.hpp"
-#include "binpick/perception/pose_metrics.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 
 namespace bg = binpick::geometry;
-namespace bp = binpick::perception;
+namespace bp = binpick::eval;
 using binpick::Pose;
 using binpick::Vec3;
 

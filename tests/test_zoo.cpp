@@ -11,7 +11,7 @@
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/cell_config.hpp"
-#include "binpick/perception/pose_metrics.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "test_paths.hpp"
@@ -73,7 +73,7 @@ Score recognize_spread(const std::string& family, std::uint64_t seed) {
   std::vector<bool> matched(truth.size());
   for (const auto& d : result.detections)
     for (std::size_t o = 0; o < truth.size(); ++o)
-      if (!matched[o] && bp::add_symmetric_error(views.model_points(), d.T_world_object, truth[o], symmetries).error <
+      if (!matched[o] && binpick::eval::add_symmetric_error(views.model_points(), d.T_world_object, truth[o], symmetries).error <
                              0.1 * views.object_diameter()) {
         matched[o] = true;
         ++score.found;

@@ -34,6 +34,7 @@ binpick_program(vision commands/bench.cpp commands/cell.cpp commands/parts.cpp c
 # (a page template and a minified script: ISO C++'s 64 KiB minimum for string literals is not a limit of GCC or Clang)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/show_assets.cpp PROPERTIES COMPILE_OPTIONS "-Wno-overlength-strings")
 binpick_program(eval commands/eval.cpp)
+target_link_libraries(binpick_program_eval PRIVATE binpick::eval)
 if(BINPICK_WITH_SIM)
   binpick_program(sim commands/run.cpp commands/simulate.cpp commands/train.cpp)
   target_link_libraries(binpick_program_sim PRIVATE binpick::sim)

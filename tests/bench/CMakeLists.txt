@@ -6,7 +6,7 @@ binpick_set_warnings(bench_cell)
 
 add_executable(bench_recognition bench_recognition.cpp)
 target_include_directories(bench_recognition PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/..)
-target_link_libraries(bench_recognition PRIVATE binpick::binpick benchmark::benchmark)
+target_link_libraries(bench_recognition PRIVATE binpick::eval benchmark::benchmark)
 binpick_set_warnings(bench_recognition)
 
 add_executable(bench_incremental bench_incremental.cpp)

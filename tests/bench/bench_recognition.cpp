@@ -6,7 +6,7 @@
 #include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
-#include "binpick/perception/pcl_reference_estimator.hpp"
+#include "binpick/eval/pcl_reference_estimator.hpp"
 #include "test_paths.hpp"
 
 namespace {
@@ -71,8 +71,8 @@ BENCHMARK(BM_RecognizeFrame)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Use
 void BM_PclReferenceFrame(benchmark::State& state) {
   perception::EstimatorParams params;
   params.num_threads = static_cast<int>(state.range(0));
-  const perception::PclReferenceEstimator reference(demo().views, demo().cell.sensor.camera.intrinsics,
-                                                    perception::reference_params_like(params, demo().views));
+  const eval::PclReferenceEstimator reference(demo().views, demo().cell.sensor.camera.intrinsics,
+                                                    eval::reference_params_like(params, demo().views));
   std::vector<Eigen::Vector3f> capture;
   for (const auto& p : demo().capture.points) capture.push_back(p);
   double hypotheses = 0;

@@ -2,8 +2,9 @@
 cmake_minimum_required(VERSION 3.22)
 project(binpick_consumer LANGUAGES CXX)
 find_package(binpick 0.1 REQUIRED)  # the core component (with io)
+find_package(binpick 0.1 REQUIRED COMPONENTS eval)
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE binpick::binpick)
+target_link_libraries(consumer PRIVATE binpick::binpick binpick::eval)
 # README's C++ example, from its own file.
 add_executable(picker_step ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/picker_step.cpp)
 target_link_libraries(picker_step PRIVATE binpick::binpick)

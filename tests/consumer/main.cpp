@@ -13,6 +13,7 @@
 #error "PCL's or OpenCV's headers are on the consumer's include path: binpick's interface leaks them"
 #endif
 
+#include <binpick/eval/discriminator_evaluation.hpp>
 #include <binpick/geometry/industrial_parts.hpp>
 #include <binpick/geometry/polyhedron.hpp>
 #include <binpick/io/cell_config.hpp>
@@ -71,9 +72,12 @@ int main(int argc, char** argv) {
   std::cout << "binpick " << binpick::kVersion << ": " << sphere.vertices.size() << " view directions, capacity "
             << capacity << ", " << step.recognition.objects.size() << " objects recognized in the demo capture\n";
   const bool templates = kd_tree_on_own_points(capture.points);
+  // The eval component: a ranking with every success above every failure has ROC AUC 1.
+  const bool eval = binpick::eval::roc_auc({0.2, 0.9, 0.4, 0.7}, {false, true, false, true}) == 1.0;
+  std::cout << "eval component: " << (eval ? "ok" : "FAILED") << "\n";
   std::cout << "kd-tree on the controller's own points: " << (templates ? "ok" : "FAILED") << "\n";
   return sphere.vertices.size() == 42 && bolt.mesh.is_watertight() && capacity > 0 && step.recognition.objects.size() >= 5 &&
-                 templates
+                 templates && eval
              ? 0
              : 1;
 }

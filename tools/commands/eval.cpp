@@ -4,7 +4,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/sequence_io.hpp"
-#include "binpick/pipeline/sequence_evaluation.hpp"
+#include "binpick/eval/sequence_evaluation.hpp"
 #include "commands.hpp"
 
 namespace binpick::cli {
@@ -29,14 +29,14 @@ int run_eval(const EvalOptions& o) {
   const double diameter = views.object_diameter();
   const perception::CvfhCrhIcpEstimator estimator(std::move(views), estimator_params(cell, diameter, o.threads));
   print_warnings(estimator.warnings());
-  pipeline::EvaluationParams params;
+  eval::EvaluationParams params;
   // The reference pipeline segments as PCL's framework does (Euclidean clusters) unless told otherwise.
   const bool reference = o.pipeline == "pcl";
   params.recognition = recognition_params(cell, estimator.database(), reference && !o.segmenter ? perception::SegmenterType::Euclidean : o.segmenter);
   params.incremental = o.mode == "incremental";
   if (reference && params.incremental) throw InputError("--mode", "incremental", "the pcl pipeline recognizes every frame in full");
-  if (reference) params.reference = perception::reference_params_like(estimator.params(), estimator.database());
-  const auto e = pipeline::evaluate_sequence(o.sequence, estimator, params);
+  if (reference) params.reference = eval::reference_params_like(estimator.params(), estimator.database());
+  const auto e = eval::evaluate_sequence(o.sequence, estimator, params);
   for (const auto& f : e.frames) {
     std::cerr << "binpick: frame " << f.frame << ": " << f.found_visible << "/" << f.visible_objects
               << " visible objects found, " << f.correct << "/" << f.detections << " detections correct, "
@@ -45,7 +45,7 @@ int run_eval(const EvalOptions& o) {
     if (e.incremental) std::cerr << ", " << f.reused << " reused (" << f.wrong_reuses << " of moved objects)";
     std::cerr << ", " << f.recognition_seconds << " s\n";
   }
-  if (o.out) pipeline::save_evaluation(e, *o.out);
+  if (o.out) eval::save_evaluation(e, *o.out);
   const auto& t = e.total;
   const double frames = static_cast<double>(std::max<std::size_t>(1, e.frames.size()));
   std::printf("%s: %zu frames (%s), recall %.3f (visible >= 0.5) %.3f (all), precision %.3f, "

@@ -8,7 +8,8 @@
 
 #include "binpick/error.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/pipeline/learning_curve.hpp"
+#include "binpick/eval/curve_picture.hpp"
+#include "binpick/eval/discriminator_evaluation.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 #include "binpick/sim/picking.hpp"
 #include "commands.hpp"
@@ -73,41 +74,31 @@ void collect_trials(const pipeline::Cell& cell, const TrainOptions& o, const fs:
   sim::collect_grasp_trials(cell, params, [&](const planning::TrainingSample& s) { planning::append_training_set(file, {s}); });
 }
 
-// The classifier: the one named, or (`best`) the kind with the higher cross-validated ROC AUC;
-// as many folds as the smaller class allows (a part nearly always held must not lose minutes
-// of trials to an error; with fewer than 2 of a class, no cross-validation).
+// The classifier: the one named, or (`best`) the kind with the higher cross-validated ROC AUC.
 planning::DiscriminatorParams choose_classifier(const std::vector<planning::TrainingSample>& samples, int successes, const TrainOptions& o,
                                                 const planning::SweptVolumeParams& grid) {
-  const int smaller = std::min<int>(successes, static_cast<int>(samples.size()) - successes);
-  const int folds = std::min(o.folds, smaller);
-  if (folds < o.folds)
+  planning::DiscriminatorParams params;
+  params.seed = o.seed;
+  std::vector<planning::ClassifierKind> candidates{planning::ClassifierKind::LinearSvm, planning::ClassifierKind::RandomForest};
+  if (o.classifier != "best") candidates = {params.kind = planning::classifier_kind(o.classifier)};
+  const auto selection = eval::select_classifier(samples, params, candidates, grid, o.folds, o.seed);
+  if (selection.folds < o.folds) {
+    const int smaller = std::min<int>(successes, static_cast<int>(samples.size()) - successes);
     std::printf("only %d %s trial%s: %s\n", smaller, successes == smaller ? "held" : "failed", smaller == 1 ? "" : "s",
-                folds >= 2 ? ("cross-validation with " + std::to_string(folds) + " folds instead of " + std::to_string(o.folds)).c_str()
-                           : "no cross-validation");
-  std::optional<planning::ClassifierKind> best;
-  if (folds < 2) best = o.classifier == "best" ? planning::DiscriminatorParams{}.kind : planning::classifier_kind(o.classifier);
-  double best_auc = -1;
-  for (auto kind : {planning::ClassifierKind::LinearSvm, planning::ClassifierKind::RandomForest}) {
-    if (folds < 2 || (o.classifier != "best" && planning::to_string(kind) != o.classifier)) continue;
-    planning::DiscriminatorParams params;
-    params.kind = kind;
-    params.seed = o.seed;
-    const auto cv = planning::cross_validate(samples, params, grid, folds, o.seed);
+                selection.folds >= 2 ? ("cross-validation with " + std::to_string(selection.folds) + " folds instead of " + std::to_string(o.folds)).c_str()
+                                     : "no cross-validation");
+  }
+  for (const auto& [kind, cv] : selection.scores)
     std::printf("%-13s %d-fold cross-validation%s: accuracy %.3f, ROC AUC %.3f\n", planning::to_string(kind).c_str(), cv.folds,
                 cv.grouped ? " (folds of whole piles)" : "", cv.accuracy, cv.roc_auc);
-    if (cv.roc_auc > best_auc) best_auc = cv.roc_auc, best = kind;
-  }
-  planning::DiscriminatorParams params;
-  params.kind = *best;
-  params.seed = o.seed;
-  return params;
+  return selection.params;
 }
 
 void print_leave_one_part_out(const std::vector<planning::TrainingSample>& samples, const planning::DiscriminatorParams& params,
                               const planning::SweptVolumeParams& grid) {
   std::printf("leave-one-part-out (%s trained on the other parts' trials):\n", planning::to_string(params.kind).c_str());
   std::printf("| part | trials | every grasp held | accepted | accepted held | ROC AUC |\n|---|---|---|---|---|---|\n");
-  for (const auto& h : planning::leave_one_part_out(samples, params, grid)) {
+  for (const auto& h : eval::leave_one_part_out(samples, params, grid)) {
     const auto& r = h.score;
     if (!h.trained) {
       std::printf("| %s | %d | %.3f | the other parts' trials hold one class | | |\n", h.part.c_str(), r.trials, r.success_rate);
@@ -122,12 +113,12 @@ void print_leave_one_part_out(const std::vector<planning::TrainingSample>& sampl
 void learning_curve(const std::vector<planning::TrainingSample>& samples, const planning::DiscriminatorParams& params,
                     const planning::SweptVolumeParams& grid, const fs::path& picture) {
   double base = 0;
-  const auto curve = planning::learning_curve(samples, params, grid, 0.3, &base);
+  const auto curve = eval::learning_curve(samples, params, grid, 0.3, &base);
   for (const auto& p : curve)
     std::printf("learning curve: %4d trials: accepted grasps held %.3f (accepting %.2f of the held-out trials), accuracy %.3f, "
                 "ROC AUC %.3f; every grasp: %.3f\n",
                 p.trials, p.accepted_success_rate, p.accepted_fraction, p.accuracy, p.roc_auc, base);
-  pipeline::save_learning_curve_picture(curve, base, picture);
+  eval::save_learning_curve_picture(curve, base, picture);
 }
 
 void loop_curve(const pipeline::Cell& cell, const std::vector<planning::TrainingSample>& samples, const planning::DiscriminatorParams& params,
@@ -139,16 +130,16 @@ void loop_curve(const pipeline::Cell& cell, const std::vector<planning::Training
   loop.num_threads = o.threads;
   loop.progress = progress;
   const auto curve = sim::closed_loop_learning_curve(cell, load_or_build_views(cell, o.views, o.threads), samples, loop);
-  std::vector<planning::LearningCurvePoint> points;
+  std::vector<eval::LearningCurvePoint> points;
   for (const auto& p : curve.points) {
     std::printf("closed loop: %4d trials: %d/%d picks held (%.3f); baseline %d/%d (%.3f)\n", p.trials, p.successes, p.picks,
                 p.success_rate(), curve.baseline.successes, curve.baseline.picks, curve.baseline.success_rate());
-    planning::LearningCurvePoint point;
+    eval::LearningCurvePoint point;
     point.trials = p.trials;
     point.accepted_success_rate = p.success_rate();
     points.push_back(point);
   }
-  pipeline::save_learning_curve_picture(points, curve.baseline.success_rate(), *o.loop_curve,
+  eval::save_learning_curve_picture(points, curve.baseline.success_rate(), *o.loop_curve,
                                         {"closed loop: success rate of the picks", "baseline"});
 }
 

@@ -101,21 +101,6 @@ constexpr int kDiscriminatorFormatVersion = 4;
 /// 2: features with contact quality, opening and object size. 3: with the grip.
 constexpr int kTrainingSetFormatVersion = 3;
 
-struct CrossValidation {
-  int folds = 0;
-  bool grouped = false; ///< folds of whole groups (TrainingSample::group)
-  double accuracy = 0;  ///< at probability 0.5
-  double roc_auc = 0;   ///< area under the ROC curve of the held-out probabilities
-};
-
-/// k-fold cross-validation, folds from `seed`: of whole groups when every sample has one and
-/// there are at least `folds` groups (each group to the fold with the fewest samples so far),
-/// else stratified by class.
-/// @throws InputError as train(), or for folds < 2 or more folds than samples of either class,
-///         or a training part of one class
-CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
-                               const SweptVolumeParams& feature_params, int folds = 5, std::uint64_t seed = 1);
-
 /// The training set file: JSON Lines, one trial per line ({"format_version", "feature",
 /// "success", "provenance", optional "group" and "part"}), so that trials from several runs append to one file.
 /// A last line that an interrupted append left unfinished is dropped (by both functions).
@@ -124,49 +109,5 @@ void append_training_set(const std::filesystem::path& path, const std::vector<Tr
 ///         format version, features of unequal size, or a trial repeated (the same provenance,
 ///         label and feature as an earlier line)
 std::vector<TrainingSample> load_training_set(const std::filesystem::path& path);
-
-/// One point of a learning curve: a model trained on the first `trials` trials, scored on
-/// the held-out ones.
-struct LearningCurvePoint {
-  int trials = 0;
-  double accepted_success_rate = 0;  ///< of the held-out trials it predicts to succeed, the fraction held
-  double accepted_fraction = 0;      ///< of the held-out trials, the fraction it accepts
-  double accuracy = 0;
-  double roc_auc = 0;
-};
-
-/// Learning curve (offline): the last `holdout` fraction of the trials is the test set; models
-/// are trained on the first n of the others for n = 20, 40, 80, ... and all of them. Training
-/// sets of one class are skipped. The test set's own success rate is what taking every
-/// grasp would give.
-/// @throws InputError for fewer than 10 held-out trials or a test set of one class
-std::vector<LearningCurvePoint> learning_curve(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
-                                               const SweptVolumeParams& feature_params, double holdout, double* test_success_rate);
-
-/// A model's predictions on trials it was not trained on.
-struct HeldOutScore {
-  int trials = 0;
-  double success_rate = 0;           ///< of all the trials: what taking every grasp gives
-  double accepted_fraction = 0;      ///< of the trials, those predicted to succeed (p >= 0.5)
-  double accepted_success_rate = 0;  ///< of those, the fraction held (0 when none)
-  double roc_auc = -1;               ///< -1 when the trials hold one class
-};
-HeldOutScore score_held_out(const SweptVolumeDiscriminator& model, const std::vector<TrainingSample>& trials);
-
-struct PartHoldout {
-  std::string part;
-  bool trained = false;  ///< false: the other parts' trials hold one class, no model
-  HeldOutScore score;
-};
-
-/// Leave-one-part-out: for each part, a model trained on the trials of every other part,
-/// scored on that part's trials. Parts in name order.
-/// @throws InputError as train(), for a trial without a part, or fewer than two parts
-std::vector<PartHoldout> leave_one_part_out(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
-                                            const SweptVolumeParams& feature_params);
-
-/// Area under the ROC curve (ties count half): the probability that a random success scores
-/// above a random failure.
-double roc_auc(const std::vector<double>& scores, const std::vector<bool>& labels);
 
 }  // namespace binpick::planning

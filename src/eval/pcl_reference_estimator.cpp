@@ -1,4 +1,4 @@
-#include "binpick/perception/pcl_reference_estimator.hpp"
+#include "binpick/eval/pcl_reference_estimator.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -22,7 +22,15 @@
 #include "binpick/perception/roll_alignment.hpp"
 #include "binpick/detail/parallel.hpp"
 
-namespace binpick::perception {
+namespace binpick::eval {
+
+using perception::CvfhSignature;
+using perception::Detection;
+using perception::EstimatorParams;
+using perception::HypothesisSource;
+using perception::ModelView;
+using perception::Segment;
+using perception::ViewDatabase;
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -152,7 +160,7 @@ struct PclReferenceEstimator::Impl {
   // The framework's global hypotheses: per segment signature, the nearest database
   // signatures (L1), each with its CRH rolls.
   void hypotheses_for(int segment, const std::vector<Eigen::Vector3f>& points_camera, std::vector<Hypothesis>& out) const {
-    const auto d = compute_global_descriptors(points_camera, db.params().descriptors);
+    const auto d = perception::compute_global_descriptors(points_camera, db.params().descriptors);
     for (std::size_t s = 0; s < d.size(); ++s) {
       std::vector<std::pair<float, std::size_t>> nearest;
       for (std::size_t e = 0; e < entries.size(); ++e) {
@@ -166,8 +174,8 @@ struct PclReferenceEstimator::Impl {
         const ModelView& view = db.views()[static_cast<std::size_t>(v)];
         const auto kv = static_cast<std::size_t>(dv);
         const Eigen::Vector3d c_segment = d.centroids[s].cast<double>(), c_view = view.descriptors.centroids[kv].cast<double>();
-        for (double roll : crh_roll_peaks(d.roll_histograms[s], view.descriptors.roll_histograms[kv], params.max_rolls)) {
-          const Eigen::Matrix4d T_segment_view = roll_transform(c_segment, c_view, roll);
+        for (double roll : perception::crh_roll_peaks(d.roll_histograms[s], view.descriptors.roll_histograms[kv], params.max_rolls)) {
+          const Eigen::Matrix4d T_segment_view = perception::roll_transform(c_segment, c_view, roll);
           out.push_back({segment, v, (T_segment_view * view.T_camera_object.matrix()).cast<float>()});
         }
       }
@@ -222,6 +230,59 @@ struct PclReferenceEstimator::Impl {
     return out;
   }
 
+  // The hypotheses of every segment (camera frame): CVFH + CRH matches, PCL's PPF pose.
+  std::vector<Hypothesis> hypotheses_of(const std::vector<std::vector<Eigen::Vector3f>>& segment_camera) const {
+    std::vector<std::vector<Hypothesis>> per_segment(segment_camera.size());
+    binpick::detail::parallel_for(static_cast<int>(segment_camera.size()), params.num_threads, [&](int s) {
+      auto& mine = per_segment[static_cast<std::size_t>(s)];
+      if (params.hypotheses != HypothesisSource::Ppf) hypotheses_for(s, segment_camera[static_cast<std::size_t>(s)], mine);
+      if (ppf_search) ppf_hypothesis(s, segment_camera[static_cast<std::size_t>(s)], mine);
+    });
+    std::vector<Hypothesis> hypotheses;
+    for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
+    return hypotheses;
+  }
+
+  // pcl::IterativeClosestPoint of each hypothesis onto its segment.
+  void refine_all(const std::vector<std::vector<Eigen::Vector3f>>& segment_camera, std::vector<Hypothesis>& hypotheses) const {
+    std::vector<XyzCloud::Ptr> segment_clouds;
+    for (const auto& points : segment_camera) segment_clouds.push_back(to_cloud(points));
+    binpick::detail::parallel_for(static_cast<int>(hypotheses.size()), params.num_threads, [&](int h) {
+      auto& hyp = hypotheses[static_cast<std::size_t>(h)];
+      hyp.T_camera_object = refine(segment_clouds[static_cast<std::size_t>(hyp.segment)], hyp.T_camera_object);
+    });
+  }
+
+  // Papazov's verification over all hypotheses: the scene is what the segments hold; each
+  // hypothesis with its visible part (visible()) and its whole model. One flag per hypothesis.
+  std::vector<bool> verify(const std::vector<std::vector<Eigen::Vector3f>>& segment_camera, const std::vector<Hypothesis>& hypotheses,
+                           const std::vector<Eigen::Vector3f>& points_camera) const {
+    auto scene = std::make_shared<XyzCloud>();
+    for (const auto& points : segment_camera)
+      for (const auto& p : points) scene->push_back({p.x(), p.y(), p.z()});
+    std::vector<XyzCloud::ConstPtr> visible_models(hypotheses.size()), models(hypotheses.size());
+    binpick::detail::parallel_for(static_cast<int>(hypotheses.size()), params.num_threads, [&](int h) {
+      const auto& T = hypotheses[static_cast<std::size_t>(h)].T_camera_object;
+      visible_models[static_cast<std::size_t>(h)] = visible(T, points_camera);
+      models[static_cast<std::size_t>(h)] = to_cloud(model_for_verification, T);
+    });
+    pcl::PapazovHV<pcl::PointXYZ, pcl::PointXYZ> verification;
+    verification.setResolution(static_cast<float>(params.resolution));
+    verification.setInlierThreshold(static_cast<float>(params.inlier_threshold));
+    verification.setOcclusionThreshold(static_cast<float>(params.occlusion_threshold));
+    verification.setSupportThreshold(static_cast<float>(params.support_threshold));
+    verification.setPenaltyThreshold(static_cast<float>(params.penalty_threshold));
+    verification.setConflictThreshold(static_cast<float>(params.conflict_threshold));
+    verification.setSceneCloud(scene);
+    verification.setOcclusionCloud(scene);  // unused without PCL's occlusion reasoning (it warns when unset)
+    verification.addModels(visible_models, false);
+    verification.addCompleteModels(models);
+    verification.verify();
+    std::vector<bool> verified;
+    verification.getMask(verified);
+    return verified;
+  }
+
   // Fraction of the segment's points within inlier_threshold of the posed model, and their RMSE.
   std::pair<double, double> inliers(const std::vector<Eigen::Vector3f>& segment_camera, const Eigen::Matrix4f& T_camera_object) const {
     const Eigen::Matrix4f T_object_camera = T_camera_object.inverse();
@@ -262,7 +323,7 @@ PclReferenceEstimator::PclReferenceEstimator(ViewDatabase database, geometry::In
   im.model = to_cloud(im.db.model_points());
   im.model_tree = std::make_shared<Tree>();
   im.model_tree->setInputCloud(im.model);
-  im.model_for_verification = voxel_downsample(im.db.model_points(), params.resolution);
+  im.model_for_verification = perception::voxel_downsample(im.db.model_points(), params.resolution);
   if (params.hypotheses != HypothesisSource::Cvfh) {
     const auto& surface = im.db.oriented_surface();
     if (surface.size() < 3) throw InputError("parameter", "views", "the view database has no oriented surface for point-pair features");
@@ -307,58 +368,16 @@ PclReferenceResult PclReferenceEstimator::estimate(const std::vector<Segment>& s
   for (std::size_t s = 0; s < segments.size(); ++s)
     for (const auto& p : segments[s].points) segment_camera[s].push_back((T_camera_world * p.homogeneous()).head<3>());
 
-  // Hypotheses of every segment.
   auto t0 = Clock::now();
-  const int n = static_cast<int>(segments.size());
-  std::vector<std::vector<Hypothesis>> per_segment(segments.size());
-  binpick::detail::parallel_for(n, im.params.num_threads, [&](int s) {
-    auto& mine = per_segment[static_cast<std::size_t>(s)];
-    if (im.params.hypotheses != HypothesisSource::Ppf) im.hypotheses_for(s, segment_camera[static_cast<std::size_t>(s)], mine);
-    if (im.ppf_search) im.ppf_hypothesis(s, segment_camera[static_cast<std::size_t>(s)], mine);
-  });
-  std::vector<Hypothesis> hypotheses;
-  for (const auto& h : per_segment) hypotheses.insert(hypotheses.end(), h.begin(), h.end());
+  auto hypotheses = im.hypotheses_of(segment_camera);
   result.hypotheses = static_cast<int>(hypotheses.size());
   result.descriptor_seconds = seconds_since(t0);
   if (hypotheses.empty()) return result;
-
-  // ICP of each.
   t0 = Clock::now();
-  std::vector<XyzCloud::Ptr> segment_clouds;
-  for (const auto& points : segment_camera) segment_clouds.push_back(to_cloud(points));
-  binpick::detail::parallel_for(result.hypotheses, im.params.num_threads, [&](int h) {
-    auto& hyp = hypotheses[static_cast<std::size_t>(h)];
-    hyp.T_camera_object = im.refine(segment_clouds[static_cast<std::size_t>(hyp.segment)], hyp.T_camera_object);
-  });
+  im.refine_all(segment_camera, hypotheses);
   result.icp_seconds = seconds_since(t0);
-
-  // Papazov's verification over all hypotheses: the scene is what the segments hold; each
-  // hypothesis with its visible part (visible()) and its whole model.
   t0 = Clock::now();
-  auto scene = std::make_shared<XyzCloud>();
-  for (const auto& points : segment_camera)
-    for (const auto& p : points) scene->push_back({p.x(), p.y(), p.z()});
-  std::vector<XyzCloud::ConstPtr> visible_models(hypotheses.size()), models(hypotheses.size());
-  binpick::detail::parallel_for(result.hypotheses, im.params.num_threads, [&](int h) {
-    const auto& T = hypotheses[static_cast<std::size_t>(h)].T_camera_object;
-    visible_models[static_cast<std::size_t>(h)] = im.visible(T, points_camera);
-    models[static_cast<std::size_t>(h)] = to_cloud(im.model_for_verification, T);
-  });
-  pcl::PapazovHV<pcl::PointXYZ, pcl::PointXYZ> verification;
-  const auto& p = im.params;
-  verification.setResolution(static_cast<float>(p.resolution));
-  verification.setInlierThreshold(static_cast<float>(p.inlier_threshold));
-  verification.setOcclusionThreshold(static_cast<float>(p.occlusion_threshold));
-  verification.setSupportThreshold(static_cast<float>(p.support_threshold));
-  verification.setPenaltyThreshold(static_cast<float>(p.penalty_threshold));
-  verification.setConflictThreshold(static_cast<float>(p.conflict_threshold));
-  verification.setSceneCloud(scene);
-  verification.setOcclusionCloud(scene);  // unused without PCL's occlusion reasoning (it warns when unset)
-  verification.addModels(visible_models, false);
-  verification.addCompleteModels(models);
-  verification.verify();
-  std::vector<bool> verified;
-  verification.getMask(verified);
+  const auto verified = im.verify(segment_camera, hypotheses, points_camera);
   result.verification_seconds = seconds_since(t0);
 
   const Eigen::Isometry3d T_wc = T_world_camera;
@@ -379,4 +398,4 @@ PclReferenceResult PclReferenceEstimator::estimate(const std::vector<Segment>& s
   return result;
 }
 
-}  // namespace binpick::perception
+}  // namespace binpick::eval

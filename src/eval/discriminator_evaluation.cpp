@@ -1,16 +1,20 @@
-// How well a grasp discriminator predicts trials it was not trained on: ROC AUC, held-out
-// scores, leave-one-part-out, learning curves, cross-validation.
+#include "binpick/eval/discriminator_evaluation.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <numeric>
 
 #include "binpick/error.hpp"
-#include "binpick/planning/swept_volume_discriminator.hpp"
 #include "internal/random.hpp"
-#include "training_samples.hpp"
+#include "planning/training_samples.hpp"
 
-namespace binpick::planning {
+namespace binpick::eval {
+
+using planning::DiscriminatorParams;
+using planning::SweptVolumeDiscriminator;
+using planning::SweptVolumeParams;
+using planning::TrainingSample;
 
 double roc_auc(const std::vector<double>& scores, const std::vector<bool>& labels) {
   std::vector<std::size_t> order(scores.size());
@@ -116,7 +120,7 @@ std::vector<LearningCurvePoint> learning_curve(const std::vector<TrainingSample>
 
 CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
                                const SweptVolumeParams& feature_params, int folds, std::uint64_t seed) {
-  detail::check_samples(samples, detail::expected_size(feature_params));
+  planning::detail::check_samples(samples, planning::detail::expected_size(feature_params));
   std::vector<std::size_t> pos, neg;
   for (std::size_t i = 0; i < samples.size(); ++i) (samples[i].success ? pos : neg).push_back(i);
   if (folds < 2 || folds > static_cast<int>(std::min(pos.size(), neg.size())))
@@ -170,4 +174,28 @@ CrossValidation cross_validate(const std::vector<TrainingSample>& samples, const
   return cv;
 }
 
-}  // namespace binpick::planning
+ClassifierSelection select_classifier(const std::vector<TrainingSample>& samples, const DiscriminatorParams& params,
+                                      const std::vector<planning::ClassifierKind>& candidates, const SweptVolumeParams& feature_params,
+                                      int folds, std::uint64_t seed) {
+  if (candidates.empty()) throw InputError("parameter", "candidates", "must name at least one classifier");
+  const auto held = std::count_if(samples.begin(), samples.end(), [](const TrainingSample& s) { return s.success; });
+  const auto smaller = std::min<std::ptrdiff_t>(held, static_cast<std::ptrdiff_t>(samples.size()) - held);
+  ClassifierSelection selection;
+  selection.params = params;
+  selection.folds = std::min<int>(folds, static_cast<int>(smaller));
+  if (selection.folds < 2) {
+    selection.folds = 0;
+    return selection;
+  }
+  double best_auc = -1;
+  for (const auto kind : candidates) {
+    DiscriminatorParams candidate = params;
+    candidate.kind = kind;
+    const auto cv = cross_validate(samples, candidate, feature_params, selection.folds, seed);
+    selection.scores.push_back({kind, cv});
+    if (cv.roc_auc > best_auc) best_auc = cv.roc_auc, selection.params.kind = kind;
+  }
+  return selection;
+}
+
+}  // namespace binpick::eval

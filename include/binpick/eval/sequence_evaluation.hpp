@@ -13,16 +13,16 @@
 #include <vector>
 
 #include "binpick/perception/incremental_recognizer.hpp"
-#include "binpick/perception/pcl_reference_estimator.hpp"
+#include "binpick/eval/pcl_reference_estimator.hpp"
 
-namespace binpick::pipeline {
+namespace binpick::eval {
 
 struct EvaluationParams {
   perception::IncrementalParams recognition;  ///< segmentation, Algorithm 1, pose reuse
   bool incremental = false;        ///< frames after the first incrementally (else each in full)
   /// Estimate with the PCL reference pipeline (pcl_reference_estimator.hpp) on the same
   /// segments, instead of CvfhCrhIcpEstimator; every frame in full.
-  std::optional<perception::PclReferenceParams> reference;
+  std::optional<PclReferenceParams> reference;
   double moved_threshold = 0.005;  ///< [m] an object whose true pose error to its previous frame exceeds this moved
   double correct_fraction = 0.1;   ///< a detection is correct when its pose error < this x diameter
   double visible_threshold = 0.5;  ///< recall is also reported over objects at least this visible
@@ -125,4 +125,4 @@ SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const per
 /// Writes the evaluation as JSON (atomically).
 void save_evaluation(const SequenceEvaluation& evaluation, const std::filesystem::path& path);
 
-}  // namespace binpick::pipeline
+}  // namespace binpick::eval

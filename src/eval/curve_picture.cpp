@@ -1,4 +1,4 @@
-#include "binpick/pipeline/learning_curve.hpp"
+#include "binpick/eval/curve_picture.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,11 +6,11 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "write_png.hpp"
+#include "pipeline/write_png.hpp"
 
-namespace binpick::pipeline {
+namespace binpick::eval {
 
-void save_learning_curve_picture(const std::vector<planning::LearningCurvePoint>& curve, double reference_rate,
+void save_learning_curve_picture(const std::vector<LearningCurvePoint>& curve, double reference_rate,
                                  const std::filesystem::path& path, const CurvePictureLabels& labels) {
   const int width = 640, height = 400, left = 70, right = 20, top = 30, bottom = 50;
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -46,7 +46,7 @@ void save_learning_curve_picture(const std::vector<planning::LearningCurvePoint>
     if (i > 0) cv::line(image, pixel(curve[i - 1].trials, curve[i - 1].accepted_success_rate), p, blue, 2, cv::LINE_AA);
     cv::circle(image, p, 5, blue, cv::FILLED, cv::LINE_AA);
   }
-  detail::write_png(image, path);
+  pipeline::detail::write_png(image, path);
 }
 
-}  // namespace binpick::pipeline
+}  // namespace binpick::eval

@@ -1,11 +1,11 @@
-#include "binpick/perception/pose_metrics.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "internal/pcl_cloud.hpp"
 
 #include <limits>
 
 #include <pcl/kdtree/kdtree_flann.h>
 
-namespace binpick::perception {
+namespace binpick::eval {
 
 double add_error(const std::vector<Eigen::Vector3f>& model, const Pose& T_a, const Pose& T_b) {
   if (model.empty()) return 0.0;
@@ -85,4 +85,4 @@ double rotation_error(const Pose& T_a, const Pose& T_b) {
   return Eigen::AngleAxisd(T_a.linear().transpose() * T_b.linear()).angle();
 }
 
-}  // namespace binpick::perception
+}  // namespace binpick::eval

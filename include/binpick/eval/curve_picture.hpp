@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "binpick/planning/swept_volume_discriminator.hpp"
+#include "binpick/eval/discriminator_evaluation.hpp"
 
-namespace binpick::pipeline {
+namespace binpick::eval {
 
 struct CurvePictureLabels {
   std::string title = "success rate of the accepted grasps (held-out trials)";  ///< of the curve (accepted_success_rate)
@@ -17,7 +17,7 @@ struct CurvePictureLabels {
 };
 
 /// PNG, written atomically: accepted_success_rate against trials, and a reference rate.
-void save_learning_curve_picture(const std::vector<planning::LearningCurvePoint>& curve, double reference_rate,
+void save_learning_curve_picture(const std::vector<LearningCurvePoint>& curve, double reference_rate,
                                  const std::filesystem::path& path, const CurvePictureLabels& labels = {});
 
-}  // namespace binpick::pipeline
+}  // namespace binpick::eval

@@ -30,10 +30,10 @@
 
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 
-namespace binpick::perception {
+namespace binpick::eval {
 
 struct PclReferenceParams {
-  HypothesisSource hypotheses = HypothesisSource::Cvfh;  ///< CVFH + CRH, PCL's PPF, or both
+  perception::HypothesisSource hypotheses = perception::HypothesisSource::Cvfh;  ///< CVFH + CRH, PCL's PPF, or both
   double ppf_sampling = 0.05;       ///< [x diameter] model and segment voxel, the hash map's distance step
   /// The hash map's angle step, made as fine as the next one that PCL 1.13's PPFRegistration
   /// indexes without writing past its accumulator (12 becomes 10.59).
@@ -58,10 +58,10 @@ struct PclReferenceParams {
 /// scaled to the model alike: ICP as the estimator's icp_* settings, the verification's inlier
 /// and occlusion thresholds as its inlier_distance and free_space_tolerance, its voxel as the
 /// database's view voxel; the hypothesis sources and the point pairs' steps as the estimator's.
-PclReferenceParams reference_params_like(const EstimatorParams& estimator, const ViewDatabase& database);
+PclReferenceParams reference_params_like(const perception::EstimatorParams& estimator, const perception::ViewDatabase& database);
 
 struct PclReferenceResult {
-  std::vector<Detection> detections;  ///< verified, in segment order (score = inlier_ratio)
+  std::vector<perception::Detection> detections;  ///< verified, in segment order (score = inlier_ratio)
   int hypotheses = 0;                 ///< ICP runs, all verified together
   double descriptor_seconds = 0.0;    ///< descriptors, matching, CRH
   double icp_seconds = 0.0;
@@ -72,7 +72,7 @@ struct PclReferenceResult {
 class PclReferenceEstimator {
  public:
   /// @throws InputError for a database without descriptors or bad parameters
-  PclReferenceEstimator(ViewDatabase database, geometry::Intrinsics intrinsics, PclReferenceParams params = {});
+  PclReferenceEstimator(perception::ViewDatabase database, geometry::Intrinsics intrinsics, PclReferenceParams params = {});
   ~PclReferenceEstimator();
   PclReferenceEstimator(PclReferenceEstimator&&) noexcept;
   PclReferenceEstimator& operator=(PclReferenceEstimator&&) noexcept;
@@ -81,10 +81,10 @@ class PclReferenceEstimator {
   /// T_world_camera; `points_camera` is the whole capture, row-major over the intrinsics'
   /// image (NaN allowed), for the occlusion reasoning.
   /// @throws InputError when points_camera does not match the intrinsics
-  PclReferenceResult estimate(const std::vector<Segment>& segments, const Pose& T_world_camera,
+  PclReferenceResult estimate(const std::vector<perception::Segment>& segments, const Pose& T_world_camera,
                               const std::vector<Eigen::Vector3f>& points_camera) const;
 
-  const ViewDatabase& database() const;
+  const perception::ViewDatabase& database() const;
   const PclReferenceParams& params() const;
 
  private:
@@ -92,4 +92,4 @@ class PclReferenceEstimator {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace binpick::perception
+}  // namespace binpick::eval

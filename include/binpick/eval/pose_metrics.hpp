@@ -13,7 +13,7 @@
 #include "binpick/geometry/camera.hpp"
 #include "binpick/types.hpp"
 
-namespace binpick::perception {
+namespace binpick::eval {
 
 /// Mean || T_a p - T_b p || over the model points [m].
 double add_error(const std::vector<Eigen::Vector3f>& model, const Pose& T_a, const Pose& T_b);
@@ -44,4 +44,4 @@ double mspd_error(const std::vector<Vec3>& vertices, const geometry::Intrinsics&
 /// Rotation angle between two poses [rad].
 double rotation_error(const Pose& T_a, const Pose& T_b);
 
-}  // namespace binpick::perception
+}  // namespace binpick::eval

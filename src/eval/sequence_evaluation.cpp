@@ -1,4 +1,4 @@
-#include "binpick/pipeline/sequence_evaluation.hpp"
+#include "binpick/eval/sequence_evaluation.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -11,11 +11,11 @@
 #include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
-#include "binpick/perception/pose_metrics.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/perception/segmentation_agreement.hpp"
 #include "internal/json.hpp"
 
-namespace binpick::pipeline {
+namespace binpick::eval {
 namespace {
 
 double ratio(int a, int b, double if_empty) { return b > 0 ? static_cast<double>(a) / b : if_empty; }
@@ -104,7 +104,7 @@ std::vector<Eigen::Vector3f> thinned(const std::vector<Eigen::Vector3f>& points,
 }
 
 // One frame by the PCL reference pipeline, on the segments of the recognizer's segmentation.
-perception::IncrementalResult recognize_with(const perception::PclReferenceEstimator& reference,
+perception::IncrementalResult recognize_with(const PclReferenceEstimator& reference,
                                              const perception::IncrementalRecognizer& recognizer,
                                              const std::vector<Eigen::Vector3f>& points_camera,
                                              const std::vector<Eigen::Vector3f>& points_world, const Pose& T_world_camera,
@@ -152,7 +152,7 @@ struct Judge {
   const EvaluationParams* params = nullptr;
 
   double add(const Pose& T_detected, const Pose& T_true) const {
-    return perception::add_symmetric_error(model, T_detected, T_true, symmetries).error;
+    return add_symmetric_error(model, T_detected, T_true, symmetries).error;
   }
   bool near(const Pose& a, const Pose& b) const { return (a.translation() - b.translation()).norm() <= 2.5 * diameter; }
 };
@@ -179,11 +179,11 @@ PoseErrors pose_errors(const std::vector<perception::Detection>& detections, con
       const auto& T_d = detections[d].T_world_object;
       const auto& T_o = truth.objects[o].T_world_object;
       if (!judge.near(T_d, T_o)) continue;
-      const auto best = perception::add_symmetric_error(judge.model, T_d, T_o, judge.symmetries);
+      const auto best = add_symmetric_error(judge.model, T_d, T_o, judge.symmetries);
       e.add_sym[d][o] = best.error;
       e.nearest_copy[d][o] = best.T_truth;
-      e.mssd[d][o] = perception::mssd_error(judge.vertices, T_d, T_o, judge.symmetries);
-      e.mspd[d][o] = perception::mspd_error(judge.vertices, truth.intrinsics, T_camera_world * T_d, T_camera_world * T_o, judge.symmetries);
+      e.mssd[d][o] = mssd_error(judge.vertices, T_d, T_o, judge.symmetries);
+      e.mspd[d][o] = mspd_error(judge.vertices, truth.intrinsics, T_camera_world * T_d, T_camera_world * T_o, judge.symmetries);
       auto& r = f.detection_results[d];
       if (r.nearest_object < 0 || e.add_sym[d][o] < r.nearest_error) {
         r.nearest_object = truth.objects[o].id;
@@ -238,7 +238,7 @@ void match_detections(const PoseErrors& e, const std::vector<perception::Detecti
     const auto& T_d = detections[d].T_world_object;
     const auto& T_o = e.nearest_copy[d][o];
     f.translation_error_sum += (T_d.translation() - T_o.translation()).norm();
-    f.rotation_error_sum += perception::rotation_error(T_d, T_o);
+    f.rotation_error_sum += rotation_error(T_d, T_o);
   }
 }
 
@@ -310,14 +310,14 @@ void record_step(const perception::IncrementalResult& step, const io::FrameTruth
 SequenceEvaluation evaluate_sequence(const std::filesystem::path& dir, const perception::CvfhCrhIcpEstimator& estimator,
                                      const EvaluationParams& params) {
   const auto info = io::load_sequence_info(dir / "sequence.json");
-  const auto cell = load_cell(dir / info.cell, false);
+  const auto cell = pipeline::load_cell(dir / info.cell, false);
   const auto object = io::load_object_model(cell.object, cell.limits);
   const Judge judge{thinned(estimator.database().model_points(), 1000), object.mesh.vertices,
                     object.symmetries.transformations(params.symmetry_step), estimator.database().object_diameter(), &params};
   const perception::IncrementalRecognizer recognizer(estimator, cell.bin, params.recognition);
   if (params.reference && params.incremental)
     throw InputError("parameter", "evaluation", "the reference pipeline recognizes every frame in full");
-  std::optional<perception::PclReferenceEstimator> reference;
+  std::optional<PclReferenceEstimator> reference;
   if (params.reference) reference.emplace(estimator.database(), cell.sensor.camera.intrinsics, *params.reference);
   const double radius = 1.5 * params.recognition.segmentation.voxel_size;
 
@@ -443,4 +443,4 @@ void save_evaluation(const SequenceEvaluation& e, const std::filesystem::path& p
   internal::write_json_file(j, path);
 }
 
-}  // namespace binpick::pipeline
+}  // namespace binpick::eval
