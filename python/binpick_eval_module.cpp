@@ -13,11 +13,11 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include "binpick/eval/sequence_evaluation.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/eval/sequence_evaluation.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;

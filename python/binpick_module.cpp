@@ -15,6 +15,8 @@
 #include <pybind11/stl/filesystem.h>
 
 #include "binpick/error.hpp"
+#include "binpick/geometry/point_set.hpp"
+#include "binpick/harness/sequence.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
@@ -24,7 +26,6 @@
 #include "binpick/pipeline/picker.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 #include "binpick/rigid_transform.hpp"
-#include "binpick/sim/sequence.hpp"
 #include "binpick/version.hpp"
 
 namespace py = pybind11;
@@ -184,8 +185,8 @@ void define_recognition(py::module_& m) {
               perception::Segment segment;
               segment.id = static_cast<int>(segments.size());
               segment.points = to_points(array, "segments_world");
-              segment.extents = perception::oriented_extents(segment.points);
-              segment.diameter = perception::point_set_diameter(segment.points);
+              segment.extents = geometry::oriented_extents(segment.points);
+              segment.diameter = geometry::point_set_diameter(segment.points);
               segments.push_back(std::move(segment));
             }
             const Pose T = to_pose(T_world_camera, "T_world_camera");
@@ -281,11 +282,11 @@ void define_simulation(py::module_& m) {
       "simulate",
       [](const pipeline::Cell& cell, const fs::path& out, int count, int picks, std::uint64_t seed, int captures, bool noise,
          bool planned_views, int threads, bool overwrite) {
-        sim::SequenceParams params;
+        harness::SequenceParams params;
         params.count = count, params.picks = picks, params.seed = seed, params.captures = captures;
         params.noise = noise, params.planned_views = planned_views, params.num_threads = threads, params.overwrite = overwrite;
         py::gil_scoped_release release;
-        const auto r = sim::simulate_sequence(cell, params, out);
+        const auto r = harness::simulate_sequence(cell, params, out);
         return std::make_tuple(r.frames, r.picks_held);
       },
       py::arg("cell"), py::arg("out"), py::arg("count") = 9, py::arg("picks") = 2, py::arg("seed") = 1, py::arg("captures") = 1,

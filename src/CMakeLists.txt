@@ -29,6 +29,7 @@ binpick_library(binpick_io io
   geometry/object_model.cpp
   geometry/industrial_parts.cpp
   geometry/part_builders.cpp
+  geometry/point_set.cpp
   geometry/polyhedron.cpp
   geometry/primitive.cpp
   geometry/profile_parts.cpp
@@ -65,6 +66,7 @@ configure_file(${PROJECT_SOURCE_DIR}/include/binpick/version.hpp.in ${PROJECT_BI
 install(FILES ${PROJECT_BINARY_DIR}/include/binpick/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/binpick)
 
 binpick_library(binpick_core core
+  perception/bin_crop.cpp
   perception/cvfh_crh_icp_estimator.cpp
   perception/global_descriptors.cpp
   perception/incremental_recognizer.cpp
@@ -72,7 +74,9 @@ binpick_library(binpick_core core
   perception/point_to_point_icp.cpp
   perception/ppf_matcher.cpp
   perception/roll_alignment.cpp
+  perception/segment_refinement.cpp
   perception/segmentation.cpp
+  perception/segmenters.cpp
   perception/segmentation_agreement.cpp
   perception/unchanged_segments.cpp
   perception/view_coverage.cpp
@@ -128,13 +132,17 @@ install(TARGETS binpick_io EXPORT binpickIoTargets ARCHIVE DESTINATION ${CMAKE_I
 install(TARGETS binpick_core EXPORT binpickCoreTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS binpick_eval EXPORT binpickEvalTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
-# binpick::sim: the simulated bin cell (MuJoCo): piles, picks, recorded sequences.
+# binpick::sim: the simulated bin cell (MuJoCo) and the experiments run in it. Two modules:
+# sim, the world (piles, picks, pushes; the scene the sensor sees), below harness (grasp
+# trials, recorded sequences, the closed picking loop and its learning curve), which runs the
+# pipeline and the evaluation in that world.
 if(BINPICK_WITH_SIM)
   binpick_library(binpick_sim sim
     sim/bin_physics.cpp
-    sim/picking.cpp
-    sim/planned_views.cpp
-    sim/sequence.cpp
+    sim/cell_scene.cpp
+    harness/picking.cpp
+    harness/planned_views.cpp
+    harness/sequence.cpp
   )
   target_link_libraries(binpick_sim PUBLIC binpick_eval PRIVATE mujoco::mujoco nlohmann_json::nlohmann_json)
   install(TARGETS binpick_sim EXPORT binpickSimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -64,12 +64,11 @@ add_test(NAME Docs.TheLibraryPageHoldsTheExamplesAsTheirFilesDo
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/library_examples.cmake)
 
 # The house's rules: modules include only what docs/architecture.md lets them use; no function
-# body over 80 lines but those docs/long_functions.txt lists, which may only shrink.
+# body over 80 lines.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME Docs.ModulesIncludeOnlyWhatTheyMayUse COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs/layering.py ${PROJECT_SOURCE_DIR})
 add_test(NAME Docs.NoFunctionBodyOverEightyLines
-  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs/function_length.py ${PROJECT_SOURCE_DIR} 80
-          ${CMAKE_CURRENT_SOURCE_DIR}/docs/long_functions.txt)
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs/function_length.py ${PROJECT_SOURCE_DIR} 80)
 
 add_subdirectory(fuzz)
 

@@ -5,14 +5,14 @@
 #include <gtest/gtest.h>
 
 #include "binpick/error.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/cell_config.hpp"
-#include "binpick/pipeline/cell.hpp"
 #include "binpick/perception/nearest_neighbors.hpp"
-#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/perception/ppf_matcher.hpp"
 #include "binpick/perception/view_database.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/render/ray_caster.hpp"
 #include "test_paths.hpp"

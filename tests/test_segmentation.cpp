@@ -10,6 +10,7 @@
 
 #include "binpick/error.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/geometry/point_set.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
@@ -254,7 +255,7 @@ constexpr double kBottomSigma = 0.0012 + 0.0019 * 0.29 * 0.29, kBottomPixel = 0.
 bp::SegmentationParams scaled_to(const bg::TriangleMesh& mesh) {
   std::vector<Eigen::Vector3f> surface;
   for (const auto& p : mesh.surface_points(0.001)) surface.push_back(p.cast<float>());
-  return bp::scaled_to_object({}, mesh.diameter(), bp::oriented_extents(surface), kBottomPixel, kBottomSigma);
+  return bp::scaled_to_object({}, mesh.diameter(), binpick::geometry::oriented_extents(surface), kBottomPixel, kBottomSigma);
 }
 
 // The objects (ground-truth ids) that own most of one segment, with at least `share` of their
@@ -467,13 +468,13 @@ TEST(Segmentation, PointSetDiameterWithinOnePercentOfBruteForce) {
     float exact = 0.0f;
     for (const auto& a : points)
       for (const auto& b : points) exact = std::max(exact, (a - b).norm());
-    const double d = bp::point_set_diameter(points);
+    const double d = binpick::geometry::point_set_diameter(points);
     EXPECT_LE(d, exact + 1e-6);
     EXPECT_GE(d, 0.99 * exact);
   }
   const std::vector<Eigen::Vector3f> two{{0, 0, 0}, {0.3f, 0.4f, 0}};
-  EXPECT_DOUBLE_EQ(bp::point_set_diameter(two), 0.5);
-  EXPECT_EQ(bp::point_set_diameter({}), 0.0);
+  EXPECT_DOUBLE_EQ(binpick::geometry::point_set_diameter(two), 0.5);
+  EXPECT_EQ(binpick::geometry::point_set_diameter({}), 0.0);
 }
 
 TEST(Segmentation, OrientedExtentsOfABox) {
@@ -481,5 +482,5 @@ TEST(Segmentation, OrientedExtentsOfABox) {
   Eigen::Matrix3f R = Eigen::AngleAxisf(0.6f, Eigen::Vector3f(1, 2, 3).normalized()).toRotationMatrix();
   for (int i = 0; i < 8; ++i)
     corners.push_back(R * Eigen::Vector3f(i & 1 ? 0.05f : -0.05f, i & 2 ? 0.02f : -0.02f, i & 4 ? 0.01f : -0.01f));
-  EXPECT_TRUE(bp::oriented_extents(corners).isApprox(Eigen::Vector3d(0.1, 0.04, 0.02), 1e-5));
+  EXPECT_TRUE(binpick::geometry::oriented_extents(corners).isApprox(Eigen::Vector3d(0.1, 0.04, 0.02), 1e-5));
 }

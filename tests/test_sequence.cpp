@@ -9,18 +9,18 @@
 #include <gtest/gtest.h>
 
 #include "binpick/error.hpp"
+#include "binpick/eval/sequence_evaluation.hpp"
+#include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/harness/sequence.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
-#include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/eval/sequence_evaluation.hpp"
-#include "binpick/sim/sequence.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
 namespace bio = binpick::io;
-namespace bs = binpick::sim;
+namespace bh = binpick::harness;
 using binpick::Vec3;
 
 namespace {
@@ -54,8 +54,8 @@ double mesh_distance(const binpick::geometry::TriangleMesh& mesh, const Vec3& p)
   return best;
 }
 
-bs::SequenceParams small_params(bool noise) {
-  bs::SequenceParams p;
+bh::SequenceParams small_params(bool noise) {
+  bh::SequenceParams p;
   p.count = 6;
   p.picks = 2;
   p.seed = 7;
@@ -71,7 +71,7 @@ TEST(Sequence, GroundTruthIsConsistentWithTheClouds) {
   const binpick::test::TempDir dir;
   const auto cell = binpick::pipeline::read_cell(kDefaultCell);
   const auto out = dir.path() / "seq";
-  const auto result = bs::simulate_sequence(cell, small_params(false), out);
+  const auto result = bh::simulate_sequence(cell, small_params(false), out);
   EXPECT_EQ(result.frames, 3);
   const auto info = bio::load_sequence_info(out / "sequence.json");
   ASSERT_EQ(info.frames.size(), 3u);
@@ -121,9 +121,9 @@ TEST(Sequence, SameSeedSameFramesForAnyThreadCount) {
   auto p = small_params(true);
   p.picks = 1;
   p.num_threads = 1;
-  bs::simulate_sequence(cell, p, dir.path() / "a");
+  bh::simulate_sequence(cell, p, dir.path() / "a");
   p.num_threads = 2;
-  bs::simulate_sequence(cell, p, dir.path() / "b");
+  bh::simulate_sequence(cell, p, dir.path() / "b");
   for (const char* frame : {"frame_000.pcd", "frame_001.pcd"}) {
     const auto a = bio::load_capture(dir.path() / "a" / frame), b = bio::load_capture(dir.path() / "b" / frame);
     ASSERT_EQ(a.points.size(), b.points.size());
@@ -144,7 +144,7 @@ TEST(Sequence, RepeatedCapturesShowTheSamePileWithFreshNoise) {
   p.picks = 1;
   p.captures = 2;
   const auto out = dir.path() / "seq";
-  EXPECT_EQ(bs::simulate_sequence(cell, p, out).frames, 4);
+  EXPECT_EQ(bh::simulate_sequence(cell, p, out).frames, 4);
   const auto info = bio::load_sequence_info(out / "sequence.json");
   ASSERT_EQ(info.frames.size(), 4u);
   std::vector<bio::FrameTruth> truth;
@@ -179,7 +179,7 @@ TEST(Sequence, RepeatedCapturesShowTheSamePileWithFreshNoise) {
   EXPECT_GT(differ, both / 10);  // (disparity quantization maps many draws to one depth)
   EXPECT_LT(far, both / 100);  // depth discontinuities only
   p.captures = 0;
-  EXPECT_THROW(bs::simulate_sequence(cell, p, dir.path() / "bad"), binpick::InputError);
+  EXPECT_THROW(bh::simulate_sequence(cell, p, dir.path() / "bad"), binpick::InputError);
 }
 
 TEST(Sequence, BadRequestsLeaveNothingBehind) {
@@ -187,15 +187,15 @@ TEST(Sequence, BadRequestsLeaveNothingBehind) {
   const auto cell = binpick::pipeline::read_cell(kDefaultCell);
   auto p = small_params(false);
   p.count = 500;
-  EXPECT_THROW(bs::simulate_sequence(cell, p, dir.path() / "seq"), binpick::InputError);
+  EXPECT_THROW(bh::simulate_sequence(cell, p, dir.path() / "seq"), binpick::InputError);
   p = small_params(false);
   p.picks = 7;
-  EXPECT_THROW(bs::simulate_sequence(cell, p, dir.path() / "seq"), binpick::InputError);
+  EXPECT_THROW(bh::simulate_sequence(cell, p, dir.path() / "seq"), binpick::InputError);
   EXPECT_TRUE(std::filesystem::is_empty(dir.path())) << "no partial output";
   // An existing folder is kept unless overwrite is asked for.
   std::filesystem::create_directory(dir.path() / "seq");
   std::ofstream(dir.path() / "seq" / "keep.txt") << "old";
-  EXPECT_THROW(bs::simulate_sequence(cell, small_params(false), dir.path() / "seq"), binpick::InputError);
+  EXPECT_THROW(bh::simulate_sequence(cell, small_params(false), dir.path() / "seq"), binpick::InputError);
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "seq" / "keep.txt"));
 }
 
@@ -224,11 +224,11 @@ TEST(Sequence, AGraspThatBlowsUpAtTheCellsStepIsRunAgainWithASmallerOne) {
   auto cell = binpick::pipeline::read_cell(kDefaultCell);
   cell.object.part = "spur_gear";
   cell.object.seed = 2;
-  bs::SequenceParams p;
+  bh::SequenceParams p;
   p.count = 20;
   p.picks = 1;
   p.seed = 2;
-  const auto result = bs::simulate_sequence(cell, p, dir.path() / "seq");
+  const auto result = bh::simulate_sequence(cell, p, dir.path() / "seq");
   EXPECT_EQ(result.frames, 2);
   EXPECT_EQ(bio::load_sequence_info(dir.path() / "seq" / "sequence.json").frames.size(), 2u);
 }
@@ -250,7 +250,7 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
   const char* part = std::getenv("BINPICK_TEST_PART");
   std::uint64_t seed = fixed ? std::strtoull(fixed, nullptr, 10) : std::random_device{}();
   const binpick::test::TempDir dir;
-  bs::SequenceParams params;
+  bh::SequenceParams params;
   params.count = 20;
   params.picks = 0;
   for (;; ++seed) {
@@ -261,7 +261,7 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
     cell.object.seed = seed;
     params.seed = seed;
     try {
-      bs::simulate_sequence(cell, params, dir.path() / "pile");
+      bh::simulate_sequence(cell, params, dir.path() / "pile");
       break;
     } catch (const binpick::InputError& e) {  // a part too large for 20 of it in the bin: draw again
       if (fixed || part) throw;

@@ -9,18 +9,19 @@
 #include "binpick/error.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/harness/picking.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/perception/view_database.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/planning/grasp_selection.hpp"
 #include "binpick/sim/bin_physics.hpp"
-#include "binpick/sim/picking.hpp"
 #include "../src/pipeline/failure_sites.hpp"
 #include "test_paths.hpp"
 #include "test_util.hpp"
 
 namespace bg = binpick::geometry;
 namespace bs = binpick::sim;
+namespace bh = binpick::harness;
 
 namespace {
 
@@ -406,14 +407,14 @@ TEST(Picking, FailedPicksAreCountedPerObjectAndClearedByAHeldNeighbour) {
 TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
   // Three piles (2 trials each, the last cut to 1): run in parallel, one per thread.
   const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
-  bs::GraspTrialParams params;
+  bh::GraspTrialParams params;
   params.trials = 5;
   params.count = 4;
   params.max_trials_per_pile = 2;
   params.seed = 3;
   params.num_threads = 2;
   int seen = 0;
-  const auto trials = bs::collect_grasp_trials(cell, params, [&](const binpick::planning::TrainingSample&) { ++seen; });
+  const auto trials = bh::collect_grasp_trials(cell, params, [&](const binpick::planning::TrainingSample&) { ++seen; });
   ASSERT_EQ(trials.size(), 5u);
   EXPECT_EQ(seen, 5);
   for (const auto& t : trials) {
@@ -424,7 +425,7 @@ TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
   }
   for (int threads : {1, 3}) {
     params.num_threads = threads;
-    const auto again = bs::collect_grasp_trials(cell, params);
+    const auto again = bh::collect_grasp_trials(cell, params);
     ASSERT_EQ(again.size(), trials.size()) << threads << " threads";
     for (std::size_t i = 0; i < trials.size(); ++i) {
       EXPECT_EQ(again[i].provenance, trials[i].provenance) << threads << " threads";
@@ -436,18 +437,18 @@ TEST(Picking, TrialsAreLabelledAndTheSameForAnyThreadCount) {
 
 TEST(Picking, ShardsOfTheTrialsOfSomePilesConcatenateIntoTheirCollection) {
   const auto cell = binpick::pipeline::read_cell(binpick::test::kDataDir / "cells" / "default.yaml");
-  bs::GraspTrialParams params;
+  bh::GraspTrialParams params;
   params.count = 4;
   params.max_trials_per_pile = 2;
   params.seed = 5;
   params.piles = 3;
-  const auto whole = bs::collect_grasp_trials(cell, params);
+  const auto whole = bh::collect_grasp_trials(cell, params);
   std::vector<std::string> merged;
   for (int shard : {0, 1}) {
     params.shard = shard;
     params.shards = 2;
     params.num_threads = 1 + shard;
-    for (const auto& t : bs::collect_grasp_trials(cell, params)) {
+    for (const auto& t : bh::collect_grasp_trials(cell, params)) {
       merged.push_back(t.provenance + (t.success ? " held" : " failed"));
       const bool own_pile = shard == 1 ? t.provenance.find(" pile 1 ") != std::string::npos
                                        : t.provenance.find(" pile 0 ") != std::string::npos || t.provenance.find(" pile 2 ") != std::string::npos;
@@ -461,10 +462,10 @@ TEST(Picking, ShardsOfTheTrialsOfSomePilesConcatenateIntoTheirCollection) {
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(merged, expected) << "each trial once";
   params.shard = 2;
-  EXPECT_THROW(bs::collect_grasp_trials(cell, params), binpick::InputError) << "shard 2 of 2";
+  EXPECT_THROW(bh::collect_grasp_trials(cell, params), binpick::InputError) << "shard 2 of 2";
   params.shard = 0;
   params.piles = 0;
-  EXPECT_THROW(bs::collect_grasp_trials(cell, params), binpick::InputError) << "shards without piles";
+  EXPECT_THROW(bh::collect_grasp_trials(cell, params), binpick::InputError) << "shards without piles";
 }
 
 TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
@@ -474,7 +475,7 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
   const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
   // Three L-brackets lying on the bottom, apart and away from the walls (a dropped pile may
   // leave an object against a wall where the gripper cannot reach it).
-  bs::PickingRunParams params;
+  bh::PickingRunParams params;
   for (const binpick::Vec3& p : {binpick::Vec3(0.0, 0.0, 0.02), binpick::Vec3(0.1, 0.02, 0.02), binpick::Vec3(0.02, -0.08, 0.02)}) {
     binpick::Pose T(Eigen::Translation3d(cell.bin.T_world_bin * p));
     T.rotate(Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitX()));  // the L's plane horizontal
@@ -482,7 +483,7 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
   }
   params.seed = 5;
   params.refills = 1;  // the same three placed again once the bin is empty
-  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  const auto run = bh::run_picking(cell, db, std::nullopt, params);
   EXPECT_EQ(run.stop, "bin empty");
   EXPECT_EQ(run.remaining, 0);
   EXPECT_EQ(run.successes, 6);
@@ -504,7 +505,7 @@ TEST(Picking, ClosedLoopEmptiesAThreeObjectPileAndItsRefill) {
   EXPECT_EQ(run.bins_emptied, 2);
   // RUN.json: the totals a cell's commissioning report needs.
   binpick::test::TempDir dir;
-  bs::save_picking_run(run, "baseline", dir.path() / "RUN.json");
+  bh::save_picking_run(run, "baseline", dir.path() / "RUN.json");
   std::ifstream in(dir.path() / "RUN.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["bins_emptied"], 2);
@@ -525,13 +526,13 @@ TEST(Picking, AnObjectOutsideTheBinIsKnockedOutNotLeftInIt) {
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
   const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
-  bs::PickingRunParams params;
+  bh::PickingRunParams params;
   const binpick::Pose inside(Eigen::Translation3d(cell.bin.T_world_bin * binpick::Vec3(0.0, 0.0, 0.02)));
   const binpick::Pose outside(Eigen::Translation3d(cell.bin.T_world_bin * binpick::Vec3(cell.bin.inner_size.x() / 2 + 0.1, 0.0, 0.01)));
   params.placed = {inside, outside};
   params.seed = 5;
   params.max_steps = 4;
-  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  const auto run = bh::run_picking(cell, db, std::nullopt, params);
   EXPECT_EQ(run.stop, "bin empty");
   EXPECT_EQ(run.successes, 1);
   EXPECT_EQ(run.remaining, 0);
@@ -541,7 +542,7 @@ TEST(Picking, AnObjectOutsideTheBinIsKnockedOutNotLeftInIt) {
   EXPECT_FALSE(run.left[0].in_bin);
   EXPECT_LT(run.left[0].wall_distance, 0) << "beyond the +x wall";
   binpick::test::TempDir dir;
-  bs::save_picking_run(run, "baseline", dir.path() / "RUN.json");
+  bh::save_picking_run(run, "baseline", dir.path() / "RUN.json");
   std::ifstream in(dir.path() / "RUN.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["spilled"], 1);
@@ -556,13 +557,13 @@ TEST(Picking, AnObjectThatKeepsFailingIsSeenAgainThenLeftAlone) {
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
   const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
-  bs::PickingRunParams params;
+  bh::PickingRunParams params;
   binpick::Pose T(Eigen::Translation3d(cell.bin.T_world_bin * binpick::Vec3(0.0, 0.0, 0.02)));
   T.rotate(Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitX()));
   params.placed = {T};
   params.seed = 5;
   params.max_steps = 8;
-  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  const auto run = bh::run_picking(cell, db, std::nullopt, params);
   ASSERT_EQ(run.picks, 3) << "two failed picks, one more after another look, then no more";
   EXPECT_EQ(run.successes, 0);
   EXPECT_EQ(run.stop, "nothing pickable");
@@ -590,27 +591,27 @@ TEST(Picking, ClosedLoopLearningCurveRunsEachModelOnTheBaselinesPiles) {
     t.success = i < 2 || i % 2 == 0;
     trials.push_back(t);
   }
-  bs::LoopCurveParams params;
+  bh::LoopCurveParams params;
   params.sizes = {2, 4};
   params.seeds = {5};
   params.counts = {3};
   params.classifier.kind = binpick::planning::ClassifierKind::LinearSvm;
-  const auto curve = bs::closed_loop_learning_curve(cell, db, trials, params);
+  const auto curve = bh::closed_loop_learning_curve(cell, db, trials, params);
   ASSERT_EQ(curve.points.size(), 2u) << "2 trials of one class are left out";
   EXPECT_EQ(curve.points[0].trials, 4);
   EXPECT_EQ(curve.points[1].trials, 6);
   // Against the runs themselves.
-  bs::PickingRunParams run;
+  bh::PickingRunParams run;
   run.count = 3;
   run.seed = 5;
-  const auto baseline = bs::run_picking(cell, db, std::nullopt, run);
+  const auto baseline = bh::run_picking(cell, db, std::nullopt, run);
   EXPECT_EQ(curve.baseline.picks, baseline.picks);
   EXPECT_EQ(curve.baseline.successes, baseline.successes);
   const std::vector<binpick::planning::TrainingSample> first(trials.begin(), trials.begin() + 4);
-  const auto with_model = bs::run_picking(cell, db, binpick::planning::SweptVolumeDiscriminator::train(first, params.classifier, {}), run);
+  const auto with_model = bh::run_picking(cell, db, binpick::planning::SweptVolumeDiscriminator::train(first, params.classifier, {}), run);
   EXPECT_EQ(curve.points[0].picks, with_model.picks);
   EXPECT_EQ(curve.points[0].successes, with_model.successes);
-  EXPECT_THROW(bs::closed_loop_learning_curve(cell, db, {}, params), binpick::InputError);
+  EXPECT_THROW(bh::closed_loop_learning_curve(cell, db, {}, params), binpick::InputError);
 }
 
 TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
@@ -626,11 +627,11 @@ TEST(Picking, APartInACornerIsDraggedOffTheWallsThenPicked) {
   const binpick::Vec3 corner(-cell.bin.inner_size.x() / 2 + r + 0.002, -cell.bin.inner_size.y() / 2 + r + 0.002, -box.min().z() + 0.001);
   binpick::Pose T(Eigen::Translation3d(cell.bin.T_world_bin * corner));
   T.rotate(Eigen::AngleAxisd(M_PI / 2, binpick::Vec3::UnitZ()));
-  bs::PickingRunParams params;
+  bh::PickingRunParams params;
   params.placed = {T};
   params.seed = 5;
   params.max_steps = 6;
-  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  const auto run = bh::run_picking(cell, db, std::nullopt, params);
   EXPECT_EQ(run.stop, "bin empty");
   EXPECT_EQ(run.successes, 1);
   ASSERT_GE(run.steps.size(), 2u);
@@ -655,10 +656,10 @@ TEST_P(VendorRobotLoop, EmptiesAPileOf12) {
   binpick::perception::ViewDatabaseParams views;
   views.intrinsics = cell.sensor.camera.intrinsics;
   const auto db = binpick::perception::ViewDatabase::from_mesh(binpick::io::load_object_model(cell.object).mesh, views);
-  bs::PickingRunParams params;
+  bh::PickingRunParams params;
   params.count = 12;
   params.seed = 1;
-  const auto run = bs::run_picking(cell, db, std::nullopt, params);
+  const auto run = bh::run_picking(cell, db, std::nullopt, params);
   EXPECT_LE(run.remaining, 1) << run.stop;
   EXPECT_GE(run.success_rate(), 0.75) << run.successes << " / " << run.picks;
 }

@@ -7,10 +7,10 @@
 #include <gtest/gtest.h>
 
 #include "binpick/error.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/geometry/cell_geometry.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/geometry/symmetry.hpp"
-#include "binpick/eval/pose_metrics.hpp"
 
 namespace bg = binpick::geometry;
 namespace bp = binpick::eval;

@@ -8,10 +8,10 @@
 
 #include <gtest/gtest.h>
 
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/geometry/industrial_parts.hpp"
 #include "binpick/geometry/symmetry.hpp"
 #include "binpick/io/cell_config.hpp"
-#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "test_paths.hpp"

@@ -18,9 +18,9 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/common/transforms.h>
 
+#include "binpick/detail/parallel.hpp"
 #include "binpick/error.hpp"
 #include "binpick/perception/roll_alignment.hpp"
-#include "binpick/detail/parallel.hpp"
 
 namespace binpick::eval {
 

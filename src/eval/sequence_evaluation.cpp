@@ -7,12 +7,12 @@
 #include <tuple>
 
 #include "binpick/error.hpp"
+#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/io/cell_config.hpp"
-#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
-#include "binpick/eval/pose_metrics.hpp"
 #include "binpick/perception/segmentation_agreement.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "internal/json.hpp"
 
 namespace binpick::eval {

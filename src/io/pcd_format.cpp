@@ -162,6 +162,45 @@ bool parse_value(const char* word, char* end_of_word, const PcdField& f, char* s
   return true;
 }
 
+// The ascii data parsed into binary points (point after point, each field at its offset).
+std::string parse_ascii(const char* data, std::size_t remaining, const PcdHeader& header, const std::vector<std::uint64_t>& point_offsets,
+                        const HeaderParser& parser) {
+  const std::uint64_t points = header.points(), step = header.point_step();
+  const auto short_data = [&](const std::string& what) {
+    parser.fail("DATA", "the header claims " + std::to_string(points) + " points, " + what);
+  };
+  std::string text(data, remaining);  // a copy that ends in '\0' for strtod
+  std::uint64_t values = 0;
+  for (const auto& f : header.fields) values += f.count;
+  // At least 2 characters a value: checked before the data is allocated.
+  if (saturating_product(points, 2 * values) > remaining + 1) short_data("the file holds fewer values");
+  std::string parsed(saturating_product(points, step), '\0');
+  char* cursor = text.data();
+  const auto next_word = [&](char*& end) {
+    while (*cursor == ' ' || *cursor == '\t' || *cursor == '\r' || *cursor == '\n') ++cursor;
+    end = cursor;
+    while (*end != '\0' && *end != ' ' && *end != '\t' && *end != '\r' && *end != '\n') ++end;
+    return cursor != end;
+  };
+  for (std::uint64_t p = 0; p < points; ++p)
+    for (std::size_t f = 0; f < header.fields.size(); ++f)
+      for (std::uint64_t k = 0; k < header.fields[f].count; ++k) {
+        char* end = nullptr;
+        if (!next_word(end)) short_data("the file holds fewer values");
+        const char saved = *end;
+        *end = '\0';
+        char* slot = &parsed[p * step + point_offsets[f] + k * header.fields[f].size];
+        if (!parse_value(cursor, end, header.fields[f], slot))
+          parser.fail("DATA", "point " + std::to_string(p) + ", field '" + header.fields[f].name + "': '" +
+                                  std::string(cursor).substr(0, 32) + "' is not a value of its TYPE");
+        *end = saved;
+        cursor = end;
+      }
+  char* end = nullptr;
+  if (next_word(end)) parser.fail("DATA", "holds more values than the header's " + std::to_string(points) + " points");
+  return parsed;
+}
+
 }  // namespace
 
 std::uint64_t PcdHeader::point_step() const {
@@ -226,39 +265,9 @@ PcdFile PcdFile::read(const std::filesystem::path& path, const InputLimits& limi
       file.data_ = std::move(*columns);
       break;
     }
-    case PcdEncoding::kAscii: {
-      std::string text(data, remaining);  // a copy that ends in '\0' for strtod
-      std::uint64_t values = 0;
-      for (const auto& f : header.fields) values += f.count;
-      // At least 2 characters a value: checked before the data is allocated.
-      if (saturating_product(points, 2 * values) > remaining + 1) short_data("the file holds fewer values");
-      std::string parsed(decoded, '\0');
-      char* cursor = text.data();
-      const auto next_word = [&](char*& end) {
-        while (*cursor == ' ' || *cursor == '\t' || *cursor == '\r' || *cursor == '\n') ++cursor;
-        end = cursor;
-        while (*end != '\0' && *end != ' ' && *end != '\t' && *end != '\r' && *end != '\n') ++end;
-        return cursor != end;
-      };
-      for (std::uint64_t p = 0; p < points; ++p)
-        for (std::size_t f = 0; f < header.fields.size(); ++f)
-          for (std::uint64_t k = 0; k < header.fields[f].count; ++k) {
-            char* end = nullptr;
-            if (!next_word(end)) short_data("the file holds fewer values");
-            const char saved = *end;
-            *end = '\0';
-            char* slot = &parsed[p * step + point_offsets[f] + k * header.fields[f].size];
-            if (!parse_value(cursor, end, header.fields[f], slot))
-              parser.fail("DATA", "point " + std::to_string(p) + ", field '" + header.fields[f].name + "': '" +
-                                      std::string(cursor).substr(0, 32) + "' is not a value of its TYPE");
-            *end = saved;
-            cursor = end;
-          }
-      char* end = nullptr;
-      if (next_word(end)) parser.fail("DATA", "holds more values than the header's " + std::to_string(points) + " points");
-      transpose(parsed.data());
+    case PcdEncoding::kAscii:
+      transpose(parse_ascii(data, remaining, header, point_offsets, parser).data());
       break;
-    }
   }
   return file;
 }

@@ -746,10 +746,72 @@ struct CvfhCrhIcpEstimator::Impl {
     }
     return result;
   }
+
+  // The descriptors of every view in one exact (linear) FLANN index: a few hundred
+  // signatures, and deterministic.
+  void index_descriptors() {
+    for (std::size_t v = 0; v < db.views().size(); ++v) {
+      const auto& d = db.views()[v].descriptors;
+      for (std::size_t k = 0; k < d.size(); ++k) {
+        entries.emplace_back(static_cast<int>(v), static_cast<int>(k));
+        signatures.insert(signatures.end(), d.signatures[k].begin(), d.signatures[k].end());
+      }
+    }
+    if (entries.empty()) throw InputError("parameter", "views", "the view database holds no descriptor");
+    if (db.model_points().empty()) throw InputError("parameter", "views", "the view database has no model points");
+    flann::Matrix<float> data(signatures.data(), entries.size(), 308);
+    index = std::make_unique<flann::Index<flann::L1<float>>>(data, flann::LinearIndexParams());
+    index->buildIndex();
+  }
+
+  // The model's half turns about its principal axes through its centroid.
+  void principal_flips() {
+    const auto& model = db.model_points();
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const auto& p : model) centroid += p.cast<double>();
+    centroid /= static_cast<double>(model.size());
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    for (const auto& p : model) covariance += (p.cast<double>() - centroid) * (p.cast<double>() - centroid).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(covariance);
+    for (int a = 0; a < 3; ++a) {
+      Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
+      flip.translate(centroid).rotate(Eigen::AngleAxisd(M_PI, axes.eigenvectors().col(a))).translate(-centroid);
+      flips[static_cast<std::size_t>(a)] = flip.matrix().cast<float>();
+    }
+  }
+
+  // The point-pair matcher, unless the part is too small or too thin for it at this
+  // resolution (then CVFH + CRH alone, with a warning).
+  void prepare_point_pairs() {
+    if (params.hypotheses == HypothesisSource::Cvfh) return;
+    if (db.oriented_surface().size() < 3) throw InputError("parameter", "views", "the view database has no oriented surface for point-pair features");
+    if (params.ppf.sampling > params.ppf_max_sampling) {
+      warnings.push_back("the part is too small for point-pair features at the sensor's resolution (sampling " +
+                         std::to_string(params.ppf.sampling) + " x its diameter > " + std::to_string(params.ppf_max_sampling) +
+                         "): CVFH + CRH hypotheses alone");
+      params.hypotheses = HypothesisSource::Cvfh;
+      return;
+    }
+    PpfParams ppf_params = params.ppf;
+    ppf_params.num_threads = params.num_threads;
+    ppf.emplace(db.oriented_surface(), db.object_diameter(), ppf_params);
+    if (ppf->model().size() < static_cast<std::size_t>(params.ppf_min_model_points)) {
+      warnings.push_back("the part is too thin for point-pair features (" + std::to_string(ppf->model().size()) +
+                         " model points at a " + std::to_string(1000 * ppf->step()) + " mm step): CVFH + CRH hypotheses alone");
+      params.hypotheses = HypothesisSource::Cvfh;
+      ppf.reset();
+      return;
+    }
+    const auto& model_points = ppf->model().points;
+    const std::size_t stride = std::max<std::size_t>(1, model_points.size() / 100);
+    for (std::size_t i = 0; i < model_points.size(); i += stride) ppf_probe.push_back(model_points[i]);
+  }
 };
 
-CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
-    : impl_(std::make_unique<Impl>()) {
+namespace {
+
+// The estimator's own ranges (the cell's fields are also checked by EstimatorParams::schema()).
+void check_estimator_params(const EstimatorParams& params) {
   if (params.nearest_views < 1 || params.icp_iterations < 1 || params.icp_points < 3 || params.score_points < 100 || params.refine_points < 3 || params.screen_keep < 0 ||
       params.screen_iterations < 1 || params.extra_rolls < -1 ||
       params.refine_candidates < 1 || !(params.ambiguity_margin >= 0) || !(params.ambiguity_distance > 0) || !(params.uncertainty_sigmas >= 0) || !(params.ppf_normal_radius > 0) || params.ppf_poses_per_segment < 1 || !(params.icp_max_distance > 0) || !(params.free_space_tolerance > 0) ||
@@ -759,21 +821,16 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
       params.split_min_coverage > 1 || !(params.split_min_share > 0) || params.split_min_share > 0.5)
     throw InputError("parameter", "estimator", "nearest_views, icp_iterations, refine_candidates, ppf_poses_per_segment, distances must be > 0, ambiguity_margin and uncertainty_sigmas >= 0, score_points >= 100, refine_points >= 3, screen_iterations >= 1, screen_keep >= 0, extra_rolls >= -1, "
                                                "min_inlier_ratio and min_coverage in [0, 1], split_rounds >= 0, split_min_coverage in [0, 1], split_min_share in (0, 0.5]");
+}
+
+}  // namespace
+
+CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams params)
+    : impl_(std::make_unique<Impl>()) {
+  check_estimator_params(params);
   impl_->db = std::move(database);
   impl_->params = params;
-  for (std::size_t v = 0; v < impl_->db.views().size(); ++v) {
-    const auto& d = impl_->db.views()[v].descriptors;
-    for (std::size_t k = 0; k < d.size(); ++k) {
-      impl_->entries.emplace_back(static_cast<int>(v), static_cast<int>(k));
-      impl_->signatures.insert(impl_->signatures.end(), d.signatures[k].begin(), d.signatures[k].end());
-    }
-  }
-  if (impl_->entries.empty()) throw InputError("parameter", "views", "the view database holds no descriptor");
-  if (impl_->db.model_points().empty()) throw InputError("parameter", "views", "the view database has no model points");
-  // Exact (linear) FLANN search: a few hundred signatures, and deterministic.
-  flann::Matrix<float> data(impl_->signatures.data(), impl_->entries.size(), 308);
-  impl_->index = std::make_unique<flann::Index<flann::L1<float>>>(data, flann::LinearIndexParams());
-  impl_->index->buildIndex();
+  impl_->index_descriptors();
   impl_->model_icp = std::make_unique<PointToPointIcp>(impl_->db.model_points());
   impl_->full_surface = {impl_->db.model_points(), impl_->db.params().model_voxel_size};
   impl_->coarse_surface = impl_->full_surface;
@@ -795,43 +852,8 @@ CvfhCrhIcpEstimator::CvfhCrhIcpEstimator(ViewDatabase database, EstimatorParams 
       impl_->surface_probe.normals.push_back(oriented.normals[i]);
     }
   }
-  // The model's principal axes through its centroid.
-  const auto& model = impl_->db.model_points();
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& p : model) centroid += p.cast<double>();
-  centroid /= static_cast<double>(model.size());
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-  for (const auto& p : model) covariance += (p.cast<double>() - centroid) * (p.cast<double>() - centroid).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(covariance);
-  for (int a = 0; a < 3; ++a) {
-    Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
-    flip.translate(centroid).rotate(Eigen::AngleAxisd(M_PI, axes.eigenvectors().col(a))).translate(-centroid);
-    impl_->flips[static_cast<std::size_t>(a)] = flip.matrix().cast<float>();
-  }
-  if (params.hypotheses != HypothesisSource::Cvfh) {
-    if (impl_->db.oriented_surface().size() < 3) throw InputError("parameter", "views", "the view database has no oriented surface for point-pair features");
-    if (params.ppf.sampling > params.ppf_max_sampling) {
-      impl_->warnings.push_back("the part is too small for point-pair features at the sensor's resolution (sampling " +
-                                std::to_string(params.ppf.sampling) + " x its diameter > " + std::to_string(params.ppf_max_sampling) +
-                                "): CVFH + CRH hypotheses alone");
-      impl_->params.hypotheses = HypothesisSource::Cvfh;
-      return;
-    }
-    PpfParams ppf = params.ppf;
-    ppf.num_threads = params.num_threads;
-    impl_->ppf.emplace(impl_->db.oriented_surface(), impl_->db.object_diameter(), ppf);
-    if (impl_->ppf->model().size() < static_cast<std::size_t>(params.ppf_min_model_points)) {
-      impl_->warnings.push_back("the part is too thin for point-pair features (" + std::to_string(impl_->ppf->model().size()) +
-                                " model points at a " + std::to_string(1000 * impl_->ppf->step()) +
-                                " mm step): CVFH + CRH hypotheses alone");
-      impl_->params.hypotheses = HypothesisSource::Cvfh;
-      impl_->ppf.reset();
-      return;
-    }
-    const auto& model_points = impl_->ppf->model().points;
-    const std::size_t stride = std::max<std::size_t>(1, model_points.size() / 100);
-    for (std::size_t i = 0; i < model_points.size(); i += stride) impl_->ppf_probe.push_back(model_points[i]);
-  }
+  impl_->principal_flips();
+  impl_->prepare_point_pairs();
 }
 
 const std::vector<std::pair<std::string, HypothesisSource>>& hypothesis_names() {

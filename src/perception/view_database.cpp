@@ -6,6 +6,7 @@
 #include <pcl/filters/voxel_grid.h>
 
 #include "binpick/error.hpp"
+#include "binpick/geometry/point_set.hpp"
 #include "binpick/geometry/polyhedron.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/render/depth_camera.hpp"
@@ -121,7 +122,7 @@ ViewDatabaseParams scaled_to_object(ViewDatabaseParams p, const geometry::Triang
   // ... and a small face (extents, largest first) half of one.
   std::vector<Eigen::Vector3f> surface;
   for (const auto& q : mesh.surface_points(voxel / 2)) surface.push_back(q.cast<float>());
-  const Eigen::Vector3d e = oriented_extents(surface);
+  const Eigen::Vector3d e = geometry::oriented_extents(surface);
   const double small_face = 0.5 * e[1] * e[2] / (voxel * voxel);
   p.descriptors.min_region_points =
       std::clamp(static_cast<int>(std::lround(std::min(defaults.descriptors.min_region_points * share, small_face))), 10,

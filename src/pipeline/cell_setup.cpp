@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "binpick/error.hpp"
+#include "binpick/geometry/point_set.hpp"
 #include "binpick/perception/segmentation.hpp"
 #include "binpick/pipeline/view_planning.hpp"
 #include "binpick/detail/parallel.hpp"
@@ -30,7 +31,7 @@ perception::IncrementalParams recognition_params(const Cell& cell, const percept
                                                  std::optional<perception::SegmenterType> segmenter) {
   perception::IncrementalParams p;
   p.segmentation = perception::scaled_to_object(p.segmentation, views.object_diameter(),
-                                                perception::oriented_extents(views.model_points()),
+                                                geometry::oriented_extents(views.model_points()),
                                                 bin_distance(cell) / cell.sensor.camera.intrinsics.fx, bin_depth_sigma(cell));
   perception::IncrementalParams::schema().overlay(cell.recognition, p, cell.given, "recognition.");
   if (segmenter) p.segmentation.type = *segmenter;

@@ -45,6 +45,72 @@ Pose get_pose(internal::BinaryReader& r, const char* field) {
   return T;
 }
 
+// The tracked objects with their alternative poses.
+std::vector<perception::TrackedObject> read_objects(internal::BinaryReader& r, const std::filesystem::path& path) {
+  const auto stored = r.get_array<StoredObject>("objects", kMaxItems);
+  const auto alternatives = r.get_array<double>("alternatives", kMaxItems);
+  std::size_t next_alternative = 0;
+  std::vector<perception::TrackedObject> objects;
+  for (const auto& so : stored) {
+    perception::TrackedObject o;
+    o.id = so.id;
+    o.reused = so.reused != 0;
+    o.detection.segment_id = so.segment_id;
+    o.detection.view = so.view;
+    o.detection.score = so.score;
+    o.detection.inlier_ratio = so.inlier_ratio;
+    o.detection.coverage = so.coverage;
+    o.detection.free_space_violation = so.free_space_violation;
+    o.detection.rmse = so.rmse;
+    o.detection.pose_sigma = so.pose_sigma;
+    const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(so.T);
+    o.detection.T_world_object.matrix() = m;
+    if (!m.allFinite()) throw InputError(path.string(), "objects", "holds a non-finite pose");
+    if (so.alternatives < 0 || static_cast<std::uint64_t>(so.alternatives) > (alternatives.size() - next_alternative) / 16)
+      throw InputError(path.string(), "alternatives", "fewer poses than its objects name");
+    for (std::int64_t a = 0; a < so.alternatives; ++a, next_alternative += 16) {
+      Pose T;
+      T.matrix() = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(alternatives.data() + next_alternative);
+      if (!T.matrix().allFinite()) throw InputError(path.string(), "alternatives", "holds a non-finite pose");
+      o.detection.alternatives.push_back(T);
+    }
+    objects.push_back(o);
+  }
+  if (next_alternative != alternatives.size()) throw InputError(path.string(), "alternatives", "more poses than its objects name");
+  return objects;
+}
+
+void read_coverage(internal::BinaryReader& r, const std::filesystem::path& path, perception::ViewCoverage& c) {
+  c.T_world_camera = get_pose(r, "coverage.T_world_camera");
+  c.cell = r.get<float>("coverage.cell");
+  const auto origin = r.get_array<float>("coverage.origin", 2);
+  c.width = r.get<std::int32_t>("coverage.width");
+  c.height = r.get<std::int32_t>("coverage.height");
+  c.measured = r.get_array<std::uint8_t>("coverage.measured", kMaxItems);
+  if (origin.size() != 2 || !std::isfinite(origin[0]) || !std::isfinite(origin[1]) || !(c.cell > 0) || c.width < 0 ||
+      c.height < 0 || c.measured.size() != static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height))
+    throw InputError(path.string(), "coverage", "is not a consistent grid");
+  c.origin = Eigen::Vector2f(origin[0], origin[1]);
+}
+
+void read_picks(internal::BinaryReader& r, const std::filesystem::path& path, PickMemory& picks) {
+  for (const auto& f : r.get_array<StoredSite>("picks.failure_sites", kMaxItems)) {
+    const Vec3 p(f.position[0], f.position[1], f.position[2]);
+    if (!p.allFinite() || f.picks < 1 || (f.reviewed != 0 && f.reviewed != 1))
+      throw InputError(path.string(), "picks.failure_sites", "holds a non-finite position or a count below 1");
+    picks.failure_sites.push_back({p, f.picks, f.reviewed != 0});
+  }
+  for (const auto& f : r.get_array<StoredFailure>("picks.failed", kMaxItems)) picks.failed.emplace_back(f.object_id, f.grasp);
+  picks.stuck = r.get_array<Vec3>("picks.stuck", kMaxItems);
+  for (const auto& p : picks.stuck)
+    if (!p.allFinite()) throw InputError(path.string(), "picks.stuck", "holds a non-finite position");
+  picks.last_object = r.get<std::int32_t>("picks.last_object");
+  picks.last_grasp = r.get<std::int32_t>("picks.last_grasp");
+  picks.last_taken = r.get<std::int32_t>("picks.last_taken");
+  if (picks.last_grasp < -1) throw InputError(path.string(), "picks.last_grasp", "is below -1");
+  picks.last_T_world_object = get_pose(r, "picks.last_T_world_object");
+}
+
 }  // namespace
 
 std::filesystem::path step_state_path(const std::filesystem::path& dir) { return dir / "state.bin"; }
@@ -129,67 +195,15 @@ std::optional<StepState> load_step_state(const std::filesystem::path& dir) {
   for (std::size_t i = 0; i < s.memory.labels.size(); ++i)
     if (s.memory.labels[i] < -1 || !s.memory.points_world[i].allFinite())
       throw InputError(path.string(), "points", "holds a label below -1 or a non-finite point");
-  const auto stored = r.get_array<StoredObject>("objects", kMaxItems);
-  const auto alternatives = r.get_array<double>("alternatives", kMaxItems);
-  std::size_t next_alternative = 0;
-  for (const auto& so : stored) {
-    perception::TrackedObject o;
-    o.id = so.id;
-    o.reused = so.reused != 0;
-    o.detection.segment_id = so.segment_id;
-    o.detection.view = so.view;
-    o.detection.score = so.score;
-    o.detection.inlier_ratio = so.inlier_ratio;
-    o.detection.coverage = so.coverage;
-    o.detection.free_space_violation = so.free_space_violation;
-    o.detection.rmse = so.rmse;
-    o.detection.pose_sigma = so.pose_sigma;
-    const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(so.T);
-    o.detection.T_world_object.matrix() = m;
-    if (!m.allFinite()) throw InputError(path.string(), "objects", "holds a non-finite pose");
-    if (so.alternatives < 0 || static_cast<std::uint64_t>(so.alternatives) > (alternatives.size() - next_alternative) / 16)
-      throw InputError(path.string(), "alternatives", "fewer poses than its objects name");
-    for (std::int64_t a = 0; a < so.alternatives; ++a, next_alternative += 16) {
-      Pose T;
-      T.matrix() = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(alternatives.data() + next_alternative);
-      if (!T.matrix().allFinite()) throw InputError(path.string(), "alternatives", "holds a non-finite pose");
-      o.detection.alternatives.push_back(T);
-    }
-    s.memory.objects.push_back(o);
-  }
-  if (next_alternative != alternatives.size()) throw InputError(path.string(), "alternatives", "more poses than its objects name");
+  s.memory.objects = read_objects(r, path);
   s.memory.next_object_id = r.get<std::int32_t>("next_object_id");
-  auto& c = s.memory.coverage;
-  c.T_world_camera = get_pose(r, "coverage.T_world_camera");
-  c.cell = r.get<float>("coverage.cell");
-  const auto origin = r.get_array<float>("coverage.origin", 2);
-  c.width = r.get<std::int32_t>("coverage.width");
-  c.height = r.get<std::int32_t>("coverage.height");
-  c.measured = r.get_array<std::uint8_t>("coverage.measured", kMaxItems);
-  if (origin.size() != 2 || !std::isfinite(origin[0]) || !std::isfinite(origin[1]) || !(c.cell > 0) || c.width < 0 ||
-      c.height < 0 || c.measured.size() != static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height))
-    throw InputError(path.string(), "coverage", "is not a consistent grid");
-  c.origin = Eigen::Vector2f(origin[0], origin[1]);
+  read_coverage(r, path, s.memory.coverage);
   s.occupancy_resolution = r.get<double>("occupancy_resolution");
   const auto occupancy = r.get_array<char>("occupancy", kMaxItems);
   s.occupancy.assign(occupancy.begin(), occupancy.end());
   if (!(s.occupancy_resolution >= 0) || (s.occupancy.empty() != (s.occupancy_resolution == 0)))
     throw InputError(path.string(), "occupancy", "resolution and map do not match");
-  for (const auto& f : r.get_array<StoredSite>("picks.failure_sites", kMaxItems)) {
-    const Vec3 p(f.position[0], f.position[1], f.position[2]);
-    if (!p.allFinite() || f.picks < 1 || (f.reviewed != 0 && f.reviewed != 1))
-      throw InputError(path.string(), "picks.failure_sites", "holds a non-finite position or a count below 1");
-    s.picks.failure_sites.push_back({p, f.picks, f.reviewed != 0});
-  }
-  for (const auto& f : r.get_array<StoredFailure>("picks.failed", kMaxItems)) s.picks.failed.emplace_back(f.object_id, f.grasp);
-  s.picks.stuck = r.get_array<Vec3>("picks.stuck", kMaxItems);
-  for (const auto& p : s.picks.stuck)
-    if (!p.allFinite()) throw InputError(path.string(), "picks.stuck", "holds a non-finite position");
-  s.picks.last_object = r.get<std::int32_t>("picks.last_object");
-  s.picks.last_grasp = r.get<std::int32_t>("picks.last_grasp");
-  s.picks.last_taken = r.get<std::int32_t>("picks.last_taken");
-  if (s.picks.last_grasp < -1) throw InputError(path.string(), "picks.last_grasp", "is below -1");
-  s.picks.last_T_world_object = get_pose(r, "picks.last_T_world_object");
+  read_picks(r, path, s.picks);
   if (!r.done()) throw InputError(path.string(), "", "trailing bytes");
   return s;
 }

@@ -1,6 +1,8 @@
 // GraspSelector::plan_drag: the fallback for parts against the bin's walls.
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <utility>
 
 #include "binpick/error.hpp"
 #include "binpick/planning/grasp_selection.hpp"
@@ -58,6 +60,92 @@ std::vector<Vec3> press_points(const std::vector<Vec3>& points, double pad_radiu
   return out;
 }
 
+// An object near a wall: its points in the bin frame and its gap to each wall.
+struct WallContact {
+  std::size_t object;
+  std::array<double, 4> gap;
+  std::vector<Vec3> points;
+  double nearest() const { return *std::min_element(gap.begin(), gap.end()); }
+};
+
+// The objects closer than `near` to a wall, nearest first.
+std::vector<WallContact> objects_against_walls(const std::vector<DetectedObject>& objects, const std::vector<Eigen::Vector3f>& model_points,
+                                               const geometry::Bin& bin, double near) {
+  const Pose T_bin_world = bin.T_world_bin.inverse();
+  std::vector<WallContact> contacts;
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    WallContact contact{o, {1e18, 1e18, 1e18, 1e18}, {}};
+    const Pose T_bin_object = T_bin_world * objects[o].T_world_object;
+    for (const auto& m : model_points) {
+      contact.points.push_back(T_bin_object * m.cast<double>());
+      const auto g = bin.wall_gaps(contact.points.back());
+      for (int w = 0; w < 4; ++w) contact.gap[w] = std::min(contact.gap[w], g[w]);
+    }
+    if (contact.nearest() < near) contacts.push_back(std::move(contact));
+  }
+  std::stable_sort(contacts.begin(), contacts.end(), [](const WallContact& a, const WallContact& b) { return a.nearest() < b.nearest(); });
+  return contacts;
+}
+
+// The closed fingers press as one pad; a gripper that does not close further than a pad is
+// thick (Baxter's: 16 mm apart) presses with one of its two, the tool moved aside along x.
+struct PressingPad {
+  double closed_gap = 0;  ///< [m] the fingers' gap while pressing
+  double offset = 0;      ///< [m] the pressing pad's centre at -x of the tool
+  double half_x = 0, half_y = 0, radius = 0;
+};
+
+PressingPad pressing_pad(const geometry::GripperGeometry& gripper) {
+  PressingPad pad;
+  pad.closed_gap = std::max(kClosed, gripper.min_opening);
+  const bool one_pad = pad.closed_gap > gripper.finger_thickness;
+  pad.offset = one_pad ? pad.closed_gap / 2 + gripper.finger_thickness / 2 : 0.0;
+  pad.half_x = one_pad ? gripper.finger_thickness / 2 : gripper.finger_thickness;
+  pad.half_y = gripper.finger_width / 2;
+  pad.radius = std::hypot(pad.half_x, pad.half_y);
+  return pad;
+}
+
+// The drag's direction, away from the walls that hold the object, and its length, enough to
+// clear each of them; nullopt between two opposite walls.
+std::optional<std::pair<Vec3, double>> drag_away(const WallContact& contact, double near, const DragParams& p) {
+  Vec3 d = Vec3::Zero();
+  for (int w = 0; w < 4; ++w)
+    if (contact.gap[w] < near) d += geometry::Bin::wall_inward(w);
+  if (d.norm() < 1e-9) return std::nullopt;
+  d.normalize();
+  double distance = p.min_distance;
+  for (int w = 0; w < 4; ++w)
+    if (contact.gap[w] < near) distance = std::max(distance, (near + p.clearance - contact.gap[w]) / d.dot(geometry::Bin::wall_inward(w)));
+  return std::pair{d, std::min(distance, p.max_distance)};
+}
+
+// Covered: a scene point over the pads that the object itself does not explain.
+bool covered(const Vec3& press, const std::vector<Vec3>& scene_bin, const std::vector<Vec3>& points, double pad_radius) {
+  return std::any_of(scene_bin.begin(), scene_bin.end(), [&](const Vec3& q) {
+    return q.z() > press.z() + kExplained && flat(q - press).norm() < pad_radius &&
+           std::none_of(points.begin(), points.end(), [&](const Vec3& m) { return (m - q).norm() < kExplained; });
+  });
+}
+
+// The tool pose (bin frame) that presses the pad `depth` into `press`, turned `yaw` about the
+// vertical and tilted about `lean_axis`: tilted, the pad's lowest corner presses (level, its face).
+Pose pressing_pose(const Vec3& press, double depth, double tilt_deg, double yaw, const Vec3& lean_axis, const PressingPad& pad) {
+  Pose T_bin_tool = Pose::Identity();
+  T_bin_tool.linear() = (Eigen::AngleAxisd(tilt_deg * M_PI / 180, lean_axis) * Eigen::AngleAxisd(yaw, Vec3::UnitZ()) *
+                         Eigen::AngleAxisd(M_PI, Vec3::UnitX())).toRotationMatrix();
+  const Vec3 centre(-pad.offset, 0, 0);
+  Vec3 lowest = T_bin_tool.linear() * centre;
+  if (tilt_deg != 0)
+    for (double sx : {-1.0, 1.0})
+      for (double sy : {-1.0, 1.0}) {
+        const Vec3 corner = T_bin_tool.linear() * (centre + Vec3(sx * pad.half_x, sy * pad.half_y, 0));
+        if (corner.z() < lowest.z()) lowest = corner;
+      }
+  T_bin_tool.translation() = press - depth * Vec3::UnitZ() - lowest;
+  return T_bin_tool;
+}
+
 }  // namespace
 
 DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, const std::vector<Eigen::Vector3f>& model_points,
@@ -71,91 +159,38 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
   tilts_deg.push_back(params_.max_approach_deg);
   const auto& gripper = volume_.gripper();
   const double near = p.near_distance > 0 ? p.near_distance : gripper.max_opening / 2 + gripper.finger_thickness;
+  const auto contacts = objects_against_walls(objects, model_points, bin_, near);
   const Pose T_bin_world = bin_.T_world_bin.inverse();
-
-  // The objects against a wall, nearest first, each with its points in the bin frame and its
-  // gap to each wall.
-  struct Option {
-    std::size_t object;
-    std::array<double, 4> gap;
-    std::vector<Vec3> points;
-    double nearest() const { return *std::min_element(gap.begin(), gap.end()); }
-  };
-  std::vector<Option> options;
-  for (std::size_t o = 0; o < objects.size(); ++o) {
-    Option option{o, {1e18, 1e18, 1e18, 1e18}, {}};
-    const Pose T_bin_object = T_bin_world * objects[o].T_world_object;
-    for (const auto& m : model_points) {
-      option.points.push_back(T_bin_object * m.cast<double>());
-      const auto g = bin_.wall_gaps(option.points.back());
-      for (int w = 0; w < 4; ++w) option.gap[w] = std::min(option.gap[w], g[w]);
-    }
-    if (option.nearest() < near) options.push_back(std::move(option));
-  }
-  std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.nearest() < b.nearest(); });
   std::vector<Vec3> scene_bin;
   for (const auto& q : scene_world) scene_bin.push_back(T_bin_world * q.cast<double>());
-  // The closed fingers press as one pad; a gripper that does not close further than a pad is
-  // thick (Baxter's: 16 mm apart) presses with one of its two, the tool moved aside along x.
-  const double closed_gap = std::max(kClosed, gripper.min_opening);
-  const bool one_pad = closed_gap > gripper.finger_thickness;
-  const double pad_offset = one_pad ? closed_gap / 2 + gripper.finger_thickness / 2 : 0.0;  // the pressing pad's centre at -x
-  const double pad_half_x = one_pad ? gripper.finger_thickness / 2 : gripper.finger_thickness;
-  const double pad_radius = std::hypot(pad_half_x, gripper.finger_width / 2);
+  const PressingPad pad = pressing_pad(gripper);
 
   DragPlan plan;
-  plan.reason = options.empty() ? "no object lies against a wall" : "";
-  for (const auto& option : options) {
-    const auto& points = option.points;
-    const auto& gap = option.gap;
-    // Away from the walls that hold it, far enough to clear each of them.
-    Vec3 d = Vec3::Zero();
-    for (int w = 0; w < 4; ++w)
-      if (gap[w] < near) d += geometry::Bin::wall_inward(w);
-    if (d.norm() < 1e-9) continue;  // between two opposite walls
-    d.normalize();
-    double distance = p.min_distance;
-    for (int w = 0; w < 4; ++w)
-      if (gap[w] < near) distance = std::max(distance, (near + p.clearance - gap[w]) / d.dot(geometry::Bin::wall_inward(w)));
-    distance = std::min(distance, p.max_distance);
-    const auto presses = press_points(points, pad_radius, p.flat_band, p.press_points);
+  plan.reason = contacts.empty() ? "no object lies against a wall" : "";
+  for (const auto& contact : contacts) {
+    const auto away = drag_away(contact, near, p);
+    if (!away) continue;  // between two opposite walls
+    const auto& [d, distance] = *away;
     std::string why = "covered by another object";
-    for (const Vec3& press : presses) {
-      // Covered: a scene point over the pads that the object itself does not explain.
-      const bool covered = std::any_of(scene_bin.begin(), scene_bin.end(), [&](const Vec3& q) {
-        return q.z() > press.z() + kExplained && flat(q - press).norm() < pad_radius &&
-               std::none_of(points.begin(), points.end(), [&](const Vec3& m) { return (m - q).norm() < kExplained; });
-      });
-      if (covered) continue;
+    for (const Vec3& press : press_points(contact.points, pad.radius, p.flat_band, p.press_points)) {
+      if (covered(press, scene_bin, contact.points, pad.radius)) continue;
       const double depth = std::min(p.press_depth, press.z() - params_.bottom_clearance);
       if (depth <= 0) continue;  // the pads would meet the bottom first
       // Tilted, the tool leans away from the walls: its z (the approach) goes down and towards them.
       const Vec3 lean_axis = Vec3::UnitZ().cross(d);  // turning about it by +t tips z towards -d
       for (double tilt_deg : tilts_deg) {
         for (int k = 0; k < p.yaws; ++k) {
-          Pose T_bin_start = Pose::Identity();
-          T_bin_start.linear() = (Eigen::AngleAxisd(tilt_deg * M_PI / 180, lean_axis) * Eigen::AngleAxisd(2 * M_PI * k / p.yaws, Vec3::UnitZ()) *
-                                  Eigen::AngleAxisd(M_PI, Vec3::UnitX())).toRotationMatrix();
-          // Tilted, the lowest corner of the pressing pad presses (level, its face).
-          const Vec3 pad = Vec3(-pad_offset, 0, 0);
-          Vec3 lowest = T_bin_start.linear() * pad;
-          if (tilt_deg != 0)
-            for (double sx : {-1.0, 1.0})
-              for (double sy : {-1.0, 1.0}) {
-                const Vec3 corner = T_bin_start.linear() * (pad + Vec3(sx * pad_half_x, sy * gripper.finger_width / 2, 0));
-                if (corner.z() < lowest.z()) lowest = corner;
-              }
-          T_bin_start.translation() = press - depth * Vec3::UnitZ() - lowest;
+          const Pose T_bin_start = pressing_pose(press, depth, tilt_deg, 2 * M_PI * k / p.yaws, lean_axis, pad);
           Pose T_bin_end = T_bin_start;
           T_bin_end.translation() += distance * d;
           const Pose start = bin_.T_world_bin * T_bin_start, end = bin_.T_world_bin * T_bin_end;
-          const auto at_start = reach(start, closed_gap, robot_.q_current, nullptr);
-          const auto at_end = at_start.rejection == GraspRejection::None ? reach(end, closed_gap, at_start.q, nullptr) : at_start;
+          const auto at_start = reach(start, pad.closed_gap, robot_.q_current, nullptr);
+          const auto at_end = at_start.rejection == GraspRejection::None ? reach(end, pad.closed_gap, at_start.q, nullptr) : at_start;
           if (at_end.rejection != GraspRejection::None) {
             why = "every wrist turn is unreachable or collides (" + at_end.reason + ")";
             continue;
           }
-          plan.object_id = objects[option.object].id;
+          plan.object_id = objects[contact.object].id;
           plan.T_world_tool_path = {start, end};
           plan.q_path = {at_start.q, at_end.q};
           plan.direction = bin_.T_world_bin.linear() * d;
@@ -165,7 +200,7 @@ DragPlan GraspSelector::plan_drag(const std::vector<DetectedObject>& objects, co
         }
       }
     }
-    plan.reason += (plan.reason.empty() ? "" : "; ") + ("object " + std::to_string(objects[option.object].id) + ": " + why);
+    plan.reason += (plan.reason.empty() ? "" : "; ") + ("object " + std::to_string(objects[contact.object].id) + ": " + why);
   }
   return plan;
 }

@@ -140,34 +140,24 @@ std::vector<Eigen::Vector3f> clearance_points(const geometry::TriangleMesh& mesh
   return points;
 }
 
-}  // namespace
-
-GraspSampler::GraspSampler(geometry::TriangleMesh mesh) : mesh_(std::move(mesh)), surface_(clearance_points(mesh_)) {}
-
-std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
-                                    const AntipodalParams& params) {
-  return GraspSampler(mesh).antipodal(gripper, params);
-}
-
-std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& gripper, const AntipodalParams& p) const {
-  const geometry::TriangleMesh& mesh = mesh_;
+void check_antipodal_params(const AntipodalParams& p) {
   if (p.samples < 1 || p.approaches < 1 || p.approaches_kept < 1 || p.max_grasps < 1 || !(p.friction_cone_deg > 0) ||
       !(p.depth >= 0) || !(p.opening_margin >= 0) || !(p.min_margin >= 0) || !(p.min_width > 0))
     throw InputError("parameter", "antipodal", "samples, approaches, max_grasps, friction cone and min_width must be > 0");
   if (!(p.max_tilt_deg >= 0) || !(p.max_tilt_deg < p.friction_cone_deg))
     throw InputError("parameter", "antipodal.max_tilt_deg", "must be in [0, friction_cone_deg)");
-  const bool along_wall = p.wall_normal.squaredNorm() > 0;
-  if (!p.wall_normal.allFinite() || (along_wall && std::abs(p.wall_normal.norm() - 1) > 1e-6) || !(p.max_wall_angle_deg >= 0))
+  if (!p.wall_normal.allFinite() || (p.wall_normal.squaredNorm() > 0 && std::abs(p.wall_normal.norm() - 1) > 1e-6) || !(p.max_wall_angle_deg >= 0))
     throw InputError("parameter", "antipodal.wall_normal", "must be zero or a unit vector, max_wall_angle_deg >= 0");
-  const double max_across_wall = std::sin(p.max_wall_angle_deg * M_PI / 180);
-  render::RayCaster caster;
-  caster.add(mesh, Pose::Identity(), 0);
-  caster.commit();
-  internal::Rng rng(p.seed);
-  const auto surface = sample_surface(mesh, p.samples, rng);
-  const double cone = p.friction_cone_deg * M_PI / 180;
-  const double extent = mesh.bounds().diagonal().norm();
+}
 
+// The contact pairs of lines through the surface samples: along the inward normal, or (every
+// other line) tilted within max_tilt_deg; across the walls only within max_wall_angle_deg of
+// a wall's plane when a wall is given; inside the friction cone, and leaving the fingers room.
+std::vector<ContactPair> contact_pairs(const render::RayCaster& caster, const std::vector<SurfacePoint>& surface, double extent,
+                                       const geometry::GripperGeometry& gripper, const AntipodalParams& p, internal::Rng& rng) {
+  const bool along_wall = p.wall_normal.squaredNorm() > 0;
+  const double max_across_wall = std::sin(p.max_wall_angle_deg * M_PI / 180);
+  const double cone = p.friction_cone_deg * M_PI / 180;
   std::vector<ContactPair> pairs;
   for (std::size_t i = 0; i < surface.size(); ++i) {
     const auto& s = surface[i];
@@ -196,27 +186,65 @@ std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& grip
       pairs.push_back({s.p, axis, width, margin, 1.0 - std::max(near_angle, far_angle) / cone});
     }
   }
-  std::stable_sort(pairs.begin(), pairs.end(), [](const ContactPair& a, const ContactPair& b) { return a.quality > b.quality; });
-  // Each closing direction in turn: the pairs grouped by direction (within 20 degrees either
-  // way), then the best of every group, the second best of every group, and so on. Else a part
-  // with two large parallel faces (a plate) fills the set with pinches across its thickness,
-  // none of which a part lying flat can be taken by.
-  {
-    const double same = std::cos(20 * M_PI / 180);
-    std::vector<Vec3> directions;
-    std::vector<int> taken_of;  // per direction
-    std::vector<std::pair<int, std::size_t>> order;  // (rank within its direction, quality order)
-    for (std::size_t i = 0; i < pairs.size(); ++i) {
-      std::size_t d = 0;
-      while (d < directions.size() && std::abs(directions[d].dot(pairs[i].axis)) < same) ++d;
-      if (d == directions.size()) directions.push_back(pairs[i].axis), taken_of.push_back(0);
-      order.emplace_back(taken_of[d]++, i);
-    }
-    std::sort(order.begin(), order.end());
-    std::vector<ContactPair> interleaved;
-    for (const auto& o : order) interleaved.push_back(pairs[o.second]);
-    pairs = std::move(interleaved);
+  return pairs;
+}
+
+// Each closing direction in turn: the pairs grouped by direction (within 20 degrees either
+// way), then the best of every group, the second best of every group, and so on. Else a part
+// with two large parallel faces (a plate) fills the set with pinches across its thickness,
+// none of which a part lying flat can be taken by.
+std::vector<ContactPair> interleaved_by_direction(const std::vector<ContactPair>& pairs) {
+  const double same = std::cos(20 * M_PI / 180);
+  std::vector<Vec3> directions;
+  std::vector<int> taken_of;  // per direction
+  std::vector<std::pair<int, std::size_t>> order;  // (rank within its direction, quality order)
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    std::size_t d = 0;
+    while (d < directions.size() && std::abs(directions[d].dot(pairs[i].axis)) < same) ++d;
+    if (d == directions.size()) directions.push_back(pairs[i].axis), taken_of.push_back(0);
+    order.emplace_back(taken_of[d]++, i);
   }
+  std::sort(order.begin(), order.end());
+  std::vector<ContactPair> interleaved;
+  for (const auto& o : order) interleaved.push_back(pairs[o.second]);
+  return interleaved;
+}
+
+// Of the clear approaches (at least one), the first and those furthest from the ones taken.
+std::vector<Grasp> spread_approaches(const std::vector<Grasp>& clear, int count) {
+  std::vector<Grasp> taken{clear.front()};
+  while (static_cast<int>(taken.size()) < std::min<int>(count, static_cast<int>(clear.size()))) {
+    const auto closeness = [&](const Grasp& g) {  // cos of the angle to the nearest taken approach
+      double cos_nearest = -1;
+      for (const auto& t : taken) cos_nearest = std::max(cos_nearest, t.T_object_tool.linear().col(2).dot(g.T_object_tool.linear().col(2)));
+      return cos_nearest;
+    };
+    taken.push_back(*std::min_element(clear.begin(), clear.end(),
+                                      [&](const Grasp& a, const Grasp& b) { return closeness(a) < closeness(b); }));
+  }
+  return taken;
+}
+
+}  // namespace
+
+GraspSampler::GraspSampler(geometry::TriangleMesh mesh) : mesh_(std::move(mesh)), surface_(clearance_points(mesh_)) {}
+
+std::vector<Grasp> antipodal_grasps(const geometry::TriangleMesh& mesh, const geometry::GripperGeometry& gripper,
+                                    const AntipodalParams& params) {
+  return GraspSampler(mesh).antipodal(gripper, params);
+}
+
+std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& gripper, const AntipodalParams& p) const {
+  const geometry::TriangleMesh& mesh = mesh_;
+  check_antipodal_params(p);
+  render::RayCaster caster;
+  caster.add(mesh, Pose::Identity(), 0);
+  caster.commit();
+  internal::Rng rng(p.seed);
+  const auto surface = sample_surface(mesh, p.samples, rng);
+  auto pairs = contact_pairs(caster, surface, mesh.bounds().diagonal().norm(), gripper, p, rng);
+  std::stable_sort(pairs.begin(), pairs.end(), [](const ContactPair& a, const ContactPair& b) { return a.quality > b.quality; });
+  pairs = interleaved_by_direction(pairs);
 
   std::vector<Grasp> out;
   std::vector<std::pair<Vec3, Vec3>> kept;  // centre and axis of the contact pairs taken
@@ -226,8 +254,7 @@ std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& grip
       return (k.first - centre).norm() < p.min_separation && std::abs(k.second.dot(c.axis)) > std::cos(20 * M_PI / 180);
     });
     if (similar) continue;
-    // The clear approaches around the line, then of them the first and those furthest from
-    // the ones taken.
+    // The clear approaches around the line.
     const double opening = c.width + c.margin;
     const Vec3 u = c.axis.unitOrthogonal(), v = c.axis.cross(u);
     const double phase = rng.uniform() * 2 * M_PI / p.approaches;
@@ -240,17 +267,7 @@ std::vector<Grasp> GraspSampler::antipodal(const geometry::GripperGeometry& grip
     }
     if (clear.empty()) continue;
     kept.emplace_back(centre, c.axis);
-    std::vector<Grasp> taken{clear.front()};
-    while (static_cast<int>(taken.size()) < std::min<int>(p.approaches_kept, static_cast<int>(clear.size()))) {
-      const auto closeness = [&](const Grasp& g) {  // cos of the angle to the nearest taken approach
-        double cos_nearest = -1;
-        for (const auto& t : taken) cos_nearest = std::max(cos_nearest, t.T_object_tool.linear().col(2).dot(g.T_object_tool.linear().col(2)));
-        return cos_nearest;
-      };
-      taken.push_back(*std::min_element(clear.begin(), clear.end(),
-                                        [&](const Grasp& a, const Grasp& b) { return closeness(a) < closeness(b); }));
-    }
-    for (const auto& g : taken) {
+    for (const auto& g : spread_approaches(clear, p.approaches_kept)) {
       if (static_cast<int>(out.size()) == p.max_grasps) return out;
       out.push_back(g);
     }

@@ -146,6 +146,85 @@ void GraspSelector::turn_towards_down(GraspCandidate& c, const Grasp& grasp, con
   }
 }
 
+namespace {
+
+// Each detected object at its pose: its model points as a kd-tree and their centroid, the same
+// at each alternative pose, its own scene points, and its top over the bin depth.
+struct PosedObject {
+  std::optional<perception::NearestNeighbors> target;
+  Vec3 centroid = Vec3::Zero();
+  std::vector<perception::NearestNeighbors> alternative_targets;
+  std::vector<Vec3> alternative_centroids;
+  std::vector<bool> is_target;  ///< per scene point
+  double height = 0;            ///< [x the bin depth], in [0, 1]
+};
+
+std::vector<PosedObject> posed_objects(const std::vector<DetectedObject>& objects, const std::vector<Eigen::Vector3f>& model_points,
+                                       const perception::NearestNeighbors& scene, const SweptVolume& volume, const geometry::Bin& bin,
+                                       int num_threads) {
+  const Pose T_bin_world = bin.T_world_bin.inverse();
+  std::vector<PosedObject> posed(objects.size());
+  binpick::detail::parallel_for(static_cast<int>(objects.size()), num_threads, [&](int k) {
+    const auto o = static_cast<std::size_t>(k);
+    auto& mine = posed[o];
+    std::vector<Eigen::Vector3f> points;
+    double top = -1e18;
+    for (const auto& p : model_points) {
+      points.push_back((objects[o].T_world_object * p.cast<double>()).cast<float>());
+      top = std::max(top, (T_bin_world * points.back().cast<double>()).z());
+    }
+    mine.height = std::clamp(top / bin.inner_size.z(), 0.0, 1.0);
+    mine.target.emplace(points);
+    mine.centroid = centroid_of(points);
+    mine.is_target = volume.target_points(scene, *mine.target);
+    for (const Pose& T : objects[o].alternatives) {
+      std::vector<Eigen::Vector3f> at_alternative;
+      for (const auto& p : model_points) at_alternative.push_back((T * p.cast<double>()).cast<float>());
+      mine.alternative_targets.emplace_back(at_alternative);
+      mine.alternative_centroids.push_back(centroid_of(at_alternative));
+    }
+  });
+  return posed;
+}
+
+// Fingertips below the bottom: the grasp backed off along its approach (the contacts move
+// towards the tips), while the contacts stay on the pads and the pads on the object (a plate
+// or a washer lying flat is taken by the lowest millimetres of the pads). Its grip when it
+// was backed off.
+std::optional<Grip> back_off_from_bottom(GraspCandidate& c, const Grasp& grasp, const PosedObject& object, const Pose& T_bin_world,
+                                         const geometry::GripperGeometry& gripper, const GraspSelectionParams& p) {
+  double lowest = 1e18;
+  for (double x : {c.opening / 2, c.opening / 2 + gripper.finger_thickness})
+    for (double sx : {-1.0, 1.0})
+      for (double sy : {-1.0, 1.0})
+        lowest = std::min(lowest, (T_bin_world * (c.T_world_tool * Vec3(sx * x, sy * gripper.finger_width / 2, 0))).z());
+  const double up = -(T_bin_world.linear() * c.T_world_tool.linear().col(2)).z();  // of the way back
+  if (!(lowest < p.bottom_clearance && up > 1e-6)) return std::nullopt;
+  const double backoff = (p.bottom_clearance - lowest) / up;
+  if (backoff > (grasp.contact_depth > 0 ? grasp.contact_depth : p.max_backoff)) return std::nullopt;
+  Pose backed = c.T_world_tool;
+  backed.translation() -= backoff * c.T_world_tool.linear().col(2);
+  const Grip grip = grip_of(*object.target, object.centroid, backed, c.opening, gripper, -Vec3::UnitZ());
+  if (grip.pad_depth < p.min_pad_overlap) return std::nullopt;
+  c.backoff = backoff;
+  c.T_world_tool = backed;
+  return grip;
+}
+
+// Whether the grasp holds the object at each of its alternative poses too: the open gripper
+// clear of it and the pads on it.
+bool holds_at_alternatives(const GraspCandidate& c, const PosedObject& object, const geometry::GripperGeometry& gripper, double min_pad_overlap) {
+  for (std::size_t a = 0; a < object.alternative_targets.size(); ++a) {
+    const auto& target = object.alternative_targets[a];
+    if (!gripper_clear(c.T_world_tool, gripper, c.opening, target, 0.001) ||
+        grip_of(target, object.alternative_centroids[a], c.T_world_tool, c.opening, gripper, -Vec3::UnitZ()).pad_depth < min_pad_overlap)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<DetectedObject>& objects, const std::vector<Grasp>& grasps,
                                                       const std::vector<Eigen::Vector3f>& model_points,
                                                       const std::vector<Eigen::Vector3f>& scene_world) const {
@@ -159,33 +238,7 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
   Eigen::AlignedBox3f model_box;
   for (const auto& p : model_points) model_box.extend(p);
   const double object_size = model_box.diagonal().norm();
-  // Per object: its model points at its pose (as a kd-tree, and their centroid), its top over
-  // the bin depth, its own scene points.
-  std::vector<std::optional<perception::NearestNeighbors>> targets(objects.size());
-  std::vector<Vec3> centroids(objects.size());
-  std::vector<std::vector<perception::NearestNeighbors>> alternative_targets(objects.size());
-  std::vector<std::vector<Vec3>> alternative_centroids(objects.size());
-  std::vector<std::vector<bool>> is_target(objects.size());
-  std::vector<double> heights(objects.size());
-  binpick::detail::parallel_for(static_cast<int>(objects.size()), params_.num_threads, [&](int k) {
-    const auto o = static_cast<std::size_t>(k);
-    std::vector<Eigen::Vector3f> posed;
-    double top = -1e18;
-    for (const auto& p : model_points) {
-      posed.push_back((objects[o].T_world_object * p.cast<double>()).cast<float>());
-      top = std::max(top, (T_bin_world * posed.back().cast<double>()).z());
-    }
-    heights[o] = std::clamp(top / bin_.inner_size.z(), 0.0, 1.0);
-    targets[o].emplace(posed);
-    centroids[o] = centroid_of(posed);
-    is_target[o] = volume_.target_points(scene, *targets[o]);
-    for (const Pose& T : objects[o].alternatives) {
-      std::vector<Eigen::Vector3f> at_alternative;
-      for (const auto& p : model_points) at_alternative.push_back((T * p.cast<double>()).cast<float>());
-      alternative_targets[o].emplace_back(at_alternative);
-      alternative_centroids[o].push_back(centroid_of(at_alternative));
-    }
-  });
+  const auto posed = posed_objects(objects, model_points, scene, volume_, bin_, params_.num_threads);
   const std::vector<double> turns = params_.turn_towards_down ? params_.turns_deg : std::vector<double>{0.0};
   const auto grasp_of = [&](std::size_t o, std::size_t g) -> const Grasp& {
     return g < grasps.size() ? grasps[g] : objects[o].own_grasps[g - grasps.size()];
@@ -200,59 +253,31 @@ std::vector<GraspCandidate> GraspSelector::candidates(const std::vector<Detected
         c.turn_deg = turn;
         c.T_world_tool = objects[o].T_world_object * grasp_of(o, g).T_object_tool;
         c.opening = grasp_of(o, g).opening;
-        c.height = heights[o];
+        c.height = posed[o].height;
         all.push_back(c);
         object_of.push_back(o);
       }
   const double max_approach = params_.max_approach_deg * M_PI / 180;
-  const Vec3 gravity = -Vec3::UnitZ();  // world z is up
   const auto& p = params_;
   const auto& gripper = volume_.gripper();
   binpick::detail::parallel_for(static_cast<int>(all.size()), p.num_threads, [&](int k) {
     auto& c = all[static_cast<std::size_t>(k)];
-    const std::size_t o = object_of[static_cast<std::size_t>(k)];
-    const auto& grasp = grasp_of(o, static_cast<std::size_t>(c.grasp));
+    const auto& object = posed[object_of[static_cast<std::size_t>(k)]];
+    const auto& grasp = grasp_of(object_of[static_cast<std::size_t>(k)], static_cast<std::size_t>(c.grasp));
     if (p.turn_towards_down) {
-      turn_towards_down(c, grasp, *targets[o]);
+      turn_towards_down(c, grasp, *object.target);
       if (c.turn_deg != 0) {
         c.T_world_tool = turned(c.T_world_tool, c.turn_deg * M_PI / 180, grasp.contact_depth);
-        if (!gripper_clear(c.T_world_tool, gripper, c.opening, *targets[o], 0.001)) {
+        if (!gripper_clear(c.T_world_tool, gripper, c.opening, *object.target, 0.001)) {
           c.rejection = GraspRejection::Collision;
           c.reason = "the open gripper would hit the object itself";
         }
       }
     }
-    // Fingertips below the bottom: back the grasp off along its approach (the contacts move
-    // towards the tips), while the contacts stay on the pads and the pads on the object (a
-    // plate or a washer lying flat is taken by the lowest millimetres of the pads).
-    double lowest = 1e18;
-    for (double x : {c.opening / 2, c.opening / 2 + gripper.finger_thickness})
-      for (double sx : {-1.0, 1.0})
-        for (double sy : {-1.0, 1.0})
-          lowest = std::min(lowest, (T_bin_world * (c.T_world_tool * Vec3(sx * x, sy * gripper.finger_width / 2, 0))).z());
-    const double up = -(T_bin_world.linear() * c.T_world_tool.linear().col(2)).z();  // of the way back
-    std::optional<Grip> grip;
-    if (lowest < p.bottom_clearance && up > 1e-6) {
-      const double backoff = (p.bottom_clearance - lowest) / up;
-      Pose backed = c.T_world_tool;
-      backed.translation() -= backoff * c.T_world_tool.linear().col(2);
-      if (backoff <= (grasp.contact_depth > 0 ? grasp.contact_depth : p.max_backoff)) {
-        const Grip backed_grip = grip_of(*targets[o], centroids[o], backed, c.opening, gripper, gravity);
-        if (backed_grip.pad_depth >= p.min_pad_overlap) {
-          c.backoff = backoff;
-          c.T_world_tool = backed;
-          grip = backed_grip;
-        }
-      }
-    }
-    if (!grip) grip = grip_of(*targets[o], centroids[o], c.T_world_tool, c.opening, gripper, gravity);
-    c.feature = volume_.feature(scene, is_target[o], c.T_world_tool, c.opening, {grasp.contact_quality, object_size, *grip});
-    for (std::size_t a = 0; a < alternative_targets[o].size() && c.holds_for_alternatives; ++a) {
-      const auto& target = alternative_targets[o][a];
-      c.holds_for_alternatives = gripper_clear(c.T_world_tool, gripper, c.opening, target, 0.001) &&
-                                 grip_of(target, alternative_centroids[o][a], c.T_world_tool, c.opening, gripper, gravity).pad_depth >=
-                                     p.min_pad_overlap;
-    }
+    auto grip = back_off_from_bottom(c, grasp, object, T_bin_world, gripper, p);
+    if (!grip) grip = grip_of(*object.target, object.centroid, c.T_world_tool, c.opening, gripper, -Vec3::UnitZ());  // world z is up
+    c.feature = volume_.feature(scene, object.is_target, c.T_world_tool, c.opening, {grasp.contact_quality, object_size, *grip});
+    c.holds_for_alternatives = holds_at_alternatives(c, object, gripper, p.min_pad_overlap);
     c.clearance = swept_clearance(c.feature, volume_.cell_count());
     if (discriminator_) c.probability = discriminator_->probability(c.feature.values);
     c.index = grasp_index(p, c.probability, c.height, c.feature.approach_angle, c.clearance);

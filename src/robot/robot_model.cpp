@@ -95,6 +95,13 @@ struct Link {
   std::vector<Geometry> geometries;
 };
 
+// The URDF's mimic joints while it is loaded: a mimic joint is not in the configuration, the
+// joint it follows is resolved once all joints are known.
+struct UrdfMimics {
+  std::map<std::string, urdf::JointMimicSharedPtr> mimics;  // link -> the <mimic> of its joint
+  std::map<std::string, std::string> joint_link;              // joint -> its child link
+};
+
 }  // namespace
 
 struct RobotModel::Impl {
@@ -106,6 +113,13 @@ struct RobotModel::Impl {
   std::vector<std::string> mimic_joints;
   KDL::Tree tree;
   std::vector<std::pair<int, int>> checked_pairs;  // link pairs for self-collision
+
+  // RobotModel::load, after `name` and `tree`'s root: the links depth-first from the root
+  // (parents before children, joints in that order), the joints the mimic joints follow, the
+  // rigid bodies and the link pairs checked for self-collision.
+  UrdfMimics add_links(const urdf::ModelInterface& model, const std::filesystem::path& urdf, const RobotModelParams& params);
+  void resolve_mimics(const UrdfMimics& found, const std::filesystem::path& urdf);
+  void choose_checked_pairs(const RobotModelParams& params);
 
   int link(const std::string& link_name, const char* what) const {
     const auto it = link_index.find(link_name);
@@ -189,9 +203,8 @@ Geometry link_geometry(const urdf::Collision& c, const std::filesystem::path& ur
   return g;
 }
 
-}  // namespace
-
-RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelParams& params) {
+// The URDF parsed, with the extra frames added to its XML as fixed joints like its own.
+urdf::ModelInterfaceSharedPtr parse_urdf(const std::filesystem::path& urdf, const RobotModelParams& params) {
   if (std::filesystem::exists(urdf)) io::check_file_size(urdf, params.limits);
   std::ifstream in(urdf);
   if (!in && std::filesystem::exists(urdf)) throw IoError(urdf.string(), "cannot be read");
@@ -223,14 +236,16 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
     if (!model || !model->getRoot()) throw InputError(urdf.string(), "", "is not a valid URDF with the extra frames");
   }
 
-  auto impl = std::make_shared<Impl>();
-  impl->name = model->getName();
-  impl->tree = KDL::Tree(model->getRoot()->name);
+  return model;
+}
+
+}  // namespace
+
+UrdfMimics RobotModel::Impl::add_links(const urdf::ModelInterface& model, const std::filesystem::path& urdf, const RobotModelParams& params) {
   // Depth-first from the root: parents before children, joints in that order. A mimic joint
   // is not in the configuration: its followed joint is resolved once all joints are known.
-  std::map<std::string, urdf::JointMimicSharedPtr> mimics;  // link -> the <mimic> of its joint
-  std::map<std::string, std::string> joint_link;              // joint -> its child link
-  std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack{{model->getRoot(), -1}};
+  UrdfMimics found;
+  std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack{{model.getRoot(), -1}};
   while (!stack.empty()) {
     const auto [l, parent] = stack.back();
     stack.pop_back();
@@ -250,10 +265,10 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
           if (link.axis.norm() < 1e-9) throw InputError(urdf.string(), "joint " + j->name, "has a zero axis");
           link.axis.normalize();
           link.prismatic = j->type == urdf::Joint::PRISMATIC;
-          joint_link[j->name] = l->name;
+          found.joint_link[j->name] = l->name;
           if (j->mimic) {  // fixed in KDL's tree: inverse() refuses chains through it
-            mimics[l->name] = j->mimic;
-            impl->mimic_joints.push_back(j->name);
+            found.mimics[l->name] = j->mimic;
+            mimic_joints.push_back(j->name);
             link.multiplier = j->mimic->multiplier;
             link.offset = j->mimic->offset;
             if (!std::isfinite(link.multiplier) || !std::isfinite(link.offset))
@@ -274,8 +289,8 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
             if (!(joint.lower <= joint.upper))
               throw InputError(urdf.string(), "joint " + j->name, "has a lower limit above its upper limit");
           }
-          link.joint = static_cast<int>(impl->joints.size());
-          impl->joints.push_back(joint);
+          link.joint = static_cast<int>(joints.size());
+          joints.push_back(joint);
           const KDL::Vector axis = F.M * KDL::Vector(link.axis.x(), link.axis.y(), link.axis.z());
           kdl_joint = KDL::Joint(j->name, F.p, axis, link.prismatic ? KDL::Joint::TransAxis : KDL::Joint::RotAxis);
           break;
@@ -283,70 +298,84 @@ RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelP
         default:
           throw InputError(urdf.string(), "joint " + j->name, "floating and planar joints are not supported");
       }
-      impl->tree.addSegment(KDL::Segment(l->name, kdl_joint, F), impl->links[static_cast<std::size_t>(parent)].name);
+      tree.addSegment(KDL::Segment(l->name, kdl_joint, F), links[static_cast<std::size_t>(parent)].name);
     }
     std::vector<urdf::CollisionSharedPtr> collisions = l->collision_array;
     if (collisions.empty() && l->collision) collisions.push_back(l->collision);
     for (const auto& c : collisions)
       if (c) link.geometries.push_back(link_geometry(*c, urdf, params, l->name));
-    const int index = static_cast<int>(impl->links.size());
-    impl->link_index[l->name] = index;
-    impl->link_names.push_back(l->name);
-    impl->links.push_back(std::move(link));
+    const int index = static_cast<int>(links.size());
+    link_index[l->name] = index;
+    link_names.push_back(l->name);
+    links.push_back(std::move(link));
     for (auto it = l->child_links.rbegin(); it != l->child_links.rend(); ++it) stack.emplace_back(*it, index);
   }
+  return found;
+}
 
+void RobotModel::Impl::resolve_mimics(const UrdfMimics& found, const std::filesystem::path& urdf) {
   // Each mimic joint follows a joint of the configuration, through any chain of mimics.
-  for (const auto& [name, mimic] : mimics) {
-    Link& link = impl->links[static_cast<std::size_t>(impl->link_index.at(name))];
-    std::set<std::string> seen{name};
+  for (const auto& [link_name, mimic] : found.mimics) {
+    Link& link = links[static_cast<std::size_t>(link_index.at(link_name))];
+    std::set<std::string> seen{link_name};
     std::string followed = mimic->joint_name;
     while (true) {
-      const auto child = joint_link.find(followed);
-      if (child == joint_link.end())
-        throw InputError(urdf.string(), "joint " + followed, "is mimicked (by the joint of link " + name + ") but is not a movable joint of the URDF");
+      const auto child = found.joint_link.find(followed);
+      if (child == found.joint_link.end())
+        throw InputError(urdf.string(), "joint " + followed, "is mimicked (by the joint of link " + link_name + ") but is not a movable joint of the URDF");
       if (!seen.insert(child->second).second)
         throw InputError(urdf.string(), "joint " + followed + " mimic", "the mimic chain loops");
-      const Link& target = impl->links[static_cast<std::size_t>(impl->link_index.at(child->second))];
+      const Link& target = links[static_cast<std::size_t>(link_index.at(child->second))];
       if (target.prismatic != link.prismatic)
         throw InputError(urdf.string(), "joint " + followed, "a prismatic and a revolute joint cannot mimic each other");
       if (target.joint >= 0) {
         link.mimic = target.joint;
         break;
       }
-      const auto& next = mimics.at(child->second);  // x = m1 (m2 y + o2) + o1
+      const auto& next = found.mimics.at(child->second);  // x = m1 (m2 y + o2) + o1
       link.offset += link.multiplier * next->offset;
       link.multiplier *= next->multiplier;
       followed = next->joint_name;
     }
   }
+}
 
+void RobotModel::Impl::choose_checked_pairs(const RobotModelParams& params) {
   // Rigid bodies (fixed joints) and the pairs of links that are checked for self-collision.
-  for (auto& link : impl->links)
-    link.body = link.parent >= 0 && link.joint < 0 && link.mimic < 0 ? impl->links[static_cast<std::size_t>(link.parent)].body
-                                                                     : static_cast<int>(&link - impl->links.data());
+  for (auto& link : links)
+    link.body = link.parent >= 0 && link.joint < 0 && link.mimic < 0 ? links[static_cast<std::size_t>(link.parent)].body
+                                                                     : static_cast<int>(&link - links.data());
   std::set<std::pair<int, int>> skip;
-  for (const auto& link : impl->links)
+  for (const auto& link : links)
     if (link.parent >= 0 && (link.joint >= 0 || link.mimic >= 0)) {
-      const int a = impl->links[static_cast<std::size_t>(link.parent)].body, b = link.body;
+      const int a = links[static_cast<std::size_t>(link.parent)].body, b = link.body;
       skip.insert({std::min(a, b), std::max(a, b)});  // bodies joined by one joint
     }
   std::set<std::pair<int, int>> disabled;
   for (std::size_t k = 0; k < params.disabled_collisions.size(); ++k) {
     const std::string field = "disabled_collisions[" + std::to_string(k) + "]";
     const auto& [a, b] = params.disabled_collisions[k];
-    const int i = impl->link(a, field.c_str()), j = impl->link(b, field.c_str());
+    const int i = link(a, field.c_str()), j = link(b, field.c_str());
     disabled.insert({std::min(i, j), std::max(i, j)});
   }
-  const int n = static_cast<int>(impl->links.size());
+  const int n = static_cast<int>(links.size());
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j) {
-      const Link &a = impl->links[static_cast<std::size_t>(i)], &b = impl->links[static_cast<std::size_t>(j)];
+      const Link &a = links[static_cast<std::size_t>(i)], &b = links[static_cast<std::size_t>(j)];
       if (a.geometries.empty() || b.geometries.empty() || a.body == b.body || disabled.count({i, j}) ||
           skip.count({std::min(a.body, b.body), std::max(a.body, b.body)}))
         continue;
-      impl->checked_pairs.emplace_back(i, j);
+      checked_pairs.emplace_back(i, j);
     }
+}
+
+RobotModel RobotModel::load(const std::filesystem::path& urdf, const RobotModelParams& params) {
+  const auto model = parse_urdf(urdf, params);
+  auto impl = std::make_shared<Impl>();
+  impl->name = model->getName();
+  impl->tree = KDL::Tree(model->getRoot()->name);
+  impl->resolve_mimics(impl->add_links(*model, urdf, params), urdf);
+  impl->choose_checked_pairs(params);
   RobotModel robot;
   robot.impl_ = std::move(impl);
   return robot;

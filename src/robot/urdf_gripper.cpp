@@ -72,24 +72,25 @@ constexpr int kGapSamples = UrdfGripper::kGapSamples;
 
 double gap(const FingerPoints& f) { return f.side[1].lo.x() - f.side[0].hi.x(); }
 
-}  // namespace
+// The finger links: hung by a joint from the hand's rigid body (off the tool's chain), and
+// below them; each with the index of its finger's root link.
+struct FingerTree {
+  std::map<std::string, int> group;  // finger link -> its finger root's index in roots
+  std::vector<std::string> roots;
+};
 
-std::optional<UrdfGripper> find_urdf_gripper(const RobotModel& robot, const std::string& tool_link,
-                                             const UrdfGripperParams& params, const std::string& source) {
-  if (!robot.has_link(tool_link)) throw InputError(source, "robot.tool_link", "the URDF has no link '" + tool_link + "'");
+FingerTree collect_fingers(const RobotModel& robot, const std::string& tool_link, const std::string& hand, const UrdfGripperParams& params,
+                           const std::string& source, UrdfGripper& g) {
   const std::vector<int> chain = robot.chain_joints(tool_link);
-  const std::string hand = body_head(robot, tool_link);
   const auto& joints = robot.joints();
   const auto named = [&](int j) {
     return params.finger_joints.empty() ||
            std::find(params.finger_joints.begin(), params.finger_joints.end(), joints[static_cast<std::size_t>(j)].name) !=
                params.finger_joints.end();
   };
-
-  // Finger links: hung by a joint from the hand's rigid body (off the tool's chain), and below them.
-  UrdfGripper g;
-  std::map<std::string, int> group;  // finger link -> its finger root's index in roots
-  std::vector<std::string> roots;
+  FingerTree tree;
+  auto& group = tree.group;
+  auto& roots = tree.roots;
   for (const std::string& link : robot.links()) {
     const std::string& parent = robot.parent_link(link);
     if (parent.empty()) continue;
@@ -111,13 +112,17 @@ std::optional<UrdfGripper> find_urdf_gripper(const RobotModel& robot, const std:
       throw InputError(source, "gripper.finger_joints",
                        "'" + name + "' is not a movable joint hanging from " + tool_link + "'s rigid body (" + hand + ")");
   }
-  if (g.finger_joints.empty()) return std::nullopt;
-  std::sort(g.finger_joints.begin(), g.finger_joints.end());
-  std::vector<std::vector<Vec3>> vertices;
-  for (const auto& link : g.finger_links) vertices.push_back(robot.collision_vertices(link));
+  return tree;
+}
 
-  // Which limit opens each joint: the one with the wider spread of the finger links across the
-  // closing line, the others at mid-range. The closing line: the largest motion of a finger root.
+// Which limit opens each joint: the one with the wider spread of the finger links across the
+// closing line, the others at mid-range; each finger link's side. The closing line (returned,
+// not normalized, outward for the +x side): the largest motion of a finger root.
+Vec3 open_and_sides(const RobotModel& robot, const std::string& tool_link, const FingerTree& tree,
+                    const std::vector<std::vector<Vec3>>& vertices, UrdfGripper& g) {
+  const auto& joints = robot.joints();
+  const auto& group = tree.group;
+  const auto& roots = tree.roots;
   const Eigen::VectorXd q_mid = [&] {
     Eigen::VectorXd q = robot.home();
     for (int j : g.finger_joints) q[j] = (joints[static_cast<std::size_t>(j)].lower + joints[static_cast<std::size_t>(j)].upper) / 2;
@@ -163,8 +168,16 @@ std::optional<UrdfGripper> find_urdf_gripper(const RobotModel& robot, const std:
     g.side.push_back((d.norm() > 1e-6 ? d.dot(closing) : open_centres[r].dot(closing)) >= 0 ? 1 : -1);
   }
 
-  // The tool frame against the fingers, fully open: the frame the fingers define (x the closing
-  // line, z from the hand's origin to the fingers, the origin between the fingertips) in the tool's.
+  return closing;
+}
+
+// The tool frame against the fingers, fully open: the frame the fingers define (x the closing
+// line, z from the hand's origin to the fingers, the origin between the fingertips) in the
+// tool's, checked; then the fingers' geometry and their gap from open to closed.
+void measure_fingers(const RobotModel& robot, const std::string& tool_link, const std::string& hand, Vec3 closing,
+                     const std::vector<std::vector<Vec3>>& vertices, const UrdfGripperParams& params, const std::string& source,
+                     UrdfGripper& g) {
+  const Eigen::VectorXd q_open = fingers_at(g, robot.home(), 0);
   if (closing.norm() < 1e-6)
     throw InputError(source, "gripper.finger_joints", "the finger joints below " + tool_link + " do not move the fingers apart");
   closing.normalize();
@@ -202,6 +215,22 @@ std::optional<UrdfGripper> find_urdf_gripper(const RobotModel& robot, const std:
     if (!(g.gaps[k] < g.gaps[k - 1]))
       throw InputError(source, "gripper.finger_joints", "the gap between the fingers below " + tool_link +
                                                             " does not shrink steadily from open to closed");
+}
+
+}  // namespace
+
+std::optional<UrdfGripper> find_urdf_gripper(const RobotModel& robot, const std::string& tool_link,
+                                             const UrdfGripperParams& params, const std::string& source) {
+  if (!robot.has_link(tool_link)) throw InputError(source, "robot.tool_link", "the URDF has no link '" + tool_link + "'");
+  const std::string hand = body_head(robot, tool_link);
+  UrdfGripper g;
+  const FingerTree tree = collect_fingers(robot, tool_link, hand, params, source, g);
+  if (g.finger_joints.empty()) return std::nullopt;
+  std::sort(g.finger_joints.begin(), g.finger_joints.end());
+  std::vector<std::vector<Vec3>> vertices;
+  for (const auto& link : g.finger_links) vertices.push_back(robot.collision_vertices(link));
+  const Vec3 closing = open_and_sides(robot, tool_link, tree, vertices, g);
+  measure_fingers(robot, tool_link, hand, closing, vertices, params, source, g);
   return g;
 }
 

@@ -6,10 +6,10 @@
 #include <algorithm>
 
 #include "binpick/geometry/industrial_parts.hpp"
+#include "binpick/harness/picking.hpp"
 #include "binpick/io/cell_config.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/sim/bin_physics.hpp"
-#include "binpick/sim/picking.hpp"
 #include "test_paths.hpp"
 
 namespace {
@@ -106,12 +106,12 @@ BENCHMARK(BM_PickFromPile)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterat
 // of 9 L-brackets, 4 per pile, so 4 piles; arg: threads (piles run one per thread).
 void BM_CollectTrials(benchmark::State& state) {
   const auto cell = default_cell();
-  sim::GraspTrialParams params;
+  harness::GraspTrialParams params;
   params.trials = 16;
   params.count = 9;
   params.max_trials_per_pile = 4;
   params.num_threads = static_cast<int>(state.range(0));
-  for (auto _ : state) benchmark::DoNotOptimize(sim::collect_grasp_trials(cell, params));
+  for (auto _ : state) benchmark::DoNotOptimize(harness::collect_grasp_trials(cell, params));
   state.counters["s_per_trial"] =
       benchmark::Counter(params.trials, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }

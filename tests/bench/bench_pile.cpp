@@ -14,11 +14,11 @@
 #include <limits>
 #include <map>
 
+#include "binpick/harness/picking.hpp"
+#include "binpick/harness/sequence.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/sim/picking.hpp"
-#include "binpick/sim/sequence.hpp"
 #include "test_paths.hpp"
 
 namespace {
@@ -44,10 +44,10 @@ const Pile& pile(int part) {
   p.cell.object.part = kParts[part];
   const auto dir = std::filesystem::path(BINPICK_BENCH_DIR) / ("pile_" + p.cell.object.part);
   if (!std::filesystem::exists(dir / "sequence.json")) {
-    sim::SequenceParams params;
+    harness::SequenceParams params;
     params.count = 20;
     params.picks = 0;
-    sim::simulate_sequence(p.cell, params, dir);
+    harness::simulate_sequence(p.cell, params, dir);
   }
   const auto info = io::load_sequence_info(dir / "sequence.json");
   const auto truth = io::load_frame_truth(dir / info.frames.front());
@@ -97,13 +97,13 @@ BENCHMARK(BM_RecognizePile)
 // simulated trials. Args: part, threads.
 void BM_PickingLoop(benchmark::State& state) {
   const Pile& p = pile(static_cast<int>(state.range(0)));
-  sim::PickingRunParams params;
+  harness::PickingRunParams params;
   params.count = 20;
   params.seed = 101;
   params.num_threads = static_cast<int>(state.range(1));
-  sim::PickingRunResult run;
+  harness::PickingRunResult run;
   for (auto _ : state)
-    run = sim::run_picking(p.cell, p.views, planning::SweptVolumeDiscriminator::load(test::kDataDir / "models" / "part_agnostic.json"), params);
+    run = harness::run_picking(p.cell, p.views, planning::SweptVolumeDiscriminator::load(test::kDataDir / "models" / "part_agnostic.json"), params);
   double view = 0, recognition = 0, selection = 0;
   for (const auto& s : run.steps)
     if (s.object_id >= 0) view += s.view_seconds, recognition += s.recognition_seconds, selection += s.selection_seconds;

@@ -2,11 +2,11 @@
 // Run: build/tests/bench/bench_recognition --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include "binpick/eval/pcl_reference_estimator.hpp"
 #include "binpick/io/cell_config.hpp"
-#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/perception/cvfh_crh_icp_estimator.hpp"
-#include "binpick/eval/pcl_reference_estimator.hpp"
+#include "binpick/pipeline/cell.hpp"
 #include "test_paths.hpp"
 
 namespace {

@@ -3,11 +3,7 @@
 
 A body is counted from its opening brace to its closing one (the lines between them), lambdas
 and local classes included in the function that holds them. Comments and string literals are
-blanked first, so their braces do not count. Usage: function_length.py SOURCE_DIR [LIMIT [WAITING]]
-
-WAITING: a file of `path lines` lines, the bodies still to be broken up: each path may hold
-one body over LIMIT, of at most `lines`. A body over LIMIT elsewhere, one longer than its
-line allows, or a listed path with none over LIMIT (take it off the list) fails.
+blanked first, so their braces do not count. Usage: function_length.py SOURCE_DIR [LIMIT]
 """
 import pathlib
 import re
@@ -93,32 +89,18 @@ def long_bodies(path, limit):
 def main():
     root = pathlib.Path(sys.argv[1])
     limit = int(sys.argv[2]) if len(sys.argv) > 2 else 80
-    waiting = {}
-    if len(sys.argv) > 3:
-        for entry in pathlib.Path(sys.argv[3]).read_text().splitlines():
-            if entry.strip() and not entry.startswith("#"):
-                path, lines = entry.split()
-                waiting[path] = int(lines)
-    failures, seen = [], set()
+    failures = []
     for folder in FOLDERS:
         for path in sorted((root / folder).rglob("*")):
             if path.suffix in (".cpp", ".hpp", ".h", ".cc") and path.is_file():
                 name = str(path.relative_to(root))
-                bodies = long_bodies(path, limit)
-                for line, body, signature in bodies:
-                    allowed = waiting.get(name)
-                    if allowed is not None and len(bodies) == 1 and body <= allowed:
-                        seen.add(name)
-                        continue
-                    failures.append(f"{name}:{line}: {body} lines: {signature}")
-    failures += [f"{name}: listed as waiting, but has no body over {limit} lines: take it off the list"
-                 for name in sorted(waiting.keys() - seen)]
+                failures += [f"{name}:{line}: {body} lines: {signature}" for line, body, signature in long_bodies(path, limit)]
     for f in failures:
         print(f)
     if failures:
         print(f"{len(failures)} function bodies over {limit} lines: break them into named steps")
         return 1
-    print(f"no function body over {limit} lines in {', '.join(FOLDERS)}" + (f" but the {len(waiting)} waiting" if waiting else ""))
+    print(f"no function body over {limit} lines in {', '.join(FOLDERS)}")
     return 0
 
 

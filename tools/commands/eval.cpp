@@ -3,8 +3,8 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
-#include "binpick/io/sequence_io.hpp"
 #include "binpick/eval/sequence_evaluation.hpp"
+#include "binpick/io/sequence_io.hpp"
 #include "commands.hpp"
 
 namespace binpick::cli {
@@ -78,7 +78,7 @@ Command add_eval(CLI::App& app) {
       ->check(CLI::IsMember({"full", "incremental"}));
   cmd->add_option("--pipeline", o->pipeline,
                   "binpick: CvfhCrhIcpEstimator; pcl: the reference built of PCL's classes (CVFH, CRH, PCL ICP, "
-                  "GlobalHypothesesVerification; Euclidean segments unless --segmenter)")
+                  "PapazovHV; Euclidean segments unless --segmenter)")
       ->check(CLI::IsMember({"binpick", "pcl"}));
   add_segmenter_option(cmd, o->segmenter);
   add_hypotheses_option(cmd, o->hypotheses);

@@ -3,8 +3,8 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/harness/picking.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/sim/picking.hpp"
 #include "commands.hpp"
 
 namespace binpick::cli {
@@ -30,7 +30,7 @@ int run_run(const RunOptions& o) {
   const auto cell = load_cell(o.cell);
   auto model = load_model(o.model, cell);
   const auto views = load_or_build_views(cell, o.views, o.threads);
-  sim::PickingRunParams params;
+  harness::PickingRunParams params;
   params.count = o.count;
   params.seed = o.seed;
   params.planned_views = !o.fixed_view && cell.robot.has_value();
@@ -39,7 +39,7 @@ int run_run(const RunOptions& o) {
   params.segmenter = o.segmenter;
   params.num_threads = o.threads;
   params.progress = progress;
-  const auto r = sim::run_picking(cell, views, std::move(model), params);
+  const auto r = harness::run_picking(cell, views, std::move(model), params);
   double view = 0, recognition = 0, selection = 0, trial = 0;
   for (const auto& s : r.steps) view += s.view_seconds, recognition += s.recognition_seconds, selection += s.selection_seconds, trial += s.trial_seconds;
   const double n = static_cast<double>(std::max<std::size_t>(1, r.steps.size()));
@@ -53,7 +53,7 @@ int run_run(const RunOptions& o) {
               r.stop.c_str(),
               view / n, recognition / n, selection / n, trial / n, static_cast<double>(r.peak_resident_bytes) / (1 << 20),
               r.bins_emptied, r.piles, fallbacks);
-  if (o.out) sim::save_picking_run(r, o.no_model ? "baseline" : "discriminator " + o.model->string(), *o.out);
+  if (o.out) harness::save_picking_run(r, o.no_model ? "baseline" : "discriminator " + o.model->string(), *o.out);
   return 0;
 }
 

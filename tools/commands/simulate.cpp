@@ -2,8 +2,8 @@
 #include <iostream>
 
 #include "binpick/error.hpp"
+#include "binpick/harness/sequence.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
-#include "binpick/sim/sequence.hpp"
 #include "commands.hpp"
 
 namespace binpick::cli {
@@ -33,7 +33,7 @@ int run_simulate(const SimulateOptions& o) {
     cell.object.mesh = fs::absolute(*o.object);
     cell.object.scale = o.object_scale;
   }
-  sim::SequenceParams params;
+  harness::SequenceParams params;
   params.count = o.count;
   params.picks = o.picks;
   params.captures = o.captures;
@@ -44,7 +44,7 @@ int run_simulate(const SimulateOptions& o) {
   params.view_oracle = o.view_oracle;
   params.num_threads = o.threads;
   params.progress = progress;
-  const auto result = sim::simulate_sequence(cell, params, o.out);
+  const auto result = harness::simulate_sequence(cell, params, o.out);
   std::cout << "wrote " << result.frames << " frames to " << result.folder.string() << " (" << result.picks_held << "/"
             << o.picks << " picks held)\n";
   return 0;

@@ -7,11 +7,11 @@
 #include <utility>
 
 #include "binpick/error.hpp"
-#include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/eval/curve_picture.hpp"
 #include "binpick/eval/discriminator_evaluation.hpp"
+#include "binpick/harness/picking.hpp"
+#include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
-#include "binpick/sim/picking.hpp"
 #include "commands.hpp"
 
 namespace binpick::cli {
@@ -60,7 +60,7 @@ void collect_trials(const pipeline::Cell& cell, const TrainOptions& o, const fs:
         throw InputError(file.string(), "--seed", "already holds the trials of seed " + std::to_string(o.seed) +
                                                       ": collect with another seed, or train on the file with --no-simulation");
   }
-  sim::GraspTrialParams params;
+  harness::GraspTrialParams params;
   params.trials = o.trials;
   params.count = o.count;
   params.seed = o.seed;
@@ -71,7 +71,7 @@ void collect_trials(const pipeline::Cell& cell, const TrainOptions& o, const fs:
   }
   params.num_threads = o.threads;
   params.progress = progress;
-  sim::collect_grasp_trials(cell, params, [&](const planning::TrainingSample& s) { planning::append_training_set(file, {s}); });
+  harness::collect_grasp_trials(cell, params, [&](const planning::TrainingSample& s) { planning::append_training_set(file, {s}); });
 }
 
 // The classifier: the one named, or (`best`) the kind with the higher cross-validated ROC AUC.
@@ -123,13 +123,13 @@ void learning_curve(const std::vector<planning::TrainingSample>& samples, const 
 
 void loop_curve(const pipeline::Cell& cell, const std::vector<planning::TrainingSample>& samples, const planning::DiscriminatorParams& params,
                 const TrainOptions& o) {
-  sim::LoopCurveParams loop;
+  harness::LoopCurveParams loop;
   loop.seeds = o.loop_seeds;
   loop.classifier = params;
   loop.segmenter = o.segmenter;
   loop.num_threads = o.threads;
   loop.progress = progress;
-  const auto curve = sim::closed_loop_learning_curve(cell, load_or_build_views(cell, o.views, o.threads), samples, loop);
+  const auto curve = harness::closed_loop_learning_curve(cell, load_or_build_views(cell, o.views, o.threads), samples, loop);
   std::vector<eval::LearningCurvePoint> points;
   for (const auto& p : curve.points) {
     std::printf("closed loop: %4d trials: %d/%d picks held (%.3f); baseline %d/%d (%.3f)\n", p.trials, p.successes, p.picks,

@@ -12,8 +12,8 @@
 #include <optional>
 #include <vector>
 
-#include "binpick/perception/incremental_recognizer.hpp"
 #include "binpick/eval/pcl_reference_estimator.hpp"
+#include "binpick/perception/incremental_recognizer.hpp"
 
 namespace binpick::eval {
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -77,6 +78,98 @@ class MergeVoxelGrid {
   std::vector<std::uint8_t> cells_;
 };
 
+constexpr std::size_t kMergeChunk = 4096;  // points a parallel task counts
+constexpr double kHiddenShare = 0.9;       // of a segment's points hidden from the current capture: unseen, not changed
+
+inline double min_distance_at(const MergeParams& params, const std::optional<Eigen::Vector3f>& sensor_world, const Eigen::Vector3f& p) {
+  const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
+  return params.min_distance + params.range_coefficient * range2;
+}
+
+// Algorithm 1, lines 1-8: for each current point p_j (the paper's "1:m" is a typo for 1:n),
+// the nearest previous point (kd-tree built once) and its segment t; near(t) or far(t).
+// Points in directions the previous capture did not measure are not counted (ViewCoverage).
+// The queries run in parallel chunks, each counting its own points; `source` gets the
+// segment of each near point.
+template <class Points>
+std::vector<std::vector<SegmentChange>> count_near_and_far(const Points& previous_points, const std::vector<int>& previous_labels,
+                                                           const Points& current_points, const MergeParams& params,
+                                                           const std::optional<Eigen::Vector3f>& sensor_world,
+                                                           const ViewCoverage* previous_view, std::size_t segments, std::vector<int>& source) {
+  const NearestNeighbors previous(previous_points, params.num_threads);
+  const std::size_t chunks = (current_points.size() + kMergeChunk - 1) / kMergeChunk;
+  std::vector<std::vector<SegmentChange>> counts(chunks, std::vector<SegmentChange>(segments));
+  binpick::detail::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
+    const std::size_t end = std::min(current_points.size(), (static_cast<std::size_t>(c) + 1) * kMergeChunk);
+    auto& count = counts[static_cast<std::size_t>(c)];
+    // The previous query's hit starts each search: in scan order it is near (exact all the same).
+    NearestNeighbors::Hit hit{previous.size(), 0.0f, Eigen::Vector3f::Zero()};
+    for (std::size_t j = static_cast<std::size_t>(c) * kMergeChunk; j < end; ++j) {
+      const Eigen::Vector3f p = position_of(current_points[j]);
+      if (!p.allFinite() || (previous_view && !previous_view->observed(p))) continue;
+      hit = previous.nearest(p, hit, std::numeric_limits<float>::infinity());
+      const int t = previous_labels[hit.index];
+      if (t < 0) continue;
+      const double min_distance = min_distance_at(params, sensor_world, p);
+      const bool near = hit.squared_distance < min_distance * min_distance;
+      ++(near ? count[static_cast<std::size_t>(t)].near : count[static_cast<std::size_t>(t)].far);
+      if (near) source[j] = t;
+    }
+  });
+  return counts;
+}
+
+// Beyond the paper: previous points the current capture sees through are far too; those it
+// could not see are counted as hidden.
+template <class Points>
+std::vector<std::vector<SegmentChange>> count_seen_through(const Points& previous_points, const std::vector<int>& previous_labels,
+                                                           const MergeParams& params, const std::optional<Eigen::Vector3f>& sensor_world,
+                                                           const ViewCoverage& current_view, std::size_t segments) {
+  const std::size_t chunks = (previous_points.size() + kMergeChunk - 1) / kMergeChunk;
+  std::vector<std::vector<SegmentChange>> counts(chunks, std::vector<SegmentChange>(segments));
+  binpick::detail::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
+    const std::size_t end = std::min(previous_points.size(), (static_cast<std::size_t>(c) + 1) * kMergeChunk);
+    auto& count = counts[static_cast<std::size_t>(c)];
+    for (std::size_t i = static_cast<std::size_t>(c) * kMergeChunk; i < end; ++i) {
+      const Eigen::Vector3f p = position_of(previous_points[i]);
+      if (previous_labels[i] < 0) continue;
+      const auto tolerance = static_cast<float>(min_distance_at(params, sensor_world, p));
+      auto& segment = count[static_cast<std::size_t>(previous_labels[i])];
+      ++segment.points;
+      if (current_view.seen_through(p, tolerance))
+        ++segment.far;
+      else if (current_view.hidden(p, tolerance))
+        ++segment.hidden;
+    }
+  });
+  return counts;
+}
+
+// Lines 9-13: the points of the merged segments appended to the result. A merged point is
+// kept only where the current cloud has no point in its voxel or the 26 around it (what is
+// seen now needs no old copy: merging fills what is not seen), and one per voxel, so that
+// repeated merging stays bounded.
+template <class Points, class Result>
+void append_merged_points(const Points& previous_points, const std::vector<int>& previous_labels, const Points& current_points,
+                          double voxel_size, Result& result) {
+  std::vector<std::size_t> candidates;
+  candidates.reserve(previous_points.size());
+  for (std::size_t i = 0; i < previous_points.size(); ++i)
+    if (previous_labels[i] >= 0 && result.segments[static_cast<std::size_t>(previous_labels[i])].merged)
+      candidates.push_back(i);
+  if (candidates.empty()) return;
+  MergeVoxelGrid grid(previous_points, candidates, voxel_size);
+  for (const auto& q : current_points) {
+    const Eigen::Vector3f p = position_of(q);
+    if (p.allFinite()) grid.mark_seen(p);
+  }
+  for (std::size_t i : candidates) {
+    if (!grid.claim_unseen(position_of(previous_points[i]))) continue;
+    result.points.push_back(previous_points[i]);
+    result.source.push_back(previous_labels[i]);
+  }
+}
+
 }  // namespace detail
 
 template <class Points, EnableIfPoints<Points>>
@@ -101,53 +194,12 @@ BasicMergeResult<typename Points::value_type> merge_unchanged_segments(
   for (int t = 0; t < segments; ++t) result.segments.push_back({t});
   if (previous_points.empty()) return result;
 
-  // Algorithm 1, lines 1-8: for each current point p_j (the paper's "1:m" is a typo for 1:n),
-  // the nearest previous point (kd-tree built once) and its segment t; near(t) or far(t).
-  // Points in directions the previous capture did not measure are not counted (ViewCoverage).
-  // The queries run in parallel chunks, each counting its own points.
-  const NearestNeighbors previous(previous_points, params.num_threads);
-  constexpr std::size_t kChunk = 4096;
-  constexpr double kHiddenShare = 0.9;  // of a segment's points hidden from the current capture: unseen, not changed
-  const std::size_t chunks = (current_points.size() + kChunk - 1) / kChunk;
-  std::vector<std::vector<SegmentChange>> counts(chunks, std::vector<SegmentChange>(result.segments.size()));
-  binpick::detail::parallel_for(static_cast<int>(chunks), params.num_threads, [&](int c) {
-    const std::size_t end = std::min(current_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
-    auto& count = counts[static_cast<std::size_t>(c)];
-    // The previous query's hit starts each search: in scan order it is near (exact all the same).
-    NearestNeighbors::Hit hit{previous.size(), 0.0f, Eigen::Vector3f::Zero()};
-    for (std::size_t j = static_cast<std::size_t>(c) * kChunk; j < end; ++j) {
-      const Eigen::Vector3f p = position_of(current_points[j]);
-      if (!p.allFinite() || (previous_view && !previous_view->observed(p))) continue;
-      hit = previous.nearest(p, hit, std::numeric_limits<float>::infinity());
-      const int t = previous_labels[hit.index];
-      if (t < 0) continue;
-      const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
-      const double min_distance = params.min_distance + params.range_coefficient * range2;
-      const bool near = hit.squared_distance < min_distance * min_distance;
-      ++(near ? count[static_cast<std::size_t>(t)].near : count[static_cast<std::size_t>(t)].far);
-      if (near) result.source[j] = t;
-    }
-  });
-  // Beyond the paper: previous points the current capture sees through are far too.
+  const auto n = result.segments.size();
+  auto counts = detail::count_near_and_far(previous_points, previous_labels, current_points, params, sensor_world, previous_view, n,
+                                           result.source);
   if (current_view) {
-    const std::size_t previous_chunks = (previous_points.size() + kChunk - 1) / kChunk;
-    counts.resize(chunks + previous_chunks, std::vector<SegmentChange>(result.segments.size()));
-    binpick::detail::parallel_for(static_cast<int>(previous_chunks), params.num_threads, [&](int c) {
-      const std::size_t end = std::min(previous_points.size(), (static_cast<std::size_t>(c) + 1) * kChunk);
-      auto& count = counts[chunks + static_cast<std::size_t>(c)];
-      for (std::size_t i = static_cast<std::size_t>(c) * kChunk; i < end; ++i) {
-        const Eigen::Vector3f p = position_of(previous_points[i]);
-        if (previous_labels[i] < 0) continue;
-        const double range2 = sensor_world ? (p - *sensor_world).squaredNorm() : 0.0;
-        const auto tolerance = static_cast<float>(params.min_distance + params.range_coefficient * range2);
-        auto& segment = count[static_cast<std::size_t>(previous_labels[i])];
-        ++segment.points;
-        if (current_view->seen_through(p, tolerance))
-          ++segment.far;
-        else if (current_view->hidden(p, tolerance))
-          ++segment.hidden;
-      }
-    });
+    auto seen = detail::count_seen_through(previous_points, previous_labels, params, sensor_world, *current_view, n);
+    counts.insert(counts.end(), seen.begin(), seen.end());
   }
   for (const auto& count : counts)
     for (std::size_t t = 0; t < count.size(); ++t) {
@@ -156,31 +208,13 @@ BasicMergeResult<typename Points::value_type> merge_unchanged_segments(
       result.segments[t].points += count[t].points;
       result.segments[t].hidden += count[t].hidden;
     }
-
   // Lines 9-13: merge every previous segment with far/near < Threshold (near = 0: not merged,
   // unless the current capture could not see it, see above).
-  // A merged point is kept only where the current cloud has no point in its voxel or the 26
-  // around it (what is seen now needs no old copy: merging fills what is not seen), and one
-  // per voxel, so that repeated merging stays bounded.
   for (auto& t : result.segments)
     t.merged = t.near > 0 ? static_cast<double>(t.far) < params.threshold * static_cast<double>(t.near)
-                          : t.far == 0 && t.points > 0 && static_cast<double>(t.hidden) >= kHiddenShare * static_cast<double>(t.points);
-  std::vector<std::size_t> candidates;
-  candidates.reserve(previous_points.size());
-  for (std::size_t i = 0; i < previous_points.size(); ++i)
-    if (previous_labels[i] >= 0 && result.segments[static_cast<std::size_t>(previous_labels[i])].merged)
-      candidates.push_back(i);
-  if (candidates.empty()) return result;
-  detail::MergeVoxelGrid grid(previous_points, candidates, params.voxel_size);
-  for (const auto& q : current_points) {
-    const Eigen::Vector3f p = position_of(q);
-    if (p.allFinite()) grid.mark_seen(p);
-  }
-  for (std::size_t i : candidates) {
-    if (!grid.claim_unseen(position_of(previous_points[i]))) continue;
-    result.points.push_back(previous_points[i]);
-    result.source.push_back(previous_labels[i]);
-  }
+                          : t.far == 0 && t.points > 0 &&
+                                static_cast<double>(t.hidden) >= detail::kHiddenShare * static_cast<double>(t.points);
+  detail::append_merged_points(previous_points, previous_labels, current_points, params.voxel_size, result);
   return result;
 }
 

@@ -53,7 +53,7 @@ class Picker {
   PickStepResult step(const std::vector<Eigen::Vector3f>& points_camera, const Pose& T_world_camera,
                       const std::vector<int>& picked = {});
 
-  /// The phases of step(), for a caller with fallbacks of its own (sim::run_picking): each
+  /// The phases of step(), for a caller with fallbacks of its own (harness::run_picking): each
   /// fills its part of `r` and adds its time.
   /// Recognition of a capture into the state and the occupancy map; `fresh`: in full, as at
   /// a first step (a look from another view), the state's objects replaced.

@@ -1,4 +1,4 @@
-#include "binpick/sim/picking.hpp"
+#include "binpick/harness/picking.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -12,18 +12,21 @@
 #include <malloc.h>
 #endif
 
+#include "binpick/detail/parallel.hpp"
 #include "binpick/error.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/pipeline/picker.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "binpick/sim/bin_physics.hpp"
+#include "binpick/sim/cell_scene.hpp"
 #include "internal/json.hpp"
-#include "binpick/detail/parallel.hpp"
 #include "internal/random.hpp"
-#include "cell_scene.hpp"
 
-namespace binpick::sim {
+namespace binpick::harness {
+
+using sim::BinPhysics;
+using sim::ObjectState;
 namespace {
 
 
@@ -106,7 +109,7 @@ namespace {
 // What the trials of one pile need and do not share with other threads.
 struct TrialCell {
   TrialCell(const pipeline::Cell& cell, const geometry::ObjectModel& object, bool noise)
-      : physics(cell.bin, cell.table, object, detail::physics_params(cell)),
+      : physics(cell.bin, cell.table, object, sim::physics_params(cell)),
         camera(make_camera(cell, noise, 1)),
         selector(pipeline::grasp_selector(cell, std::nullopt, 1)) {}
   BinPhysics physics;
@@ -146,7 +149,7 @@ PileTrials pile_trials(const pipeline::Cell& cell, const GraspTrialParams& param
                Eigen::AngleAxisd(o->T_world_object.linear().transpose() * f.T_world_object.linear()).angle() < 2 * M_PI / 180;
       });
     };
-    const auto depth = own.camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), cell.sensor.T_world_camera,
+    const auto depth = own.camera.render(sim::cell_scene(cell, object.mesh, physics.objects()), cell.sensor.T_world_camera,
                                          internal::Rng(pile_seed, static_cast<std::uint64_t>(trial) + 1).next());
     const auto scene = pipeline::grasp_scene(to_world(depth.points, cell.sensor.T_world_camera), cell);
     auto candidates = own.selector.candidates(objects, grasps, model_points, scene);
@@ -371,7 +374,7 @@ struct ClosedLoop {
     s.view_seconds = seconds_since(t0);
     // The simulated capture stands for the sensor: its rendering is not timed as vision.
     const auto capture = [&](const Pose& T_view, std::uint64_t stream) {
-      return camera.render(detail::cell_scene(cell, object.mesh, physics.objects()), T_view,
+      return camera.render(sim::cell_scene(cell, object.mesh, physics.objects()), T_view,
                            internal::Rng(seed, static_cast<std::uint64_t>(step) + 1).next() + stream).points;
     };
     pipeline::PickStepResult r = recognize_and_choose(capture, T_world_camera, s);
@@ -392,7 +395,7 @@ struct ClosedLoop {
   void run_pile(int pile, PickingRunResult& run) {
     const std::uint64_t seed = params.seed + static_cast<std::uint64_t>(pile);
     picker.reset();
-    BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));
+    BinPhysics physics(cell.bin, cell.table, object, sim::physics_params(cell));
     if (params.placed.empty())
       physics.drop(params.count, seed);
     else
@@ -540,4 +543,4 @@ void save_picking_run(const PickingRunResult& r, const std::string& policy, cons
   internal::write_json_file(j, path);
 }
 
-}  // namespace binpick::sim
+}  // namespace binpick::harness

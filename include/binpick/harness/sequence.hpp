@@ -9,9 +9,8 @@
 #include <string>
 
 #include "binpick/pipeline/cell.hpp"
-#include "binpick/sim/bin_physics.hpp"
 
-namespace binpick::sim {
+namespace binpick::harness {
 
 struct SequenceParams {
   int count = 9;            ///< objects dropped into the bin
@@ -51,4 +50,4 @@ struct SequenceResult {
 SequenceResult simulate_sequence(const pipeline::Cell& cell, const SequenceParams& params,
                                  const std::filesystem::path& out_dir);
 
-}  // namespace binpick::sim
+}  // namespace binpick::harness

@@ -13,7 +13,7 @@
 #include "binpick/planning/view_planner.hpp"
 #include "binpick/render/depth_camera.hpp"
 
-namespace binpick::sim::detail {
+namespace binpick::harness::detail {
 
 class PlannedViews {
  public:
@@ -53,4 +53,4 @@ class PlannedViews {
   const Pose& chosen() const;
 };
 
-}  // namespace binpick::sim::detail
+}  // namespace binpick::harness::detail

@@ -1,4 +1,4 @@
-#include "binpick/sim/sequence.hpp"
+#include "binpick/harness/sequence.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -9,16 +9,19 @@
 
 #include "binpick/error.hpp"
 #include "binpick/io/atomic_file.hpp"
-#include "binpick/pipeline/cell.hpp"
 #include "binpick/io/mesh_io.hpp"
 #include "binpick/io/pcd_io.hpp"
 #include "binpick/io/sequence_io.hpp"
+#include "binpick/pipeline/cell.hpp"
+#include "binpick/sim/cell_scene.hpp"
 #include "binpick/version.hpp"
 #include "internal/random.hpp"
-#include "cell_scene.hpp"
 #include "planned_views.hpp"
 
-namespace binpick::sim {
+namespace binpick::harness {
+
+using sim::BinPhysics;
+using sim::ObjectState;
 namespace {
 
 namespace fs = std::filesystem;
@@ -129,7 +132,7 @@ struct Recorder {
       truth.pick_touched.clear();
     }
     const auto objects = physics.objects();
-    const auto scene = detail::cell_scene(cell, object.mesh, objects);
+    const auto scene = sim::cell_scene(cell, object.mesh, objects);
     const std::uint64_t noise_seed = internal::Rng(params.seed, static_cast<std::uint64_t>(frame) + 1).next();
     const auto capture_from = [&](const Pose& T) { return camera.render(scene, T, noise_seed); };
     const Pose T_world_camera = planned ? planned->next_view() : cell.sensor.T_world_camera;
@@ -219,7 +222,7 @@ SequenceResult simulate_sequence(const pipeline::Cell& cell, const SequenceParam
   check_sequence_params(params, out_dir);
   const int frames = (params.picks + 1) * params.captures;
   const geometry::ObjectModel object = io::load_object_model(cell.object, cell.limits);
-  BinPhysics physics(cell.bin, cell.table, object, detail::physics_params(cell));  // the cell's gripper
+  BinPhysics physics(cell.bin, cell.table, object, sim::physics_params(cell));  // the cell's gripper
   if (params.count > physics.capacity())
     throw InputError(cell.source.string(), "bin.inner_size",
                      std::to_string(params.count) + " objects do not fit the bin (capacity " +
@@ -265,4 +268,4 @@ SequenceResult simulate_sequence(const pipeline::Cell& cell, const SequenceParam
   return result;
 }
 
-}  // namespace binpick::sim
+}  // namespace binpick::harness

@@ -7,7 +7,7 @@
 #include "binpick/pipeline/view_planning.hpp"
 #include "binpick/planning/reveal_prediction.hpp"
 
-namespace binpick::sim::detail {
+namespace binpick::harness::detail {
 namespace {
 
 perception::CvfhCrhIcpEstimator cell_estimator(const pipeline::Cell& cell, int threads) {
@@ -100,4 +100,4 @@ void PlannedViews::picked(const Pose& T_world_object) {
   if (nearest >= 0) recognizer_.forget(memory_, nearest);
 }
 
-}  // namespace binpick::sim::detail
+}  // namespace binpick::harness::detail

@@ -17,7 +17,7 @@
 #include "binpick/perception/view_database.hpp"
 #include "binpick/planning/swept_volume_discriminator.hpp"
 
-namespace binpick::sim {
+namespace binpick::harness {
 
 struct GraspTrialParams {
   int trials = 100;             ///< labelled trials to collect (the first, in pile order) ...
@@ -165,4 +165,4 @@ LoopCurve closed_loop_learning_curve(const pipeline::Cell& cell, const perceptio
 /// RUN.json: the totals and every step's choice, outcome and timings (atomically).
 void save_picking_run(const PickingRunResult& run, const std::string& policy, const std::filesystem::path& path);
 
-}  // namespace binpick::sim
+}  // namespace binpick::harness
