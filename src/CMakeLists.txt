@@ -6,7 +6,7 @@
 #                  OpenCV, Embree, urdfdom, KDL, FCL, OctoMap, zlib); needs binpick::io
 #   binpick::eval  evaluation against ground truth and the PCL reference recognition
 #                  (PCL recognition and registration); needs binpick::core
-#   binpick::sim   the simulated cell (MuJoCo); needs binpick::eval
+#   binpick::sim   the simulated cell (MuJoCo) and the experiments in it; needs binpick::core
 # binpick::binpick is binpick::core (the name earlier releases had). Every public header
 # needs Eigen and the standard library only.
 
@@ -135,7 +135,7 @@ install(TARGETS binpick_eval EXPORT binpickEvalTargets ARCHIVE DESTINATION ${CMA
 # binpick::sim: the simulated bin cell (MuJoCo) and the experiments run in it. Two modules:
 # sim, the world (piles, picks, pushes; the scene the sensor sees), below harness (grasp
 # trials, recorded sequences, the closed picking loop and its learning curve), which runs the
-# pipeline and the evaluation in that world.
+# pipeline in that world.
 if(BINPICK_WITH_SIM)
   binpick_library(binpick_sim sim
     sim/bin_physics.cpp
@@ -144,6 +144,6 @@ if(BINPICK_WITH_SIM)
     harness/planned_views.cpp
     harness/sequence.cpp
   )
-  target_link_libraries(binpick_sim PUBLIC binpick_eval PRIVATE mujoco::mujoco nlohmann_json::nlohmann_json)
+  target_link_libraries(binpick_sim PUBLIC binpick_core PRIVATE mujoco::mujoco nlohmann_json::nlohmann_json)
   install(TARGETS binpick_sim EXPORT binpickSimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()

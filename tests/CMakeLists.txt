@@ -34,7 +34,7 @@ binpick_add_test(test_grasping binpick::eval nlohmann_json::nlohmann_json opencv
 target_compile_options(test_estimator PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
 if(BINPICK_WITH_SIM)
   binpick_add_test(test_sim binpick::sim nlohmann_json::nlohmann_json)
-  binpick_add_test(test_sequence binpick::sim)
+  binpick_add_test(test_sequence binpick::sim binpick::eval)
   binpick_add_test(test_cli nlohmann_json::nlohmann_json)
   target_compile_definitions(test_cli PRIVATE BINPICK_CLI="$<TARGET_FILE:binpick_cli>")
   add_dependencies(test_cli binpick_cli)
