@@ -5,6 +5,7 @@
 /// writer, their key lists, the Params' validate() and the cell reference (docs/cell.md) are
 /// all derived from it, so a new parameter is one member and one schema line.
 
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -93,6 +94,11 @@ class ParamSchema {
     return push(described(std::move(name), ParamInfo::Kind::Integer, std::move(doc)),
                 [m](const P& p) -> ParamValue { return static_cast<long long>(p.*m); },
                 [m](P& p, const ParamValue& v) { p.*m = static_cast<int>(std::get<long long>(v)); });
+  }
+  ParamInfo& add(std::string name, std::uint64_t P::*m, std::string doc) {
+    return push(described(std::move(name), ParamInfo::Kind::Integer, std::move(doc)),
+                [m](const P& p) -> ParamValue { return static_cast<long long>(p.*m); },
+                [m](P& p, const ParamValue& v) { p.*m = static_cast<std::uint64_t>(std::get<long long>(v)); });
   }
   /// An enum by its names.
   template <class E>

@@ -2,6 +2,21 @@
 
 namespace binpick::geometry {
 
+const ParamSchema<Intrinsics>& Intrinsics::schema() {
+  static const auto schema = [] {
+    using P = Intrinsics;
+    ParamSchema<P> s;
+    s.add("width", &P::width, "[px] image width").within(1, 8192);
+    s.add("height", &P::height, "[px] image height").within(1, 8192);
+    s.add("fx", &P::fx, "[px] focal length along x").above(0);
+    s.add("fy", &P::fy, "[px] focal length along y").above(0);
+    s.add("cx", &P::cx, "[px] principal point, x");
+    s.add("cy", &P::cy, "[px] principal point, y");
+    return s;
+  }();
+  return schema;
+}
+
 const ParamSchema<NoiseParams>& NoiseParams::schema() {
   static const auto schema = [] {
     using P = NoiseParams;

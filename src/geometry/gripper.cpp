@@ -14,4 +14,19 @@ Primitive GripperGeometry::palm() const {
                         Pose(Eigen::Translation3d(0, 0, -finger_length - 0.01)));
 }
 
+const ParamSchema<GripperGeometry>& GripperGeometry::schema() {
+  static const auto schema = [] {
+    ParamSchema<GripperGeometry> s;
+    for (const auto& [name, member, doc] : kGripperLengths) {
+      auto& field = s.add(name, member, doc);
+      if (member == &GripperGeometry::min_opening)
+        field.at_least(0);
+      else
+        field.above(0);
+    }
+    return s;
+  }();
+  return schema;
+}
+
 }  // namespace binpick::geometry

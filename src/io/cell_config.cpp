@@ -23,16 +23,16 @@ std::set<std::string> keys_of(const std::vector<BoundParam>& fields) {
 }
 
 // Reads the fields the map has into what they are bound to, each checked against its schema;
-// `given` gets "prefix.key" of each.
+// `given` gets "prefix.key" of each. `required`: a missing field is an error too.
 void read_params(const YamlMap& m, const std::vector<BoundParam>& fields, std::set<std::string>* given = nullptr,
-                 const std::string& prefix = "") {
+                 const std::string& prefix = "", bool required = false) {
   for (const auto& f : fields) {
     const std::string& key = f.info->name;
-    if (!m.has(key)) continue;
+    if (!m.has(key) && !required) continue;
     ParamValue value;
     switch (f.info->kind) {
       case ParamInfo::Kind::Boolean: value = m.boolean(key, false); break;
-      case ParamInfo::Kind::Integer: value = static_cast<long long>(m.integer(key)); break;
+      case ParamInfo::Kind::Integer: value = m.whole_number(key); break;
       case ParamInfo::Kind::Real: value = m.number(key); break;
       case ParamInfo::Kind::Reals: value = m.numbers(key); break;
       case ParamInfo::Kind::Choice: value = m.string(key); break;
@@ -52,29 +52,22 @@ void emit_value(YAML::Emitter& out, const ParamValue& value) {
   else out << YAML::Flow << std::get<std::vector<double>>(value);
 }
 
-// The fields as a block; a derived one only where `given` has "prefix.key".
-void emit_params(YAML::Emitter& out, const std::vector<BoundParam>& fields, const std::set<std::string>& given = {},
+// The fields as keys of the map being written; a derived one only where `given` has "prefix.key".
+void emit_fields(YAML::Emitter& out, const std::vector<BoundParam>& fields, const std::set<std::string>& given = {},
                  const std::string& prefix = "") {
-  out << YAML::BeginMap;
   for (const auto& f : fields) {
     if (!f.info->derived.empty() && !given.count(prefix + f.info->name)) continue;
     out << YAML::Key << f.info->name << YAML::Value;
     emit_value(out, f.get());
   }
-  out << YAML::EndMap;
 }
 
-geometry::Intrinsics read_intrinsics(const YamlMap& m) {
-  geometry::Intrinsics k;
-  k.width = m.integer("width");
-  k.height = m.integer("height");
-  if (k.width <= 0 || k.width > 8192) m.fail("width", "must be in [1, 8192]");
-  if (k.height <= 0 || k.height > 8192) m.fail("height", "must be in [1, 8192]");
-  k.fx = m.positive("fx");
-  k.fy = m.positive("fy");
-  k.cx = m.number("cx");
-  k.cy = m.number("cy");
-  return k;
+// The fields as a block of their own.
+void emit_params(YAML::Emitter& out, const std::vector<BoundParam>& fields, const std::set<std::string>& given = {},
+                 const std::string& prefix = "") {
+  out << YAML::BeginMap;
+  emit_fields(out, fields, given, prefix);
+  out << YAML::EndMap;
 }
 
 SensorConfig read_sensor(const YamlMap& m) {
@@ -89,8 +82,10 @@ SensorConfig read_sensor(const YamlMap& m) {
   }
   s.camera = geometry::sensor_profile(s.model);
   const bool named = m.has("model");
-  if (!named || m.has("intrinsics"))
-    s.camera.intrinsics = read_intrinsics(m.map("intrinsics", {"width", "height", "fx", "fy", "cx", "cy"}));
+  if (!named || m.has("intrinsics")) {  // all six fields, or none
+    const auto fields = geometry::Intrinsics::schema().bind(s.camera.intrinsics);
+    read_params(m.map("intrinsics", keys_of(fields)), fields, nullptr, "", true);
+  }
   s.camera.min_range = named ? m.positive("min_range", s.camera.min_range) : m.positive("min_range");
   s.camera.max_range = named ? m.positive("max_range", s.camera.max_range) : m.positive("max_range");
   if (s.camera.max_range <= s.camera.min_range) m.fail("max_range", "must exceed min_range");
@@ -196,17 +191,15 @@ std::vector<GraspConfig> read_grasps(const YamlMap& m, double max_opening) {
 
 GripperConfig read_gripper(const YamlMap& m) {
   GripperConfig g;
-  auto& geo = g.geometry;
-  for (const auto& length : geometry::kGripperLengths) g.geometry_in_file |= m.has(length.name);
-  geo.max_opening = m.positive("max_opening", geo.max_opening);
-  geo.min_opening = m.non_negative("min_opening", geo.min_opening);
-  if (geo.min_opening >= geo.max_opening) m.fail("min_opening", "must be below max_opening");
-  geo.finger_length = m.positive("finger_length", geo.finger_length);
-  geo.finger_width = m.positive("finger_width", geo.finger_width);
-  geo.finger_thickness = m.positive("finger_thickness", geo.finger_thickness);
-  g.grip_force = m.positive("grip_force", g.grip_force);
-  g.closing_speed = m.positive("closing_speed", g.closing_speed);
-  if (m.has("finger_joints")) g.finger_joints = m.strings("finger_joints");
+  const auto fields = GripperConfig::schema().bind(g);
+  auto keys = keys_of(fields);
+  keys.insert("finger_joints");
+  const YamlMap block = m.map("gripper", keys);
+  std::set<std::string> given;
+  read_params(block, fields, &given);
+  for (const auto& length : geometry::kGripperLengths) g.geometry_in_file |= given.count(length.name) > 0;
+  if (g.geometry.min_opening >= g.geometry.max_opening) block.fail("min_opening", "must be below max_opening");
+  if (block.has("finger_joints")) g.finger_joints = block.strings("finger_joints");
   return g;
 }
 
@@ -265,11 +258,8 @@ CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot, 
   CellConfig cell;
   cell.source = path;
   if (root.has("limits")) {
-    const YamlMap m = root.map("limits", {"max_file_bytes", "max_points", "max_triangles"});
-    auto& l = cell.limits;
-    l.max_file_bytes = m.count("max_file_bytes", l.max_file_bytes);
-    l.max_points = m.count("max_points", l.max_points);
-    l.max_triangles = m.count("max_triangles", l.max_triangles);
+    const auto fields = InputLimits::schema().bind(cell.limits);
+    read_params(root.map("limits", keys_of(fields)), fields);
   }
 
   const YamlMap table = root.map("table", {"size", "pose"});
@@ -282,9 +272,7 @@ CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot, 
   cell.bin.T_world_bin = bin.pose("pose");
 
   cell.sensor = read_sensor(root.map("sensor", {"model", "intrinsics", "min_range", "max_range", "pose", "noise"}));
-  if (root.has("gripper"))
-    cell.gripper = read_gripper(
-        root.map("gripper", {"max_opening", "min_opening", "finger_length", "finger_width", "finger_thickness", "grip_force", "closing_speed", "finger_joints"}));
+  if (root.has("gripper")) cell.gripper = read_gripper(root);
   const YamlMap object = root.map(
       "object", {"part", "seed", "mesh", "collision_mesh", "scale", "symmetric", "symmetries", "density", "grasps"});
   cell.object = read_object(object, std::filesystem::absolute(path).parent_path());
@@ -299,6 +287,21 @@ CellConfig read_cell_config(const std::filesystem::path& path, bool with_robot, 
   return cell;
 }
 }  // namespace
+
+const ParamSchema<GripperConfig>& GripperConfig::schema() {
+  static const auto schema = [] {
+    using P = GripperConfig;
+    ParamSchema<P> s;
+    s.include(&P::geometry, geometry::GripperGeometry::schema());
+    s.add("grip_force", &P::grip_force, "[N] per finger (simulated trials)").above(0);
+    s.add("closing_speed", &P::closing_speed,
+          "[m/s] per finger, unloaded (simulated trials: a finger much faster than a real gripper's tunnels over a 4 mm plate's "
+          "edge in one physics step)")
+        .above(0);
+    return s;
+  }();
+  return schema;
+}
 
 CellConfig load_cell_config(const std::filesystem::path& path, bool with_robot, const std::vector<CellSection>& sections) {
   // The readers above name the field of every error they check; a conversion yaml-cpp refuses
@@ -316,11 +319,9 @@ void emit_sensor(YAML::Emitter& out, const SensorConfig& sensor) {
   const auto& cam = sensor.camera;
   out << YAML::Key << "sensor" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "model" << YAML::Value << sensor.model;
-  out << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap << YAML::Key << "width" << YAML::Value
-      << cam.intrinsics.width << YAML::Key << "height" << YAML::Value << cam.intrinsics.height << YAML::Key << "fx"
-      << YAML::Value << cam.intrinsics.fx << YAML::Key << "fy" << YAML::Value << cam.intrinsics.fy << YAML::Key
-      << "cx" << YAML::Value << cam.intrinsics.cx << YAML::Key << "cy" << YAML::Value << cam.intrinsics.cy
-      << YAML::EndMap;
+  auto intrinsics = cam.intrinsics;
+  out << YAML::Key << "intrinsics" << YAML::Value;
+  emit_params(out, geometry::Intrinsics::schema().bind(intrinsics));
   out << YAML::Key << "min_range" << YAML::Value << cam.min_range << YAML::Key << "max_range" << YAML::Value
       << cam.max_range;
   emit_pose(out, "pose", sensor.T_world_camera);
@@ -370,10 +371,10 @@ void emit_object(YAML::Emitter& out, const ObjectConfig& o) {
 }
 
 void emit_gripper(YAML::Emitter& out, const GripperConfig& gr) {
+  auto gripper = gr;
   out << YAML::Key << "gripper" << YAML::Value << YAML::BeginMap;
-  for (const auto& [name, member] : geometry::kGripperLengths) out << YAML::Key << name << YAML::Value << gr.geometry.*member;
-  out << YAML::Key << "grip_force" << YAML::Value << gr.grip_force << YAML::Key << "closing_speed" << YAML::Value
-      << gr.closing_speed << YAML::Key << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
+  emit_fields(out, GripperConfig::schema().bind(gripper));
+  out << YAML::Key << "finger_joints" << YAML::Value << YAML::Flow << gr.finger_joints << YAML::EndMap;
 }
 
 void emit_robot(YAML::Emitter& out, const RobotConfig& r) {
@@ -425,10 +426,9 @@ std::string cell_config_text(const CellConfig& cell, const std::vector<CellSecti
     out << YAML::Key << section.key << YAML::Value;
     emit_params(out, section.fields, cell.given, section.key + ".");
   }
-  const auto& l = cell.limits;
-  out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap << YAML::Key << "max_file_bytes" << YAML::Value
-      << l.max_file_bytes << YAML::Key << "max_points" << YAML::Value << l.max_points << YAML::Key << "max_triangles"
-      << YAML::Value << l.max_triangles << YAML::EndMap;
+  auto limits = cell.limits;
+  out << YAML::Key << "limits" << YAML::Value;
+  emit_params(out, InputLimits::schema().bind(limits));
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

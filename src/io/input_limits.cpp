@@ -4,6 +4,20 @@
 
 namespace binpick::io {
 
+const ParamSchema<InputLimits>& InputLimits::schema() {
+  static const auto schema = [] {
+    using P = InputLimits;
+    ParamSchema<P> s;
+    s.add("max_file_bytes", &P::max_file_bytes,
+          "[bytes] any mesh, URDF or capture file, and the point data a PCD header declares (checked before it is allocated)")
+        .within(1, 9007199254740992.0);
+    s.add("max_points", &P::max_points, "points per capture (a 4K depth image has 8.3 million)").within(1, 9007199254740992.0);
+    s.add("max_triangles", &P::max_triangles, "triangles per mesh file (the object's, the URDF's)").within(1, 9007199254740992.0);
+    return s;
+  }();
+  return schema;
+}
+
 void check_file_size(const std::filesystem::path& path, const InputLimits& limits) {
   std::error_code error;
   const auto bytes = std::filesystem::file_size(path, error);

@@ -53,14 +53,6 @@ class YamlMap {
     return v;
   }
 
-  /// A whole number >= 1 (up to 2^53, a double's exact integers), e.g. a size limit.
-  std::uint64_t count(const std::string& key, std::uint64_t fallback) const {
-    if (!has(key)) return fallback;
-    const double v = number(key);
-    if (!(v >= 1 && v <= 9007199254740992.0) || std::floor(v) != v) fail(key, "must be a whole number >= 1");
-    return static_cast<std::uint64_t>(v);
-  }
-
   int integer(const std::string& key, int fallback) const { return has(key) ? integer(key) : fallback; }
   int integer(const std::string& key) const {
     const YAML::Node n = get(key);
@@ -68,6 +60,19 @@ class YamlMap {
       return n.as<int>();
     } catch (const YAML::Exception&) {
       fail(key, "expected an integer, got '" + scalar(n) + "'");
+    }
+  }
+
+  /// A whole number (a schema's integer field): an integer, or a number that is one (`1e6`) up
+  /// to 2^53, a double's exact integers.
+  long long whole_number(const std::string& key) const {
+    const YAML::Node n = get(key);
+    try {
+      return n.as<long long>();
+    } catch (const YAML::Exception&) {
+      const double v = number(key);
+      if (std::floor(v) != v || std::abs(v) > 9007199254740992.0) fail(key, "expected an integer, got '" + scalar(n) + "'");
+      return static_cast<long long>(v);
     }
   }
 

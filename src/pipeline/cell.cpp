@@ -39,7 +39,7 @@ Cell load_cell(const std::filesystem::path& path, bool with_robot, double tolera
   if (!gripper) return cell;
   auto& g = cell.gripper;
   if (g.geometry_in_file) {
-    for (const auto& [field, member] : geometry::kGripperLengths) {
+    for (const auto& [field, member, doc] : geometry::kGripperLengths) {
       const double given = g.geometry.*member, measured = gripper->geometry.*member;
       if (std::abs(given - measured) > tolerance)
         throw InputError(cell.source.string(), std::string("gripper.") + field,
@@ -65,9 +65,18 @@ std::string cell_text(const Cell& cell) {
 
 std::string cell_reference() {
   Cell defaults;
-  std::string text = "### `sensor.noise`\n\nThe defaults of `sensor.model: kinect`; another model starts from its own.\n\n" +
-                     reference_table(geometry::NoiseParams::schema().bind(defaults.sensor.camera.noise));
+  std::string text = "### `sensor.intrinsics`\n\nThose of `sensor.model: kinect`; another model starts from its own. Without "
+                     "`sensor.model`, every field is required.\n\n" +
+                     reference_table(geometry::Intrinsics::schema().bind(defaults.sensor.camera.intrinsics));
+  text += "\n### `sensor.noise`\n\nThe defaults of `sensor.model: kinect`; another model starts from its own.\n\n" +
+          reference_table(geometry::NoiseParams::schema().bind(defaults.sensor.camera.noise));
+  text += "\n### `gripper`\n\nThe lengths are measured from the URDF instead where its fingers move below the tool link (then, "
+          "if given, they must agree within 3 mm); `finger_joints` (a list of the URDF's joint names) is described above.\n\n" +
+          reference_table(io::GripperConfig::schema().bind(defaults.gripper));
   for (const auto& section : defaults.sections()) text += "\n### `" + section.key + "`\n\n" + reference_table(section.fields);
+  text += "\n### `limits`\n\nCaps on what is read for the cell, so that a mangled or hostile file is an error instead of "
+          "exhausting memory.\n\n" +
+          reference_table(io::InputLimits::schema().bind(defaults.limits));
   return text;
 }
 

@@ -165,7 +165,7 @@ const std::optional<geometry::GripperGeometry>& SweptVolumeDiscriminator::grippe
 
 std::string gripper_difference(const geometry::GripperGeometry& trained, const geometry::GripperGeometry& used, double tolerance) {
   std::string out;
-  for (const auto& [name, field] : geometry::kGripperLengths)
+  for (const auto& [name, field, doc] : geometry::kGripperLengths)
     if (std::abs(trained.*field - used.*field) > tolerance) {
       char text[128];
       std::snprintf(text, sizeof text, "%s%s %.3f m trained, %.3f m here", out.empty() ? "" : "; ", name, trained.*field, used.*field);
@@ -254,7 +254,7 @@ void SweptVolumeDiscriminator::save(const std::filesystem::path& path) const {
                        {"size_scale", g.size_scale},       {"arm_scale", g.arm_scale}};
   if (impl_->gripper) {
     internal::Json gripper = internal::Json::object();
-    for (const auto& [name, field] : geometry::kGripperLengths) gripper[name] = (*impl_->gripper).*field;
+    for (const auto& [name, field, doc] : geometry::kGripperLengths) gripper[name] = (*impl_->gripper).*field;
     j["gripper"] = gripper;
   }
   if (impl_->kind == ClassifierKind::LinearSvm) {
@@ -298,7 +298,7 @@ SweptVolumeDiscriminator SweptVolumeDiscriminator::load(const std::filesystem::p
   impl->training_samples = field<int>(j, "training_samples", src);
   if (j.contains("gripper")) {
     geometry::GripperGeometry gripper;
-    for (const auto& [name, member] : geometry::kGripperLengths) {
+    for (const auto& [name, member, doc] : geometry::kGripperLengths) {
       gripper.*member = field<double>(j.at("gripper"), name, src, "gripper");
       if (!std::isfinite(gripper.*member) || gripper.*member < 0) throw InputError(src, std::string("gripper.") + name, "must be a length >= 0");
     }

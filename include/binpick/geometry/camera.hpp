@@ -19,6 +19,9 @@ struct Intrinsics {
   double cx = 319.5; ///< [px]
   double cy = 239.5; ///< [px]
 
+  /// The image's size (1 to 8192 px), the focal lengths (> 0) and the principal point.
+  static const ParamSchema<Intrinsics>& schema();
+
   /// Direction through pixel (u, v), with z = 1 (not normalized).
   Vec3 ray(double u, double v) const { return {(u - cx) / fx, (v - cy) / fy, 1.0}; }
   /// Pixel of a camera-frame point (z > 0).

@@ -7,6 +7,7 @@
 #include <array>
 
 #include "binpick/geometry/primitive.hpp"
+#include "binpick/params.hpp"
 
 namespace binpick::geometry {
 
@@ -21,17 +22,22 @@ struct GripperGeometry {
   std::array<Primitive, 2> fingers(double opening) const;
   /// The palm the fingers slide on: a 2 cm slab behind them, as wide as the open fingers.
   Primitive palm() const;
+
+  /// The lengths (kGripperLengths), min_opening >= 0 and the others > 0.
+  static const ParamSchema<GripperGeometry>& schema();
 };
 
 /// GripperGeometry's lengths by the names cell and model files give them.
 struct GripperLength {
   const char* name;
   double GripperGeometry::*member;
+  const char* doc;
 };
-inline constexpr std::array<GripperLength, 5> kGripperLengths{{{"max_opening", &GripperGeometry::max_opening},
-                                                               {"min_opening", &GripperGeometry::min_opening},
-                                                               {"finger_length", &GripperGeometry::finger_length},
-                                                               {"finger_width", &GripperGeometry::finger_width},
-                                                               {"finger_thickness", &GripperGeometry::finger_thickness}}};
+inline constexpr std::array<GripperLength, 5> kGripperLengths{
+    {{"max_opening", &GripperGeometry::max_opening, "[m] finger gap when fully open"},
+     {"min_opening", &GripperGeometry::min_opening, "[m] finger gap when fully closed"},
+     {"finger_length", &GripperGeometry::finger_length, "[m] a finger along the approach"},
+     {"finger_width", &GripperGeometry::finger_width, "[m] a finger across the closing direction"},
+     {"finger_thickness", &GripperGeometry::finger_thickness, "[m] a finger along the closing direction"}}};
 
 }  // namespace binpick::geometry

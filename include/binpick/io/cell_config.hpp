@@ -44,9 +44,12 @@ struct GripperConfig {
   /// The URDF's finger joints (prismatic or revolute; their mimic joints follow); empty:
   /// every movable joint hanging from the tool link's rigid body (robot::find_urdf_gripper).
   std::vector<std::string> finger_joints;
-  /// The file gave finger dimensions (max_opening, finger_length, finger_width,
-  /// finger_thickness): checked against the URDF's fingers where they exist.
+  /// The file gave finger dimensions (any of geometry::kGripperLengths): checked against the
+  /// URDF's fingers where they exist.
   bool geometry_in_file = false;
+
+  /// The lengths, grip_force and closing_speed (> 0); finger_joints is a list of names.
+  static const ParamSchema<GripperConfig>& schema();
 };
 
 /// Which object the bin holds: a procedural part by name, or a mesh file.

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <string>
 
+#include "binpick/params.hpp"
+
 namespace binpick::io {
 
 struct InputLimits {
@@ -15,6 +17,9 @@ struct InputLimits {
   std::uint64_t max_file_bytes = std::uint64_t{1} << 30;
   std::uint64_t max_points = 20'000'000;     ///< per point cloud (a 4K depth image has 8.3 million)
   std::uint64_t max_triangles = 10'000'000;  ///< per mesh file
+
+  /// The three caps, whole numbers >= 1 (the cell file's `limits` block).
+  static const ParamSchema<InputLimits>& schema();
 };
 
 /// @throws InputError naming the file when it is larger than `limits.max_file_bytes`
