@@ -47,13 +47,6 @@ class YamlMap {
   double positive(const std::string& key, double fallback) const {
     return has(key) ? positive(key) : fallback;
   }
-  double non_negative(const std::string& key, double fallback) const {
-    const double v = number(key, fallback);
-    if (v < 0) fail(key, "must be >= 0, got " + std::to_string(v));
-    return v;
-  }
-
-  int integer(const std::string& key, int fallback) const { return has(key) ? integer(key) : fallback; }
   int integer(const std::string& key) const {
     const YAML::Node n = get(key);
     try {

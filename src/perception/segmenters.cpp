@@ -16,25 +16,6 @@
 #include "segmentation_steps.hpp"
 
 namespace binpick::perception {
-namespace detail {
-
-std::vector<pcl::PointIndices> euclidean_clusters(const CloudPtr& cloud, const SegmentationParams& p) {
-  auto tree = std::make_shared<detail::NeighborSearch>();
-  tree->setSortedResults(false);  // clustering does not need the order
-  tree->setInputCloud(cloud);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(p.cluster_tolerance);
-  ec.setMinClusterSize(p.min_points);
-  ec.setMaxClusterSize(p.max_points);
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(cloud);
-  std::vector<pcl::PointIndices> clusters;
-  ec.extract(clusters);
-  return clusters;
-}
-
-}  // namespace detail
-
 namespace {
 
 // The points of [0, n) in chunks of 256, in parallel: each index is processed once.
@@ -93,6 +74,21 @@ class ParallelRegionGrowing final : public pcl::RegionGrowing<pcl::PointXYZ, pcl
 }  // namespace
 
 namespace detail {
+
+std::vector<pcl::PointIndices> euclidean_clusters(const CloudPtr& cloud, const SegmentationParams& p) {
+  auto tree = std::make_shared<detail::NeighborSearch>();
+  tree->setSortedResults(false);  // clustering does not need the order
+  tree->setInputCloud(cloud);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(p.cluster_tolerance);
+  ec.setMinClusterSize(p.min_points);
+  ec.setMaxClusterSize(p.max_points);
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(cloud);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);
+  return clusters;
+}
 
 // Region growing on one cluster's points (indices into `all`); fragments as indices into `all`.
 std::vector<std::vector<int>> region_growing_split(const Cloud& all, const std::vector<int>& cluster,
