@@ -281,6 +281,10 @@ TEST(CellConfig, GripperGraspsAndGraspSelection) {
   expect_cell_error(edited_cell(dir, "density: 2700", one("{position: [0, 0, 0], approach: [0, 0, -1], closing: [0, 0.1, 1], opening: 0.05}")),
                     "object.grasps[0].closing");
   expect_cell_error(edited_cell(dir, "finger_thickness: 0.008", "finger_thickness: -1"), "gripper.finger_thickness");
+  expect_cell_error(edited_cell(dir, "finger_thickness: 0.008", "finger_thickness: 0.008\n  min_opening: 0.2"), "gripper.min_opening");
+  expect_cell_error(edited_cell(dir, "grip_force: 25", "grip_force: 0"), "gripper.grip_force");
+  expect_cell_error(edited_cell(dir, "closing_speed: 0.1", "closing_speed: .nan"), "gripper.closing_speed");
+  expect_cell_error(edited_cell(dir, "grip_force: 25", "grip_forse: 25"), "gripper.grip_forse");
   expect_cell_error(edited_cell(dir, "min_probability: 0.5", "min_probability: 2"), "grasp_selection.min_probability");
   expect_cell_error(edited_cell(dir, "without_model: highest", "without_model: tallest"), "grasp_selection.without_model");
 }
@@ -357,6 +361,7 @@ TEST(CellConfig, BadInputsNameFileAndField) {
   expect_cell_error(edited_cell(dir, "[0.40, 0.30, 0.15]", "[0.40, 0.30]"), "bin.inner_size");
   expect_cell_error(edited_cell(dir, "fx: 525.0", "fx: abc"), "sensor.intrinsics.fx");
   expect_cell_error(edited_cell(dir, "width: 640", "width: 0"), "sensor.intrinsics.width");
+  expect_cell_error(edited_cell(dir, ", cy: 239.5}", "}"), "sensor.intrinsics.cy");  // all six without a model
   expect_cell_error(edited_cell(dir, "max_range: 2.0", "max_range: 0.2"), "sensor.max_range");
   expect_cell_error(edited_cell(dir, "rpy_deg: [180, 0, 0]", "rpy_deg: [180, 0]"), "sensor.pose.rpy_deg");
   expect_cell_error(edited_cell(dir, "baseline: 0.075", "baseline: -1"), "sensor.noise.baseline");
