@@ -477,10 +477,17 @@ TEST(Segmentation, PointSetDiameterWithinOnePercentOfBruteForce) {
   EXPECT_EQ(binpick::geometry::point_set_diameter({}), 0.0);
 }
 
-TEST(Segmentation, OrientedExtentsOfABox) {
+TEST(Segmentation, PrincipalAxesAndOrientedExtentsOfABox) {
+  // A 10 x 4 x 2 cm box's corners, turned and moved: its centre, its axes by increasing extent
+  // (up to sign) and its extents.
   std::vector<Eigen::Vector3f> corners;
-  Eigen::Matrix3f R = Eigen::AngleAxisf(0.6f, Eigen::Vector3f(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3f R = Eigen::AngleAxisf(0.6f, Eigen::Vector3f(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Vector3f centre(0.3f, -0.1f, 0.2f);
   for (int i = 0; i < 8; ++i)
-    corners.push_back(R * Eigen::Vector3f(i & 1 ? 0.05f : -0.05f, i & 2 ? 0.02f : -0.02f, i & 4 ? 0.01f : -0.01f));
+    corners.push_back(centre + R * Eigen::Vector3f(i & 1 ? 0.05f : -0.05f, i & 2 ? 0.02f : -0.02f, i & 4 ? 0.01f : -0.01f));
+  const auto pca = binpick::geometry::principal_axes(corners);
+  EXPECT_TRUE(pca.centroid.isApprox(centre.cast<double>(), 1e-6));
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(std::abs(pca.axes.col(a).dot(R.col(2 - a).cast<double>())), 1.0, 1e-6) << "axis " << a;
+  EXPECT_TRUE(binpick::geometry::principal_axes({}).axes.isIdentity());
   EXPECT_TRUE(binpick::geometry::oriented_extents(corners).isApprox(Eigen::Vector3d(0.1, 0.04, 0.02), 1e-5));
 }

@@ -9,17 +9,23 @@
 
 namespace binpick::geometry {
 
+PrincipalAxes principal_axes(const std::vector<Eigen::Vector3f>& points) {
+  PrincipalAxes pca;
+  if (points.empty()) return pca;
+  for (const auto& p : points) pca.centroid += p.cast<double>();
+  pca.centroid /= static_cast<double>(points.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) scatter += (p.cast<double>() - pca.centroid) * (p.cast<double>() - pca.centroid).transpose();
+  pca.axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
+  return pca;
+}
+
 Eigen::Vector3d oriented_extents(const std::vector<Eigen::Vector3f>& points) {
   if (points.size() < 2) return Eigen::Vector3d::Zero();
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& p : points) mean += p.cast<double>();
-  mean /= static_cast<double>(points.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : points) cov += (p.cast<double>() - mean) * (p.cast<double>() - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const PrincipalAxes pca = principal_axes(points);
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e18), hi = -lo;
   for (const auto& p : points) {
-    const Eigen::Vector3d q = eig.eigenvectors().transpose() * (p.cast<double>() - mean);
+    const Eigen::Vector3d q = pca.axes.transpose() * (p.cast<double>() - pca.centroid);
     lo = lo.cwiseMin(q);
     hi = hi.cwiseMax(q);
   }

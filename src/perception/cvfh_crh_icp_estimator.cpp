@@ -11,6 +11,7 @@
 #include <flann/flann.hpp>
 
 #include "binpick/error.hpp"
+#include "binpick/geometry/point_set.hpp"
 #include "binpick/perception/point_to_point_icp.hpp"
 #include "binpick/perception/roll_alignment.hpp"
 #include "binpick/detail/parallel.hpp"
@@ -766,16 +767,10 @@ struct CvfhCrhIcpEstimator::Impl {
 
   // The model's half turns about its principal axes through its centroid.
   void principal_flips() {
-    const auto& model = db.model_points();
-    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    for (const auto& p : model) centroid += p.cast<double>();
-    centroid /= static_cast<double>(model.size());
-    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-    for (const auto& p : model) covariance += (p.cast<double>() - centroid) * (p.cast<double>() - centroid).transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> axes(covariance);
+    const geometry::PrincipalAxes pca = geometry::principal_axes(db.model_points());
     for (int a = 0; a < 3; ++a) {
       Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
-      flip.translate(centroid).rotate(Eigen::AngleAxisd(M_PI, axes.eigenvectors().col(a))).translate(-centroid);
+      flip.translate(pca.centroid).rotate(Eigen::AngleAxisd(M_PI, pca.axes.col(a))).translate(-pca.centroid);
       flips[static_cast<std::size_t>(a)] = flip.matrix().cast<float>();
     }
   }

@@ -1,12 +1,21 @@
 #pragma once
 /// @file
-/// The size and shape of a point set: its oriented extents, its extreme points and its diameter.
+/// The size and shape of a point set: its principal axes, oriented extents, extreme points and
+/// diameter.
 
 #include <vector>
 
 #include <Eigen/Core>
 
 namespace binpick::geometry {
+
+/// The centroid of a point set and the eigenvectors of its scatter matrix (columns, by
+/// increasing variance; the identity for an empty set).
+struct PrincipalAxes {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
+};
+PrincipalAxes principal_axes(const std::vector<Eigen::Vector3f>& points);
 
 /// Extents of the oriented (PCA) bounding box of a point set, largest first.
 Eigen::Vector3d oriented_extents(const std::vector<Eigen::Vector3f>& points);
