@@ -4,7 +4,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
-#include <random>
 
 #include <gtest/gtest.h>
 
@@ -234,8 +233,8 @@ TEST(Sequence, AGraspThatBlowsUpAtTheCellsStepIsRunAgainWithASmallerOne) {
 }
 
 TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
-  // A zoo part drawn from a random seed (printed; BINPICK_TEST_SEED=N and BINPICK_TEST_PART=NAME
-  // repeat a draw), 20 of them dropped into the default cell's bin, noise on, recognized with
+  // A zoo part drawn from a seed (the suite's, or BINPICK_TEST_SEED=fresh; printed, and
+  // BINPICK_TEST_SEED=N with BINPICK_TEST_PART=NAME repeats a draw), 20 of them dropped into the default cell's bin, noise on, recognized with
   // the cell's defaults (cvfh+ppf): at least half of the visible objects found within 0.1 x
   // the diameter (symmetry-aware), and at least 0.6 of the detections right. README's zoo
   // table (3 fresh seeds): pile recall 0.54 to 0.96 but for the parts passed over here, as
@@ -246,9 +245,8 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
   const double pixel =
       (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).z() / cell.sensor.camera.intrinsics.fx;
   const auto& families = binpick::geometry::part_names();
-  const char* fixed = std::getenv("BINPICK_TEST_SEED");
   const char* part = std::getenv("BINPICK_TEST_PART");
-  std::uint64_t seed = fixed ? std::strtoull(fixed, nullptr, 10) : std::random_device{}();
+  std::uint64_t seed = binpick::test::draw_seed();
   const binpick::test::TempDir dir;
   bh::SequenceParams params;
   params.count = 20;
@@ -257,14 +255,14 @@ TEST(Sequence, RandomZooPartInAPileOf20IsRecognized) {
     cell.object.part = part ? part : families[seed % families.size()];
     const double diameter = binpick::geometry::make_part(cell.object.part, seed).mesh.diameter();
     const bool small_flat = (cell.object.part == "hex_nut" || cell.object.part == "washer") && diameter < 0.02;
-    if (!fixed && !part && (cell.object.part == "bolt_flange" || diameter < 15 * pixel || small_flat)) continue;
+    if (!part && (cell.object.part == "bolt_flange" || diameter < 15 * pixel || small_flat)) continue;
     cell.object.seed = seed;
     params.seed = seed;
     try {
       bh::simulate_sequence(cell, params, dir.path() / "pile");
       break;
     } catch (const binpick::InputError& e) {  // a part too large for 20 of it in the bin: draw again
-      if (fixed || part) throw;
+      if (part) throw;
       std::cout << cell.object.part << " with seed " << seed << " passed over: " << e.what() << "\n";
     }
   }

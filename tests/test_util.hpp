@@ -1,7 +1,10 @@
 #pragma once
 // Small helpers shared by the test suites.
+#include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 
@@ -26,5 +29,20 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+/// The seed of a test that draws a part nobody tuned for. BINPICK_TEST_SEED=N repeats a draw,
+/// BINPICK_TEST_SEED=fresh draws a new one; unset, the suite's fixed seed, so that a commit's
+/// verdict does not change from one run to the next (fresh draws are measured by
+/// scripts/fresh-draws.sh, whose pass rates are in CONTRIBUTING.md).
+inline std::uint64_t draw_seed() {
+  constexpr std::uint64_t kSuiteSeed = 20261225;
+  const char* given = std::getenv("BINPICK_TEST_SEED");
+  if (!given) return kSuiteSeed;
+  if (std::string(given) == "fresh") return std::random_device{}();
+  char* end = nullptr;
+  const std::uint64_t seed = std::strtoull(given, &end, 10);
+  if (end == given || *end != '\0') throw std::invalid_argument("BINPICK_TEST_SEED: not a number or 'fresh': " + std::string(given));
+  return seed;
+}
 
 }  // namespace binpick::test
