@@ -1,7 +1,10 @@
-// Recognition of a zoo part drawn from a random seed: nobody tuned for the instance. The seed
-// (and the family) are printed; BINPICK_TEST_SEED=N reproduces a draw (BINPICK_TEST_PART=NAME
-// sets the family, else the seed picks it), BINPICK_ZOO_SWEEP=1
-// runs every family for seeds 1 to 3 instead and prints their recall and precision.
+// Recognition of a zoo part drawn from a seed: the suite's fixed one, or BINPICK_TEST_SEED=fresh
+// for one nobody has seen (test_util.hpp). The seed and the family are printed;
+// BINPICK_TEST_SEED=N repeats a draw (BINPICK_TEST_PART=NAME sets the family, else the seed
+// picks it), BINPICK_ZOO_SWEEP=1 runs every family for seeds 1 to 3 instead and prints their
+// recall and precision.
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <random>
@@ -15,6 +18,7 @@
 #include "binpick/pipeline/cell_setup.hpp"
 #include "binpick/render/depth_camera.hpp"
 #include "test_paths.hpp"
+#include "test_util.hpp"
 
 namespace bp = binpick::perception;
 namespace bg = binpick::geometry;
@@ -25,6 +29,7 @@ namespace {
 
 struct Score {
   int objects = 0, found = 0, detections = 0;
+  double bottom_error = 0;  ///< [m] largest height of the fitted bottom plane over the bin's bottom corners
 };
 
 // Six parts spread over the bin bottom on a grid (2 cm apart), each turned at random and
@@ -68,6 +73,12 @@ Score recognize_spread(const std::string& family, std::uint64_t seed) {
   std::vector<Pose> symmetries{Pose::Identity()};
   for (const auto& S : bg::detect_symmetries(part.mesh).transformations()) symmetries.push_back(S);
   Score score;
+  const auto& floor = segmentation.floor_world;
+  for (const double x : {-0.5, 0.5})
+    for (const double y : {-0.5, 0.5}) {
+      const Vec3 corner = cell.bin.T_world_bin * Vec3(x * cell.bin.inner_size.x(), y * cell.bin.inner_size.y(), 0);
+      score.bottom_error = std::max(score.bottom_error, std::abs(floor.head<3>().dot(corner) + floor.w()));
+    }
   score.objects = static_cast<int>(truth.size());
   score.detections = static_cast<int>(result.detections.size());
   std::vector<bool> matched(truth.size());
@@ -101,13 +112,12 @@ TEST(Zoo, RandomPartSpreadOverTheBinIsRecognized) {
   const double pixel = (cell.sensor.T_world_camera.translation() - cell.bin.T_world_bin.translation()).z() /
                        cell.sensor.camera.intrinsics.fx;
   const auto& families = bg::part_names();
-  const char* fixed = std::getenv("BINPICK_TEST_SEED");
   const char* part = std::getenv("BINPICK_TEST_PART");
-  std::uint64_t seed = fixed ? std::strtoull(fixed, nullptr, 10) : std::random_device{}();
+  std::uint64_t seed = binpick::test::draw_seed();
   std::string family;
   for (;; ++seed) {
     family = part ? part : families[seed % families.size()];
-    if (fixed || part || (family != "bolt_flange" && bg::make_part(family, seed).mesh.diameter() >= 15 * pixel)) break;
+    if (part || (family != "bolt_flange" && bg::make_part(family, seed).mesh.diameter() >= 15 * pixel)) break;
     std::cout << family << " with seed " << seed << " passed over\n";
   }
   const auto s = recognize_spread(family, seed);
@@ -118,4 +128,17 @@ TEST(Zoo, RandomPartSpreadOverTheBinIsRecognized) {
   // over; a cup drawn with seed 831093967 gives 4 right and 2 wrong; README).
   EXPECT_GE(s.found, 3) << family << ", seed " << seed;
   EXPECT_LE(s.detections - s.found, 2) << family << ", seed " << seed;
+  // The bottom plane, fitted to tens of thousands of points, is the bin's bottom within a
+  // fifth of the sensor's noise (1.4 mm at the bottom) at every corner.
+  EXPECT_LT(s.bottom_error, 3e-4) << family << ", seed " << seed;
+}
+
+TEST(Zoo, PlatesLeaningOnTheBottomDoNotTiltIt) {
+  // A fresh draw that failed: six 4 mm plates, most leaning on the bottom. PCL's one
+  // least-squares refinement of RANSAC's plane left it 0.3 degrees off, 1.2 mm under the bottom
+  // at a corner, where the flat-part test then found five plates that are not there.
+  const auto s = recognize_spread("plate_with_holes", 3539483416);
+  EXPECT_EQ(s.found, 6);
+  EXPECT_EQ(s.detections, 6);
+  EXPECT_LT(s.bottom_error, 3e-4);
 }

@@ -10,12 +10,35 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "binpick/error.hpp"
+#include "binpick/geometry/point_set.hpp"
 #include "segmentation_steps.hpp"
 
 namespace binpick::perception {
 namespace {
 
 using detail::CloudPtr;
+
+// RANSAC's plane refit by least squares to the points within `distance` of it until it stops
+// moving. PCL's own refinement (setOptimizeCoefficients) fits once to RANSAC's inliers, a
+// tilted strip of the bottom when the best sample was tilted: it left planes 0.3 degrees off,
+// a corner of a 40 cm bottom a millimetre above the plane, which the flat-part test then took
+// for parts (Zoo.RandomPartSpreadOverTheBinIsRecognized, plate_with_holes seed 3539483416).
+Eigen::Vector4d refit_plane(const Cloud& cloud, Eigen::Vector4d plane, double distance) {
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    std::vector<Eigen::Vector3f> band;
+    for (const auto& q : cloud)
+      if (std::abs(plane.head<3>().dot(q.getVector3fMap().cast<double>()) + plane.w()) <= distance) band.push_back(q.getVector3fMap());
+    if (band.size() < 3) return plane;
+    const geometry::PrincipalAxes pca = geometry::principal_axes(band);
+    Eigen::Vector3d normal = pca.axes.col(0);
+    if (normal.dot(plane.head<3>()) < 0) normal = -normal;
+    const Eigen::Vector4d refit(normal.x(), normal.y(), normal.z(), -normal.dot(pca.centroid));
+    const bool settled = (refit - plane).cwiseAbs().maxCoeff() < 1e-7;
+    plane = refit;
+    if (settled) break;
+  }
+  return plane;
+}
 
 // The bin bottom: a RANSAC plane nearly perpendicular to the bin's z (bin frame), accepted
 // when it lies near the known bottom; otherwise the known bottom itself. Returns the plane
@@ -24,7 +47,6 @@ Eigen::Vector4d fit_bottom(const CloudPtr& cloud, const SegmentationParams& p) {
   const Eigen::Vector4d known(0, 0, 1, 0);
   if (cloud->size() < 10) return known;
   pcl::SACSegmentation<pcl::PointXYZ> sac;
-  sac.setOptimizeCoefficients(true);
   sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
   sac.setMethodType(pcl::SAC_RANSAC);
   sac.setAxis(Eigen::Vector3f::UnitZ());
@@ -37,7 +59,7 @@ Eigen::Vector4d fit_bottom(const CloudPtr& cloud, const SegmentationParams& p) {
   sac.segment(inliers, coefficients);
   if (inliers.indices.empty() || coefficients.values.size() != 4) return known;
   Eigen::Vector4d plane(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
-  plane /= plane.head<3>().norm();
+  plane = refit_plane(*cloud, plane / plane.head<3>().norm(), p.plane_distance);
   if (plane.z() < 0) plane = -plane;
   if (std::abs(plane.w()) > p.max_bottom_offset) return known;  // not the bottom: the top of flat parts
   return plane;

@@ -106,7 +106,7 @@ struct SegmentationResult {
   int bottom_points = 0;          ///< of those, removed as the bin bottom
   int rejected_by_size = 0;       ///< clusters the size filter dropped
   /// The bin bottom in the world frame, (n, d) with n.p + d = 0 and n pointing into the bin
-  /// (the RANSAC plane, or the known bottom when none was found).
+  /// (the RANSAC plane refit by least squares, or the known bottom when none was found).
   Eigen::Vector4d floor_world = Eigen::Vector4d(0, 0, 1, 0);
 };
 
