@@ -24,8 +24,12 @@ cmake --build "$asan" -j "$jobs"
 # fault tests kill the CLI at random moments, which tests the file handling, not the memory; the
 # Slurm test tests the job scripts, and its trials under ASan take ten minutes; the service's
 # hundred steps take thirteen, and its socket test runs the same request handling; the vendor
-# robots' loops take eleven, and RobotCells runs their cells' robots, grippers and grasp choice)
-ctest --test-dir "$asan" --output-on-failure -j "$jobs" -E "consumer_project|Faults\.|Slurm\.|Cli\.ServeAnswersAHundredSteps|VendorRobotLoop"
+# robots' loops take eleven, and RobotCells runs their cells' robots, grippers and grasp choice;
+# the learning curve (3.5 min) runs the closed loop the other Picking tests run, once per model,
+# and the CLI's PCL reference (3.5 min) runs what PclReference.* run, through the eval command
+# Cli.EvalReportsConsistentTotals runs)
+ctest --test-dir "$asan" --output-on-failure -j "$jobs" \
+  -E "consumer_project|Faults\.|Slurm\.|Cli\.ServeAnswersAHundredSteps|VendorRobotLoop|ClosedLoopLearningCurve|Cli\.EvalOfThePclReference"
 
 CXX=clang++ cmake -S "$root" -B "$tsan" -DCMAKE_BUILD_TYPE=Release -DBINPICK_SANITIZE=thread -DBINPICK_BUILD_BENCHMARKS=OFF \
   -DBINPICK_WITH_SIM=OFF -DBINPICK_WITH_PYTHON=OFF
