@@ -135,7 +135,7 @@ TEST(Zoo, RandomPartSpreadOverTheBinIsRecognized) {
 
 TEST(Zoo, PlatesLeaningOnTheBottomDoNotTiltIt) {
   // A fresh draw that failed: six 4 mm plates, most leaning on the bottom. PCL's one
-  // least-squares refinement of RANSAC's plane left it 0.3 degrees off, 1.2 mm under the bottom
+  // least-squares refinement of RANSAC's plane left it 0.3 degrees off, 1.5 mm under the bottom
   // at a corner, where the flat-part test then found five plates that are not there.
   const auto s = recognize_spread("plate_with_holes", 3539483416);
   EXPECT_EQ(s.found, 6);
