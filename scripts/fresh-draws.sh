@@ -27,10 +27,6 @@ run() {  # program filter [PART SEED]: one draw, fresh without PART and SEED
   fi
 }
 
-tally() {  # filter passed count
-  echo "$1: $2 of $3 draws passed"
-}
-
 if [[ ${1:-} == --repeat ]]; then
   [[ -f ${2:-} ]] || { echo "fresh-draws: --repeat needs an earlier output file" >&2; exit 1; }
   for test in spread pile; do
@@ -42,7 +38,7 @@ if [[ ${1:-} == --repeat ]]; then
       run "${t[0]}" "${t[1]}" "$part" "$seed" && passed=$((passed + 1))
     done < <(awk -v name="${t[1]}" '/ drawn with seed /{ line[++n] = $0 } / draws passed$/{ if (index($0, name ": ") == 1) for (i = 1; i <= n; ++i) print line[i]; n = 0 }' "$2" |
              sed -E 's/.*BINPICK_TEST_PART=([a-z_]+) BINPICK_TEST_SEED=([0-9]+).*/\1 \2/')
-    tally "${t[1]}" "$passed" "$count"
+    echo "${t[1]}: $passed of $count draws passed"
   done
   exit 0
 fi
@@ -51,5 +47,5 @@ for test in spread pile; do
   [[ $test == spread ]] && count=${1:-20} || count=${2:-10}
   passed=0
   for ((k = 0; k < count; ++k)); do run "${t[0]}" "${t[1]}" && passed=$((passed + 1)); done
-  tally "${t[1]}" "$passed" "$count"
+  echo "${t[1]}: $passed of $count draws passed"
 done
