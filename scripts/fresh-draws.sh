@@ -13,7 +13,9 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 tests="$root/${BUILD:-build}/tests"
 [[ -x "$tests/test_zoo" && -x "$tests/test_sequence" ]] || { echo "fresh-draws: build first (bash scripts/setup.sh)" >&2; exit 1; }
+# shellcheck disable=SC2034  # read through the nameref t below
 spread=(test_zoo Zoo.RandomPartSpreadOverTheBinIsRecognized)
+# shellcheck disable=SC2034
 pile=(test_sequence Sequence.RandomZooPartInAPileOf20IsRecognized)
 
 run() {  # program filter [PART SEED]: one draw, fresh without PART and SEED
